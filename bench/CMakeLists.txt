@@ -1,0 +1,9 @@
+# Benchmark programs: they print figures for docs/PERFORMANCE.md and docs/ACCURACY.md; never tests.
+file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(source ${BENCH_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE towerscan_server towerscan_pcl OpenMP::OpenMP_CXX)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+  towerscan_warnings(${name})
+endforeach()

@@ -1,0 +1,36 @@
+# Every dependency comes from Debian 12 packages (deploy/install-deps.sh).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(Threads REQUIRED)
+find_package(nanoflann REQUIRED)
+# PCL's config looks for VTK (only its visualisation needs it) and Debian's VTK
+# config then fails on missing MPI targets, so tell CMake VTK is not wanted.
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io search kdtree filters sample_consensus segmentation surface)
+find_package(CGAL REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+
+# Debian's libopencv-core-dev and libopencv-imgproc-dev ship no CMake config
+# (that comes with the much larger libopencv-dev), so locate the two modules by hand.
+find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+find_library(OPENCV_CORE_LIBRARY opencv_core REQUIRED)
+find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
+add_library(towerscan_opencv INTERFACE)
+target_include_directories(towerscan_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR})
+target_link_libraries(towerscan_opencv INTERFACE ${OPENCV_IMGPROC_LIBRARY} ${OPENCV_CORE_LIBRARY})
+
+add_library(towerscan_pcl INTERFACE)
+target_include_directories(towerscan_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+target_link_libraries(towerscan_pcl INTERFACE ${PCL_LIBRARIES})
+target_compile_definitions(towerscan_pcl INTERFACE ${PCL_DEFINITIONS})
+
+find_path(HTTPLIB_INCLUDE_DIR httplib.h REQUIRED)
+add_library(towerscan_httplib INTERFACE)
+target_include_directories(towerscan_httplib SYSTEM INTERFACE ${HTTPLIB_INCLUDE_DIR})
+target_link_libraries(towerscan_httplib INTERFACE Threads::Threads)

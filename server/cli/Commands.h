@@ -1,0 +1,23 @@
+#pragma once
+/// The `towerscan` subcommands. Each registers itself on the CLI11 app and, when
+/// run, stores its exit code in `exit_code` (see ExitCode).
+
+#include <CLI/CLI.hpp>
+
+namespace towerscan::server {
+
+/// Documented exit codes, so scripts can act on them.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,
+  kExitUsage = 2,
+  kExitOutOfTolerance = 3,  ///< `check`: the segments do not fit within the tolerance
+};
+
+void registerInfoCommand(CLI::App& app, int& exit_code);
+void registerSynthCommand(CLI::App& app, int& exit_code);
+void registerAnalyzeCommand(CLI::App& app, int& exit_code);
+void registerCheckCommand(CLI::App& app, int& exit_code);
+void registerServeCommand(CLI::App& app, int& exit_code);
+
+}  // namespace towerscan::server

@@ -1,0 +1,22 @@
+#include "server/cli/Commands.h"
+
+#include <iostream>
+
+int main(int argc, char** argv) {
+  using namespace towerscan::server;
+  CLI::App app{"towerscan: virtual pre-assembly of steel bridge-tower segments from laser scans"};
+  app.require_subcommand(1);
+  int exit_code = kExitOk;
+  registerInfoCommand(app, exit_code);
+  registerSynthCommand(app, exit_code);
+  registerAnalyzeCommand(app, exit_code);
+  registerCheckCommand(app, exit_code);
+  registerServeCommand(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+  return exit_code;
+}

@@ -1,0 +1,28 @@
+# Tests mirror the source tree: one executable per layer, discovered by ctest.
+include(GoogleTest)
+
+set(TOWERSCAN_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PATH
+    "Folder of real public scans (shared/data/real)")
+
+function(towerscan_test_suite name folder)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/support/TestSupport.cpp)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    TOWERSCAN_REAL_DATA_DIR="${TOWERSCAN_REAL_DATA_DIR}"
+    TOWERSCAN_BINARY="$<TARGET_FILE:towerscan>"
+    TOWERSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(${name} towerscan)
+  towerscan_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+towerscan_test_suite(engine_tests engine towerscan_engine)
+towerscan_test_suite(storage_tests storage towerscan_storage)
+towerscan_test_suite(api_tests api towerscan_api)
+towerscan_test_suite(server_tests server towerscan_server)
+towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_httplib nlohmann_json::nlohmann_json)

@@ -1,0 +1,35 @@
+#pragma once
+/// Helpers shared by every test suite: temporary folders and the paths the build knows.
+
+#include <filesystem>
+#include <string>
+
+namespace towerscan::testing {
+
+/// A fresh folder under the system temp dir, removed with everything in it on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  [[nodiscard]] std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// ../shared/data/real, the public real scans.
+[[nodiscard]] std::filesystem::path realDataDir();
+/// The built `towerscan` executable.
+[[nodiscard]] std::filesystem::path towerscanBinary();
+/// The repository root.
+[[nodiscard]] std::filesystem::path sourceDir();
+
+/// Writes `bytes` to `path` (binary), creating or truncating it.
+void writeFile(const std::filesystem::path& path, const std::string& bytes);
+/// Reads the whole file.
+[[nodiscard]] std::string readFile(const std::filesystem::path& path);
+
+}  // namespace towerscan::testing
