@@ -1,0 +1,77 @@
+#pragma once
+/// The whole analysis of one segment scan: preprocess, planes, end faces,
+/// contours and corners of both end faces.
+
+#include "engine/core/Cloud.h"
+#include "engine/core/Geometry.h"
+#include "engine/core/Progress.h"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace towerscan::engine {
+
+enum class FaceSide { Upper, Lower };
+enum class ContourMethod { MultiscaleAlpha, Alpha, Raster };
+enum class CornerMethod { LineFit, Extremum };
+
+struct AnalysisParams {
+  ContourMethod contour_method = ContourMethod::MultiscaleAlpha;
+  CornerMethod corner_method = CornerMethod::LineFit;
+  /// Multiscale alpha radii, mm (the alpha-shape paper's 5, 10, 20 mm).
+  std::vector<double> alphas_mm = {5.0, 10.0, 20.0};
+  /// Seed for every random stage; the same input and seed give the same report.
+  std::uint64_t seed = 1;
+  /// Threads the engine's parallel loops may use.
+  int threads = 1;
+};
+
+/// Time spent in one stage and the points it took and gave.
+struct StageTiming {
+  std::string stage;
+  double elapsed_ms = 0.0;
+  std::size_t points_in = 0;
+  std::size_t points_out = 0;
+};
+
+/// One end face: its plane, plan frame, contour and corners.
+struct FaceAnalysis {
+  FaceSide side = FaceSide::Upper;
+  Plane plane;
+  FaceFrame frame;
+  std::size_t face_points = 0;
+  /// Contour in the plan frame: outer and inner boundaries.
+  std::string contour_method;
+  std::vector<Ring> rings;
+  std::size_t boundary_points = 0;
+  double outer_length_mm = 0.0;
+  /// Section size along the frame's x and y axes, mm.
+  double length_mm = 0.0;
+  double width_mm = 0.0;
+  std::string corner_method;
+  Corners corners{};
+  std::vector<std::string> warnings;
+};
+
+struct ScanAnalysis {
+  std::size_t input_points = 0;
+  std::size_t kept_points = 0;      ///< after denoising
+  double removed_fraction = 0.0;    ///< share of points removed as noise and clutter
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< segment axis, pointing up
+  std::optional<FaceAnalysis> upper;
+  std::optional<FaceAnalysis> lower;
+  std::vector<StageTiming> timings;
+  std::vector<std::string> warnings;
+};
+
+/// Analyses one segment scan. Throws Error when the scan has no usable end face
+/// (a missing one of the two is a warning), or when `progress` asks to cancel.
+[[nodiscard]] ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
+                                       const ProgressFn& progress = {});
+
+}  // namespace towerscan::engine
