@@ -24,6 +24,10 @@ namespace towerscan::api {
                                           const engine::AssemblyReport& report,
                                           const engine::AnalysisParams& params);
 
+/// The inverse of one face inside analysisJson(): the service stores analyses as
+/// JSON and rebuilds faces from it to run an assembly check later.
+[[nodiscard]] engine::FaceAnalysis faceFromJson(const nlohmann::json& face);
+
 /// A face's contour points, for GET /scans/{id}/faces/{face}/contour.
 [[nodiscard]] nlohmann::json contourJson(const engine::FaceAnalysis& face);
 
