@@ -12,7 +12,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(OpenSSL REQUIRED COMPONENTS SSL Crypto)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 
@@ -30,7 +30,13 @@ target_include_directories(towerscan_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
 target_link_libraries(towerscan_pcl INTERFACE ${PCL_LIBRARIES})
 target_compile_definitions(towerscan_pcl INTERFACE ${PCL_DEFINITIONS})
 
+# Debian's cpp-httplib is the split build: declarations in httplib.h, code in
+# libcpp-httplib.so, compiled with OpenSSL, zlib and brotli. The same three
+# defines must be set here or the classes' layouts differ from the library's.
 find_path(HTTPLIB_INCLUDE_DIR httplib.h REQUIRED)
+find_library(HTTPLIB_LIBRARY cpp-httplib REQUIRED)
 add_library(towerscan_httplib INTERFACE)
 target_include_directories(towerscan_httplib SYSTEM INTERFACE ${HTTPLIB_INCLUDE_DIR})
-target_link_libraries(towerscan_httplib INTERFACE Threads::Threads)
+target_compile_definitions(towerscan_httplib INTERFACE
+  CPPHTTPLIB_OPENSSL_SUPPORT CPPHTTPLIB_ZLIB_SUPPORT CPPHTTPLIB_BROTLI_SUPPORT)
+target_link_libraries(towerscan_httplib INTERFACE ${HTTPLIB_LIBRARY} OpenSSL::SSL OpenSSL::Crypto Threads::Threads)

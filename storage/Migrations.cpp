@@ -1,0 +1,83 @@
+#include "storage/Migrations.h"
+
+#include <array>
+
+namespace towerscan::storage {
+namespace {
+
+constexpr std::string_view kV1 = R"sql(
+CREATE TABLE towers (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  created_at TEXT NOT NULL
+);
+CREATE TABLE segments (
+  id INTEGER PRIMARY KEY,
+  tower_id INTEGER NOT NULL REFERENCES towers(id),
+  name TEXT NOT NULL,
+  "order" INTEGER,
+  created_at TEXT NOT NULL,
+  UNIQUE (tower_id, name)
+);
+CREATE TABLE scans (
+  id INTEGER PRIMARY KEY,
+  segment_id INTEGER NOT NULL REFERENCES segments(id),
+  units TEXT NOT NULL,
+  format TEXT NOT NULL,
+  file_path TEXT NOT NULL,
+  original_name TEXT,
+  size_bytes INTEGER NOT NULL,
+  sha256 TEXT NOT NULL,
+  idempotency_key TEXT UNIQUE,
+  response_status INTEGER,
+  response_body TEXT,
+  created_at TEXT NOT NULL
+);
+CREATE TABLE jobs (
+  id INTEGER PRIMARY KEY,
+  scan_id INTEGER NOT NULL REFERENCES scans(id),
+  state TEXT NOT NULL CHECK (state IN ('queued','running','succeeded','failed','cancelled')),
+  stage TEXT NOT NULL DEFAULT '',
+  progress REAL NOT NULL DEFAULT 0,
+  error TEXT,
+  attempts INTEGER NOT NULL DEFAULT 0,
+  cancel_requested INTEGER NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL,
+  started_at TEXT,
+  finished_at TEXT,
+  updated_at TEXT NOT NULL
+);
+CREATE INDEX jobs_state ON jobs(state, id);
+CREATE INDEX jobs_scan ON jobs(scan_id);
+CREATE TABLE face_analyses (
+  scan_id INTEGER PRIMARY KEY REFERENCES scans(id),
+  analysis_json TEXT NOT NULL,
+  has_upper INTEGER NOT NULL,
+  has_lower INTEGER NOT NULL,
+  created_at TEXT NOT NULL
+);
+CREATE TABLE assembly_checks (
+  id INTEGER PRIMARY KEY,
+  upper_scan INTEGER NOT NULL REFERENCES scans(id),
+  lower_scan INTEGER NOT NULL REFERENCES scans(id),
+  tolerance_mm REAL NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('pending','succeeded','failed')),
+  error TEXT,
+  report_json TEXT,
+  automatic INTEGER NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL,
+  finished_at TEXT
+);
+CREATE INDEX checks_upper ON assembly_checks(upper_scan);
+CREATE INDEX checks_lower ON assembly_checks(lower_scan);
+)sql";
+
+constexpr std::array kMigrations = {Migration{1, kV1}};
+
+}  // namespace
+
+std::span<const Migration> migrations() {
+  return kMigrations;
+}
+
+}  // namespace towerscan::storage

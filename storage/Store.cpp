@@ -1,0 +1,577 @@
+#include "storage/Store.h"
+
+#include <array>
+
+namespace towerscan::storage {
+namespace {
+
+constexpr const char* kNow = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
+
+constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "succeeded", "failed",
+                                                         "cancelled"};
+
+const std::string kScanColumns =
+    "s.id, s.segment_id, t.name, g.name, g.\"order\", s.units, s.format, s.file_path, "
+    "s.original_name, s.size_bytes, s.sha256, s.created_at "
+    "FROM scans s JOIN segments g ON g.id = s.segment_id JOIN towers t ON t.id = g.tower_id ";
+
+ScanRow readScan(const Statement& s) {
+  ScanRow r;
+  r.id = s.integer(0);
+  r.segment_id = s.integer(1);
+  r.tower = s.text(2);
+  r.segment = s.text(3);
+  r.order = s.optionalInteger(4);
+  r.units = s.text(5);
+  r.format = s.text(6);
+  r.file_path = s.text(7);
+  r.original_name = s.optionalText(8);
+  r.size_bytes = s.integer(9);
+  r.sha256 = s.text(10);
+  r.created_at = s.text(11);
+  return r;
+}
+
+const std::string kJobColumns =
+    "id, scan_id, state, stage, progress, error, attempts, cancel_requested, created_at, "
+    "started_at, finished_at, updated_at FROM jobs ";
+
+JobRow readJob(const Statement& s) {
+  JobRow r;
+  r.id = s.integer(0);
+  r.scan_id = s.integer(1);
+  r.state = parseJobState(s.text(2)).value_or(JobState::Failed);
+  r.stage = s.text(3);
+  r.progress = s.real(4);
+  r.error = s.optionalText(5);
+  r.attempts = s.integer(6);
+  r.cancel_requested = s.integer(7) != 0;
+  r.created_at = s.text(8);
+  r.started_at = s.optionalText(9);
+  r.finished_at = s.optionalText(10);
+  r.updated_at = s.text(11);
+  return r;
+}
+
+const std::string kCheckColumns =
+    "c.id, c.upper_scan, c.lower_scan, c.tolerance_mm, c.state, c.error, c.report_json, "
+    "c.automatic, c.created_at, c.finished_at FROM assembly_checks c ";
+
+CheckRow readCheck(const Statement& s) {
+  CheckRow r;
+  r.id = s.integer(0);
+  r.upper_scan = s.integer(1);
+  r.lower_scan = s.integer(2);
+  r.tolerance_mm = s.real(3);
+  r.state = s.text(4);
+  r.error = s.optionalText(5);
+  r.report_json = s.optionalText(6);
+  r.automatic = s.integer(7) != 0;
+  r.created_at = s.text(8);
+  r.finished_at = s.optionalText(9);
+  return r;
+}
+
+Id upsertTower(Database& db, const std::string& name) {
+  Statement(db, std::string("INSERT INTO towers (name, created_at) VALUES (?, ") + kNow +
+                    ") ON CONFLICT (name) DO NOTHING")
+      .bind(1, name)
+      .run();
+  Statement s(db, "SELECT id FROM towers WHERE name = ?");
+  s.bind(1, name);
+  s.step();
+  return s.integer(0);
+}
+
+Id upsertSegment(Database& db, Id tower_id, const std::string& name,
+                 std::optional<std::int64_t> order) {
+  // A later upload that names the order sets it; one that omits it keeps the old one.
+  Statement(db, std::string("INSERT INTO segments (tower_id, name, \"order\", created_at) "
+                            "VALUES (?, ?, ?, ") +
+                    kNow +
+                    ") ON CONFLICT (tower_id, name) DO UPDATE SET "
+                    "\"order\" = COALESCE(excluded.\"order\", \"order\")")
+      .bind(1, tower_id)
+      .bind(2, name)
+      .bind(3, order)
+      .run();
+  Statement s(db, "SELECT id FROM segments WHERE tower_id = ? AND name = ?");
+  s.bind(1, tower_id).bind(2, name);
+  s.step();
+  return s.integer(0);
+}
+
+}  // namespace
+
+std::string_view jobStateName(JobState state) {
+  return kStateNames[static_cast<int>(state)];
+}
+
+std::optional<JobState> parseJobState(std::string_view name) {
+  for (std::size_t i = 0; i < kStateNames.size(); ++i) {
+    if (kStateNames[i] == name) return static_cast<JobState>(i);
+  }
+  return std::nullopt;
+}
+
+Store::Lease::Lease(Store& s) : store(s) {
+  {
+    std::lock_guard lock(s.mutex_);
+    if (!s.idle_.empty()) {
+      db = std::move(s.idle_.back());
+      s.idle_.pop_back();
+      return;
+    }
+  }
+  db = std::make_unique<Database>(s.path_.string(), s.durability_);
+}
+
+Store::Lease::~Lease() {
+  std::lock_guard lock(store.mutex_);
+  store.idle_.push_back(std::move(db));
+}
+
+Store::Store(std::filesystem::path db_path, Durability durability)
+    : path_(std::move(db_path)), durability_(durability) {
+  with([](Database& db) { return db.migrate(); });
+}
+
+Store::~Store() = default;
+
+std::pair<Id, Id> Store::createScan(
+    const NewScan& scan, const std::function<std::string(Id)>& place_file,
+    const std::function<std::pair<int, std::string>(Id, Id)>& respond) {
+  return with([&](Database& db) {
+    Transaction tx(db);
+    const Id tower_id = upsertTower(db, scan.tower);
+    const Id segment_id = upsertSegment(db, tower_id, scan.segment, scan.order);
+    Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
+                              "original_name, size_bytes, sha256, idempotency_key, created_at) "
+                              "VALUES (?, ?, ?, '', ?, ?, ?, ?, ") +
+                      kNow + ")")
+        .bind(1, segment_id)
+        .bind(2, scan.units)
+        .bind(3, scan.format)
+        .bind(4, scan.original_name)
+        .bind(5, scan.size_bytes)
+        .bind(6, scan.sha256)
+        .bind(7, scan.idempotency_key)
+        .run();
+    const Id scan_id = db.lastInsertId();
+    Statement(db, std::string("INSERT INTO jobs (scan_id, state, created_at, updated_at) "
+                              "VALUES (?, 'queued', ") +
+                      kNow + ", " + kNow + ")")
+        .bind(1, scan_id)
+        .run();
+    const Id job_id = db.lastInsertId();
+    const auto [status, body] = respond(scan_id, job_id);
+    const std::string path = place_file(scan_id);
+    Statement(db,
+              "UPDATE scans SET file_path = ?, response_status = ?, response_body = ? "
+              "WHERE id = ?")
+        .bind(1, path)
+        .bind(2, status)
+        .bind(3, body)
+        .bind(4, scan_id)
+        .run();
+    tx.commit();
+    return std::pair{scan_id, job_id};
+  });
+}
+
+std::optional<StoredResponse> Store::responseForKey(const std::string& key) {
+  return with([&](Database& db) -> std::optional<StoredResponse> {
+    Statement s(db,
+                "SELECT response_status, response_body, id FROM scans "
+                "WHERE idempotency_key = ?");
+    s.bind(1, key);
+    if (!s.step()) return std::nullopt;
+    return StoredResponse{static_cast<int>(s.integer(0)), s.text(1), s.integer(2)};
+  });
+}
+
+std::optional<ScanRow> Store::scan(Id id) {
+  return with([&](Database& db) -> std::optional<ScanRow> {
+    Statement s(db, "SELECT " + kScanColumns + "WHERE s.id = ?");
+    s.bind(1, id);
+    if (!s.step()) return std::nullopt;
+    return readScan(s);
+  });
+}
+
+std::vector<ScanRow> Store::scansOfSegment(Id segment_id) {
+  return with([&](Database& db) {
+    Statement s(db, "SELECT " + kScanColumns + "WHERE s.segment_id = ? ORDER BY s.id");
+    s.bind(1, segment_id);
+    std::vector<ScanRow> rows;
+    while (s.step()) rows.push_back(readScan(s));
+    return rows;
+  });
+}
+
+std::vector<std::string> Store::scanFilePaths() {
+  return with([&](Database& db) {
+    Statement s(db, "SELECT file_path FROM scans");
+    std::vector<std::string> paths;
+    while (s.step()) paths.push_back(s.text(0));
+    return paths;
+  });
+}
+
+std::vector<TowerRow> Store::towers() {
+  return with([&](Database& db) {
+    Statement s(db,
+                "SELECT t.id, t.name, t.created_at, "
+                "(SELECT COUNT(*) FROM segments g WHERE g.tower_id = t.id) "
+                "FROM towers t ORDER BY t.name");
+    std::vector<TowerRow> rows;
+    while (s.step()) rows.push_back({s.integer(0), s.text(1), s.text(2), s.integer(3)});
+    return rows;
+  });
+}
+
+std::optional<TowerRow> Store::tower(const std::string& name) {
+  return with([&](Database& db) -> std::optional<TowerRow> {
+    Statement s(db,
+                "SELECT t.id, t.name, t.created_at, "
+                "(SELECT COUNT(*) FROM segments g WHERE g.tower_id = t.id) "
+                "FROM towers t WHERE t.name = ?");
+    s.bind(1, name);
+    if (!s.step()) return std::nullopt;
+    return TowerRow{s.integer(0), s.text(1), s.text(2), s.integer(3)};
+  });
+}
+
+std::vector<SegmentRow> Store::segments(Id tower_id) {
+  return with([&](Database& db) {
+    Statement s(db,
+                "SELECT id, tower_id, name, \"order\", created_at FROM segments "
+                "WHERE tower_id = ? ORDER BY \"order\" IS NULL, \"order\", name");
+    s.bind(1, tower_id);
+    std::vector<SegmentRow> rows;
+    while (s.step()) {
+      rows.push_back({s.integer(0), s.integer(1), s.text(2), s.optionalInteger(3), s.text(4)});
+    }
+    return rows;
+  });
+}
+
+std::optional<JobRow> Store::job(Id id) {
+  return with([&](Database& db) -> std::optional<JobRow> {
+    Statement s(db, "SELECT " + kJobColumns + "WHERE id = ?");
+    s.bind(1, id);
+    if (!s.step()) return std::nullopt;
+    return readJob(s);
+  });
+}
+
+std::optional<JobRow> Store::latestJobOfScan(Id scan_id) {
+  return with([&](Database& db) -> std::optional<JobRow> {
+    Statement s(db, "SELECT " + kJobColumns + "WHERE scan_id = ? ORDER BY id DESC LIMIT 1");
+    s.bind(1, scan_id);
+    if (!s.step()) return std::nullopt;
+    return readJob(s);
+  });
+}
+
+std::vector<JobRow> Store::jobs(std::optional<JobState> state, std::int64_t limit,
+                                std::int64_t offset) {
+  return with([&](Database& db) {
+    Statement s(db, "SELECT " + kJobColumns +
+                        "WHERE (?1 IS NULL OR state = ?1) ORDER BY id LIMIT ?2 OFFSET ?3");
+    if (state) {
+      s.bind(1, jobStateName(*state));
+    } else {
+      s.bindNull(1);
+    }
+    s.bind(2, limit).bind(3, offset);
+    std::vector<JobRow> rows;
+    while (s.step()) rows.push_back(readJob(s));
+    return rows;
+  });
+}
+
+std::int64_t Store::countJobs(std::optional<JobState> state) {
+  return with([&](Database& db) {
+    Statement s(db, "SELECT COUNT(*) FROM jobs WHERE (?1 IS NULL OR state = ?1)");
+    if (state) {
+      s.bind(1, jobStateName(*state));
+    } else {
+      s.bindNull(1);
+    }
+    s.step();
+    return s.integer(0);
+  });
+}
+
+std::optional<JobRow> Store::claimNextJob() {
+  return with([&](Database& db) -> std::optional<JobRow> {
+    Statement s(db, std::string("UPDATE jobs SET state = 'running', attempts = attempts + 1, "
+                                "stage = 'queued', progress = 0, started_at = ") +
+                        kNow + ", updated_at = " + kNow +
+                        " WHERE id = (SELECT id FROM jobs WHERE state = 'queued' "
+                        "ORDER BY id LIMIT 1) RETURNING " +
+                        kJobColumns.substr(0, kJobColumns.find(" FROM")));
+    if (!s.step()) return std::nullopt;
+    JobRow row = readJob(s);
+    s.run();
+    return row;
+  });
+}
+
+void Store::updateProgress(Id job_id, const std::string& stage, double progress) {
+  with([&](Database& db) {
+    Statement(db, std::string("UPDATE jobs SET stage = ?, progress = ?, updated_at = ") + kNow +
+                      " WHERE id = ? AND state = 'running'")
+        .bind(1, stage)
+        .bind(2, progress)
+        .bind(3, job_id)
+        .run();
+  });
+}
+
+void Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
+                        bool has_lower) {
+  with([&](Database& db) {
+    Transaction tx(db);
+    Statement(db,
+              std::string("INSERT INTO face_analyses (scan_id, analysis_json, has_upper, "
+                          "has_lower, created_at) VALUES (?, ?, ?, ?, ") +
+                  kNow +
+                  ") ON CONFLICT (scan_id) DO UPDATE SET analysis_json = excluded.analysis_json, "
+                  "has_upper = excluded.has_upper, has_lower = excluded.has_lower, "
+                  "created_at = excluded.created_at")
+        .bind(1, scan_id)
+        .bind(2, analysis_json)
+        .bind(3, has_upper ? 1 : 0)
+        .bind(4, has_lower ? 1 : 0)
+        .run();
+    Statement(db, std::string("UPDATE jobs SET state = 'succeeded', stage = 'done', progress = 1, "
+                              "error = NULL, finished_at = ") +
+                      kNow + ", updated_at = " + kNow + " WHERE id = ?")
+        .bind(1, job_id)
+        .run();
+    tx.commit();
+  });
+}
+
+void Store::failJob(Id job_id, const std::string& error) {
+  with([&](Database& db) {
+    Statement(db, std::string("UPDATE jobs SET state = 'failed', error = ?, finished_at = ") +
+                      kNow + ", updated_at = " + kNow + " WHERE id = ?")
+        .bind(1, error)
+        .bind(2, job_id)
+        .run();
+  });
+}
+
+void Store::markCancelled(Id job_id) {
+  with([&](Database& db) {
+    Statement(db, std::string("UPDATE jobs SET state = 'cancelled', cancel_requested = 0, "
+                              "error = 'cancelled on request', finished_at = ") +
+                      kNow + ", updated_at = " + kNow + " WHERE id = ?")
+        .bind(1, job_id)
+        .run();
+  });
+}
+
+void Store::requeueJob(Id job_id) {
+  with([&](Database& db) {
+    Statement(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
+                              "updated_at = ") +
+                      kNow + " WHERE id = ? AND state = 'running'")
+        .bind(1, job_id)
+        .run();
+  });
+}
+
+int Store::requeueRunningJobs() {
+  return with([&](Database& db) {
+    Statement(db, std::string("UPDATE jobs SET state = CASE WHEN cancel_requested THEN "
+                              "'cancelled' ELSE 'queued' END, stage = '', progress = 0, "
+                              "updated_at = ") +
+                      kNow + " WHERE state = 'running'")
+        .run();
+    return db.changes();
+  });
+}
+
+JobChange Store::requestCancel(Id job_id) {
+  return with([&](Database& db) {
+    Transaction tx(db);
+    Statement s(db, "SELECT state FROM jobs WHERE id = ?");
+    s.bind(1, job_id);
+    if (!s.step()) return JobChange::NotFound;
+    const auto state = parseJobState(s.text(0));
+    if (state == JobState::Queued) {
+      Statement(db, std::string("UPDATE jobs SET state = 'cancelled', error = 'cancelled on "
+                                "request', finished_at = ") +
+                        kNow + ", updated_at = " + kNow + " WHERE id = ?")
+          .bind(1, job_id)
+          .run();
+    } else if (state == JobState::Running) {
+      Statement(db, std::string("UPDATE jobs SET cancel_requested = 1, updated_at = ") + kNow +
+                        " WHERE id = ?")
+          .bind(1, job_id)
+          .run();
+    } else {
+      return JobChange::WrongState;
+    }
+    tx.commit();
+    return JobChange::Done;
+  });
+}
+
+bool Store::cancelRequested(Id job_id) {
+  return with([&](Database& db) {
+    Statement s(db, "SELECT cancel_requested FROM jobs WHERE id = ?");
+    s.bind(1, job_id);
+    return s.step() && s.integer(0) != 0;
+  });
+}
+
+JobChange Store::retryJob(Id job_id) {
+  return with([&](Database& db) {
+    Transaction tx(db);
+    Statement s(db, "SELECT state FROM jobs WHERE id = ?");
+    s.bind(1, job_id);
+    if (!s.step()) return JobChange::NotFound;
+    const auto state = parseJobState(s.text(0));
+    if (state != JobState::Failed && state != JobState::Cancelled) return JobChange::WrongState;
+    Statement(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
+                              "error = NULL, cancel_requested = 0, started_at = NULL, "
+                              "finished_at = NULL, updated_at = ") +
+                      kNow + " WHERE id = ?")
+        .bind(1, job_id)
+        .run();
+    tx.commit();
+    return JobChange::Done;
+  });
+}
+
+std::optional<std::string> Store::analysis(Id scan_id) {
+  return with([&](Database& db) -> std::optional<std::string> {
+    Statement s(db, "SELECT analysis_json FROM face_analyses WHERE scan_id = ?");
+    s.bind(1, scan_id);
+    if (!s.step()) return std::nullopt;
+    return s.text(0);
+  });
+}
+
+std::vector<std::pair<Id, Id>> Store::adjacentPairs(Id scan_id) {
+  return with([&](Database& db) {
+    // For each neighbour segment (order ± 1, same tower), its newest analysed scan.
+    Statement s(db,
+                "SELECT n.\"order\" - g.\"order\", "
+                "(SELECT MAX(a.scan_id) FROM face_analyses a JOIN scans x ON x.id = a.scan_id "
+                " WHERE x.segment_id = n.id) "
+                "FROM scans s JOIN segments g ON g.id = s.segment_id "
+                "JOIN segments n ON n.tower_id = g.tower_id "
+                "AND (n.\"order\" = g.\"order\" - 1 OR n.\"order\" = g.\"order\" + 1) "
+                "WHERE s.id = ? ORDER BY n.\"order\"");
+    s.bind(1, scan_id);
+    std::vector<std::pair<Id, Id>> pairs;
+    while (s.step()) {
+      if (s.isNull(1)) continue;
+      const Id other = s.integer(1);
+      if (s.integer(0) < 0) {
+        pairs.emplace_back(other, scan_id);
+      } else {
+        pairs.emplace_back(scan_id, other);
+      }
+    }
+    return pairs;
+  });
+}
+
+Id Store::createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic) {
+  return with([&](Database& db) {
+    Statement(db, std::string("INSERT INTO assembly_checks (upper_scan, lower_scan, "
+                              "tolerance_mm, state, automatic, created_at) VALUES (?, ?, ?, "
+                              "'pending', ?, ") +
+                      kNow + ")")
+        .bind(1, upper_scan)
+        .bind(2, lower_scan)
+        .bind(3, tolerance_mm)
+        .bind(4, automatic ? 1 : 0)
+        .run();
+    return db.lastInsertId();
+  });
+}
+
+bool Store::checkExists(Id upper_scan, Id lower_scan) {
+  return with([&](Database& db) {
+    Statement s(db, "SELECT 1 FROM assembly_checks WHERE upper_scan = ? AND lower_scan = ?");
+    s.bind(1, upper_scan).bind(2, lower_scan);
+    return s.step();
+  });
+}
+
+std::optional<CheckRow> Store::check(Id id) {
+  return with([&](Database& db) -> std::optional<CheckRow> {
+    Statement s(db, "SELECT " + kCheckColumns + "WHERE c.id = ?");
+    s.bind(1, id);
+    if (!s.step()) return std::nullopt;
+    return readCheck(s);
+  });
+}
+
+std::vector<CheckRow> Store::checksOfTower(Id tower_id) {
+  return with([&](Database& db) {
+    Statement s(db,
+                "SELECT " + kCheckColumns +
+                    "JOIN scans s ON s.id = c.upper_scan JOIN segments g ON g.id = s.segment_id "
+                    "WHERE g.tower_id = ? ORDER BY c.id");
+    s.bind(1, tower_id);
+    std::vector<CheckRow> rows;
+    while (s.step()) rows.push_back(readCheck(s));
+    return rows;
+  });
+}
+
+std::vector<CheckRow> Store::unfinishedChecks(Id scan_id) {
+  return with([&](Database& db) {
+    Statement s(db, "SELECT " + kCheckColumns +
+                        "WHERE c.state != 'succeeded' AND (c.upper_scan = ?1 OR c.lower_scan = ?1) "
+                        "ORDER BY c.id");
+    s.bind(1, scan_id);
+    std::vector<CheckRow> rows;
+    while (s.step()) rows.push_back(readCheck(s));
+    return rows;
+  });
+}
+
+void Store::finishCheck(Id id, const std::string& report_json) {
+  with([&](Database& db) {
+    Statement(db, std::string("UPDATE assembly_checks SET state = 'succeeded', error = NULL, "
+                              "report_json = ?, finished_at = ") +
+                      kNow + " WHERE id = ?")
+        .bind(1, report_json)
+        .bind(2, id)
+        .run();
+  });
+}
+
+void Store::failCheck(Id id, const std::string& error) {
+  with([&](Database& db) {
+    Statement(db, std::string("UPDATE assembly_checks SET state = 'failed', error = ?, "
+                              "finished_at = ") +
+                      kNow + " WHERE id = ?")
+        .bind(1, error)
+        .bind(2, id)
+        .run();
+  });
+}
+
+bool Store::ping() {
+  try {
+    return with([](Database& db) {
+      Statement s(db, "SELECT 1");
+      return s.step() && s.integer(0) == 1;
+    });
+  } catch (const DbError&) {
+    return false;
+  }
+}
+
+}  // namespace towerscan::storage

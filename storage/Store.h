@@ -1,0 +1,197 @@
+#pragma once
+/// The service's records in SQLite: towers, segments, scans, the job queue, face
+/// analyses and assembly checks. Every query is a prepared statement with bound values.
+
+#include "storage/Database.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace towerscan::storage {
+
+using Id = std::int64_t;
+
+enum class JobState { Queued, Running, Succeeded, Failed, Cancelled };
+[[nodiscard]] std::string_view jobStateName(JobState state);
+/// Parses "queued", "running", …; nullopt for anything else.
+[[nodiscard]] std::optional<JobState> parseJobState(std::string_view name);
+
+struct TowerRow {
+  Id id = 0;
+  std::string name;
+  std::string created_at;
+  std::int64_t segments = 0;
+};
+
+struct SegmentRow {
+  Id id = 0;
+  Id tower_id = 0;
+  std::string name;
+  std::optional<std::int64_t> order;
+  std::string created_at;
+};
+
+struct ScanRow {
+  Id id = 0;
+  Id segment_id = 0;
+  std::string tower;
+  std::string segment;
+  std::optional<std::int64_t> order;
+  std::string units;
+  std::string format;
+  std::string file_path;
+  std::optional<std::string> original_name;
+  std::int64_t size_bytes = 0;
+  std::string sha256;
+  std::string created_at;
+};
+
+struct JobRow {
+  Id id = 0;
+  Id scan_id = 0;
+  JobState state = JobState::Queued;
+  std::string stage;
+  double progress = 0.0;
+  std::optional<std::string> error;
+  std::int64_t attempts = 0;
+  bool cancel_requested = false;
+  std::string created_at;
+  std::optional<std::string> started_at;
+  std::optional<std::string> finished_at;
+  std::string updated_at;
+};
+
+struct CheckRow {
+  Id id = 0;
+  Id upper_scan = 0;
+  Id lower_scan = 0;
+  double tolerance_mm = 0.0;
+  std::string state;  ///< pending, succeeded, failed
+  std::optional<std::string> error;
+  std::optional<std::string> report_json;
+  bool automatic = false;
+  std::string created_at;
+  std::optional<std::string> finished_at;
+};
+
+/// A scan to record; the file is already complete on disk.
+struct NewScan {
+  std::string tower;
+  std::string segment;
+  std::optional<std::int64_t> order;
+  std::string units;
+  std::string format;
+  std::optional<std::string> original_name;
+  std::int64_t size_bytes = 0;
+  std::string sha256;
+  std::optional<std::string> idempotency_key;
+};
+
+/// The answer first given to an upload, replayed for a retried Idempotency-Key.
+struct StoredResponse {
+  int status = 0;
+  std::string body;
+  Id scan_id = 0;
+};
+
+/// What requestCancel / retryJob did.
+enum class JobChange { Done, NotFound, WrongState };
+
+/// Thread-safe: each call borrows a connection from a small pool, so readers never
+/// wait for a writer's fsync (WAL), and writers queue on SQLite's busy timeout.
+class Store {
+ public:
+  /// Opens (creating) the database file and runs the migrations.
+  explicit Store(std::filesystem::path db_path, Durability durability = Durability::Full);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  /// Runs `fn(Database&)` on a pooled connection.
+  template <typename Fn>
+  auto with(Fn&& fn) {
+    Lease lease(*this);
+    return fn(*lease.db);
+  }
+
+  // Scans. `place_file(scan_id)` moves the upload to its final path and returns it;
+  // `respond(scan_id, job_id)` builds the answer kept for idempotent retries. Both run
+  // inside the transaction, so a crash leaves either everything or nothing.
+  std::pair<Id, Id> createScan(const NewScan& scan,
+                               const std::function<std::string(Id)>& place_file,
+                               const std::function<std::pair<int, std::string>(Id, Id)>& respond);
+  [[nodiscard]] std::optional<StoredResponse> responseForKey(const std::string& key);
+  [[nodiscard]] std::optional<ScanRow> scan(Id id);
+  [[nodiscard]] std::vector<ScanRow> scansOfSegment(Id segment_id);
+  [[nodiscard]] std::vector<std::string> scanFilePaths();
+
+  [[nodiscard]] std::vector<TowerRow> towers();
+  [[nodiscard]] std::optional<TowerRow> tower(const std::string& name);
+  [[nodiscard]] std::vector<SegmentRow> segments(Id tower_id);
+
+  // Jobs.
+  [[nodiscard]] std::optional<JobRow> job(Id id);
+  [[nodiscard]] std::optional<JobRow> latestJobOfScan(Id scan_id);
+  [[nodiscard]] std::vector<JobRow> jobs(std::optional<JobState> state, std::int64_t limit,
+                                         std::int64_t offset);
+  [[nodiscard]] std::int64_t countJobs(std::optional<JobState> state);
+  /// Atomically takes the oldest queued job and marks it running.
+  [[nodiscard]] std::optional<JobRow> claimNextJob();
+  void updateProgress(Id job_id, const std::string& stage, double progress);
+  /// Records the analysis and marks the job succeeded, in one transaction.
+  void completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
+                   bool has_lower);
+  void failJob(Id job_id, const std::string& error);
+  /// Marks a job cancelled after its runner stopped on request.
+  void markCancelled(Id job_id);
+  /// Puts a running job back in the queue (shutdown at a stage boundary).
+  void requeueJob(Id job_id);
+  /// At start: jobs left running by a dead process go back to the queue.
+  int requeueRunningJobs();
+  JobChange requestCancel(Id job_id);
+  [[nodiscard]] bool cancelRequested(Id job_id);
+  JobChange retryJob(Id job_id);
+
+  // Analyses.
+  [[nodiscard]] std::optional<std::string> analysis(Id scan_id);
+  /// Latest analysed scans of the segments next to `scan_id`'s by order, as
+  /// (upper_scan, lower_scan) pairs: the lower order is segment N, whose upper face is used.
+  [[nodiscard]] std::vector<std::pair<Id, Id>> adjacentPairs(Id scan_id);
+
+  // Assembly checks.
+  Id createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic);
+  [[nodiscard]] bool checkExists(Id upper_scan, Id lower_scan);
+  [[nodiscard]] std::optional<CheckRow> check(Id id);
+  [[nodiscard]] std::vector<CheckRow> checksOfTower(Id tower_id);
+  /// Checks involving `scan_id` that have no report yet.
+  [[nodiscard]] std::vector<CheckRow> unfinishedChecks(Id scan_id);
+  void finishCheck(Id id, const std::string& report_json);
+  void failCheck(Id id, const std::string& error);
+
+  /// True when a trivial query answers (readiness).
+  [[nodiscard]] bool ping();
+
+ private:
+  struct Lease {
+    explicit Lease(Store& s);
+    ~Lease();
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    Store& store;
+    std::unique_ptr<Database> db;
+  };
+
+  std::filesystem::path path_;
+  Durability durability_;
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<Database>> idle_;
+};
+
+}  // namespace towerscan::storage

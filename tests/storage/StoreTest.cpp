@@ -1,0 +1,157 @@
+#include "storage/Store.h"
+
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+namespace towerscan::storage {
+namespace {
+
+struct StoreFixture : ::testing::Test {
+  testing::TempDir dir;
+  Store store{dir / "towerscan.db"};
+
+  std::pair<Id, Id> addScan(const std::string& tower, const std::string& segment,
+                            std::optional<std::int64_t> order,
+                            std::optional<std::string> key = std::nullopt) {
+    NewScan scan{tower, segment, order, "mm", "ply", std::nullopt, 10, "00", std::move(key)};
+    return store.createScan(
+        scan, [&](Id id) { return (dir / (std::to_string(id) + ".ply")).string(); },
+        [](Id scan_id, Id job_id) {
+          return std::pair{202, std::to_string(scan_id) + "/" + std::to_string(job_id)};
+        });
+  }
+};
+
+TEST_F(StoreFixture, ScanCreatesTowerSegmentAndQueuedJob) {
+  const auto [scan_id, job_id] = addScan("T1", "S13", 13);
+  const auto scan = store.scan(scan_id);
+  ASSERT_TRUE(scan);
+  EXPECT_EQ(scan->tower, "T1");
+  EXPECT_EQ(scan->segment, "S13");
+  EXPECT_EQ(scan->order, 13);
+  EXPECT_EQ(scan->file_path, (dir / (std::to_string(scan_id) + ".ply")).string());
+  const auto job = store.job(job_id);
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->state, JobState::Queued);
+  EXPECT_EQ(job->scan_id, scan_id);
+  ASSERT_EQ(store.towers().size(), 1u);
+  EXPECT_EQ(store.towers()[0].segments, 1);
+}
+
+TEST_F(StoreFixture, HostileNamesAreStoredVerbatim) {
+  const auto [scan_id, job_id] = addScan("../../etc", "'; DROP TABLE scans; --", 1);
+  const auto scan = store.scan(scan_id);
+  ASSERT_TRUE(scan);
+  EXPECT_EQ(scan->tower, "../../etc");
+  EXPECT_EQ(scan->segment, "'; DROP TABLE scans; --");
+  EXPECT_TRUE(store.tower("../../etc"));
+}
+
+TEST_F(StoreFixture, IdempotencyKeyReplaysTheFirstAnswerAndRefusesASecondScan) {
+  const auto [scan_id, job_id] = addScan("T", "S", 1, "key-1");
+  const auto stored = store.responseForKey("key-1");
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->status, 202);
+  EXPECT_EQ(stored->body, std::to_string(scan_id) + "/" + std::to_string(job_id));
+  EXPECT_THROW(addScan("T", "S", 1, "key-1"), DbError);
+  EXPECT_FALSE(store.scan(scan_id + 1));
+  EXPECT_FALSE(store.responseForKey("other"));
+}
+
+TEST_F(StoreFixture, QueueRunsOldestFirstThroughItsStates) {
+  const auto first = addScan("T", "A", 1);
+  const auto second = addScan("T", "B", 2);
+  auto job = store.claimNextJob();
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->id, first.second);
+  EXPECT_EQ(job->state, JobState::Running);
+  EXPECT_EQ(job->attempts, 1);
+  store.updateProgress(job->id, "planes", 0.4);
+  EXPECT_DOUBLE_EQ(store.job(job->id)->progress, 0.4);
+  EXPECT_EQ(store.job(job->id)->stage, "planes");
+  store.completeJob(job->id, first.first, "{}", true, true);
+  EXPECT_EQ(store.job(job->id)->state, JobState::Succeeded);
+  EXPECT_EQ(store.analysis(first.first), "{}");
+
+  auto next = store.claimNextJob();
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->id, second.second);
+  store.failJob(next->id, "io.ply: truncated");
+  EXPECT_EQ(store.job(next->id)->error, "io.ply: truncated");
+  EXPECT_FALSE(store.claimNextJob());
+  EXPECT_EQ(store.countJobs(JobState::Failed), 1);
+  EXPECT_EQ(store.jobs(JobState::Succeeded, 10, 0).size(), 1u);
+  EXPECT_EQ(store.jobs(std::nullopt, 1, 1).at(0).id, second.second);
+}
+
+TEST_F(StoreFixture, CancelRetryAndWrongStates) {
+  const auto [scan_id, job_id] = addScan("T", "A", 1);
+  EXPECT_EQ(store.requestCancel(job_id), JobChange::Done);
+  EXPECT_EQ(store.job(job_id)->state, JobState::Cancelled);
+  EXPECT_EQ(store.requestCancel(job_id), JobChange::WrongState);
+  EXPECT_EQ(store.requestCancel(999), JobChange::NotFound);
+  EXPECT_EQ(store.retryJob(job_id), JobChange::Done);
+  EXPECT_EQ(store.job(job_id)->state, JobState::Queued);
+  EXPECT_EQ(store.retryJob(job_id), JobChange::WrongState);
+
+  const auto running = store.claimNextJob();
+  ASSERT_TRUE(running);
+  EXPECT_EQ(store.requestCancel(job_id), JobChange::Done);
+  EXPECT_EQ(store.job(job_id)->state, JobState::Running);
+  EXPECT_TRUE(store.cancelRequested(job_id));
+  store.markCancelled(job_id);
+  EXPECT_EQ(store.job(job_id)->state, JobState::Cancelled);
+  EXPECT_FALSE(store.cancelRequested(job_id));
+}
+
+TEST_F(StoreFixture, RunningJobsAreRequeuedAtStart) {
+  const auto [scan_id, job_id] = addScan("T", "A", 1);
+  ASSERT_TRUE(store.claimNextJob());
+  {
+    // A second process opening the same file: what a restart after kill -9 sees.
+    Store restarted(dir / "towerscan.db");
+    EXPECT_EQ(restarted.requeueRunningJobs(), 1);
+    EXPECT_EQ(restarted.job(job_id)->state, JobState::Queued);
+    EXPECT_EQ(restarted.requeueRunningJobs(), 0);
+  }
+  const auto again = store.claimNextJob();
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->attempts, 2);
+}
+
+TEST_F(StoreFixture, AdjacentSegmentsPairLowerOrderAsUpperScan) {
+  const auto s13 = addScan("T", "S13", 13);
+  const auto s14 = addScan("T", "S14", 14);
+  const auto other = addScan("U", "S12", 12);
+  EXPECT_TRUE(store.adjacentPairs(s14.first).empty());  // nothing analysed yet
+  store.completeJob(s13.second, s13.first, "{}", true, true);
+  store.completeJob(other.second, other.first, "{}", true, true);
+  const auto pairs = store.adjacentPairs(s14.first);
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0], std::pair(s13.first, s14.first));
+  store.completeJob(s14.second, s14.first, "{}", true, true);
+  const auto from_below = store.adjacentPairs(s13.first);
+  ASSERT_EQ(from_below.size(), 1u);
+  EXPECT_EQ(from_below[0], std::pair(s13.first, s14.first));
+}
+
+TEST_F(StoreFixture, ChecksMoveFromPendingToReport) {
+  const auto a = addScan("T", "A", 1);
+  const auto b = addScan("T", "B", 2);
+  const Id id = store.createCheck(a.first, b.first, 10.0, false);
+  EXPECT_TRUE(store.checkExists(a.first, b.first));
+  EXPECT_FALSE(store.checkExists(b.first, a.first));
+  EXPECT_EQ(store.check(id)->state, "pending");
+  EXPECT_EQ(store.unfinishedChecks(b.first).size(), 1u);
+  store.finishCheck(id, "{\"max_error_mm\":1}");
+  EXPECT_EQ(store.check(id)->state, "succeeded");
+  EXPECT_TRUE(store.unfinishedChecks(b.first).empty());
+  const auto tower = store.tower("T");
+  ASSERT_TRUE(tower);
+  EXPECT_EQ(store.checksOfTower(tower->id).size(), 1u);
+  EXPECT_TRUE(store.ping());
+}
+
+}  // namespace
+}  // namespace towerscan::storage
