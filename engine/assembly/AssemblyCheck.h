@@ -32,6 +32,7 @@ struct CornerPair {
 struct BestFit {
   std::array<double, 4> residuals_mm{};  ///< per corner, indexed by CornerName
   double rotation_deg = 0.0;
+  /// Shift of the corners' centroid (N+1 onto N), scan frame.
   Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
   double rms_mm = 0.0;
 };

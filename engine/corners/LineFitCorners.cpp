@@ -1,0 +1,367 @@
+// Line-fit corners: the default corner method of issue 3 §4, replacing the alpha-shape
+// paper's extremum corners (Sec. 3.2.1, eqs. 15–18), which sit on whatever boundary
+// point is most extreme and so move with chamfers, rounding and sampling.
+//
+// Each outer side is a line e = c + a·s in a side-local frame (e across, outward; s
+// along). Two independent estimates are fused by their covariances:
+//  - the outer boundary points of the face (an IRLS regression, Tukey biweight);
+//  - the outer side wall within a band near the face: the regression e = c + a·s + b·h
+//    (h the height above the face plane) is a robust plane, and h = 0 is its
+//    intersection with the face plane. The wall is the plate's outer surface, which the
+//    outer ring's boundary meets, so both estimate the same line.
+// Points near the corners are left out. Adjacent lines intersect at the corners; the
+// corner covariance is J·C·Jᵀ over the two lines' (c, a) covariances.
+#include "engine/corners/LineFitCorners.h"
+
+#include "engine/core/Error.h"
+#include "engine/core/Stopwatch.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+namespace towerscan::engine {
+namespace {
+
+constexpr std::array<const char*, 4> kSideNames = {"bottom", "right", "top", "left"};
+constexpr double kTukey = 4.685;
+constexpr double kMadToSigma = 1.4826;
+constexpr double kMinScaleMm = 0.05;
+
+/// A side's first estimate: from corner k to corner k+1 (counter-clockwise).
+struct SideFrame {
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  Eigen::Vector2d along = Eigen::Vector2d::UnitX();
+  Eigen::Vector2d outward = -Eigen::Vector2d::UnitY();
+  double half_length_mm = 0.0;
+};
+
+struct Sample {
+  double e = 0.0;  // across, outward
+  double s = 0.0;  // along
+  double h = 0.0;  // height above the face plane
+};
+
+/// (c, a) of e = c + a·s with its covariance.
+struct LineFit {
+  bool ok = false;
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Identity();
+  std::size_t inliers = 0;
+  double rms_mm = 0.0;
+  double s_min = 0.0;
+  double s_max = 0.0;
+};
+
+double median(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+/// IRLS with Tukey weights of e on (1, s) or (1, s, h).
+LineFit robustFit(const std::vector<Sample>& samples, bool with_height, int iterations) {
+  LineFit fit;
+  const int k = with_height ? 3 : 2;
+  if (samples.size() < static_cast<std::size_t>(k) + 2) return fit;
+  std::vector<double> es(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) es[i] = samples[i].e;
+  Eigen::Vector3d beta(median(es), 0.0, 0.0);
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Identity();
+  double scale = 0.0;
+  std::vector<double> residual(samples.size());
+  for (int it = 0; it <= iterations; ++it) {
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const auto& p = samples[i];
+      residual[i] = p.e - (beta[0] + beta[1] * p.s + beta[2] * p.h);
+    }
+    std::vector<double> abs_res(residual.size());
+    std::transform(residual.begin(), residual.end(), abs_res.begin(),
+                   [](double r) { return std::abs(r); });
+    scale = std::max(kMadToSigma * median(abs_res), kMinScaleMm);
+    if (it == iterations) break;
+    normal.setZero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const double u = residual[i] / (kTukey * scale);
+      if (std::abs(u) >= 1.0) continue;
+      const double w = (1.0 - u * u) * (1.0 - u * u);
+      const Eigen::Vector3d row(1.0, samples[i].s, with_height ? samples[i].h : 0.0);
+      normal += w * row * row.transpose();
+      rhs += w * samples[i].e * row;
+    }
+    if (!with_height) normal(2, 2) = 1.0;
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
+    if (ldlt.info() != Eigen::Success || std::abs(normal.determinant()) < 1e-12) return fit;
+    beta = ldlt.solve(rhs);
+  }
+  // Covariance from the inliers of the last weights: sigma² (XᵀWX)⁻¹.
+  double sum_w = 0.0;
+  double sum_wr2 = 0.0;
+  double sum_r2 = 0.0;
+  fit.s_min = std::numeric_limits<double>::infinity();
+  fit.s_max = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double u = residual[i] / (kTukey * scale);
+    if (std::abs(u) >= 1.0) continue;
+    const double w = (1.0 - u * u) * (1.0 - u * u);
+    sum_w += w;
+    sum_wr2 += w * residual[i] * residual[i];
+    sum_r2 += residual[i] * residual[i];
+    ++fit.inliers;
+    fit.s_min = std::min(fit.s_min, samples[i].s);
+    fit.s_max = std::max(fit.s_max, samples[i].s);
+  }
+  if (fit.inliers < static_cast<std::size_t>(k) + 2 || sum_w <= static_cast<double>(k)) return fit;
+  const double sigma2 = sum_wr2 / (sum_w - static_cast<double>(k));
+  const Eigen::Matrix3d cov = sigma2 * normal.inverse();
+  fit.ok = true;
+  fit.x = beta.head<2>();
+  fit.cov = cov.topLeftCorner<2, 2>();
+  fit.rms_mm = std::sqrt(sum_r2 / static_cast<double>(fit.inliers));
+  return fit;
+}
+
+std::array<SideFrame, 4> sidesFromCorners(const std::array<Eigen::Vector2d, 4>& corners) {
+  std::array<SideFrame, 4> sides;
+  for (std::size_t k = 0; k < 4; ++k) {
+    const Eigen::Vector2d& a = corners[k];
+    const Eigen::Vector2d& b = corners[(k + 1) % 4];
+    SideFrame& side = sides[k];
+    side.origin = 0.5 * (a + b);
+    side.half_length_mm = 0.5 * (b - a).norm();
+    side.along = (b - a).normalized();
+    side.outward = Eigen::Vector2d(side.along.y(), -side.along.x());
+  }
+  return sides;
+}
+
+/// The plan line n·p = r of side fit (c, a).
+std::pair<Eigen::Vector2d, double> planLine(const SideFrame& side, const Eigen::Vector2d& x) {
+  const Eigen::Vector2d n = side.outward - x[1] * side.along;
+  return {n, x[0] + n.dot(side.origin)};
+}
+
+Eigen::Vector2d intersect(const SideFrame& s1, const Eigen::Vector2d& x1, const SideFrame& s2,
+                          const Eigen::Vector2d& x2) {
+  const auto [n1, r1] = planLine(s1, x1);
+  const auto [n2, r2] = planLine(s2, x2);
+  Eigen::Matrix2d m;
+  m.row(0) = n1.transpose();
+  m.row(1) = n2.transpose();
+  return m.inverse() * Eigen::Vector2d(r1, r2);
+}
+
+/// The first estimate: the minimum-area rectangle's directions, with robust offsets.
+std::array<Eigen::Vector2d, 4> initialCorners(const std::vector<Eigen::Vector2d>& boundary) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : boundary) mean += p;
+  mean /= static_cast<double>(boundary.size());
+  std::vector<cv::Point2f> pts;
+  pts.reserve(boundary.size());
+  for (const auto& p : boundary) {
+    pts.emplace_back(static_cast<float>(p.x() - mean.x()), static_cast<float>(p.y() - mean.y()));
+  }
+  const cv::RotatedRect rect = cv::minAreaRect(pts);
+  std::array<cv::Point2f, 4> v;
+  rect.points(v.data());
+  Eigen::Vector2d e0(v[1].x - v[0].x, v[1].y - v[0].y);
+  Eigen::Vector2d e1(v[2].x - v[1].x, v[2].y - v[1].y);
+  e0.normalize();
+  e1.normalize();
+  // u is the rectangle edge nearest the frame's x axis (the section's long side).
+  Eigen::Vector2d u = std::abs(e0.x()) >= std::abs(e1.x()) ? e0 : e1;
+  if (u.x() < 0.0) u = -u;
+  const Eigen::Vector2d w(-u.y(), u.x());
+  std::vector<double> pu(boundary.size());
+  std::vector<double> pw(boundary.size());
+  for (std::size_t i = 0; i < boundary.size(); ++i) {
+    pu[i] = u.dot(boundary[i] - mean);
+    pw[i] = w.dot(boundary[i] - mean);
+  }
+  std::sort(pu.begin(), pu.end());
+  std::sort(pw.begin(), pw.end());
+  const auto at = [](const std::vector<double>& v_sorted, double q) {
+    return v_sorted[static_cast<std::size_t>(q * static_cast<double>(v_sorted.size() - 1))];
+  };
+  const double u0 = at(pu, 0.005);
+  const double u1 = at(pu, 0.995);
+  const double w0 = at(pw, 0.005);
+  const double w1 = at(pw, 0.995);
+  return {mean + u0 * u + w0 * w, mean + u1 * u + w0 * w, mean + u1 * u + w1 * w,
+          mean + u0 * u + w1 * w};
+}
+
+}  // namespace
+
+CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& params) {
+  const Stopwatch watch;
+  const auto& boundary = input.outer_boundary_mm;
+  if (boundary.size() < 16) {
+    throw Error("corners", "face does not have four sides: only " +
+                               std::to_string(boundary.size()) + " outer boundary points");
+  }
+  if (params.band_near_mm < 0.0 || params.band_far_mm <= params.band_near_mm ||
+      params.side_tolerance_mm <= 0.0 || params.corner_margin_mm < 0.0) {
+    throw Error("corners", "invalid line-fit parameters (band, tolerance or margin)");
+  }
+  if (std::abs(input.plane.normal.dot(input.frame.z_axis)) < 0.5) {
+    throw Error("corners", "face plane is not across the frame's z axis");
+  }
+
+  // Wall candidates once: plan position and height above the face plane.
+  std::vector<Sample> wall_points;
+  if (input.cloud != nullptr) {
+    const Cloud& cloud = *input.cloud;
+    const auto take = [&](std::size_t i) {
+      const Eigen::Vector3d p = cloud.world(i);
+      const double h = input.plane.signedDistance(p);
+      if (std::abs(h) < params.band_near_mm || std::abs(h) > params.band_far_mm) return;
+      const Eigen::Vector2d q = input.frame.toPlan(p);
+      wall_points.push_back({q.x(), q.y(), h});
+    };
+    if (input.wall_indices.empty()) {
+      for (std::size_t i = 0; i < cloud.size(); ++i) take(i);
+    } else {
+      for (const auto i : input.wall_indices) {
+        if (i >= cloud.size()) throw Error("corners", "wall index out of range");
+        take(i);
+      }
+    }
+  }
+
+  CornerResult result;
+  std::array<Eigen::Vector2d, 4> corners = initialCorners(boundary);
+  std::array<SideFrame, 4> sides;
+  std::array<Eigen::Vector2d, 4> lines;
+  std::array<Eigen::Matrix2d, 4> covs;
+  std::array<bool, 4> used_wall{};
+  std::vector<std::string> warnings;
+  double sum_rms2 = 0.0;
+  // Two passes: the second starts from the first's corners, so the side bands are
+  // centred on the true sides even when the first rectangle was off.
+  for (int pass = 0; pass < 2; ++pass) {
+    sides = sidesFromCorners(corners);
+    warnings.clear();
+    sum_rms2 = 0.0;
+    for (std::size_t k = 0; k < 4; ++k) {
+      const SideFrame& side = sides[k];
+      const double margin = std::min(params.corner_margin_mm, 0.2 * 2.0 * side.half_length_mm);
+      const double usable = side.half_length_mm - margin;
+      const auto local = [&](double x, double y, double h, std::vector<Sample>& out) {
+        const Eigen::Vector2d d = Eigen::Vector2d(x, y) - side.origin;
+        const double e = side.outward.dot(d);
+        const double s = side.along.dot(d);
+        if (std::abs(e) <= params.side_tolerance_mm && std::abs(s) <= usable)
+          out.push_back({e, s, h});
+      };
+      std::vector<Sample> edge;
+      for (const auto& p : boundary) local(p.x(), p.y(), 0.0, edge);
+      std::vector<Sample> wall;
+      for (const auto& p : wall_points) local(p.e, p.s, p.h, wall);
+
+      const LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
+      const LineFit wall_fit = wall.size() >= params.min_wall_points
+                                   ? robustFit(wall, true, params.irls_iterations)
+                                   : LineFit{};
+      const std::string name = kSideNames[k];
+      if (!edge_fit.ok && !wall_fit.ok) {
+        throw Error("corners",
+                    "face does not have four sides: no line found along the " + name + " side");
+      }
+      double s_min = std::numeric_limits<double>::infinity();
+      double s_max = -std::numeric_limits<double>::infinity();
+      for (const LineFit* f : {&edge_fit, &wall_fit}) {
+        if (!f->ok) continue;
+        s_min = std::min(s_min, f->s_min);
+        s_max = std::max(s_max, f->s_max);
+      }
+      const double coverage = usable > 0.0 ? (s_max - s_min) / (2.0 * usable) : 0.0;
+      if (coverage < params.min_coverage) {
+        throw Error("corners", "face does not have four sides: the " + name + " side is covered " +
+                                   std::to_string(static_cast<int>(100.0 * coverage)) +
+                                   " % of its length");
+      }
+      Eigen::Matrix2d edge_cov = edge_fit.cov;
+      edge_cov(0, 0) += params.boundary_floor_mm * params.boundary_floor_mm;
+      if (edge_fit.ok && wall_fit.ok) {
+        const Eigen::Matrix2d ie = edge_cov.inverse();
+        const Eigen::Matrix2d iw = wall_fit.cov.inverse();
+        covs[k] = (ie + iw).inverse();
+        lines[k] = covs[k] * (ie * edge_fit.x + iw * wall_fit.x);
+        const double gap = edge_fit.x[0] - wall_fit.x[0];
+        if (std::abs(gap) > 3.0 * params.boundary_floor_mm) {
+          warnings.push_back("corners: the " + name + " side's boundary and side wall differ by " +
+                             std::to_string(gap) + " mm");
+        }
+      } else if (wall_fit.ok) {
+        covs[k] = wall_fit.cov;
+        lines[k] = wall_fit.x;
+      } else {
+        covs[k] = edge_cov;
+        lines[k] = edge_fit.x;
+      }
+      used_wall[k] = wall_fit.ok;
+      result.side_support[k] =
+          (edge_fit.ok ? edge_fit.inliers : 0) + (wall_fit.ok ? wall_fit.inliers : 0);
+      const double rms = wall_fit.ok ? wall_fit.rms_mm : edge_fit.rms_mm;
+      sum_rms2 += rms * rms;
+    }
+    for (std::size_t k = 0; k < 4; ++k) {
+      const std::size_t prev = (k + 3) % 4;
+      corners[k] = intersect(sides[prev], lines[prev], sides[k], lines[k]);
+    }
+  }
+
+  const bool all_walls = std::all_of(used_wall.begin(), used_wall.end(), [](bool b) { return b; });
+  const bool any_wall = std::any_of(used_wall.begin(), used_wall.end(), [](bool b) { return b; });
+  result.method = all_walls  ? "linefit(walls+boundary)"
+                  : any_wall ? "linefit(partial walls)"
+                             : "linefit(boundary)";
+  if (!any_wall && input.cloud != nullptr) {
+    warnings.push_back("corners: no side-wall points near the face; sides from the boundary only");
+  } else if (any_wall && !all_walls) {
+    warnings.push_back("corners: some sides have no side-wall points near the face");
+  }
+  for (std::size_t k = 0; k < 4; ++k) {
+    const std::size_t prev = (k + 3) % 4;
+    // Numerical Jacobian of the intersection over (c, a) of both lines.
+    Eigen::Matrix<double, 2, 4> jac;
+    const std::array<double, 2> step = {1e-3, 1e-6};
+    for (int j = 0; j < 4; ++j) {
+      Eigen::Vector2d x1 = lines[prev];
+      Eigen::Vector2d x2 = lines[k];
+      const auto jj = static_cast<Eigen::Index>(j % 2);
+      const double h = step[static_cast<std::size_t>(j % 2)];
+      (j < 2 ? x1 : x2)[jj] += h;
+      jac.col(j) = (intersect(sides[prev], x1, sides[k], x2) - corners[k]) / h;
+    }
+    Eigen::Matrix4d cov = Eigen::Matrix4d::Zero();
+    cov.topLeftCorner<2, 2>() = covs[prev];
+    cov.bottomRightCorner<2, 2>() = covs[k];
+    const Eigen::Matrix2d corner_cov = jac * cov * jac.transpose();
+    Corner& corner = result.corners[k];
+    corner.plan_mm = corners[k];
+    corner.position_mm = liftToPlane(input.frame, input.plane, corners[k]);
+    corner.uncertainty_mm = std::sqrt(std::max(corner_cov.trace(), 0.0));
+    const Eigen::Vector2d a = (corners[prev] - corners[k]).normalized();
+    const Eigen::Vector2d b = (corners[(k + 1) % 4] - corners[k]).normalized();
+    const double angle_deg = std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+    if (std::abs(angle_deg - 90.0) > 5.0) {
+      warnings.push_back("corners: " + std::string(cornerLabel(kCornerNames[k])) + " is " +
+                         std::to_string(angle_deg) + " degrees, not square");
+    }
+  }
+  result.rms_mm = std::sqrt(sum_rms2 / 4.0);
+  result.warnings = std::move(warnings);
+  result.elapsed_ms = watch.elapsedMs();
+  return result;
+}
+
+}  // namespace towerscan::engine

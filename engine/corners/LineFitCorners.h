@@ -1,0 +1,38 @@
+#pragma once
+/// The default corner method: robust lines along the four outer sides, intersected.
+
+#include "engine/corners/CornerTypes.h"
+
+namespace towerscan::engine {
+
+struct LineFitParams {
+  /// Side-wall points are taken this far from the face plane and no nearer, mm
+  /// (the plate next to the face is flat; further down it bulges).
+  double band_near_mm = 20.0;
+  /// …and no further than this, mm.
+  double band_far_mm = 300.0;
+  /// Points within this of a side's first estimate are candidates for that side, mm.
+  double side_tolerance_mm = 25.0;
+  /// Points within this of a corner along a side are left out, so chamfers and
+  /// rounding do not pull the side, mm (capped at a fifth of the side's length).
+  double corner_margin_mm = 400.0;
+  /// A side needs at least this share of its length (between the margins) covered.
+  double min_coverage = 0.5;
+  /// Wall points a side needs before its wall plane is used.
+  std::size_t min_wall_points = 30;
+  /// Floor on the 1-sigma offset of a boundary-only line: the outer boundary points
+  /// lie up to a point spacing inside the true edge, mm.
+  double boundary_floor_mm = 1.0;
+  /// Iteratively reweighted least-squares rounds (Tukey biweight).
+  int irls_iterations = 8;
+};
+
+/// Fits each outer side as a line in the plan frame from the outer boundary points and,
+/// when `cloud` is given, the outer side wall's points in the band near the face (a
+/// robust plane, intersected with the face plane); adjacent sides intersect at the
+/// corners. Uncertainty per corner comes from the line-fit covariances. Throws
+/// Error("corners", "face does not have four sides …") when a side cannot be found.
+/// Thread-safe (pure function).
+[[nodiscard]] CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& params);
+
+}  // namespace towerscan::engine
