@@ -1,0 +1,300 @@
+// Voxel downsampling on 64-bit keys. The curvature-adaptive variant follows the
+// alpha-shape paper's "curvature-adaptive voxel filtering" (Sec. 2.2); the curvature is
+// Pauly et al.'s surface variation λ0/(λ0+λ1+λ2) of the local covariance.
+#include "engine/preprocess/VoxelDownsample.h"
+
+#include "engine/core/Error.h"
+#include "engine/core/Stopwatch.h"
+#include "engine/spatial/KdTree.h"
+
+#include <omp.h>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+
+namespace towerscan::engine {
+namespace {
+
+constexpr const char* kStage = "preprocess.voxel";
+
+struct KeyIndex {
+  std::uint64_t key;
+  std::uint32_t index;
+};
+
+// A regular grid over the cloud's local bounds; key = ix + nx·(iy + ny·iz).
+struct Grid {
+  Eigen::Vector3d lo;
+  double inv_leaf = 1.0;
+  std::int64_t nx = 1, ny = 1, nz = 1;
+
+  Grid(const Eigen::Vector3d& lo_mm, const Eigen::Vector3d& hi_mm, double leaf_mm)
+      : lo(lo_mm), inv_leaf(1.0 / leaf_mm) {
+    const Eigen::Vector3d cells = ((hi_mm - lo_mm) * inv_leaf).array().floor() + 1.0;
+    if (cells.prod() > 0x1p62)
+      throw Error(kStage, "voxel grid of " + std::to_string(cells.prod()) +
+                              " cells exceeds 2^62; raise leaf_mm");
+    nx = static_cast<std::int64_t>(cells.x());
+    ny = static_cast<std::int64_t>(cells.y());
+    nz = static_cast<std::int64_t>(cells.z());
+  }
+  [[nodiscard]] std::uint64_t maxKey() const {
+    return static_cast<std::uint64_t>(nx * ny * nz - 1);
+  }
+  [[nodiscard]] std::uint64_t key(const LocalPoint& p) const {
+    auto cell = [&](int axis, std::int64_t n) {
+      const auto c = static_cast<std::int64_t>(std::floor((p[axis] - lo[axis]) * inv_leaf));
+      return std::clamp<std::int64_t>(c, 0, n - 1);
+    };
+    return static_cast<std::uint64_t>(cell(0, nx) + nx * (cell(1, ny) + ny * cell(2, nz)));
+  }
+};
+
+struct LocalBounds {
+  Eigen::Vector3d lo, hi;
+};
+
+LocalBounds checkedBounds(const Cloud& cloud, int threads) {
+  if (cloud.empty()) throw Error(kStage, "empty cloud");
+  if (cloud.size() > std::numeric_limits<std::uint32_t>::max())
+    throw Error(kStage, "more than 2^32 points");
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
+  Eigen::Vector3f hi = Eigen::Vector3f::Constant(std::numeric_limits<float>::lowest());
+  bool finite = true;
+  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
+#pragma omp parallel num_threads(threads)
+  {
+    Eigen::Vector3f tlo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
+    Eigen::Vector3f thi = Eigen::Vector3f::Constant(std::numeric_limits<float>::lowest());
+    bool tfinite = true;
+#pragma omp for schedule(static) nowait
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      const auto& p = cloud.points[i];
+      tfinite = tfinite && p.allFinite();
+      tlo = tlo.cwiseMin(p);
+      thi = thi.cwiseMax(p);
+    }
+#pragma omp critical
+    {
+      lo = lo.cwiseMin(tlo);
+      hi = hi.cwiseMax(thi);
+      finite = finite && tfinite;
+    }
+  }
+  if (!finite) throw Error(kStage, "non-finite coordinates");
+  return {lo.cast<double>(), hi.cast<double>()};
+}
+
+void checkLeaf(double leaf_mm, const char* name) {
+  if (!(leaf_mm > 0.0) || !std::isfinite(leaf_mm))
+    throw Error(kStage, std::string(name) + " must be positive, got " + std::to_string(leaf_mm));
+}
+
+// Stable LSD radix sort on keys ≤ max_key, 11-bit digits, each pass parallel over
+// contiguous chunks (per-thread histograms keep it stable). Passes whose digit is the
+// same for every key are skipped.
+void radixSort(std::vector<KeyIndex>& a, std::uint64_t max_key, int threads) {
+  constexpr int kDigitBits = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kDigitBits;
+  const int bits = 64 - std::countl_zero(max_key);
+  const std::size_t n = a.size();
+  std::vector<KeyIndex> tmp(n);
+  std::vector<std::size_t> hist(static_cast<std::size_t>(threads) * kBuckets);
+  for (int shift = 0; shift < bits; shift += kDigitBits) {
+    std::fill(hist.begin(), hist.end(), 0);
+    bool skip = false;
+#pragma omp parallel num_threads(threads)
+    {
+      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t begin = n * t / nt, end = n * (t + 1) / nt;
+      std::size_t* h = hist.data() + t * kBuckets;
+      for (std::size_t i = begin; i < end; ++i) ++h[(a[i].key >> shift) & (kBuckets - 1)];
+#pragma omp barrier
+#pragma omp single
+      {
+        std::size_t sum = 0;
+        for (std::size_t d = 0; d < kBuckets; ++d) {
+          std::size_t in_digit = 0;
+          for (std::size_t tt = 0; tt < nt; ++tt) {
+            const std::size_t c = hist[tt * kBuckets + d];
+            hist[tt * kBuckets + d] = sum;
+            sum += c;
+            in_digit += c;
+          }
+          if (in_digit == n) skip = true;
+        }
+      }
+      if (!skip)
+        for (std::size_t i = begin; i < end; ++i)
+          tmp[h[(a[i].key >> shift) & (kBuckets - 1)]++] = a[i];
+    }
+    if (!skip) a.swap(tmp);
+  }
+}
+
+// Centroids of the runs of equal keys in sorted `pairs`, appended to `out`.
+void appendCentroids(const Cloud& cloud, const std::vector<KeyIndex>& pairs, int threads,
+                     bool record, VoxelResult& out) {
+  std::vector<std::size_t> starts;
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    if (i == 0 || pairs[i].key != pairs[i - 1].key) starts.push_back(i);
+  starts.push_back(pairs.size());
+  const std::size_t first = out.cloud.points.size();
+  const std::size_t voxels = starts.size() - 1;
+  out.cloud.points.resize(first + voxels);
+  out.counts.resize(first + voxels);
+  const auto nv = static_cast<std::ptrdiff_t>(voxels);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::ptrdiff_t v = 0; v < nv; ++v) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (std::size_t i = starts[v]; i < starts[v + 1]; ++i)
+      sum += cloud.points[pairs[i].index].cast<double>();
+    const std::size_t count = starts[v + 1] - starts[v];
+    const std::size_t slot = first + static_cast<std::size_t>(v);
+    out.cloud.points[slot] = (sum / static_cast<double>(count)).cast<float>();
+    out.counts[slot] = static_cast<std::uint32_t>(count);
+    if (record)
+      for (std::size_t i = starts[v]; i < starts[v + 1]; ++i)
+        out.point_voxel[pairs[i].index] = static_cast<std::uint32_t>(slot);
+  }
+}
+
+void finish(const Cloud& cloud, const Stopwatch& clock, VoxelResult& out) {
+  out.input_points = cloud.size();
+  out.kept_fraction = static_cast<double>(out.cloud.size()) / static_cast<double>(cloud.size());
+  if (out.cloud.size() == cloud.size())
+    out.warnings.push_back("voxel filter kept every point: the leaf is finer than the spacing");
+  out.elapsed_ms = clock.elapsedMs();
+}
+
+}  // namespace
+
+VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params) {
+  const Stopwatch clock;
+  checkLeaf(params.leaf_mm, "leaf_mm");
+  const int threads = std::max(1, params.threads);
+  const auto [lo, hi] = checkedBounds(cloud, threads);
+  const Grid grid(lo, hi, params.leaf_mm);
+
+  std::vector<KeyIndex> pairs(cloud.size());
+  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i)
+    pairs[i] = {grid.key(cloud.points[i]), static_cast<std::uint32_t>(i)};
+  radixSort(pairs, grid.maxKey(), threads);
+
+  VoxelResult out;
+  out.cloud.origin_mm = cloud.origin_mm;
+  if (params.record_point_voxel) out.point_voxel.resize(cloud.size());
+  appendCentroids(cloud, pairs, threads, params.record_point_voxel, out);
+  finish(cloud, clock, out);
+  return out;
+}
+
+VoxelResult adaptiveVoxelDownsample(const Cloud& cloud, const AdaptiveVoxelParams& params) {
+  const Stopwatch clock;
+  checkLeaf(params.coarse_leaf_mm, "coarse_leaf_mm");
+  checkLeaf(params.fine_leaf_mm, "fine_leaf_mm");
+  if (params.fine_leaf_mm > params.coarse_leaf_mm)
+    throw Error(kStage, "fine_leaf_mm must not exceed coarse_leaf_mm");
+  if (params.k_neighbours < 3) throw Error(kStage, "k_neighbours must be at least 3");
+  const int threads = std::max(1, params.threads);
+
+  // The coarse pass always records voxels: the fine pass needs each point's coarse voxel.
+  const VoxelResult coarse = voxelDownsample(
+      cloud, {.leaf_mm = params.coarse_leaf_mm, .record_point_voxel = true, .threads = threads});
+  const auto nc = static_cast<std::ptrdiff_t>(coarse.cloud.size());
+  std::vector<std::uint8_t> refine(coarse.cloud.size(), 0);
+  {
+    const KdTree tree(coarse.cloud);
+    const auto k = static_cast<std::size_t>(params.k_neighbours);
+#pragma omp parallel num_threads(threads)
+    {
+      std::vector<std::uint32_t> idx(k);
+      std::vector<float> d2(k);
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t v = 0; v < nc; ++v) {
+        const std::size_t found = tree.knn(coarse.cloud.points[v], k, idx.data(), d2.data());
+        if (found < 3) continue;
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::size_t j = 0; j < found; ++j) mean += coarse.cloud.points[idx[j]].cast<double>();
+        mean /= static_cast<double>(found);
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (std::size_t j = 0; j < found; ++j) {
+          const Eigen::Vector3d d = coarse.cloud.points[idx[j]].cast<double>() - mean;
+          cov += d * d.transpose();
+        }
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+        eig.computeDirect(cov, Eigen::EigenvaluesOnly);
+        const Eigen::Vector3d lambda = eig.eigenvalues().cwiseMax(0.0);
+        const double total = lambda.sum();
+        if (total > 0.0 && lambda(0) / total > params.curvature_threshold) refine[v] = 1;
+      }
+    }
+  }
+
+  // Flat voxels keep their coarse index as key; refined points take a fine key with the
+  // top bit set, so they sort after every coarse voxel.
+  const auto [lo, hi] = checkedBounds(cloud, threads);
+  const Grid fine(lo, hi, params.fine_leaf_mm);
+  constexpr std::uint64_t kFineBit = std::uint64_t{1} << 63;
+  std::vector<KeyIndex> pairs(cloud.size());
+  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const std::uint32_t v = coarse.point_voxel[i];
+    const std::uint64_t key = refine[v] ? kFineBit | fine.key(cloud.points[i]) : v;
+    pairs[i] = {key, static_cast<std::uint32_t>(i)};
+  }
+  radixSort(pairs, kFineBit | fine.maxKey(), threads);
+
+  VoxelResult out;
+  out.cloud.origin_mm = cloud.origin_mm;
+  if (params.record_point_voxel) out.point_voxel.resize(cloud.size());
+  appendCentroids(cloud, pairs, threads, params.record_point_voxel, out);
+  out.refined_voxels = static_cast<std::size_t>(std::count(refine.begin(), refine.end(), 1));
+  out.warnings = coarse.warnings;
+  finish(cloud, clock, out);
+  return out;
+}
+
+std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
+                                         std::span<const std::uint32_t> kept_voxels, int threads) {
+  if (result.point_voxel.size() != result.input_points)
+    throw Error(kStage, "point voxels were not recorded (record_point_voxel = false)");
+  std::vector<std::uint8_t> keep(result.cloud.size(), 0);
+  for (const auto v : kept_voxels) {
+    if (v >= keep.size()) throw Error(kStage, "voxel index out of range");
+    keep[v] = 1;
+  }
+  // Two passes (count, then fill) over per-thread chunks keep the output ascending.
+  const std::size_t n = result.point_voxel.size();
+  const int nt = std::max(1, threads);
+  std::vector<std::size_t> offsets(static_cast<std::size_t>(nt) + 1, 0);
+  std::vector<std::uint32_t> out;
+#pragma omp parallel num_threads(nt)
+  {
+    const auto tn = static_cast<std::size_t>(omp_get_num_threads());
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t begin = n * t / tn, end = n * (t + 1) / tn;
+    std::size_t count = 0;
+    for (std::size_t i = begin; i < end; ++i) count += keep[result.point_voxel[i]];
+    offsets[t + 1] = count;
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t tt = 0; tt < tn; ++tt) offsets[tt + 1] += offsets[tt];
+      out.resize(offsets[tn]);
+    }
+    std::size_t at = offsets[t];
+    for (std::size_t i = begin; i < end; ++i)
+      if (keep[result.point_voxel[i]]) out[at++] = static_cast<std::uint32_t>(i);
+  }
+  return out;
+}
+
+}  // namespace towerscan::engine

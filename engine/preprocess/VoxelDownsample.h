@@ -1,0 +1,79 @@
+#pragma once
+/// Voxel downsampling with 64-bit voxel keys (a 30 m scan at a 1 mm leaf has ~2.7e13
+/// voxels, where PCL's 32-bit index overflows), and its curvature-adaptive variant.
+
+#include "engine/core/Cloud.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace towerscan::engine {
+
+struct VoxelParams {
+  /// Edge of a cubic voxel, mm.
+  double leaf_mm = 10.0;
+  /// Keep each input point's voxel in VoxelResult::point_voxel (4 bytes a point), so that
+  /// a stage run on the downsampled cloud can map back to the full cloud.
+  bool record_point_voxel = true;
+  /// Threads for the parallel loops.
+  int threads = 1;
+};
+
+struct VoxelResult {
+  /// One point per occupied voxel: the centroid of its input points, same origin as the
+  /// input. Voxels are in key order, so the output is the same for any thread count.
+  Cloud cloud;
+  /// Input points per voxel, parallel to cloud.points.
+  std::vector<std::uint32_t> counts;
+  /// The voxel (index into cloud.points) of every input point; empty unless recorded.
+  std::vector<std::uint32_t> point_voxel;
+  std::size_t input_points = 0;
+  /// cloud.size() / input_points.
+  double kept_fraction = 0.0;
+  /// Adaptive variant only: coarse voxels that were refined to the fine leaf.
+  std::size_t refined_voxels = 0;
+  std::vector<std::string> warnings;
+  double elapsed_ms = 0.0;
+};
+
+/// Centroid per voxel of `leaf_mm`. Keys are sorted by a parallel, stable radix sort, so
+/// the result is deterministic. Throws Error("preprocess.voxel") on an empty cloud, a
+/// non-positive leaf, non-finite coordinates or a grid beyond 2^62 voxels.
+[[nodiscard]] VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params);
+
+struct AdaptiveVoxelParams {
+  /// Leaf on flat plate, mm.
+  double coarse_leaf_mm = 20.0;
+  /// Leaf where the surface bends (plate edges, ribs, corners), mm.
+  double fine_leaf_mm = 5.0;
+  /// Neighbouring coarse centroids over which the local PCA is taken.
+  int k_neighbours = 16;
+  /// Surface variation λ0/(λ0+λ1+λ2) above which a coarse voxel is refined: a plane gives
+  /// ~0, a right-angled edge up to ~0.08, an isotropic blob 1/3.
+  double curvature_threshold = 0.02;
+  /// As VoxelParams::record_point_voxel.
+  bool record_point_voxel = true;
+  /// Threads for the parallel loops.
+  int threads = 1;
+};
+
+/// Curvature-adaptive voxel filter: a coarse pass, then PCA surface variation over each
+/// coarse centroid's k nearest centroids; the points of coarse voxels above the threshold
+/// are regridded at the fine leaf. Output: the coarse centroids of flat voxels, then the
+/// fine centroids. Throws Error("preprocess.voxel") as voxelDownsample does, and when
+/// fine_leaf_mm > coarse_leaf_mm.
+[[nodiscard]] VoxelResult adaptiveVoxelDownsample(const Cloud& cloud,
+                                                  const AdaptiveVoxelParams& params);
+
+/// The input points whose voxel is in `kept_voxels` (indices into result.cloud), in
+/// ascending order: maps a selection made on the downsampled cloud back to the full one.
+/// Throws Error("preprocess.voxel") when point_voxel was not recorded or a voxel index is
+/// out of range.
+[[nodiscard]] std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
+                                                       std::span<const std::uint32_t> kept_voxels,
+                                                       int threads = 1);
+
+}  // namespace towerscan::engine
