@@ -1,0 +1,227 @@
+// PCD reader: PCL's pcl::PCDReader decodes ascii, binary and binary_compressed (LZF) bodies.
+// The header is checked here first, so counts the file cannot hold are refused before PCL
+// allocates anything.
+#include "engine/io/PcdReader.h"
+
+#include "engine/core/Stopwatch.h"
+#include "engine/io/MappedFile.h"
+#include "engine/io/ReadSupport.h"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/io/pcd_io.h>
+
+#include <array>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace towerscan::engine {
+namespace {
+
+constexpr ScanFormat kPcd = ScanFormat::Pcd;
+
+struct PcdLayout {
+  std::size_t points = 0;
+  std::size_t point_bytes = 0;
+  std::size_t fields = 0;
+  std::string data;  // ascii, binary or binary_compressed
+  std::size_t data_offset = 0;
+};
+
+std::vector<std::string_view> words(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const std::size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > start) out.push_back(line.substr(start, i - start));
+  }
+  return out;
+}
+
+std::optional<std::size_t> toSize(std::string_view word) {
+  std::size_t value = 0;
+  const auto result = std::from_chars(word.data(), word.data() + word.size(), value);
+  if (result.ec != std::errc{} || result.ptr != word.data() + word.size()) return std::nullopt;
+  return value;
+}
+
+PcdLayout parseLayout(const std::filesystem::path& path, std::string_view file) {
+  PcdLayout layout;
+  std::vector<std::size_t> sizes;
+  std::vector<std::size_t> counts;
+  std::optional<std::size_t> width;
+  std::optional<std::size_t> height;
+  std::optional<std::size_t> points;
+  std::size_t pos = 0;
+  const auto bad = [&](const std::string& why) {
+    return io_detail::readError(path, kPcd, "header: " + why);
+  };
+  while (layout.data.empty()) {
+    const std::size_t newline = file.find('\n', pos);
+    if (newline == std::string_view::npos) throw bad("no DATA line");
+    const auto w = words(file.substr(pos, newline - pos));
+    pos = newline + 1;
+    if (w.empty() || w[0].front() == '#') continue;
+    const auto numbers = [&](std::vector<std::size_t>& out) {
+      for (std::size_t i = 1; i < w.size(); ++i) {
+        const auto value = toSize(w[i]);
+        if (!value) throw bad(std::string(w[0]) + " holds a non-integer");
+        out.push_back(*value);
+      }
+    };
+    const auto single = [&]() {
+      if (w.size() != 2 || !toSize(w[1])) throw bad(std::string(w[0]) + " needs one integer");
+      return *toSize(w[1]);
+    };
+    if (w[0] == "FIELDS") {
+      layout.fields = w.size() - 1;
+    } else if (w[0] == "SIZE") {
+      numbers(sizes);
+    } else if (w[0] == "COUNT") {
+      numbers(counts);
+    } else if (w[0] == "WIDTH") {
+      width = single();
+    } else if (w[0] == "HEIGHT") {
+      height = single();
+    } else if (w[0] == "POINTS") {
+      points = single();
+    } else if (w[0] == "DATA") {
+      if (w.size() != 2) throw bad("DATA needs one word");
+      layout.data = std::string(w[1]);
+    }
+  }
+  layout.data_offset = pos;
+  if (layout.fields == 0 || sizes.size() != layout.fields ||
+      (!counts.empty() && counts.size() != layout.fields)) {
+    throw bad("FIELDS, SIZE and COUNT disagree");
+  }
+  if (!points && !(width && height)) throw bad("no POINTS, WIDTH or HEIGHT");
+  if (width && height && *height != 0 &&
+      *width > std::numeric_limits<std::size_t>::max() / *height) {
+    throw bad("WIDTH x HEIGHT overflows");
+  }
+  layout.points = points ? *points : *width * *height;
+  if (width && height && points && *width * *height != *points) {
+    throw bad("POINTS " + std::to_string(*points) +
+              " is not WIDTH x HEIGHT = " + std::to_string(*width * *height));
+  }
+  for (std::size_t i = 0; i < layout.fields; ++i) {
+    const std::size_t count = counts.empty() ? 1 : counts[i];
+    if (sizes[i] > 8 || count > 1'000'000) throw bad("implausible SIZE or COUNT");
+    layout.point_bytes += sizes[i] * count;
+  }
+  return layout;
+}
+
+void checkBodySize(const std::filesystem::path& path, std::string_view file,
+                   const PcdLayout& layout) {
+  const std::size_t left = file.size() - layout.data_offset;
+  const auto refuse = [&](std::size_t need) {
+    return io_detail::readError(
+        path, kPcd,
+        "truncated data: the header declares " + std::to_string(layout.points) +
+            " points needing " + std::to_string(need) + " bytes of " + layout.data +
+            " data, but only " + std::to_string(left) + " bytes follow the header");
+  };
+  if (layout.point_bytes == 0) return;
+  if (layout.data == "binary") {
+    if (layout.points > left / layout.point_bytes) throw refuse(layout.points * layout.point_bytes);
+  } else if (layout.data == "binary_compressed") {
+    if (left < 8) throw refuse(8);
+    std::array<std::uint32_t, 2> sizes{};
+    std::memcpy(sizes.data(), file.data() + layout.data_offset, sizeof sizes);
+    if (sizes[0] > left - 8) throw refuse(std::size_t{sizes[0]} + 8);
+    if (layout.points > std::numeric_limits<std::size_t>::max() / layout.point_bytes ||
+        sizes[1] != layout.points * layout.point_bytes) {
+      throw io_detail::readError(path, kPcd,
+                                 "the compressed block unpacks to " + std::to_string(sizes[1]) +
+                                     " bytes, but the header declares " +
+                                     std::to_string(layout.points) + " points of " +
+                                     std::to_string(layout.point_bytes) + " bytes");
+    }
+  } else if (layout.data == "ascii") {
+    if (layout.points > left / (2 * layout.fields)) throw refuse(layout.points * 2 * layout.fields);
+  } else {
+    throw io_detail::readError(path, kPcd, "unknown DATA encoding \"" + layout.data + "\"");
+  }
+}
+
+const pcl::PCLPointField* findField(const pcl::PCLPointCloud2& blob, const std::string& name) {
+  for (const auto& field : blob.fields) {
+    if (field.name == name) return &field;
+  }
+  return nullptr;
+}
+
+double fieldValue(const pcl::PCLPointField& field, const std::uint8_t* point) {
+  if (field.datatype == pcl::PCLPointField::FLOAT64) {
+    double value;
+    std::memcpy(&value, point + field.offset, sizeof value);
+    return value;
+  }
+  float value;
+  std::memcpy(&value, point + field.offset, sizeof value);
+  return value;
+}
+
+}  // namespace
+
+ScanData readPcd(const std::filesystem::path& path, const ReadParams& params) {
+  const Stopwatch stopwatch;
+  PcdLayout layout;
+  {
+    io_detail::MappedFile file(path, "io.pcd");
+    layout = parseLayout(path, file.view());
+    checkBodySize(path, file.view(), layout);
+  }
+  if (layout.points == 0) throw io_detail::readError(path, kPcd, "the header declares 0 points");
+
+  pcl::PCLPointCloud2 blob;
+  Eigen::Vector4f sensor_origin;
+  Eigen::Quaternionf sensor_orientation;
+  int version = 0;
+  pcl::PCDReader reader;
+  int status = -1;
+  try {
+    status = reader.read(path.string(), blob, sensor_origin, sensor_orientation, version);
+  } catch (const std::exception& e) {
+    throw io_detail::readError(path, kPcd, std::string("cannot decode the data: ") + e.what());
+  }
+  if (status < 0)
+    throw io_detail::readError(path, kPcd, "cannot decode the data (see PCL's message)");
+
+  const std::array<const pcl::PCLPointField*, 3> xyz = {findField(blob, "x"), findField(blob, "y"),
+                                                        findField(blob, "z")};
+  for (const auto* field : xyz) {
+    if (field == nullptr) throw io_detail::readError(path, kPcd, "no x, y and z fields");
+    const bool real = field->datatype == pcl::PCLPointField::FLOAT32 ||
+                      field->datatype == pcl::PCLPointField::FLOAT64;
+    if (!real || field->offset + (field->datatype == pcl::PCLPointField::FLOAT64 ? 8U : 4U) >
+                     blob.point_step) {
+      throw io_detail::readError(path, kPcd, "x, y and z must be float or double fields");
+    }
+  }
+  const std::size_t count = std::size_t{blob.width} * blob.height;
+  if (blob.data.size() < count * blob.point_step) {
+    throw io_detail::readError(path, kPcd, "the decoded data is shorter than the header declares");
+  }
+
+  io_detail::CloudBuilder builder(params.units);
+  builder.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::uint8_t* point = blob.data.data() + i * blob.point_step;
+    builder.add(fieldValue(*xyz[0], point), fieldValue(*xyz[1], point), fieldValue(*xyz[2], point));
+  }
+  ScanData result = builder.finish(path, kPcd, count);
+  if (!sensor_origin.head<3>().isZero() ||
+      !sensor_orientation.coeffs().isApprox(Eigen::Quaternionf::Identity().coeffs())) {
+    result.warnings.push_back("the VIEWPOINT is not the identity; points are kept as stored");
+  }
+  result.elapsed_ms = stopwatch.elapsedMs();
+  return result;
+}
+
+}  // namespace towerscan::engine

@@ -1,0 +1,53 @@
+#pragma once
+/// Reading scan files of every supported format into one engine::Cloud.
+
+#include "engine/core/Cloud.h"
+#include "engine/io/Units.h"
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace towerscan::engine {
+
+enum class ScanFormat { Ply, Pcd, Xyz, Pts, Csv, Ptx, Las, Laz, E57 };
+
+/// Lower-case name: "ply", "pcd", "xyz", "pts", "csv", "ptx", "las", "laz", "e57".
+[[nodiscard]] std::string_view formatName(ScanFormat format);
+/// The format a file name's extension stands for (case-insensitive; .txt and .asc are XYZ).
+[[nodiscard]] std::optional<ScanFormat> formatFromExtension(const std::filesystem::path& path);
+/// The format the file's first bytes show. Throws Error("io", ...) for a missing or empty file
+/// or content that is none of the formats.
+[[nodiscard]] ScanFormat sniffFormat(const std::filesystem::path& path);
+
+struct ReadParams {
+  /// Units of the numbers in the file; the cloud is always millimetres.
+  Units units = Units::Millimetres;
+  /// Forced format (e.g. an upload's ?format=) instead of the extension; still confirmed by
+  /// sniffing.
+  std::optional<ScanFormat> format;
+};
+
+struct ScanData {
+  /// The finite points, millimetres, origin near the data.
+  Cloud cloud;
+  ScanFormat format = ScanFormat::Ply;
+  /// Points the header declares (or the data lines of a headerless text file), NaN ones included.
+  std::size_t header_points = 0;
+  /// Points dropped because a coordinate was NaN or Inf.
+  std::size_t dropped_nonfinite = 0;
+  std::size_t stations = 1;
+  std::vector<std::string> warnings;
+  double elapsed_ms = 0;
+};
+
+/// Reads a scan. The format comes from params.format, else the extension, and must agree
+/// with the content (Error naming both otherwise); without either the content decides.
+/// Throws Error("io.<format>", ...) naming the file, the format and the problem for bad files,
+/// ErrorKind::Unsupported for LAZ and E57. Thread-safe (no shared state).
+[[nodiscard]] ScanData readScan(const std::filesystem::path& path, const ReadParams& params = {});
+
+}  // namespace towerscan::engine
