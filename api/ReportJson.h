@@ -24,6 +24,11 @@ namespace towerscan::api {
                                           const engine::AssemblyReport& report,
                                           const engine::AnalysisParams& params);
 
+/// Adds one scan's stage timings ("<prefix>.<stage>") and warnings to an assemblyJson()
+/// document, for callers that ran the analyses themselves (CLI `check`, the service).
+void addScanTimings(nlohmann::json& report, const std::string& prefix,
+                    const engine::ScanAnalysis& analysis);
+
 /// The inverse of one face inside analysisJson(): the service stores analyses as
 /// JSON and rebuilds faces from it to run an assembly check later.
 [[nodiscard]] engine::FaceAnalysis faceFromJson(const nlohmann::json& face);

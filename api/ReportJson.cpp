@@ -1,0 +1,251 @@
+#include "api/ReportJson.h"
+
+#include "engine/core/Error.h"
+
+#include <string_view>
+
+namespace towerscan::api {
+namespace {
+
+using nlohmann::json;
+
+json vec(const Eigen::Vector3d& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
+json vec(const Eigen::Vector2d& v) {
+  return json::array({v.x(), v.y()});
+}
+
+Eigen::Vector3d vec3(const json& j) {
+  if (!j.is_array() || j.size() != 3) throw engine::Error("report", "expected [x, y, z]");
+  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+}
+Eigen::Vector2d vec2(const json& j) {
+  if (!j.is_array() || j.size() != 2) throw engine::Error("report", "expected [x, y]");
+  return {j[0].get<double>(), j[1].get<double>()};
+}
+
+std::string_view sideName(engine::FaceSide side) {
+  return side == engine::FaceSide::Upper ? "upper" : "lower";
+}
+
+std::string_view contourName(engine::ContourMethod m) {
+  switch (m) {
+    case engine::ContourMethod::MultiscaleAlpha:
+      return "multiscale";
+    case engine::ContourMethod::Alpha:
+      return "alpha";
+    case engine::ContourMethod::Raster:
+      return "raster";
+  }
+  return "?";
+}
+
+json methodJson(const engine::AnalysisParams& params) {
+  return {
+      {"contour", contourName(params.contour_method)},
+      {"corners", params.corner_method == engine::CornerMethod::LineFit ? "linefit" : "extremum"},
+      {"alphas_mm", params.alphas_mm},
+      {"seed", params.seed}};
+}
+
+json faceJson(const engine::FaceAnalysis& face, bool with_rings) {
+  json corners = json::object();
+  json details = json::object();
+  for (const engine::CornerName name : engine::kCornerNames) {
+    const auto& c = face.corners[static_cast<std::size_t>(name)];
+    const std::string label(engine::cornerLabel(name));
+    corners[label] = vec(c.position_mm);
+    details[label] = {{"plan_mm", vec(c.plan_mm)}, {"uncertainty_mm", c.uncertainty_mm}};
+  }
+  json contour = {{"method", face.contour_method},
+                  {"boundary_points", face.boundary_points},
+                  {"outer_length_mm", face.outer_length_mm},
+                  {"rings", face.rings.size()}};
+  json doc = {{"side", sideName(face.side)},
+              {"plane",
+               {{"normal", vec(face.plane.normal)},
+                {"point_mm", vec(face.plane.point_mm)},
+                {"rms_mm", face.plane.rms_mm},
+                {"inliers", face.plane.inliers}}},
+              {"frame",
+               {{"origin_mm", vec(face.frame.origin_mm)},
+                {"x_axis", vec(face.frame.x_axis)},
+                {"y_axis", vec(face.frame.y_axis)},
+                {"z_axis", vec(face.frame.z_axis)}}},
+              {"face_points", face.face_points},
+              {"contour", contour},
+              {"length_mm", face.length_mm},
+              {"width_mm", face.width_mm},
+              {"corner_method", face.corner_method},
+              {"corners", corners},
+              {"corner_details", details},
+              {"warnings", face.warnings}};
+  if (with_rings) doc["contour"]["ring_vertices_mm"] = contourJson(face)["rings"];
+  return doc;
+}
+
+void addWarnings(json& out, std::string_view prefix, const std::vector<std::string>& warnings) {
+  for (const auto& w : warnings) out.push_back(std::string(prefix) + w);
+}
+
+}  // namespace
+
+json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisParams& params) {
+  json timings = json::object();
+  json stages = json::array();
+  for (const auto& t : analysis.timings) {
+    timings[t.stage] = t.elapsed_ms;
+    stages.push_back({{"stage", t.stage},
+                      {"elapsed_ms", t.elapsed_ms},
+                      {"points_in", t.points_in},
+                      {"points_out", t.points_out}});
+  }
+  json warnings = analysis.warnings;
+  json doc = {{"input_points", analysis.input_points},
+              {"kept_points", analysis.kept_points},
+              {"removed_fraction", analysis.removed_fraction},
+              {"axis", vec(analysis.axis)},
+              {"upper", nullptr},
+              {"lower", nullptr},
+              {"method", methodJson(params)},
+              {"timings_ms", timings},
+              {"stages", stages}};
+  if (analysis.upper) {
+    doc["upper"] = faceJson(*analysis.upper, true);
+    addWarnings(warnings, "upper: ", analysis.upper->warnings);
+  }
+  if (analysis.lower) {
+    doc["lower"] = faceJson(*analysis.lower, true);
+    addWarnings(warnings, "lower: ", analysis.lower->warnings);
+  }
+  doc["warnings"] = warnings;
+  return doc;
+}
+
+json assemblyJson(const std::string& upper_scan, const engine::FaceAnalysis& upper_of_n,
+                  const std::string& lower_scan, const engine::FaceAnalysis& lower_of_next,
+                  const engine::AssemblyReport& report, const engine::AnalysisParams& params) {
+  json upper = faceJson(upper_of_n, false);
+  upper["scan"] = upper_scan;
+  json lower = faceJson(lower_of_next, false);
+  lower["scan"] = lower_scan;
+  json pairs = json::array();
+  json residuals = json::object();
+  for (const engine::CornerName name : engine::kCornerNames) {
+    const auto c = static_cast<std::size_t>(name);
+    const auto& pair = report.pairs[c];
+    const std::string label(engine::cornerLabel(pair.corner));
+    pairs.push_back({{"corner", label},
+                     {"error_mm", pair.error_mm},
+                     {"dx_mm", pair.delta_mm.x()},
+                     {"dy_mm", pair.delta_mm.y()},
+                     {"dz_mm", pair.delta_mm.z()}});
+    residuals[label] = report.best_fit.residuals_mm[c];
+  }
+  json method = methodJson(params);
+  method["upper_corner_method"] = upper_of_n.corner_method;
+  method["lower_corner_method"] = lower_of_next.corner_method;
+  method["upper_contour_method"] = upper_of_n.contour_method;
+  method["lower_contour_method"] = lower_of_next.contour_method;
+  json warnings = report.warnings;
+  addWarnings(warnings, "upper: ", upper_of_n.warnings);
+  addWarnings(warnings, "lower: ", lower_of_next.warnings);
+  return {{"upper", upper},
+          {"lower", lower},
+          {"pairs", pairs},
+          {"max_error_mm", report.max_error_mm},
+          {"min_error_mm", report.min_error_mm},
+          {"tolerance_mm", report.tolerance_mm},
+          {"within_tolerance", report.within_tolerance},
+          {"best_fit",
+           {{"residuals_mm", residuals},
+            {"rms_mm", report.best_fit.rms_mm},
+            {"rotation_deg", report.best_fit.rotation_deg},
+            {"translation_mm", vec(report.best_fit.translation_mm)}}},
+          {"method", method},
+          {"timings_ms", {{"assembly", report.elapsed_ms}}},
+          {"warnings", warnings}};
+}
+
+void addScanTimings(json& report, const std::string& prefix, const engine::ScanAnalysis& analysis) {
+  for (const auto& t : analysis.timings)
+    report["timings_ms"][prefix + "." + t.stage] = t.elapsed_ms;
+  addWarnings(report["warnings"], prefix + ": ", analysis.warnings);
+}
+
+engine::FaceAnalysis faceFromJson(const json& face) {
+  try {
+    engine::FaceAnalysis out;
+    const std::string side = face.at("side").get<std::string>();
+    if (side != "upper" && side != "lower")
+      throw engine::Error("report", "side must be upper or lower");
+    out.side = side == "upper" ? engine::FaceSide::Upper : engine::FaceSide::Lower;
+    const json& plane = face.at("plane");
+    out.plane.normal = vec3(plane.at("normal"));
+    out.plane.point_mm = vec3(plane.at("point_mm"));
+    out.plane.rms_mm = plane.at("rms_mm").get<double>();
+    out.plane.inliers = plane.at("inliers").get<std::size_t>();
+    const json& frame = face.at("frame");
+    out.frame.origin_mm = vec3(frame.at("origin_mm"));
+    out.frame.x_axis = vec3(frame.at("x_axis"));
+    out.frame.y_axis = vec3(frame.at("y_axis"));
+    out.frame.z_axis = vec3(frame.at("z_axis"));
+    out.face_points = face.at("face_points").get<std::size_t>();
+    const json& contour = face.at("contour");
+    out.contour_method = contour.at("method").get<std::string>();
+    out.boundary_points = contour.at("boundary_points").get<std::size_t>();
+    out.outer_length_mm = contour.at("outer_length_mm").get<double>();
+    if (contour.contains("ring_vertices_mm")) {
+      for (const json& r : contour.at("ring_vertices_mm")) {
+        engine::Ring ring;
+        ring.is_outer = r.at("outer").get<bool>();
+        for (const json& v : r.at("vertices_mm")) ring.vertices_mm.push_back(vec2(v));
+        out.rings.push_back(std::move(ring));
+      }
+    }
+    out.length_mm = face.at("length_mm").get<double>();
+    out.width_mm = face.at("width_mm").get<double>();
+    out.corner_method = face.at("corner_method").get<std::string>();
+    const json& corners = face.at("corners");
+    const json& details = face.at("corner_details");
+    for (const engine::CornerName name : engine::kCornerNames) {
+      const std::string label(engine::cornerLabel(name));
+      auto& c = out.corners[static_cast<std::size_t>(name)];
+      c.position_mm = vec3(corners.at(label));
+      c.plan_mm = vec2(details.at(label).at("plan_mm"));
+      c.uncertainty_mm = details.at(label).at("uncertainty_mm").get<double>();
+    }
+    out.warnings = face.at("warnings").get<std::vector<std::string>>();
+    return out;
+  } catch (const json::exception& e) {
+    throw engine::Error("report", std::string("not a stored face: ") + e.what());
+  }
+}
+
+json contourJson(const engine::FaceAnalysis& face) {
+  json rings = json::array();
+  std::size_t vertices = 0;
+  for (const auto& ring : face.rings) {
+    json pts = json::array();
+    for (const auto& v : ring.vertices_mm) pts.push_back(vec(v));
+    vertices += ring.vertices_mm.size();
+    rings.push_back({{"outer", ring.is_outer},
+                     {"area_mm2", std::abs(engine::signedArea(ring))},
+                     {"length_mm", engine::perimeter(ring)},
+                     {"vertices_mm", pts}});
+  }
+  return {{"side", sideName(face.side)},
+          {"method", face.contour_method},
+          {"frame",
+           {{"origin_mm", vec(face.frame.origin_mm)},
+            {"x_axis", vec(face.frame.x_axis)},
+            {"y_axis", vec(face.frame.y_axis)},
+            {"z_axis", vec(face.frame.z_axis)}}},
+          {"boundary_points", face.boundary_points},
+          {"vertices", vertices},
+          {"outer_length_mm", face.outer_length_mm},
+          {"rings", rings}};
+}
+
+}  // namespace towerscan::api

@@ -1,0 +1,121 @@
+#include "api/ReportJson.h"
+
+#include "engine/core/Error.h"
+
+#include <gtest/gtest.h>
+
+namespace towerscan::api {
+namespace {
+
+engine::FaceAnalysis sampleFace(engine::FaceSide side, double shift_mm) {
+  engine::FaceAnalysis face;
+  face.side = side;
+  face.plane.normal = Eigen::Vector3d(0.01, 0.0, 1.0).normalized();
+  face.plane.point_mm = {2.5e6, 1.1e6, 3e4 + shift_mm};
+  face.plane.rms_mm = 0.7;
+  face.plane.inliers = 12345;
+  face.frame.origin_mm = face.plane.point_mm;
+  face.face_points = 12000;
+  face.contour_method = "multiscale_alpha(5,10,20)";
+  face.rings = {engine::Ring{{{-6300, -4200}, {6300, -4200}, {6300, 4200}, {-6300, 4200}}, true},
+                engine::Ring{{{-100, -100}, {-100, 100}, {100, 100}, {100, -100}}, false}};
+  face.boundary_points = 4321;
+  face.outer_length_mm = 42000.0;
+  face.length_mm = 12600.0;
+  face.width_mm = 8400.0;
+  face.corner_method = "linefit(walls+boundary)";
+  for (std::size_t c = 0; c < 4; ++c) {
+    face.corners[c].plan_mm = face.rings[0].vertices_mm[c];
+    face.corners[c].position_mm =
+        face.frame.toScan(face.corners[c].plan_mm) + Eigen::Vector3d(0.0, 0.0, 0.125 * double(c));
+    face.corners[c].uncertainty_mm = 0.1 * double(c + 1);
+  }
+  face.warnings = {"a warning"};
+  return face;
+}
+
+TEST(ReportJson, FaceRoundTripsThroughAnalysisJson) {
+  engine::ScanAnalysis analysis;
+  analysis.input_points = 1000000;
+  analysis.kept_points = 900000;
+  analysis.upper = sampleFace(engine::FaceSide::Upper, 0.0);
+  analysis.timings = {{"preprocess", 12.5, 1000000, 900000}};
+  const nlohmann::json doc = analysisJson(analysis, {});
+  EXPECT_TRUE(doc["lower"].is_null());
+  EXPECT_DOUBLE_EQ(doc["timings_ms"]["preprocess"].get<double>(), 12.5);
+  EXPECT_EQ(doc["method"]["contour"], "multiscale");
+  EXPECT_EQ(doc["warnings"][0], "upper: a warning");
+
+  // Through text too, as the service stores it.
+  const engine::FaceAnalysis back = faceFromJson(nlohmann::json::parse(doc["upper"].dump()));
+  const engine::FaceAnalysis& face = *analysis.upper;
+  EXPECT_EQ(back.side, face.side);
+  EXPECT_LT((back.plane.normal - face.plane.normal).norm(), 1e-12);
+  EXPECT_LT((back.plane.point_mm - face.plane.point_mm).norm(), 1e-9);
+  EXPECT_EQ(back.plane.inliers, face.plane.inliers);
+  EXPECT_EQ(back.face_points, face.face_points);
+  EXPECT_EQ(back.contour_method, face.contour_method);
+  ASSERT_EQ(back.rings.size(), 2U);
+  EXPECT_FALSE(back.rings[1].is_outer);
+  EXPECT_EQ(back.rings[1].vertices_mm, face.rings[1].vertices_mm);
+  EXPECT_EQ(back.boundary_points, face.boundary_points);
+  EXPECT_DOUBLE_EQ(back.length_mm, face.length_mm);
+  EXPECT_DOUBLE_EQ(back.width_mm, face.width_mm);
+  EXPECT_EQ(back.corner_method, face.corner_method);
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_LT((back.corners[c].position_mm - face.corners[c].position_mm).norm(), 1e-9);
+    EXPECT_EQ(back.corners[c].plan_mm, face.corners[c].plan_mm);
+    EXPECT_DOUBLE_EQ(back.corners[c].uncertainty_mm, face.corners[c].uncertainty_mm);
+  }
+  EXPECT_EQ(back.warnings, face.warnings);
+}
+
+TEST(ReportJson, AssemblyJsonHasTheIssueShape) {
+  const engine::FaceAnalysis upper = sampleFace(engine::FaceSide::Upper, 0.0);
+  engine::FaceAnalysis lower = sampleFace(engine::FaceSide::Lower, 0.0);
+  lower.corners[0].position_mm += Eigen::Vector3d(30.0, 40.0, 0.0);
+  const engine::AssemblyReport report = engine::checkAssembly(upper, lower, {});
+  const nlohmann::json doc = assemblyJson("n.ply", upper, "n1.ply", lower, report, {});
+  EXPECT_EQ(doc["upper"]["scan"], "n.ply");
+  EXPECT_EQ(doc["lower"]["scan"], "n1.ply");
+  ASSERT_EQ(doc["upper"]["corners"]["bottom_left"].size(), 3U);
+  EXPECT_DOUBLE_EQ(doc["upper"]["corners"]["top_left"][1].get<double>(),
+                   upper.corners[3].position_mm.y());
+  ASSERT_EQ(doc["pairs"].size(), 4U);
+  EXPECT_EQ(doc["pairs"][0]["corner"], "bottom_left");
+  EXPECT_NEAR(doc["pairs"][0]["error_mm"].get<double>(), 50.0, 1e-9);
+  EXPECT_NEAR(doc["pairs"][0]["dx_mm"].get<double>(), 30.0, 1e-9);
+  EXPECT_NEAR(doc["pairs"][0]["dy_mm"].get<double>(), 40.0, 1e-9);
+  EXPECT_NEAR(doc["max_error_mm"].get<double>(), 50.0, 1e-9);
+  EXPECT_DOUBLE_EQ(doc["tolerance_mm"].get<double>(), 10.0);
+  EXPECT_FALSE(doc["within_tolerance"].get<bool>());
+  EXPECT_TRUE(doc["best_fit"]["residuals_mm"].contains("top_right"));
+  EXPECT_EQ(doc["best_fit"]["translation_mm"].size(), 3U);
+  EXPECT_TRUE(doc["best_fit"]["rotation_deg"].is_number());
+  EXPECT_EQ(doc["method"]["corners"], "linefit");
+  EXPECT_TRUE(doc["timings_ms"].contains("assembly"));
+  EXPECT_EQ(doc["warnings"][0], "upper: a warning");
+}
+
+TEST(ReportJson, ContourJsonListsTheRings) {
+  const engine::FaceAnalysis face = sampleFace(engine::FaceSide::Lower, 0.0);
+  const nlohmann::json doc = contourJson(face);
+  EXPECT_EQ(doc["side"], "lower");
+  ASSERT_EQ(doc["rings"].size(), 2U);
+  EXPECT_TRUE(doc["rings"][0]["outer"].get<bool>());
+  EXPECT_EQ(doc["rings"][0]["vertices_mm"].size(), 4U);
+  EXPECT_NEAR(doc["rings"][0]["area_mm2"].get<double>(), 12600.0 * 8400.0, 1e-6);
+  EXPECT_EQ(doc["vertices"], 8U);
+}
+
+TEST(ReportJson, BrokenFaceDocumentIsAReportError) {
+  try {
+    (void)faceFromJson(nlohmann::json{{"side", "upper"}});
+    FAIL() << "expected an Error";
+  } catch (const engine::Error& e) {
+    EXPECT_EQ(e.stage(), "report");
+  }
+}
+
+}  // namespace
+}  // namespace towerscan::api
