@@ -5,13 +5,13 @@
 
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
+#include "engine/preprocess/RadixSort.h"
 #include "engine/spatial/KdTree.h"
 
 #include <omp.h>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -19,11 +19,6 @@ namespace towerscan::engine {
 namespace {
 
 constexpr const char* kStage = "preprocess.voxel";
-
-struct KeyIndex {
-  std::uint64_t key;
-  std::uint32_t index;
-};
 
 // A regular grid over the cloud's local bounds; key = ix + nx·(iy + ny·iz).
 struct Grid {
@@ -93,49 +88,6 @@ void checkLeaf(double leaf_mm, const char* name) {
     throw Error(kStage, std::string(name) + " must be positive, got " + std::to_string(leaf_mm));
 }
 
-// Stable LSD radix sort on keys ≤ max_key, 11-bit digits, each pass parallel over
-// contiguous chunks (per-thread histograms keep it stable). Passes whose digit is the
-// same for every key are skipped.
-void radixSort(std::vector<KeyIndex>& a, std::uint64_t max_key, int threads) {
-  constexpr int kDigitBits = 11;
-  constexpr std::size_t kBuckets = std::size_t{1} << kDigitBits;
-  const int bits = 64 - std::countl_zero(max_key);
-  const std::size_t n = a.size();
-  std::vector<KeyIndex> tmp(n);
-  std::vector<std::size_t> hist(static_cast<std::size_t>(threads) * kBuckets);
-  for (int shift = 0; shift < bits; shift += kDigitBits) {
-    std::fill(hist.begin(), hist.end(), 0);
-    bool skip = false;
-#pragma omp parallel num_threads(threads)
-    {
-      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const std::size_t begin = n * t / nt, end = n * (t + 1) / nt;
-      std::size_t* h = hist.data() + t * kBuckets;
-      for (std::size_t i = begin; i < end; ++i) ++h[(a[i].key >> shift) & (kBuckets - 1)];
-#pragma omp barrier
-#pragma omp single
-      {
-        std::size_t sum = 0;
-        for (std::size_t d = 0; d < kBuckets; ++d) {
-          std::size_t in_digit = 0;
-          for (std::size_t tt = 0; tt < nt; ++tt) {
-            const std::size_t c = hist[tt * kBuckets + d];
-            hist[tt * kBuckets + d] = sum;
-            sum += c;
-            in_digit += c;
-          }
-          if (in_digit == n) skip = true;
-        }
-      }
-      if (!skip)
-        for (std::size_t i = begin; i < end; ++i)
-          tmp[h[(a[i].key >> shift) & (kBuckets - 1)]++] = a[i];
-    }
-    if (!skip) a.swap(tmp);
-  }
-}
-
 // Centroids of the runs of equal keys in sorted `pairs`, appended to `out`.
 void appendCentroids(const Cloud& cloud, const std::vector<KeyIndex>& pairs, int threads,
                      bool record, VoxelResult& out) {
@@ -185,7 +137,7 @@ VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params) {
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (std::ptrdiff_t i = 0; i < n; ++i)
     pairs[i] = {grid.key(cloud.points[i]), static_cast<std::uint32_t>(i)};
-  radixSort(pairs, grid.maxKey(), threads);
+  radixSortByKey(pairs, grid.maxKey(), threads);
 
   VoxelResult out;
   out.cloud.origin_mm = cloud.origin_mm;
@@ -250,7 +202,7 @@ VoxelResult adaptiveVoxelDownsample(const Cloud& cloud, const AdaptiveVoxelParam
     const std::uint64_t key = refine[v] ? kFineBit | fine.key(cloud.points[i]) : v;
     pairs[i] = {key, static_cast<std::uint32_t>(i)};
   }
-  radixSort(pairs, kFineBit | fine.maxKey(), threads);
+  radixSortByKey(pairs, kFineBit | fine.maxKey(), threads);
 
   VoxelResult out;
   out.cloud.origin_mm = cloud.origin_mm;
