@@ -7,32 +7,57 @@ namespace {
 
 std::string reasonPhrase(int status) {
   switch (status) {
-    case 400: return "Bad Request";
-    case 401: return "Unauthorized";
-    case 403: return "Forbidden";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 409: return "Conflict";
-    case 411: return "Length Required";
-    case 413: return "Content Too Large";
-    case 415: return "Unsupported Media Type";
-    case 422: return "Unprocessable Content";
-    case 429: return "Too Many Requests";
-    case 431: return "Request Header Fields Too Large";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    case 507: return "Insufficient Storage";
-    default: return "Error";
+    case 400:
+      return "Bad Request";
+    case 401:
+      return "Unauthorized";
+    case 403:
+      return "Forbidden";
+    case 404:
+      return "Not Found";
+    case 405:
+      return "Method Not Allowed";
+    case 408:
+      return "Request Timeout";
+    case 409:
+      return "Conflict";
+    case 411:
+      return "Length Required";
+    case 413:
+      return "Content Too Large";
+    case 414:
+      return "URI Too Long";
+    case 415:
+      return "Unsupported Media Type";
+    case 422:
+      return "Unprocessable Content";
+    case 429:
+      return "Too Many Requests";
+    case 431:
+      return "Request Header Fields Too Large";
+    case 500:
+      return "Internal Server Error";
+    case 503:
+      return "Service Unavailable";
+    case 507:
+      return "Insufficient Storage";
+    default:
+      return "Error";
   }
 }
 
 int statusFor(engine::ErrorKind kind) {
   switch (kind) {
-    case engine::ErrorKind::InvalidInput: return 422;
-    case engine::ErrorKind::NotFound: return 404;
-    case engine::ErrorKind::Unsupported: return 415;
-    case engine::ErrorKind::Cancelled: return 409;
-    case engine::ErrorKind::Internal: return 500;
+    case engine::ErrorKind::InvalidInput:
+      return 422;
+    case engine::ErrorKind::NotFound:
+      return 404;
+    case engine::ErrorKind::Unsupported:
+      return 415;
+    case engine::ErrorKind::Cancelled:
+      return 409;
+    case engine::ErrorKind::Internal:
+      return 500;
   }
   return 500;
 }
@@ -40,11 +65,17 @@ int statusFor(engine::ErrorKind kind) {
 }  // namespace
 
 nlohmann::json Problem::toJson() const {
-  return {{"type", type}, {"title", title}, {"status", status}, {"detail", detail}};
+  nlohmann::json doc = {{"type", type}, {"title", title}, {"status", status}, {"detail", detail}};
+  if (!instance.empty()) doc["instance"] = instance;
+  return doc;
 }
 
 Problem makeProblem(int status, std::string detail) {
-  return {status, reasonPhrase(status), std::move(detail)};
+  Problem problem;
+  problem.status = status;
+  problem.title = reasonPhrase(status);
+  problem.detail = std::move(detail);
+  return problem;
 }
 
 Problem problemFrom(const std::exception& error) {

@@ -13,6 +13,8 @@ struct Problem {
   std::string title;
   std::string detail;
   std::string type = "about:blank";
+  /// The URI of the resource the problem concerns (e.g. a check stored as failed); may be empty.
+  std::string instance;
 
   [[nodiscard]] nlohmann::json toJson() const;
 };

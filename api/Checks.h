@@ -1,0 +1,30 @@
+#pragma once
+/// Assembly checks between stored analyses, shared by the HTTP handlers (computed at
+/// once when both analyses exist) and the worker pool (when the second one lands).
+
+#include "engine/pipeline/Analyze.h"
+#include "storage/Store.h"
+
+#include <nlohmann/json.hpp>
+
+namespace towerscan::api {
+
+/// Computes check `id` from the two stored analyses when both exist and stores the
+/// report (or the reason it failed). Returns the updated row; a check still waiting for
+/// an analysis stays pending. Thread-safe (the store is).
+storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
+                           const engine::AnalysisParams& params);
+
+/// The check's document: the report of `towerscan check --json` plus id, state, scan ids,
+/// segments, created_at and links; while not ready, its state and what it waits for.
+[[nodiscard]] nlohmann::json checkJson(storage::Store& store, const storage::CheckRow& check);
+
+/// Links of a scan, a job, a check.
+[[nodiscard]] std::string scanLink(storage::Id id);
+[[nodiscard]] std::string jobLink(storage::Id id);
+[[nodiscard]] std::string checkLink(storage::Id id);
+
+/// A scan's tower, segment and order, as reports name them.
+[[nodiscard]] nlohmann::json segmentRef(const storage::ScanRow& scan);
+
+}  // namespace towerscan::api

@@ -1,0 +1,931 @@
+#include "api/Http.h"
+
+#include "api/Checks.h"
+#include "api/Problem.h"
+#include "api/ReportJson.h"
+#include "api/Routes.h"
+#include "api/Text.h"
+#include "engine/core/Error.h"
+#include "engine/io/ScanReader.h"
+#include "storage/Sha256.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <map>
+#include <random>
+#include <regex>
+#include <stdexcept>
+
+namespace towerscan::api {
+namespace {
+
+using nlohmann::json;
+using storage::Id;
+using Clock = std::chrono::steady_clock;
+
+// Per-thread state of the request being served: httplib runs a request start to end on
+// one thread, and its hooks (expect, pre-routing, error, logger) get no shared slot.
+struct RequestState {
+  bool active = false;
+  std::string id;
+  Clock::time_point start;
+  std::uint64_t bytes_in = 0;
+};
+thread_local RequestState t_request;
+
+std::string randomId() {
+  thread_local std::mt19937_64 rng{std::random_device{}()};
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(rng()));
+  return text;
+}
+
+void beginRequest(httplib::Response& res) {
+  if (!t_request.active) {
+    t_request = {true, randomId(), Clock::now(), 0};
+  }
+  if (!res.has_header("X-Request-Id")) res.set_header("X-Request-Id", t_request.id);
+}
+
+// Client text (names, paths) may be any bytes: never let dump() throw on it.
+std::string dumpJson(const json& doc) {
+  return doc.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+void sendJson(httplib::Response& res, int status, const json& doc) {
+  res.status = status;
+  res.set_content(dumpJson(doc), "application/json");
+}
+
+void sendProblem(httplib::Response& res, const Problem& problem) {
+  res.status = problem.status;
+  res.set_content(dumpJson(problem.toJson()), kProblemContentType);
+}
+
+[[noreturn]] void fail(int status, const std::string& detail) {
+  throw ApiError(status, detail);
+}
+
+Id idParam(const httplib::Request& req, std::size_t index = 1) {
+  const std::string text = req.matches[index];
+  try {
+    std::size_t used = 0;
+    const long long value = std::stoll(text, &used);
+    if (used == text.size() && value > 0) return value;
+  } catch (const std::exception&) {
+    // Out of range: no such id.
+  }
+  fail(404, "no resource with id " + text);
+}
+
+// The {tower} path segment, decoded from the raw target so that names holding '/' or
+// ".." arrive intact.
+std::string towerParam(const httplib::Request& req) {
+  std::string_view target = req.target;
+  target = target.substr(0, target.find('?'));
+  constexpr std::string_view prefix = "/api/v1/towers/";
+  if (target.substr(0, prefix.size()) != prefix) fail(404, "no such tower");
+  target.remove_prefix(prefix.size());
+  const std::size_t slash = target.rfind('/');
+  const auto decoded = percentDecode(target.substr(0, slash));
+  if (!decoded) fail(400, "the tower name in the path has a malformed %-escape");
+  return *decoded;
+}
+
+std::optional<std::string> param(const httplib::Request& req, const char* key) {
+  if (!req.has_param(key)) return std::nullopt;
+  return req.get_param_value(key);
+}
+
+std::int64_t intParam(const httplib::Request& req, const char* key, std::int64_t fallback,
+                      std::int64_t lo, std::int64_t hi) {
+  const auto text = param(req, key);
+  if (!text) return fallback;
+  try {
+    std::size_t used = 0;
+    const long long value = std::stoll(*text, &used);
+    if (used == text->size() && value >= lo && value <= hi) return value;
+  } catch (const std::exception&) {
+    // Reported below.
+  }
+  fail(400, std::string(key) + " must be an integer from " + std::to_string(lo) + " to " +
+                std::to_string(hi));
+}
+
+json optionalJson(const std::optional<std::string>& v) {
+  return v ? json(*v) : json(nullptr);
+}
+
+json jobJson(const storage::JobRow& job) {
+  json links = {{"self", jobLink(job.id)}, {"scan", scanLink(job.scan_id)}};
+  if (job.state == storage::JobState::Succeeded)
+    links["analysis"] = scanLink(job.scan_id) + "/analysis";
+  if (job.state == storage::JobState::Failed || job.state == storage::JobState::Cancelled) {
+    links["retry"] = jobLink(job.id) + "/retry";
+  }
+  return {{"id", job.id},
+          {"scan_id", job.scan_id},
+          {"state", storage::jobStateName(job.state)},
+          {"stage", job.stage},
+          {"progress", job.progress},
+          {"error", optionalJson(job.error)},
+          {"attempts", job.attempts},
+          {"cancel_requested", job.cancel_requested},
+          {"created_at", job.created_at},
+          {"started_at", optionalJson(job.started_at)},
+          {"finished_at", optionalJson(job.finished_at)},
+          {"updated_at", job.updated_at},
+          {"links", links}};
+}
+
+json scanSummary(storage::Store& store, const storage::ScanRow& scan) {
+  const auto job = store.latestJobOfScan(scan.id);
+  json doc = {{"id", scan.id},
+              {"tower", scan.tower},
+              {"segment", scan.segment},
+              {"order", scan.order ? json(*scan.order) : json(nullptr)},
+              {"units", scan.units},
+              {"format", scan.format},
+              {"size_bytes", scan.size_bytes},
+              {"sha256", scan.sha256},
+              {"original_name", optionalJson(scan.original_name)},
+              {"created_at", scan.created_at},
+              {"state", job ? std::string(storage::jobStateName(job->state)) : "unknown"}};
+  doc["job"] = job ? jobJson(*job) : json(nullptr);
+  doc["links"] = {{"self", scanLink(scan.id)},
+                  {"analysis", scanLink(scan.id) + "/analysis"},
+                  {"upper_contour", scanLink(scan.id) + "/faces/upper/contour"},
+                  {"lower_contour", scanLink(scan.id) + "/faces/lower/contour"}};
+  if (job) doc["links"]["job"] = jobLink(job->id);
+  return doc;
+}
+
+storage::ScanRow requireScan(storage::Store& store, Id id) {
+  auto scan = store.scan(id);
+  if (!scan) fail(404, "scan " + std::to_string(id) + " does not exist");
+  return *scan;
+}
+
+std::string notAnalysedDetail(storage::Store& store, Id scan_id) {
+  std::string detail = "scan " + std::to_string(scan_id) + " is not analysed yet";
+  if (const auto job = store.latestJobOfScan(scan_id)) {
+    detail += " (job " + std::to_string(job->id) + " is " +
+              std::string(storage::jobStateName(job->state));
+    if (job->error) detail += ": " + *job->error;
+    detail += ")";
+  }
+  return detail;
+}
+
+json storedAnalysis(storage::Store& store, Id scan_id) {
+  requireScan(store, scan_id);
+  const auto text = store.analysis(scan_id);
+  if (!text) fail(409, notAnalysedDetail(store, scan_id));
+  return json::parse(*text);
+}
+
+// --- Uploads ---------------------------------------------------------------------------
+
+struct UploadRequest {
+  storage::NewScan scan;
+  std::optional<engine::ScanFormat> declared;
+};
+
+std::optional<engine::ScanFormat> parseFormat(const std::string& name) {
+  return engine::formatFromExtension("upload." + name);
+}
+
+bool isText(engine::ScanFormat f) {
+  return f == engine::ScanFormat::Xyz || f == engine::ScanFormat::Pts ||
+         f == engine::ScanFormat::Csv;
+}
+
+bool compatible(engine::ScanFormat declared, engine::ScanFormat sniffed) {
+  if (declared == sniffed) return true;
+  if (isText(declared) && isText(sniffed)) return true;
+  const auto las = [](engine::ScanFormat f) {
+    return f == engine::ScanFormat::Las || f == engine::ScanFormat::Laz;
+  };
+  return las(declared) && las(sniffed);
+}
+
+// Everything that can be checked before a byte of the body is read.
+UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
+  UploadRequest up;
+  const auto tower = param(req, "tower");
+  const auto segment = param(req, "segment");
+  for (const auto& [field, value] : {std::pair{"tower", &tower}, std::pair{"segment", &segment}}) {
+    if (const std::string problem = nameProblem(field, *value); !problem.empty())
+      fail(400, problem);
+  }
+  up.scan.tower = *tower;
+  up.scan.segment = *segment;
+  const auto units = param(req, "units");
+  if (!units) fail(400, "units is required (mm or m)");
+  if (*units != "mm" && *units != "m") fail(400, "units must be mm or m");
+  up.scan.units = *units;
+  if (req.has_param("order")) up.scan.order = intParam(req, "order", 0, -1000000, 1000000);
+  if (const auto format = param(req, "format")) {
+    up.declared = parseFormat(*format);
+    if (!up.declared) {
+      fail(400, "format must be one of ply, pcd, xyz, pts, csv, ptx, las, laz, e57");
+    }
+  }
+  if (req.has_header("Idempotency-Key")) {
+    const std::string key = req.get_header_value("Idempotency-Key");
+    if (key.empty() || key.size() > 200) fail(400, "Idempotency-Key must be 1 to 200 characters");
+    for (const char c : key) {
+      if (c < 0x21 || c > 0x7E) fail(400, "Idempotency-Key must be printable ASCII");
+    }
+    up.scan.idempotency_key = key;
+  }
+  if (req.has_header("Content-Length")) {
+    const auto length = req.get_header_value<std::uint64_t>("Content-Length");
+    if (length > ctx.options.max_upload_bytes) {
+      fail(413, "the upload is " + std::to_string(length) + " bytes; the limit is " +
+                    std::to_string(ctx.options.max_upload_bytes));
+    }
+    if (length + ctx.options.min_free_bytes > ctx.data.freeBytes()) {
+      fail(507, "not enough free disk space for a " + std::to_string(length) + "-byte upload");
+    }
+  }
+  return up;
+}
+
+// Engine messages name the temporary file; clients see "the upload" instead.
+std::string scrub(std::string message, const std::string& path, const std::string& replacement) {
+  for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
+    message.replace(at, path.size(), replacement);
+    at += replacement.size();
+  }
+  return message;
+}
+
+void replay(httplib::Response& res, const storage::StoredResponse& stored) {
+  res.status = stored.status;
+  res.set_header("Location", scanLink(stored.scan_id));
+  res.set_header("Idempotent-Replay", "true");
+  res.set_content(stored.body, "application/json");
+}
+
+class UploadSlot {
+ public:
+  explicit UploadSlot(std::atomic<int>& counter, int limit) : counter_(counter) {
+    if (counter_.fetch_add(1) >= limit) {
+      counter_.fetch_sub(1);
+      throw ApiError(
+          503, "too many uploads at once (limit " + std::to_string(limit) + "); retry shortly");
+    }
+  }
+  ~UploadSlot() { counter_.fetch_sub(1); }
+  UploadSlot(const UploadSlot&) = delete;
+  UploadSlot& operator=(const UploadSlot&) = delete;
+
+ private:
+  std::atomic<int>& counter_;
+};
+
+void handleUpload(const httplib::Request& req, httplib::Response& res,
+                  const httplib::ContentReader& reader, ApiContext& ctx) {
+  UploadRequest up = preflightUpload(req, ctx);
+  if (up.scan.idempotency_key) {
+    if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
+      // Drain the repeated body so the client can read the answer.
+      reader([](const char*, std::size_t) { return true; });
+      replay(res, *stored);
+      return;
+    }
+  }
+  UploadSlot slot(ctx.active_uploads, ctx.options.max_concurrent_uploads);
+  storage::UploadFile file(ctx.data);
+  std::optional<ApiError> failure;
+  const auto receive = [&](const char* data, std::size_t size) {
+    try {
+      if (file.size() + size > ctx.options.max_upload_bytes) {
+        fail(413, "the upload exceeds the limit of " +
+                      std::to_string(ctx.options.max_upload_bytes) + " bytes");
+      }
+      file.write(data, size);
+      return true;
+    } catch (const ApiError& e) {
+      failure = e;
+    } catch (const storage::FileError& e) {
+      if (!e.noSpace()) throw;
+      failure = ApiError(507, "the disk is full; the partial upload was removed");
+    }
+    return false;
+  };
+
+  bool complete = false;
+  bool saw_file = false;
+  if (req.is_multipart_form_data()) {
+    bool in_file = false;
+    complete = reader(
+        [&](const httplib::MultipartFormData& part) {
+          in_file = !saw_file && (part.name == "file" || !part.filename.empty());
+          if (in_file) {
+            saw_file = true;
+            if (!part.filename.empty()) {
+              up.scan.original_name = part.filename.substr(0, 255);
+              if (!up.declared) up.declared = engine::formatFromExtension(part.filename);
+            }
+          }
+          return true;
+        },
+        [&](const char* data, std::size_t size) { return in_file ? receive(data, size) : true; });
+  } else {
+    saw_file = true;
+    complete = reader(receive);
+  }
+  t_request.bytes_in = file.size();
+  if (failure) {
+    res.set_header("Connection", "close");
+    throw *failure;
+  }
+  if (!complete) {
+    res.set_header("Connection", "close");
+    fail(400,
+         "the upload was interrupted after " + std::to_string(file.size()) +
+             " bytes (a shorter body than announced, a timeout or a malformed multipart body)");
+  }
+  if (!saw_file) fail(400, "the multipart body has no part named \"file\"");
+  if (file.size() == 0) fail(400, "the upload is empty");
+  try {
+    file.finish();
+  } catch (const storage::FileError& e) {
+    if (e.noSpace()) fail(507, "the disk is full; the partial upload was removed");
+    throw;
+  }
+
+  engine::ScanFormat sniffed;
+  try {
+    sniffed = engine::sniffFormat(file.path());
+  } catch (const engine::Error& e) {
+    fail(422, scrub(e.what(), file.path().string(), "the upload"));
+  }
+  if (up.declared && !compatible(*up.declared, sniffed)) {
+    fail(422, "format says " + std::string(engine::formatName(*up.declared)) +
+                  " but the content is " + std::string(engine::formatName(sniffed)));
+  }
+  const engine::ScanFormat format = up.declared ? *up.declared : sniffed;
+  up.scan.format = engine::formatName(format);
+  up.scan.size_bytes = static_cast<std::int64_t>(file.size());
+  up.scan.sha256 = file.sha256();
+
+  std::pair<Id, Id> ids;
+  std::string body;
+  try {
+    ids = ctx.store.createScan(
+        up.scan,
+        [&](Id scan_id) {
+          const auto destination = ctx.data.scanPath(scan_id, up.scan.format);
+          file.moveTo(destination);
+          return destination.string();
+        },
+        [&](Id scan_id, Id job_id) {
+          body = dumpJson({{"scan_id", scan_id},
+                           {"job_id", job_id},
+                           {"format", up.scan.format},
+                           {"size_bytes", up.scan.size_bytes},
+                           {"sha256", up.scan.sha256},
+                           {"links",
+                            {{"scan", scanLink(scan_id)},
+                             {"job", jobLink(job_id)},
+                             {"analysis", scanLink(scan_id) + "/analysis"}}}});
+          return std::pair{202, body};
+        });
+  } catch (const storage::DbError& e) {
+    // A concurrent upload with the same key won: answer as it did.
+    if (e.isConstraint() && up.scan.idempotency_key) {
+      if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
+        replay(res, *stored);
+        return;
+      }
+    }
+    throw;
+  }
+  file.keep();
+  if (ctx.wake_workers) ctx.wake_workers();
+  res.status = 202;
+  res.set_header("Location", scanLink(ids.first));
+  res.set_content(body, "application/json");
+}
+
+// --- JSON bodies -------------------------------------------------------------------------
+
+json readJsonBody(const httplib::ContentReader& reader, const ApiContext& ctx) {
+  std::string text;
+  bool too_large = false;
+  const bool ok = reader([&](const char* data, std::size_t size) {
+    if (text.size() + size > ctx.options.max_json_bytes) {
+      too_large = true;
+      return false;
+    }
+    text.append(data, size);
+    return true;
+  });
+  if (too_large) {
+    fail(413, "the JSON body exceeds " + std::to_string(ctx.options.max_json_bytes) + " bytes");
+  }
+  if (!ok) fail(400, "the body was interrupted");
+  if (text.empty()) fail(400, "a JSON body is required");
+  if (jsonDepth(text) > 16) fail(400, "the JSON body is nested too deeply");
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    fail(400, std::string("the body is not valid JSON: ") + e.what());
+  }
+}
+
+Id scanIdField(const json& body, const char* key) {
+  if (!body.contains(key)) fail(400, std::string(key) + " is required");
+  const json& v = body.at(key);
+  if (!v.is_number_integer() || v.get<std::int64_t>() <= 0) {
+    fail(400, std::string(key) + " must be a positive integer scan id");
+  }
+  return v.get<Id>();
+}
+
+// --- Handlers ---------------------------------------------------------------------------
+
+using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
+using ReaderHandler =
+    std::function<void(const httplib::Request&, httplib::Response&, const httplib::ContentReader&)>;
+
+void createCheck(const httplib::Request&, httplib::Response& res,
+                 const httplib::ContentReader& reader, ApiContext& ctx) {
+  const json body = readJsonBody(reader, ctx);
+  if (!body.is_object()) fail(400, "the body must be a JSON object");
+  const Id upper = scanIdField(body, "upper_scan");
+  const Id lower = scanIdField(body, "lower_scan");
+  double tolerance = 10.0;
+  if (body.contains("tolerance_mm")) {
+    if (!body["tolerance_mm"].is_number()) fail(400, "tolerance_mm must be a number");
+    tolerance = body["tolerance_mm"].get<double>();
+    if (!(tolerance > 0.0 && tolerance < 1e6)) fail(400, "tolerance_mm must be above 0");
+  }
+  if (upper == lower) fail(422, "upper_scan and lower_scan are the same scan");
+  for (const Id id : {upper, lower}) {
+    if (!ctx.store.scan(id)) fail(422, "scan " + std::to_string(id) + " does not exist");
+  }
+  const Id id = ctx.store.createCheck(upper, lower, tolerance, false);
+  const storage::CheckRow check = runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
+  res.set_header("Location", checkLink(id));
+  if (check.state == "failed") {
+    Problem problem = makeProblem(422, check.error.value_or("the check failed"));
+    problem.instance = checkLink(id);
+    sendProblem(res, problem);
+    return;
+  }
+  if (check.state == "succeeded") {
+    sendJson(res, 201, checkJson(ctx.store, check));
+    return;
+  }
+  sendJson(res, 202, {{"id", id}, {"state", check.state}, {"links", {{"self", checkLink(id)}}}});
+}
+
+void listJobs(const httplib::Request& req, httplib::Response& res, ApiContext& ctx) {
+  std::optional<storage::JobState> state;
+  if (const auto text = param(req, "state")) {
+    state = storage::parseJobState(*text);
+    if (!state) fail(400, "state must be queued, running, succeeded, failed or cancelled");
+  }
+  const std::int64_t limit = intParam(req, "limit", 50, 1, 500);
+  const std::int64_t offset = intParam(req, "offset", 0, 0, std::int64_t{1} << 40);
+  json jobs = json::array();
+  for (const auto& job : ctx.store.jobs(state, limit, offset)) jobs.push_back(jobJson(job));
+  const std::int64_t total = ctx.store.countJobs(state);
+  const std::string query =
+      state ? "state=" + std::string(storage::jobStateName(*state)) + "&" : "";
+  json links = {{"self", "/api/v1/jobs?" + query + "limit=" + std::to_string(limit) +
+                             "&offset=" + std::to_string(offset)}};
+  links["next"] = offset + limit < total
+                      ? json("/api/v1/jobs?" + query + "limit=" + std::to_string(limit) +
+                             "&offset=" + std::to_string(offset + limit))
+                      : json(nullptr);
+  sendJson(
+      res, 200,
+      {{"jobs", jobs}, {"total", total}, {"limit", limit}, {"offset", offset}, {"links", links}});
+}
+
+void cancelJob(const httplib::Request& req, httplib::Response& res, ApiContext& ctx) {
+  const Id id = idParam(req);
+  switch (ctx.store.requestCancel(id)) {
+    case storage::JobChange::NotFound:
+      fail(404, "job " + std::to_string(id) + " does not exist");
+    case storage::JobChange::WrongState: {
+      const auto job = ctx.store.job(id);
+      fail(409, "job " + std::to_string(id) + " is already " +
+                    std::string(storage::jobStateName(job->state)));
+    }
+    case storage::JobChange::Done:
+      break;
+  }
+  const auto job = ctx.store.job(id);
+  // A running job stops at its next stage boundary: accepted, not done.
+  sendJson(res, job->state == storage::JobState::Cancelled ? 200 : 202, jobJson(*job));
+}
+
+void retryJob(const httplib::Request& req, httplib::Response& res, ApiContext& ctx) {
+  const Id id = idParam(req);
+  switch (ctx.store.retryJob(id)) {
+    case storage::JobChange::NotFound:
+      fail(404, "job " + std::to_string(id) + " does not exist");
+    case storage::JobChange::WrongState: {
+      const auto job = ctx.store.job(id);
+      fail(409, "job " + std::to_string(id) + " is " +
+                    std::string(storage::jobStateName(job->state)) +
+                    "; only failed or cancelled jobs can be retried");
+    }
+    case storage::JobChange::Done:
+      break;
+  }
+  if (ctx.wake_workers) ctx.wake_workers();
+  res.set_header("Location", jobLink(id));
+  sendJson(res, 202, jobJson(*ctx.store.job(id)));
+}
+
+storage::TowerRow requireTower(ApiContext& ctx, const std::string& name) {
+  auto tower = ctx.store.tower(name);
+  if (!tower) fail(404, "tower \"" + name + "\" does not exist");
+  return *tower;
+}
+
+std::string encodePathSegment(const std::string& text) {
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (std::isalnum(u) || c == '-' || c == '_' || c == '~') {
+      out += c;
+    } else {
+      out += '%';
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    }
+  }
+  return out;
+}
+
+std::string towerLink(const std::string& name) {
+  return "/api/v1/towers/" + encodePathSegment(name);
+}
+
+void listSegments(const httplib::Request& req, httplib::Response& res, ApiContext& ctx) {
+  const storage::TowerRow tower = requireTower(ctx, towerParam(req));
+  json segments = json::array();
+  for (const auto& segment : ctx.store.segments(tower.id)) {
+    json scans = json::array();
+    for (const auto& scan : ctx.store.scansOfSegment(segment.id)) {
+      scans.push_back(scanSummary(ctx.store, scan));
+    }
+    segments.push_back({{"name", segment.name},
+                        {"order", segment.order ? json(*segment.order) : json(nullptr)},
+                        {"created_at", segment.created_at},
+                        {"scans", scans}});
+  }
+  sendJson(res, 200, {{"tower", tower.name}, {"segments", segments}});
+}
+
+void listTowerChecks(const httplib::Request& req, httplib::Response& res, ApiContext& ctx) {
+  const storage::TowerRow tower = requireTower(ctx, towerParam(req));
+  json checks = json::array();
+  for (const auto& check : ctx.store.checksOfTower(tower.id)) {
+    json summary = {{"id", check.id},
+                    {"state", check.state},
+                    {"upper_scan", check.upper_scan},
+                    {"lower_scan", check.lower_scan},
+                    {"tolerance_mm", check.tolerance_mm},
+                    {"automatic", check.automatic},
+                    {"created_at", check.created_at},
+                    {"links", {{"self", checkLink(check.id)}}}};
+    if (check.report_json) {
+      const json report = json::parse(*check.report_json);
+      summary["max_error_mm"] = report.value("max_error_mm", 0.0);
+      summary["within_tolerance"] = report.value("within_tolerance", false);
+    }
+    if (check.error) summary["error"] = *check.error;
+    checks.push_back(summary);
+  }
+  sendJson(res, 200, {{"tower", tower.name}, {"assembly_checks", checks}});
+}
+
+std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>> handlers(
+    ApiContext& ctx) {
+  auto& store = ctx.store;
+  std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>> h;
+  h[{Method::Get, "/healthz"}].first = [](const auto&, auto& res) {
+    sendJson(res, 200, {{"status", "ok"}});
+  };
+  h[{Method::Get, "/readyz"}].first = [&ctx](const auto&, auto& res) {
+    if (!ctx.store.ping()) fail(503, "the database does not answer");
+    const auto free_bytes = ctx.data.freeBytes();
+    if (free_bytes < ctx.options.min_free_bytes) {
+      fail(503, "only " + std::to_string(free_bytes) + " bytes free on the data disk");
+    }
+    sendJson(res, 200, {{"status", "ready"}, {"free_bytes", free_bytes}});
+  };
+  const ReaderHandler upload = [&ctx](const auto& req, auto& res, const auto& reader) {
+    handleUpload(req, res, reader, ctx);
+  };
+  h[{Method::Post, "/api/v1/scans"}].second = upload;
+  h[{Method::Put, "/api/v1/scans"}].second = upload;
+  h[{Method::Get, "/api/v1/scans/{id}"}].first = [&store](const auto& req, auto& res) {
+    const storage::ScanRow scan = requireScan(store, idParam(req));
+    json doc = scanSummary(store, scan);
+    doc["analysed"] = store.analysis(scan.id).has_value();
+    sendJson(res, 200, doc);
+  };
+  h[{Method::Get, "/api/v1/scans/{id}/analysis"}].first = [&store](const auto& req, auto& res) {
+    const Id id = idParam(req);
+    json doc = storedAnalysis(store, id);
+    doc["scan_id"] = id;
+    sendJson(res, 200, doc);
+  };
+  h[{Method::Get, "/api/v1/scans/{id}/faces/{face}/contour"}].first = [&store](const auto& req,
+                                                                               auto& res) {
+    const Id id = idParam(req);
+    const std::string side = req.matches[2];
+    const json analysis = storedAnalysis(store, id);
+    if (analysis.at(side).is_null()) {
+      fail(404, "scan " + std::to_string(id) + " has no " + side + " end face");
+    }
+    json doc = contourJson(faceFromJson(analysis.at(side)));
+    doc["scan_id"] = id;
+    sendJson(res, 200, doc);
+  };
+  h[{Method::Get, "/api/v1/jobs"}].first = [&ctx](const auto& req, auto& res) {
+    listJobs(req, res, ctx);
+  };
+  h[{Method::Get, "/api/v1/jobs/{id}"}].first = [&store](const auto& req, auto& res) {
+    const Id id = idParam(req);
+    const auto job = store.job(id);
+    if (!job) fail(404, "job " + std::to_string(id) + " does not exist");
+    sendJson(res, 200, jobJson(*job));
+  };
+  h[{Method::Delete, "/api/v1/jobs/{id}"}].first = [&ctx](const auto& req, auto& res) {
+    cancelJob(req, res, ctx);
+  };
+  h[{Method::Post, "/api/v1/jobs/{id}/retry"}].second = [&ctx](const auto& req, auto& res,
+                                                               const auto& reader) {
+    reader([](const char*, std::size_t) { return true; });  // any body is ignored
+    retryJob(req, res, ctx);
+  };
+  h[{Method::Get, "/api/v1/towers"}].first = [&store](const auto&, auto& res) {
+    json towers = json::array();
+    for (const auto& t : store.towers()) {
+      towers.push_back({{"name", t.name},
+                        {"segments", t.segments},
+                        {"created_at", t.created_at},
+                        {"links",
+                         {{"segments", towerLink(t.name) + "/segments"},
+                          {"assembly_checks", towerLink(t.name) + "/assembly-checks"}}}});
+    }
+    sendJson(res, 200, {{"towers", towers}});
+  };
+  h[{Method::Get, "/api/v1/towers/{tower}/segments"}].first = [&ctx](const auto& req, auto& res) {
+    listSegments(req, res, ctx);
+  };
+  h[{Method::Get, "/api/v1/towers/{tower}/assembly-checks"}].first =
+      [&ctx](const auto& req, auto& res) { listTowerChecks(req, res, ctx); };
+  h[{Method::Post, "/api/v1/assembly-checks"}].second = [&ctx](const auto& req, auto& res,
+                                                               const auto& reader) {
+    createCheck(req, res, reader, ctx);
+  };
+  h[{Method::Get, "/api/v1/assembly-checks/{id}"}].first = [&store](const auto& req, auto& res) {
+    const Id id = idParam(req);
+    const auto check = store.check(id);
+    if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
+    sendJson(res, 200, checkJson(store, *check));
+  };
+  return h;
+}
+
+// The one place a failure becomes a problem document.
+void answerFailure(httplib::Response& res, const std::exception& error, ApiContext& ctx) {
+  const Problem problem = problemFrom(error);
+  if (problem.status >= 500 && ctx.log_error) {
+    ctx.log_error("request " + t_request.id + ": " + error.what());
+  }
+  sendProblem(res, problem);
+}
+
+Handler guarded(Handler handler, ApiContext& ctx) {
+  return [handler = std::move(handler), &ctx](const httplib::Request& req, httplib::Response& res) {
+    try {
+      handler(req, res);
+    } catch (const std::exception& e) {
+      answerFailure(res, e, ctx);
+    }
+  };
+}
+
+httplib::Server::HandlerWithContentReader guarded(ReaderHandler handler, ApiContext& ctx) {
+  return [handler = std::move(handler), &ctx](const httplib::Request& req, httplib::Response& res,
+                                              const httplib::ContentReader& reader) {
+    try {
+      handler(req, res, reader);
+    } catch (const std::exception& e) {
+      answerFailure(res, e, ctx);
+    }
+  };
+}
+
+bool isPublic(const std::string& path) {
+  return path == "/healthz" || path == "/readyz";
+}
+
+// Empty when the request may pass; otherwise the 401 detail.
+std::string authProblem(const httplib::Request& req, const ApiContext& ctx) {
+  if (ctx.options.token.empty() || isPublic(req.path)) return {};
+  const std::string header = req.get_header_value("Authorization");
+  constexpr std::string_view scheme = "Bearer ";
+  if (header.empty()) return "an Authorization: Bearer token is required";
+  if (header.size() <= scheme.size() || header.compare(0, scheme.size(), scheme) != 0) {
+    return "the Authorization header must be \"Bearer <token>\"";
+  }
+  if (!tokenMatches(std::string_view(header).substr(scheme.size()), ctx.options.token)) {
+    return "the token is not valid";
+  }
+  return {};
+}
+
+void answerUnauthorized(httplib::Response& res, const std::string& detail) {
+  res.set_header("WWW-Authenticate", "Bearer");
+  // The body of a refused upload is never read; end the connection after the answer.
+  res.set_header("Connection", "close");
+  sendProblem(res, makeProblem(401, detail));
+}
+
+// Which other methods serve this path, for 405 and Allow.
+std::string allowedMethods(const std::string& path) {
+  std::string allow;
+  for (const Route& route : routes()) {
+    if (std::regex_match(path, std::regex(routePattern(route.path)))) {
+      if (!allow.empty()) allow += ", ";
+      allow += methodName(route.method);
+    }
+  }
+  return allow;
+}
+
+}  // namespace
+
+bool tokenMatches(std::string_view presented, std::string_view expected) {
+  // Compare digests, so neither the length nor the first differing byte shows in timing.
+  storage::Sha256 a;
+  a.update(presented);
+  storage::Sha256 b;
+  b.update(expected);
+  const std::string x = a.hexDigest();
+  const std::string y = b.hexDigest();
+  unsigned char diff = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    diff = static_cast<unsigned char>(diff | (x[i] ^ y[i]));
+  }
+  return diff == 0;
+}
+
+void mountApi(httplib::Server& server, ApiContext& ctx) {
+  auto table = handlers(ctx);
+  for (const Route& route : routes()) {
+    const auto it = table.find({route.method, route.path});
+    if (it == table.end() || (!it->second.first && !it->second.second)) {
+      throw std::logic_error("no handler for " + std::string(methodName(route.method)) + " " +
+                             std::string(route.path));
+    }
+    const std::string pattern = routePattern(route.path);
+    auto& [plain, with_reader] = it->second;
+    switch (route.method) {
+      case Method::Get:
+        server.Get(pattern, guarded(plain, ctx));
+        break;
+      case Method::Delete:
+        server.Delete(pattern, guarded(plain, ctx));
+        break;
+      case Method::Post:
+        server.Post(pattern, guarded(with_reader, ctx));
+        break;
+      case Method::Put:
+        server.Put(pattern, guarded(with_reader, ctx));
+        break;
+    }
+    table.erase(it);
+  }
+  if (!table.empty()) throw std::logic_error("a handler has no route in routes()");
+
+  server.set_payload_max_length(static_cast<std::size_t>(ctx.options.max_upload_bytes));
+
+  server.set_expect_100_continue_handler(
+      [&ctx](const httplib::Request& req, httplib::Response& res) {
+        beginRequest(res);
+        // Refuse before the client sends the body: a bad token, bad query or too large a file.
+        if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
+          answerUnauthorized(res, detail);
+          return res.status;
+        }
+        if (req.path == "/api/v1/scans") {
+          try {
+            (void)preflightUpload(req, ctx);
+          } catch (const std::exception& e) {
+            res.set_header("Connection", "close");
+            answerFailure(res, e, ctx);
+            return res.status;
+          }
+        }
+        return 100;
+      });
+
+  server.set_pre_routing_handler([&ctx](const httplib::Request& req, httplib::Response& res) {
+    beginRequest(res);
+    if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
+      answerUnauthorized(res, detail);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // httplib reads a POST without Content-Length until the connection closes: refuse it,
+    // except for the body-less retry, which is answered here.
+    const bool has_body_framing =
+        req.has_header("Content-Length") || req.has_header("Transfer-Encoding");
+    if ((req.method == "POST" || req.method == "PUT") && !has_body_framing) {
+      static const std::regex retry(routePattern("/api/v1/jobs/{id}/retry"));
+      std::smatch match;
+      if (std::regex_match(req.path, match, retry)) {
+        httplib::Request copy = req;
+        copy.matches = match;
+        try {
+          retryJob(copy, res, ctx);
+        } catch (const std::exception& e) {
+          answerFailure(res, e, ctx);
+        }
+      } else {
+        sendProblem(res, makeProblem(411,
+                                     "a Content-Length header (or chunked encoding) is "
+                                     "required"));
+      }
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+
+  server.set_exception_handler(
+      [&ctx](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+        beginRequest(res);
+        try {
+          std::rethrow_exception(ep);
+        } catch (const std::exception& e) {
+          answerFailure(res, e, ctx);
+        } catch (...) {
+          sendProblem(res, makeProblem(500, "internal error; see the server log"));
+        }
+      });
+
+  server.set_error_handler(
+      httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+        beginRequest(res);
+        if (res.get_header_value("Content-Type") == kProblemContentType) {
+          return httplib::Server::HandlerResponse::Unhandled;
+        }
+        std::string detail;
+        Problem problem;
+        if (res.status == 404) {
+          const std::string allow = req.path.empty() ? "" : allowedMethods(req.path);
+          if (!allow.empty()) {
+            res.set_header("Allow", allow);
+            problem = makeProblem(
+                405, req.method + " is not allowed on " + req.path + "; allowed: " + allow);
+          } else {
+            problem = makeProblem(404, "no such resource: " + req.path);
+          }
+        } else if (res.status == 413) {
+          problem = makeProblem(413, "the body is larger than the limit");
+        } else if (res.status == 400) {
+          problem = makeProblem(400, "malformed request (request line, headers or body)");
+        } else {
+          problem = makeProblem(res.status, "the request could not be served");
+        }
+        sendProblem(res, problem);
+        return httplib::Server::HandlerResponse::Handled;
+      }));
+
+  server.set_logger([&ctx](const httplib::Request& req, const httplib::Response& res) {
+    if (ctx.log_request) {
+      RequestLog entry;
+      entry.id = res.get_header_value("X-Request-Id");
+      entry.method = req.method;
+      entry.path = req.path;
+      entry.status = res.status;
+      entry.bytes_in = t_request.bytes_in;
+      entry.bytes_out = res.body.size();
+      entry.ms =
+          t_request.active
+              ? std::chrono::duration<double, std::milli>(Clock::now() - t_request.start).count()
+              : 0.0;
+      entry.remote = req.remote_addr;
+      ctx.log_request(entry);
+    }
+    t_request.active = false;
+  });
+}
+
+}  // namespace towerscan::api

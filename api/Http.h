@@ -1,0 +1,66 @@
+#pragma once
+/// The REST API on a cpp-httplib server: routes, authentication, request ids, request
+/// logging and the one mapping of every failure to application/problem+json.
+
+#include "engine/pipeline/Analyze.h"
+#include "storage/ScanFiles.h"
+#include "storage/Store.h"
+
+#include <httplib.h>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace towerscan::api {
+
+struct ApiOptions {
+  /// Bearer token every /api request must carry; empty: no authentication (loopback only).
+  std::string token;
+  /// Largest accepted upload, bytes (8 GiB).
+  std::uint64_t max_upload_bytes = std::uint64_t{8} << 30;
+  /// Uploads streamed at once; more answer 503 with Retry-After.
+  int max_concurrent_uploads = 4;
+  /// Below this many free bytes on the data dir, uploads answer 507 and /readyz 503 (1 GiB).
+  std::uint64_t min_free_bytes = std::uint64_t{1} << 30;
+  /// Largest JSON request body, bytes (64 KiB).
+  std::size_t max_json_bytes = 64 * 1024;
+  /// Parameters of the analyses, echoed in assembly reports.
+  engine::AnalysisParams analysis;
+};
+
+/// One line of the request log.
+struct RequestLog {
+  std::string id;
+  std::string method;
+  std::string path;
+  int status = 0;
+  std::uint64_t bytes_in = 0;
+  std::uint64_t bytes_out = 0;
+  double ms = 0.0;
+  std::string remote;
+};
+
+/// What the handlers use. The store and data dir outlive the HTTP server.
+struct ApiContext {
+  storage::Store& store;
+  const storage::DataDir& data;
+  ApiOptions options;
+  /// Wakes the worker pool after a job was queued.
+  std::function<void()> wake_workers;
+  /// Receives one entry per answered request.
+  std::function<void(const RequestLog&)> log_request;
+  /// Receives internal failures (the client only sees "internal error").
+  std::function<void(const std::string&)> log_error;
+  std::atomic<int> active_uploads{0};
+};
+
+/// Registers every route of routes() and the middleware on `server`. Throws
+/// std::logic_error when a route has no handler (a programming error caught by tests).
+void mountApi(httplib::Server& server, ApiContext& context);
+
+/// Constant-time equality of a presented token and the configured one.
+[[nodiscard]] bool tokenMatches(std::string_view presented, std::string_view expected);
+
+}  // namespace towerscan::api

@@ -1,0 +1,69 @@
+#include "api/Routes.h"
+
+#include <array>
+
+namespace towerscan::api {
+namespace {
+
+constexpr std::array kRoutes = {
+    Route{Method::Get, "/healthz"},
+    Route{Method::Get, "/readyz"},
+    Route{Method::Post, "/api/v1/scans"},
+    Route{Method::Put, "/api/v1/scans"},
+    Route{Method::Get, "/api/v1/scans/{id}"},
+    Route{Method::Get, "/api/v1/scans/{id}/analysis"},
+    Route{Method::Get, "/api/v1/scans/{id}/faces/{face}/contour"},
+    Route{Method::Get, "/api/v1/jobs"},
+    Route{Method::Get, "/api/v1/jobs/{id}"},
+    Route{Method::Delete, "/api/v1/jobs/{id}"},
+    Route{Method::Post, "/api/v1/jobs/{id}/retry"},
+    Route{Method::Get, "/api/v1/towers"},
+    Route{Method::Get, "/api/v1/towers/{tower}/segments"},
+    Route{Method::Get, "/api/v1/towers/{tower}/assembly-checks"},
+    Route{Method::Post, "/api/v1/assembly-checks"},
+    Route{Method::Get, "/api/v1/assembly-checks/{id}"},
+};
+
+}  // namespace
+
+std::string_view methodName(Method method) {
+  switch (method) {
+    case Method::Get:
+      return "GET";
+    case Method::Post:
+      return "POST";
+    case Method::Put:
+      return "PUT";
+    case Method::Delete:
+      return "DELETE";
+  }
+  return "?";
+}
+
+std::span<const Route> routes() {
+  return kRoutes;
+}
+
+std::string routePattern(std::string_view path) {
+  std::string pattern;
+  for (std::size_t i = 0; i < path.size();) {
+    if (path[i] != '{') {
+      pattern += path[i] == '.' ? std::string("\\.") : std::string(1, path[i]);
+      ++i;
+      continue;
+    }
+    const std::size_t close = path.find('}', i);
+    const std::string_view name = path.substr(i + 1, close - i - 1);
+    if (name == "face") {
+      pattern += "(upper|lower)";
+    } else if (name == "tower") {
+      pattern += "(.+)";
+    } else {
+      pattern += "(\\d+)";
+    }
+    i = close + 1;
+  }
+  return pattern;
+}
+
+}  // namespace towerscan::api

@@ -1,0 +1,28 @@
+#pragma once
+/// The service's route table: the server registers exactly these, and a test checks
+/// that openapi.yaml documents exactly these.
+
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace towerscan::api {
+
+enum class Method { Get, Post, Put, Delete };
+
+[[nodiscard]] std::string_view methodName(Method method);
+
+struct Route {
+  Method method;
+  /// OpenAPI path template, e.g. "/api/v1/jobs/{id}".
+  std::string_view path;
+};
+
+[[nodiscard]] std::span<const Route> routes();
+
+/// The regular expression httplib matches for a path template: {id} and {scan}
+/// take digits, {face} takes upper|lower, {tower} anything (names may hold slashes once
+/// decoded; handlers read the raw segment from the target).
+[[nodiscard]] std::string routePattern(std::string_view path);
+
+}  // namespace towerscan::api
