@@ -5,6 +5,8 @@
 #include "engine/core/Cloud.h"
 #include "engine/core/Geometry.h"
 #include "engine/core/Progress.h"
+#include "engine/corners/ExtremumCorners.h"
+#include "engine/corners/LineFitCorners.h"
 
 #include <Eigen/Core>
 
@@ -25,6 +27,14 @@ struct AnalysisParams {
   CornerMethod corner_method = CornerMethod::LineFit;
   /// Multiscale alpha radii, mm (the alpha-shape paper's 5, 10, 20 mm).
   std::vector<double> alphas_mm = {5.0, 10.0, 20.0};
+  /// Radius of the conventional alpha shape (ContourMethod::Alpha), mm.
+  double alpha_mm = 10.0;
+  /// Scans with fewer points are refused as tiny.
+  std::size_t min_points = 1000;
+  /// Parameters of the line-fit corners (CornerMethod::LineFit).
+  LineFitParams line_fit;
+  /// Parameters of the extremum corners (CornerMethod::Extremum).
+  ExtremumParams extremum;
   /// Seed for every random stage; the same input and seed give the same report.
   std::uint64_t seed = 1;
   /// Threads the engine's parallel loops may use.

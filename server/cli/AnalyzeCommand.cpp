@@ -1,14 +1,75 @@
+#include "api/ReportJson.h"
+#include "engine/core/Error.h"
 #include "server/cli/Commands.h"
+#include "server/cli/PipelineOptions.h"
 
+#include <cstdio>
 #include <iostream>
+#include <memory>
 
 namespace towerscan::server {
+namespace {
+
+void printFace(const engine::FaceAnalysis& face) {
+  const char* side = face.side == engine::FaceSide::Upper ? "upper" : "lower";
+  std::printf("%s face: %zu points, plane normal (%.5f, %.5f, %.5f), rms %.2f mm\n", side,
+              face.face_points, face.plane.normal.x(), face.plane.normal.y(), face.plane.normal.z(),
+              face.plane.rms_mm);
+  std::size_t holes = 0;
+  for (const auto& ring : face.rings) holes += ring.is_outer ? 0 : 1;
+  std::printf("  contour %s: %zu boundary points, %zu rings (%zu holes), outer length %.1f mm\n",
+              face.contour_method.c_str(), face.boundary_points, face.rings.size(), holes,
+              face.outer_length_mm);
+  std::printf("  section %.1f x %.1f mm, corners by %s:\n", face.length_mm, face.width_mm,
+              face.corner_method.c_str());
+  for (const engine::CornerName name : engine::kCornerNames) {
+    const auto& c = face.corners[static_cast<std::size_t>(name)];
+    std::printf("    %-12s (%.2f, %.2f, %.2f) mm  +/- %.2f mm\n",
+                std::string(engine::cornerLabel(name)).c_str(), c.position_mm.x(),
+                c.position_mm.y(), c.position_mm.z(), c.uncertainty_mm);
+  }
+}
+
+}  // namespace
 
 void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
-  auto* command = app.add_subcommand("analyze", "(not built yet)");
-  command->callback([&exit_code] {
-    std::cerr << "towerscan analyze: this command is not built yet\n";
-    exit_code = kExitFailure;
+  auto* command = app.add_subcommand(
+      "analyze", "find both end faces of a segment scan: planes, contours, corners");
+  auto scan = std::make_shared<std::string>();
+  auto options = std::make_shared<PipelineOptions>();
+  command->add_option("SCAN", *scan, "segment scan (PLY, PCD, XYZ, PTS, CSV, PTX, LAS)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  addPipelineOptions(*command, *options);
+  command->callback([scan, options, &exit_code] {
+    try {
+      const engine::AnalysisParams params = analysisParams(*options);
+      const engine::ScanAnalysis analysis = readAndAnalyze(*scan, *options, params, "analyze");
+      if (options->json) {
+        std::cout << api::analysisJson(analysis, params).dump(2) << "\n";
+      } else {
+        std::printf("%s: %zu points, %zu kept (%.1f %% removed), axis (%.5f, %.5f, %.5f)\n",
+                    scan->c_str(), analysis.input_points, analysis.kept_points,
+                    100.0 * analysis.removed_fraction, analysis.axis.x(), analysis.axis.y(),
+                    analysis.axis.z());
+        for (const auto* face : {&analysis.upper, &analysis.lower}) {
+          if (face->has_value()) printFace(**face);
+        }
+        std::printf("timings:");
+        for (const auto& t : analysis.timings)
+          std::printf(" %s %.1f ms;", t.stage.c_str(), t.elapsed_ms);
+        std::printf("\n");
+        for (const auto& w : analysis.warnings) std::printf("warning: %s\n", w.c_str());
+        for (const auto* face : {&analysis.upper, &analysis.lower}) {
+          if (!face->has_value()) continue;
+          for (const auto& w : (*face)->warnings) std::printf("warning: %s\n", w.c_str());
+        }
+      }
+      exit_code = kExitOk;
+    } catch (const engine::Error& e) {
+      std::cerr << "towerscan analyze: " << e.what() << "\n";
+      exit_code = kExitFailure;
+    }
   });
 }
 

@@ -1,14 +1,102 @@
+#include "api/ReportJson.h"
+#include "engine/assembly/AssemblyCheck.h"
+#include "engine/core/Error.h"
 #include "server/cli/Commands.h"
+#include "server/cli/PipelineOptions.h"
 
+#include <cstdio>
 #include <iostream>
+#include <memory>
 
 namespace towerscan::server {
+namespace {
+
+struct CheckOptions {
+  std::string upper_scan;
+  std::string lower_scan;
+  double tolerance_mm = 10.0;
+  PipelineOptions pipeline;
+};
+
+const engine::FaceAnalysis& requireFace(const std::optional<engine::FaceAnalysis>& face,
+                                        const std::string& scan, const char* which) {
+  if (!face) {
+    throw engine::Error("faces", scan + " has no " + which + " end face",
+                        engine::ErrorKind::NotFound);
+  }
+  return *face;
+}
+
+void printReport(const nlohmann::json& doc) {
+  std::printf("upper face of N   (%s): %s\n", doc["upper"]["scan"].get<std::string>().c_str(),
+              doc["upper"]["corner_method"].get<std::string>().c_str());
+  std::printf("lower face of N+1 (%s): %s\n", doc["lower"]["scan"].get<std::string>().c_str(),
+              doc["lower"]["corner_method"].get<std::string>().c_str());
+  std::printf("%-12s %10s %9s %9s %9s %12s\n", "corner", "error_mm", "dx_mm", "dy_mm", "dz_mm",
+              "residual_mm");
+  for (const auto& pair : doc["pairs"]) {
+    const std::string corner = pair["corner"].get<std::string>();
+    std::printf("%-12s %10.2f %9.2f %9.2f %9.2f %12.2f\n", corner.c_str(),
+                pair["error_mm"].get<double>(), pair["dx_mm"].get<double>(),
+                pair["dy_mm"].get<double>(), pair["dz_mm"].get<double>(),
+                doc["best_fit"]["residuals_mm"][corner].get<double>());
+  }
+  const auto& t = doc["best_fit"]["translation_mm"];
+  std::printf("max %.2f mm, min %.2f mm, tolerance %.2f mm: %s\n",
+              doc["max_error_mm"].get<double>(), doc["min_error_mm"].get<double>(),
+              doc["tolerance_mm"].get<double>(),
+              doc["within_tolerance"].get<bool>() ? "WITHIN TOLERANCE" : "OUT OF TOLERANCE");
+  std::printf("best fit: rotation %.4f deg, translation (%.2f, %.2f, %.2f) mm, rms %.2f mm\n",
+              doc["best_fit"]["rotation_deg"].get<double>(), t[0].get<double>(), t[1].get<double>(),
+              t[2].get<double>(), doc["best_fit"]["rms_mm"].get<double>());
+  for (const auto& w : doc["warnings"]) std::printf("warning: %s\n", w.get<std::string>().c_str());
+}
+
+}  // namespace
 
 void registerCheckCommand(CLI::App& app, int& exit_code) {
-  auto* command = app.add_subcommand("check", "(not built yet)");
-  command->callback([&exit_code] {
-    std::cerr << "towerscan check: this command is not built yet\n";
-    exit_code = kExitFailure;
+  auto* command = app.add_subcommand(
+      "check", "assembly errors between segment N's upper face and segment N+1's lower face");
+  auto options = std::make_shared<CheckOptions>();
+  command->add_option("UPPER_SCAN", options->upper_scan, "scan of segment N (its upper face)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  command->add_option("LOWER_SCAN", options->lower_scan, "scan of segment N+1 (its lower face)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  command->add_option("--tolerance-mm", options->tolerance_mm, "largest allowed corner error")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  addPipelineOptions(*command, options->pipeline);
+  command->footer("Exit status: 0 within tolerance, 3 out of tolerance, 1 failure, 2 usage.");
+  command->callback([options, &exit_code] {
+    try {
+      const engine::AnalysisParams params = analysisParams(options->pipeline);
+      const engine::ScanAnalysis upper =
+          readAndAnalyze(options->upper_scan, options->pipeline, params, "check: upper scan");
+      const engine::ScanAnalysis lower =
+          readAndAnalyze(options->lower_scan, options->pipeline, params, "check: lower scan");
+      const engine::FaceAnalysis& upper_face =
+          requireFace(upper.upper, options->upper_scan, "upper");
+      const engine::FaceAnalysis& lower_face =
+          requireFace(lower.lower, options->lower_scan, "lower");
+      engine::AssemblyParams assembly;
+      assembly.tolerance_mm = options->tolerance_mm;
+      const engine::AssemblyReport report = engine::checkAssembly(upper_face, lower_face, assembly);
+      nlohmann::json doc = api::assemblyJson(options->upper_scan, upper_face, options->lower_scan,
+                                             lower_face, report, params);
+      api::addScanTimings(doc, "upper_scan", upper);
+      api::addScanTimings(doc, "lower_scan", lower);
+      if (options->pipeline.json) {
+        std::cout << doc.dump(2) << "\n";
+      } else {
+        printReport(doc);
+      }
+      exit_code = report.within_tolerance ? kExitOk : kExitOutOfTolerance;
+    } catch (const engine::Error& e) {
+      std::cerr << "towerscan check: " << e.what() << "\n";
+      exit_code = kExitFailure;
+    }
   });
 }
 

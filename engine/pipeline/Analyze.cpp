@@ -1,0 +1,158 @@
+// The whole analysis of one segment scan (issue 3): end faces along the segment's own
+// axis (EndFaces), each face's contour in its plan frame (alpha, multiscale alpha or
+// raster), and its four outer corners (line fit by default, extremum optionally).
+// A face whose contour or corners cannot be found is dropped with a warning when the
+// other face survives; with neither, the stage's Error goes to the caller.
+#include "engine/pipeline/Analyze.h"
+
+#include "engine/contours/AlphaShape.h"
+#include "engine/contours/RasterContour.h"
+#include "engine/core/Error.h"
+#include "engine/core/Stopwatch.h"
+#include "engine/planes/EndFaces.h"
+
+#include <string_view>
+
+namespace towerscan::engine {
+namespace {
+
+class Stages {
+ public:
+  Stages(const ProgressFn& progress, ScanAnalysis& analysis)
+      : progress_(progress), analysis_(analysis) {}
+
+  /// Reports the start of `stage`; throws when the caller cancels.
+  void begin(std::string_view stage, double fraction) const {
+    if (progress_ && !progress_(stage, fraction)) {
+      throw Error(std::string(stage), "cancelled", ErrorKind::Cancelled);
+    }
+  }
+  void record(std::string stage, const Stopwatch& watch, std::size_t in, std::size_t out) {
+    analysis_.timings.push_back({std::move(stage), watch.elapsedMs(), in, out});
+  }
+
+ private:
+  const ProgressFn& progress_;
+  ScanAnalysis& analysis_;
+};
+
+ContourResult contourOf(const EndFace& face, const AnalysisParams& params) {
+  switch (params.contour_method) {
+    case ContourMethod::Alpha:
+      return alphaShapeContour(face.plan_points_mm, {params.alpha_mm});
+    case ContourMethod::Raster:
+      return rasterContour(face.plan_points_mm, {});
+    case ContourMethod::MultiscaleAlpha:
+      break;
+  }
+  MultiscaleAlphaParams multiscale;
+  multiscale.alphas_mm = params.alphas_mm;
+  return multiscaleAlphaContour(face.plan_points_mm, multiscale);
+}
+
+FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const EndFace& face,
+                         const AnalysisParams& params, Stages& stages, double fraction) {
+  const std::string side = face.side == FaceSide::Upper ? "upper" : "lower";
+  FaceAnalysis out;
+  out.side = face.side;
+  out.plane = face.plane;
+  out.frame = face.frame;
+  out.face_points = face.indices.size();
+  out.warnings = face.warnings;
+
+  stages.begin("contours", fraction);
+  const Stopwatch contour_watch;
+  ContourResult contour = contourOf(face, params);
+  stages.record("contours." + side, contour_watch, face.plan_points_mm.size(),
+                contour.boundary_point_count);
+  out.contour_method = contour.method;
+  out.rings = std::move(contour.rings);
+  out.boundary_points = contour.boundary_point_count;
+  out.outer_length_mm = contour.outer_length_mm;
+  out.warnings.insert(out.warnings.end(), contour.warnings.begin(), contour.warnings.end());
+
+  stages.begin("corners", fraction + 0.15);
+  const Stopwatch corner_watch;
+  CornerInput input;
+  input.frame = face.frame;
+  input.plane = face.plane;
+  input.outer_boundary_mm = std::move(contour.boundary_points_mm);
+  input.cloud = &cloud;
+  for (const auto& wall : faces.side_walls) {
+    input.wall_indices.insert(input.wall_indices.end(), wall.inliers.begin(), wall.inliers.end());
+  }
+  const CornerResult corners = params.corner_method == CornerMethod::Extremum
+                                   ? extremumCorners(input, params.extremum)
+                                   : lineFitCorners(input, params.line_fit);
+  stages.record("corners." + side, corner_watch, input.outer_boundary_mm.size(), 4);
+  out.corner_method = corners.method;
+  out.corners = corners.corners;
+  out.warnings.insert(out.warnings.end(), corners.warnings.begin(), corners.warnings.end());
+
+  const auto at = [&](CornerName c) {
+    return out.corners[static_cast<std::size_t>(c)].position_mm;
+  };
+  out.length_mm = 0.5 * ((at(CornerName::BottomRight) - at(CornerName::BottomLeft)).norm() +
+                         (at(CornerName::TopRight) - at(CornerName::TopLeft)).norm());
+  out.width_mm = 0.5 * ((at(CornerName::TopLeft) - at(CornerName::BottomLeft)).norm() +
+                        (at(CornerName::TopRight) - at(CornerName::BottomRight)).norm());
+  return out;
+}
+
+}  // namespace
+
+ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
+                         const ProgressFn& progress) {
+  ScanAnalysis analysis;
+  Stages stages(progress, analysis);
+  analysis.input_points = cloud.size();
+
+  stages.begin("preprocess", 0.0);
+  if (cloud.empty()) throw Error("preprocess", "the scan is empty");
+  if (cloud.size() < params.min_points) {
+    throw Error("preprocess", "the scan is too small: " + std::to_string(cloud.size()) +
+                                  " points, at least " + std::to_string(params.min_points) +
+                                  " needed");
+  }
+  if (params.threads < 1) throw Error("preprocess", "threads must be at least 1");
+  analysis.kept_points = cloud.size();
+
+  stages.begin("faces", 0.1);
+  const Stopwatch faces_watch;
+  EndFaceParams face_params;
+  face_params.seed = params.seed;
+  face_params.threads = params.threads;
+  face_params.planes.seed = params.seed;
+  face_params.planes.threads = params.threads;
+  const EndFacesResult faces = extractEndFaces(cloud, face_params);
+  std::size_t face_points = 0;
+  for (const auto* f : {&faces.upper, &faces.lower})
+    face_points += f->has_value() ? (*f)->indices.size() : 0;
+  stages.record("faces", faces_watch, cloud.size(), face_points);
+  analysis.axis = faces.axis;
+  analysis.warnings = faces.warnings;
+
+  std::optional<Error> first_error;
+  double fraction = 0.5;
+  for (const auto* face : {&faces.upper, &faces.lower}) {
+    if (!face->has_value()) continue;
+    const std::string side = (*face)->side == FaceSide::Upper ? "upper" : "lower";
+    try {
+      FaceAnalysis result = analyzeFace(cloud, faces, **face, params, stages, fraction);
+      (result.side == FaceSide::Upper ? analysis.upper : analysis.lower) = std::move(result);
+    } catch (const Error& e) {
+      if (e.kind() == ErrorKind::Cancelled) throw;
+      analysis.warnings.push_back(side + " face dropped: " + e.what());
+      if (!first_error) first_error = e;
+    }
+    fraction += 0.25;
+  }
+  if (!analysis.upper && !analysis.lower) {
+    if (first_error) throw *first_error;
+    throw Error("faces", "no detectable end face", ErrorKind::NotFound);
+  }
+  stages.begin("done", 1.0);
+  return analysis;
+}
+
+}  // namespace towerscan::engine

@@ -1,0 +1,35 @@
+#pragma once
+/// Options and helpers shared by the `analyze` and `check` subcommands.
+
+#include "engine/pipeline/Analyze.h"
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <string>
+
+namespace towerscan::server {
+
+struct PipelineOptions {
+  std::string units = "mm";
+  std::string method = "multiscale";
+  std::string corners = "linefit";
+  /// 0 means every hardware thread.
+  int threads = 0;
+  bool json = false;
+};
+
+/// Adds --units, --method, --corners, --threads and --json to `command`.
+void addPipelineOptions(CLI::App& command, PipelineOptions& options);
+
+[[nodiscard]] engine::AnalysisParams analysisParams(const PipelineOptions& options);
+
+/// Reads and analyses one scan, reporting progress on stderr (a live line on a
+/// terminal, plain lines otherwise) labelled with `label`. Read warnings are added to
+/// the analysis warnings. Throws engine::Error from any stage.
+[[nodiscard]] engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
+                                                  const PipelineOptions& options,
+                                                  const engine::AnalysisParams& params,
+                                                  const std::string& label);
+
+}  // namespace towerscan::server
