@@ -91,10 +91,13 @@ struct TreeImpl {
       throw Error("spatial", "more than 2^32 points in one KD-tree");
   }
 
-  std::size_t knn(const Point& q, std::size_t k, std::uint32_t* idx, Scalar* d2) const {
+  std::size_t knn(const Point& q, std::size_t k, std::uint32_t* idx, Scalar* d2,
+                  Scalar bound = std::numeric_limits<Scalar>::max()) const {
     if (k == 0 || adaptor.points.empty()) return 0;
     nanoflann::KNNResultSet<Scalar, std::uint32_t, std::size_t> set(k);
     set.init(idx, d2);
+    // The set's worst distance is its last slot: seeding it bounds the search.
+    d2[k - 1] = bound;
     tree.findNeighbors(set, q.data(), nanoflann::SearchParams());
     return set.size();
   }
@@ -149,6 +152,12 @@ std::size_t KdTree::size() const {
 std::size_t KdTree::knn(const LocalPoint& query, std::size_t k, std::uint32_t* indices,
                         float* sq_distances_mm2) const {
   return impl_->knn(query, k, indices, sq_distances_mm2);
+}
+
+std::size_t KdTree::knnWithin(const LocalPoint& query, std::size_t k, float max_radius_mm,
+                              std::uint32_t* indices, float* sq_distances_mm2) const {
+  if (!(max_radius_mm >= 0.f)) return 0;
+  return impl_->knn(query, k, indices, sq_distances_mm2, max_radius_mm * max_radius_mm);
 }
 
 Neighbours KdTree::knn(const LocalPoint& query, std::size_t k) const {

@@ -46,6 +46,10 @@ class KdTree {
                                 float* sq_distances_mm2) const;
   /// The k nearest points, nearest first.
   [[nodiscard]] Neighbours knn(const LocalPoint& query, std::size_t k) const;
+  /// The k nearest points closer than max_radius_mm (fewer if fewer are), into caller
+  /// buffers of at least k entries: the bound prunes the search like a radius query.
+  [[nodiscard]] std::size_t knnWithin(const LocalPoint& query, std::size_t k, float max_radius_mm,
+                                      std::uint32_t* indices, float* sq_distances_mm2) const;
 
   /// Every point with distance ≤ radius_mm, nearest first when `sorted`. Reuses `out`'s
   /// storage, so a loop that keeps one Neighbours per thread does not allocate.

@@ -1,0 +1,425 @@
+// Denoising after the alpha-shape paper (improved-alpha-shape-tower-sections, Sec. 2.2):
+// Gaussian kernel density ρ_i (eq. 2), density-adaptive radius r_i (eq. 3), Euclidean
+// distance d_ij (eq. 4), seeds in density order. The paper picks later seeds at random;
+// we keep density order throughout so the result is reproducible. σ_p, "the standard
+// deviation of point density" in the paper, is taken as the median nearest-neighbour
+// distance: the robust scale of the point spacing, so that r = 3σ_p links neighbours.
+// Ground (a RANSAC plane on the low points) and supports (a height cut) are removed
+// first, because both touch the segment and would merge with it in any Euclidean scheme.
+#include "engine/preprocess/Denoise.h"
+
+#include "engine/core/Error.h"
+#include "engine/core/Stopwatch.h"
+#include "engine/preprocess/RadixSort.h"
+#include "engine/spatial/KdTree.h"
+
+#include <omp.h>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <random>
+
+namespace towerscan::engine {
+namespace {
+
+constexpr const char* kStage = "preprocess.denoise";
+// Cell of the spatial query order; any size near the spacing keeps queries cache-local.
+constexpr double kOrderCellMm = 16.0;
+// Samples for quantiles, RANSAC and σ_p: enough for stable statistics, cheap at 100M.
+constexpr std::size_t kSampleLimit = 200000;
+
+std::size_t strideFor(std::size_t n, std::size_t limit) {
+  return std::max<std::size_t>(1, n / limit);
+}
+
+double quantile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  const auto at = static_cast<std::size_t>(q * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(at), values.end());
+  return values[at];
+}
+
+void validate(const Cloud& cloud, const DenoiseParams& p) {
+  if (cloud.empty()) throw Error(kStage, "empty cloud");
+  if (cloud.size() > std::numeric_limits<std::uint32_t>::max())
+    throw Error(kStage, "more than 2^32 points");
+  if (p.k_neighbours < 1) throw Error(kStage, "k_neighbours must be at least 1");
+  if (!(p.radius_factor > 0.0)) throw Error(kStage, "radius_factor must be positive");
+  if (p.min_cluster_fraction < 0.0 || p.attach_gap_mm < 0.0)
+    throw Error(kStage, "min_cluster_fraction and attach_gap_mm must not be negative");
+  if (p.ground.enabled &&
+      (!(p.ground.band_mm > 0.0) || !(p.ground.search_height_mm > 0.0) || p.ground.iterations < 1))
+    throw Error(kStage, "ground band, search height and iterations must be positive");
+  if (p.supports.enabled && (!(p.supports.slice_mm > 0.0) || !(p.supports.cell_mm > 0.0)))
+    throw Error(kStage, "support slice and cell sizes must be positive");
+}
+
+struct GroundFit {
+  bool found = false;
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // up
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();    // local frame
+  std::size_t inliers = 0;
+  double rms = 0.0;
+};
+
+// RANSAC on a sample of the low points, then a PCA refit on its inliers.
+GroundFit fitGround(const Cloud& cloud, const GroundParams& g, std::uint64_t seed,
+                    std::vector<std::string>& warnings) {
+  const std::size_t n = cloud.size();
+  const std::size_t stride = strideFor(n, kSampleLimit);
+  std::vector<double> zs;
+  for (std::size_t i = 0; i < n; i += stride) zs.push_back(cloud.points[i].z());
+  const double z_low = quantile(zs, 0.01) + g.search_height_mm;
+  std::vector<Eigen::Vector3d> low;
+  for (std::size_t i = 0; i < n; i += stride)
+    if (cloud.points[i].z() <= z_low) low.push_back(cloud.points[i].cast<double>());
+  GroundFit fit;
+  if (low.size() < 3) return fit;
+
+  const double cos_tilt = std::cos(g.max_tilt_deg * std::numbers::pi / 180.0);
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, low.size() - 1);
+  std::size_t best = 0;
+  Eigen::Vector3d best_n = Eigen::Vector3d::UnitZ(), best_p = Eigen::Vector3d::Zero();
+  for (int it = 0; it < g.iterations; ++it) {
+    const Eigen::Vector3d& a = low[pick(rng)];
+    const Eigen::Vector3d& b = low[pick(rng)];
+    const Eigen::Vector3d& c = low[pick(rng)];
+    Eigen::Vector3d nrm = (b - a).cross(c - a);
+    if (nrm.norm() < 1e-9) continue;
+    nrm.normalize();
+    if (nrm.z() < 0) nrm = -nrm;
+    if (nrm.z() < cos_tilt) continue;
+    std::size_t count = 0;
+    for (const auto& p : low) count += std::abs(nrm.dot(p - a)) <= g.band_mm;
+    if (count > best) {
+      best = count;
+      best_n = nrm;
+      best_p = a;
+    }
+  }
+  if (static_cast<double>(best) < g.min_inlier_fraction * static_cast<double>(low.size()))
+    return fit;
+
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> in;
+  for (const auto& p : low)
+    if (std::abs(best_n.dot(p - best_p)) <= g.band_mm) in.push_back(p);
+  for (const auto& p : in) mean += p;
+  mean /= static_cast<double>(in.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : in) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Vector3d nrm = eig.eigenvectors().col(0);
+  if (nrm.z() < 0) nrm = -nrm;
+  if (nrm.z() < cos_tilt) return fit;
+
+  // Real ground reaches beyond the objects on it; a plane that does not is the
+  // segment's own lower face (a cropped scan) and must stay.
+  auto xyArea = [](const std::vector<double>& xs, const std::vector<double>& ys) {
+    return (quantile(xs, 0.99) - quantile(xs, 0.01)) * (quantile(ys, 0.99) - quantile(ys, 0.01));
+  };
+  std::vector<double> gx, gy, ax, ay;
+  for (const auto& p : in) {
+    gx.push_back(p.x());
+    gy.push_back(p.y());
+  }
+  for (std::size_t i = 0; i < n; i += stride) {
+    const Eigen::Vector3d p = cloud.points[i].cast<double>();
+    if (nrm.dot(p - mean) > g.band_mm) {
+      ax.push_back(p.x());
+      ay.push_back(p.y());
+    }
+  }
+  const double above = ax.empty() ? 0.0 : xyArea(ax, ay);
+  if (xyArea(gx, gy) < g.min_area_ratio * above) {
+    warnings.push_back(
+        "lowest plane does not reach beyond the points above it: taken for the segment, "
+        "not ground, and kept");
+    return fit;
+  }
+  double ss = 0.0;
+  for (const auto& p : in) ss += std::pow(nrm.dot(p - mean), 2);
+  fit.found = true;
+  fit.normal = nrm;
+  fit.point = mean;
+  fit.inliers = in.size();
+  fit.rms = std::sqrt(ss / static_cast<double>(in.size()));
+  return fit;
+}
+
+// Height above the ground of the lowest slice where the segment's occupancy begins, less
+// one slice; 0 when nothing should be cut.
+double supportCut(const Cloud& cloud, const std::vector<std::uint32_t>& work,
+                  const std::vector<double>& height, const SupportParams& s, double base_mm,
+                  int threads) {
+  if (work.empty()) return 0.0;
+  Eigen::Vector2f lo(cloud.points[work[0]].x(), cloud.points[work[0]].y()), hi = lo;
+  double top = 0.0;
+  for (std::size_t w = 0; w < work.size(); ++w) {
+    const auto& p = cloud.points[work[w]];
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+    top = std::max(top, height[w]);
+  }
+  const auto ncx = static_cast<std::uint64_t>(std::floor((hi.x() - lo.x()) / s.cell_mm)) + 1;
+  const auto ncy = static_cast<std::uint64_t>(std::floor((hi.y() - lo.y()) / s.cell_mm)) + 1;
+  const auto slices = static_cast<std::uint64_t>(std::floor((top - base_mm) / s.slice_mm)) + 1;
+  if (static_cast<double>(ncx) * static_cast<double>(ncy) * static_cast<double>(slices) > 0x1p62)
+    return 0.0;
+  std::vector<KeyIndex> keys(work.size());
+  const auto m = static_cast<std::ptrdiff_t>(work.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::ptrdiff_t w = 0; w < m; ++w) {
+    const auto& p = cloud.points[work[w]];
+    const auto cx = std::min(ncx - 1, static_cast<std::uint64_t>((p.x() - lo.x()) / s.cell_mm));
+    const auto cy = std::min(ncy - 1, static_cast<std::uint64_t>((p.y() - lo.y()) / s.cell_mm));
+    const auto sl = std::min(
+        slices - 1, static_cast<std::uint64_t>(std::max(0.0, height[w] - base_mm) / s.slice_mm));
+    keys[w] = {cx + ncx * (cy + ncy * sl), 0};
+  }
+  radixSortByKey(keys, ncx * ncy * slices - 1, threads);
+  // A cell counts when it holds a surface, not a stray outlier or two.
+  std::vector<double> occupancy(slices, 0.0);
+  for (std::size_t i = 0, run = 0; i < keys.size(); i = run) {
+    while (run < keys.size() && keys[run].key == keys[i].key) ++run;
+    if (run - i >= static_cast<std::size_t>(s.min_cell_points))
+      occupancy[keys[i].key / (ncx * ncy)] += 1.0;
+  }
+  std::vector<double> nonzero;
+  for (const double o : occupancy)
+    if (o > 0) nonzero.push_back(o);
+  const double median = quantile(nonzero, 0.5);
+  std::size_t first = 0;
+  while (first < occupancy.size() && occupancy[first] < s.min_occupancy_ratio * median) ++first;
+  if (first < 2) return 0.0;
+  return base_mm + static_cast<double>(first - 1) * s.slice_mm;
+}
+
+struct Clusters {
+  std::vector<std::int32_t> label;  // per working position
+  std::vector<std::size_t> size;
+  std::vector<Eigen::AlignedBox3f> box;
+};
+
+// Region growing over the directed radius graph (j → q when d_jq ≤ r_j), seeds in order.
+Clusters growClusters(const std::vector<std::uint32_t>& seeds,
+                      const std::vector<std::size_t>& offsets,
+                      const std::vector<std::uint32_t>& edges,
+                      const std::vector<LocalPoint>& points) {
+  Clusters c;
+  c.label.assign(points.size(), -1);
+  std::vector<std::uint32_t> queue;
+  for (const std::uint32_t s : seeds) {
+    if (c.label[s] >= 0) continue;
+    const auto id = static_cast<std::int32_t>(c.size.size());
+    Eigen::AlignedBox3f box(points[s]);
+    queue.assign(1, s);
+    c.label[s] = id;
+    for (std::size_t head = 0; head < queue.size(); ++head) {
+      const std::uint32_t j = queue[head];
+      for (std::size_t e = offsets[j]; e < offsets[j + 1]; ++e) {
+        const std::uint32_t q = edges[e];
+        if (c.label[q] >= 0) continue;
+        c.label[q] = id;
+        box.extend(points[q]);
+        queue.push_back(q);
+      }
+    }
+    c.size.push_back(queue.size());
+    c.box.push_back(box);
+  }
+  return c;
+}
+
+}  // namespace
+
+DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
+  const Stopwatch clock;
+  validate(cloud, params);
+  const int threads = std::max(1, params.threads);
+  DenoiseResult out;
+  out.input_points = cloud.size();
+  const std::size_t n = cloud.size();
+
+  // 1. Ground plane and 2. supports.
+  std::vector<std::uint32_t> work;
+  GroundFit ground;
+  if (params.ground.enabled) ground = fitGround(cloud, params.ground, params.seed, out.warnings);
+  if (ground.found) {
+    std::vector<double> h(n);
+    const auto nn = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::ptrdiff_t i = 0; i < nn; ++i)
+      h[i] = ground.normal.dot(cloud.points[i].cast<double>() - ground.point);
+    std::vector<double> above_h;
+    for (std::size_t i = 0; i < n; ++i)
+      if (h[i] > params.ground.band_mm) {
+        work.push_back(static_cast<std::uint32_t>(i));
+        above_h.push_back(h[i]);
+      }
+    out.ground_found = true;
+    out.ground.normal = ground.normal;
+    out.ground.point_mm = cloud.origin_mm + ground.point;
+    out.ground.rms_mm = ground.rms;
+    out.ground.inliers = n - work.size();
+    out.ground_points = n - work.size();
+    if (params.supports.enabled) {
+      const double cut =
+          supportCut(cloud, work, above_h, params.supports, params.ground.band_mm, threads);
+      if (cut > 0.0) {
+        std::size_t kept = 0;
+        for (std::size_t w = 0; w < work.size(); ++w)
+          if (above_h[w] >= cut) work[kept++] = work[w];
+        out.support_points = work.size() - kept;
+        work.resize(kept);
+        out.support_cut_mm = cut;
+      }
+    }
+  } else {
+    work.resize(n);
+    std::iota(work.begin(), work.end(), 0u);
+    if (params.ground.enabled) out.warnings.push_back("no ground plane found; none removed");
+  }
+  const auto k = static_cast<std::size_t>(params.k_neighbours);
+  if (work.size() < k + 1)
+    throw Error(kStage, "only " + std::to_string(work.size()) +
+                            " points left above the ground and supports to cluster");
+
+  // 3. Working copy in spatial order, so neighbour queries touch nearby memory.
+  std::vector<LocalPoint> wp(work.size());
+  for (std::size_t w = 0; w < work.size(); ++w) wp[w] = cloud.points[work[w]];
+  {
+    const std::vector<std::uint32_t> order = spatialOrder(wp, kOrderCellMm, threads);
+    std::vector<std::uint32_t> ids(work.size());
+    for (std::size_t o = 0; o < order.size(); ++o) {
+      ids[o] = work[order[o]];
+      wp[o] = cloud.points[ids[o]];
+    }
+    work.swap(ids);
+  }
+  const auto m = static_cast<std::ptrdiff_t>(wp.size());
+  const KdTree tree(wp);
+
+  // σ_p: median distance to the nearest other point, on an even sample.
+  const std::size_t stride = strideFor(wp.size(), kSampleLimit);
+  std::vector<double> nn_dist((wp.size() + stride - 1) / stride);
+  const auto ns = static_cast<std::ptrdiff_t>(nn_dist.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::ptrdiff_t s = 0; s < ns; ++s) {
+    std::uint32_t idx[2];
+    float d2[2];
+    const std::size_t found = tree.knn(wp[static_cast<std::size_t>(s) * stride], 2, idx, d2);
+    nn_dist[s] = found == 2 ? std::sqrt(static_cast<double>(d2[1])) : 0.0;
+  }
+  std::erase_if(nn_dist, [](double d) { return !(d > 0.0); });
+  if (nn_dist.empty()) throw Error(kStage, "every point coincides with another");
+  const double sigma = quantile(nn_dist, 0.5);
+  out.sigma_p_mm = sigma;
+
+  // ρ_i over the k nearest other points (eq. 2). Neighbours beyond the largest radius
+  // 1.5·factor·σ_p add less than exp(−10) each, so the search stops there.
+  const double base_r = params.radius_factor * sigma;
+  const auto bound = static_cast<float>(std::max(1.5 * base_r, 4.5 * sigma));
+  const double inv2s2 = 1.0 / (2.0 * sigma * sigma);
+  std::vector<double> rho(wp.size());
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<std::uint32_t> idx(k + 1);
+    std::vector<float> d2(k + 1);
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t o = 0; o < m; ++o) {
+      const std::size_t found = tree.knnWithin(wp[o], k + 1, bound, idx.data(), d2.data());
+      double sum = 0.0;
+      for (std::size_t j = 1; j < found; ++j) sum += std::exp(-static_cast<double>(d2[j]) * inv2s2);
+      rho[o] = sum;
+    }
+  }
+  const double rho_max = *std::max_element(rho.begin(), rho.end());
+  out.rho_max = rho_max;
+
+  // r_i (eq. 3), and the directed radius graph in CSR form, built per thread over
+  // contiguous ranges so that the layout does not depend on the thread count.
+  std::vector<float> radius(wp.size());
+  for (std::size_t o = 0; o < wp.size(); ++o)
+    radius[o] = static_cast<float>(
+        base_r * (1.0 + 0.5 * (rho_max > 0.0 ? (rho_max - rho[o]) / rho_max : 1.0)));
+  const auto [rmin, rmax] = std::minmax_element(radius.begin(), radius.end());
+  out.min_radius_mm = *rmin;
+  out.max_radius_mm = *rmax;
+  std::vector<std::size_t> offsets(wp.size() + 1, 0);
+  std::vector<std::vector<std::uint32_t>> part(static_cast<std::size_t>(threads));
+  std::vector<std::uint32_t> edges;
+#pragma omp parallel num_threads(threads)
+  {
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t begin = wp.size() * t / nt, end = wp.size() * (t + 1) / nt;
+    Neighbours nb;
+    auto& mine = part[t];
+    for (std::size_t o = begin; o < end; ++o) {
+      (void)tree.radius(wp[o], radius[o], nb, false);
+      std::size_t degree = 0;
+      for (const std::uint32_t q : nb.indices)
+        if (q != o) {
+          mine.push_back(q);
+          ++degree;
+        }
+      offsets[o + 1] = degree;
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t o = 0; o < wp.size(); ++o) offsets[o + 1] += offsets[o];
+      edges.resize(offsets.back());
+    }
+    std::copy(mine.begin(), mine.end(),
+              edges.begin() + static_cast<std::ptrdiff_t>(offsets[begin]));
+  }
+  part.clear();
+
+  // Seeds in decreasing density, ties by input index.
+  std::vector<std::uint32_t> seeds(wp.size());
+  std::iota(seeds.begin(), seeds.end(), 0u);
+  std::sort(seeds.begin(), seeds.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return rho[a] > rho[b] || (rho[a] == rho[b] && work[a] < work[b]);
+  });
+  const Clusters clusters = growClusters(seeds, offsets, edges, wp);
+  edges.clear();
+  edges.shrink_to_fit();
+
+  // Keep the largest cluster and the sizeable ones inside its grown box.
+  const std::size_t main = static_cast<std::size_t>(
+      std::max_element(clusters.size.begin(), clusters.size.end()) - clusters.size.begin());
+  Eigen::AlignedBox3f grown = clusters.box[main];
+  const auto gap = static_cast<float>(params.attach_gap_mm);
+  grown.min().array() -= gap;
+  grown.max().array() += gap;
+  const double min_size = params.min_cluster_fraction * static_cast<double>(clusters.size[main]);
+  std::vector<std::uint8_t> keep_cluster(clusters.size.size(), 0);
+  for (std::size_t c = 0; c < clusters.size.size(); ++c)
+    keep_cluster[c] = c == main || (static_cast<double>(clusters.size[c]) >= min_size &&
+                                    grown.contains(clusters.box[c]));
+  for (std::size_t o = 0; o < wp.size(); ++o)
+    if (keep_cluster[static_cast<std::size_t>(clusters.label[o])]) out.kept.push_back(work[o]);
+  std::sort(out.kept.begin(), out.kept.end());
+
+  out.cluster_count = clusters.size.size();
+  out.kept_clusters =
+      static_cast<std::size_t>(std::count(keep_cluster.begin(), keep_cluster.end(), 1));
+  out.cluster_sizes = clusters.size;
+  std::sort(out.cluster_sizes.begin(), out.cluster_sizes.end(), std::greater<>());
+  if (out.cluster_sizes.size() > 32) out.cluster_sizes.resize(32);
+  out.removed_fraction = 1.0 - static_cast<double>(out.kept.size()) / static_cast<double>(n);
+  if (static_cast<double>(clusters.size[main]) < 0.5 * static_cast<double>(wp.size()))
+    out.warnings.push_back(
+        "the largest cluster holds under half of the points: the segment "
+        "may be split or the scan mostly clutter");
+  out.elapsed_ms = clock.elapsedMs();
+  return out;
+}
+
+}  // namespace towerscan::engine
