@@ -1,0 +1,193 @@
+#pragma once
+/// Synthetic laser scans of a stacked pair of steel tower segments, with exact ground
+/// truth for the end faces that a virtual pre-assembly compares (issue 2 §4, docs/SYNTH.md).
+
+#include "engine/core/Cloud.h"
+#include "engine/core/Geometry.h"
+#include "engine/io/PtxWriter.h"
+#include "engine/pipeline/Analyze.h"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace towerscan::engine {
+
+struct SynthParams {
+  /// Points per scan, approximately, everything included (segment, ground, clutter, outliers).
+  std::size_t points = 1'000'000;
+  /// Seed of every random choice; the same parameters give the same scans and truth.
+  std::uint64_t seed = 1;
+
+  /// Section length along the design x axis (the longer side), mm.
+  double length_mm = 12600.0;
+  /// Section width along the design y axis, mm.
+  double width_mm = 8400.0;
+  /// Segment height along its axis, mm.
+  double height_mm = 6000.0;
+  /// Thickness of the outer plates, mm.
+  double plate_mm = 60.0;
+  /// Cells of the multi-cell box; cells - 1 chamber walls run across the width.
+  int cells = 3;
+  /// Thickness of the inner chamber walls, mm.
+  double chamber_wall_mm = 40.0;
+  /// Stiffener ribs on the inside of the outer plates: depth, thickness and spacing, mm.
+  double rib_depth_mm = 200.0;
+  double rib_thickness_mm = 24.0;
+  double rib_spacing_mm = 700.0;
+  /// Leg of the 45° chamfer cut off each outer corner, mm; 0 for square corners.
+  double chamfer_mm = 0.0;
+
+  /// Design frame to scan frame: p_scan = offset_mm + Rz(yaw_deg) · Rx(tilt_deg) · p_design.
+  double yaw_deg = 0.0;
+  double tilt_deg = 0.0;
+  Eigen::Vector3d offset_mm = Eigen::Vector3d::Zero();
+
+  /// Range noise, 1-sigma, mm (Gaussian along each point's line of sight).
+  double noise_mm = 1.0;
+  /// Share of the points that are uniform outliers in the box around the scene.
+  double outlier_fraction = 0.06;
+
+  /// Scanner stations per scan, spread around the segment.
+  int stations = 4;
+  /// Horizontal distance of the stations from the outer walls, mm.
+  double station_standoff_mm = 4500.0;
+  /// Height of the elevated stations of segment N's scan above its upper face, mm.
+  double station_rise_mm = 3000.0;
+  /// Height of the low stations of segment N+1's scan above the ground, mm (below its lower face).
+  double low_station_height_mm = 350.0;
+
+  /// Height of the four corner supports each segment stands on, mm (at most 1000).
+  double support_height_mm = 800.0;
+  /// Plan size of a support, mm (square).
+  double support_size_mm = 800.0;
+  /// Ground plane reaches this far beyond the section, mm; the hall wall stands at its edge.
+  double ground_margin_mm = 6500.0;
+  /// Boxes, poles and people-sized objects standing around each segment.
+  int clutter_objects = 6;
+
+  /// Largest fabrication deviation of segment N's section and upper face, mm.
+  double upper_deviation_mm = 3.0;
+  /// Corner errors of N+1's lower face against N's upper face are drawn within this
+  /// range, mm. A maximum of 0 places N+1 exactly at its design position.
+  double next_min_error_mm = 5.0;
+  double next_max_error_mm = 60.0;
+
+  /// Keep SynthScan::labels (one byte per point).
+  bool labels = false;
+  /// Threads of the generation loops; the output does not depend on it.
+  int threads = 1;
+};
+
+/// What a synthetic point was sampled from.
+enum class SynthSurface : std::uint8_t {
+  OuterWall,  ///< outer side of the outer plates, chamfers included
+  EndFace,    ///< the steel of an end face: plate ring, chamber walls, rib ends
+  InnerWall,  ///< inside the cells, seen through the open end
+  Support,
+  Ground,
+  HallWall,
+  Clutter,
+  Outlier,
+};
+inline constexpr std::size_t kSynthSurfaceCount = 8;
+
+/// One scanner station, levelled in the design frame, looking at the segment.
+struct SynthStation {
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  ///< scan frame
+  /// Station axes in the scan frame (columns): p_scan = position_mm + rotation · p_station.
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  std::size_t points = 0;
+  bool elevated = false;  ///< above the upper face (N's scan) or below the lower face (N+1's)
+};
+
+/// The exact geometry of one end face as sampled, in the scan frame.
+struct FaceTruth {
+  FaceSide side = FaceSide::Upper;
+  /// The end plane; its normal points out of the segment (up for an upper face).
+  Plane plane;
+  /// Plan frame: origin at the corners' centroid, z the face normal turned up, x along
+  /// the longer side with x · X_scan > 0 (see docs/SYNTH.md), y = z × x.
+  FaceFrame frame;
+  /// Intersections of the outer side planes with the end plane, indexed by CornerName;
+  /// with chamfers these lie outside the steel.
+  std::array<Eigen::Vector3d, 4> corners_mm{};
+  std::array<Eigen::Vector2d, 4> corners_plan_mm{};
+  /// The outer outline (chamfer vertices included), counter-clockwise about frame z.
+  std::vector<Eigen::Vector3d> outline_mm;
+  Ring outline_plan;
+  /// Mean corner-to-corner lengths of the two long sides and of the two short sides, mm.
+  double length_mm = 0.0;
+  double width_mm = 0.0;
+};
+
+/// One synthetic scan: the cloud (scan frame, one station index per point) and its truth.
+struct SynthScan {
+  Cloud cloud;
+  /// Per point, when SynthParams::labels; empty otherwise.
+  std::vector<SynthSurface> labels;
+  std::vector<SynthStation> stations;
+  /// The face a check compares: the upper face of N, or the lower face of N+1.
+  FaceTruth face;
+  /// Points per SynthSurface.
+  std::array<std::size_t, kSynthSurfaceCount> points_by_surface{};
+};
+
+/// Lower-face corner minus upper-face corner.
+struct CornerErrorTruth {
+  CornerName corner = CornerName::BottomLeft;
+  Eigen::Vector3d delta_mm = Eigen::Vector3d::Zero();       ///< scan frame
+  Eigen::Vector3d delta_plan_mm = Eigen::Vector3d::Zero();  ///< along N's upper-face frame x, y, z
+  double error_mm = 0.0;                                    ///< |delta_mm|
+};
+
+struct SynthPair {
+  /// Segment N, the lower one of the stack: the scan whose UPPER face is checked
+  /// (upper.ply, the first argument of `towerscan check`).
+  SynthScan upper;
+  /// Segment N+1, stacked on N: the scan whose LOWER face is checked (lower.ply, the second).
+  SynthScan lower;
+  std::array<CornerErrorTruth, 4> errors{};  ///< indexed by CornerName
+  double max_error_mm = 0.0;
+  double min_error_mm = 0.0;
+  /// p_scan = design_to_scan · p_design; the design frame has N's nominal upper face at z = 0.
+  Eigen::Isometry3d design_to_scan = Eigen::Isometry3d::Identity();
+  std::vector<std::string> warnings;
+  double elapsed_ms = 0.0;
+};
+
+/// Generates both scans and their truth. O(points); deterministic for a seed and
+/// independent of `threads`. Throws Error("synth", ...) for invalid parameters.
+[[nodiscard]] SynthPair synthesizePair(const SynthParams& params);
+
+/// The scan split by station, each cloud in its station's own frame, for writePtx.
+[[nodiscard]] std::vector<PtxStation> ptxStations(const SynthScan& scan);
+
+[[nodiscard]] constexpr const char* surfaceLabel(SynthSurface surface) {
+  switch (surface) {
+    case SynthSurface::OuterWall:
+      return "outer_wall";
+    case SynthSurface::EndFace:
+      return "end_face";
+    case SynthSurface::InnerWall:
+      return "inner_wall";
+    case SynthSurface::Support:
+      return "support";
+    case SynthSurface::Ground:
+      return "ground";
+    case SynthSurface::HallWall:
+      return "hall_wall";
+    case SynthSurface::Clutter:
+      return "clutter";
+    case SynthSurface::Outlier:
+      return "outlier";
+  }
+  return "?";
+}
+
+}  // namespace towerscan::engine
