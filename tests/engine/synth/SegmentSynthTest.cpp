@@ -257,7 +257,7 @@ TEST(SegmentSynth, EndFaceIsASteelRingWithABlindZoneOverTheSupports) {
   // the upper face of N has them.
   // Points of the plate ring 150–500 mm from a corner along its side (the supports cover 650 mm).
   auto nearCorner = [](const std::vector<Eigen::Vector2d>& pts, const FaceTruth& face,
-                       std::size_t k) {
+                       std::size_t k, double from = 150.0, double to = 500.0) {
     const Eigen::Vector2d corner = face.corners_plan_mm[k];
     const Eigen::Vector2d u = (face.corners_plan_mm[(k + 1) % 4] - corner).normalized();
     const Eigen::Vector2d inward(-u.y(), u.x());
@@ -265,14 +265,17 @@ TEST(SegmentSynth, EndFaceIsASteelRingWithABlindZoneOverTheSupports) {
     for (const auto& q : pts) {
       const double along = (q - corner).dot(u);
       const double across = (q - corner).dot(inward);
-      n += along > 150.0 && along < 500.0 && across > -5.0 && across < 70.0 ? 1 : 0;
+      n += along > from && along < to && across > -5.0 && across < 70.0 ? 1 : 0;
     }
     return n;
   };
+  std::size_t beyond = 0;
   for (std::size_t k = 0; k < 4; ++k) {
     EXPECT_EQ(nearCorner(lower, pair.lower.face, k), 0U) << cornerLabel(kCornerNames[k]);
     EXPECT_GT(nearCorner(upper, pair.upper.face, k), 0U) << cornerLabel(kCornerNames[k]);
+    beyond += nearCorner(lower, pair.lower.face, k, 1500.0, 3000.0);
   }
+  EXPECT_GT(beyond, 0U);  // the ring beyond the supports is seen
 }
 
 TEST(SegmentSynth, PtxStationsHoldEveryPointInTheirOwnFrame) {
