@@ -22,6 +22,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <utility>
 
 namespace towerscan::engine {
 namespace {
@@ -44,29 +45,34 @@ Box boxOf(const std::vector<Eigen::Vector2d>& points) {
 }
 
 /// Spacing from the share f of points that start a new cell of size h: with Poisson
-/// sampling at λ points per cell, f = (1 − e^−λ)/λ and the spacing is h/√λ.
+/// sampling at λ points per cell, f = (1 − e^−λ)/λ and the spacing is h/√λ. Reading
+/// every `stride`-th point thins the sampling by that factor, and the spacing by its root.
 double spacingFromOccupancy(const std::vector<Eigen::Vector2d>& points, const Box& box,
-                            double cell_mm) {
+                            double cell_mm, std::size_t stride) {
   const Eigen::Vector2d extent = box.max_mm - box.min_mm;
-  const auto cols = static_cast<std::size_t>(extent.x() / cell_mm) + 1;
-  const auto rows = static_cast<std::size_t>(extent.y() / cell_mm) + 1;
-  std::vector<std::uint8_t> seen(cols * rows, 0);
+  const double inverse = 1.0 / cell_mm;
+  const auto cols = static_cast<std::size_t>(extent.x() * inverse) + 1;
+  const auto rows = static_cast<std::size_t>(extent.y() * inverse) + 1;
+  thread_local std::vector<std::uint8_t> seen;
+  seen.assign(cols * rows, 0);
   std::size_t occupied = 0;
-  for (const Eigen::Vector2d& p : points) {
-    const auto c = std::min(cols - 1, static_cast<std::size_t>((p.x() - box.min_mm.x()) / cell_mm));
-    const auto r = std::min(rows - 1, static_cast<std::size_t>((p.y() - box.min_mm.y()) / cell_mm));
+  std::size_t read = 0;
+  for (std::size_t i = 0; i < points.size(); i += stride, ++read) {
+    const Eigen::Vector2d& p = points[i];
+    const auto c = std::min(cols - 1, static_cast<std::size_t>((p.x() - box.min_mm.x()) * inverse));
+    const auto r = std::min(rows - 1, static_cast<std::size_t>((p.y() - box.min_mm.y()) * inverse));
     std::uint8_t& cell = seen[r * cols + c];
     occupied += cell == 0 ? 1 : 0;
     cell = 1;
   }
-  const double f = static_cast<double>(occupied) / static_cast<double>(points.size());
+  const double f = static_cast<double>(occupied) / static_cast<double>(read);
   double lo = 1.0;  // at most one point per cell: the spacing is at most the cell
   double hi = 1e7;
   for (int i = 0; i < 60; ++i) {
     const double mid = std::sqrt(lo * hi);
     ((1.0 - std::exp(-mid)) / mid > f ? lo : hi) = mid;
   }
-  return cell_mm / std::sqrt(std::sqrt(lo * hi));
+  return cell_mm / std::sqrt(std::sqrt(lo * hi) * static_cast<double>(stride));
 }
 
 double spacingOf(const std::vector<Eigen::Vector2d>& points, const Box& box) {
@@ -74,10 +80,13 @@ double spacingOf(const std::vector<Eigen::Vector2d>& points, const Box& box) {
   const double area = extent.x() * extent.y();
   if (!(area > 0.0)) throw Error(kStage, "the face has no area: its points are collinear");
   // The bounding-box density overrates the spacing of a thin ring; two passes at twice
-  // the previous estimate bring the cells down to the walls' scale.
-  double spacing = std::sqrt(area / static_cast<double>(points.size()));
-  for (int pass = 0; pass < 2; ++pass) spacing = spacingFromOccupancy(points, box, 2.0 * spacing);
-  return spacing;
+  // the previous estimate bring the cells down to the walls' scale. The first, coarse
+  // pass reads a thinned sample.
+  const double bbox_spacing = std::sqrt(area / static_cast<double>(points.size()));
+  const std::size_t stride =
+      std::max<std::size_t>(1, std::min<std::size_t>(8, points.size() / 2000));
+  const double coarse = spacingFromOccupancy(points, box, 2.0 * bbox_spacing, stride);
+  return spacingFromOccupancy(points, box, 2.0 * coarse, 1);
 }
 
 /// Image buffers kept per thread, so repeated faces of similar size do not allocate.
@@ -85,9 +94,12 @@ struct Workspace {
   cv::Mat mask;
   cv::Mat closed;
   cv::Mat smooth;
-  cv::Mat gu;
-  cv::Mat gv;
+  std::vector<std::uint8_t> tiles;
 };
+
+/// Side of the square tiles that mark where the face is, pixels: the gradient pass visits
+/// only tiles near occupied ones, since a thin ring leaves most of its image empty.
+constexpr int kTile = 16;
 
 std::string formatNumber(double value) {
   std::ostringstream out;
@@ -153,9 +165,15 @@ ContourResult rasterContour(const std::vector<Eigen::Vector2d>& plan_points_mm,
   thread_local Workspace ws;
   ws.mask.create(rows, cols, CV_8U);
   ws.mask.setTo(0);
+  const int tile_cols = (cols + kTile - 1) / kTile;
+  const int tile_rows = (rows + kTile - 1) / kTile;
+  ws.tiles.assign(static_cast<std::size_t>(tile_cols * tile_rows), 0);
+  const double inverse = 1.0 / pixel;
   for (const Eigen::Vector2d& p : plan_points_mm) {
-    const Eigen::Vector2d uv = (p - origin) / pixel;
-    ws.mask.at<std::uint8_t>(static_cast<int>(uv.y()), static_cast<int>(uv.x())) = 255;
+    const int c = static_cast<int>((p.x() - origin.x()) * inverse);
+    const int r = static_cast<int>((p.y() - origin.y()) * inverse);
+    ws.mask.at<std::uint8_t>(r, c) = 255;
+    ws.tiles[static_cast<std::size_t>((r / kTile) * tile_cols + c / kTile)] = 1;
   }
   const cv::Mat* occupancy = &ws.mask;
   if (params.close_px > 0) {
@@ -165,54 +183,81 @@ ContourResult rasterContour(const std::vector<Eigen::Vector2d>& plan_points_mm,
     occupancy = &ws.closed;
   }
 
-  // Eqs. 11–14. ksize 1 is the plain [-1 0 1] kernel: twice the central difference.
+  // Eqs. 11–12.
   const int kernel = 2 * static_cast<int>(std::ceil(3.0 * params.sigma_px)) + 1;
   cv::GaussianBlur(*occupancy, ws.smooth, cv::Size(kernel, kernel), params.sigma_px,
                    params.sigma_px, cv::BORDER_CONSTANT);
-  cv::Sobel(ws.smooth, ws.gu, CV_16S, 1, 0, 1);
-  cv::Sobel(ws.smooth, ws.gv, CV_16S, 0, 1, 1);
 
-  // A straight edge blurred by σ peaks at 255/(σ√(2π)) per pixel; ×2 for the kernel.
+  // Tiles within reach of the blur and closing of an occupied tile.
+  const int reach = (margin + kTile - 1) / kTile;
+  std::vector<std::uint8_t> active(ws.tiles.size(), 0);
+  for (int tr = 0; tr < tile_rows; ++tr) {
+    for (int tc = 0; tc < tile_cols; ++tc) {
+      if (ws.tiles[static_cast<std::size_t>(tr * tile_cols + tc)] == 0) continue;
+      for (int r = std::max(0, tr - reach); r <= std::min(tile_rows - 1, tr + reach); ++r) {
+        for (int c = std::max(0, tc - reach); c <= std::min(tile_cols - 1, tc + reach); ++c) {
+          active[static_cast<std::size_t>(r * tile_cols + c)] = 1;
+        }
+      }
+    }
+  }
+
+  // A straight edge blurred by σ has a peak slope of 255/(σ√(2π)) per pixel; the
+  // differences below are twice the central differences of eqs. 13–14.
   const double peak = 2.0 * 255.0 / (params.sigma_px * std::sqrt(2.0 * std::numbers::pi));
   const double threshold = params.min_gradient_ratio * peak;
   const int threshold_sq = static_cast<int>(std::ceil(threshold * threshold));
+  const auto gradient = [&](int r, int c) {  // eqs. 13–14
+    const std::uint8_t* row = ws.smooth.ptr<std::uint8_t>(r);
+    return std::pair<int, int>(
+        int{row[c + 1]} - int{row[c - 1]},
+        int{ws.smooth.ptr<std::uint8_t>(r + 1)[c]} - int{ws.smooth.ptr<std::uint8_t>(r - 1)[c]});
+  };
   const auto magnitude = [&](int r, int c) {  // eq. 15
-    const double u = ws.gu.at<std::int16_t>(r, c);
-    const double v = ws.gv.at<std::int16_t>(r, c);
-    return std::sqrt(u * u + v * v);
+    const auto [u, v] = gradient(r, c);
+    return std::sqrt(static_cast<double>(u * u + v * v));
   };
   constexpr double kTan22 = 0.41421356237309503;  // tan 22.5°: sector bounds of eq. 16
 
   ContourResult result;
-  for (int r = 1; r < rows - 1; ++r) {
-    const auto* gu_row = ws.gu.ptr<std::int16_t>(r);
-    const auto* gv_row = ws.gv.ptr<std::int16_t>(r);
-    for (int c = 1; c < cols - 1; ++c) {
-      const int u = gu_row[c];
-      const int v = gv_row[c];
-      if (u * u + v * v < threshold_sq) continue;
-      // Neighbours along the gradient direction, quantised to 45° sectors.
-      int dc = 0;
-      int dr = 0;
-      const double au = std::abs(u);
-      const double av = std::abs(v);
-      if (av <= kTan22 * au) {
-        dc = 1;
-      } else if (au <= kTan22 * av) {
-        dr = 1;
-      } else {
-        dc = 1;
-        dr = (u > 0) == (v > 0) ? 1 : -1;
+  for (int tr = 0; tr < tile_rows; ++tr) {
+    for (int tc = 0; tc < tile_cols; ++tc) {
+      if (active[static_cast<std::size_t>(tr * tile_cols + tc)] == 0) continue;
+      // The margin keeps every edge two pixels or more from the image border.
+      const int r_end = std::min(rows - 2, (tr + 1) * kTile);
+      const int c_end = std::min(cols - 2, (tc + 1) * kTile);
+      for (int r = std::max(2, tr * kTile); r < r_end; ++r) {
+        const std::uint8_t* row = ws.smooth.ptr<std::uint8_t>(r);
+        for (int c = std::max(2, tc * kTile); c < c_end; ++c) {
+          // Fully empty or fully occupied surroundings (0 or 255) have no edge nearby.
+          if (static_cast<std::uint8_t>(row[c] - 1) >= 254) continue;
+          const auto [u, v] = gradient(r, c);
+          if (u * u + v * v < threshold_sq) continue;
+          // Neighbours along the gradient direction, quantised to 45° sectors.
+          int dc = 0;
+          int dr = 0;
+          const double au = std::abs(u);
+          const double av = std::abs(v);
+          if (av <= kTan22 * au) {
+            dc = 1;
+          } else if (au <= kTan22 * av) {
+            dr = 1;
+          } else {
+            dc = 1;
+            dr = (u > 0) == (v > 0) ? 1 : -1;
+          }
+          const double m0 = std::sqrt(au * au + av * av);
+          const double before = magnitude(r - dr, c - dc);
+          const double after = magnitude(r + dr, c + dc);
+          if (!(m0 > before && m0 >= after)) continue;
+          // Sub-pixel: the vertex of the parabola through the three magnitudes.
+          const double curvature = before - 2.0 * m0 + after;
+          const double t =
+              curvature < 0.0 ? std::clamp(0.5 * (before - after) / curvature, -0.5, 0.5) : 0.0;
+          result.boundary_points_mm.push_back(
+              origin + pixel * Eigen::Vector2d(c + 0.5 + t * dc, r + 0.5 + t * dr));
+        }
       }
-      const double m0 = std::sqrt(au * au + av * av);
-      const double before = magnitude(r - dr, c - dc);
-      const double after = magnitude(r + dr, c + dc);
-      if (!(m0 > before && m0 >= after)) continue;
-      const double curvature = before - 2.0 * m0 + after;
-      const double t =
-          curvature < 0.0 ? std::clamp(0.5 * (before - after) / curvature, -0.5, 0.5) : 0.0;
-      result.boundary_points_mm.push_back(
-          origin + pixel * Eigen::Vector2d(c + 0.5 + t * dc, r + 0.5 + t * dr));
     }
   }
 
