@@ -1,14 +1,215 @@
+#include "api/Http.h"
 #include "server/cli/Commands.h"
+#include "server/service/Config.h"
+#include "server/service/WorkerPool.h"
+#include "storage/ScanFiles.h"
+#include "storage/Store.h"
 
+#include <httplib.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
+
+#include <pthread.h>
+#include <csignal>
 #include <iostream>
+#include <memory>
+#include <optional>
+#include <thread>
 
 namespace towerscan::server {
+namespace {
+
+struct ServeFlags {
+  std::map<std::string, std::string> values;
+  std::string config_file;
+};
+
+std::string jsonString(const std::string& text) {
+  return nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// One logger for the whole service: text lines or one JSON object per line (stderr).
+class ServiceLog {
+ public:
+  explicit ServiceLog(bool json) : json_(json) {
+    logger_ = spdlog::stderr_logger_mt("towerscan-serve");
+    if (json_) {
+      logger_->set_pattern(R"({"time":"%Y-%m-%dT%H:%M:%S.%eZ","level":"%l",%v})",
+                           spdlog::pattern_time_type::utc);
+    } else {
+      logger_->set_pattern("%Y-%m-%dT%H:%M:%S.%eZ [%l] %v", spdlog::pattern_time_type::utc);
+    }
+    logger_->flush_on(spdlog::level::info);
+  }
+  ~ServiceLog() { spdlog::drop("towerscan-serve"); }
+  ServiceLog(const ServiceLog&) = delete;
+  ServiceLog& operator=(const ServiceLog&) = delete;
+
+  void info(const std::string& message) { write(spdlog::level::info, message); }
+  void warn(const std::string& message) { write(spdlog::level::warn, message); }
+  void error(const std::string& message) { write(spdlog::level::err, message); }
+
+  void request(const api::RequestLog& r) {
+    if (json_) {
+      const nlohmann::json doc = {
+          {"msg", "request"},         {"id", r.id},         {"method", r.method},
+          {"path", r.path},           {"status", r.status}, {"bytes_in", r.bytes_in},
+          {"bytes_out", r.bytes_out}, {"ms", r.ms},         {"remote", r.remote}};
+      const std::string text = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+      logger_->info(text.substr(1, text.size() - 2));
+    } else {
+      logger_->info("{} {} {} in={}B out={}B {:.1f}ms id={} from={}", r.method, r.path, r.status,
+                    r.bytes_in, r.bytes_out, r.ms, r.id, r.remote);
+    }
+  }
+
+ private:
+  void write(spdlog::level::level_enum level, const std::string& message) {
+    logger_->log(level, json_ ? "\"msg\":" + jsonString(message) : message);
+  }
+
+  bool json_;
+  std::shared_ptr<spdlog::logger> logger_;
+};
+
+int serve(const ServeFlags& flags) {
+  ServeConfig config;
+  try {
+    const Settings file =
+        flags.config_file.empty() ? Settings{} : readConfigFile(flags.config_file);
+    config = resolveConfig(file, environmentSettings(), flags.values,
+                           std::thread::hardware_concurrency());
+  } catch (const ConfigError& e) {
+    std::cerr << "towerscan serve: " << e.what() << "\n";
+    return kExitUsage;
+  }
+
+  // Block the stop signals in every thread; one thread waits for them with sigwait.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  ServiceLog log(config.log_format == "json");
+  try {
+    const storage::DataDir data(config.data_dir);
+    if (const int removed = data.removePartialUploads()) {
+      log.warn("removed " + std::to_string(removed) +
+               " incomplete upload(s) left by a previous run");
+    }
+    storage::Store store(data.databasePath());
+    if (const int removed = data.removeOrphanScans(store.scanFilePaths())) {
+      log.warn("removed " + std::to_string(removed) + " scan file(s) without a database row");
+    }
+    if (const int requeued = store.requeueRunningJobs()) {
+      log.warn("re-queued " + std::to_string(requeued) +
+               " job(s) that were running when the "
+               "previous process stopped");
+    }
+
+    WorkerOptions worker_options;
+    worker_options.workers = config.workers;
+    worker_options.analysis.threads = config.threads_per_job;
+    worker_options.log = [&log](const std::string& line) { log.info(line); };
+    WorkerPool workers(store, worker_options);
+
+    api::ApiContext context{store,
+                            data,
+                            {},
+                            [&workers] { workers.wake(); },
+                            [&log](const api::RequestLog& r) { log.request(r); },
+                            [&log](const std::string& line) { log.error(line); }};
+    context.options.token = config.token;
+    context.options.max_upload_bytes = config.max_upload_bytes;
+    context.options.max_concurrent_uploads = config.max_concurrent_uploads;
+    context.options.min_free_bytes = config.min_free_bytes;
+    context.options.analysis = worker_options.analysis;
+
+    httplib::Server http;
+    const auto http_threads = static_cast<std::size_t>(config.http_threads);
+    http.new_task_queue = [http_threads] { return new httplib::ThreadPool(http_threads); };
+    http.set_read_timeout(config.timeout_s, 0);
+    http.set_write_timeout(config.timeout_s, 0);
+    http.set_keep_alive_timeout(5);
+    http.set_keep_alive_max_count(1000);
+    api::mountApi(http, context);
+
+    const int port = config.port == 0
+                         ? http.bind_to_any_port(config.bind)
+                         : (http.bind_to_port(config.bind, config.port) ? config.port : -1);
+    if (port < 0) {
+      log.error("cannot listen on " + config.bind + ":" + std::to_string(config.port));
+      return kExitFailure;
+    }
+    workers.start();
+    const std::string host =
+        config.bind.find(':') != std::string::npos ? "[" + config.bind + "]" : config.bind;
+    std::cout << "towerscan: listening on http://" << host << ":" << port << std::endl;
+    log.info("listening on http://" + host + ":" + std::to_string(port) + ", data in " +
+             data.root().string() + ", " + std::to_string(config.workers) + " worker(s) × " +
+             std::to_string(config.threads_per_job) + " thread(s)");
+    if (config.token.empty()) {
+      log.warn(
+          "no token set: serving 127.0.0.1 only, without authentication; set "
+          "TOWERSCAN_TOKEN (or --token-file) to require a token and allow other hosts");
+    }
+
+    std::atomic<bool> stopping{false};
+    std::thread signal_waiter([&] {
+      int signal_number = 0;
+      sigwait(&stop_signals, &signal_number);
+      if (!stopping.exchange(true)) {
+        log.info(std::string("received ") + (signal_number == SIGINT ? "SIGINT" : "SIGTERM") +
+                 ": stopping; running jobs return to the queue at their next stage boundary");
+      }
+      http.stop();
+    });
+    http.listen_after_bind();
+    if (!stopping.exchange(true)) pthread_kill(signal_waiter.native_handle(), SIGTERM);
+    signal_waiter.join();
+    workers.stop();
+    log.info("stopped");
+  } catch (const std::exception& e) {
+    log.error(std::string("cannot serve: ") + e.what());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace
 
 void registerServeCommand(CLI::App& app, int& exit_code) {
-  auto* command = app.add_subcommand("serve", "(not built yet)");
-  command->callback([&exit_code] {
-    std::cerr << "towerscan serve: this command is not built yet\n";
-    exit_code = kExitFailure;
+  auto* command = app.add_subcommand(
+      "serve", "the HTTP service: uploads, job queue, analyses and assembly checks");
+  auto flags = std::make_shared<ServeFlags>();
+  auto options = std::make_shared<std::map<std::string, std::string>>();
+  const auto add = [&](const std::string& flag, const std::string& key, const std::string& help) {
+    command->add_option(flag, (*options)[key], help);
+  };
+  add("--port", "port", "TCP port, 0 picks a free one (default 8080; TOWERSCAN_PORT)");
+  add("--bind", "bind", "listening address (default 127.0.0.1; others need a token)");
+  add("--data-dir", "data_dir", "database and scan files (default ./var)");
+  add("--workers", "workers", "jobs run at once (default one per two cores)");
+  add("--threads-per-job", "threads_per_job", "engine threads per job (default cores / workers)");
+  add("--token", "token", "bearer token clients must send (TOWERSCAN_TOKEN)");
+  add("--token-file", "token_file", "file holding the bearer token");
+  add("--max-upload-bytes", "max_upload_bytes", "largest upload (default 8 GiB)");
+  add("--max-concurrent-uploads", "max_concurrent_uploads", "uploads at once (default 4)");
+  add("--min-free-bytes", "min_free_bytes", "refuse uploads below this free disk (default 1 GiB)");
+  add("--http-threads", "http_threads", "HTTP connection threads (default 64)");
+  add("--timeout-s", "timeout_s", "socket read/write timeout, seconds (default 30)");
+  add("--log-format", "log_format", "text or json (default text)");
+  command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
+  command->callback([command, flags, options, &exit_code] {
+    for (const auto& [key, value] : *options) {
+      std::string flag = "--" + key;
+      std::replace(flag.begin(), flag.end(), '_', '-');
+      if (command->get_option(flag)->count() > 0) flags->values[key] = value;
+    }
+    exit_code = serve(*flags);
   });
 }
 

@@ -1,0 +1,190 @@
+#include "server/service/Config.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace towerscan::server {
+namespace {
+
+std::string trim(std::string text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return {};
+  const auto last = text.find_last_not_of(" \t\r\n");
+  return text.substr(first, last - first + 1);
+}
+
+std::string normaliseKey(std::string key) {
+  std::replace(key.begin(), key.end(), '-', '_');
+  std::transform(key.begin(), key.end(), key.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return key;
+}
+
+std::uint64_t parseUnsigned(const std::string& key, const std::string& text, std::uint64_t lo,
+                            std::uint64_t hi) {
+  try {
+    std::size_t used = 0;
+    const unsigned long long value = std::stoull(text, &used);
+    if (used == text.size() && text.find('-') == std::string::npos && value >= lo && value <= hi) {
+      return value;
+    }
+  } catch (const std::exception&) {
+    // Reported below.
+  }
+  throw ConfigError(key + ": \"" + text + "\" is not an integer from " + std::to_string(lo) +
+                    " to " + std::to_string(hi));
+}
+
+int parseInt(const std::string& key, const std::string& text, int lo, int hi) {
+  return static_cast<int>(
+      parseUnsigned(key, text, static_cast<std::uint64_t>(lo), static_cast<std::uint64_t>(hi)));
+}
+
+}  // namespace
+
+const std::map<std::string, std::string>& settingDescriptions() {
+  static const std::map<std::string, std::string> keys = {
+      {"port", "TCP port; 0 picks a free one"},
+      {"bind", "listening address"},
+      {"data_dir", "database and scan files"},
+      {"workers", "jobs run at once"},
+      {"threads_per_job", "engine threads per job"},
+      {"token", "bearer token"},
+      {"token_file", "file holding the bearer token"},
+      {"max_upload_bytes", "largest upload"},
+      {"max_concurrent_uploads", "uploads streamed at once"},
+      {"min_free_bytes", "free disk below which uploads are refused"},
+      {"http_threads", "HTTP connection threads"},
+      {"timeout_s", "socket read/write timeout"},
+      {"log_format", "text or json"},
+  };
+  return keys;
+}
+
+Settings readConfigFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("config file " + path.string() + ": cannot be read");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  Settings settings;
+  const auto known = [&](const std::string& key, const std::string& where) {
+    if (!settingDescriptions().count(key)) {
+      throw ConfigError("config file " + path.string() + where + ": unknown setting \"" + key +
+                        "\"");
+    }
+  };
+  if (trim(text).starts_with("{")) {
+    try {
+      const auto doc = nlohmann::json::parse(text);
+      if (!doc.is_object()) throw ConfigError("config file " + path.string() + ": not an object");
+      for (const auto& [raw_key, value] : doc.items()) {
+        const std::string key = normaliseKey(raw_key);
+        known(key, "");
+        settings[key] = value.is_string() ? value.get<std::string>() : value.dump();
+      }
+    } catch (const nlohmann::json::exception& e) {
+      throw ConfigError("config file " + path.string() + ": " + e.what());
+    }
+    return settings;
+  }
+  std::istringstream lines(text);
+  std::string line;
+  for (int number = 1; std::getline(lines, line); ++number) {
+    const std::string content = trim(line.substr(0, line.find('#')));
+    if (content.empty()) continue;
+    const auto eq = content.find('=');
+    const std::string where = ":" + std::to_string(number);
+    if (eq == std::string::npos) {
+      throw ConfigError("config file " + path.string() + where + ": expected key = value");
+    }
+    const std::string key = normaliseKey(trim(content.substr(0, eq)));
+    known(key, where);
+    std::string value = trim(content.substr(eq + 1));
+    if (value.size() >= 2 && value.front() == '"' && value.back() == '"') {
+      value = value.substr(1, value.size() - 2);
+    }
+    settings[key] = value;
+  }
+  return settings;
+}
+
+Settings environmentSettings() {
+  Settings settings;
+  for (const auto& [key, description] : settingDescriptions()) {
+    std::string name = "TOWERSCAN_" + key;
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+    if (const char* value = std::getenv(name.c_str())) settings[key] = value;
+  }
+  return settings;
+}
+
+bool isLoopback(const std::string& address) {
+  return address == "localhost" || address == "::1" || address.starts_with("127.");
+}
+
+ServeConfig resolveConfig(const Settings& file, const Settings& environment, const Settings& flags,
+                          unsigned cores) {
+  Settings merged = file;
+  for (const auto& [k, v] : environment) merged[k] = v;
+  for (const auto& [k, v] : flags) merged[k] = v;
+  const auto get = [&](const std::string& key) -> const std::string* {
+    const auto it = merged.find(key);
+    return it == merged.end() ? nullptr : &it->second;
+  };
+
+  ServeConfig config;
+  const int hardware = static_cast<int>(std::max(1u, cores));
+  config.workers = std::max(1, hardware / 2);
+  if (const auto* v = get("port")) config.port = parseInt("port", *v, 0, 65535);
+  if (const auto* v = get("bind")) config.bind = *v;
+  if (const auto* v = get("data_dir")) config.data_dir = *v;
+  if (const auto* v = get("workers")) config.workers = parseInt("workers", *v, 1, 256);
+  config.threads_per_job = std::max(1, hardware / config.workers);
+  if (const auto* v = get("threads_per_job")) {
+    config.threads_per_job = parseInt("threads_per_job", *v, 1, 1024);
+  }
+  if (const auto* v = get("max_upload_bytes")) {
+    config.max_upload_bytes = parseUnsigned("max_upload_bytes", *v, 1, std::uint64_t{1} << 50);
+  }
+  if (const auto* v = get("max_concurrent_uploads")) {
+    config.max_concurrent_uploads = parseInt("max_concurrent_uploads", *v, 1, 1024);
+  }
+  if (const auto* v = get("min_free_bytes")) {
+    config.min_free_bytes = parseUnsigned("min_free_bytes", *v, 0, std::uint64_t{1} << 50);
+  }
+  if (const auto* v = get("http_threads"))
+    config.http_threads = parseInt("http_threads", *v, 2, 4096);
+  if (const auto* v = get("timeout_s")) config.timeout_s = parseInt("timeout_s", *v, 1, 3600);
+  if (const auto* v = get("log_format")) {
+    if (*v != "text" && *v != "json") throw ConfigError("log_format: must be text or json");
+    config.log_format = *v;
+  }
+  if (const auto* v = get("token"); v && !v->empty()) {
+    config.token = *v;
+  } else if (const auto* f = get("token_file"); f && !f->empty()) {
+    std::ifstream in(*f);
+    if (!in) throw ConfigError("token_file: " + *f + " cannot be read");
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    config.token = trim(buffer.str());
+    if (config.token.empty()) throw ConfigError("token_file: " + *f + " is empty");
+  }
+  for (const char c : config.token) {
+    if (c < 0x21 || c > 0x7E) throw ConfigError("token: only printable ASCII without spaces");
+  }
+  if (config.token.empty() && !isLoopback(config.bind)) {
+    throw ConfigError("bind: " + config.bind +
+                      " is reachable from other hosts; set a token (--token, --token-file or "
+                      "TOWERSCAN_TOKEN) or bind 127.0.0.1");
+  }
+  return config;
+}
+
+}  // namespace towerscan::server

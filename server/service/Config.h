@@ -1,0 +1,62 @@
+#pragma once
+/// `towerscan serve` settings from flags, the environment and a config file: flags win over
+/// the environment (TOWERSCAN_<KEY>), the environment over the file.
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+namespace towerscan::server {
+
+/// key → raw value, keys in snake_case ("data_dir").
+using Settings = std::map<std::string, std::string>;
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ServeConfig {
+  int port = 8080;
+  /// Listening address; anything but loopback needs a token.
+  std::string bind = "127.0.0.1";
+  std::filesystem::path data_dir = "./var";
+  /// Jobs run at once; default one per two cores.
+  int workers = 1;
+  /// Threads each job's engine loops may use; default cores / workers.
+  int threads_per_job = 1;
+  /// Bearer token; empty means none (loopback only). From token, else token_file.
+  std::string token;
+  std::uint64_t max_upload_bytes = std::uint64_t{8} << 30;
+  int max_concurrent_uploads = 4;
+  /// Uploads are refused and /readyz fails below this much free disk, bytes.
+  std::uint64_t min_free_bytes = std::uint64_t{1} << 30;
+  /// HTTP connection threads (each keep-alive client holds one).
+  int http_threads = 64;
+  /// Socket read and write timeouts, seconds (a stalled upload ends after this).
+  int timeout_s = 30;
+  /// "text" or "json".
+  std::string log_format = "text";
+};
+
+/// The keys a config file or TOWERSCAN_* variable may set.
+[[nodiscard]] const std::map<std::string, std::string>& settingDescriptions();
+
+/// Reads `key = value` lines (# comments, '-' or '_' in keys) or, when the file starts
+/// with '{', one JSON object. Throws ConfigError naming the file and line.
+[[nodiscard]] Settings readConfigFile(const std::filesystem::path& path);
+
+/// TOWERSCAN_PORT, TOWERSCAN_DATA_DIR, … from the process environment.
+[[nodiscard]] Settings environmentSettings();
+
+/// Layers the three sources (flags over environment over file) on the defaults and
+/// validates. Throws ConfigError with the key and the reason.
+[[nodiscard]] ServeConfig resolveConfig(const Settings& file, const Settings& environment,
+                                        const Settings& flags, unsigned cores);
+
+/// True for 127.0.0.0/8, ::1 and localhost.
+[[nodiscard]] bool isLoopback(const std::string& address);
+
+}  // namespace towerscan::server

@@ -1,0 +1,199 @@
+#include "server/service/WorkerPool.h"
+
+#include "api/Checks.h"
+#include "api/ReportJson.h"
+#include "engine/assembly/AssemblyCheck.h"
+#include "engine/core/Error.h"
+#include "engine/io/ScanReader.h"
+
+#include <chrono>
+#include <new>
+
+namespace towerscan::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Reader messages name the stored file; a job's reason names the scan instead.
+std::string scrub(std::string message, const std::string& path, const std::string& replacement) {
+  for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
+    message.replace(at, path.size(), replacement);
+    at += replacement.size();
+  }
+  return message;
+}
+
+struct Stop {
+  bool cancelled;  ///< by the user (else by shutdown)
+};
+
+}  // namespace
+
+void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptions& options,
+            const std::function<bool()>& keep_going) {
+  const auto scan = store.scan(job.scan_id);
+  if (!scan) {
+    store.failJob(job.id, "scan " + std::to_string(job.scan_id) + " no longer exists");
+    return;
+  }
+  const std::string label = "scan " + std::to_string(scan->id);
+  auto last_write = Clock::now() - std::chrono::hours(1);
+  std::string last_stage;
+  std::optional<Stop> stop;
+  const auto boundary = [&](std::string_view stage, double progress) {
+    if (!keep_going()) {
+      stop = Stop{false};
+      return false;
+    }
+    if (store.cancelRequested(job.id)) {
+      stop = Stop{true};
+      return false;
+    }
+    const auto now = Clock::now();
+    if (stage != last_stage ||
+        now - last_write >= std::chrono::milliseconds(options.progress_interval_ms)) {
+      store.updateProgress(job.id, std::string(stage), progress);
+      last_stage = stage;
+      last_write = now;
+    }
+    return true;
+  };
+
+  try {
+    if (!boundary("read", 0.0))
+      throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
+    engine::ReadParams read;
+    read.units = engine::parseUnits(scan->units).value_or(engine::Units::Millimetres);
+    read.format = engine::formatFromExtension("scan." + scan->format);
+    const engine::ScanData data = engine::readScan(scan->file_path, read);
+    if (!boundary("analyse", 0.05)) {
+      throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
+    }
+    const engine::ScanAnalysis analysis =
+        engine::analyzeScan(data.cloud, options.analysis, boundary);
+    nlohmann::json doc = api::analysisJson(analysis, options.analysis);
+    doc["read"] = {{"format", engine::formatName(data.format)},
+                   {"header_points", data.header_points},
+                   {"dropped_nonfinite", data.dropped_nonfinite},
+                   {"stations", data.stations},
+                   {"elapsed_ms", data.elapsed_ms},
+                   {"warnings", data.warnings}};
+    store.completeJob(job.id, scan->id,
+                      doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                      analysis.upper.has_value(), analysis.lower.has_value());
+    if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");
+  } catch (const engine::Error& e) {
+    if (e.kind() == engine::ErrorKind::Cancelled) {
+      if (stop && !stop->cancelled) {
+        store.requeueJob(job.id);
+        if (options.log) options.log("job " + std::to_string(job.id) + " re-queued at shutdown");
+      } else {
+        store.markCancelled(job.id);
+        if (options.log) options.log("job " + std::to_string(job.id) + " cancelled");
+      }
+      return;
+    }
+    const std::string reason = scrub(e.what(), scan->file_path, label);
+    store.failJob(job.id, reason);
+    if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);
+  } catch (const std::bad_alloc&) {
+    store.failJob(job.id, "out of memory while analysing " + label);
+  } catch (const std::exception& e) {
+    store.failJob(job.id, "internal error while analysing " + label + "; see the server log");
+    if (options.log) options.log("job " + std::to_string(job.id) + " internal error: " + e.what());
+  }
+}
+
+WorkerPool::WorkerPool(storage::Store& store, WorkerOptions options)
+    : store_(store), options_(std::move(options)) {}
+
+WorkerPool::~WorkerPool() {
+  stop();
+}
+
+void WorkerPool::start() {
+  for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this] { loop(); });
+}
+
+void WorkerPool::wake() {
+  {
+    std::lock_guard lock(mutex_);
+    ++wakeups_;
+  }
+  wake_.notify_all();
+}
+
+void WorkerPool::stop() {
+  stopping_ = true;
+  wake_.notify_all();
+  for (auto& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+  threads_.clear();
+}
+
+void WorkerPool::log(const std::string& line) const {
+  if (options_.log) options_.log(line);
+}
+
+void WorkerPool::loop() {
+  while (!stopping_) {
+    std::uint64_t seen = 0;
+    {
+      std::lock_guard lock(mutex_);
+      seen = wakeups_;
+    }
+    std::optional<storage::JobRow> job;
+    try {
+      job = store_.claimNextJob();
+    } catch (const std::exception& e) {
+      log(std::string("cannot take a job: ") + e.what());
+    }
+    if (!job) {
+      std::unique_lock lock(mutex_);
+      // The timeout also picks up jobs queued by another process on the same database.
+      wake_.wait_for(lock, std::chrono::seconds(2), [&] { return stopping_ || wakeups_ != seen; });
+      continue;
+    }
+    try {
+      run(*job);
+    } catch (const std::exception& e) {
+      log("job " + std::to_string(job->id) + ": " + e.what());
+    }
+  }
+}
+
+void WorkerPool::run(const storage::JobRow& job) {
+  log("job " + std::to_string(job.id) + " started (scan " + std::to_string(job.scan_id) +
+      ", attempt " + std::to_string(job.attempts) + ")");
+  runJob(store_, job, options_, [this] { return !stopping_.load(); });
+  const auto done = store_.job(job.id);
+  if (!done) return;
+  if (done->state == storage::JobState::Succeeded) {
+    afterAnalysis(job.scan_id);
+  } else if (done->state == storage::JobState::Failed) {
+    for (const auto& check : store_.unfinishedChecks(job.scan_id)) {
+      store_.failCheck(check.id, "scan " + std::to_string(job.scan_id) +
+                                     " could not be analysed: " + done->error.value_or("?"));
+    }
+  }
+}
+
+void WorkerPool::afterAnalysis(storage::Id scan_id) {
+  // One worker at a time, so two neighbours finishing together create one check, not two.
+  std::lock_guard lock(checks_mutex_);
+  for (const auto& [upper, lower] : store_.adjacentPairs(scan_id)) {
+    if (!store_.checkExists(upper, lower)) {
+      const storage::Id id =
+          store_.createCheck(upper, lower, engine::AssemblyParams{}.tolerance_mm, true);
+      log("assembly check " + std::to_string(id) + " created for scans " + std::to_string(upper) +
+          " and " + std::to_string(lower));
+    }
+  }
+  for (const auto& check : store_.unfinishedChecks(scan_id)) {
+    const auto done = api::runCheck(store_, check, options_.analysis);
+    log("assembly check " + std::to_string(done.id) + " " + done.state);
+  }
+}
+
+}  // namespace towerscan::server

@@ -1,0 +1,65 @@
+#pragma once
+/// The worker pool: N threads take jobs from the persistent queue in SQLite and run
+/// read → analyse → store → assembly checks. The only threads of the service besides HTTP's.
+
+#include "engine/pipeline/Analyze.h"
+#include "storage/ScanFiles.h"
+#include "storage/Store.h"
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace towerscan::server {
+
+struct WorkerOptions {
+  /// Jobs run at once.
+  int workers = 1;
+  /// Engine parameters; `threads` is each job's thread count.
+  engine::AnalysisParams analysis;
+  /// Shortest interval between two progress writes to the database, ms.
+  int progress_interval_ms = 250;
+  /// Receives one line per job event (start, finish, failure).
+  std::function<void(const std::string&)> log;
+};
+
+/// Thread-safe: wake() and stop() may be called from any thread.
+class WorkerPool {
+ public:
+  WorkerPool(storage::Store& store, WorkerOptions options);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  void start();
+  /// A job was queued.
+  void wake();
+  /// Running jobs stop at their next stage boundary and go back to the queue; joins.
+  void stop();
+
+ private:
+  void loop();
+  void run(const storage::JobRow& job);
+  void afterAnalysis(storage::Id scan_id);
+  void log(const std::string& line) const;
+
+  storage::Store& store_;
+  WorkerOptions options_;
+  std::atomic<bool> stopping_{false};
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::uint64_t wakeups_ = 0;
+  std::mutex checks_mutex_;
+  std::vector<std::thread> threads_;
+};
+
+/// Runs one job to its end state on the calling thread (what each worker does).
+/// `keep_going()` false at a stage boundary puts the job back in the queue.
+void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptions& options,
+            const std::function<bool()>& keep_going);
+
+}  // namespace towerscan::server
