@@ -4,8 +4,9 @@
 // we keep density order throughout so the result is reproducible. σ_p, "the standard
 // deviation of point density" in the paper, is taken as the median nearest-neighbour
 // distance: the robust scale of the point spacing, so that r = 3σ_p links neighbours.
-// Ground (a RANSAC plane on the low points) and supports (a height cut) are removed
-// first, because both touch the segment and would merge with it in any Euclidean scheme.
+// The ground (a RANSAC plane on the low points) is removed first: through the supports
+// it touches the segment, and any Euclidean scheme would merge them. The supports are
+// cut from the segment's clusters afterwards, by height, where clutter cannot mislead.
 #include "engine/preprocess/Denoise.h"
 
 #include "engine/core/Error.h"
@@ -18,6 +19,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <random>
@@ -48,8 +50,8 @@ void validate(const Cloud& cloud, const DenoiseParams& p) {
     throw Error(kStage, "more than 2^32 points");
   if (p.k_neighbours < 1) throw Error(kStage, "k_neighbours must be at least 1");
   if (!(p.radius_factor > 0.0)) throw Error(kStage, "radius_factor must be positive");
-  if (p.min_cluster_fraction < 0.0 || p.attach_gap_mm < 0.0)
-    throw Error(kStage, "min_cluster_fraction and attach_gap_mm must not be negative");
+  if (p.min_cluster_fraction < 0.0 || p.attach_gap_mm < 0.0 || p.min_body_spread_mm < 0.0)
+    throw Error(kStage, "cluster fraction, attach gap and body spread must not be negative");
   if (p.ground.enabled &&
       (!(p.ground.band_mm > 0.0) || !(p.ground.search_height_mm > 0.0) || p.ground.iterations < 1))
     throw Error(kStage, "ground band, search height and iterations must be positive");
@@ -205,11 +207,15 @@ struct Clusters {
   std::vector<Eigen::AlignedBox3f> box;
 };
 
+struct Edge {
+  std::uint32_t to;
+  float sq_distance;
+};
+
 // Region growing over the directed radius graph (j → q when d_jq ≤ r_j), seeds in order.
 Clusters growClusters(const std::vector<std::uint32_t>& seeds,
-                      const std::vector<std::size_t>& offsets,
-                      const std::vector<std::uint32_t>& edges,
-                      const std::vector<LocalPoint>& points) {
+                      const std::vector<std::size_t>& offsets, const std::vector<Edge>& edges,
+                      const std::vector<float>& sq_radius, const std::vector<LocalPoint>& points) {
   Clusters c;
   c.label.assign(points.size(), -1);
   std::vector<std::uint32_t> queue;
@@ -222,8 +228,8 @@ Clusters growClusters(const std::vector<std::uint32_t>& seeds,
     for (std::size_t head = 0; head < queue.size(); ++head) {
       const std::uint32_t j = queue[head];
       for (std::size_t e = offsets[j]; e < offsets[j + 1]; ++e) {
-        const std::uint32_t q = edges[e];
-        if (c.label[q] >= 0) continue;
+        const auto [q, d2] = edges[e];
+        if (c.label[q] >= 0 || d2 > sq_radius[j]) continue;
         c.label[q] = id;
         box.extend(points[q]);
         queue.push_back(q);
@@ -233,6 +239,41 @@ Clusters growClusters(const std::vector<std::uint32_t>& seeds,
     c.box.push_back(box);
   }
   return c;
+}
+
+// The largest cluster that is a body rather than a sheet (walls, ground leftovers): its
+// smallest principal standard deviation reaches min_spread_mm.
+std::size_t segmentCluster(const Clusters& c, const std::vector<LocalPoint>& points,
+                           double min_spread_mm, std::vector<std::string>& warnings) {
+  std::vector<std::size_t> by_size(c.size.size());
+  std::iota(by_size.begin(), by_size.end(), std::size_t{0});
+  std::stable_sort(by_size.begin(), by_size.end(),
+                   [&](std::size_t a, std::size_t b) { return c.size[a] > c.size[b]; });
+  // Moments of the few largest clusters only; the rest are far too small to matter.
+  const std::size_t candidates = std::min<std::size_t>(by_size.size(), 8);
+  std::vector<int> slot(c.size.size(), -1);
+  for (std::size_t i = 0; i < candidates; ++i) slot[by_size[i]] = static_cast<int>(i);
+  std::vector<Eigen::Vector3d> sum(candidates, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Matrix3d> sq(candidates, Eigen::Matrix3d::Zero());
+  // Moments about the first point keep the sums small and well conditioned.
+  const Eigen::Vector3d ref = points[0].cast<double>();
+  for (std::size_t o = 0; o < points.size(); ++o) {
+    const int s = slot[static_cast<std::size_t>(c.label[o])];
+    if (s < 0) continue;
+    const Eigen::Vector3d d = points[o].cast<double>() - ref;
+    sum[s] += d;
+    sq[s] += d * d.transpose();
+  }
+  for (std::size_t i = 0; i < candidates; ++i) {
+    const auto count = static_cast<double>(c.size[by_size[i]]);
+    const Eigen::Vector3d mean = sum[i] / count;
+    const Eigen::Matrix3d cov = sq[i] / count - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov, Eigen::EigenvaluesOnly);
+    if (std::sqrt(std::max(0.0, eig.eigenvalues()(0))) >= min_spread_mm) return by_size[i];
+  }
+  warnings.push_back("no cluster is thick enough to be the segment; kept the largest");
+  return by_size[0];
 }
 
 }  // namespace
@@ -245,40 +286,22 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   out.input_points = cloud.size();
   const std::size_t n = cloud.size();
 
-  // 1. Ground plane and 2. supports.
+  // 1. The ground plane.
   std::vector<std::uint32_t> work;
   GroundFit ground;
   if (params.ground.enabled) ground = fitGround(cloud, params.ground, params.seed, out.warnings);
+  auto heightOf = [&](std::uint32_t i) {
+    return ground.normal.dot(cloud.points[i].cast<double>() - ground.point);
+  };
   if (ground.found) {
-    std::vector<double> h(n);
-    const auto nn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::ptrdiff_t i = 0; i < nn; ++i)
-      h[i] = ground.normal.dot(cloud.points[i].cast<double>() - ground.point);
-    std::vector<double> above_h;
-    for (std::size_t i = 0; i < n; ++i)
-      if (h[i] > params.ground.band_mm) {
-        work.push_back(static_cast<std::uint32_t>(i));
-        above_h.push_back(h[i]);
-      }
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (heightOf(i) > params.ground.band_mm) work.push_back(i);
     out.ground_found = true;
     out.ground.normal = ground.normal;
     out.ground.point_mm = cloud.origin_mm + ground.point;
     out.ground.rms_mm = ground.rms;
     out.ground.inliers = n - work.size();
     out.ground_points = n - work.size();
-    if (params.supports.enabled) {
-      const double cut =
-          supportCut(cloud, work, above_h, params.supports, params.ground.band_mm, threads);
-      if (cut > 0.0) {
-        std::size_t kept = 0;
-        for (std::size_t w = 0; w < work.size(); ++w)
-          if (above_h[w] >= cut) work[kept++] = work[w];
-        out.support_points = work.size() - kept;
-        work.resize(kept);
-        out.support_cut_mm = cut;
-      }
-    }
   } else {
     work.resize(n);
     std::iota(work.begin(), work.end(), 0u);
@@ -286,10 +309,10 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   }
   const auto k = static_cast<std::size_t>(params.k_neighbours);
   if (work.size() < k + 1)
-    throw Error(kStage, "only " + std::to_string(work.size()) +
-                            " points left above the ground and supports to cluster");
+    throw Error(kStage,
+                "only " + std::to_string(work.size()) + " points left above the ground to cluster");
 
-  // 3. Working copy in spatial order, so neighbour queries touch nearby memory.
+  // 2. Working copy in spatial order, so neighbour queries touch nearby memory.
   std::vector<LocalPoint> wp(work.size());
   for (std::size_t w = 0; w < work.size(); ++w) wp[w] = cloud.points[work[w]];
   {
@@ -301,7 +324,6 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
     }
     work.swap(ids);
   }
-  const auto m = static_cast<std::ptrdiff_t>(wp.size());
   const KdTree tree(wp);
 
   // σ_p: median distance to the nearest other point, on an even sample.
@@ -320,52 +342,43 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   const double sigma = quantile(nn_dist, 0.5);
   out.sigma_p_mm = sigma;
 
-  // ρ_i over the k nearest other points (eq. 2). Neighbours beyond the largest radius
-  // 1.5·factor·σ_p add less than exp(−10) each, so the search stops there.
+  // 3. One radius query per point gives both ρ_i (eq. 2, over the k nearest) and the
+  // edges of the radius graph. It searches to the largest possible radius 1.5·base_r
+  // (beyond which a kernel term is below exp(−10) anyway) and keeps the edges within
+  // base_r·(1.5 − 0.5ρ_i/k) ≥ r_i, as ρmax ≤ k; the exact r_i needs ρmax and is applied
+  // while growing. Built per thread over contiguous ranges, so the layout does not depend
+  // on the thread count.
   const double base_r = params.radius_factor * sigma;
-  const auto bound = static_cast<float>(std::max(1.5 * base_r, 4.5 * sigma));
+  const auto search = static_cast<float>(std::max(1.5 * base_r, 4.5 * sigma));
   const double inv2s2 = 1.0 / (2.0 * sigma * sigma);
   std::vector<double> rho(wp.size());
-#pragma omp parallel num_threads(threads)
-  {
-    std::vector<std::uint32_t> idx(k + 1);
-    std::vector<float> d2(k + 1);
-#pragma omp for schedule(static)
-    for (std::ptrdiff_t o = 0; o < m; ++o) {
-      const std::size_t found = tree.knnWithin(wp[o], k + 1, bound, idx.data(), d2.data());
-      double sum = 0.0;
-      for (std::size_t j = 1; j < found; ++j) sum += std::exp(-static_cast<double>(d2[j]) * inv2s2);
-      rho[o] = sum;
-    }
-  }
-  const double rho_max = *std::max_element(rho.begin(), rho.end());
-  out.rho_max = rho_max;
-
-  // r_i (eq. 3), and the directed radius graph in CSR form, built per thread over
-  // contiguous ranges so that the layout does not depend on the thread count.
-  std::vector<float> radius(wp.size());
-  for (std::size_t o = 0; o < wp.size(); ++o)
-    radius[o] = static_cast<float>(
-        base_r * (1.0 + 0.5 * (rho_max > 0.0 ? (rho_max - rho[o]) / rho_max : 1.0)));
-  const auto [rmin, rmax] = std::minmax_element(radius.begin(), radius.end());
-  out.min_radius_mm = *rmin;
-  out.max_radius_mm = *rmax;
   std::vector<std::size_t> offsets(wp.size() + 1, 0);
-  std::vector<std::vector<std::uint32_t>> part(static_cast<std::size_t>(threads));
-  std::vector<std::uint32_t> edges;
+  std::vector<std::vector<Edge>> part(static_cast<std::size_t>(threads));
+  std::vector<Edge> edges;
 #pragma omp parallel num_threads(threads)
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const std::size_t begin = wp.size() * t / nt, end = wp.size() * (t + 1) / nt;
     Neighbours nb;
+    std::vector<float> d2;
     auto& mine = part[t];
     for (std::size_t o = begin; o < end; ++o) {
-      (void)tree.radius(wp[o], radius[o], nb, false);
+      (void)tree.radius(wp[o], search, nb, false);
+      d2.clear();
+      for (std::size_t j = 0; j < nb.indices.size(); ++j)
+        if (nb.indices[j] != o) d2.push_back(nb.sq_distances_mm2[j]);
+      const std::size_t take = std::min(k, d2.size());
+      std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(take), d2.end());
+      double sum = 0.0;
+      for (std::size_t j = 0; j < take; ++j) sum += std::exp(-static_cast<double>(d2[j]) * inv2s2);
+      rho[o] = sum;
+      const double keep_r = base_r * (1.5 - 0.5 * sum / static_cast<double>(k));
+      const auto keep_sq = static_cast<float>(keep_r * keep_r);
       std::size_t degree = 0;
-      for (const std::uint32_t q : nb.indices)
-        if (q != o) {
-          mine.push_back(q);
+      for (std::size_t j = 0; j < nb.indices.size(); ++j)
+        if (nb.indices[j] != o && nb.sq_distances_mm2[j] <= keep_sq) {
+          mine.push_back({nb.indices[j], nb.sq_distances_mm2[j]});
           ++degree;
         }
       offsets[o + 1] = degree;
@@ -378,22 +391,34 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
     }
     std::copy(mine.begin(), mine.end(),
               edges.begin() + static_cast<std::ptrdiff_t>(offsets[begin]));
+    std::vector<Edge>().swap(mine);
   }
-  part.clear();
+  const double rho_max = *std::max_element(rho.begin(), rho.end());
+  out.rho_max = rho_max;
 
-  // Seeds in decreasing density, ties by input index.
+  // r_i (eq. 3).
+  std::vector<float> sq_radius(wp.size());
+  double rmin = std::numeric_limits<double>::max(), rmax = 0.0;
+  for (std::size_t o = 0; o < wp.size(); ++o) {
+    const double r = base_r * (1.0 + 0.5 * (rho_max > 0.0 ? (rho_max - rho[o]) / rho_max : 1.0));
+    sq_radius[o] = static_cast<float>(r * r);
+    rmin = std::min(rmin, r);
+    rmax = std::max(rmax, r);
+  }
+  out.min_radius_mm = rmin;
+  out.max_radius_mm = rmax;
+
+  // 4. Seeds in decreasing density, ties by input index; grow with each point's r_j.
   std::vector<std::uint32_t> seeds(wp.size());
   std::iota(seeds.begin(), seeds.end(), 0u);
   std::sort(seeds.begin(), seeds.end(), [&](std::uint32_t a, std::uint32_t b) {
     return rho[a] > rho[b] || (rho[a] == rho[b] && work[a] < work[b]);
   });
-  const Clusters clusters = growClusters(seeds, offsets, edges, wp);
-  edges.clear();
-  edges.shrink_to_fit();
+  const Clusters clusters = growClusters(seeds, offsets, edges, sq_radius, wp);
+  std::vector<Edge>().swap(edges);
 
-  // Keep the largest cluster and the sizeable ones inside its grown box.
-  const std::size_t main = static_cast<std::size_t>(
-      std::max_element(clusters.size.begin(), clusters.size.end()) - clusters.size.begin());
+  // 5. The segment's cluster, then the sizeable ones inside its grown box.
+  const std::size_t main = segmentCluster(clusters, wp, params.min_body_spread_mm, out.warnings);
   Eigen::AlignedBox3f grown = clusters.box[main];
   const auto gap = static_cast<float>(params.attach_gap_mm);
   grown.min().array() -= gap;
@@ -407,6 +432,23 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
     if (keep_cluster[static_cast<std::size_t>(clusters.label[o])]) out.kept.push_back(work[o]);
   std::sort(out.kept.begin(), out.kept.end());
 
+  // 6. Supports: they touch the segment, so they are cut from its clusters by height;
+  // clutter, a hall wall and the like are separate clusters by now and cannot mislead.
+  if (ground.found && params.supports.enabled) {
+    std::vector<double> height(out.kept.size());
+    for (std::size_t w = 0; w < out.kept.size(); ++w) height[w] = heightOf(out.kept[w]);
+    const double cut =
+        supportCut(cloud, out.kept, height, params.supports, params.ground.band_mm, threads);
+    if (cut > 0.0) {
+      std::size_t kept = 0;
+      for (std::size_t w = 0; w < out.kept.size(); ++w)
+        if (height[w] >= cut) out.kept[kept++] = out.kept[w];
+      out.support_points = out.kept.size() - kept;
+      out.kept.resize(kept);
+      out.support_cut_mm = cut;
+    }
+  }
+
   out.cluster_count = clusters.size.size();
   out.kept_clusters =
       static_cast<std::size_t>(std::count(keep_cluster.begin(), keep_cluster.end(), 1));
@@ -416,8 +458,8 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   out.removed_fraction = 1.0 - static_cast<double>(out.kept.size()) / static_cast<double>(n);
   if (static_cast<double>(clusters.size[main]) < 0.5 * static_cast<double>(wp.size()))
     out.warnings.push_back(
-        "the largest cluster holds under half of the points: the segment "
-        "may be split or the scan mostly clutter");
+        "the segment's cluster holds under half of the points above the ground: it may be "
+        "split, or the scan mostly clutter");
   out.elapsed_ms = clock.elapsedMs();
   return out;
 }

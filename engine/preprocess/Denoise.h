@@ -34,10 +34,11 @@ struct GroundParams {
   double min_area_ratio = 1.2;
 };
 
-/// Supports (blocks, stools) stand between the ground and the segment. Above the ground,
-/// the occupied XY cells are counted per height slice; the segment begins at the lowest
-/// slice holding at least min_occupancy_ratio × the median occupancy, and points more
-/// than one slice below it are dropped as supports.
+/// Supports (blocks, stools) stand between the ground and the segment and cluster with
+/// it. In the kept clusters, the occupied XY cells are counted per height slice above the
+/// ground; the segment begins at the lowest slice holding at least min_occupancy_ratio ×
+/// the median occupancy, and points more than one slice below it are dropped as supports.
+/// Needs the ground plane: without one nothing is cut.
 struct SupportParams {
   bool enabled = true;
   /// Height of a slice, mm.
@@ -53,11 +54,16 @@ struct SupportParams {
 struct DenoiseParams {
   /// Neighbours of the kernel density ρ_i (eq. 2).
   int k_neighbours = 16;
+  /// The segment is a body, not a sheet: its cluster is the largest one whose spread
+  /// along its thinnest principal axis (1-sigma) reaches this, so that a hall wall or a
+  /// leftover of ground with more points is not taken for it, mm. None reaching it: the
+  /// largest cluster, with a warning.
+  double min_body_spread_mm = 100.0;
   /// Base radius r = radius_factor·σ_p (eq. 3; the paper's 3).
   double radius_factor = 3.0;
-  /// Besides the largest cluster, a cluster is kept when it has at least this share of
-  /// the largest one's points and its bounding box lies within the largest one's box
-  /// grown by attach_gap_mm: parts of the segment split off by occlusion, not clutter.
+  /// Besides the segment's cluster, a cluster is kept when it has at least this share of
+  /// that cluster's points and its bounding box lies within that cluster's box grown by
+  /// attach_gap_mm: parts of the segment split off by occlusion, not clutter.
   double min_cluster_fraction = 0.001;
   /// See min_cluster_fraction, mm.
   double attach_gap_mm = 50.0;
@@ -94,13 +100,14 @@ struct DenoiseResult {
   double elapsed_ms = 0.0;
 };
 
-/// Ground plane, then supports, then density-seeded Euclidean clustering:
+/// Ground plane, then density-seeded Euclidean clustering keeping the segment's cluster
+/// (see min_body_spread_mm) and its fragments, then the support cut. Clustering:
 /// ρ_i = Σ_{j≤k} exp(−d_ij²/2σ_p²), r_i = 3σ_p(1 + 0.5(ρmax − ρ_i)/ρmax); seeds are taken
 /// in decreasing ρ (ties by index, so the result is deterministic) and each cluster
 /// grows from point j to every unlabelled point within j's own r_j. Meant for a voxel-
 /// downsampled cloud; expandToInput (VoxelDownsample.h) maps the result back to the full
 /// one. Throws Error("preprocess.denoise") on an empty cloud, invalid parameters, or
-/// when fewer than k_neighbours + 1 points are left to cluster.
+/// when fewer than k_neighbours + 1 points are left above the ground.
 [[nodiscard]] DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params);
 
 }  // namespace towerscan::engine

@@ -185,6 +185,30 @@ TEST(DenoiseTest, RunsOnAVoxelisedCloudAndMapsBack) {
   EXPECT_EQ(share[kClutter], 0.0);
 }
 
+TEST(DenoiseTest, TheSegmentIsABodyNotALargerWall) {
+  Cloud c;
+  // A 2 m × 2 m wall at 20 mm spacing (10,201 points) far from a 400 mm cube's surface
+  // at 10 mm (fewer points).
+  for (int i = 0; i <= 100; ++i)
+    for (int j = 0; j <= 100; ++j) c.points.push_back({20.f * float(i), 5000.f, 20.f * float(j)});
+  const auto wall = static_cast<std::uint32_t>(c.size());
+  for (int axis = 0; axis < 3; ++axis)
+    for (int i = 0; i <= 40; ++i)
+      for (int j = 0; j <= 40; ++j)
+        for (const float w : {0.f, 400.f}) {
+          LocalPoint p;
+          p[axis] = w;
+          p[(axis + 1) % 3] = 10.f * float(i);
+          p[(axis + 2) % 3] = 10.f * float(j);
+          c.points.push_back(p);
+        }
+  ASSERT_LT(c.size() - wall, wall);
+  const DenoiseResult r = denoise(c, clusteringOnly());
+  ASSERT_FALSE(r.kept.empty());
+  EXPECT_EQ(r.kept.front(), wall);
+  EXPECT_EQ(r.kept.size(), c.size() - wall);
+}
+
 TEST(DenoiseTest, InvalidInputThrowsNamingTheStage) {
   try {
     (void)denoise(Cloud{}, {});

@@ -65,6 +65,24 @@ TEST_P(KdTreeBruteForce, RadiusMatchesLinearScan) {
   }
 }
 
+TEST_P(KdTreeBruteForce, BoundedKnnMatchesLinearScan) {
+  const std::size_t n = GetParam();
+  const auto pts = randomPoints(n, 5 + n, 1000.f);
+  const KdTree tree(pts);
+  const auto queries = randomPoints(50, 9, 1000.f);
+  const float bound = 120.f;
+  for (const auto& q : queries) {
+    auto brute = sortedSqDistances(pts, q);
+    std::erase_if(brute, [&](float d2) { return d2 >= bound * bound; });
+    const std::size_t k = 8;
+    std::vector<std::uint32_t> idx(k);
+    std::vector<float> d2(k);
+    const std::size_t found = tree.knnWithin(q, k, bound, idx.data(), d2.data());
+    ASSERT_EQ(found, std::min(k, brute.size()));
+    for (std::size_t j = 0; j < found; ++j) EXPECT_FLOAT_EQ(d2[j], brute[j]);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Sizes, KdTreeBruteForce, ::testing::Values(1, 7, 100, 5000, 40000));
 
 TEST(KdTreeTest, RadiusIncludesPointsExactlyOnTheSphere) {
