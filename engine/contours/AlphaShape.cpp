@@ -81,8 +81,8 @@ void checkAlpha(double alpha_mm) {
   }
 }
 
-void addBoundaryWarnings(const AlphaBoundary& boundary, double alpha_mm, std::size_t points,
-                         std::vector<std::string>& warnings) {
+void warnIfSplit(const AlphaBoundary& boundary, double alpha_mm,
+                 std::vector<std::string>& warnings) {
   const auto outers = static_cast<std::size_t>(std::count_if(
       boundary.rings.begin(), boundary.rings.end(), [](const Ring& r) { return r.is_outer; }));
   if (outers > 1) {
@@ -90,6 +90,10 @@ void addBoundaryWarnings(const AlphaBoundary& boundary, double alpha_mm, std::si
                        formatMm(alpha_mm) +
                        " mm: gaps split the face or stray points lie beside it");
   }
+}
+
+void warnIfSparse(const AlphaBoundary& boundary, double alpha_mm, std::size_t points,
+                  std::vector<std::string>& warnings) {
   const double isolated = static_cast<double>(boundary.isolated_points) /
                           static_cast<double>(std::max<std::size_t>(points, 1));
   if (isolated > 0.05) {
@@ -227,7 +231,8 @@ ContourResult alphaShapeContour(const std::vector<Eigen::Vector2d>& plan_points_
 
   ContourResult result;
   result.method = "alpha(alpha=" + formatMm(params.alpha_mm) + " mm)";
-  addBoundaryWarnings(boundary, params.alpha_mm, plan_points_mm.size(), result.warnings);
+  warnIfSplit(boundary, params.alpha_mm, result.warnings);
+  warnIfSparse(boundary, params.alpha_mm, plan_points_mm.size(), result.warnings);
   result.rings = std::move(boundary.rings);
   result.boundary_points_mm.reserve(boundary.boundary_indices.size());
   for (const std::uint32_t v : boundary.boundary_indices) {
@@ -261,11 +266,13 @@ ContourResult multiscaleAlphaContour(const std::vector<Eigen::Vector2d>& plan_po
                                 " mm keeps no triangle and adds nothing to the union");
       continue;
     }
+    // A small α's boundary around isolated points is mostly sampling noise in the union.
+    warnIfSparse(boundary, alpha, plan_points_mm.size(), result.warnings);
     for (const std::uint32_t v : boundary.boundary_indices) merged[v] = 1;
     if (alpha == alphas.back()) largest = std::move(boundary);
   }
   throwIfEmpty(largest, alphas.back());
-  addBoundaryWarnings(largest, alphas.back(), plan_points_mm.size(), result.warnings);
+  warnIfSplit(largest, alphas.back(), result.warnings);
 
   std::vector<Eigen::Vector2d> fused;
   for (std::size_t v = 0; v < plan_points_mm.size(); ++v) {

@@ -114,6 +114,19 @@ TEST(AlphaShapeTest, MultiscaleUnitesTheBoundariesOfEveryAlpha) {
   }
 }
 
+TEST(AlphaShapeTest, MultiscaleWarnsAboutAlphasBelowTheSpacing) {
+  // A grid 7.5 mm apart: its triangles' circumradii are about 5.3 mm, so α = 5 mm keeps
+  // only some of them and 0.5 mm none.
+  const auto points = fixtures::filledRectangle(300, 300, 7.5, 0.5, 21);
+  const ContourResult result =
+      multiscaleAlphaContour(points, {.alphas_mm = {0.5, 5, 40}, .delta_mm = 0});
+  ASSERT_EQ(result.warnings.size(), 2u);
+  EXPECT_NE(result.warnings[0].find("alpha 0.5 mm keeps no triangle"), std::string::npos);
+  EXPECT_NE(result.warnings[1].find("small for the point spacing"), std::string::npos);
+  EXPECT_NE(result.warnings[1].find("alpha 5 mm"), std::string::npos);
+  EXPECT_EQ(result.rings.size(), 1u);
+}
+
 TEST(AlphaShapeTest, DegenerateInputIsRejectedNamingTheStage) {
   const auto expectError = [](const std::vector<Eigen::Vector2d>& points) {
     try {
