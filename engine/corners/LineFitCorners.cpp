@@ -128,6 +128,17 @@ LineFit robustFit(const std::vector<Sample>& samples, bool with_height, int iter
   return fit;
 }
 
+/// Median gap between neighbouring samples along a side: the boundary's point spacing.
+double alongSpacing(const std::vector<Sample>& samples) {
+  if (samples.size() < 2) return 0.0;
+  std::vector<double> s(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) s[i] = samples[i].s;
+  std::sort(s.begin(), s.end());
+  std::vector<double> gaps(s.size() - 1);
+  for (std::size_t i = 0; i + 1 < s.size(); ++i) gaps[i] = s[i + 1] - s[i];
+  return median(gaps);
+}
+
 std::array<SideFrame, 4> sidesFromCorners(const std::array<Eigen::Vector2d, 4>& corners) {
   std::array<SideFrame, 4> sides;
   for (std::size_t k = 0; k < 4; ++k) {
@@ -254,17 +265,22 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
       const SideFrame& side = sides[k];
       const double margin = std::min(params.corner_margin_mm, 0.2 * 2.0 * side.half_length_mm);
       const double usable = side.half_length_mm - margin;
-      const auto local = [&](double x, double y, double h, std::vector<Sample>& out) {
+      // The first, boundary-based estimate can be far off the wall (a sparse or
+      // rasterised boundary): search the walls wider on the first pass.
+      const double wall_out = pass == 0 ? params.outward_search_mm : params.side_tolerance_mm;
+      const auto local = [&](double x, double y, double h, double inward, double outward,
+                             std::vector<Sample>& out) {
         const Eigen::Vector2d d = Eigen::Vector2d(x, y) - side.origin;
         const double e = side.outward.dot(d);
         const double s = side.along.dot(d);
-        if (std::abs(e) <= params.side_tolerance_mm && std::abs(s) <= usable)
-          out.push_back({e, s, h});
+        if (e >= -inward && e <= outward && std::abs(s) <= usable) out.push_back({e, s, h});
       };
       std::vector<Sample> edge;
-      for (const auto& p : boundary) local(p.x(), p.y(), 0.0, edge);
+      for (const auto& p : boundary) {
+        local(p.x(), p.y(), 0.0, params.side_tolerance_mm, params.side_tolerance_mm, edge);
+      }
       std::vector<Sample> wall;
-      for (const auto& p : wall_points) local(p.e, p.s, p.h, wall);
+      for (const auto& p : wall_points) local(p.e, p.s, p.h, wall_out, wall_out, wall);
 
       const LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
       const LineFit wall_fit = wall.size() >= params.min_wall_points
@@ -289,14 +305,17 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
                                    " % of its length");
       }
       Eigen::Matrix2d edge_cov = edge_fit.cov;
-      edge_cov(0, 0) += params.boundary_floor_mm * params.boundary_floor_mm;
+      const double floor_mm = std::max(params.boundary_floor_mm, 0.5 * alongSpacing(edge));
+      edge_cov(0, 0) += floor_mm * floor_mm;
+      // The same bias can differ from end to end of the side, which tilts the line.
+      if (usable > 0.0) edge_cov(1, 1) += (floor_mm / usable) * (floor_mm / usable);
       if (edge_fit.ok && wall_fit.ok) {
         const Eigen::Matrix2d ie = edge_cov.inverse();
         const Eigen::Matrix2d iw = wall_fit.cov.inverse();
         covs[k] = (ie + iw).inverse();
         lines[k] = covs[k] * (ie * edge_fit.x + iw * wall_fit.x);
         const double gap = edge_fit.x[0] - wall_fit.x[0];
-        if (std::abs(gap) > 3.0 * params.boundary_floor_mm) {
+        if (std::abs(gap) > 3.0 * std::sqrt(edge_cov(0, 0))) {
           warnings.push_back("corners: the " + name + " side's boundary and side wall differ by " +
                              std::to_string(gap) + " mm");
         }

@@ -13,6 +13,9 @@ struct LineFitParams {
   double band_far_mm = 300.0;
   /// Points within this of a side's first estimate are candidates for that side, mm.
   double side_tolerance_mm = 25.0;
+  /// On the first pass, side-wall points are searched this far either side of the
+  /// boundary-based side (a sparse or rasterised boundary can be well off the edge), mm.
+  double outward_search_mm = 150.0;
   /// Points within this of a corner along a side are left out, so chamfers and
   /// rounding do not pull the side, mm (capped at a fifth of the side's length).
   double corner_margin_mm = 400.0;
@@ -20,8 +23,9 @@ struct LineFitParams {
   double min_coverage = 0.5;
   /// Wall points a side needs before its wall plane is used.
   std::size_t min_wall_points = 30;
-  /// Floor on the 1-sigma offset of a boundary-only line: the outer boundary points
-  /// lie up to a point spacing inside the true edge, mm.
+  /// Floor on the 1-sigma offset of a boundary line: the outer boundary points lie up
+  /// to a point spacing inside the true edge, so the floor is at least half the
+  /// boundary's spacing along the side, mm.
   double boundary_floor_mm = 1.0;
   /// Iteratively reweighted least-squares rounds (Tukey biweight).
   int irls_iterations = 8;

@@ -52,9 +52,11 @@ TEST(LineFitCorners, SparseNoisyChamferedBoundaryStaysWithinAMillimetre) {
   const CornerInput input = faceInput(250.0, 20.0, 1.0);
   const CornerResult result = lineFitCorners(input, {});
   expectCornersNear(result, input.frame, 1.0);
+  // A boundary 20 mm apart may sit up to a spacing inside the edge: the uncertainty
+  // says so, though this fixture's boundary happens to be exact.
   for (const Corner& c : result.corners) {
-    EXPECT_GT(c.uncertainty_mm, 0.0);
-    EXPECT_LT(c.uncertainty_mm, 5.0);
+    EXPECT_GT(c.uncertainty_mm, 10.0);
+    EXPECT_LT(c.uncertainty_mm, 60.0);
   }
 }
 
