@@ -23,6 +23,7 @@
 #include <numbers>
 #include <numeric>
 #include <random>
+#include <span>
 
 namespace towerscan::engine {
 namespace {
@@ -119,28 +120,35 @@ GroundFit fitGround(const Cloud& cloud, const GroundParams& g, std::uint64_t see
   if (nrm.z() < 0) nrm = -nrm;
   if (nrm.z() < cos_tilt) return fit;
 
-  // Real ground reaches beyond the objects on it; a plane that does not is the
-  // segment's own lower face (a cropped scan) and must stay.
-  auto xyArea = [](const std::vector<double>& xs, const std::vector<double>& ys) {
-    return (quantile(xs, 0.99) - quantile(xs, 0.01)) * (quantile(ys, 0.99) - quantile(ys, 0.01));
-  };
-  std::vector<double> gx, gy, ax, ay;
+  // Ground is a filled plane; the lowest plane of a cropped scan is the segment's lower
+  // face, a thin ring with chamber walls, which covers little of its bounding box.
+  std::vector<double> gx, gy;
   for (const auto& p : in) {
     gx.push_back(p.x());
     gy.push_back(p.y());
   }
-  for (std::size_t i = 0; i < n; i += stride) {
+  const Eigen::Vector2d lo(quantile(gx, 0.01), quantile(gy, 0.01));
+  const Eigen::Vector2d hi(quantile(gx, 0.99), quantile(gy, 0.99));
+  const Eigen::Vector2d span = (hi - lo).cwiseMax(1.0);
+  // Cells of coverage_cell_mm, finer on a small plane (a twentieth of its shorter side)
+  // and coarser on a huge one (at most ~4M cells).
+  const double cell =
+      std::max(std::min(g.coverage_cell_mm, span.minCoeff() / 20.0), std::sqrt(span.prod() / 4e6));
+  const auto cx = static_cast<std::size_t>(span.x() / cell) + 1;
+  const auto cy = static_cast<std::size_t>(span.y() / cell) + 1;
+  std::vector<std::uint8_t> covered(cx * cy, 0);
+  for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d p = cloud.points[i].cast<double>();
-    if (nrm.dot(p - mean) > g.band_mm) {
-      ax.push_back(p.x());
-      ay.push_back(p.y());
-    }
+    if (std::abs(nrm.dot(p - mean)) > g.band_mm) continue;
+    const Eigen::Vector2d c = (p.head<2>() - lo) / cell;
+    if (c.x() < 0 || c.y() < 0 || c.x() >= double(cx) || c.y() >= double(cy)) continue;
+    covered[static_cast<std::size_t>(c.x()) + cx * static_cast<std::size_t>(c.y())] = 1;
   }
-  const double above = ax.empty() ? 0.0 : xyArea(ax, ay);
-  if (xyArea(gx, gy) < g.min_area_ratio * above) {
-    warnings.push_back(
-        "lowest plane does not reach beyond the points above it: taken for the segment, "
-        "not ground, and kept");
+  const double coverage =
+      static_cast<double>(std::count(covered.begin(), covered.end(), 1)) / double(covered.size());
+  if (coverage < g.min_coverage) {
+    warnings.push_back("lowest plane covers " + std::to_string(int(100 * coverage)) +
+                       " % of its extent: taken for the segment's face, not ground, and kept");
     return fit;
   }
   double ss = 0.0;
@@ -207,15 +215,10 @@ struct Clusters {
   std::vector<Eigen::AlignedBox3f> box;
 };
 
-struct Edge {
-  std::uint32_t to;
-  float sq_distance;
-};
-
 // Region growing over the directed radius graph (j → q when d_jq ≤ r_j), seeds in order.
 Clusters growClusters(const std::vector<std::uint32_t>& seeds,
-                      const std::vector<std::size_t>& offsets, const std::vector<Edge>& edges,
-                      const std::vector<float>& sq_radius, const std::vector<LocalPoint>& points) {
+                      const std::vector<std::span<const std::uint32_t>>& adjacency,
+                      const std::vector<LocalPoint>& points) {
   Clusters c;
   c.label.assign(points.size(), -1);
   std::vector<std::uint32_t> queue;
@@ -226,10 +229,8 @@ Clusters growClusters(const std::vector<std::uint32_t>& seeds,
     queue.assign(1, s);
     c.label[s] = id;
     for (std::size_t head = 0; head < queue.size(); ++head) {
-      const std::uint32_t j = queue[head];
-      for (std::size_t e = offsets[j]; e < offsets[j + 1]; ++e) {
-        const auto [q, d2] = edges[e];
-        if (c.label[q] >= 0 || d2 > sq_radius[j]) continue;
+      for (const std::uint32_t q : adjacency[queue[head]]) {
+        if (c.label[q] >= 0) continue;
         c.label[q] = id;
         box.extend(points[q]);
         queue.push_back(q);
@@ -342,80 +343,65 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   const double sigma = quantile(nn_dist, 0.5);
   out.sigma_p_mm = sigma;
 
-  // 3. One radius query per point gives both ρ_i (eq. 2, over the k nearest) and the
-  // edges of the radius graph. It searches to the largest possible radius 1.5·base_r
-  // (beyond which a kernel term is below exp(−10) anyway) and keeps the edges within
-  // base_r·(1.5 − 0.5ρ_i/k) ≥ r_i, as ρmax ≤ k; the exact r_i needs ρmax and is applied
-  // while growing. Built per thread over contiguous ranges, so the layout does not depend
-  // on the thread count.
+  // 3. ρ_i over the k nearest other points (eq. 2). Neighbours beyond 1.5·base_r, the
+  // largest possible radius, add under exp(−10) each, so the search stops there.
   const double base_r = params.radius_factor * sigma;
-  const auto search = static_cast<float>(std::max(1.5 * base_r, 4.5 * sigma));
+  const auto bound = static_cast<float>(std::max(1.5 * base_r, 4.5 * sigma));
   const double inv2s2 = 1.0 / (2.0 * sigma * sigma);
+  const auto m = static_cast<std::ptrdiff_t>(wp.size());
   std::vector<double> rho(wp.size());
-  std::vector<std::size_t> offsets(wp.size() + 1, 0);
-  std::vector<std::vector<Edge>> part(static_cast<std::size_t>(threads));
-  std::vector<Edge> edges;
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<std::uint32_t> idx(k + 1);
+    std::vector<float> d2(k + 1);
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t o = 0; o < m; ++o) {
+      const std::size_t found = tree.knnWithin(wp[o], k + 1, bound, idx.data(), d2.data());
+      double sum = 0.0;
+      for (std::size_t j = 1; j < found; ++j) sum += std::exp(-static_cast<double>(d2[j]) * inv2s2);
+      rho[o] = sum;
+    }
+  }
+  const double rho_max = *std::max_element(rho.begin(), rho.end());
+  out.rho_max = rho_max;
+
+  // r_i (eq. 3), then the directed radius graph j → q for d_jq ≤ r_j. Each thread keeps
+  // the edges of its contiguous range, so nothing is copied and the layout does not
+  // depend on the thread count.
+  std::vector<float> radius(wp.size());
+  for (std::size_t o = 0; o < wp.size(); ++o)
+    radius[o] = static_cast<float>(
+        base_r * (1.0 + 0.5 * (rho_max > 0.0 ? (rho_max - rho[o]) / rho_max : 1.0)));
+  const auto [rmin, rmax] = std::minmax_element(radius.begin(), radius.end());
+  out.min_radius_mm = *rmin;
+  out.max_radius_mm = *rmax;
+  std::vector<std::vector<std::uint32_t>> part(static_cast<std::size_t>(threads));
+  std::vector<std::span<const std::uint32_t>> adjacency(wp.size());
 #pragma omp parallel num_threads(threads)
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const std::size_t begin = wp.size() * t / nt, end = wp.size() * (t + 1) / nt;
     Neighbours nb;
-    std::vector<float> d2;
     auto& mine = part[t];
+    std::vector<std::size_t> first(end - begin + 1, 0);
     for (std::size_t o = begin; o < end; ++o) {
-      (void)tree.radius(wp[o], search, nb, false);
-      d2.clear();
-      for (std::size_t j = 0; j < nb.indices.size(); ++j)
-        if (nb.indices[j] != o) d2.push_back(nb.sq_distances_mm2[j]);
-      const std::size_t take = std::min(k, d2.size());
-      std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(take), d2.end());
-      double sum = 0.0;
-      for (std::size_t j = 0; j < take; ++j) sum += std::exp(-static_cast<double>(d2[j]) * inv2s2);
-      rho[o] = sum;
-      const double keep_r = base_r * (1.5 - 0.5 * sum / static_cast<double>(k));
-      const auto keep_sq = static_cast<float>(keep_r * keep_r);
-      std::size_t degree = 0;
-      for (std::size_t j = 0; j < nb.indices.size(); ++j)
-        if (nb.indices[j] != o && nb.sq_distances_mm2[j] <= keep_sq) {
-          mine.push_back({nb.indices[j], nb.sq_distances_mm2[j]});
-          ++degree;
-        }
-      offsets[o + 1] = degree;
+      (void)tree.radius(wp[o], radius[o], nb, false);
+      for (const std::uint32_t q : nb.indices)
+        if (q != o) mine.push_back(q);
+      first[o - begin + 1] = mine.size();
     }
-#pragma omp barrier
-#pragma omp single
-    {
-      for (std::size_t o = 0; o < wp.size(); ++o) offsets[o + 1] += offsets[o];
-      edges.resize(offsets.back());
-    }
-    std::copy(mine.begin(), mine.end(),
-              edges.begin() + static_cast<std::ptrdiff_t>(offsets[begin]));
-    std::vector<Edge>().swap(mine);
+    for (std::size_t o = begin; o < end; ++o)
+      adjacency[o] = {mine.data() + first[o - begin], first[o - begin + 1] - first[o - begin]};
   }
-  const double rho_max = *std::max_element(rho.begin(), rho.end());
-  out.rho_max = rho_max;
-
-  // r_i (eq. 3).
-  std::vector<float> sq_radius(wp.size());
-  double rmin = std::numeric_limits<double>::max(), rmax = 0.0;
-  for (std::size_t o = 0; o < wp.size(); ++o) {
-    const double r = base_r * (1.0 + 0.5 * (rho_max > 0.0 ? (rho_max - rho[o]) / rho_max : 1.0));
-    sq_radius[o] = static_cast<float>(r * r);
-    rmin = std::min(rmin, r);
-    rmax = std::max(rmax, r);
-  }
-  out.min_radius_mm = rmin;
-  out.max_radius_mm = rmax;
-
   // 4. Seeds in decreasing density, ties by input index; grow with each point's r_j.
   std::vector<std::uint32_t> seeds(wp.size());
   std::iota(seeds.begin(), seeds.end(), 0u);
   std::sort(seeds.begin(), seeds.end(), [&](std::uint32_t a, std::uint32_t b) {
     return rho[a] > rho[b] || (rho[a] == rho[b] && work[a] < work[b]);
   });
-  const Clusters clusters = growClusters(seeds, offsets, edges, sq_radius, wp);
-  std::vector<Edge>().swap(edges);
+  const Clusters clusters = growClusters(seeds, adjacency, wp);
+  std::vector<std::vector<std::uint32_t>>().swap(part);
 
   // 5. The segment's cluster, then the sizeable ones inside its grown box.
   const std::size_t main = segmentCluster(clusters, wp, params.min_body_spread_mm, out.warnings);

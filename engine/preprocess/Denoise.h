@@ -28,10 +28,12 @@ struct GroundParams {
   int iterations = 200;
   /// Least share of the low points the plane must hold.
   double min_inlier_fraction = 0.2;
-  /// Real ground reaches beyond the objects on it: the plane's XY extent (area of its
-  /// inliers' bounding box) must be at least this multiple of the XY extent of the
-  /// points above it, or it is taken for the segment's own lower face and kept.
-  double min_area_ratio = 1.2;
+  /// Ground is a filled plane: at least this share of the XY cells of its inliers'
+  /// bounding box must hold an inlier. The lowest plane of a scan cropped to the segment
+  /// is its lower face, a thin-walled ring covering far less, and is kept.
+  double min_coverage = 0.4;
+  /// Edge of those cells, mm (a twentieth of the plane's shorter side if that is less).
+  double coverage_cell_mm = 200.0;
 };
 
 /// Supports (blocks, stools) stand between the ground and the segment and cluster with

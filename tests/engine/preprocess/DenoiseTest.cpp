@@ -88,7 +88,7 @@ TEST(DenoiseTest, DensityOrderedSeedingIsDeterministic) {
   EXPECT_LT(one.kept.size(), 21000u);
 }
 
-// A hollow box (2000 × 1000 × 800 mm, walls at 10 mm spacing) standing on four 300 mm
+// A hollow box (2000 × 1000 × 800 mm, walls at 10 mm spacing, ring end faces) on four 300 mm
 // supports on a 6 × 5 m ground (20 mm spacing), a clutter cube beside it, and uniform
 // outliers. Labels say what each point is.
 enum Part : int { kBox, kGround, kSupport, kClutter, kOutlier };
@@ -105,15 +105,19 @@ Scene boxOnGround(bool with_ground, std::uint64_t seed) {
     s.cloud.points.push_back(p + Eigen::Vector3f(noise(rng), noise(rng), noise(rng)));
     s.part.push_back(part);
   };
-  // An axis-aligned box's surface: every face sampled on a grid of `step`.
+  // An axis-aligned box's surface sampled on a grid of `step`; top and bottom are rings
+  // `ring` wide like a thin-walled section's end faces (0: solid, < 0: none).
   auto addBox = [&](const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, float step, Part part,
-                    bool top_and_bottom) {
+                    float ring) {
     for (int axis = 0; axis < 3; ++axis) {
-      if (axis == 2 && !top_and_bottom) continue;
+      if (axis == 2 && ring < 0) continue;
       const int a = (axis + 1) % 3, b = (axis + 2) % 3;
       for (float u = lo[a]; u <= hi[a]; u += step)
         for (float v = lo[b]; v <= hi[b]; v += step)
           for (const float w : {lo[axis], hi[axis]}) {
+            if (axis == 2 && ring > 0 && u > lo[a] + ring && u < hi[a] - ring && v > lo[b] + ring &&
+                v < hi[b] - ring)
+              continue;
             Eigen::Vector3f p;
             p[axis] = w;
             p[a] = u;
@@ -122,7 +126,7 @@ Scene boxOnGround(bool with_ground, std::uint64_t seed) {
           }
     }
   };
-  addBox({0, 0, 300}, {2000, 1000, 1100}, 10.f, kBox, true);
+  addBox({0, 0, 300}, {2000, 1000, 1100}, 10.f, kBox, 60.f);
   for (const auto& corner : {Eigen::Vector2f(100, 100), Eigen::Vector2f(1800, 100),
                              Eigen::Vector2f(100, 800), Eigen::Vector2f(1800, 800)})
     addBox({corner.x(), corner.y(), 0}, {corner.x() + 100, corner.y() + 100, 300}, 10.f, kSupport,
@@ -130,7 +134,7 @@ Scene boxOnGround(bool with_ground, std::uint64_t seed) {
   if (with_ground) {
     for (float x = -2000; x <= 4000; x += 20)
       for (float y = -2000; y <= 3000; y += 20) add({x, y, 0}, kGround);
-    addBox({3000, 0, 0}, {3300, 300, 300}, 10.f, kClutter, true);
+    addBox({3000, 0, 0}, {3300, 300, 300}, 10.f, kClutter, 0.f);
     std::uniform_real_distribution<float> ux(-2000, 4000), uy(-2000, 3000), uz(30, 1500);
     for (int i = 0; i < 5000; ++i) add({ux(rng), uy(rng), uz(rng)}, kOutlier);
   }
