@@ -327,6 +327,7 @@ struct Patch {
   int cell = -1;                ///< inner surfaces: seen only through this cell's open end
   bool contact = false;         ///< hidden where it rests on a support
   double tile_mm = kSegmentTileMm;
+  double density = 1.0;  ///< multiplier of the points it receives
 };
 
 struct Scene {
@@ -528,6 +529,7 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
     const EndPlane& plane = is_upper ? g.upper : g.lower;
     face.normal = is_upper ? plane.upNormal() : Vec3(-plane.upNormal());
     face.contact = !is_upper;
+    face.density = !is_upper && !upper_scan ? p.handheld_factor : 1.0;
     for (const auto& q : s.steel) {
       face.v = {g.on(plane, q[0]), g.on(plane, q[1]), g.on(plane, q[2]), g.on(plane, q[3])};
       scene.patches.push_back(face);
@@ -562,8 +564,8 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
   hall.kind = SynthSurface::HallWall;
   hall.contact = false;
   hall.normal = -Vec3::UnitY();
-  hall.v = {Vec3(gx, gy, ground), Vec3(-gx, gy, ground), Vec3(-gx, gy, ground + 9000.0),
-            Vec3(gx, gy, ground + 9000.0)};
+  hall.v = {Vec3(gx, gy, ground), Vec3(-gx, gy, ground), Vec3(-gx, gy, ground + 5000.0),
+            Vec3(gx, gy, ground + 5000.0)};
   scene.patches.push_back(hall);
   for (std::size_t i = first_clutter; i < scene.occluders.size(); ++i) {
     Patch clutter;
@@ -713,9 +715,10 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
     for (std::size_t s = 0; s < stations; ++s) {
       const Vec3 view = scene.stations[s] - tiles[i].centre;
       const double r = std::max(view.norm(), kMinRangeMm);
-      const double incidence = std::max(
-          scene.patches[tiles[i].patch].normal.dot(view) / view.norm(), kMinIncidence);
-      weight[i * stations + s] = tiles[i].area * incidence / (r * r);
+      const double incidence =
+          std::max(scene.patches[tiles[i].patch].normal.dot(view) / view.norm(), kMinIncidence);
+      weight[i * stations + s] =
+          scene.patches[tiles[i].patch].density * tiles[i].area * incidence / (r * r);
       expected += weight[i * stations + s] * seen[i * stations + s];
     }
   }
@@ -915,6 +918,8 @@ void validate(const SynthParams& p) {
   require(p.stations >= 1 && p.stations <= 64, "stations must be 1 to 64");
   require(p.station_standoff_mm >= 1000.0, "station_standoff_mm must be at least 1000");
   require(p.station_rise_mm > 0.0, "station_rise_mm must be positive");
+  require(p.handheld_factor >= 1.0 && p.handheld_factor <= 100.0,
+          "handheld_factor must be in [1, 100]");
   require(p.support_height_mm >= 100.0 && p.support_height_mm <= 1000.0,
           "support_height_mm must be in [100, 1000]");
   require(p.support_size_mm >= 300.0 && p.support_size_mm <= p.width_mm / 4.0,

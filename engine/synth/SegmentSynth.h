@@ -62,6 +62,10 @@ struct SynthParams {
   /// Height of the low stations of segment N+1's scan above the ground, mm (below its lower face).
   double low_station_height_mm = 350.0;
 
+  /// Density multiplier on N+1's lower end face: the paper's handheld scan of the ground
+  /// interface, which the low stations see only at grazing angles. 1 = stations only.
+  double handheld_factor = 8.0;
+
   /// Height of the four corner supports each segment stands on, mm (at most 1000).
   double support_height_mm = 800.0;
   /// Plan size of a support, mm (square).

@@ -1,0 +1,96 @@
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace towerscan::server {
+namespace {
+
+struct CommandRun {
+  int exit_code = -1;
+  std::string output;  ///< stdout and stderr
+};
+
+CommandRun runTowerscan(const std::string& args) {
+  const std::string command = testing::towerscanBinary().string() + " " + args + " 2>&1";
+  CommandRun run;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return run;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    run.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+std::string plyHeader(const std::filesystem::path& path) {
+  const std::string bytes = testing::readFile(path);
+  return bytes.substr(0, bytes.find("end_header"));
+}
+
+TEST(SynthCommand, WritesScansPtxAndAParseableTruth) {
+  testing::TempDir dir;
+  const auto out = dir / "pair";
+  const CommandRun run = runTowerscan("synth " + out.string() +
+                                      " --points 30000 --seed 3 --chamfer-mm 200 --yaw-deg 15 "
+                                      "--tilt-deg 2 --offset-mm 2.5e6 1.1e6 3e4 --noise-mm 0.5 "
+                                      "--outliers 0.05 --stations 2 --double --threads 2");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("upper.ply"), std::string::npos) << run.output;
+  for (const char* name : {"upper.ply", "lower.ply", "upper.ptx", "lower.ptx", "truth.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / name)) << name;
+  }
+  const auto truth = nlohmann::json::parse(testing::readFile(out / "truth.json"));
+  EXPECT_EQ(truth.at("format"), "towerscan-synth-truth");
+  EXPECT_EQ(truth.at("upper").at("segment"), "N");
+  EXPECT_EQ(truth.at("upper").at("file"), "upper.ply");
+  EXPECT_EQ(truth.at("lower").at("segment"), "N+1");
+  EXPECT_EQ(truth.at("lower").at("face").at("side"), "lower");
+  EXPECT_EQ(truth.at("upper").at("stations").size(), 2U);
+  EXPECT_EQ(truth.at("parameters").at("seed"), 3);
+  EXPECT_EQ(truth.at("parameters").at("chamfer_mm"), 200.0);
+  EXPECT_EQ(truth.at("upper").at("face").at("outline_mm").size(), 8U);
+  const auto& corner = truth.at("upper").at("face").at("corners").at("bottom_left");
+  EXPECT_NEAR(corner.at(0).get<double>(), 2.5e6, 1e4);
+  ASSERT_EQ(truth.at("corner_errors").size(), 4U);
+  for (const auto& e : truth.at("corner_errors")) {
+    EXPECT_GE(e.at("error_mm").get<double>(), 5.0);
+    EXPECT_LE(e.at("error_mm").get<double>(), 60.0);
+  }
+  const std::string header = plyHeader(out / "upper.ply");
+  EXPECT_NE(header.find("binary_little_endian"), std::string::npos) << header;
+  EXPECT_NE(header.find("property double x"), std::string::npos) << header;
+  EXPECT_NE(header.find("element vertex " +
+                        std::to_string(truth.at("upper").at("points").get<std::size_t>()) + "\n"),
+            std::string::npos)
+      << header;
+  EXPECT_NE(testing::readFile(out / "upper.ptx").find("0.5\n"), std::string::npos);
+}
+
+TEST(SynthCommand, SameSeedWritesTheSameFiles) {
+  testing::TempDir dir;
+  ASSERT_EQ(runTowerscan("synth " + (dir / "a").string() + " --points 20000 --threads 1").exit_code,
+            0);
+  ASSERT_EQ(runTowerscan("synth " + (dir / "b").string() + " --points 20000 --threads 2").exit_code,
+            0);
+  EXPECT_EQ(testing::readFile(dir / "a" / "lower.ply"), testing::readFile(dir / "b" / "lower.ply"));
+}
+
+TEST(SynthCommand, BadOptionsExitWithOneAndAMessage) {
+  testing::TempDir dir;
+  const CommandRun run =
+      runTowerscan("synth " + (dir / "x").string() + " --points 20000 --outliers 0.9");
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.output.find("outliers"), std::string::npos) << run.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x" / "truth.json"));
+}
+
+}  // namespace
+}  // namespace towerscan::server
