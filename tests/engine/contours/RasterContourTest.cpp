@@ -70,6 +70,21 @@ TEST(RasterContourTest, SubPixelEdgesAreCloserThanAPixel) {
   EXPECT_LT(sum / static_cast<double>(result.boundary_points_mm.size()), 0.25 * 3.3);
 }
 
+TEST(RasterContourTest, ChamferedRectangleFollowsTheChamfers) {
+  const double w = 800, h = 500, c = 100;
+  const auto points = fixtures::gridPoints(0, 0, w, h, 2.0, 0.3, 13, [=](double x, double y) {
+    return x + y >= c && (w - x) + y >= c && (w - x) + (h - y) >= c && x + (h - y) >= c;
+  });
+  const ContourResult result = rasterContour(points, {});
+  const double pixel = pixelOf(result);
+  const std::vector<Ring> truth = {fixtures::chamferedRectangle(w, h, c)};
+  for (const auto& p : result.boundary_points_mm) ASSERT_LT(distanceToRings(p, truth), pixel);
+  ASSERT_EQ(result.rings.size(), 1u);
+  for (const auto& v : result.rings[0].vertices_mm) EXPECT_LT(distanceToRings(v, truth), pixel);
+  const double length = 2 * (w + h) - 8 * c + 4 * c * std::sqrt(2.0);
+  EXPECT_NEAR(result.outer_length_mm, length, 0.01 * length);
+}
+
 TEST(RasterContourTest, RectangularRingGivesAnOuterRingAndAClockwiseHole) {
   const double w = 1200, h = 800, wall = 60;
   const auto points = fixtures::rectangularRing(w, h, wall, 2.0, 0.3, 9);
