@@ -1,0 +1,642 @@
+// End-face extraction.
+//
+// The alpha-shape paper (shared/papers/improved-alpha-shape-tower-sections.txt), §2.3.2
+// and §4.2: height statistics of the points (eq. 7), a candidate band at the top
+// (eq. 8, and z ≥ z_max − Δz in §4.2), radius filtering of the candidates, then a
+// least-squares plane (eq. 9) weighted ω = 1.5 in dense and 0.5 in sparse
+// neighbourhoods. Generalised to the segment's own axis, since real scans are turned and
+// tilted: the axis is the common direction of the side walls (planes from
+// PlaneSegmentation on a subsample), heights are h = axis · p, and the top and bottom
+// come from the walls' extent along the axis rather than from μ + 2σ (which lies
+// above a box's top) or a raw maximum (which an outlier sets). Two guards keep the
+// ground, supports and wall strips from passing as a face: the plane must be within a
+// few degrees of perpendicular to the axis, and its slab must hold clearly more points
+// than a slab just inside the segment (every horizontal plane cuts the walls; only a
+// face adds a ring of points).
+
+#include "engine/planes/EndFaces.h"
+
+#include "engine/core/Error.h"
+#include "engine/core/Stopwatch.h"
+#include "engine/spatial/KdTree.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <random>
+#include <span>
+#include <tuple>
+
+namespace towerscan::engine {
+namespace {
+
+constexpr const char* kStage = "faces";
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Evenly spaced indices 0..n−1, at most `limit` of them.
+std::vector<std::uint32_t> evenSample(std::size_t n, std::size_t limit) {
+  const std::size_t m = std::min(n, limit);
+  std::vector<std::uint32_t> out(m);
+  for (std::size_t k = 0; k < m; ++k) out[k] = static_cast<std::uint32_t>(k * n / m);
+  return out;
+}
+
+std::vector<std::uint32_t> thinEvenly(const std::vector<std::uint32_t>& indices,
+                                      std::size_t limit) {
+  if (indices.size() <= limit) return indices;
+  std::vector<std::uint32_t> out(limit);
+  for (std::size_t k = 0; k < limit; ++k) out[k] = indices[k * indices.size() / limit];
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+double quantile(std::vector<float> v, double q) {
+  if (v.empty()) return 0.0;
+  const auto at = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + at, v.end());
+  return static_cast<double>(v[static_cast<std::size_t>(at)]);
+}
+
+Eigen::Vector3d smallestEigenvector(const Eigen::Matrix3d& m) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m);
+  return eig.eigenvectors().col(0).normalized();
+}
+
+Eigen::Vector3d upward(Eigen::Vector3d a) {
+  return a.z() < 0.0 ? Eigen::Vector3d(-a) : a;
+}
+
+// The axis: the direction most of the (heavy) planes' normals are perpendicular to.
+// Candidates are cross products of non-parallel plane pairs; the best-supported one is
+// refined as the smallest-eigenvalue direction of its supporters' weighted normal scatter.
+struct AxisEstimate {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  std::vector<std::size_t> supporters;
+};
+
+std::vector<std::size_t> supportersOf(const std::vector<DetectedPlane>& planes,
+                                      const Eigen::Vector3d& a, double sin_tilt) {
+  std::vector<std::size_t> out;
+  for (std::size_t k = 0; k < planes.size(); ++k)
+    if (std::abs(planes[k].plane.normal.dot(a)) < sin_tilt) out.push_back(k);
+  return out;
+}
+
+double weightOf(const std::vector<DetectedPlane>& planes, const std::vector<std::size_t>& ks) {
+  double w = 0.0;
+  for (const auto k : ks) w += static_cast<double>(planes[k].inliers.size());
+  return w;
+}
+
+std::optional<AxisEstimate> estimateAxis(const std::vector<DetectedPlane>& planes,
+                                         const EndFaceParams& params) {
+  const double sin_tilt = std::sin(params.wall_tilt_deg * kDeg);
+  const double cos_axis = std::cos(params.max_axis_tilt_deg * kDeg);
+  std::optional<AxisEstimate> best;
+  double best_weight = 0.0;
+  for (std::size_t i = 0; i < planes.size(); ++i) {
+    for (std::size_t j = i + 1; j < planes.size(); ++j) {
+      const Eigen::Vector3d c = planes[i].plane.normal.cross(planes[j].plane.normal);
+      if (c.norm() < std::sin(45.0 * kDeg)) continue;  // near-parallel pairs fix no axis
+      const Eigen::Vector3d a = upward(c.normalized());
+      if (a.z() < cos_axis) continue;
+      auto sup = supportersOf(planes, a, sin_tilt);
+      const double w = weightOf(planes, sup);
+      if (w > best_weight) {
+        best_weight = w;
+        best = AxisEstimate{a, std::move(sup)};
+      }
+    }
+  }
+  if (!best) return best;
+  for (int round = 0; round < 3; ++round) {
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (const auto k : best->supporters) {
+      const Eigen::Vector3d& n = planes[k].plane.normal;
+      scatter += static_cast<double>(planes[k].inliers.size()) * n * n.transpose();
+    }
+    best->axis = upward(smallestEigenvector(scatter));
+    best->supporters = supportersOf(planes, best->axis, sin_tilt);
+  }
+  return best;
+}
+
+// Outer side walls among the vertical planes: in each of the two wall directions, the
+// outermost heavy planes, provided (almost) nothing of the segment lies beyond them.
+std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
+                                      const std::vector<std::size_t>& vertical,
+                                      const Eigen::Vector3d& axis, const Cloud& sample,
+                                      const EndFaceParams& params) {
+  std::vector<DetectedPlane> walls;
+  if (vertical.empty()) return walls;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < sample.size(); ++i) centre += sample.points[i].cast<double>();
+  centre = sample.origin_mm + centre / static_cast<double>(sample.size());
+
+  std::size_t heaviest = vertical.front();
+  for (const auto k : vertical)
+    if (planes[k].inliers.size() > planes[heaviest].inliers.size()) heaviest = k;
+  Eigen::Vector3d u = planes[heaviest].plane.normal;
+  u = (u - u.dot(axis) * axis).normalized();
+  const std::array<Eigen::Vector3d, 2> dirs = {u, axis.cross(u).normalized()};
+  const double cos_family = std::cos(10.0 * kDeg);
+  const double beyond_mm = 3.0 * params.planes.distance_threshold_mm;
+
+  for (const auto& dir : dirs) {
+    std::vector<std::size_t> family;
+    std::size_t heaviest_in = 0;
+    for (const auto k : vertical) {
+      if (std::abs(planes[k].plane.normal.dot(dir)) < cos_family) continue;
+      family.push_back(k);
+      heaviest_in = std::max(heaviest_in, planes[k].inliers.size());
+    }
+    std::erase_if(family,
+                  [&](std::size_t k) { return planes[k].inliers.size() * 10 < heaviest_in; });
+    if (family.empty()) continue;
+    const auto offset = [&](std::size_t k) { return dir.dot(planes[k].plane.point_mm - centre); };
+    const auto [lo, hi] = std::minmax_element(
+        family.begin(), family.end(), [&](auto a, auto b) { return offset(a) < offset(b); });
+    std::vector<std::size_t> picks = {*hi};
+    if (*lo != *hi) picks.push_back(*lo);
+    for (const auto k : picks) {
+      DetectedPlane wall = planes[k];
+      if (wall.plane.normal.dot(wall.plane.point_mm - centre) < 0.0)
+        wall.plane.normal = -wall.plane.normal;
+      // An inner plate has the outer one just behind it; an outer wall has at most
+      // clutter and outliers there.
+      std::size_t behind = 0;
+      for (std::size_t i = 0; i < sample.size(); ++i) {
+        const double d = wall.plane.signedDistance(sample.world(i));
+        behind += d > beyond_mm && d < 10.0 * beyond_mm;
+      }
+      if (4 * behind < wall.inliers.size()) walls.push_back(std::move(wall));
+    }
+  }
+  return walls;
+}
+
+// The wall points' extent along the axis: the run of height bins that hold a fair share
+// of the typical bin, so that a stray strip (ground along a wall's line) does not count.
+std::optional<std::pair<double, double>> wallExtent(const std::vector<float>& h) {
+  if (h.size() < 100) return std::nullopt;
+  const auto [mn, mx] = std::minmax_element(h.begin(), h.end());
+  const double lo = *mn;
+  const double bin = std::max(10.0, (static_cast<double>(*mx) - lo) / 1e6);
+  const auto bins = static_cast<std::size_t>((static_cast<double>(*mx) - lo) / bin) + 1;
+  std::vector<std::size_t> count(bins, 0);
+  for (const float v : h) ++count[static_cast<std::size_t>((v - lo) / bin)];
+  std::vector<double> filled;
+  for (const auto c : count)
+    if (c > 0) filled.push_back(static_cast<double>(c));
+  const double threshold = 0.2 * median(filled);
+  constexpr std::size_t kMaxGap = 5;
+  std::size_t best_points = 0, best_first = 0, best_last = 0;
+  for (std::size_t b = 0; b < bins;) {
+    if (static_cast<double>(count[b]) < threshold) {
+      ++b;
+      continue;
+    }
+    std::size_t first = b, last = b, points = 0, gap = 0;
+    for (; b < bins && gap <= kMaxGap; ++b) {
+      points += count[b];
+      if (static_cast<double>(count[b]) >= threshold) {
+        last = b;
+        gap = 0;
+      } else {
+        ++gap;
+      }
+    }
+    if (points > best_points) {
+      best_points = points;
+      best_first = first;
+      best_last = last;
+    }
+  }
+  return std::pair{lo + static_cast<double>(best_first) * bin,
+                   lo + static_cast<double>(best_last + 1) * bin};
+}
+
+// True when the point is not beyond any outer wall by more than the margin.
+bool inFootprint(const std::vector<DetectedPlane>& walls, const Eigen::Vector3d& p,
+                 double margin_mm) {
+  for (const auto& w : walls)
+    if (w.plane.signedDistance(p) > margin_mm) return false;
+  return true;
+}
+
+struct FaceFit {
+  Plane plane;
+  bool found = false;
+};
+
+// Neighbour distances for the radius filter and the density weights: dm to the
+// min_neighbours-th and dk to the 8th neighbour. The radius adapts to the points'
+// spacing (3 × the median dm) so that sparse scans keep their faces.
+struct Spacing {
+  std::vector<double> dm, dk;
+  double radius_mm = 0.0;
+};
+
+Spacing spacingOf(const std::vector<LocalPoint>& pts, const EndFaceParams& params) {
+  const KdTree tree{std::span<const LocalPoint>(pts)};
+  const std::size_t m = std::max<std::size_t>(1, params.min_neighbours);
+  const std::size_t kd = std::max<std::size_t>(m, 8);
+  Spacing out;
+  out.dm.resize(pts.size());
+  out.dk.resize(pts.size());
+  const auto n = static_cast<std::ptrdiff_t>(pts.size());
+#pragma omp parallel num_threads(params.threads)
+  {
+    std::vector<std::uint32_t> idx(kd + 1);
+    std::vector<float> sq(kd + 1);
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      const auto s = static_cast<std::size_t>(i);
+      const std::size_t found = tree.knn(pts[s], kd + 1, idx.data(), sq.data());
+      // Entry 0 is the point itself.
+      out.dm[s] = found > m ? std::sqrt(static_cast<double>(sq[m])) : 1e30;
+      out.dk[s] = found > kd ? std::sqrt(static_cast<double>(sq[kd])) : 1e30;
+    }
+  }
+  out.radius_mm = std::max(params.radius_mm, 3.0 * median(out.dm));
+  return out;
+}
+
+// Weighted total least squares (eq. 9 with the density weights ω).
+Plane weightedPlane(const Cloud& cloud, const std::vector<std::uint32_t>& idx,
+                    const std::vector<double>& weight, const std::vector<std::size_t>& use) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double wsum = 0.0;
+  for (const auto k : use) {
+    sum += weight[k] * cloud.points[idx[k]].cast<double>();
+    wsum += weight[k];
+  }
+  const Eigen::Vector3d c = sum / wsum;
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto k : use) {
+    const Eigen::Vector3d d = cloud.points[idx[k]].cast<double>() - c;
+    scatter.noalias() += weight[k] * d * d.transpose();
+  }
+  Plane plane;
+  plane.normal = smallestEigenvector(scatter);
+  plane.point_mm = cloud.origin_mm + c;
+  plane.inliers = use.size();
+  return plane;
+}
+
+// Radius filter, density weights, a RANSAC plane constrained to be near-perpendicular to
+// the axis, then the weighted fit refined by rejecting points beyond k × rms.
+FaceFit fitFacePlane(const Cloud& cloud, const std::vector<std::uint32_t>& candidates,
+                     const Eigen::Vector3d& axis, const EndFaceParams& params, std::uint64_t seed) {
+  FaceFit out;
+  if (candidates.size() < params.min_face_points) return out;
+  std::vector<LocalPoint> pts(candidates.size());
+  for (std::size_t k = 0; k < pts.size(); ++k) pts[k] = cloud.points[candidates[k]];
+  const Spacing sp = spacingOf(pts, params);
+  std::vector<std::size_t> kept;
+  for (std::size_t k = 0; k < pts.size(); ++k)
+    if (sp.dm[k] <= sp.radius_mm) kept.push_back(k);
+  if (kept.size() < params.min_face_points) return out;
+  const auto& dk = sp.dk;
+  std::vector<double> kept_dk;
+  for (const auto k : kept) kept_dk.push_back(dk[k]);
+  const double dense = median(kept_dk);
+  std::vector<double> weight(pts.size(), 0.0);
+  for (const auto k : kept) weight[k] = dk[k] <= dense ? 1.5 : 0.5;
+
+  // Constrained RANSAC on a subset of the kept candidates.
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, kept.size() - 1);
+  std::vector<Eigen::Vector3f> subset;
+  for (std::size_t k = 0; k < std::min<std::size_t>(4096, kept.size()); ++k)
+    subset.push_back(pts[kept[pick(rng)]]);
+  std::uniform_int_distribution<std::size_t> pick_subset(0, subset.size() - 1);
+  const Eigen::Vector3f a = axis.cast<float>();
+  const auto cos_tilt = static_cast<float>(std::cos(params.max_face_tilt_deg * kDeg));
+  const auto th = static_cast<float>(params.fit_threshold_mm);
+  std::size_t best_count = 0, budget = 2000;
+  Eigen::Vector3f best_n = a;
+  float best_d = 0.0f;
+  for (std::size_t it = 0; it < budget; ++it) {
+    const auto& p0 = subset[pick_subset(rng)];
+    const Eigen::Vector3f e1 = subset[pick_subset(rng)] - p0;
+    const Eigen::Vector3f e2 = subset[pick_subset(rng)] - p0;
+    Eigen::Vector3f nrm = e1.cross(e2);
+    const float len = nrm.norm();
+    if (!(len > 1e-6f * e1.norm() * e2.norm())) continue;
+    nrm /= len;
+    if (std::abs(nrm.dot(a)) < cos_tilt) continue;
+    const float d = -nrm.dot(p0);
+    std::size_t count = 0;
+    for (const auto& q : subset) count += std::abs(nrm.dot(q) + d) < th;
+    if (count > best_count) {
+      best_count = count;
+      best_n = nrm;
+      best_d = d;
+      const double omega =
+          std::max(0.02, static_cast<double>(count) / static_cast<double>(subset.size()));
+      budget = std::min<std::size_t>(2000, ransacIterations(0.99, omega));
+    }
+  }
+  if (best_count < 3) return out;
+
+  std::vector<std::size_t> use;
+  for (const auto k : kept)
+    if (std::abs(best_n.dot(pts[k]) + best_d) < th) use.push_back(k);
+  if (use.size() < 3) return out;
+  Plane plane = weightedPlane(cloud, candidates, weight, use);
+  for (int round = 0; round < 10; ++round) {
+    double ss = 0.0;
+    for (const auto k : use) {
+      const double r = plane.signedDistance(cloud.world(candidates[k]));
+      ss += r * r;
+    }
+    const double rms = std::sqrt(ss / static_cast<double>(use.size()));
+    const double cut = std::clamp(params.reject_k * rms, 0.25, params.fit_threshold_mm);
+    std::vector<std::size_t> next;
+    for (const auto k : kept)
+      if (std::abs(plane.signedDistance(cloud.world(candidates[k]))) <= cut) next.push_back(k);
+    if (next.size() < 3) break;
+    const bool stable = next == use;
+    use = std::move(next);
+    plane = weightedPlane(cloud, candidates, weight, use);
+    plane.rms_mm = rms;
+    if (stable) break;
+  }
+  if (plane.normal.dot(axis) < 0.0) plane.normal = -plane.normal;
+  out.plane = plane;
+  out.found = true;
+  return out;
+}
+
+// x along the section's longer side, signed by world X (world Y when x ⟂ X).
+Eigen::Vector3d signedX(Eigen::Vector3d x, const Eigen::Vector3d& z) {
+  x = (x - x.dot(z) * z).normalized();
+  const bool by_y = std::abs(x.x()) < 1e-3;
+  if ((by_y ? x.y() : x.x()) < 0.0) x = -x;
+  return x;
+}
+
+}  // namespace
+
+EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) {
+  const Stopwatch clock;
+  if (params.threads < 1 || !(params.band_mm > 0.0) || !(params.fit_threshold_mm > 0.0) ||
+      !(params.reject_k > 0.0) || params.plane_sample_points < 3 || params.max_fit_points < 3)
+    throw Error(kStage, "invalid end-face parameters");
+  if (cloud.size() < std::max<std::size_t>(params.min_face_points, 100))
+    throw Error(kStage, "the scan is empty or too small for end faces (" +
+                            std::to_string(cloud.size()) + " points)");
+  EndFacesResult result;
+
+  // 1. Planes on an even subsample, for the axis and the side walls.
+  const Cloud sample = selectPoints(cloud, evenSample(cloud.size(), params.plane_sample_points));
+  PlaneSegmentationParams pp = params.planes;
+  pp.min_points = std::max(
+      pp.min_points,
+      static_cast<std::size_t>(params.wall_min_share * static_cast<double>(sample.size())));
+  // Fragments far below a wall's size would only cost time here.
+  pp.min_candidate_points = std::max(pp.min_candidate_points, pp.min_points / 4);
+  pp.seed = params.seed;
+  pp.threads = params.threads;
+  const PlaneSegmentationResult seg = segmentPlanes(sample, pp);
+
+  // 2. The axis.
+  std::vector<std::size_t> vertical;
+  if (const auto est = estimateAxis(seg.planes, params)) {
+    result.axis = est->axis;
+    vertical = est->supporters;
+  } else {
+    result.warnings.push_back(
+        "no two side walls fix the segment axis; world Z taken, faces may be off");
+    vertical = supportersOf(seg.planes, result.axis, std::sin(params.wall_tilt_deg * kDeg));
+  }
+  result.axis_planes = vertical.size();
+  const Eigen::Vector3d axis = result.axis;
+  const Eigen::Vector3f axis_f = axis.cast<float>();
+
+  // 3. Outer walls, their points from the whole cloud.
+  std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, axis, sample, params);
+  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
+  std::vector<float> h(cloud.size());
+  std::vector<std::uint8_t> wall_bits(cloud.size(), 0);
+  std::vector<std::pair<Eigen::Vector3f, float>> wall_local;
+  for (const auto& w : walls)
+    wall_local.emplace_back(
+        w.plane.normal.cast<float>(),
+        static_cast<float>(-w.plane.normal.dot(w.plane.point_mm - cloud.origin_mm)));
+  const auto wall_th = static_cast<float>(pp.distance_threshold_mm);
+#pragma omp parallel for num_threads(params.threads) schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const auto& p = cloud.points[static_cast<std::size_t>(i)];
+    h[static_cast<std::size_t>(i)] = axis_f.dot(p);
+    std::uint8_t bits = 0;
+    for (std::size_t w = 0; w < wall_local.size(); ++w)
+      if (std::abs(wall_local[w].first.dot(p) + wall_local[w].second) < wall_th)
+        bits = static_cast<std::uint8_t>(bits | (1u << w));
+    wall_bits[static_cast<std::size_t>(i)] = bits;
+  }
+  std::vector<float> wall_h;
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    std::vector<std::uint32_t> inliers;
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+      if (wall_bits[i] & (1u << w)) inliers.push_back(static_cast<std::uint32_t>(i));
+    if (inliers.size() < 3) continue;
+    const Eigen::Vector3d outward = walls[w].plane.normal;
+    walls[w].plane = fitPlanePca(cloud, inliers);
+    if (walls[w].plane.normal.dot(outward) < 0.0) walls[w].plane.normal = -walls[w].plane.normal;
+    for (const auto i : inliers) wall_h.push_back(h[i]);
+    walls[w].inliers = std::move(inliers);
+  }
+  std::erase_if(walls, [](const DetectedPlane& w) { return w.inliers.size() < 3; });
+  if (walls.empty())
+    result.warnings.push_back("no outer side wall found");
+  else if (walls.size() < 4)
+    result.warnings.push_back("only " + std::to_string(walls.size()) +
+                              " of 4 outer side walls found");
+
+  // 4. The segment's extent along the axis: from the walls, else robust height quantiles.
+  double h_bottom = 0.0, h_top = 0.0;
+  if (const auto ext = wallExtent(wall_h)) {
+    std::tie(h_bottom, h_top) = *ext;
+  } else {
+    std::vector<float> hs;
+    for (std::size_t i = 0; i < sample.size(); ++i)
+      hs.push_back(h[i * cloud.size() / sample.size()]);
+    h_bottom = quantile(hs, 0.001);
+    h_top = quantile(hs, 0.999);
+    result.warnings.push_back("segment extent from height quantiles, not from side walls");
+  }
+
+  // 5. Each face: candidates in the band, plane fit, face points from the whole cloud.
+  const double sin_face = std::sin(params.max_face_tilt_deg * kDeg);
+  std::array<std::optional<EndFace>, 2> faces;
+  for (int s = 0; s < 2; ++s) {
+    const FaceSide side = s == 0 ? FaceSide::Upper : FaceSide::Lower;
+    const char* name = s == 0 ? "upper" : "lower";
+    const double sign = s == 0 ? 1.0 : -1.0;
+    const double ref = s == 0 ? h_top : h_bottom;
+    std::vector<std::uint8_t> in_band(cloud.size(), 0);
+#pragma omp parallel for num_threads(params.threads) schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      in_band[u] = std::abs(static_cast<double>(h[u]) - ref) <= params.band_mm &&
+                   inFootprint(walls, cloud.world(u), params.footprint_margin_mm);
+    }
+    std::vector<std::uint32_t> cand;
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+      if (in_band[i]) cand.push_back(static_cast<std::uint32_t>(i));
+    const FaceFit fit = fitFacePlane(cloud, thinEvenly(cand, params.max_fit_points), axis, params,
+                                     params.seed + static_cast<std::uint64_t>(s) + 1);
+    if (!fit.found) {
+      result.warnings.push_back(std::string("no ") + name +
+                                " end face: no plane across the axis near the segment's " +
+                                (s == 0 ? "top" : "bottom"));
+      continue;
+    }
+    if (fit.plane.normal.cross(axis).norm() > sin_face) {
+      result.warnings.push_back(std::string("no ") + name +
+                                " end face: the best plane is tilted to the axis");
+      continue;
+    }
+    const double tol = params.face_tolerance_mm > 0.0 ? params.face_tolerance_mm
+                                                      : std::max(1.5, 3.0 * fit.plane.rms_mm);
+    const Eigen::Vector3f fn = fit.plane.normal.cast<float>();
+    const auto fd = static_cast<float>(-fit.plane.normal.dot(fit.plane.point_mm - cloud.origin_mm));
+    const auto probe = static_cast<float>(sign * params.face_probe_mm);
+    std::vector<std::uint8_t> mark(cloud.size(), 0);
+#pragma omp parallel for num_threads(params.threads) schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      const float d = fn.dot(cloud.points[u]) + fd;
+      std::uint8_t m = 0;
+      if (std::abs(d) <= tol)
+        m = 1;
+      else if (std::abs(d + probe) <= tol)
+        m = 2;
+      if (m != 0 && !inFootprint(walls, cloud.world(u), params.footprint_margin_mm)) m = 0;
+      mark[u] = m;
+    }
+    std::vector<std::uint32_t> on_face;
+    std::size_t in_probe = 0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      if (mark[i] == 1) on_face.push_back(static_cast<std::uint32_t>(i));
+      in_probe += mark[i] == 2;
+    }
+    const double contrast = static_cast<double>(on_face.size()) /
+                            static_cast<double>(std::max<std::size_t>(1, in_probe));
+    if (on_face.size() < params.min_face_points || contrast < params.min_face_contrast) {
+      result.warnings.push_back(std::string("no ") + name + " end face: the plane near the " +
+                                (s == 0 ? "top" : "bottom") + " holds " +
+                                std::to_string(on_face.size()) + " points, " +
+                                std::to_string(contrast) + "× those just inside");
+      continue;
+    }
+
+    // Isolated points in the slab (outliers crossing it) are no part of the face.
+    std::vector<LocalPoint> face_pts(on_face.size());
+    for (std::size_t k = 0; k < on_face.size(); ++k) face_pts[k] = cloud.points[on_face[k]];
+    const Spacing sp = spacingOf(face_pts, params);
+    std::vector<std::uint32_t> connected;
+    for (std::size_t k = 0; k < on_face.size(); ++k)
+      if (sp.dm[k] <= sp.radius_mm) connected.push_back(on_face[k]);
+
+    EndFace face;
+    face.side = side;
+    if (contrast < 2.0 * params.min_face_contrast)
+      face.warnings.push_back("weak face: its slab holds only " + std::to_string(contrast) +
+                              "× the points of a slab just inside");
+    if (connected.size() < on_face.size())
+      face.warnings.push_back(std::to_string(on_face.size() - connected.size()) +
+                              " isolated points near the face plane dropped");
+    on_face = std::move(connected);
+    face.plane = fit.plane;
+    face.contrast = contrast;
+    face.indices = std::move(on_face);
+    faces[static_cast<std::size_t>(s)] = std::move(face);
+  }
+  if (!faces[0] && !faces[1])
+    throw Error(kStage,
+                "no detectable end face: " + (result.warnings.empty()
+                                                  ? std::string("no plane across the axis")
+                                                  : result.warnings.back()),
+                ErrorKind::NotFound);
+
+  // 6. Plan frames: x along the longer side, from the walls' directions when known.
+  Eigen::Vector3d u_dir, v_dir;
+  const EndFace& first = faces[0] ? *faces[0] : *faces[1];
+  if (!walls.empty()) {
+    u_dir = walls.front().plane.normal;
+  } else {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto i : first.indices) c += cloud.points[i].cast<double>();
+    c /= static_cast<double>(first.indices.size());
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (const auto i : first.indices) {
+      Eigen::Vector3d d = cloud.points[i].cast<double>() - c;
+      d -= d.dot(axis) * axis;
+      scatter += d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+    u_dir = eig.eigenvectors().col(2);
+  }
+  u_dir = (u_dir - u_dir.dot(axis) * axis).normalized();
+  v_dir = axis.cross(u_dir).normalized();
+  // Sizes along u and v: between opposite outer walls, else the face points' spread.
+  const auto spread = [&](const Eigen::Vector3d& dir) {
+    double between = 0.0;
+    for (const auto& a : walls)
+      for (const auto& b : walls)
+        if (a.plane.normal.dot(dir) > 0.9 && b.plane.normal.dot(dir) < -0.9)
+          between = dir.dot(a.plane.point_mm - b.plane.point_mm);
+    if (between > 0.0) return between;
+    std::vector<float> t;
+    for (const auto i : first.indices)
+      t.push_back(static_cast<float>(dir.cast<float>().dot(cloud.points[i])));
+    return quantile(t, 0.995) - quantile(t, 0.005);
+  };
+  const double su = spread(u_dir), sv = spread(v_dir);
+  const Eigen::Vector3d x_axis = signedX(su >= sv ? u_dir : v_dir, axis);
+  result.length_mm = std::max(su, sv);
+  result.width_mm = std::min(su, sv);
+
+  for (auto& slot : faces) {
+    if (!slot) continue;
+    EndFace& face = *slot;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto i : face.indices) c += cloud.points[i].cast<double>();
+    c = cloud.origin_mm + c / static_cast<double>(face.indices.size());
+    face.frame.z_axis = axis;
+    face.frame.x_axis = x_axis;
+    face.frame.y_axis = axis.cross(x_axis).normalized();
+    face.frame.origin_mm = c - face.plane.signedDistance(c) * face.plane.normal;
+    face.plan_points_mm.reserve(face.indices.size());
+    double ss = 0.0;
+    for (const auto i : face.indices) {
+      const Eigen::Vector3d p = cloud.world(i);
+      face.plan_points_mm.push_back(face.frame.toPlan(p));
+      const double d = face.plane.signedDistance(p);
+      ss += d * d;
+    }
+    face.rms_mm = std::sqrt(ss / static_cast<double>(face.indices.size()));
+    face.plane.rms_mm = face.rms_mm;
+    face.plane.inliers = face.indices.size();
+  }
+  result.upper = std::move(faces[0]);
+  result.lower = std::move(faces[1]);
+  result.side_walls = std::move(walls);
+  result.elapsed_ms = clock.elapsedMs();
+  return result;
+}
+
+}  // namespace towerscan::engine

@@ -1,0 +1,240 @@
+#include "engine/planes/EndFaces.h"
+
+#include "engine/core/Error.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+namespace towerscan::engine {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) / kDeg;
+}
+
+// A two-cell thin-walled box in its design frame: outer section 12.6 × 8.4 m, 60 mm
+// plates, one chamber wall across the middle, z from 0 (lower face) to 6000 (upper
+// face), sampled sparsely on the walls (both sides of every plate) and densely on the
+// end faces, with 1 mm noise and uniform outliers around it; then placed by `pose`.
+struct BoxOptions {
+  bool faces = true;
+  bool ground = false;  ///< a ground plane 400 mm below the lower face
+  double outlier_share = 0.05;
+  std::uint64_t seed = 1;
+};
+
+struct Box {
+  Cloud cloud;
+  std::vector<bool> on_face;  ///< per point: sampled from an end face
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+};
+
+constexpr double kL = 12600.0, kW = 8400.0, kH = 6000.0, kT = 60.0;
+
+Box makeBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& origin, const BoxOptions& o) {
+  Box box;
+  box.pose = pose;
+  box.cloud.origin_mm = origin;
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const auto add = [&](const Eigen::Vector3d& p, bool face) {
+    const Eigen::Vector3d jitter(noise(rng), noise(rng), noise(rng));
+    box.cloud.points.push_back(box.cloud.local(pose * (p + jitter)));
+    box.on_face.push_back(face);
+  };
+  // Uniform points on an axis-aligned rectangle: `fixed` axis at `at`, the others in ranges.
+  const auto rect = [&](int fixed, double at, Eigen::Vector2d r0, Eigen::Vector2d r1, double per_m2,
+                        bool face) {
+    const double area = (r0.y() - r0.x()) * (r1.y() - r1.x()) * 1e-6;
+    std::uniform_real_distribution<double> a(r0.x(), r0.y()), b(r1.x(), r1.y());
+    const auto count = static_cast<std::size_t>(area * per_m2);
+    for (std::size_t k = 0; k < count; ++k) {
+      Eigen::Vector3d p;
+      p[fixed] = at;
+      p[(fixed + 1) % 3] = a(rng);
+      p[(fixed + 2) % 3] = b(rng);
+      add(p, face);
+    }
+  };
+  const double x0 = kL / 2, y0 = kW / 2, xi = x0 - kT, yi = y0 - kT;
+  constexpr double wall = 400.0, face = 4500.0;
+  // rect(0, x, {y range}, {z range}); rect(1, y, {z range}, {x range}); rect(2, z, {x}, {y}).
+  for (const double s : {-1.0, 1.0}) {
+    rect(0, s * x0, {-y0, y0}, {0, kH}, wall, false);
+    rect(0, s * xi, {-yi, yi}, {0, kH}, wall, false);
+    rect(1, s * y0, {0, kH}, {-x0, x0}, wall, false);
+    rect(1, s * yi, {0, kH}, {-xi, xi}, wall, false);
+    rect(0, s * kT / 2, {-yi, yi}, {0, kH}, wall, false);  // the chamber wall
+  }
+  if (o.faces) {
+    for (const double z : {0.0, kH}) {
+      rect(2, z, {-x0, x0}, {yi, y0}, face, true);
+      rect(2, z, {-x0, x0}, {-y0, -yi}, face, true);
+      rect(2, z, {xi, x0}, {-yi, yi}, face, true);
+      rect(2, z, {-x0, -xi}, {-yi, yi}, face, true);
+      rect(2, z, {-kT / 2, kT / 2}, {-yi, yi}, face, true);
+    }
+  }
+  if (o.ground) rect(2, -400.0, {-x0 - 3000, x0 + 3000}, {-y0 - 3000, y0 + 3000}, 150, false);
+  const auto outliers =
+      static_cast<std::size_t>(o.outlier_share * static_cast<double>(box.cloud.size()));
+  std::uniform_real_distribution<double> ux(-x0 - 500, x0 + 500), uy(-y0 - 500, y0 + 500),
+      uz(-500, kH + 500);
+  for (std::size_t k = 0; k < outliers; ++k) add({ux(rng), uy(rng), uz(rng)}, false);
+  return box;
+}
+
+Eigen::Isometry3d turned() {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translate(Eigen::Vector3d(2.5e6, 1.1e6, 3e4));
+  pose.rotate(Eigen::AngleAxisd(12.0 * kDeg, Eigen::Vector3d::UnitZ()));
+  pose.rotate(Eigen::AngleAxisd(0.4 * kDeg, Eigen::Vector3d::UnitX()));
+  return pose;
+}
+
+EndFaceParams params() {
+  EndFaceParams p;
+  p.threads = 2;
+  return p;
+}
+
+void expectFaces(const Box& box, const EndFacesResult& r) {
+  const Eigen::Matrix3d R = box.pose.linear();
+  const Eigen::Vector3d up = R * Eigen::Vector3d::UnitZ();
+  EXPECT_LT(angleDeg(r.axis, up), 0.02);
+  ASSERT_TRUE(r.upper.has_value());
+  ASSERT_TRUE(r.lower.has_value());
+  EXPECT_NEAR(r.length_mm, kL, 5.0);
+  EXPECT_NEAR(r.width_mm, kW, 5.0);
+
+  ASSERT_EQ(r.side_walls.size(), 4u);
+  for (const auto& w : r.side_walls) {
+    const Eigen::Vector3d n = R.transpose() * w.plane.normal;  // design frame, outward
+    const Eigen::Vector3d c = box.pose.inverse() * w.plane.point_mm;
+    if (std::abs(n.x()) > 0.999) {
+      EXPECT_NEAR(c.x(), std::copysign(kL / 2, n.x()), 1.0);
+    } else {
+      EXPECT_GT(std::abs(n.y()), 0.999);
+      EXPECT_NEAR(c.y(), std::copysign(kW / 2, n.y()), 1.0);
+    }
+    EXPECT_GT(w.inliers.size(), 10000u);
+  }
+
+  for (const auto* face : {&*r.upper, &*r.lower}) {
+    const double z = face->side == FaceSide::Upper ? kH : 0.0;
+    EXPECT_LT(angleDeg(face->plane.normal, up), 0.02);
+    EXPECT_LT(std::abs(face->plane.signedDistance(box.pose * Eigen::Vector3d(0, 0, z))), 0.5);
+    EXPECT_LT(std::abs(face->plane.signedDistance(box.pose * Eigen::Vector3d(kL / 2, 4000, z))),
+              0.5);
+    EXPECT_LT(face->rms_mm, 1.3);
+    // The frame: x along the long side (design x, which has x · X > 0 here), right-handed.
+    EXPECT_LT(angleDeg(face->frame.x_axis, R * Eigen::Vector3d::UnitX()), 0.02);
+    EXPECT_LT(angleDeg(face->frame.z_axis, up), 0.02);
+    EXPECT_NEAR(face->frame.x_axis.cross(face->frame.y_axis).dot(face->frame.z_axis), 1.0, 1e-9);
+    EXPECT_LT(std::abs(face->plane.signedDistance(face->frame.origin_mm)), 1e-6);
+
+    // Face points: nearly all true face points of this face, little else.
+    std::size_t true_face = 0;
+    for (const auto i : face->indices) {
+      const Eigen::Vector3d d = box.pose.inverse() * box.cloud.world(i);
+      true_face += box.on_face[i] && std::abs(d.z() - z) < 10.0;
+    }
+    std::size_t expected = 0;
+    for (std::size_t i = 0; i < box.cloud.size(); ++i) {
+      const Eigen::Vector3d d = box.pose.inverse() * box.cloud.world(i);
+      expected += box.on_face[i] && std::abs(d.z() - z) < 10.0;
+    }
+    EXPECT_GT(static_cast<double>(true_face), 0.99 * static_cast<double>(expected));
+    EXPECT_GT(static_cast<double>(true_face), 0.97 * static_cast<double>(face->indices.size()));
+
+    // Plan points span the section.
+    ASSERT_EQ(face->plan_points_mm.size(), face->indices.size());
+    double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
+    for (const auto& p : face->plan_points_mm) {
+      xmin = std::min(xmin, p.x());
+      xmax = std::max(xmax, p.x());
+      ymin = std::min(ymin, p.y());
+      ymax = std::max(ymax, p.y());
+    }
+    EXPECT_NEAR(xmax - xmin, kL, 8.0);
+    EXPECT_NEAR(ymax - ymin, kW, 8.0);
+  }
+}
+
+TEST(EndFaces, AxisAlignedBox) {
+  const Box box = makeBox(Eigen::Isometry3d::Identity(), Eigen::Vector3d::Zero(), {});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+  EXPECT_GT(r.upper->frame.origin_mm.z(), kH - 1.0);
+  EXPECT_LT(r.lower->frame.origin_mm.z(), 1.0);
+}
+
+TEST(EndFaces, TurnedTiltedAndOffsetBox) {
+  const Box box = makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.seed = 2});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+}
+
+TEST(EndFaces, GroundBelowTheLowerFaceIsNotTheFace) {
+  const Box box =
+      makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.ground = true, .seed = 3});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+}
+
+TEST(EndFaces, SameAnswerForTheSameSeed) {
+  const Box box = makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.seed = 4});
+  const auto a = extractEndFaces(box.cloud, params());
+  const auto b = extractEndFaces(box.cloud, params());
+  ASSERT_TRUE(a.upper && b.upper);
+  EXPECT_EQ(a.upper->indices, b.upper->indices);
+  EXPECT_EQ(a.upper->plane.normal, b.upper->plane.normal);
+}
+
+TEST(EndFaces, FrameXFollowsWorldXWhateverTheYaw) {
+  // Turned by 200°, the design x points along −X: the frame's x must flip to keep x · X ≥ 0.
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.rotate(Eigen::AngleAxisd(200.0 * kDeg, Eigen::Vector3d::UnitZ()));
+  const Box box = makeBox(pose, Eigen::Vector3d::Zero(), {.seed = 5});
+  const auto r = extractEndFaces(box.cloud, params());
+  ASSERT_TRUE(r.upper && r.lower);
+  EXPECT_LT(angleDeg(r.upper->frame.x_axis, -(pose.linear() * Eigen::Vector3d::UnitX())), 0.02);
+  EXPECT_GT(r.upper->frame.x_axis.x(), 0.0);
+  EXPECT_EQ(r.upper->frame.x_axis, r.lower->frame.x_axis);
+}
+
+TEST(EndFaces, OpenBoxWithoutEndFacesThrows) {
+  const Box box = makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.faces = false});
+  try {
+    const auto r = extractEndFaces(box.cloud, params());
+    const auto& f = r.upper ? *r.upper : *r.lower;
+    FAIL() << "expected Error, got a face of " << f.indices.size() << " points, contrast "
+           << f.contrast << ", rms " << f.rms_mm;
+  } catch (const Error& e) {
+    EXPECT_EQ(e.stage(), "faces");
+    EXPECT_NE(e.message().find("no detectable end face"), std::string::npos);
+  }
+}
+
+TEST(EndFaces, NoiseAloneThrows) {
+  Cloud cloud;
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<float> u(-3000.0f, 3000.0f);
+  for (int k = 0; k < 20000; ++k) cloud.points.emplace_back(u(rng), u(rng), u(rng));
+  EXPECT_THROW((void)extractEndFaces(cloud, params()), Error);
+}
+
+TEST(EndFaces, TinyScanThrows) {
+  Cloud cloud;
+  cloud.points.assign(50, LocalPoint(0, 0, 0));
+  EXPECT_THROW((void)extractEndFaces(cloud, params()), Error);
+}
+
+}  // namespace
+}  // namespace towerscan::engine
