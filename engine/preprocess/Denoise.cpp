@@ -3,7 +3,8 @@
 // distance d_ij (eq. 4), seeds in density order. The paper picks later seeds at random;
 // we keep density order throughout so the result is reproducible. σ_p, "the standard
 // deviation of point density" in the paper, is taken as the median nearest-neighbour
-// distance: the robust scale of the point spacing, so that r = 3σ_p links neighbours.
+// distance of the surfaces (outliers excluded, see spacingScale): the robust scale of
+// the point spacing, so that r = 3σ_p links neighbours.
 // The ground (a RANSAC plane on the low points) is removed first: through the supports
 // it touches the segment, and any Euclidean scheme would merge them. The supports are
 // cut from the segment's clusters afterwards, by height, where clutter cannot mislead.
@@ -242,6 +243,33 @@ Clusters growClusters(const std::vector<std::uint32_t>& seeds,
   return c;
 }
 
+// The surfaces' nearest-neighbour distance, robust to outliers even where they outnumber
+// surface points (uniform outliers keep a voxel each when the surfaces are downsampled):
+// the mode of the distances on a log scale (1/8-octave bins, summed over 3), then the
+// median of the distances up to twice that mode.
+double spacingScale(const std::vector<double>& nn_dist) {
+  const auto [lo_it, hi_it] = std::minmax_element(nn_dist.begin(), nn_dist.end());
+  const double lo = std::log2(*lo_it);
+  constexpr double kBinsPerOctave = 8.0;
+  const auto bins = static_cast<std::size_t>((std::log2(*hi_it) - lo) * kBinsPerOctave) + 1;
+  std::vector<std::size_t> hist(bins + 2, 0);
+  for (const double d : nn_dist)
+    ++hist[1 + static_cast<std::size_t>((std::log2(d) - lo) * kBinsPerOctave)];
+  std::size_t peak = 1, best = 0;
+  for (std::size_t b = 1; b <= bins; ++b) {
+    const std::size_t around = hist[b - 1] + hist[b] + hist[b + 1];
+    if (around > best) {
+      best = around;
+      peak = b;
+    }
+  }
+  const double mode = std::exp2(lo + (static_cast<double>(peak - 1) + 0.5) / kBinsPerOctave);
+  std::vector<double> near;
+  for (const double d : nn_dist)
+    if (d <= 2.0 * mode) near.push_back(d);
+  return quantile(near, 0.5);
+}
+
 // The largest cluster that is a body rather than a sheet (walls, ground leftovers): its
 // smallest principal standard deviation reaches min_spread_mm.
 std::size_t segmentCluster(const Clusters& c, const std::vector<LocalPoint>& points,
@@ -340,7 +368,7 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   }
   std::erase_if(nn_dist, [](double d) { return !(d > 0.0); });
   if (nn_dist.empty()) throw Error(kStage, "every point coincides with another");
-  const double sigma = quantile(nn_dist, 0.5);
+  const double sigma = spacingScale(nn_dist);
   out.sigma_p_mm = sigma;
 
   // 3. ρ_i over the k nearest other points (eq. 2). Neighbours beyond 1.5·base_r, the

@@ -89,7 +89,7 @@ struct DenoiseResult {
   std::size_t support_points = 0;  ///< removed below the support cut
   /// Height of the support cut above the ground plane, mm (0 when nothing was cut).
   double support_cut_mm = 0.0;
-  /// σ_p: median nearest-neighbour distance of the clustered points, mm.
+  /// σ_p: the surfaces' median nearest-neighbour distance (outliers left out), mm.
   double sigma_p_mm = 0.0;
   double rho_max = 0.0;
   double min_radius_mm = 0.0;  ///< smallest r_i (densest point)

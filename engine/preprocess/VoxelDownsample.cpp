@@ -19,6 +19,8 @@ namespace towerscan::engine {
 namespace {
 
 constexpr const char* kStage = "preprocess.voxel";
+// Radius, in coarse leaves, of the neighbourhood whose PCA gives a voxel's curvature.
+constexpr double kNeighbourhoodLeaves = 4.0;
 
 // A regular grid over the cloud's local bounds; key = ix + nx·(iy + ny·iz).
 struct Grid {
@@ -164,13 +166,16 @@ VoxelResult adaptiveVoxelDownsample(const Cloud& cloud, const AdaptiveVoxelParam
   {
     const KdTree tree(coarse.cloud);
     const auto k = static_cast<std::size_t>(params.k_neighbours);
+    // A neighbourhood is local: farther centroids say nothing of this voxel's curvature.
+    const auto bound = static_cast<float>(kNeighbourhoodLeaves * params.coarse_leaf_mm);
 #pragma omp parallel num_threads(threads)
     {
       std::vector<std::uint32_t> idx(k);
       std::vector<float> d2(k);
 #pragma omp for schedule(static)
       for (std::ptrdiff_t v = 0; v < nc; ++v) {
-        const std::size_t found = tree.knn(coarse.cloud.points[v], k, idx.data(), d2.data());
+        const std::size_t found =
+            tree.knnWithin(coarse.cloud.points[v], k, bound, idx.data(), d2.data());
         if (found < 3) continue;
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         for (std::size_t j = 0; j < found; ++j) mean += coarse.cloud.points[idx[j]].cast<double>();

@@ -39,7 +39,8 @@ struct VoxelResult {
   double elapsed_ms = 0.0;
 };
 
-/// Centroid per voxel of `leaf_mm`. Keys are sorted by a parallel, stable radix sort, so
+/// Centroid per voxel of `leaf_mm`, the grid anchored at the cloud's minimum corner.
+/// Keys are sorted by a parallel, stable radix sort, so
 /// the result is deterministic. Throws Error("preprocess.voxel") on an empty cloud, a
 /// non-positive leaf, non-finite coordinates or a grid beyond 2^62 voxels.
 [[nodiscard]] VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params);
@@ -49,7 +50,8 @@ struct AdaptiveVoxelParams {
   double coarse_leaf_mm = 20.0;
   /// Leaf where the surface bends (plate edges, ribs, corners), mm.
   double fine_leaf_mm = 5.0;
-  /// Neighbouring coarse centroids over which the local PCA is taken.
+  /// Neighbouring coarse centroids (within 4 coarse leaves) over which the local PCA is
+  /// taken.
   int k_neighbours = 16;
   /// Surface variation λ0/(λ0+λ1+λ2) above which a coarse voxel is refined: a plane gives
   /// ~0, a right-angled edge up to ~0.08, an isotropic blob 1/3.

@@ -67,6 +67,17 @@ TEST(DenoiseTest, IsolatedOutliersAreRemovedAndNearbyFragmentsKept) {
   EXPECT_EQ(r.cluster_count, 2u + 30u);
 }
 
+TEST(DenoiseTest, SpacingScaleIgnoresOutliersThatOutnumberTheSurface) {
+  Cloud c;
+  addPatch(c, 0.f, 0.f, 50, 2.f);  // 2500 points
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<float> u(200.f, 1200.f);
+  for (int i = 0; i < 4000; ++i) c.points.push_back({u(rng), u(rng), u(rng)});
+  const DenoiseResult r = denoise(c, clusteringOnly());
+  EXPECT_NEAR(r.sigma_p_mm, 2.0, 1e-4);
+  EXPECT_EQ(r.kept, range(0, 2500));
+}
+
 TEST(DenoiseTest, DensityOrderedSeedingIsDeterministic) {
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<float> u(0.f, 300.f);
