@@ -45,6 +45,11 @@ ScanData readLas(const std::filesystem::path& path, const ReadParams& params) {
     throw io_detail::readError(path, kLas,
                                "not a LAS file (no \"LASF\" signature and full header)");
   }
+  const auto format_byte = at<std::uint8_t>(data, 104);
+  if ((format_byte & 0xC0U) != 0) {
+    throw io_detail::readError(path, ScanFormat::Laz, "LAZ is compressed; decompress it first",
+                               ErrorKind::Unsupported);
+  }
   const auto major = at<std::uint8_t>(data, 24);
   const auto minor = at<std::uint8_t>(data, 25);
   const std::string version = std::to_string(major) + "." + std::to_string(minor);
@@ -54,12 +59,7 @@ ScanData readLas(const std::filesystem::path& path, const ReadParams& params) {
   }
   const auto header_bytes = at<std::uint16_t>(data, 94);
   const auto point_offset = at<std::uint32_t>(data, 96);
-  const auto format_byte = at<std::uint8_t>(data, 104);
   const auto record_bytes = at<std::uint16_t>(data, 105);
-  if ((format_byte & 0xC0U) != 0) {
-    throw io_detail::readError(path, ScanFormat::Laz, "LAZ is compressed; decompress it first",
-                               ErrorKind::Unsupported);
-  }
   const unsigned point_format = format_byte;
   if (point_format >= kRecordBytes.size()) {
     throw io_detail::readError(path, kLas,

@@ -1,4 +1,5 @@
-// PCD reader: PCL's pcl::PCDReader decodes ascii, binary and binary_compressed (LZF) bodies.
+// PCD reader: PCL's pcl::PCDReader decodes binary and binary_compressed (LZF) bodies; ASCII
+// bodies are parsed here, because PCL reads unparsable values as 0 without a word.
 // The header is checked here first, so counts the file cannot hold are refused before PCL
 // allocates anything.
 #include "engine/io/PcdReader.h"
@@ -25,7 +26,9 @@ struct PcdLayout {
   std::size_t points = 0;
   std::size_t point_bytes = 0;
   std::size_t fields = 0;
-  std::string data;  // ascii, binary or binary_compressed
+  std::vector<std::string> names;
+  std::vector<std::size_t> counts;  // values per field
+  std::string data;                 // ascii, binary or binary_compressed
   std::size_t data_offset = 0;
 };
 
@@ -78,6 +81,7 @@ PcdLayout parseLayout(const std::filesystem::path& path, std::string_view file) 
     };
     if (w[0] == "FIELDS") {
       layout.fields = w.size() - 1;
+      for (std::size_t i = 1; i < w.size(); ++i) layout.names.emplace_back(w[i]);
     } else if (w[0] == "SIZE") {
       numbers(sizes);
     } else if (w[0] == "COUNT") {
@@ -112,6 +116,7 @@ PcdLayout parseLayout(const std::filesystem::path& path, std::string_view file) 
     const std::size_t count = counts.empty() ? 1 : counts[i];
     if (sizes[i] > 8 || count > 1'000'000) throw bad("implausible SIZE or COUNT");
     layout.point_bytes += sizes[i] * count;
+    layout.counts.push_back(count);
   }
   return layout;
 }
@@ -167,17 +172,71 @@ double fieldValue(const pcl::PCLPointField& field, const std::uint8_t* point) {
   return value;
 }
 
+/// PCL turns unparsable ASCII values into 0 silently, so ASCII bodies are parsed here.
+void readAsciiBody(const std::filesystem::path& path, std::string_view file,
+                   const PcdLayout& layout, io_detail::CloudBuilder& builder) {
+  std::array<std::optional<std::size_t>, 3> column;  // value index of x, y, z
+  std::size_t values = 0;
+  for (std::size_t f = 0; f < layout.fields; ++f) {
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      if (layout.names[f] == std::string(1, static_cast<char>('x' + axis)) &&
+          layout.counts[f] == 1) {
+        column[axis] = values;
+      }
+    }
+    values += layout.counts[f];
+  }
+  if (!column[0] || !column[1] || !column[2]) {
+    throw io_detail::readError(path, kPcd, "no x, y and z fields");
+  }
+  builder.reserve(layout.points);
+  io_detail::TextCursor cursor(file.data(), file.data() + layout.data_offset,
+                               file.data() + file.size());
+  for (std::size_t i = 0; i < layout.points; ++i) {
+    cursor.skipBlankLines();
+    if (cursor.atEnd()) {
+      throw io_detail::readError(path, kPcd,
+                                 "truncated data: " + std::to_string(i) + " of " +
+                                     std::to_string(layout.points) + " points");
+    }
+    std::array<double, 3> point{};
+    for (std::size_t v = 0; v < values; ++v) {
+      const auto value = cursor.number();
+      if (!value) {
+        throw io_detail::readError(path, kPcd,
+                                   "line " + std::to_string(cursor.lineNumber()) + ": expected " +
+                                       std::to_string(values) + " numbers, found \"" +
+                                       io_detail::excerpt(cursor.restOfLine()) + "\"");
+      }
+      for (std::size_t axis = 0; axis < 3; ++axis) {
+        if (column[axis] == v) point[axis] = *value;
+      }
+    }
+    builder.add(point[0], point[1], point[2]);
+    cursor.nextLine();
+  }
+}
+
 }  // namespace
 
 ScanData readPcd(const std::filesystem::path& path, const ReadParams& params) {
   const Stopwatch stopwatch;
   PcdLayout layout;
+  io_detail::CloudBuilder builder(params.units);
   {
     io_detail::MappedFile file(path, "io.pcd");
     layout = parseLayout(path, file.view());
     checkBodySize(path, file.view(), layout);
+    if (layout.points == 0) {
+      throw io_detail::readError(path, kPcd, "the header declares 0 points");
+    }
+    if (layout.data == "ascii") {
+      readAsciiBody(path, file.view(), layout, builder);
+      ScanData result = builder.finish(path, kPcd, layout.points);
+      result.elapsed_ms = stopwatch.elapsedMs();
+      return result;
+    }
   }
-  if (layout.points == 0) throw io_detail::readError(path, kPcd, "the header declares 0 points");
 
   pcl::PCLPointCloud2 blob;
   Eigen::Vector4f sensor_origin;
@@ -209,7 +268,6 @@ ScanData readPcd(const std::filesystem::path& path, const ReadParams& params) {
     throw io_detail::readError(path, kPcd, "the decoded data is shorter than the header declares");
   }
 
-  io_detail::CloudBuilder builder(params.units);
   builder.reserve(count);
   for (std::size_t i = 0; i < count; ++i) {
     const std::uint8_t* point = blob.data.data() + i * blob.point_step;

@@ -374,7 +374,7 @@ std::size_t readBinary(const std::filesystem::path& path, MappedFile& file, cons
 void readAscii(const std::filesystem::path& path, MappedFile& file, const Header& header,
                std::size_t vertex_index, CloudBuilder& builder) {
   const std::string_view data = file.view();
-  TextCursor cursor(data.data() + header.data_offset, data.data() + data.size());
+  TextCursor cursor(data.data(), data.data() + header.data_offset, data.data() + data.size());
   for (std::size_t e = 0; e < vertex_index; ++e) {
     for (std::uint64_t r = 0; r < header.elements[e].count; ++r) {
       cursor.skipBlankLines();

@@ -9,6 +9,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -80,6 +81,9 @@ class CloudBuilder {
 class TextCursor {
  public:
   TextCursor(const char* begin, const char* end) : begin_(begin), pos_(begin), end_(end) {}
+  /// Starts at `pos` inside [begin, end), so line numbers count from `begin`.
+  TextCursor(const char* begin, const char* pos, const char* end)
+      : begin_(begin), pos_(pos), end_(end) {}
 
   [[nodiscard]] bool atEnd() const { return pos_ >= end_; }
   [[nodiscard]] const char* position() const { return pos_; }
@@ -113,8 +117,8 @@ class TextCursor {
     double value = 0.0;
     const auto result = std::from_chars(start, end_, value);
     if (result.ec == std::errc::result_out_of_range) {
-      // Overflowing text such as 1e999: treat as infinite so it is dropped and counted.
-      value = HUGE_VAL;
+      // 1e999 or 1e-999: strtod gives the signed infinity or the zero, as IEEE would.
+      value = std::strtod(std::string(start, result.ptr).c_str(), nullptr);
     } else if (result.ec != std::errc{}) {
       return std::nullopt;
     }

@@ -28,7 +28,7 @@ struct ReadParams {
   Units units = Units::Millimetres;
   /// Forced format (e.g. an upload's ?format=) instead of the extension; still confirmed by
   /// sniffing.
-  std::optional<ScanFormat> format;
+  std::optional<ScanFormat> format = std::nullopt;
 };
 
 struct ScanData {
