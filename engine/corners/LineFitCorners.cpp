@@ -315,7 +315,7 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
         covs[k] = (ie + iw).inverse();
         lines[k] = covs[k] * (ie * edge_fit.x + iw * wall_fit.x);
         const double gap = edge_fit.x[0] - wall_fit.x[0];
-        if (std::abs(gap) > 3.0 * std::sqrt(edge_cov(0, 0))) {
+        if (std::abs(gap) > params.max_boundary_gap_mm) {
           warnings.push_back("corners: the " + name + " side's boundary and side wall differ by " +
                              std::to_string(gap) + " mm");
         }

@@ -27,6 +27,9 @@ struct LineFitParams {
   /// to a point spacing inside the true edge, so the floor is at least half the
   /// boundary's spacing along the side, mm.
   double boundary_floor_mm = 1.0;
+  /// A side whose boundary and wall lines differ by more than this gets a warning: a
+  /// sparse face's boundary lies about half its spacing inside the wall, mm.
+  double max_boundary_gap_mm = 20.0;
   /// Iteratively reweighted least-squares rounds (Tukey biweight).
   int irls_iterations = 8;
 };

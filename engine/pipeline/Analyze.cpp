@@ -1,8 +1,9 @@
-// The whole analysis of one segment scan (issue 3): end faces along the segment's own
-// axis (EndFaces), each face's contour in its plan frame (alpha, multiscale alpha or
-// raster), and its four outer corners (line fit by default, extremum optionally).
-// A face whose contour or corners cannot be found is dropped with a warning when the
-// other face survives; with neither, the stage's Error goes to the caller.
+// The whole analysis of one segment scan (issue 3): denoising on a voxel-downsampled
+// copy, mapped back to the full cloud (the heavy neighbour searches stay small, the
+// geometry keeps every point); end faces along the segment's own axis (EndFaces), each face's
+// contour in its plan frame (alpha, multiscale alpha or raster), and its four outer corners (line
+// fit by default, extremum optionally). A face whose contour or corners cannot be found is dropped
+// with a warning when the other face survives; with neither, the stage's Error goes to the caller.
 #include "engine/pipeline/Analyze.h"
 
 #include "engine/contours/AlphaShape.h"
@@ -10,6 +11,8 @@
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/planes/EndFaces.h"
+#include "engine/preprocess/Denoise.h"
+#include "engine/preprocess/VoxelDownsample.h"
 
 #include <string_view>
 
@@ -115,7 +118,28 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
                                   " needed");
   }
   if (params.threads < 1) throw Error("preprocess", "threads must be at least 1");
-  analysis.kept_points = cloud.size();
+  Cloud kept_cloud;
+  const Cloud* work = &cloud;
+  if (params.denoise) {
+    const Stopwatch watch;
+    const VoxelResult voxels = voxelDownsample(
+        cloud,
+        {.leaf_mm = params.denoise_leaf_mm, .record_point_voxel = true, .threads = params.threads});
+    DenoiseParams denoise_params;
+    denoise_params.seed = params.seed;
+    denoise_params.threads = params.threads;
+    const DenoiseResult denoised = denoise(voxels.cloud, denoise_params);
+    kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, params.threads));
+    work = &kept_cloud;
+    analysis.warnings.insert(analysis.warnings.end(), voxels.warnings.begin(),
+                             voxels.warnings.end());
+    analysis.warnings.insert(analysis.warnings.end(), denoised.warnings.begin(),
+                             denoised.warnings.end());
+    stages.record("preprocess", watch, cloud.size(), kept_cloud.size());
+  }
+  analysis.kept_points = work->size();
+  analysis.removed_fraction =
+      1.0 - static_cast<double>(work->size()) / static_cast<double>(cloud.size());
 
   stages.begin("faces", 0.1);
   const Stopwatch faces_watch;
@@ -124,13 +148,13 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
   face_params.threads = params.threads;
   face_params.planes.seed = params.seed;
   face_params.planes.threads = params.threads;
-  const EndFacesResult faces = extractEndFaces(cloud, face_params);
+  const EndFacesResult faces = extractEndFaces(*work, face_params);
   std::size_t face_points = 0;
   for (const auto* f : {&faces.upper, &faces.lower})
     face_points += f->has_value() ? (*f)->indices.size() : 0;
-  stages.record("faces", faces_watch, cloud.size(), face_points);
+  stages.record("faces", faces_watch, work->size(), face_points);
   analysis.axis = faces.axis;
-  analysis.warnings = faces.warnings;
+  analysis.warnings.insert(analysis.warnings.end(), faces.warnings.begin(), faces.warnings.end());
 
   std::optional<Error> first_error;
   double fraction = 0.5;
@@ -138,7 +162,7 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
     if (!face->has_value()) continue;
     const std::string side = (*face)->side == FaceSide::Upper ? "upper" : "lower";
     try {
-      FaceAnalysis result = analyzeFace(cloud, faces, **face, params, stages, fraction);
+      FaceAnalysis result = analyzeFace(*work, faces, **face, params, stages, fraction);
       (result.side == FaceSide::Upper ? analysis.upper : analysis.lower) = std::move(result);
     } catch (const Error& e) {
       if (e.kind() == ErrorKind::Cancelled) throw;

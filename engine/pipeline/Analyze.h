@@ -31,6 +31,11 @@ struct AnalysisParams {
   double alpha_mm = 10.0;
   /// Scans with fewer points are refused as tiny.
   std::size_t min_points = 1000;
+  /// Denoise (ground, supports, clutter, outliers) before the end faces.
+  bool denoise = true;
+  /// Voxel leaf of the cloud the denoising runs on; its verdict is mapped back to
+  /// every input point, mm.
+  double denoise_leaf_mm = 20.0;
   /// Parameters of the line-fit corners (CornerMethod::LineFit).
   LineFitParams line_fit;
   /// Parameters of the extremum corners (CornerMethod::Extremum).

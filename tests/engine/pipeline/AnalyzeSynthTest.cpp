@@ -1,0 +1,63 @@
+#include "engine/assembly/AssemblyCheck.h"
+#include "engine/pipeline/Analyze.h"
+#include "engine/synth/SegmentSynth.h"
+
+#include <gtest/gtest.h>
+
+namespace towerscan::engine {
+namespace {
+
+/// The looser test bound; bench/accuracy_bench shows the tight figures at 1M points.
+constexpr double kBoundMm = 2.0;
+
+void expectPairMatchesTruth(const SynthParams& synth) {
+  const SynthPair pair = synthesizePair(synth);
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  ASSERT_TRUE(upper.upper.has_value());
+  ASSERT_TRUE(lower.lower.has_value());
+  for (const CornerName c : kCornerNames) {
+    const auto i = static_cast<std::size_t>(c);
+    EXPECT_LT((upper.upper->corners[i].position_mm - pair.upper.face.corners_mm[i]).norm(),
+              kBoundMm)
+        << "upper " << cornerLabel(c);
+    EXPECT_LT((lower.lower->corners[i].position_mm - pair.lower.face.corners_mm[i]).norm(),
+              kBoundMm)
+        << "lower " << cornerLabel(c);
+  }
+  EXPECT_NEAR(upper.upper->length_mm, pair.upper.face.length_mm, kBoundMm);
+  EXPECT_NEAR(upper.upper->width_mm, pair.upper.face.width_mm, kBoundMm);
+
+  const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {});
+  for (const CornerName c : kCornerNames) {
+    const auto i = static_cast<std::size_t>(c);
+    EXPECT_NEAR(report.pairs[i].error_mm, pair.errors[i].error_mm, kBoundMm) << cornerLabel(c);
+    EXPECT_LT((report.pairs[i].delta_mm - pair.errors[i].delta_mm).norm(), kBoundMm)
+        << cornerLabel(c);
+  }
+  EXPECT_NEAR(report.max_error_mm, pair.max_error_mm, kBoundMm);
+  EXPECT_EQ(report.within_tolerance, pair.max_error_mm <= 10.0);
+}
+
+TEST(AnalyzeSynth, SharpPairCornersAndErrorsMatchTruth) {
+  SynthParams synth;
+  synth.points = 200'000;
+  synth.seed = 3;
+  expectPairMatchesTruth(synth);
+}
+
+TEST(AnalyzeSynth, ChamferedTurnedTiltedFarPairCornersAndErrorsMatchTruth) {
+  SynthParams synth;
+  synth.points = 200'000;
+  synth.seed = 4;
+  synth.chamfer_mm = 250.0;
+  synth.yaw_deg = 12.0;
+  synth.tilt_deg = 0.4;
+  synth.offset_mm = {2.5e6, 1.1e6, 3e4};
+  expectPairMatchesTruth(synth);
+}
+
+}  // namespace
+}  // namespace towerscan::engine
