@@ -32,7 +32,7 @@ struct AlphaSpectrum {
 };
 
 /// Triangulates the plan points. Throws Error("contours", …) for fewer than three
-/// distinct points or collinear input.
+/// distinct points or collinear input. Every function here is reentrant (no shared state).
 [[nodiscard]] AlphaSpectrum buildAlphaSpectrum(const std::vector<Eigen::Vector2d>& plan_points_mm);
 
 /// The boundary of the alpha complex at one α.

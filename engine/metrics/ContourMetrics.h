@@ -50,7 +50,7 @@ struct ContourMetrics {
 /// Compares an extracted contour's boundary points with reference rings (exact
 /// point-to-segment distances one way, dense samples of the rings the other).
 /// contour_length_mm is the extracted outer_length_mm. Throws Error("metrics", …) when
-/// either side is empty.
+/// either side is empty. Reentrant.
 [[nodiscard]] ContourMetrics compareContours(const ContourResult& extracted,
                                              const std::vector<Ring>& reference,
                                              const ContourMetricsParams& params);
