@@ -269,6 +269,21 @@ void replay(httplib::Response& res, const storage::StoredResponse& stored) {
   res.set_content(stored.body, "application/json");
 }
 
+// Reads and discards the rest of a body, so that a refused request leaves the
+// keep-alive connection at the start of the next request.
+void drainBody(const httplib::Request& req, const httplib::ContentReader& reader) {
+  // Not worth reading a huge refused body: the leftover bytes then fail to parse as a
+  // request and httplib ends the connection.
+  constexpr std::uint64_t kMaxDrainBytes = std::uint64_t{64} << 20;
+  if (req.get_header_value<std::uint64_t>("Content-Length") > kMaxDrainBytes) return;
+  if (req.is_multipart_form_data()) {
+    reader([](const httplib::MultipartFormData&) { return true; },
+           [](const char*, std::size_t) { return true; });
+  } else {
+    reader([](const char*, std::size_t) { return true; });
+  }
+}
+
 class UploadSlot {
  public:
   explicit UploadSlot(std::atomic<int>& counter, int limit) : counter_(counter) {
@@ -292,7 +307,7 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   if (up.scan.idempotency_key) {
     if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
       // Drain the repeated body so the client can read the answer.
-      reader([](const char*, std::size_t) { return true; });
+      drainBody(req, reader);
       replay(res, *stored);
       return;
     }
@@ -340,11 +355,9 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   }
   t_request.bytes_in = file.size();
   if (failure) {
-    res.set_header("Connection", "close");
     throw *failure;
   }
   if (!complete) {
-    res.set_header("Connection", "close");
     fail(400,
          "the upload was interrupted after " + std::to_string(file.size()) +
              " bytes (a shorter body than announced, a timeout or a malformed multipart body)");
@@ -362,7 +375,12 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   try {
     sniffed = engine::sniffFormat(file.path());
   } catch (const engine::Error& e) {
-    fail(422, scrub(e.what(), file.path().string(), "the upload"));
+    const std::string reason = scrub(e.what(), file.path().string(), "the upload");
+    if (up.declared) {
+      fail(422, "the file is not a " + std::string(engine::formatName(*up.declared)) +
+                    " scan: " + reason);
+    }
+    fail(422, reason);
   }
   if (up.declared && !compatible(*up.declared, sniffed)) {
     fail(422, "format says " + std::string(engine::formatName(*up.declared)) +
@@ -721,12 +739,31 @@ Handler guarded(Handler handler, ApiContext& ctx) {
   };
 }
 
+std::string authProblem(const httplib::Request& req, const ApiContext& ctx);
+
 httplib::Server::HandlerWithContentReader guarded(ReaderHandler handler, ApiContext& ctx) {
   return [handler = std::move(handler), &ctx](const httplib::Request& req, httplib::Response& res,
                                               const httplib::ContentReader& reader) {
+    bool consumed = false;
+    const httplib::ContentReader tracked(
+        [&](httplib::ContentReceiver receiver) {
+          consumed = true;
+          return reader(std::move(receiver));
+        },
+        [&](httplib::MultipartContentHeader header, httplib::ContentReceiver receiver) {
+          consumed = true;
+          return reader(std::move(header), std::move(receiver));
+        });
     try {
-      handler(req, res, reader);
+      // Requests with a body are authenticated here rather than before routing, so that a
+      // refusal can still drain the body.
+      if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
+        res.set_header("WWW-Authenticate", "Bearer");
+        throw ApiError(401, detail);
+      }
+      handler(req, res, tracked);
     } catch (const std::exception& e) {
+      if (!consumed) drainBody(req, reader);
       answerFailure(res, e, ctx);
     }
   };
@@ -753,21 +790,41 @@ std::string authProblem(const httplib::Request& req, const ApiContext& ctx) {
 
 void answerUnauthorized(httplib::Response& res, const std::string& detail) {
   res.set_header("WWW-Authenticate", "Bearer");
-  // The body of a refused upload is never read; end the connection after the answer.
-  res.set_header("Connection", "close");
   sendProblem(res, makeProblem(401, detail));
 }
 
-// Which other methods serve this path, for 405 and Allow.
+struct CompiledRoute {
+  Route route;
+  std::regex pattern;
+};
+
+const std::vector<CompiledRoute>& compiledRoutes() {
+  static const std::vector<CompiledRoute> table = [] {
+    std::vector<CompiledRoute> out;
+    for (const Route& route : routes())
+      out.push_back({route, std::regex(routePattern(route.path))});
+    return out;
+  }();
+  return table;
+}
+
+// The methods that serve this path ("" for none), for 404, 405 and Allow.
 std::string allowedMethods(const std::string& path) {
   std::string allow;
-  for (const Route& route : routes()) {
-    if (std::regex_match(path, std::regex(routePattern(route.path)))) {
+  for (const auto& [route, pattern] : compiledRoutes()) {
+    if (std::regex_match(path, pattern)) {
       if (!allow.empty()) allow += ", ";
       allow += methodName(route.method);
     }
   }
   return allow;
+}
+
+bool hasRoute(const std::string& method, const std::string& path) {
+  for (const auto& [route, pattern] : compiledRoutes()) {
+    if (methodName(route.method) == method && std::regex_match(path, pattern)) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -817,30 +874,28 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
 
   server.set_payload_max_length(static_cast<std::size_t>(ctx.options.max_upload_bytes));
 
-  server.set_expect_100_continue_handler(
-      [&ctx](const httplib::Request& req, httplib::Response& res) {
-        beginRequest(res);
-        // Refuse before the client sends the body: a bad token, bad query or too large a file.
-        if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
-          answerUnauthorized(res, detail);
-          return res.status;
-        }
-        if (req.path == "/api/v1/scans") {
-          try {
-            (void)preflightUpload(req, ctx);
-          } catch (const std::exception& e) {
-            res.set_header("Connection", "close");
-            answerFailure(res, e, ctx);
-            return res.status;
-          }
-        }
-        return 100;
-      });
-
   server.set_pre_routing_handler([&ctx](const httplib::Request& req, httplib::Response& res) {
     beginRequest(res);
-    if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
-      answerUnauthorized(res, detail);
+    const bool has_body = req.has_header("Transfer-Encoding") ||
+                          req.get_header_value<std::uint64_t>("Content-Length") > 0;
+    // A request with a body is authenticated by its handler, which can drain the body.
+    const bool body_route = req.method == "POST" || req.method == "PUT";
+    if (!(has_body && body_route && hasRoute(req.method, req.path))) {
+      if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
+        answerUnauthorized(res, detail);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    // Unknown paths and methods are answered before httplib would read a body.
+    if (!hasRoute(req.method, req.path)) {
+      const std::string allow = allowedMethods(req.path);
+      if (allow.empty()) {
+        sendProblem(res, makeProblem(404, "no such resource: " + req.path));
+      } else {
+        res.set_header("Allow", allow);
+        sendProblem(res, makeProblem(405, req.method + " is not allowed on " + req.path +
+                                              "; allowed: " + allow));
+      }
       return httplib::Server::HandlerResponse::Handled;
     }
     // httplib reads a POST without Content-Length until the connection closes: refuse it,
@@ -889,14 +944,7 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
         std::string detail;
         Problem problem;
         if (res.status == 404) {
-          const std::string allow = req.path.empty() ? "" : allowedMethods(req.path);
-          if (!allow.empty()) {
-            res.set_header("Allow", allow);
-            problem = makeProblem(
-                405, req.method + " is not allowed on " + req.path + "; allowed: " + allow);
-          } else {
-            problem = makeProblem(404, "no such resource: " + req.path);
-          }
+          problem = makeProblem(404, "no such resource: " + req.path);
         } else if (res.status == 413) {
           problem = makeProblem(413, "the body is larger than the limit");
         } else if (res.status == 400) {

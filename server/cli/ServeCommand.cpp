@@ -25,6 +25,22 @@ struct ServeFlags {
   std::string config_file;
 };
 
+// Paths arrive decoded and may hold control characters: never let them split a log line.
+std::string printable(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7F) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof escaped, "\\x%02x", u);
+      out += escaped;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 std::string jsonString(const std::string& text) {
   return nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
@@ -59,8 +75,8 @@ class ServiceLog {
       const std::string text = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
       logger_->info(text.substr(1, text.size() - 2));
     } else {
-      logger_->info("{} {} {} in={}B out={}B {:.1f}ms id={} from={}", r.method, r.path, r.status,
-                    r.bytes_in, r.bytes_out, r.ms, r.id, r.remote);
+      logger_->info("{} {} {} in={}B out={}B {:.1f}ms id={} from={}", printable(r.method),
+                    printable(r.path), r.status, r.bytes_in, r.bytes_out, r.ms, r.id, r.remote);
     }
   }
 
