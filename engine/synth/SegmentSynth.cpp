@@ -423,7 +423,7 @@ std::vector<Vec3> placeStations(const SynthParams& p, double z, Rng& rng) {
       // Corner arc k turns from the side before corner k to the side after it.
       const double start_angle = kPi + 0.5 * kPi * static_cast<double>(k);
       if (t <= pieces[2 * k]) {
-        const double angle = start_angle - 0.5 * kPi + t / r;
+        const double angle = start_angle + t / r;
         return corners[k] + r * Vec2(std::cos(angle), std::sin(angle));
       }
       t -= pieces[2 * k];

@@ -1,3 +1,4 @@
+#include "engine/io/ScanReader.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -71,7 +72,17 @@ TEST(SynthCommand, WritesScansPtxAndAParseableTruth) {
                         std::to_string(truth.at("upper").at("points").get<std::size_t>()) + "\n"),
             std::string::npos)
       << header;
-  EXPECT_NE(testing::readFile(out / "upper.ptx").find("0.5\n"), std::string::npos);
+
+  // Read back: the PLY holds the scan, the PTX (metres, per-station frames) the same points.
+  const engine::ScanData ply = engine::readScan(out / "upper.ply");
+  const engine::ScanData ptx = engine::readScan(out / "upper.ptx", {engine::Units::Metres, {}});
+  ASSERT_EQ(ply.cloud.size(), truth.at("upper").at("points").get<std::size_t>());
+  ASSERT_EQ(ptx.cloud.size(), ply.cloud.size());
+  EXPECT_EQ(ptx.stations, 2U);
+  const engine::Bounds a = engine::boundsOf(ply.cloud);
+  const engine::Bounds b = engine::boundsOf(ptx.cloud);
+  EXPECT_LT((a.min_mm - b.min_mm).norm(), 0.01);
+  EXPECT_LT((a.max_mm - b.max_mm).norm(), 0.01);
 }
 
 TEST(SynthCommand, SameSeedWritesTheSameFiles) {

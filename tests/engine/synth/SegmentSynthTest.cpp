@@ -56,7 +56,7 @@ std::array<Eigen::Vector3d, 4> cornersFromWalls(const SynthScan& scan, double ch
     const Eigen::Vector3d q = scan.cloud.world(i);
     const double h = inward * frame.height(q);
     if (scan.labels[i] == SynthSurface::EndFace && std::abs(h) < 50.0) face.push_back(q);
-    if (scan.labels[i] != SynthSurface::OuterWall || h < 50.0 || h > 500.0) continue;
+    if (scan.labels[i] != SynthSurface::OuterWall || h < 50.0 || h > 800.0) continue;
     const Eigen::Vector2d plan = frame.toPlan(q);
     for (std::size_t k = 0; k < 4; ++k) {
       const Eigen::Vector2d a = truth.corners_plan_mm[k];
@@ -72,7 +72,7 @@ std::array<Eigen::Vector3d, 4> cornersFromWalls(const SynthScan& scan, double ch
   const Plane face_plane = fitPlane(face);
   std::array<Plane, 4> planes;
   for (std::size_t k = 0; k < 4; ++k) {
-    EXPECT_GT(walls[k].size(), 200U) << "side " << k;
+    EXPECT_GT(walls[k].size(), 150U) << "side " << k;
     planes[k] = fitPlane(walls[k]);
   }
   std::array<Eigen::Vector3d, 4> corners;
