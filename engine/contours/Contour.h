@@ -28,6 +28,12 @@ struct ContourResult {
   double elapsed_ms = 0.0;
 };
 
+/// The boundary points nearer to the largest outer ring than to any other ring: the
+/// outer outline's points, for corner fits, without those of holes and stray islands.
+/// Rings are sampled every sample_step_mm for the comparison; empty without rings.
+[[nodiscard]] std::vector<Eigen::Vector2d> outerBoundaryPoints(const ContourResult& result,
+                                                               double sample_step_mm = 5.0);
+
 /// Orients every ring by its `is_outer` flag, sorts them as ContourResult::rings
 /// documents and fills outer_length_mm and boundary_point_count. Used by every method.
 void finishContour(ContourResult& result);
