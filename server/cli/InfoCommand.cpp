@@ -1,14 +1,70 @@
+#include "api/ScanInfoJson.h"
+#include "engine/core/Error.h"
+#include "engine/io/ScanReader.h"
 #include "server/cli/Commands.h"
 
+#include <cstdio>
 #include <iostream>
+#include <memory>
+#include <string>
 
 namespace towerscan::server {
+namespace {
+
+struct InfoOptions {
+  std::string scan;
+  std::string units = "mm";
+  bool json = false;
+};
+
+std::string formatVector(const Eigen::Vector3d& v) {
+  char text[96];
+  std::snprintf(text, sizeof text, "[%.3f, %.3f, %.3f]", v.x(), v.y(), v.z());
+  return text;
+}
+
+void printText(const InfoOptions& options, const engine::ScanData& data) {
+  const engine::Bounds bounds = engine::boundsOf(data.cloud);
+  std::cout << "file:      " << options.scan << "\n"
+            << "format:    " << engine::formatName(data.format) << "\n"
+            << "points:    " << data.cloud.size() << " finite (header: " << data.header_points
+            << ", dropped NaN/Inf: " << data.dropped_nonfinite << ")\n"
+            << "stations:  " << data.stations << "\n"
+            << "bbox min:  " << formatVector(bounds.min_mm) << " mm\n"
+            << "bbox max:  " << formatVector(bounds.max_mm) << " mm\n"
+            << "extent:    " << formatVector(bounds.extent_mm()) << " mm\n"
+            << "read in:   " << static_cast<long>(data.elapsed_ms + 0.5) << " ms\n";
+  for (const auto& warning : data.warnings) std::cout << "warning:   " << warning << "\n";
+}
+
+}  // namespace
 
 void registerInfoCommand(CLI::App& app, int& exit_code) {
-  auto* command = app.add_subcommand("info", "(not built yet)");
-  command->callback([&exit_code] {
-    std::cerr << "towerscan info: this command is not built yet\n";
-    exit_code = kExitFailure;
+  auto options = std::make_shared<InfoOptions>();
+  auto* command = app.add_subcommand(
+      "info",
+      "Read a scan (PLY, PCD, XYZ/PTS/CSV, PTX, LAS) and print its format, points, "
+      "bounding box in mm, stations and warnings");
+  command->add_option("SCAN", options->scan, "The scan file")->required();
+  command->add_option("--units", options->units, "Units of the file's coordinates")
+      ->check(CLI::IsMember({"mm", "m"}))
+      ->capture_default_str();
+  command->add_flag("--json", options->json, "Print one JSON object");
+  command->callback([options, &exit_code] {
+    try {
+      engine::ReadParams params;
+      params.units = *engine::parseUnits(options->units);
+      const engine::ScanData data = engine::readScan(options->scan, params);
+      if (options->json) {
+        std::cout << api::scanInfoJson(data).dump() << "\n";
+      } else {
+        printText(*options, data);
+      }
+      exit_code = kExitOk;
+    } catch (const std::exception& e) {
+      std::cerr << "towerscan info: " << e.what() << "\n";
+      exit_code = kExitFailure;
+    }
   });
 }
 
