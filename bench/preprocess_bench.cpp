@@ -1,7 +1,8 @@
 // Preprocessing figures for docs/PERFORMANCE.md: voxel filters and denoising on a
 // plate-box scene generated here (a 12.6 × 8.4 × 6 m thin-walled box with a chamber wall,
 // standing on supports on a ground plane, clutter, 1 mm noise and 6 % uniform outliers).
-// Usage: preprocess_bench [POINTS=1000000] [THREADS=2] [LEAF_MM=20]
+// Usage: preprocess_bench [POINTS=1000000] [THREADS=2] [LEAF_MM=20] [MIN_POINTS=1]
+// (MIN_POINTS: voxels with fewer points are dropped before denoising).
 #include "engine/core/Stopwatch.h"
 #include "engine/preprocess/Denoise.h"
 #include "engine/preprocess/VoxelDownsample.h"
@@ -99,15 +100,20 @@ int main(int argc, char** argv) {
   const std::size_t points = argc > 1 ? std::stoull(argv[1]) : 1'000'000;
   const int threads = argc > 2 ? std::stoi(argv[2]) : 2;
   const double leaf_mm = argc > 3 ? std::stod(argv[3]) : 20.0;
+  const int min_points = argc > 4 ? std::stoi(argv[4]) : 1;
 
   const Cloud cloud = plateBox(points, 1);
-  std::printf("points %zu, threads %d, leaf %.0f mm\n", cloud.size(), threads, leaf_mm);
+  std::printf("points %zu, threads %d, leaf %.0f mm, min points %d\n", cloud.size(), threads,
+              leaf_mm, min_points);
   char note[200];
 
   double cpu = cpuSeconds();
-  const VoxelResult voxels =
-      voxelDownsample(cloud, {.leaf_mm = leaf_mm, .record_point_voxel = true, .threads = threads});
-  report("voxel", voxels.elapsed_ms, cpuSeconds() - cpu, cloud.size(), voxels.cloud.size());
+  const VoxelResult voxels = voxelDownsample(cloud, {.leaf_mm = leaf_mm,
+                                                     .record_point_voxel = true,
+                                                     .min_points = min_points,
+                                                     .threads = threads});
+  std::snprintf(note, sizeof note, "%zu points in dropped voxels", voxels.dropped_points);
+  report("voxel", voxels.elapsed_ms, cpuSeconds() - cpu, cloud.size(), voxels.cloud.size(), note);
 
   cpu = cpuSeconds();
   const VoxelResult adaptive = adaptiveVoxelDownsample(

@@ -91,28 +91,34 @@ void checkLeaf(double leaf_mm, const char* name) {
 }
 
 // Centroids of the runs of equal keys in sorted `pairs`, appended to `out`.
+// Voxels with fewer than min_points points are dropped; their points map to kNoVoxel.
 void appendCentroids(const Cloud& cloud, const std::vector<KeyIndex>& pairs, int threads,
-                     bool record, VoxelResult& out) {
+                     bool record, std::uint32_t min_points, VoxelResult& out) {
   std::vector<std::size_t> starts;
-  for (std::size_t i = 0; i < pairs.size(); ++i)
-    if (i == 0 || pairs[i].key != pairs[i - 1].key) starts.push_back(i);
-  starts.push_back(pairs.size());
+  for (std::size_t i = 0, end = 0; i < pairs.size(); i = end) {
+    while (end < pairs.size() && pairs[end].key == pairs[i].key) ++end;
+    if (end - i >= min_points) {
+      starts.push_back(i);
+      starts.push_back(end);
+    } else {
+      out.dropped_points += end - i;
+    }
+  }
   const std::size_t first = out.cloud.points.size();
-  const std::size_t voxels = starts.size() - 1;
+  const std::size_t voxels = starts.size() / 2;
   out.cloud.points.resize(first + voxels);
   out.counts.resize(first + voxels);
   const auto nv = static_cast<std::ptrdiff_t>(voxels);
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (std::ptrdiff_t v = 0; v < nv; ++v) {
+    const std::size_t begin = starts[2 * v], end = starts[2 * v + 1];
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (std::size_t i = starts[v]; i < starts[v + 1]; ++i)
-      sum += cloud.points[pairs[i].index].cast<double>();
-    const std::size_t count = starts[v + 1] - starts[v];
+    for (std::size_t i = begin; i < end; ++i) sum += cloud.points[pairs[i].index].cast<double>();
     const std::size_t slot = first + static_cast<std::size_t>(v);
-    out.cloud.points[slot] = (sum / static_cast<double>(count)).cast<float>();
-    out.counts[slot] = static_cast<std::uint32_t>(count);
+    out.cloud.points[slot] = (sum / static_cast<double>(end - begin)).cast<float>();
+    out.counts[slot] = static_cast<std::uint32_t>(end - begin);
     if (record)
-      for (std::size_t i = starts[v]; i < starts[v + 1]; ++i)
+      for (std::size_t i = begin; i < end; ++i)
         out.point_voxel[pairs[i].index] = static_cast<std::uint32_t>(slot);
   }
 }
@@ -143,8 +149,12 @@ VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params) {
 
   VoxelResult out;
   out.cloud.origin_mm = cloud.origin_mm;
-  if (params.record_point_voxel) out.point_voxel.resize(cloud.size());
-  appendCentroids(cloud, pairs, threads, params.record_point_voxel, out);
+  if (params.record_point_voxel) out.point_voxel.assign(cloud.size(), kNoVoxel);
+  appendCentroids(cloud, pairs, threads, params.record_point_voxel,
+                  static_cast<std::uint32_t>(std::max(1, params.min_points)), out);
+  if (out.cloud.empty())
+    throw Error(kStage,
+                "no voxel holds min_points = " + std::to_string(params.min_points) + " points");
   finish(cloud, clock, out);
   return out;
 }
@@ -211,8 +221,8 @@ VoxelResult adaptiveVoxelDownsample(const Cloud& cloud, const AdaptiveVoxelParam
 
   VoxelResult out;
   out.cloud.origin_mm = cloud.origin_mm;
-  if (params.record_point_voxel) out.point_voxel.resize(cloud.size());
-  appendCentroids(cloud, pairs, threads, params.record_point_voxel, out);
+  if (params.record_point_voxel) out.point_voxel.assign(cloud.size(), kNoVoxel);
+  appendCentroids(cloud, pairs, threads, params.record_point_voxel, 1, out);
   out.refined_voxels = static_cast<std::size_t>(std::count(refine.begin(), refine.end(), 1));
   out.warnings = coarse.warnings;
   finish(cloud, clock, out);
@@ -239,7 +249,8 @@ std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const std::size_t begin = n * t / tn, end = n * (t + 1) / tn;
     std::size_t count = 0;
-    for (std::size_t i = begin; i < end; ++i) count += keep[result.point_voxel[i]];
+    for (std::size_t i = begin; i < end; ++i)
+      count += result.point_voxel[i] != kNoVoxel && keep[result.point_voxel[i]];
     offsets[t + 1] = count;
 #pragma omp barrier
 #pragma omp single
@@ -249,7 +260,8 @@ std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
     }
     std::size_t at = offsets[t];
     for (std::size_t i = begin; i < end; ++i)
-      if (keep[result.point_voxel[i]]) out[at++] = static_cast<std::uint32_t>(i);
+      if (result.point_voxel[i] != kNoVoxel && keep[result.point_voxel[i]])
+        out[at++] = static_cast<std::uint32_t>(i);
   }
   return out;
 }

@@ -18,9 +18,15 @@ struct VoxelParams {
   /// Keep each input point's voxel in VoxelResult::point_voxel (4 bytes a point), so that
   /// a stage run on the downsampled cloud can map back to the full cloud.
   bool record_point_voxel = true;
+  /// Voxels holding fewer points are dropped (1 keeps all). In a dense scan a stray
+  /// outlier keeps a voxel to itself; 2 drops those before anything else sees them.
+  int min_points = 1;
   /// Threads for the parallel loops.
   int threads = 1;
 };
+
+/// VoxelResult::point_voxel of a point whose voxel was dropped (min_points).
+inline constexpr std::uint32_t kNoVoxel = 0xFFFFFFFFu;
 
 struct VoxelResult {
   /// One point per occupied voxel: the centroid of its input points, same origin as the
@@ -28,9 +34,12 @@ struct VoxelResult {
   Cloud cloud;
   /// Input points per voxel, parallel to cloud.points.
   std::vector<std::uint32_t> counts;
-  /// The voxel (index into cloud.points) of every input point; empty unless recorded.
+  /// The voxel (index into cloud.points) of every input point, kNoVoxel if its voxel was
+  /// dropped; empty unless recorded.
   std::vector<std::uint32_t> point_voxel;
   std::size_t input_points = 0;
+  /// Points in voxels dropped for holding fewer than min_points.
+  std::size_t dropped_points = 0;
   /// cloud.size() / input_points.
   double kept_fraction = 0.0;
   /// Adaptive variant only: coarse voxels that were refined to the fine leaf.
@@ -42,7 +51,8 @@ struct VoxelResult {
 /// Centroid per voxel of `leaf_mm`, the grid anchored at the cloud's minimum corner.
 /// Keys are sorted by a parallel, stable radix sort, so
 /// the result is deterministic. Throws Error("preprocess.voxel") on an empty cloud, a
-/// non-positive leaf, non-finite coordinates or a grid beyond 2^62 voxels.
+/// non-positive leaf, non-finite coordinates, a grid beyond 2^62 voxels, or when no voxel
+/// holds min_points.
 [[nodiscard]] VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params);
 
 struct AdaptiveVoxelParams {

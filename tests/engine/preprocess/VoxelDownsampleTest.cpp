@@ -53,6 +53,19 @@ TEST(VoxelDownsampleTest, ExpandMapsKeptVoxelsBackToInputPoints) {
   EXPECT_THROW((void)expandToInput(unrecorded, kept), Error);
 }
 
+TEST(VoxelDownsampleTest, SparseVoxelsAreDroppedAndMapToNoVoxel) {
+  const Cloud c = threeVoxels();
+  const VoxelResult r = voxelDownsample(c, {.leaf_mm = 10.0, .min_points = 2});
+  ASSERT_EQ(r.cloud.size(), 2u);
+  expectNear(r.cloud.points[1], {12.f, 0.f, 0.f});
+  EXPECT_EQ(r.counts, (std::vector<std::uint32_t>{3, 2}));
+  EXPECT_EQ(r.dropped_points, 1u);
+  EXPECT_EQ(r.point_voxel, (std::vector<std::uint32_t>{0, 0, 0, 1, 1, kNoVoxel}));
+  const std::vector<std::uint32_t> both = {0, 1};
+  EXPECT_EQ(expandToInput(r, both), (std::vector<std::uint32_t>{0, 1, 2, 3, 4}));
+  EXPECT_THROW((void)voxelDownsample(c, {.leaf_mm = 10.0, .min_points = 4}), Error);
+}
+
 TEST(VoxelDownsampleTest, ThirtyMetresAtOneMillimetreReallyReduces) {
   // Three 30 m lines along the edges of a 30 m cube, 0.5 mm steps: two points in each
   // 1 mm voxel. The grid has ~2.7e13 cells, far beyond PCL's int32 index.
