@@ -1,0 +1,350 @@
+// End-to-end tests of `towerscan serve`: the real process, real HTTP, a temporary data dir.
+
+#include "tests/e2e/ServerProcess.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+
+namespace towerscan::testing {
+namespace {
+
+using nlohmann::json;
+const std::string kToken = "e2e-token-7f3a";
+
+// One synthetic pair and its CLI report, made once for the whole suite.
+struct Pair {
+  TempDir dir;
+  std::filesystem::path upper;
+  std::filesystem::path lower;
+  std::string upper_bytes;
+  std::string lower_bytes;
+  int cli_exit = -1;
+  json cli_report;
+};
+
+const Pair& pair() {
+  static const std::unique_ptr<Pair> made = [] {
+    auto p = std::make_unique<Pair>();
+    const auto out = p->dir / "pair";
+    const std::string bin = towerscanBinary().string();
+    const std::string synth =
+        bin + " synth " + out.string() + " --points 200000 --seed 7 2>/dev/null >/dev/null";
+    if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
+    p->upper = out / "upper.ply";
+    p->lower = out / "lower.ply";
+    p->upper_bytes = readFile(p->upper);
+    p->lower_bytes = readFile(p->lower);
+    const auto report = p->dir / "check.json";
+    const std::string check = bin + " check " + p->upper.string() + " " + p->lower.string() +
+                              " --json > " + report.string() + " 2>/dev/null";
+    p->cli_exit = WEXITSTATUS(std::system(check.c_str()));
+    const std::string text = readFile(report);
+    if (!text.empty()) p->cli_report = json::parse(text, nullptr, false);
+    return p;
+  }();
+  return *made;
+}
+
+bool cliChecked() {
+  return pair().cli_report.is_object() && pair().cli_report.contains("pairs");
+}
+
+std::string scansUrl(const std::string& query) {
+  return "/api/v1/scans?" + query;
+}
+
+json upload(httplib::Client& client, const std::string& query, const std::string& bytes,
+            int expected_status = 202, httplib::Headers headers = {}) {
+  auto res = client.Put(scansUrl(query), headers, bytes, "application/octet-stream");
+  EXPECT_TRUE(res) << "upload failed";
+  if (!res) return nullptr;
+  EXPECT_EQ(res->status, expected_status) << res->body;
+  if (expected_status >= 400) {
+    EXPECT_EQ(res->get_header_value("Content-Type"), "application/problem+json");
+  }
+  return json::parse(res->body);
+}
+
+void expectProblem(const json& problem, int status) {
+  EXPECT_EQ(problem.value("status", 0), status) << problem.dump();
+  EXPECT_FALSE(problem.value("detail", "").empty());
+  EXPECT_FALSE(problem.value("title", "").empty());
+}
+
+struct ServiceTest : ::testing::Test {
+  TempDir dir;
+  std::filesystem::path data = dir / "var";
+};
+
+TEST_F(ServiceTest, UploadPollAnalyseCheckAndRestartKeepsEverything) {
+  const Pair& p = pair();
+  json check_doc;
+  std::int64_t upper_scan = 0;
+  std::int64_t lower_scan = 0;
+  {
+    ServerProcess server(data, kToken, {"--workers", "2", "--threads-per-job", "1"});
+    auto client = server.client();
+    const json a = upload(client, "tower=T1&segment=S13&order=13&units=mm", p.upper_bytes);
+    const json b = upload(client, "tower=T1&segment=S14&order=14&units=mm", p.lower_bytes);
+    upper_scan = a["scan_id"];
+    lower_scan = b["scan_id"];
+    EXPECT_EQ(a["links"]["job"], "/api/v1/jobs/" + std::to_string(a["job_id"].get<int>()));
+    const json job_a = waitForJob(client, a["job_id"]);
+    const json job_b = waitForJob(client, b["job_id"]);
+    ASSERT_FALSE(job_a.is_null());
+
+    if (job_a["state"] == "succeeded") {
+      const json analysis =
+          body(client.Get("/api/v1/scans/" + std::to_string(upper_scan) + "/analysis"));
+      EXPECT_TRUE(analysis.contains("upper"));
+      EXPECT_TRUE(analysis.contains("timings_ms"));
+      auto contour =
+          client.Get("/api/v1/scans/" + std::to_string(upper_scan) + "/faces/upper/contour");
+      ASSERT_TRUE(contour);
+      EXPECT_EQ(contour->status, 200);
+    } else {
+      EXPECT_FALSE(job_a.value("error", "").empty()) << "a failed job carries its reason";
+    }
+
+    // The check between adjacent segments was created by itself.
+    json checks;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    do {
+      checks = body(client.Get("/api/v1/towers/T1/assembly-checks"));
+    } while (job_a["state"] == "succeeded" && job_b["state"] == "succeeded" &&
+             checks["assembly_checks"].empty() && std::chrono::steady_clock::now() < deadline);
+
+    if (job_a["state"] == "succeeded" && job_b["state"] == "succeeded") {
+      ASSERT_EQ(checks["assembly_checks"].size(), 1u);
+      const json& auto_check = checks["assembly_checks"][0];
+      EXPECT_EQ(auto_check["upper_scan"], upper_scan);
+      EXPECT_EQ(auto_check["lower_scan"], lower_scan);
+      // Asking again computes at once: 201 (or a 422 problem when the faces cannot pair).
+      auto res = client.Post(
+          "/api/v1/assembly-checks",
+          json{{"upper_scan", upper_scan}, {"lower_scan", lower_scan}, {"tolerance_mm", 10}}.dump(),
+          "application/json");
+      ASSERT_TRUE(res);
+      check_doc = json::parse(res->body);
+      if (cliChecked()) {
+        ASSERT_EQ(res->status, 201) << res->body;
+        EXPECT_EQ(res->get_header_value("Location"),
+                  "/api/v1/assembly-checks/" + std::to_string(check_doc["id"].get<int>()));
+        // The same report as `towerscan check --json` for the same pair.
+        ASSERT_EQ(check_doc["pairs"].size(), 4u);
+        for (std::size_t i = 0; i < 4; ++i) {
+          EXPECT_EQ(check_doc["pairs"][i]["corner"], p.cli_report["pairs"][i]["corner"]);
+          EXPECT_NEAR(check_doc["pairs"][i]["error_mm"].get<double>(),
+                      p.cli_report["pairs"][i]["error_mm"].get<double>(), 1e-3);
+        }
+        EXPECT_EQ(check_doc["within_tolerance"], p.cli_report["within_tolerance"]);
+        EXPECT_EQ(check_doc["segments"]["upper"]["segment"], "S13");
+        EXPECT_TRUE(check_doc.contains("created_at"));
+        const json fetched = body(client.Get(check_doc["links"]["self"].get<std::string>()));
+        EXPECT_EQ(fetched["pairs"], check_doc["pairs"]);
+      } else {
+        EXPECT_EQ(res->status, 422) << res->body;
+        expectProblem(check_doc, 422);
+      }
+    } else {
+      // The CLI could not analyse this pair either.
+      EXPECT_FALSE(cliChecked());
+    }
+    EXPECT_EQ(server.terminate(), 0) << server.log();
+  }
+
+  // A restart keeps scans, jobs and checks.
+  ServerProcess again(data, kToken);
+  auto client = again.client();
+  const json scan = body(client.Get("/api/v1/scans/" + std::to_string(upper_scan)));
+  EXPECT_EQ(scan["tower"], "T1");
+  EXPECT_EQ(scan["segment"], "S13");
+  EXPECT_EQ(scan["size_bytes"], p.upper_bytes.size());
+  const json jobs = body(client.Get("/api/v1/jobs"));
+  EXPECT_EQ(jobs["total"], 2);
+  const json segments = body(client.Get("/api/v1/towers/T1/segments"));
+  ASSERT_EQ(segments["segments"].size(), 2u);
+  EXPECT_EQ(segments["segments"][0]["name"], "S13");
+  EXPECT_EQ(segments["segments"][0]["scans"][0]["id"], upper_scan);
+  if (check_doc.contains("pairs")) {
+    const json fetched = body(client.Get(check_doc["links"]["self"].get<std::string>()));
+    EXPECT_EQ(fetched["pairs"], check_doc["pairs"]);
+  }
+}
+
+TEST_F(ServiceTest, KilledDuringAJobTheJobFinishesAfterRestart) {
+  const Pair& p = pair();
+  std::int64_t job_id = 0;
+  {
+    ServerProcess server(data, kToken, {"--workers", "1"});
+    auto client = server.client();
+    const json a = upload(client, "tower=T&segment=A&units=mm", p.upper_bytes);
+    job_id = a["job_id"];
+    const json running = pollJob(
+        client, job_id, [](const json& j) { return j.value("state", "") != "queued"; },
+        std::chrono::seconds(30));
+    EXPECT_EQ(running["state"], "running");
+    server.kill9();
+  }
+  ServerProcess again(data, kToken, {"--workers", "1"});
+  auto client = again.client();
+  const json done = waitForJob(client, job_id);
+  EXPECT_TRUE(done["state"] == "succeeded" || done["state"] == "failed") << done.dump();
+  EXPECT_EQ(done["attempts"], 2);
+  if (done["state"] == "failed") {
+    EXPECT_FALSE(done.value("error", "").empty());
+  }
+  EXPECT_NE(again.log().find("re-queued 1 job"), std::string::npos) << again.log();
+}
+
+TEST_F(ServiceTest, IdempotentRetryReturnsTheFirstAnswer) {
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  std::string xyz;
+  for (int i = 0; i < 2000; ++i)
+    xyz += std::to_string(i % 50) + " " + std::to_string(i / 50) + " 0\n";
+  const httplib::Headers key = {{"Idempotency-Key", "retry-123"}};
+  auto first = client.Put(scansUrl("tower=T&segment=S&units=m"), key, xyz, "text/plain");
+  auto second = client.Put(scansUrl("tower=T&segment=S&units=m"), key, xyz, "text/plain");
+  ASSERT_TRUE(first && second);
+  EXPECT_EQ(first->status, 202);
+  EXPECT_EQ(second->status, first->status);
+  EXPECT_EQ(second->body, first->body);
+  EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 1);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(data / "scans"),
+                          std::filesystem::directory_iterator()),
+            1);
+}
+
+TEST_F(ServiceTest, BadUploadsGetProblemsOrAFailedJobAndTheServerStaysUp) {
+  const Pair& p = pair();
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  expectProblem(upload(client, "tower=T&segment=S&units=mm", "", 400), 400);
+  expectProblem(upload(client, "tower=T&segment=S&units=mm", "\x01\x02garbage\xff", 422), 422);
+  expectProblem(upload(client, "segment=S&units=mm", "1 2 3\n", 400), 400);
+  const json no_segment = upload(client, "tower=T&units=mm", "1 2 3\n", 400);
+  EXPECT_EQ(no_segment["detail"], "segment is required");
+  expectProblem(upload(client, "tower=T&segment=S", "1 2 3\n", 400), 400);
+  const json wrong = upload(client, "tower=T&segment=S&units=mm&format=ply", "1 2 3\n4 5 6\n", 422);
+  EXPECT_NE(wrong["detail"].get<std::string>().find("ply"), std::string::npos) << wrong.dump();
+  EXPECT_NE(wrong["detail"].get<std::string>().find("xyz"), std::string::npos) << wrong.dump();
+  expectProblem(upload(client, "tower=T&segment=S&units=mm&format=docx", "1 2 3\n", 400), 400);
+
+  // A truncated PLY passes the sniff; its job fails with the reader's reason.
+  const json truncated = upload(client, "tower=T&segment=S&units=mm",
+                                p.upper_bytes.substr(0, p.upper_bytes.size() / 3));
+  const json job = waitForJob(client, truncated["job_id"]);
+  EXPECT_EQ(job["state"], "failed");
+  const std::string reason = job.value("error", "");
+  EXPECT_FALSE(reason.empty());
+  EXPECT_EQ(reason.find(data.string()), std::string::npos) << "no server paths: " << reason;
+
+  auto not_ready =
+      client.Get("/api/v1/scans/" + std::to_string(truncated["scan_id"].get<int>()) + "/analysis");
+  ASSERT_TRUE(not_ready);
+  EXPECT_EQ(not_ready->status, 409);
+  expectProblem(body(not_ready), 409);
+
+  auto missing = client.Get("/api/v1/scans/999");
+  ASSERT_TRUE(missing);
+  EXPECT_EQ(missing->status, 404);
+  expectProblem(body(missing), 404);
+  auto method = client.Delete("/api/v1/towers");
+  ASSERT_TRUE(method);
+  EXPECT_EQ(method->status, 405);
+  auto nested = client.Post("/api/v1/assembly-checks", std::string(5000, '['), "application/json");
+  ASSERT_TRUE(nested);
+  EXPECT_EQ(nested->status, 400);
+
+  EXPECT_TRUE(server.alive());
+  auto health = client.Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
+}
+
+TEST_F(ServiceTest, WithoutTheTokenOnlyHealthAnswers) {
+  ServerProcess server(data, kToken);
+  auto anonymous = server.anonymousClient();
+  auto res = anonymous.Get("/api/v1/towers");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 401);
+  EXPECT_EQ(res->get_header_value("Content-Type"), "application/problem+json");
+  EXPECT_FALSE(res->get_header_value("X-Request-Id").empty());
+  auto upload_res = anonymous.Put(scansUrl("tower=T&segment=S&units=mm"), "1 2 3\n", "text/plain");
+  ASSERT_TRUE(upload_res);
+  EXPECT_EQ(upload_res->status, 401);
+  anonymous.set_default_headers({{"Authorization", "Bearer wrong"}});
+  auto wrong = anonymous.Get("/api/v1/jobs");
+  ASSERT_TRUE(wrong);
+  EXPECT_EQ(wrong->status, 401);
+  anonymous.set_default_headers({{"Authorization", "Basic " + kToken}});
+  auto basic = anonymous.Get("/api/v1/jobs");
+  ASSERT_TRUE(basic);
+  EXPECT_EQ(basic->status, 401);
+  auto health = server.anonymousClient().Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
+}
+
+TEST_F(ServiceTest, HostileNamesAreStoredAsNamesAndTouchNoPath) {
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  const json a =
+      upload(client, "tower=..%2F..%2Fetc&segment=..%2Fx%27%3B%20DROP%20TABLE%20scans&units=mm",
+             "1 2 3\n4 5 6\n");
+  const json scan = body(client.Get(a["links"]["scan"].get<std::string>()));
+  EXPECT_EQ(scan["tower"], "../../etc");
+  EXPECT_EQ(scan["segment"], "../x'; DROP TABLE scans");
+  const json towers = body(client.Get("/api/v1/towers"));
+  ASSERT_EQ(towers["towers"].size(), 1u);
+  const std::string link = towers["towers"][0]["links"]["segments"];
+  const json segments = body(client.Get(link));
+  EXPECT_EQ(segments["tower"], "../../etc");
+  ASSERT_EQ(segments["segments"].size(), 1u);
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir.path())) {
+    EXPECT_EQ(entry.path().string().find("etc"), std::string::npos) << entry.path();
+  }
+  expectProblem(upload(client, "tower=%C3%28&segment=S&units=mm", "1 2 3\n", 400), 400);
+}
+
+TEST_F(ServiceTest, JobsPaginateCancelAndRetry) {
+  // One worker busy on the first scan keeps the later ones queued.
+  const Pair& p = pair();
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  upload(client, "tower=T&segment=A&units=mm", p.upper_bytes);
+  const json second = upload(client, "tower=T&segment=B&units=mm", p.lower_bytes);
+  upload(client, "tower=T&segment=C&units=mm", p.lower_bytes);
+  const json page = body(client.Get("/api/v1/jobs?limit=2"));
+  EXPECT_EQ(page["total"], 3);
+  EXPECT_EQ(page["jobs"].size(), 2u);
+  EXPECT_EQ(page["links"]["next"], "/api/v1/jobs?limit=2&offset=2");
+  expectProblem(body(client.Get("/api/v1/jobs?state=bogus")), 400);
+
+  const std::string job = "/api/v1/jobs/" + std::to_string(second["job_id"].get<int>());
+  auto cancel = client.Delete(job);
+  ASSERT_TRUE(cancel);
+  EXPECT_TRUE(cancel->status == 200 || cancel->status == 202) << cancel->body;
+  const json cancelled = pollJob(
+      client, second["job_id"], [](const json& j) { return j["state"] == "cancelled"; },
+      std::chrono::seconds(30));
+  EXPECT_EQ(cancelled["state"], "cancelled");
+  auto again = client.Delete(job);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 409);
+  auto retry = client.Post(job + "/retry");
+  ASSERT_TRUE(retry);
+  EXPECT_EQ(retry->status, 202) << retry->body;
+  EXPECT_EQ(body(retry)["state"], "queued");
+  EXPECT_EQ(body(client.Get("/api/v1/jobs?state=queued"))["jobs"].size() >= 1, true);
+}
+
+}  // namespace
+}  // namespace towerscan::testing
