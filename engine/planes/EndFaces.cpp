@@ -131,8 +131,19 @@ std::optional<AxisEstimate> estimateAxis(const std::vector<DetectedPlane>& plane
   return best;
 }
 
-// Outer side walls among the vertical planes: in each of the two wall directions, the
-// outermost heavy planes, provided (almost) nothing of the segment lies beyond them.
+// Outer side walls among the vertical planes. The walls of one direction (family) are
+// the segment's only if their horizontal spread lies within the span of the other
+// family's walls: a hall wall or a long fence reaches far beyond the section and is
+// dropped, which in turn narrows the other family's span. The outer walls are then the
+// outermost planes of each family, provided no plate lies just behind them (an inner
+// plate has the outer one 60 mm behind; an outer wall has only clutter there).
+struct WallCandidate {
+  std::size_t plane = 0;
+  double offset_mm = 0.0;         // along the family direction, from the sample centre
+  double t_lo = 0.0, t_hi = 0.0;  // spread along the other family's direction
+  double h_lo = 0.0, h_hi = 0.0;  // spread along the axis
+};
+
 std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
                                       const std::vector<std::size_t>& vertical,
                                       const Eigen::Vector3d& axis, const Cloud& sample,
@@ -141,7 +152,7 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
   if (vertical.empty()) return walls;
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < sample.size(); ++i) centre += sample.points[i].cast<double>();
-  centre = sample.origin_mm + centre / static_cast<double>(sample.size());
+  centre /= static_cast<double>(sample.size());  // local frame
 
   std::size_t heaviest = vertical.front();
   for (const auto k : vertical)
@@ -150,34 +161,94 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
   u = (u - u.dot(axis) * axis).normalized();
   const std::array<Eigen::Vector3d, 2> dirs = {u, axis.cross(u).normalized()};
   const double cos_family = std::cos(10.0 * kDeg);
-  const double beyond_mm = 3.0 * params.planes.distance_threshold_mm;
 
-  for (const auto& dir : dirs) {
-    std::vector<std::size_t> family;
+  std::array<std::vector<WallCandidate>, 2> family;
+  for (int f = 0; f < 2; ++f) {
+    const Eigen::Vector3d& dir = dirs[static_cast<std::size_t>(f)];
+    const Eigen::Vector3d& other = dirs[static_cast<std::size_t>(1 - f)];
     std::size_t heaviest_in = 0;
+    for (const auto k : vertical)
+      if (std::abs(planes[k].plane.normal.dot(dir)) >= cos_family)
+        heaviest_in = std::max(heaviest_in, planes[k].inliers.size());
     for (const auto k : vertical) {
-      if (std::abs(planes[k].plane.normal.dot(dir)) < cos_family) continue;
-      family.push_back(k);
-      heaviest_in = std::max(heaviest_in, planes[k].inliers.size());
+      const auto& pl = planes[k];
+      if (std::abs(pl.plane.normal.dot(dir)) < cos_family || pl.inliers.size() * 10 < heaviest_in)
+        continue;
+      std::vector<float> t, hh;
+      for (const auto i : pl.inliers) {
+        const Eigen::Vector3d d = sample.points[i].cast<double>() - centre;
+        t.push_back(static_cast<float>(other.dot(d)));
+        hh.push_back(static_cast<float>(axis.dot(d)));
+      }
+      WallCandidate c;
+      c.plane = k;
+      c.offset_mm = dir.dot(pl.plane.point_mm - sample.origin_mm - centre);
+      c.t_lo = quantile(t, 0.02);
+      c.t_hi = quantile(t, 0.98);
+      c.h_lo = quantile(hh, 0.02);
+      c.h_hi = quantile(std::move(hh), 0.98);
+      family[static_cast<std::size_t>(f)].push_back(c);
     }
-    std::erase_if(family,
-                  [&](std::size_t k) { return planes[k].inliers.size() * 10 < heaviest_in; });
-    if (family.empty()) continue;
-    const auto offset = [&](std::size_t k) { return dir.dot(planes[k].plane.point_mm - centre); };
-    const auto [lo, hi] = std::minmax_element(
-        family.begin(), family.end(), [&](auto a, auto b) { return offset(a) < offset(b); });
-    std::vector<std::size_t> picks = {*hi};
-    if (*lo != *hi) picks.push_back(*lo);
-    for (const auto k : picks) {
-      DetectedPlane wall = planes[k];
-      if (wall.plane.normal.dot(wall.plane.point_mm - centre) < 0.0)
-        wall.plane.normal = -wall.plane.normal;
-      // An inner plate has the outer one just behind it; an outer wall has at most
-      // clutter and outliers there.
+  }
+  const auto span = [](const std::vector<WallCandidate>& fam) {
+    double lo = 1e300, hi = -1e300;
+    for (const auto& c : fam) {
+      lo = std::min(lo, c.offset_mm);
+      hi = std::max(hi, c.offset_mm);
+    }
+    return std::pair{lo, hi};
+  };
+  for (int round = 0; round < 4; ++round) {
+    bool changed = false;
+    for (int f = 0; f < 2; ++f) {
+      const auto& other = family[static_cast<std::size_t>(1 - f)];
+      if (other.empty()) continue;
+      const auto [lo, hi] = span(other);
+      const double margin = 0.05 * (hi - lo) + 10.0 * params.planes.distance_threshold_mm;
+      auto& fam = family[static_cast<std::size_t>(f)];
+      const std::size_t before = fam.size();
+      std::vector<WallCandidate> kept;
+      for (const auto& c : fam)
+        if (c.t_lo >= lo - margin && c.t_hi <= hi + margin) kept.push_back(c);
+      if (!kept.empty()) fam = std::move(kept);
+      changed = changed || fam.size() != before;
+    }
+    if (!changed) break;
+  }
+
+  const double beyond_mm = 3.0 * params.planes.distance_threshold_mm;
+  for (int f = 0; f < 2; ++f) {
+    const auto& fam = family[static_cast<std::size_t>(f)];
+    if (fam.empty()) continue;
+    const Eigen::Vector3d& dir = dirs[static_cast<std::size_t>(f)];
+    const Eigen::Vector3d& other = dirs[static_cast<std::size_t>(1 - f)];
+    const auto [lo, hi] =
+        std::minmax_element(fam.begin(), fam.end(),
+                            [](const auto& a, const auto& b) { return a.offset_mm < b.offset_mm; });
+    // Outward: away from the other family's walls' middle, or from the sample centre.
+    double middle = 0.0;
+    if (const auto& o = family[static_cast<std::size_t>(1 - f)]; !o.empty()) {
+      double t_lo = 1e300, t_hi = -1e300;
+      for (const auto& c : o) {
+        t_lo = std::min(t_lo, c.t_lo);
+        t_hi = std::max(t_hi, c.t_hi);
+      }
+      middle = 0.5 * (t_lo + t_hi);
+    }
+    if (lo != hi) middle = 0.5 * (lo->offset_mm + hi->offset_mm);
+    std::vector<const WallCandidate*> picks = {&*hi};
+    if (lo != hi) picks.push_back(&*lo);
+    for (const auto* c : picks) {
+      DetectedPlane wall = planes[c->plane];
+      const double side = c->offset_mm >= middle ? 1.0 : -1.0;
+      if (wall.plane.normal.dot(dir) * side < 0.0) wall.plane.normal = -wall.plane.normal;
       std::size_t behind = 0;
       for (std::size_t i = 0; i < sample.size(); ++i) {
         const double d = wall.plane.signedDistance(sample.world(i));
-        behind += d > beyond_mm && d < 10.0 * beyond_mm;
+        if (!(d > beyond_mm && d < 10.0 * beyond_mm)) continue;
+        const Eigen::Vector3d q = sample.points[i].cast<double>() - centre;
+        const double t = other.dot(q), hq = axis.dot(q);
+        behind += t > c->t_lo && t < c->t_hi && hq > c->h_lo && hq < c->h_hi;
       }
       if (4 * behind < wall.inliers.size()) walls.push_back(std::move(wall));
     }
@@ -185,8 +256,9 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
   return walls;
 }
 
-// The wall points' extent along the axis: the run of height bins that hold a fair share
-// of the typical bin, so that a stray strip (ground along a wall's line) does not count.
+// The wall points' extent along the axis: the run of height bins that hold at least half
+// the typical bin, so that a stray strip (ground along a wall's line) or supports flush
+// with a wall below the face do not count.
 std::optional<std::pair<double, double>> wallExtent(const std::vector<float>& h) {
   if (h.size() < 100) return std::nullopt;
   const auto [mn, mx] = std::minmax_element(h.begin(), h.end());
@@ -198,7 +270,7 @@ std::optional<std::pair<double, double>> wallExtent(const std::vector<float>& h)
   std::vector<double> filled;
   for (const auto c : count)
     if (c > 0) filled.push_back(static_cast<double>(c));
-  const double threshold = 0.2 * median(filled);
+  const double threshold = 0.5 * median(filled);
   constexpr std::size_t kMaxGap = 5;
   std::size_t best_points = 0, best_first = 0, best_last = 0;
   for (std::size_t b = 0; b < bins;) {

@@ -58,10 +58,10 @@ std::vector<std::uint32_t> inliersOf(const Cloud& cloud, const std::vector<std::
   return out;
 }
 
-// Share of `indices` (strided to at most ~20k points) within `threshold` of `plane`.
+// Share of `indices` (strided to at most ~5000 points) within `threshold` of `plane`.
 double shareWithin(const Cloud& cloud, const std::vector<std::uint32_t>& indices,
                    const LocalPlane& plane, float threshold) {
-  const std::size_t stride = std::max<std::size_t>(1, indices.size() / 20000);
+  const std::size_t stride = std::max<std::size_t>(1, indices.size() / 5000);
   std::size_t total = 0, close = 0;
   for (std::size_t k = 0; k < indices.size(); k += stride) {
     ++total;
@@ -190,6 +190,7 @@ PlaneSegmentationResult segmentPlanes(const Cloud& cloud, const PlaneSegmentatio
     for (std::size_t k = 0; k < m; ++k) subset.push_back(cloud.points[pool[pick_pool(rng)]]);
 
     std::uniform_int_distribution<std::size_t> pick(0, m - 1);
+    const std::size_t head = m / 8;
     std::size_t best_count = 0;
     LocalPlane best{Eigen::Vector3f::UnitZ(), 0.0f};
     std::size_t budget = params.max_iterations;
@@ -205,8 +206,14 @@ PlaneSegmentationResult segmentPlanes(const Cloud& cloud, const PlaneSegmentatio
       if (!(area2 > 1e-6f * e1.norm() * e2.norm())) continue;
       normal /= area2;
       const float offset = -normal.dot(p0);
+      // Bail out early when the first eighth of the subset already shows the candidate to
+      // be far worse than the best (most hypotheses are, once a good one is known).
       std::size_t count = 0;
-      for (const auto& q : subset) count += std::abs(normal.dot(q) + offset) < threshold;
+      for (std::size_t k = 0; k < head; ++k)
+        count += std::abs(normal.dot(subset[k]) + offset) < threshold;
+      if (8 * count * 2 < best_count) continue;
+      for (std::size_t k = head; k < m; ++k)
+        count += std::abs(normal.dot(subset[k]) + offset) < threshold;
       if (count > best_count) {
         best_count = count;
         best = {normal, offset};

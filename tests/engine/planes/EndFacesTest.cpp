@@ -1,6 +1,7 @@
 #include "engine/planes/EndFaces.h"
 
 #include "engine/core/Error.h"
+#include "engine/synth/SegmentSynth.h"
 
 #include <gtest/gtest.h>
 
@@ -234,6 +235,54 @@ TEST(EndFaces, TinyScanThrows) {
   Cloud cloud;
   cloud.points.assign(50, LocalPoint(0, 0, 0));
   EXPECT_THROW((void)extractEndFaces(cloud, params()), Error);
+}
+
+// Raw synth scans (ground, supports, hall wall, clutter, 6 % outliers, no preprocessing):
+// the compared face of each scan against its truth.
+void expectSynthFaces(const SynthParams& sp) {
+  const SynthPair pair = synthesizePair(sp);
+  for (const SynthScan* scan : {&pair.upper, &pair.lower}) {
+    const auto r = extractEndFaces(scan->cloud, params());
+    const FaceTruth& truth = scan->face;
+    const auto& face = truth.side == FaceSide::Upper ? r.upper : r.lower;
+    ASSERT_TRUE(face.has_value());
+    EXPECT_EQ(r.side_walls.size(), 4u);
+    // Truth normals point out of the segment, ours along the axis (up).
+    const double out = truth.side == FaceSide::Upper ? 1.0 : -1.0;
+    EXPECT_LT(angleDeg(face->plane.normal, out * truth.plane.normal), 0.02);
+    for (const auto& c : truth.corners_mm) EXPECT_LT(std::abs(face->plane.signedDistance(c)), 0.5);
+    EXPECT_LT(angleDeg(face->frame.x_axis, truth.frame.x_axis), 0.5);
+    EXPECT_LT(angleDeg(face->frame.z_axis, truth.frame.z_axis), 0.2);
+    std::size_t labelled = 0;
+    for (const auto i : face->indices) labelled += scan->labels[i] == SynthSurface::EndFace;
+    const auto truth_points =
+        scan->points_by_surface[static_cast<std::size_t>(SynthSurface::EndFace)];
+    EXPECT_GT(static_cast<double>(labelled), 0.9 * static_cast<double>(face->indices.size()));
+    EXPECT_GT(static_cast<double>(labelled), 0.95 * static_cast<double>(truth_points));
+    EXPECT_NEAR(r.length_mm, sp.length_mm, 20.0);
+    EXPECT_NEAR(r.width_mm, sp.width_mm, 20.0);
+  }
+}
+
+TEST(EndFaces, SynthPairSharp) {
+  SynthParams sp;
+  sp.points = 300'000;
+  sp.labels = true;
+  sp.threads = 2;
+  expectSynthFaces(sp);
+}
+
+TEST(EndFaces, SynthPairChamferedTurnedTiltedOffset) {
+  SynthParams sp;
+  sp.points = 300'000;
+  sp.labels = true;
+  sp.threads = 2;
+  sp.seed = 7;
+  sp.chamfer_mm = 250.0;
+  sp.yaw_deg = 12.0;
+  sp.tilt_deg = 0.4;
+  sp.offset_mm = {2.5e6, 1.1e6, 3e4};
+  expectSynthFaces(sp);
 }
 
 }  // namespace
