@@ -1,13 +1,17 @@
 // Contour speed and accuracy on one end face: raster, conventional alpha and multiscale
 // alpha, on a 62,668-point synthetic tower face (the gradient-contour paper's face size)
-// and a compact 62,668-point face like the paper's chip, plus a ~1M-point tower face.
+// and a compact 62,668-point face like the paper's chip, plus a 1M-point tower face; then
+// the metrics of each method's outer outline on the upper end faces of 10M-point
+// `towerscan synth` scans (sharp and 250 mm chamfers), against synth's exact outline.
 // Prints the figures of docs/PERFORMANCE.md ("Contours"). Usage: contour_bench [repeats]
 
 #include "engine/contours/AlphaShape.h"
 #include "engine/contours/RasterContour.h"
 #include "engine/metrics/ContourMetrics.h"
+#include "engine/synth/SegmentSynth.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -38,6 +42,8 @@ struct Face {
   std::string name;
   std::vector<Eigen::Vector2d> points;
   std::vector<Ring> truth;
+  /// The truth holds the outer outline only: compare the outer ring's points alone.
+  bool outer_only = false;
 };
 
 /// Uniform points over disjoint rectangles, each moved by Gaussian noise.
@@ -91,6 +97,31 @@ double median(std::vector<double> v) {
 
 /// Wall time as the stage reports it (median and best) and this thread's CPU time
 /// (median), which other processes on a shared machine do not inflate.
+/// The end-face steel of segment N's upper face from a synth scan, in the truth's plan
+/// frame. The face is a small share of a scan: about 45k points in a 10M-point scan.
+Face synthFace(std::size_t points, double chamfer_mm) {
+  towerscan::engine::SynthParams params;
+  params.points = points;
+  params.chamfer_mm = chamfer_mm;
+  params.labels = true;
+  params.seed = 3;
+  const towerscan::engine::SynthScan scan = towerscan::engine::synthesizePair(params).upper;
+  Face face{"synth " + std::to_string(points / 1'000'000) + "M, chamfer " +
+                std::to_string(static_cast<int>(chamfer_mm)),
+            {},
+            {scan.face.outline_plan},
+            true};
+  for (std::size_t i = 0; i < scan.cloud.size(); ++i) {
+    const Eigen::Vector3d p = scan.cloud.world(i);
+    if (scan.labels[i] == towerscan::engine::SynthSurface::EndFace &&
+        std::abs(scan.face.frame.height(p)) < 30.0) {
+      face.points.push_back(scan.face.frame.toPlan(p));
+    }
+  }
+  face.name += " (" + std::to_string(face.points.size()) + " pts)";
+  return face;
+}
+
 struct Timing {
   double median_ms = 0;
   double min_ms = 0;
@@ -113,13 +144,20 @@ Timing timeIt(int repeats, const std::function<ContourResult()>& run, ContourRes
 void report(const Face& face, int repeats, const std::function<ContourResult()>& run) {
   ContourResult result;
   const Timing t = timeIt(repeats, run, result);
-  const auto m = towerscan::engine::compareContours(result, face.truth, {.epsilon_mm = 1.0});
+  ContourResult compared = result;
+  if (face.outer_only) {
+    compared.boundary_points_mm = towerscan::engine::outerBoundaryPoints(result);
+    compared.rings.resize(1);
+  }
+  const auto m = towerscan::engine::compareContours(compared, face.truth, {.epsilon_mm = 1.0});
+  const auto loose = towerscan::engine::compareContours(compared, face.truth, {.epsilon_mm = 5.0});
   std::printf(
-      "| %-14s | %-48s | %8.2f | %8.2f | %8.2f | %6zu | %5zu | %6.1f | %6.2f | %6.2f | %5.3f | "
+      "| %-14s | %-48s | %8.2f | %8.2f | %8.2f | %6zu | %5zu | %6.1f | %6.1f | %6.2f | %6.2f | "
+      "%5.3f | "
       "%8.1f |\n",
       face.name.c_str(), result.method.c_str(), t.median_ms, t.min_ms, t.cpu_ms,
-      result.boundary_point_count, result.rings.size(), m.completeness_pct, m.hausdorff_mm,
-      m.hausdorff_p95_mm, m.similarity, result.outer_length_mm);
+      result.boundary_point_count, result.rings.size(), m.completeness_pct, loose.completeness_pct,
+      m.hausdorff_mm, m.hausdorff_p95_mm, m.similarity, result.outer_length_mm);
 }
 
 }  // namespace
@@ -128,9 +166,10 @@ int main(int argc, char** argv) {
   const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 21;
   std::printf(
       "| face | method | wall median ms | wall min ms | CPU median ms | boundary points | rings | "
-      "C_comp %% | D_H mm | D_H95 mm | C_SI | outer length mm |\n"
-      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-  for (const Face& face : {towerFace(62'668), compactFace(62'668), towerFace(1'000'000)}) {
+      "C_comp %% (1 mm) | C_comp %% (5 mm) | D_H mm | D_H95 mm | C_SI | outer length mm |\n"
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const Face& face : {towerFace(62'668), compactFace(62'668), towerFace(1'000'000),
+                           synthFace(10'000'000, 0.0), synthFace(10'000'000, 250.0)}) {
     const bool big = face.points.size() > 100'000;
     report(face, repeats, [&] { return towerscan::engine::rasterContour(face.points, {}); });
     report(face, big ? 1 : std::max(1, repeats / 4),
