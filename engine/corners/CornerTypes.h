@@ -24,6 +24,10 @@ struct CornerInput {
   const Cloud* cloud = nullptr;
   /// Candidate side-wall points of `cloud`; empty means every point is a candidate.
   std::vector<std::uint32_t> wall_indices;
+  /// Where the segment's body lies: +1 on the side `plane.normal` points to, −1 on the
+  /// other, 0 unknown (both sides are searched). Beyond a face lie supports or the next
+  /// segment, whose sides are no part of this face's walls.
+  int body_side = 0;
 };
 
 struct CornerResult {

@@ -228,12 +228,14 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
 
   // Wall candidates once: plan position and height above the face plane.
   std::vector<Sample> wall_points;
+  const bool all_points = input.cloud != nullptr && input.wall_indices.empty();
   if (input.cloud != nullptr) {
     const Cloud& cloud = *input.cloud;
     const auto take = [&](std::size_t i) {
       const Eigen::Vector3d p = cloud.world(i);
       const double h = input.plane.signedDistance(p);
       if (std::abs(h) < params.band_near_mm || std::abs(h) > params.band_far_mm) return;
+      if (input.body_side != 0 && h * input.body_side < 0.0) return;
       const Eigen::Vector2d q = input.frame.toPlan(p);
       wall_points.push_back({q.x(), q.y(), h});
     };
@@ -280,7 +282,10 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
         local(p.x(), p.y(), 0.0, params.side_tolerance_mm, params.side_tolerance_mm, edge);
       }
       std::vector<Sample> wall;
-      for (const auto& p : wall_points) local(p.e, p.s, p.h, wall_out, wall_out, wall);
+      // Without wall planes every band point is a candidate, inner plate surfaces seen
+      // through the open end too: those lie inside the boundary, the outer wall outside.
+      const double wall_in = all_points ? params.side_tolerance_mm : wall_out;
+      for (const auto& p : wall_points) local(p.e, p.s, p.h, wall_in, wall_out, wall);
 
       const LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
       const LineFit wall_fit = wall.size() >= params.min_wall_points

@@ -81,8 +81,14 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   input.plane = face.plane;
   input.outer_boundary_mm = std::move(contour.boundary_points_mm);
   input.cloud = &cloud;
-  for (const auto& wall : faces.side_walls) {
-    input.wall_indices.insert(input.wall_indices.end(), wall.inliers.begin(), wall.inliers.end());
+  const bool normal_up = face.plane.normal.dot(faces.axis) > 0.0;
+  input.body_side = (face.side == FaceSide::Upper) == normal_up ? -1 : 1;
+  // With fewer than four outer walls found, every point of the band near the face is a
+  // candidate, so that the sides without a wall plane can still use their wall.
+  if (faces.side_walls.size() >= 4) {
+    for (const auto& wall : faces.side_walls) {
+      input.wall_indices.insert(input.wall_indices.end(), wall.inliers.begin(), wall.inliers.end());
+    }
   }
   const CornerResult corners = params.corner_method == CornerMethod::Extremum
                                    ? extremumCorners(input, params.extremum)

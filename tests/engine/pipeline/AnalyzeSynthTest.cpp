@@ -10,6 +10,18 @@ namespace {
 /// The looser test bound; bench/accuracy_bench shows the tight figures at 1M points.
 constexpr double kBoundMm = 2.0;
 
+/// 300k points per scan keep the test quick; at that count the default low stations see
+/// too little of N+1's lower face, so they stand nearer and lower, under a taller stack.
+SynthParams testPair(std::uint64_t seed) {
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = seed;
+  synth.support_height_mm = 1000.0;
+  synth.low_station_height_mm = 100.0;
+  synth.station_standoff_mm = 2500.0;
+  return synth;
+}
+
 void expectPairMatchesTruth(const SynthParams& synth) {
   const SynthPair pair = synthesizePair(synth);
   AnalysisParams params;
@@ -42,16 +54,11 @@ void expectPairMatchesTruth(const SynthParams& synth) {
 }
 
 TEST(AnalyzeSynth, SharpPairCornersAndErrorsMatchTruth) {
-  SynthParams synth;
-  synth.points = 200'000;
-  synth.seed = 3;
-  expectPairMatchesTruth(synth);
+  expectPairMatchesTruth(testPair(2));
 }
 
 TEST(AnalyzeSynth, ChamferedTurnedTiltedFarPairCornersAndErrorsMatchTruth) {
-  SynthParams synth;
-  synth.points = 200'000;
-  synth.seed = 4;
+  SynthParams synth = testPair(4);
   synth.chamfer_mm = 250.0;
   synth.yaw_deg = 12.0;
   synth.tilt_deg = 0.4;
