@@ -1,0 +1,565 @@
+openapi: 3.1.0
+info:
+  title: towerscan
+  version: 0.1.0
+  summary: Virtual pre-assembly of steel bridge-tower segments from laser scans.
+  description: |
+    Upload a scan of each segment, poll its job, and fetch the assembly check between
+    adjacent segments: the corner-by-corner errors between segment N's upper end face
+    and segment N+1's lower end face, in millimetres, in the scans' frame.
+
+    Every error (4xx and 5xx) is `application/problem+json` (RFC 9457). Every response
+    carries an `X-Request-Id` header, also written to the server's request log.
+    When the server has a token, every route except /healthz and /readyz needs
+    `Authorization: Bearer <token>`.
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - bearer: []
+
+paths:
+  /healthz:
+    get:
+      summary: Liveness
+      security: []
+      responses:
+        "200":
+          description: The process answers.
+          content:
+            application/json:
+              schema: {type: object, properties: {status: {const: ok}}}
+  /readyz:
+    get:
+      summary: Readiness (database open, free disk above the threshold)
+      security: []
+      responses:
+        "200":
+          description: Ready.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status: {const: ready}
+                  free_bytes: {type: integer}
+        "503": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/scans:
+    post:
+      summary: Upload a segment scan (raw body or multipart/form-data)
+      description: |
+        The body streams to disk as it arrives (never buffered in memory), is hashed
+        (SHA-256) and stored under the data dir by the new scan's id. The format is
+        `format`, else the multipart file name's extension, else sniffed from the content;
+        a declared format that the content contradicts is refused (422). A job is queued
+        to analyse the scan.
+      operationId: uploadScan
+      parameters: &uploadParameters
+        - {$ref: "#/components/parameters/Tower"}
+        - {$ref: "#/components/parameters/Segment"}
+        - {$ref: "#/components/parameters/Units"}
+        - {$ref: "#/components/parameters/Order"}
+        - {$ref: "#/components/parameters/Format"}
+        - {$ref: "#/components/parameters/IdempotencyKey"}
+      requestBody: &uploadBody
+        required: true
+        content:
+          application/octet-stream:
+            schema: {type: string, format: binary}
+          multipart/form-data:
+            schema:
+              type: object
+              required: [file]
+              properties:
+                file: {type: string, format: binary}
+      responses: &uploadResponses
+        "202":
+          description: Stored; the analysis job is queued. A retried Idempotency-Key replays this answer.
+          headers:
+            Location: {description: The scan, schema: {type: string}}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/UploadAccepted"}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "411": {$ref: "#/components/responses/Problem"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+        "503": {$ref: "#/components/responses/Problem"}
+        "507": {$ref: "#/components/responses/Problem"}
+    put:
+      summary: Upload a segment scan (same as POST; `curl -T file`)
+      operationId: putScan
+      parameters: *uploadParameters
+      requestBody: *uploadBody
+      responses: *uploadResponses
+
+  /api/v1/scans/{id}:
+    get:
+      summary: A scan's metadata, its latest job and links
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: The scan.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Scan"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/scans/{id}/analysis:
+    get:
+      summary: Both end faces of the scan (plane, contour summary, corners, warnings, timings)
+      description: The document of `towerscan analyze --json`, plus `scan_id` and `read`.
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: The analysis.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Analysis"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409":
+          description: Not analysed yet (the detail names the job and its state).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+
+  /api/v1/scans/{id}/faces/{face}/contour:
+    get:
+      summary: One end face's contour points (plan frame, mm)
+      parameters:
+        - {$ref: "#/components/parameters/Id"}
+        - name: face
+          in: path
+          required: true
+          schema: {type: string, enum: [upper, lower]}
+      responses:
+        "200":
+          description: The rings (outer and inner boundaries) of the face.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Contour"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/jobs:
+    get:
+      summary: Jobs, oldest first, paginated
+      parameters:
+        - name: state
+          in: query
+          schema: {$ref: "#/components/schemas/JobState"}
+        - name: limit
+          in: query
+          schema: {type: integer, minimum: 1, maximum: 500, default: 50}
+        - name: offset
+          in: query
+          schema: {type: integer, minimum: 0, default: 0}
+      responses:
+        "200":
+          description: One page.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [jobs, total, limit, offset, links]
+                properties:
+                  jobs: {type: array, items: {$ref: "#/components/schemas/Job"}}
+                  total: {type: integer}
+                  limit: {type: integer}
+                  offset: {type: integer}
+                  links:
+                    type: object
+                    properties:
+                      self: {type: string}
+                      next: {type: [string, "null"]}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/jobs/{id}:
+    get:
+      summary: A job's state, stage and progress
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: The job.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+    delete:
+      summary: Cancel a job
+      description: A queued job is cancelled at once (200); a running one stops at its next stage boundary (202).
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: Cancelled.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "202":
+          description: Cancellation requested; the job stops at its next stage boundary.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/jobs/{id}/retry:
+    post:
+      summary: Queue a failed or cancelled job again
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "202":
+          description: Queued.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/towers:
+    get:
+      summary: Towers that have scans
+      responses:
+        "200":
+          description: The towers.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  towers:
+                    type: array
+                    items:
+                      type: object
+                      properties:
+                        name: {type: string}
+                        segments: {type: integer}
+                        created_at: {type: string, format: date-time}
+                        links: {type: object}
+        "401": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/towers/{tower}/segments:
+    get:
+      summary: A tower's segments, each with its scans and their states
+      parameters: [{$ref: "#/components/parameters/TowerPath"}]
+      responses:
+        "200":
+          description: The segments, by order.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  tower: {type: string}
+                  segments:
+                    type: array
+                    items:
+                      type: object
+                      properties:
+                        name: {type: string}
+                        order: {type: [integer, "null"]}
+                        created_at: {type: string}
+                        scans: {type: array, items: {$ref: "#/components/schemas/Scan"}}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/towers/{tower}/assembly-checks:
+    get:
+      summary: A tower's assembly checks
+      parameters: [{$ref: "#/components/parameters/TowerPath"}]
+      responses:
+        "200":
+          description: Summaries (state, max error, pass/fail).
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  tower: {type: string}
+                  assembly_checks:
+                    type: array
+                    items: {$ref: "#/components/schemas/CheckSummary"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/assembly-checks:
+    post:
+      summary: Check segment N (upper_scan, its upper face) against N+1 (lower_scan, its lower face)
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [upper_scan, lower_scan]
+              properties:
+                upper_scan: {type: integer, description: "scan of segment N"}
+                lower_scan: {type: integer, description: "scan of segment N+1"}
+                tolerance_mm: {type: number, exclusiveMinimum: 0, default: 10}
+      responses:
+        "201":
+          description: Both analyses were done; the report, computed at once.
+          headers:
+            Location: {schema: {type: string}}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/AssemblyCheck"}
+        "202":
+          description: Waiting for an analysis; poll the check.
+          headers:
+            Location: {schema: {type: string}}
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  id: {type: integer}
+                  state: {const: pending}
+                  links: {type: object}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "411": {$ref: "#/components/responses/Problem"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "422":
+          description: A scan does not exist, or the faces cannot be the same section (the check is stored as failed; `instance` links it).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+
+  /api/v1/assembly-checks/{id}:
+    get:
+      summary: The assembly report (the JSON of `towerscan check --json`) or, while pending, its state
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: The check.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/AssemblyCheck"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+
+  parameters:
+    Id:
+      name: id
+      in: path
+      required: true
+      schema: {type: integer, minimum: 1}
+    Tower:
+      name: tower
+      in: query
+      required: true
+      description: Tower name (1–200 bytes of UTF-8, no control characters); stored as a name, never used as a path.
+      schema: {type: string}
+    TowerPath:
+      name: tower
+      in: path
+      required: true
+      description: Tower name, percent-encoded (a name may hold "/").
+      schema: {type: string}
+    Segment:
+      name: segment
+      in: query
+      required: true
+      description: Segment name (same rules as tower).
+      schema: {type: string}
+    Units:
+      name: units
+      in: query
+      required: true
+      description: Units of the coordinates in the file; reports are always mm.
+      schema: {type: string, enum: [mm, m]}
+    Order:
+      name: order
+      in: query
+      description: Position of the segment in the tower; adjacent orders are checked automatically.
+      schema: {type: integer}
+    Format:
+      name: format
+      in: query
+      schema: {type: string, enum: [ply, pcd, xyz, pts, csv, txt, asc, ptx, las, laz, e57]}
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      description: A retried upload with the same key returns the first answer instead of a second scan.
+      schema: {type: string, maxLength: 200}
+
+  responses:
+    Problem:
+      description: RFC 9457 problem details.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+
+  schemas:
+    Problem:
+      type: object
+      required: [type, title, status, detail]
+      properties:
+        type: {type: string, default: "about:blank"}
+        title: {type: string}
+        status: {type: integer}
+        detail: {type: string, description: "what is wrong, e.g. \"segment is required\""}
+        instance: {type: string}
+    JobState:
+      type: string
+      enum: [queued, running, succeeded, failed, cancelled]
+    Links:
+      type: object
+      additionalProperties: {type: string}
+    UploadAccepted:
+      type: object
+      required: [scan_id, job_id, links]
+      properties:
+        scan_id: {type: integer}
+        job_id: {type: integer}
+        format: {type: string}
+        size_bytes: {type: integer}
+        sha256: {type: string}
+        links: {$ref: "#/components/schemas/Links"}
+    Job:
+      type: object
+      required: [id, scan_id, state, stage, progress]
+      properties:
+        id: {type: integer}
+        scan_id: {type: integer}
+        state: {$ref: "#/components/schemas/JobState"}
+        stage: {type: string}
+        progress: {type: number, minimum: 0, maximum: 1}
+        error: {type: [string, "null"], description: "why a job failed"}
+        attempts: {type: integer}
+        cancel_requested: {type: boolean}
+        created_at: {type: string}
+        started_at: {type: [string, "null"]}
+        finished_at: {type: [string, "null"]}
+        updated_at: {type: string}
+        links: {$ref: "#/components/schemas/Links"}
+    Scan:
+      type: object
+      properties:
+        id: {type: integer}
+        tower: {type: string}
+        segment: {type: string}
+        order: {type: [integer, "null"]}
+        units: {type: string, enum: [mm, m]}
+        format: {type: string}
+        size_bytes: {type: integer}
+        sha256: {type: string}
+        original_name: {type: [string, "null"]}
+        created_at: {type: string}
+        state: {$ref: "#/components/schemas/JobState"}
+        analysed: {type: boolean}
+        job: {$ref: "#/components/schemas/Job"}
+        links: {$ref: "#/components/schemas/Links"}
+    Analysis:
+      type: object
+      properties:
+        scan_id: {type: integer}
+        input_points: {type: integer}
+        kept_points: {type: integer}
+        removed_fraction: {type: number}
+        axis: {type: array, items: {type: number}}
+        upper: {$ref: "#/components/schemas/Face"}
+        lower: {$ref: "#/components/schemas/Face"}
+        method: {type: object}
+        timings_ms: {type: object, additionalProperties: {type: number}}
+        warnings: {type: array, items: {type: string}}
+        read: {type: object}
+    Face:
+      type: [object, "null"]
+      properties:
+        side: {type: string, enum: [upper, lower]}
+        plane: {type: object}
+        frame: {type: object}
+        contour: {type: object}
+        length_mm: {type: number}
+        width_mm: {type: number}
+        corner_method: {type: string}
+        corners: {$ref: "#/components/schemas/Corners"}
+        warnings: {type: array, items: {type: string}}
+    Corners:
+      type: object
+      description: Scan frame, mm.
+      properties:
+        bottom_left: {type: array, items: {type: number}}
+        bottom_right: {type: array, items: {type: number}}
+        top_right: {type: array, items: {type: number}}
+        top_left: {type: array, items: {type: number}}
+    Contour:
+      type: object
+      properties:
+        scan_id: {type: integer}
+        side: {type: string}
+        method: {type: string}
+        frame: {type: object}
+        rings:
+          type: array
+          items:
+            type: object
+            properties:
+              outer: {type: boolean}
+              area_mm2: {type: number}
+              length_mm: {type: number}
+              vertices_mm: {type: array, items: {type: array, items: {type: number}}}
+    CheckSummary:
+      type: object
+      properties:
+        id: {type: integer}
+        state: {type: string, enum: [pending, succeeded, failed]}
+        upper_scan: {type: integer}
+        lower_scan: {type: integer}
+        tolerance_mm: {type: number}
+        automatic: {type: boolean}
+        max_error_mm: {type: number}
+        within_tolerance: {type: boolean}
+        error: {type: string}
+        created_at: {type: string}
+        links: {$ref: "#/components/schemas/Links"}
+    AssemblyCheck:
+      type: object
+      description: |
+        When succeeded: exactly the report of `towerscan check --json` (upper, lower, pairs,
+        max_error_mm, min_error_mm, tolerance_mm, within_tolerance, best_fit, method,
+        timings_ms, warnings), plus the fields below.
+      required: [id, state, upper_scan, lower_scan, created_at]
+      properties:
+        id: {type: integer}
+        state: {type: string, enum: [pending, succeeded, failed]}
+        upper_scan: {type: integer}
+        lower_scan: {type: integer}
+        automatic: {type: boolean}
+        segments: {type: object}
+        created_at: {type: string}
+        finished_at: {type: [string, "null"]}
+        error: {type: string}
+        waiting_for_scans: {type: array, items: {type: integer}}
+        pairs:
+          type: array
+          items:
+            type: object
+            properties:
+              corner: {type: string}
+              error_mm: {type: number}
+              dx_mm: {type: number}
+              dy_mm: {type: number}
+              dz_mm: {type: number}
+        max_error_mm: {type: number}
+        min_error_mm: {type: number}
+        tolerance_mm: {type: number}
+        within_tolerance: {type: boolean}
+        best_fit: {type: object}
+        links: {$ref: "#/components/schemas/Links"}

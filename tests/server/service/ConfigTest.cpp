@@ -1,0 +1,75 @@
+#include "server/service/Config.h"
+
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+namespace towerscan::server {
+namespace {
+
+TEST(ConfigTest, FlagsWinOverEnvironmentOverFile) {
+  const Settings file = {{"port", "7000"}, {"workers", "3"}, {"data_dir", "/file"}};
+  const Settings env = {{"port", "7001"}, {"workers", "4"}};
+  const Settings flags = {{"port", "7002"}};
+  const ServeConfig config = resolveConfig(file, env, flags, 8);
+  EXPECT_EQ(config.port, 7002);
+  EXPECT_EQ(config.workers, 4);
+  EXPECT_EQ(config.data_dir, "/file");
+  EXPECT_EQ(config.threads_per_job, 2);
+}
+
+TEST(ConfigTest, DefaultsUseOneWorkerPerTwoCores) {
+  const ServeConfig config = resolveConfig({}, {}, {}, 8);
+  EXPECT_EQ(config.workers, 4);
+  EXPECT_EQ(config.port, 8080);
+  EXPECT_EQ(config.bind, "127.0.0.1");
+  EXPECT_EQ(config.max_upload_bytes, std::uint64_t{8} << 30);
+  EXPECT_EQ(resolveConfig({}, {}, {}, 1).workers, 1);
+}
+
+TEST(ConfigTest, WideBindNeedsAToken) {
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"bind", "0.0.0.0"}}, 2), ConfigError);
+  const ServeConfig config = resolveConfig({}, {{"token", "abc"}}, {{"bind", "0.0.0.0"}}, 2);
+  EXPECT_EQ(config.token, "abc");
+  EXPECT_TRUE(isLoopback("127.0.0.1"));
+  EXPECT_TRUE(isLoopback("::1"));
+  EXPECT_FALSE(isLoopback("192.168.1.5"));
+}
+
+TEST(ConfigTest, TokenFileIsReadAndTrimmed) {
+  testing::TempDir dir;
+  testing::writeFile(dir / "token", "  t0ken\n");
+  const ServeConfig config = resolveConfig({}, {}, {{"token_file", (dir / "token").string()}}, 2);
+  EXPECT_EQ(config.token, "t0ken");
+  testing::writeFile(dir / "empty", "\n");
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"token_file", (dir / "empty").string()}}, 2),
+               ConfigError);
+}
+
+TEST(ConfigTest, BadValuesNameTheirKey) {
+  try {
+    (void)resolveConfig({}, {{"port", "80x"}}, {}, 2);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("port"), std::string::npos);
+  }
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"workers", "-1"}}, 2), ConfigError);
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"log_format", "xml"}}, 2), ConfigError);
+}
+
+TEST(ConfigTest, FilesAreKeyValueLinesOrJson) {
+  testing::TempDir dir;
+  testing::writeFile(dir / "a.conf", "# site laptop\nport = 9000\ndata-dir = \"/srv/ts\"\n\n");
+  const Settings lines = readConfigFile(dir / "a.conf");
+  EXPECT_EQ(lines.at("port"), "9000");
+  EXPECT_EQ(lines.at("data_dir"), "/srv/ts");
+  testing::writeFile(dir / "b.json", R"({"port": 9001, "log_format": "json"})");
+  const Settings json = readConfigFile(dir / "b.json");
+  EXPECT_EQ(json.at("port"), "9001");
+  EXPECT_EQ(json.at("log_format"), "json");
+  testing::writeFile(dir / "c.conf", "colour = blue\n");
+  EXPECT_THROW((void)readConfigFile(dir / "c.conf"), ConfigError);
+}
+
+}  // namespace
+}  // namespace towerscan::server
