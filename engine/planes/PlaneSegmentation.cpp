@@ -70,6 +70,30 @@ double shareWithin(const Cloud& cloud, const std::vector<std::uint32_t>& indices
   return total == 0 ? 0.0 : static_cast<double>(close) / static_cast<double>(total);
 }
 
+// Scoring points as separate coordinate arrays, so that the count loop vectorises.
+struct Subset {
+  std::vector<float> x, y, z;
+  void resize(std::size_t m) {
+    x.resize(m);
+    y.resize(m);
+    z.resize(m);
+  }
+  void set(std::size_t k, const LocalPoint& p) {
+    x[k] = p.x();
+    y[k] = p.y();
+    z[k] = p.z();
+  }
+  [[nodiscard]] Eigen::Vector3f at(std::size_t k) const { return {x[k], y[k], z[k]}; }
+  [[nodiscard]] std::size_t count(const Eigen::Vector3f& n, float offset, float threshold,
+                                  std::size_t from, std::size_t to) const {
+    const float nx = n.x(), ny = n.y(), nz = n.z();
+    std::size_t c = 0;
+    for (std::size_t k = from; k < to; ++k)
+      c += std::abs(nx * x[k] + ny * y[k] + nz * z[k] + offset) < threshold ? 1u : 0u;
+    return c;
+  }
+};
+
 DetectedPlane makePlane(const Cloud& cloud, std::vector<std::uint32_t> inliers) {
   std::sort(inliers.begin(), inliers.end());
   DetectedPlane out;
@@ -178,16 +202,16 @@ PlaneSegmentationResult segmentPlanes(const Cloud& cloud, const PlaneSegmentatio
 
   std::vector<std::uint32_t> pool(cloud.size());
   for (std::size_t i = 0; i < pool.size(); ++i) pool[i] = static_cast<std::uint32_t>(i);
-  std::vector<Eigen::Vector3f> subset;
+  Subset subset;
   std::vector<std::uint8_t> taken(cloud.size(), 0);
 
   while (pool.size() >= std::max(params.min_points, min_candidate) &&
          result.planes.size() < params.max_planes) {
     // Score on a subset (with replacement: cheap, and unbiased for the inlier ratio).
-    subset.clear();
     const std::size_t m = std::min(params.score_sample_points, pool.size());
+    subset.resize(m);
     std::uniform_int_distribution<std::size_t> pick_pool(0, pool.size() - 1);
-    for (std::size_t k = 0; k < m; ++k) subset.push_back(cloud.points[pool[pick_pool(rng)]]);
+    for (std::size_t k = 0; k < m; ++k) subset.set(k, cloud.points[pool[pick_pool(rng)]]);
 
     std::uniform_int_distribution<std::size_t> pick(0, m - 1);
     const std::size_t head = m / 8;
@@ -196,9 +220,9 @@ PlaneSegmentationResult segmentPlanes(const Cloud& cloud, const PlaneSegmentatio
     std::size_t budget = params.max_iterations;
     for (std::size_t it = 0; it < budget; ++it) {
       ++result.iterations;
-      const Eigen::Vector3f& p0 = subset[pick(rng)];
-      const Eigen::Vector3f& p1 = subset[pick(rng)];
-      const Eigen::Vector3f& p2 = subset[pick(rng)];
+      const Eigen::Vector3f p0 = subset.at(pick(rng));
+      const Eigen::Vector3f p1 = subset.at(pick(rng));
+      const Eigen::Vector3f p2 = subset.at(pick(rng));
       const Eigen::Vector3f e1 = p1 - p0, e2 = p2 - p0;
       Eigen::Vector3f normal = e1.cross(e2);
       const float area2 = normal.norm();
@@ -208,12 +232,9 @@ PlaneSegmentationResult segmentPlanes(const Cloud& cloud, const PlaneSegmentatio
       const float offset = -normal.dot(p0);
       // Bail out early when the first eighth of the subset already shows the candidate to
       // be far worse than the best (most hypotheses are, once a good one is known).
-      std::size_t count = 0;
-      for (std::size_t k = 0; k < head; ++k)
-        count += std::abs(normal.dot(subset[k]) + offset) < threshold;
+      std::size_t count = subset.count(normal, offset, threshold, 0, head);
       if (8 * count * 2 < best_count) continue;
-      for (std::size_t k = head; k < m; ++k)
-        count += std::abs(normal.dot(subset[k]) + offset) < threshold;
+      count += subset.count(normal, offset, threshold, head, m);
       if (count > best_count) {
         best_count = count;
         best = {normal, offset};
