@@ -193,7 +193,7 @@ double supportCut(const Cloud& cloud, const std::vector<std::uint32_t>& work,
     keys[w] = {cx + ncx * (cy + ncy * sl), 0};
   }
   radixSortByKey(keys, ncx * ncy * slices - 1, threads);
-  // A cell counts when it holds a surface, not a stray outlier or two.
+  // A cell counts when it holds min_cell_points.
   std::vector<double> occupancy(slices, 0.0);
   for (std::size_t i = 0, run = 0; i < keys.size(); i = run) {
     while (run < keys.size() && keys[run].key == keys[i].key) ++run;

@@ -45,12 +45,13 @@ struct SupportParams {
   bool enabled = true;
   /// Height of a slice, mm.
   double slice_mm = 50.0;
-  /// Edge of an XY occupancy cell, mm.
-  double cell_mm = 50.0;
+  /// Edge of an XY occupancy cell, mm: coarse enough that a sparsely scanned wall still
+  /// fills its cells.
+  double cell_mm = 100.0;
   /// Occupancy, relative to the median slice, at which the segment is taken to begin.
   double min_occupancy_ratio = 0.6;
-  /// Points a cell needs to count as occupied, so that stray outliers do not.
-  int min_cell_points = 3;
+  /// Points a cell needs to count as occupied (stray outliers are gone by then).
+  int min_cell_points = 1;
 };
 
 struct DenoiseParams {
