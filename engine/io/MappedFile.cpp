@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -14,7 +15,7 @@ namespace towerscan::engine::io_detail {
 namespace {
 
 // Release in large steps: madvise per page would cost more than it saves.
-constexpr std::size_t kReleaseStep = std::size_t{64} << 20;
+constexpr std::size_t kReleaseStep = std::size_t{8} << 20;
 
 }  // namespace
 
@@ -57,6 +58,24 @@ void MappedFile::releaseBefore(std::size_t offset) {
   if (end <= released_) return;
   ::madvise(const_cast<char*>(data_) + released_, end - released_, MADV_DONTNEED);
   released_ = end;
+}
+
+void MappedFile::releaseAll() {
+  if (data_ != nullptr) ::madvise(const_cast<char*>(data_), size_, MADV_DONTNEED);
+  released_ = 0;
+}
+
+std::size_t MappedFile::countLines(std::size_t from) {
+  std::size_t lines = 0;
+  for (std::size_t pos = from; pos < size_; pos += kReleaseStep) {
+    const char* begin = data_ + pos;
+    lines += static_cast<std::size_t>(
+        std::count(begin, begin + std::min(kReleaseStep, size_ - pos), '\n'));
+    releaseBefore(pos);
+  }
+  if (size_ > from && data_[size_ - 1] != '\n') ++lines;
+  releaseAll();
+  return lines;
 }
 
 }  // namespace towerscan::engine::io_detail

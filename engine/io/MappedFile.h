@@ -24,6 +24,11 @@ class MappedFile {
   [[nodiscard]] std::string_view view() const { return {data_, size_}; }
   /// Drops the resident pages wholly before byte `offset` (they can still be read again).
   void releaseBefore(std::size_t offset);
+  /// Drops every resident page, to start another pass from the front.
+  void releaseAll();
+  /// Number of '\n' in [from, size), plus one for a last line without one, releasing pages
+  /// as it goes: an upper bound on the records of a text file.
+  [[nodiscard]] std::size_t countLines(std::size_t from = 0);
 
  private:
   const char* data_ = nullptr;

@@ -20,7 +20,7 @@ namespace {
 using io_detail::TextCursor;
 
 constexpr ScanFormat kPtx = ScanFormat::Ptx;
-constexpr std::size_t kReleaseEvery = std::size_t{1} << 18;  // points between page releases
+constexpr std::size_t kReleaseEvery = std::size_t{1} << 16;  // points between page releases
 
 class PtxParser {
  public:
@@ -81,12 +81,12 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
   io_detail::MappedFile file(path, "io.ptx");
   const std::string_view text = file.view();
   io_detail::CloudBuilder builder(params.units);
-  builder.reserve(io_detail::countLines(text));
+  const std::size_t lines = file.countLines();
+  builder.reserve(lines);
   PtxParser parser(path, text);
   TextCursor& cursor = parser.cursor();
 
-  std::vector<std::uint16_t> station_of_point;
-  station_of_point.reserve(io_detail::countLines(text));
+  std::vector<std::uint16_t> station_of_point;  // filled from the second station on
   std::size_t stations = 0;
   std::size_t header_points = 0;
   std::size_t no_return = 0;
@@ -97,6 +97,10 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
     parser.setStation(stations);
     if (stations > std::numeric_limits<std::uint16_t>::max()) {
       throw parser.error("more stations than supported (65536)");
+    }
+    if (stations == 1) {
+      station_of_point.reserve(lines);
+      station_of_point.assign(builder.size(), 0);
     }
     const std::uint64_t columns = parser.integerLine("the number of columns");
     const std::uint64_t rows = parser.integerLine("the number of rows");
@@ -141,7 +145,9 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
       const std::size_t before = builder.size();
       const Eigen::Vector3d p = rotation * Eigen::Vector3d(*x, *y, *z) + translation;
       builder.add(p.x(), p.y(), p.z());
-      if (builder.size() > before) station_of_point.push_back(static_cast<std::uint16_t>(stations));
+      if (stations > 0 && builder.size() > before) {
+        station_of_point.push_back(static_cast<std::uint16_t>(stations));
+      }
       if (++since_release == kReleaseEvery) {
         file.releaseBefore(cursor.offset());
         since_release = 0;

@@ -1,5 +1,7 @@
 #include "engine/io/ReadSupport.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstring>
@@ -17,6 +19,17 @@ Error readError(const std::filesystem::path& path, ScanFormat format, const std:
                 ErrorKind kind) {
   return Error("io." + std::string(formatName(format)),
                path.string() + " (" + formatLabel(format) + "): " + problem, kind);
+}
+
+void CloudBuilder::reserve(std::size_t points) {
+  cloud_.points.reserve(points);
+  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(cloud_.points.data());
+  const std::uintptr_t end = begin + cloud_.points.capacity() * sizeof(LocalPoint);
+  const std::uintptr_t first = (begin + kHugePage - 1) / kHugePage * kHugePage;
+  const std::uintptr_t last = end / kHugePage * kHugePage;
+  // Only a hint: without THP the pages stay small and nothing else changes.
+  if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
 }
 
 void CloudBuilder::originHint(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
@@ -76,12 +89,6 @@ std::string_view TextCursor::restOfLine() const {
   const char* stop = newline == nullptr ? end_ : static_cast<const char*>(newline);
   if (stop > pos_ && stop[-1] == '\r') --stop;
   return {pos_, static_cast<std::size_t>(stop - pos_)};
-}
-
-std::size_t countLines(std::string_view text) {
-  std::size_t lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
-  if (!text.empty() && text.back() != '\n') ++lines;
-  return lines;
 }
 
 std::string excerpt(std::string_view text, std::size_t max) {

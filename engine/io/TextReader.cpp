@@ -13,7 +13,7 @@ namespace {
 
 using io_detail::TextCursor;
 
-constexpr std::size_t kReleaseEvery = std::size_t{1} << 18;  // lines between page releases
+constexpr std::size_t kReleaseEvery = std::size_t{1} << 16;  // lines between page releases
 
 bool isComment(std::string_view line) {
   return line.substr(0, 1) == "#" || line.substr(0, 2) == "//";
@@ -28,7 +28,7 @@ ScanData readText(const std::filesystem::path& path, const ReadParams& params, S
   if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
 
   io_detail::CloudBuilder builder(params.units);
-  builder.reserve(io_detail::countLines(text));
+  builder.reserve(file.countLines());
   TextCursor cursor(text.data(), text.data() + text.size());
   std::optional<std::uint64_t> declared;  // PTS count line
   std::size_t data_lines = 0;
