@@ -1,0 +1,99 @@
+#include "engine/io/PlyWriter.h"
+#include "engine/synth/SegmentSynth.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace towerscan::server {
+namespace {
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;  ///< stdout only
+};
+
+CliRun towerscan(const std::string& args) {
+  const std::string command = testing::towerscanBinary().string() + " " + args + " 2>/dev/null";
+  CliRun run;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return run;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+/// A synthetic pair written as upper.ply / lower.ply (as `towerscan synth` names them),
+/// with the low stations placed so that 300k points show N+1's lower face well.
+engine::SynthPair writePair(const testing::TempDir& dir, double min_error_mm, double max_error_mm) {
+  engine::SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 2;
+  synth.support_height_mm = 1000.0;
+  synth.low_station_height_mm = 100.0;
+  synth.station_standoff_mm = 2500.0;
+  synth.next_min_error_mm = min_error_mm;
+  synth.next_max_error_mm = max_error_mm;
+  synth.threads = 2;
+  engine::SynthPair pair = engine::synthesizePair(synth);
+  engine::writePly(dir / "upper.ply", pair.upper.cloud);
+  engine::writePly(dir / "lower.ply", pair.lower.cloud);
+  return pair;
+}
+
+TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
+  testing::TempDir dir;
+  const engine::SynthPair pair = writePair(dir, 20.0, 60.0);
+  const CliRun run = towerscan("check " + (dir / "upper.ply").string() + " " +
+                               (dir / "lower.ply").string() + " --threads 2 --json");
+  ASSERT_EQ(run.exit_code, 3) << run.out;
+  const auto doc = nlohmann::json::parse(run.out);
+  ASSERT_EQ(doc.at("pairs").size(), 4U);
+  for (std::size_t c = 0; c < 4; ++c) {
+    const auto& p = doc["pairs"][c];
+    EXPECT_EQ(p.at("corner"), std::string(engine::cornerLabel(engine::kCornerNames[c])));
+    EXPECT_NEAR(p.at("error_mm").get<double>(), pair.errors[c].error_mm, 2.0);
+    EXPECT_NEAR(p.at("dx_mm").get<double>(), pair.errors[c].delta_mm.x(), 2.0);
+    const auto& corner =
+        doc["upper"]["corners"][std::string(engine::cornerLabel(engine::kCornerNames[c]))];
+    EXPECT_NEAR(corner[0].get<double>(), pair.upper.face.corners_mm[c].x(), 2.0);
+  }
+  EXPECT_FALSE(doc.at("within_tolerance").get<bool>());
+  EXPECT_EQ(doc.at("tolerance_mm").get<double>(), 10.0);
+  EXPECT_TRUE(doc.at("best_fit").at("residuals_mm").contains("top_left"));
+  EXPECT_TRUE(doc.at("timings_ms").contains("upper_scan.faces"));
+  EXPECT_EQ(doc["upper"]["scan"], (dir / "upper.ply").string());
+}
+
+TEST(CheckCommand, WithinALargeToleranceExitsZero) {
+  testing::TempDir dir;
+  (void)writePair(dir, 2.0, 8.0);
+  const CliRun run = towerscan("check " + (dir / "upper.ply").string() + " " +
+                               (dir / "lower.ply").string() + " --threads 2 --tolerance-mm 25");
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("WITHIN TOLERANCE"), std::string::npos) << run.out;
+}
+
+TEST(CheckCommand, BadInputFailsWithOneAndUsageWithTwo) {
+  testing::TempDir dir;
+  testing::writeFile(dir / "empty.xyz", "");
+  testing::writeFile(dir / "tiny.xyz", "0 0 0\n1 0 0\n0 1 0\n");
+  EXPECT_EQ(towerscan("check " + (dir / "tiny.xyz").string() + " " + (dir / "tiny.xyz").string())
+                .exit_code,
+            1);
+  EXPECT_EQ(towerscan("analyze " + (dir / "empty.xyz").string()).exit_code, 1);
+  EXPECT_EQ(towerscan("check " + (dir / "tiny.xyz").string()).exit_code, 2);
+  EXPECT_EQ(towerscan("analyze " + (dir / "tiny.xyz").string() + " --method nope").exit_code, 2);
+  EXPECT_EQ(towerscan("analyze " + (dir / "missing.ply").string()).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace towerscan::server
