@@ -5,7 +5,10 @@
 //   planes_bench [points_per_scan=1000000] [threads=2] [seed=1]
 //
 // Runs both scans of a `synthesizePair` pair as generated (ground, supports, hall wall,
-// clutter and outliers included, no preprocessing), then the turned/tilted/offset variant.
+// clutter and outliers included, no preprocessing), then the chamfered, turned, tilted and
+// offset variant. CPU times (all threads) are printed beside wall times, since the wall
+// time on a shared machine says little. "axis" is the angle between the wall axis and
+// the truth face normal (N+1 leans by design, so it is not zero there).
 
 #include "engine/planes/EndFaces.h"
 #include "engine/planes/PlaneSegmentation.h"
@@ -14,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <numbers>
 #include <string>
 
@@ -30,11 +34,13 @@ void runScan(const char* name, const SynthScan& scan, int threads, std::uint64_t
   EndFaceParams params;
   params.threads = threads;
   params.seed = seed;
+  const std::clock_t c0 = std::clock();
   const auto faces = extractEndFaces(scan.cloud, params);
+  const double faces_cpu_ms = 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const FaceTruth& truth = scan.face;
   const auto& found = truth.side == FaceSide::Upper ? faces.upper : faces.lower;
-  std::printf("%-6s %9zu pts  end faces %7.1f ms  walls %zu  axis %.4f deg", name,
-              scan.cloud.size(), faces.elapsed_ms, faces.side_walls.size(),
+  std::printf("%-6s %9zu pts  end faces %7.1f ms (CPU %7.1f ms)  walls %zu  axis %.4f deg", name,
+              scan.cloud.size(), faces.elapsed_ms, faces_cpu_ms, faces.side_walls.size(),
               angleDeg(faces.axis, truth.frame.z_axis));
   if (!found) {
     std::printf("  FACE NOT FOUND\n");
@@ -63,11 +69,13 @@ void runScan(const char* name, const SynthScan& scan, int threads, std::uint64_t
   pp.seed = seed;
   pp.distance_threshold_mm = 10.0;
   pp.min_points = scan.cloud.size() / 100;
+  const std::clock_t c1 = std::clock();
   const auto planes = segmentPlanes(scan.cloud, pp);
+  const double planes_cpu_ms = 1000.0 * static_cast<double>(std::clock() - c1) / CLOCKS_PER_SEC;
   std::printf(
       "         segmentPlanes on all points: %zu planes, %zu unassigned, %zu hypotheses, "
-      "%.1f ms\n",
-      planes.planes.size(), planes.unassigned, planes.iterations, planes.elapsed_ms);
+      "%.1f ms (CPU %.1f ms)\n",
+      planes.planes.size(), planes.unassigned, planes.iterations, planes.elapsed_ms, planes_cpu_ms);
 }
 
 }  // namespace
