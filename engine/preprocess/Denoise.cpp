@@ -57,8 +57,9 @@ void validate(const Cloud& cloud, const DenoiseParams& p) {
   if (p.ground.enabled &&
       (!(p.ground.band_mm > 0.0) || !(p.ground.search_height_mm > 0.0) || p.ground.iterations < 1))
     throw Error(kStage, "ground band, search height and iterations must be positive");
-  if (p.supports.enabled && (!(p.supports.slice_mm > 0.0) || !(p.supports.cell_mm > 0.0)))
-    throw Error(kStage, "support slice and cell sizes must be positive");
+  if (p.supports.enabled && (!(p.supports.slice_mm > 0.0) || !(p.supports.cell_mm > 0.0) ||
+                             p.supports.min_cell_points < 1))
+    throw Error(kStage, "support slice, cell size and cell points must be positive");
 }
 
 struct GroundFit {

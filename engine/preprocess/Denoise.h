@@ -17,6 +17,7 @@ namespace towerscan::engine {
 /// segment and plain Euclidean clustering would merge all three. The scan frame's +Z is
 /// taken as up (terrestrial scanners level themselves; the segment itself may be tilted).
 struct GroundParams {
+  /// Off for scans already cropped to the segment.
   bool enabled = true;
   /// Points within this height of the ground plane, and all below it, are ground, mm.
   double band_mm = 25.0;
@@ -42,6 +43,7 @@ struct GroundParams {
 /// the median occupancy, and points more than one slice below it are dropped as supports.
 /// Needs the ground plane: without one nothing is cut.
 struct SupportParams {
+  /// Off to keep whatever the segment stands on.
   bool enabled = true;
   /// Height of a slice, mm.
   double slice_mm = 50.0;
