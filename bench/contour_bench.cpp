@@ -176,6 +176,9 @@ int main(int argc, char** argv) {
            [&] { return towerscan::engine::alphaShapeContour(face.points, {.alpha_mm = 20.0}); });
     report(face, big ? 1 : std::max(1, repeats / 4),
            [&] { return towerscan::engine::multiscaleAlphaContour(face.points, {}); });
+    report(face, big ? 1 : std::max(1, repeats / 4), [&] {
+      return towerscan::engine::multiscaleAlphaContour(face.points, {.reference_spacing_mm = 2.0});
+    });
   }
   return 0;
 }

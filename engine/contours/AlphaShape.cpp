@@ -20,6 +20,7 @@
 
 #include "engine/contours/AlphaShape.h"
 
+#include "engine/contours/RasterContour.h"
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
 
@@ -31,6 +32,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 #include <utility>
@@ -251,11 +253,20 @@ ContourResult multiscaleAlphaContour(const std::vector<Eigen::Vector2d>& plan_po
   if (!(params.delta_mm >= 0.0) || !std::isfinite(params.delta_mm)) {
     throw Error(kStage, "delta must be a finite, non-negative number of mm");
   }
+  if (!(params.reference_spacing_mm >= 0.0) || !std::isfinite(params.reference_spacing_mm)) {
+    throw Error(kStage, "the reference spacing must be a finite, non-negative number of mm");
+  }
+  const AlphaSpectrum spectrum = buildAlphaSpectrum(plan_points_mm);
+
   std::vector<double> alphas = params.alphas_mm;
+  if (params.reference_spacing_mm > 0.0) {
+    // The paper picks α "based on local point concentration"; here, on the face's spacing.
+    const double scale = estimateSpacing(plan_points_mm) / params.reference_spacing_mm;
+    for (double& alpha : alphas) alpha *= scale;
+  }
   std::sort(alphas.begin(), alphas.end());
   alphas.erase(std::unique(alphas.begin(), alphas.end()), alphas.end());
 
-  const AlphaSpectrum spectrum = buildAlphaSpectrum(plan_points_mm);
   ContourResult result;
   std::vector<std::uint8_t> merged(plan_points_mm.size(), 0);  // eq. 13
   AlphaBoundary largest;
@@ -298,7 +309,7 @@ ContourResult multiscaleAlphaContour(const std::vector<Eigen::Vector2d>& plan_po
   }
 
   std::ostringstream method;
-  method << "multiscale_alpha(alphas=";
+  method << std::setprecision(3) << "multiscale_alpha(alphas=";
   for (std::size_t i = 0; i < alphas.size(); ++i) method << (i > 0 ? "," : "") << alphas[i];
   method << " mm, delta=" << params.delta_mm << " mm)";
   result.method = method.str();

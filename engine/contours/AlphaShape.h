@@ -70,6 +70,10 @@ struct MultiscaleAlphaParams {
   /// Matching distance δ of eq. 14, mm: a face point within δ of a fused boundary point
   /// is a contour point too. 0 keeps the fused points only.
   double delta_mm = 1.0;
+  /// The point spacing the alphas were chosen for, mm (the paper's scans: about 2 mm).
+  /// When positive, the alphas are scaled by the face's estimated spacing over this, so
+  /// they keep their meaning on sparser or denser faces; 0 uses alphas_mm as given.
+  double reference_spacing_mm = 0.0;
 };
 
 /// The multiscale alpha shape: boundary points are the union of each α's boundary

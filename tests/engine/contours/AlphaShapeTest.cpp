@@ -127,6 +127,20 @@ TEST(AlphaShapeTest, MultiscaleWarnsAboutAlphasBelowTheSpacing) {
   EXPECT_EQ(result.rings.size(), 1u);
 }
 
+TEST(AlphaShapeTest, MultiscaleAlphasCanFollowThePointSpacing) {
+  // The paper's radii for 2 mm spacing, on a face sampled 7.5 mm apart: scaled by 3.75.
+  const auto points = fixtures::filledRectangle(600, 400, 7.5, 0.5, 22);
+  const ContourResult result = multiscaleAlphaContour(
+      points, {.alphas_mm = {5, 10, 20}, .delta_mm = 0, .reference_spacing_mm = 2.0});
+  EXPECT_TRUE(result.warnings.empty()) << result.warnings.front();
+  ASSERT_EQ(result.rings.size(), 1u);
+  EXPECT_NEAR(signedArea(result.rings.front()), 600.0 * 400.0, 0.01 * 600.0 * 400.0);
+  // The method names the radii it used, about 18.75, 37.5 and 75 mm.
+  const auto open = result.method.find("alphas=") + 7;
+  EXPECT_NEAR(std::stod(result.method.substr(open)), 18.75, 18.75 * 0.2) << result.method;
+  EXPECT_THROW((void)multiscaleAlphaContour(points, {.reference_spacing_mm = -1.0}), Error);
+}
+
 TEST(AlphaShapeTest, DegenerateInputIsRejectedNamingTheStage) {
   const auto expectError = [](const std::vector<Eigen::Vector2d>& points) {
     try {
