@@ -95,6 +95,7 @@ json paramsJson(const engine::SynthParams& p) {
           {"offset_mm", vec(p.offset_mm)},
           {"noise_mm", p.noise_mm},
           {"outlier_fraction", p.outlier_fraction},
+          {"registration_mm", p.registration_mm},
           {"stations", p.stations},
           {"station_standoff_mm", p.station_standoff_mm},
           {"station_rise_mm", p.station_rise_mm},

@@ -337,6 +337,8 @@ struct Scene {
   std::vector<Box> footprints;  ///< support footprints (x, y)
   std::vector<Vec3> stations;   ///< design frame
   std::vector<double> headings_rad;
+  /// Per station: the registration error applied to its points (identity when none).
+  std::vector<Eigen::Isometry3d> misregistration;
   bool elevated = false;
   Box outlier_box;
 };
@@ -402,6 +404,13 @@ void addBox(std::vector<Patch>& out, const Box& b, bool top, const Patch& protot
     quad({l.x(), l.y(), h.z()}, {h.x(), l.y(), h.z()}, {h.x(), h.y(), h.z()}, {l.x(), h.y(), h.z()},
          Vec3::UnitZ());
   }
+}
+
+Vec3 randomDirection(Rng& rng) {
+  const double z = rng.uniform(-1.0, 1.0);
+  const double angle = rng.uniform(0.0, 2.0 * kPi);
+  const double r = std::sqrt(1.0 - z * z);
+  return {r * std::cos(angle), r * std::sin(angle), z};
 }
 
 /// Stations evenly spaced along the segment's outline grown by the standoff (a rounded
@@ -487,7 +496,18 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
   const double station_z =
       upper_scan ? g.upper.z0 + p.station_rise_mm : ground + p.low_station_height_mm;
   scene.stations = placeStations(p, station_z, rng);
-  for (const auto& st : scene.stations) scene.headings_rad.push_back(std::atan2(-st.y(), -st.x()));
+  for (const auto& st : scene.stations) {
+    scene.headings_rad.push_back(std::atan2(-st.y(), -st.x()));
+    // A rigid error about the station: a shift of up to registration_mm and a turn that
+    // moves a point 10 m away by up to as much again.
+    const Vec3 shift = randomDirection(rng) * rng.uniform(0.5, 1.0) * p.registration_mm;
+    const double angle = rng.uniform(-1.0, 1.0) * p.registration_mm / 10000.0;
+    Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+    motion.translate(st + shift);
+    motion.rotate(Eigen::AngleAxisd(angle, randomDirection(rng)));
+    motion.translate(-st);
+    scene.misregistration.push_back(motion);
+  }
 
   // Clutter: boxes, people and poles on the ground, clear of the segment and the stations.
   const double gx = 0.5 * p.length_mm + p.ground_margin_mm;
@@ -813,6 +833,7 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
           Vec3 q = tile.sample(rng);
           if (job.test_each && !sees(scene, patch, q, st, job.candidates)) continue;
           if (p.noise_mm > 0.0) q += (p.noise_mm * rng.normal()) * (q - st).normalized();
+          if (p.registration_mm > 0.0) q = scene.misregistration[job.station] * q;
           emit(q, job.station, patch.kind);
         }
       }
@@ -918,6 +939,8 @@ void validate(const SynthParams& p) {
   require(p.stations >= 1 && p.stations <= 64, "stations must be 1 to 64");
   require(p.station_standoff_mm >= 1000.0, "station_standoff_mm must be at least 1000");
   require(p.station_rise_mm > 0.0, "station_rise_mm must be positive");
+  require(p.registration_mm >= 0.0 && p.registration_mm <= 50.0,
+          "registration_mm must be in [0, 50]");
   require(p.handheld_factor >= 1.0 && p.handheld_factor <= 100.0,
           "handheld_factor must be in [1, 100]");
   require(p.support_height_mm >= 100.0 && p.support_height_mm <= 1000.0,

@@ -53,6 +53,11 @@ struct SynthParams {
   /// Share of the points that are uniform outliers in the box around the scene.
   double outlier_fraction = 0.06;
 
+  /// Registration error between stations, mm: each station's points are moved by a rigid
+  /// motion about it (a shift of up to this, a turn moving a point 10 m away as much again).
+  /// The truth stays the sampled geometry; the paper's multi-station registration was ~2.45 mm.
+  double registration_mm = 0.0;
+
   /// Scanner stations per scan, spread around the segment.
   int stations = 4;
   /// Horizontal distance of the stations from the outer walls, mm.

@@ -94,6 +94,10 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
   command->add_option("--noise-mm", p.noise_mm, "range noise, 1 sigma")->capture_default_str();
   command->add_option("--outliers", p.outlier_fraction, "share of uniform outliers")
       ->capture_default_str();
+  command
+      ->add_option("--registration-mm", p.registration_mm,
+                   "registration error between stations (rigid, per station)")
+      ->capture_default_str();
   command->add_option("--stations", options->stations,
                       "scanner stations per scan (default 4); also writes upper.ptx, lower.ptx "
                       "in metres");

@@ -305,6 +305,29 @@ TEST(SegmentSynth, PtxStationsHoldEveryPointInTheirOwnFrame) {
   EXPECT_LT((back - pair.upper.cloud.world(*first)).norm(), 0.01);
 }
 
+TEST(SegmentSynth, RegistrationErrorMovesEachStationRigidlyWithinItsBound) {
+  SynthParams p = smallParams();
+  p.noise_mm = 0.0;
+  const SynthPair exact = synthesizePair(p);
+  p.registration_mm = 3.0;
+  const SynthPair moved = synthesizePair(p);
+  const Cloud& a = exact.lower.cloud;
+  const Cloud& b = moved.lower.cloud;
+  ASSERT_EQ(a.size(), b.size());
+  double largest = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (moved.lower.labels[i] == SynthSurface::Outlier) continue;
+    const Eigen::Vector3d station = moved.lower.stations[b.station[i]].position_mm;
+    const double range_m = (a.world(i) - station).norm() / 1000.0;
+    const double shift = (b.world(i) - a.world(i)).norm();
+    EXPECT_LE(shift, 3.0 * (1.0 + range_m / 10.0) + 1e-3);
+    largest = std::max(largest, shift);
+  }
+  EXPECT_GT(largest, 1.0);
+  // The truth is the sampled geometry, not the misregistered points.
+  EXPECT_EQ(exact.lower.face.corners_mm[0], moved.lower.face.corners_mm[0]);
+}
+
 TEST(SegmentSynth, InvalidParametersThrowNamingTheStage) {
   auto expectThrow = [](SynthParams p) {
     try {
