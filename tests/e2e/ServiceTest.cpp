@@ -346,5 +346,33 @@ TEST_F(ServiceTest, JobsPaginateCancelAndRetry) {
   EXPECT_EQ(body(client.Get("/api/v1/jobs?state=queued"))["jobs"].size() >= 1, true);
 }
 
+TEST_F(ServiceTest, SigtermMidJobExitsCleanlyAndTheJobFinishesAfterRestart) {
+  const Pair& p = pair();
+  std::int64_t job_id = 0;
+  {
+    ServerProcess server(data, kToken, {"--workers", "1"});
+    auto client = server.client();
+    // Multipart, as `curl -F file=@upper.ply` sends it.
+    const httplib::MultipartFormDataItems items = {
+        {"file", p.upper_bytes, "upper.ply", "application/octet-stream"}};
+    auto res = client.Post(scansUrl("tower=T&segment=A&units=mm"), items);
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 202) << res->body;
+    const json accepted = json::parse(res->body);
+    EXPECT_EQ(accepted["format"], "ply");
+    job_id = accepted["job_id"];
+    EXPECT_EQ(body(client.Get(accepted["links"]["scan"].get<std::string>()))["original_name"],
+              "upper.ply");
+    pollJob(
+        client, job_id, [](const json& j) { return j.value("state", "") != "queued"; },
+        std::chrono::seconds(30));
+    EXPECT_EQ(server.terminate(), 0) << server.log();
+  }
+  ServerProcess again(data, kToken, {"--workers", "1"});
+  auto client = again.client();
+  const json done = waitForJob(client, job_id);
+  EXPECT_TRUE(done["state"] == "succeeded" || done["state"] == "failed") << done.dump();
+}
+
 }  // namespace
 }  // namespace towerscan::testing

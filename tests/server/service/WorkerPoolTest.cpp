@@ -1,0 +1,73 @@
+#include "server/service/WorkerPool.h"
+
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+namespace towerscan::server {
+namespace {
+
+struct WorkerFixture : ::testing::Test {
+  testing::TempDir dir;
+  storage::DataDir data{dir.path()};
+  storage::Store store{data.databasePath()};
+  WorkerOptions options;
+
+  storage::JobRow queueScan(const std::string& bytes) {
+    storage::NewScan scan{"T", "S", 1, "mm", "ply", std::nullopt, 1, "00", std::nullopt};
+    store.createScan(
+        scan,
+        [&](storage::Id id) {
+          const auto path = data.scanPath(id, "ply");
+          testing::writeFile(path, bytes);
+          return path.string();
+        },
+        [](storage::Id, storage::Id) {
+          return std::pair{202, std::string("{}")};
+        });
+    auto job = store.claimNextJob();
+    EXPECT_TRUE(job);
+    return *job;
+  }
+};
+
+TEST_F(WorkerFixture, AnUnreadableScanFailsWithAReasonNamingTheScanNotThePath) {
+  const auto job = queueScan("ply\nformat ascii 1.0\nelement vertex 5\nend_header\n1 2\n");
+  runJob(store, job, options, [] { return true; });
+  const auto done = store.job(job.id);
+  EXPECT_EQ(done->state, storage::JobState::Failed);
+  ASSERT_TRUE(done->error);
+  EXPECT_NE(done->error->find("scan 1"), std::string::npos) << *done->error;
+  EXPECT_EQ(done->error->find(dir.path().string()), std::string::npos) << *done->error;
+  EXPECT_FALSE(store.analysis(job.scan_id));
+}
+
+TEST_F(WorkerFixture, ShutdownPutsTheJobBackInTheQueue) {
+  const auto job = queueScan("ply\n");
+  runJob(store, job, options, [] { return false; });
+  EXPECT_EQ(store.job(job.id)->state, storage::JobState::Queued);
+}
+
+TEST_F(WorkerFixture, ACancelRequestStopsTheJobAtTheNextBoundary) {
+  const auto job = queueScan("ply\n");
+  ASSERT_EQ(store.requestCancel(job.id), storage::JobChange::Done);
+  runJob(store, job, options, [] { return true; });
+  EXPECT_EQ(store.job(job.id)->state, storage::JobState::Cancelled);
+}
+
+TEST_F(WorkerFixture, ThePoolDrainsTheQueueAndStops) {
+  const auto job = queueScan("not a scan");
+  store.requeueRunningJobs();
+  options.workers = 2;
+  WorkerPool pool(store, options);
+  pool.start();
+  pool.wake();
+  for (int i = 0; i < 500 && store.job(job.id)->state != storage::JobState::Failed; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  pool.stop();
+  EXPECT_EQ(store.job(job.id)->state, storage::JobState::Failed);
+}
+
+}  // namespace
+}  // namespace towerscan::server
