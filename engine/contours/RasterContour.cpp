@@ -101,6 +101,19 @@ struct Workspace {
 /// only tiles near occupied ones, since a thin ring leaves most of its image empty.
 constexpr int kTile = 16;
 
+/// Images above this many pixels are freed after the call rather than kept for the next:
+/// a 4 Mpx face costs 12 MB of buffers per thread, a 64 Mpx one would cost 190 MB.
+constexpr std::size_t kKeptPixels = 4'000'000;
+
+/// Frees the thread's buffers on leaving rasterContour when the image was large.
+struct ReleaseIfLarge {
+  Workspace& ws;
+  std::size_t pixels;
+  ~ReleaseIfLarge() {
+    if (pixels > kKeptPixels) ws = Workspace{};
+  }
+};
+
 std::string formatNumber(double value) {
   std::ostringstream out;
   out << value;
@@ -163,6 +176,7 @@ ContourResult rasterContour(const std::vector<Eigen::Vector2d>& plan_points_mm,
 
   // Eq. 10: u along x, v along y; the image keeps the plan's handedness.
   thread_local Workspace ws;
+  const ReleaseIfLarge release{ws, static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)};
   ws.mask.create(rows, cols, CV_8U);
   ws.mask.setTo(0);
   const int tile_cols = (cols + kTile - 1) / kTile;
