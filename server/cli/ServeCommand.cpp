@@ -149,6 +149,8 @@ int serve(const ServeFlags& flags) {
     http.new_task_queue = [http_threads] { return new httplib::ThreadPool(http_threads); };
     http.set_read_timeout(config.timeout_s, 0);
     http.set_write_timeout(config.timeout_s, 0);
+    // httplib writes headers and body separately; Nagle plus delayed ACKs would add 40 ms.
+    http.set_tcp_nodelay(true);
     http.set_keep_alive_timeout(5);
     http.set_keep_alive_max_count(1000);
     api::mountApi(http, context);
