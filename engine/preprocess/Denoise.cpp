@@ -320,6 +320,7 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   std::vector<std::uint32_t> work;
   GroundFit ground;
   if (params.ground.enabled) ground = fitGround(cloud, params.ground, params.seed, out.warnings);
+  const bool ground_warned = !out.warnings.empty();
   auto heightOf = [&](std::uint32_t i) {
     return ground.normal.dot(cloud.points[i].cast<double>() - ground.point);
   };
@@ -335,7 +336,8 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   } else {
     work.resize(n);
     std::iota(work.begin(), work.end(), 0u);
-    if (params.ground.enabled) out.warnings.push_back("no ground plane found; none removed");
+    if (params.ground.enabled && !ground_warned)
+      out.warnings.push_back("no ground plane found; none removed");
   }
   const auto k = static_cast<std::size_t>(params.k_neighbours);
   if (work.size() < k + 1)
@@ -471,10 +473,11 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   std::sort(out.cluster_sizes.begin(), out.cluster_sizes.end(), std::greater<>());
   if (out.cluster_sizes.size() > 32) out.cluster_sizes.resize(32);
   out.removed_fraction = 1.0 - static_cast<double>(out.kept.size()) / static_cast<double>(n);
-  if (static_cast<double>(clusters.size[main]) < 0.5 * static_cast<double>(wp.size()))
+  // Hall walls and clutter may well outnumber the segment; a tenth is suspicious.
+  if (static_cast<double>(clusters.size[main]) < 0.1 * static_cast<double>(wp.size()))
     out.warnings.push_back(
-        "the segment's cluster holds under half of the points above the ground: it may be "
-        "split, or the scan mostly clutter");
+        "the segment's cluster holds under a tenth of the points above the ground: it may "
+        "be split, or the scan mostly clutter");
   out.elapsed_ms = clock.elapsedMs();
   return out;
 }
