@@ -54,9 +54,10 @@ void runScan(const char* name, const SynthScan& scan, int threads, std::uint64_t
     const double truth_points = static_cast<double>(
         scan.points_by_surface[static_cast<std::size_t>(SynthSurface::EndFace)]);
     std::printf(
-        "  plane %.4f deg, corners off plane <= %.3f mm, rms %.2f mm, %zu face pts (%.1f %% "
+        "  plane %.4f deg, corners off plane <= %.3f mm, rms %.2f mm, contrast %.1f, %zu face pts "
+        "(%.1f %% "
         "labelled face, %.1f %% of face labels), x %.4f deg\n",
-        angleDeg(found->plane.normal, truth.plane.normal), worst, found->rms_mm,
+        angleDeg(found->plane.normal, truth.plane.normal), worst, found->rms_mm, found->contrast,
         found->indices.size(),
         100.0 * static_cast<double>(on_truth) / static_cast<double>(found->indices.size()),
         100.0 * static_cast<double>(on_truth) / truth_points,

@@ -678,7 +678,16 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     return quantile(t, 0.995) - quantile(t, 0.005);
   };
   const double su = spread(u_dir), sv = spread(v_dir);
-  const Eigen::Vector3d x_axis = signedX(su >= sv ? u_dir : v_dir, axis);
+  // x runs along the long walls (those whose normals are across the long side), so that
+  // an out-of-square section takes its x from the long sides, not the short ones.
+  const Eigen::Vector3d along = su >= sv ? u_dir : v_dir;
+  Eigen::Vector3d x_sum = Eigen::Vector3d::Zero();
+  for (const auto& w : walls) {
+    const Eigen::Vector3d t = axis.cross(w.plane.normal);
+    if (std::abs(t.normalized().dot(along)) > 0.9)
+      x_sum += t.dot(along) > 0.0 ? t : Eigen::Vector3d(-t);
+  }
+  const Eigen::Vector3d x_axis = signedX(x_sum.norm() > 0.0 ? x_sum : along, axis);
   result.length_mm = std::max(su, sv);
   result.width_mm = std::min(su, sv);
 
