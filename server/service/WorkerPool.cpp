@@ -6,6 +6,8 @@
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
 #include <chrono>
 #include <new>
 
@@ -137,6 +139,11 @@ void WorkerPool::log(const std::string& line) const {
 }
 
 void WorkerPool::loop() {
+  // Analyses are batch work: below the HTTP threads, so status polls stay fast while a job
+  // runs. Linux keeps nice per thread, and the engine's OpenMP threads inherit it.
+  if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10) != 0) {
+    log("cannot lower the worker's priority; polls may slow down while jobs run");
+  }
   while (!stopping_) {
     std::uint64_t seen = 0;
     {
