@@ -51,7 +51,7 @@ struct SupportParams {
   /// fills its cells.
   double cell_mm = 100.0;
   /// Occupancy, relative to the median slice, at which the segment is taken to begin.
-  double min_occupancy_ratio = 0.6;
+  double min_occupancy_ratio = 0.4;
   /// Points a cell needs to count as occupied (stray outliers are gone by then).
   int min_cell_points = 1;
 };
