@@ -328,6 +328,21 @@ TEST(SegmentSynth, RegistrationErrorMovesEachStationRigidlyWithinItsBound) {
   EXPECT_EQ(exact.lower.face.corners_mm[0], moved.lower.face.corners_mm[0]);
 }
 
+TEST(SegmentSynth, HandheldFactorThickensOnlyTheLowerFaceOfNext) {
+  SynthParams p = smallParams();
+  p.handheld_factor = 1.0;
+  const SynthPair stations_only = synthesizePair(p);
+  p.handheld_factor = 8.0;
+  const SynthPair with_handheld = synthesizePair(p);
+  const auto face = static_cast<std::size_t>(SynthSurface::EndFace);
+  const double ratio =
+      static_cast<double>(with_handheld.lower.points_by_surface[face]) /
+      static_cast<double>(std::max<std::size_t>(1, stations_only.lower.points_by_surface[face]));
+  EXPECT_GT(ratio, 5.0);
+  EXPECT_LT(ratio, 9.0);
+  EXPECT_TRUE(stations_only.upper.cloud.points == with_handheld.upper.cloud.points);
+}
+
 TEST(SegmentSynth, InvalidParametersThrowNamingTheStage) {
   auto expectThrow = [](SynthParams p) {
     try {
