@@ -56,13 +56,7 @@ class CloudBuilder {
     }
     cloud_.points.push_back(p);
   }
-  /// Adds a point already in millimetres.
-  void addMm(const Eigen::Vector3d& p_mm) {
-    add(p_mm.x() / scale_mm_, p_mm.y() / scale_mm_, p_mm.z() / scale_mm_);
-  }
-
   [[nodiscard]] std::size_t size() const { return cloud_.points.size(); }
-  [[nodiscard]] Cloud& cloud() { return cloud_; }
 
   /// Moves the cloud into a ScanData; throws (naming file and format) when no point is left,
   /// and warns about dropped points.

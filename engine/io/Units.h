@@ -20,8 +20,4 @@ enum class Units { Millimetres, Metres };
   return std::nullopt;
 }
 
-[[nodiscard]] constexpr std::string_view unitsName(Units units) {
-  return units == Units::Metres ? "m" : "mm";
-}
-
 }  // namespace towerscan::engine

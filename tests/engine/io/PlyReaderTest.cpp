@@ -126,6 +126,29 @@ TEST(PlyReader, BinaryVertexWithListIsParsedPerPoint) {
   expectPoints(readPly(dir / "list.ply").cloud, {{1, 2, 3}, {4, 5, 6}});
 }
 
+TEST(PlyReader, BinaryElementWithListBeforeVertexIsSkipped) {
+  std::string bytes =
+      "ply\nformat binary_big_endian 1.0\nelement meta 2\nproperty list uint short tags\n"
+      "property double weight\nelement vertex 1\nproperty short x\nproperty int y\n"
+      "property uchar z\nend_header\n";
+  const bool big = true;
+  put(bytes, std::uint32_t{3}, big);
+  for (int tag : {1, 2, 3}) put(bytes, static_cast<std::int16_t>(tag), big);
+  put(bytes, 0.5, big);
+  put(bytes, std::uint32_t{0}, big);
+  put(bytes, 1.5, big);
+  put(bytes, std::int16_t{-7}, big);
+  put(bytes, std::int32_t{100000}, big);
+  put(bytes, std::uint8_t{200}, big);
+  testing::TempDir dir;
+  testing::writeFile(dir / "meta.ply", bytes);
+  expectPoints(readPly(dir / "meta.ply").cloud, {{-7, 100000, 200}});
+  bytes.resize(bytes.size() - 8);  // into the second meta record
+  testing::writeFile(dir / "meta.ply", bytes);
+  const Error e = errorFrom([&] { (void)readPly(dir / "meta.ply"); });
+  EXPECT_THAT(e.what(), HasSubstr("truncated"));
+}
+
 TEST(PlyReader, UnitsInMetresBecomeMillimetres) {
   testing::TempDir dir;
   testing::writeFile(dir / "m.ply",

@@ -33,6 +33,13 @@ TEST(ScanFormat, NamesAndExtensions) {
   EXPECT_EQ(formatFromExtension("scan.obj"), std::nullopt);
 }
 
+TEST(Units, ParsedFromMmOrM) {
+  EXPECT_EQ(parseUnits("mm"), Units::Millimetres);
+  EXPECT_EQ(parseUnits("m"), Units::Metres);
+  EXPECT_EQ(parseUnits("ft"), std::nullopt);
+  EXPECT_EQ(unitScaleMm(Units::Metres), 1000.0);
+}
+
 TEST(ScanFormat, SniffedFromContent) {
   testing::TempDir dir;
   const std::vector<std::pair<std::string, ScanFormat>> cases = {
