@@ -374,5 +374,26 @@ TEST_F(ServiceTest, SigtermMidJobExitsCleanlyAndTheJobFinishesAfterRestart) {
   EXPECT_TRUE(done["state"] == "succeeded" || done["state"] == "failed") << done.dump();
 }
 
+TEST_F(ServiceTest, LimitsAnswer413And507AndReadinessFollowsTheDisk) {
+  {
+    ServerProcess server(data, kToken, {"--max-upload-bytes", "100"});
+    auto client = server.client();
+    const json big = upload(client, "tower=T&segment=S&units=mm", std::string(1000, '1'), 413);
+    expectProblem(big, 413);
+    auto ready = client.Get("/readyz");
+    ASSERT_TRUE(ready);
+    EXPECT_EQ(ready->status, 200);
+  }
+  // A threshold above any disk's free space stands in for a full disk.
+  ServerProcess full(data, kToken, {"--min-free-bytes", "1000000000000000"});
+  auto client = full.client();
+  expectProblem(upload(client, "tower=T&segment=S&units=mm", "1 2 3\n", 507), 507);
+  auto ready = full.anonymousClient().Get("/readyz");
+  ASSERT_TRUE(ready);
+  EXPECT_EQ(ready->status, 503);
+  EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
+  EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
+}
+
 }  // namespace
 }  // namespace towerscan::testing
