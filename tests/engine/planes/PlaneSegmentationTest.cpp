@@ -1,10 +1,13 @@
 #include "engine/planes/PlaneSegmentation.h"
 
 #include "engine/core/Error.h"
+#include "engine/io/ScanReader.h"
+#include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <random>
 
@@ -203,6 +206,39 @@ TEST(SegmentPlanes, RejectsBadInput) {
   bad = {};
   bad.confidence = 1.0;
   EXPECT_THROW((void)segmentPlanes(cloud, bad), Error);
+}
+
+// A real Kinect-type scan of boxes on a table (metres, mm-level noise): the table and the
+// boxes' faces come out as separate, disjoint planes.
+TEST(SegmentPlanes, RealScanOfBoxesOnATable) {
+  const auto path = testing::realDataDir() / "mOSD_learn5_boxes.pcd";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+  ReadParams read;
+  read.units = Units::Metres;
+  const Cloud cloud = readScan(path, read).cloud;
+  PlaneSegmentationParams params;
+  params.min_points = 2000;
+  const auto r = segmentPlanes(cloud, params);
+  ASSERT_GE(r.planes.size(), 4u);
+  EXPECT_GT(r.planes[0].inliers.size(), cloud.size() / 2);  // the table
+  std::vector<std::uint8_t> seen(cloud.size(), 0);
+  std::size_t assigned = 0;
+  for (const auto& p : r.planes) {
+    EXPECT_NEAR(p.plane.normal.norm(), 1.0, 1e-9);
+    EXPECT_LT(p.plane.rms_mm, params.distance_threshold_mm / 2);
+    EXPECT_EQ(p.plane.inliers, p.inliers.size());
+    for (const auto i : p.inliers) {
+      EXPECT_EQ(seen[i], 0);
+      seen[i] = 1;
+    }
+    assigned += p.inliers.size();
+  }
+  EXPECT_EQ(assigned + r.unassigned, cloud.size());
+  // Box faces stand on the table: some plane is within 10° of perpendicular to it.
+  bool upright = false;
+  for (std::size_t k = 1; k < r.planes.size(); ++k)
+    upright = upright || std::abs(r.planes[k].plane.normal.dot(r.planes[0].plane.normal)) < 0.17;
+  EXPECT_TRUE(upright);
 }
 
 }  // namespace
