@@ -66,7 +66,6 @@ struct GroundFit {
   bool found = false;
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // up
   Eigen::Vector3d point = Eigen::Vector3d::Zero();    // local frame
-  std::size_t inliers = 0;
   double rms = 0.0;
 };
 
@@ -158,7 +157,6 @@ GroundFit fitGround(const Cloud& cloud, const GroundParams& g, std::uint64_t see
   fit.found = true;
   fit.normal = nrm;
   fit.point = mean;
-  fit.inliers = in.size();
   fit.rms = std::sqrt(ss / static_cast<double>(in.size()));
   return fit;
 }
