@@ -5,9 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <thread>
 
 namespace towerscan::testing {
 namespace {
@@ -393,6 +395,49 @@ TEST_F(ServiceTest, LimitsAnswer413And507AndReadinessFollowsTheDisk) {
   EXPECT_EQ(ready->status, 503);
   EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
   EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
+}
+
+TEST_F(ServiceTest, KilledMidUploadLeavesNoPartialFileAndNoScan) {
+  {
+    ServerProcess server(data, kToken);
+    std::atomic<bool> release{false};
+    std::thread uploader([&] {
+      auto client = server.client();
+      client.set_write_timeout(5, 0);
+      const std::string header =
+          "ply\nformat ascii 1.0\nelement vertex 1000000\n"
+          "property float x\nproperty float y\nproperty float z\nend_header\n";
+      (void)client.Put(
+          scansUrl("tower=T&segment=S&units=mm"), 100000000,
+          [&](std::size_t offset, std::size_t, httplib::DataSink& sink) {
+            if (offset == 0) return sink.write(header.data(), header.size());
+            if (offset < 4000000) {
+              const std::string lines(1 << 20, '1');
+              return sink.write(lines.data(), lines.size());
+            }
+            while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+            return false;
+          },
+          "application/octet-stream");
+    });
+    bool partial = false;
+    for (int i = 0; i < 500 && !partial; ++i) {
+      for (const auto& entry : std::filesystem::directory_iterator(data / "uploads")) {
+        partial = partial || entry.file_size() > 1000000;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_TRUE(partial) << "the upload never reached the disk";
+    server.kill9();
+    release = true;
+    uploader.join();
+  }
+  ServerProcess again(data, kToken);
+  auto client = again.client();
+  EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
+  EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
+  EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 0);
+  EXPECT_TRUE(body(client.Get("/api/v1/towers"))["towers"].empty());
 }
 
 }  // namespace
