@@ -306,11 +306,6 @@ bool inFootprint(const std::vector<DetectedPlane>& walls, const Eigen::Vector3d&
   return true;
 }
 
-struct FaceFit {
-  Plane plane;
-  bool found = false;
-};
-
 // Neighbour distances for the radius filter and the density weights: dm to the
 // min_neighbours-th and dk to the 8th neighbour. The radius adapts to the points'
 // spacing (3 × the median dm) so that sparse scans keep their faces.
@@ -368,17 +363,17 @@ Plane weightedPlane(const Cloud& cloud, const std::vector<std::uint32_t>& idx,
 
 // Radius filter, density weights, a RANSAC plane constrained to be near-perpendicular to
 // the axis, then the weighted fit refined by rejecting points beyond k × rms.
-FaceFit fitFacePlane(const Cloud& cloud, const std::vector<std::uint32_t>& candidates,
-                     const Eigen::Vector3d& axis, const EndFaceParams& params, std::uint64_t seed) {
-  FaceFit out;
-  if (candidates.size() < params.min_face_points) return out;
+std::optional<Plane> fitFacePlane(const Cloud& cloud, const std::vector<std::uint32_t>& candidates,
+                                  const Eigen::Vector3d& axis, const EndFaceParams& params,
+                                  std::uint64_t seed) {
+  if (candidates.size() < params.min_face_points) return std::nullopt;
   std::vector<LocalPoint> pts(candidates.size());
   for (std::size_t k = 0; k < pts.size(); ++k) pts[k] = cloud.points[candidates[k]];
   const Spacing sp = spacingOf(pts, params);
   std::vector<std::size_t> kept;
   for (std::size_t k = 0; k < pts.size(); ++k)
     if (sp.dm[k] <= sp.radius_mm) kept.push_back(k);
-  if (kept.size() < params.min_face_points) return out;
+  if (kept.size() < params.min_face_points) return std::nullopt;
   const auto& dk = sp.dk;
   std::vector<double> kept_dk;
   for (const auto k : kept) kept_dk.push_back(dk[k]);
@@ -420,12 +415,12 @@ FaceFit fitFacePlane(const Cloud& cloud, const std::vector<std::uint32_t>& candi
       budget = std::min<std::size_t>(2000, ransacIterations(0.99, omega));
     }
   }
-  if (best_count < 3) return out;
+  if (best_count < 3) return std::nullopt;
 
   std::vector<std::size_t> use;
   for (const auto k : kept)
     if (std::abs(best_n.dot(pts[k]) + best_d) < th) use.push_back(k);
-  if (use.size() < 3) return out;
+  if (use.size() < 3) return std::nullopt;
   Plane plane = weightedPlane(cloud, candidates, weight, use);
   for (int round = 0; round < 10; ++round) {
     double ss = 0.0;
@@ -446,9 +441,7 @@ FaceFit fitFacePlane(const Cloud& cloud, const std::vector<std::uint32_t>& candi
     if (stable) break;
   }
   if (plane.normal.dot(axis) < 0.0) plane.normal = -plane.normal;
-  out.plane = plane;
-  out.found = true;
-  return out;
+  return plane;
 }
 
 // x along the section's longer side, signed by world X (world Y when x ⟂ X).
@@ -551,9 +544,13 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
   }
 
   // 5. Each face: candidates in the band, plane fit, face points from the whole cloud.
+  // Bands that overlap would find one plane twice: then only the upper face is sought.
+  const bool flat = h_top - h_bottom < 2.0 * params.band_mm;
+  if (flat)
+    result.warnings.push_back("the scan is flat along the axis; only an upper face is sought");
   const double sin_face = std::sin(params.max_face_tilt_deg * kDeg);
   std::array<std::optional<EndFace>, 2> faces;
-  for (int s = 0; s < 2; ++s) {
+  for (int s = 0; s < (flat ? 1 : 2); ++s) {
     const FaceSide side = s == 0 ? FaceSide::Upper : FaceSide::Lower;
     const char* name = s == 0 ? "upper" : "lower";
     const double sign = s == 0 ? 1.0 : -1.0;
@@ -568,23 +565,24 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     std::vector<std::uint32_t> cand;
     for (std::size_t i = 0; i < cloud.size(); ++i)
       if (in_band[i]) cand.push_back(static_cast<std::uint32_t>(i));
-    const FaceFit fit = fitFacePlane(cloud, thinEvenly(cand, params.max_fit_points), axis, params,
-                                     params.seed + static_cast<std::uint64_t>(s) + 1);
-    if (!fit.found) {
+    const std::optional<Plane> fit =
+        fitFacePlane(cloud, thinEvenly(cand, params.max_fit_points), axis, params,
+                     params.seed + static_cast<std::uint64_t>(s) + 1);
+    if (!fit) {
       result.warnings.push_back(std::string("no ") + name +
                                 " end face: no plane across the axis near the segment's " +
                                 (s == 0 ? "top" : "bottom"));
       continue;
     }
-    if (fit.plane.normal.cross(axis).norm() > sin_face) {
+    if (fit->normal.cross(axis).norm() > sin_face) {
       result.warnings.push_back(std::string("no ") + name +
                                 " end face: the best plane is tilted to the axis");
       continue;
     }
     const double tol = params.face_tolerance_mm > 0.0 ? params.face_tolerance_mm
-                                                      : std::max(1.5, 3.0 * fit.plane.rms_mm);
-    const Eigen::Vector3f fn = fit.plane.normal.cast<float>();
-    const auto fd = static_cast<float>(-fit.plane.normal.dot(fit.plane.point_mm - cloud.origin_mm));
+                                                      : std::max(1.5, 3.0 * fit->rms_mm);
+    const Eigen::Vector3f fn = fit->normal.cast<float>();
+    const auto fd = static_cast<float>(-fit->normal.dot(fit->point_mm - cloud.origin_mm));
     const auto probe = static_cast<float>(sign * params.face_probe_mm);
     std::vector<std::uint8_t> mark(cloud.size(), 0);
 #pragma omp parallel for num_threads(params.threads) schedule(static)
@@ -632,7 +630,7 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
       face.warnings.push_back(std::to_string(on_face.size() - connected.size()) +
                               " isolated points near the face plane dropped");
     on_face = std::move(connected);
-    face.plane = fit.plane;
+    face.plane = *fit;
     face.contrast = contrast;
     face.indices = std::move(on_face);
     faces[static_cast<std::size_t>(s)] = std::move(face);

@@ -231,6 +231,22 @@ TEST(EndFaces, NoiseAloneThrows) {
   EXPECT_THROW((void)extractEndFaces(cloud, params()), Error);
 }
 
+TEST(EndFaces, AFlatPlaneIsOneFaceNotTwo) {
+  Cloud cloud;
+  cloud.origin_mm = {1e6, 1e6, 500};
+  std::mt19937_64 rng(10);
+  std::uniform_real_distribution<float> u(-1000.0f, 1000.0f);
+  std::normal_distribution<float> noise(0.0f, 0.5f);
+  for (int k = 0; k < 20000; ++k) cloud.points.emplace_back(u(rng), u(rng), noise(rng));
+  const auto r = extractEndFaces(cloud, params());
+  ASSERT_TRUE(r.upper.has_value());
+  EXPECT_FALSE(r.lower.has_value());
+  EXPECT_LT(angleDeg(r.upper->plane.normal, Eigen::Vector3d::UnitZ()), 0.1);
+  EXPECT_NEAR(r.upper->plane.signedDistance(cloud.origin_mm), 0.0, 0.1);
+  EXPECT_GT(r.upper->indices.size(), 19000u);
+  EXPECT_FALSE(r.warnings.empty());  // no walls, world Z, flat
+}
+
 TEST(EndFaces, TinyScanThrows) {
   Cloud cloud;
   cloud.points.assign(50, LocalPoint(0, 0, 0));
