@@ -97,6 +97,7 @@ json paramsJson(const engine::SynthParams& p) {
           {"outlier_fraction", p.outlier_fraction},
           {"registration_mm", p.registration_mm},
           {"stations", p.stations},
+          {"both_faces", p.both_faces},
           {"station_standoff_mm", p.station_standoff_mm},
           {"station_rise_mm", p.station_rise_mm},
           {"low_station_height_mm", p.low_station_height_mm},

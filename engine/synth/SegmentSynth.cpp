@@ -339,7 +339,7 @@ struct Scene {
   std::vector<double> headings_rad;
   /// Per station: the registration error applied to its points (identity when none).
   std::vector<Eigen::Isometry3d> misregistration;
-  bool elevated = false;
+  std::vector<bool> elevated;  ///< per station
   Box outlier_box;
 };
 
@@ -454,7 +454,6 @@ std::vector<Vec3> placeStations(const SynthParams& p, double z, Rng& rng) {
 Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& rng) {
   Scene scene;
   scene.segment = g;
-  scene.elevated = upper_scan;
   const Section& s = g.section;
   const auto nominal = nominalQuad(p);
 
@@ -493,9 +492,16 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
   }
   const std::size_t first_clutter = scene.occluders.size();
 
-  const double station_z =
-      upper_scan ? g.upper.z0 + p.station_rise_mm : ground + p.low_station_height_mm;
-  scene.stations = placeStations(p, station_z, rng);
+  const bool high = upper_scan || p.both_faces;
+  const bool low = !upper_scan || p.both_faces;
+  if (high) scene.stations = placeStations(p, g.upper.z0 + p.station_rise_mm, rng);
+  scene.elevated.assign(scene.stations.size(), true);
+  if (low) {
+    for (const auto& st : placeStations(p, ground + p.low_station_height_mm, rng)) {
+      scene.stations.push_back(st);
+      scene.elevated.push_back(false);
+    }
+  }
   for (const auto& st : scene.stations) {
     scene.headings_rad.push_back(std::atan2(-st.y(), -st.x()));
     // A rigid error about the station: a shift of up to registration_mm and a turn that
@@ -549,7 +555,7 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
     const EndPlane& plane = is_upper ? g.upper : g.lower;
     face.normal = is_upper ? plane.upNormal() : Vec3(-plane.upNormal());
     face.contact = !is_upper;
-    face.density = !is_upper && !upper_scan ? p.handheld_factor : 1.0;
+    face.density = !is_upper && low ? p.handheld_factor : 1.0;
     for (const auto& q : s.steel) {
       face.v = {g.on(plane, q[0]), g.on(plane, q[1]), g.on(plane, q[2]), g.on(plane, q[3])};
       scene.patches.push_back(face);
@@ -863,7 +869,7 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
     SynthStation station;
     station.position_mm = to_scan * scene.stations[s];
     station.rotation = rotation * Eigen::AngleAxisd(scene.headings_rad[s], Vec3::UnitZ()).matrix();
-    station.elevated = scene.elevated;
+    station.elevated = scene.elevated[s];
     for (std::size_t c = 0; c < chunks.size(); ++c) station.points += by_station[c * stations + s];
     scan.stations.push_back(station);
   }

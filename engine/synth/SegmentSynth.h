@@ -60,6 +60,10 @@ struct SynthParams {
 
   /// Scanner stations per scan, spread around the segment.
   int stations = 4;
+  /// Scan each segment whole: `stations` elevated and `stations` low stations per scan, so
+  /// both end faces are in both scans. Otherwise N's scan has only elevated stations (its
+  /// upper face) and N+1's only low ones (its lower face).
+  bool both_faces = false;
   /// Horizontal distance of the stations from the outer walls, mm.
   double station_standoff_mm = 4500.0;
   /// Height of the elevated stations of segment N's scan above its upper face, mm.
@@ -112,7 +116,7 @@ struct SynthStation {
   /// Station axes in the scan frame (columns): p_scan = position_mm + rotation · p_station.
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   std::size_t points = 0;
-  bool elevated = false;  ///< above the upper face (N's scan) or below the lower face (N+1's)
+  bool elevated = false;  ///< above the upper face; otherwise low, below the lower face
 };
 
 /// The exact geometry of one end face as sampled, in the scan frame.

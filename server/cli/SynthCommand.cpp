@@ -101,6 +101,8 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
   command->add_option("--stations", options->stations,
                       "scanner stations per scan (default 4); also writes upper.ptx, lower.ptx "
                       "in metres");
+  command->add_flag("--both-faces", p.both_faces,
+                    "scan each segment whole: elevated and low stations, both end faces");
   command->add_flag("--double", options->double_precision, "double x, y, z in the PLY files");
   command->add_option("--threads", options->threads, "threads (default: all cores)");
   command->footer(

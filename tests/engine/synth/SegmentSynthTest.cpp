@@ -343,6 +343,31 @@ TEST(SegmentSynth, HandheldFactorThickensOnlyTheLowerFaceOfNext) {
   EXPECT_TRUE(stations_only.upper.cloud.points == with_handheld.upper.cloud.points);
 }
 
+TEST(SegmentSynth, BothFacesPutsBothEndFacesInEachScan) {
+  SynthParams p = smallParams(150'000);
+  p.stations = 3;
+  auto endFacePoints = [](const SynthScan& scan, double height_mm) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < scan.cloud.size(); ++i) {
+      const double h = scan.face.frame.height(scan.cloud.world(i));
+      n += scan.labels[i] == SynthSurface::EndFace && std::abs(h - height_mm) < 50.0 ? 1 : 0;
+    }
+    return n;
+  };
+  const SynthPair split = synthesizePair(p);
+  EXPECT_EQ(endFacePoints(split.upper, -p.height_mm), 0U);  // N's lower face: no low station
+  EXPECT_EQ(endFacePoints(split.lower, p.height_mm), 0U);   // N+1's upper face: none elevated
+  p.both_faces = true;
+  const SynthPair whole = synthesizePair(p);
+  ASSERT_EQ(whole.upper.stations.size(), 6U);
+  EXPECT_TRUE(whole.upper.stations[0].elevated);
+  EXPECT_FALSE(whole.upper.stations[5].elevated);
+  EXPECT_GT(endFacePoints(whole.upper, 0.0), 100U);
+  EXPECT_GT(endFacePoints(whole.upper, -p.height_mm), 100U);
+  EXPECT_GT(endFacePoints(whole.lower, 0.0), 100U);
+  EXPECT_GT(endFacePoints(whole.lower, p.height_mm), 100U);
+}
+
 TEST(SegmentSynth, InvalidParametersThrowNamingTheStage) {
   auto expectThrow = [](SynthParams p) {
     try {
