@@ -2,10 +2,13 @@
 // plate-box scene generated here (a 12.6 × 8.4 × 6 m thin-walled box with a chamber wall,
 // standing on supports on a ground plane, clutter, 1 mm noise and 6 % uniform outliers).
 // Usage: preprocess_bench [POINTS=1000000] [THREADS=2] [LEAF_MM=20] [MIN_POINTS=1]
-// (MIN_POINTS: voxels with fewer points are dropped before denoising).
+// (MIN_POINTS: voxels with fewer points are dropped before denoising), or
+// preprocess_bench synth [POINTS=1000000]: what denoising keeps of each surface of
+// `towerscan synth` pairs, sharp and chamfered/turned/tilted/offset.
 #include "engine/core/Stopwatch.h"
 #include "engine/preprocess/Denoise.h"
 #include "engine/preprocess/VoxelDownsample.h"
+#include "engine/synth/SegmentSynth.h"
 
 #include <sys/resource.h>
 #include <time.h>
@@ -95,8 +98,48 @@ void report(const char* stage, double wall_ms, double cpu_s, std::size_t in, std
 
 }  // namespace
 
+// Share of each synth surface kept by 20 mm voxels + denoise + map back, per scan.
+int synthReport(std::size_t points) {
+  using namespace towerscan::engine;
+  for (const bool turned : {false, true}) {
+    SynthParams sp;
+    sp.points = points;
+    sp.labels = true;
+    sp.threads = 2;
+    if (turned) {
+      sp.chamfer_mm = 250;
+      sp.yaw_deg = 12;
+      sp.tilt_deg = 0.4;
+      sp.offset_mm = {2.5e6, 1.1e6, 3e4};
+    }
+    const SynthPair pair = synthesizePair(sp);
+    for (const SynthScan* scan : {&pair.upper, &pair.lower}) {
+      const VoxelResult voxels = voxelDownsample(scan->cloud, {.leaf_mm = 20.0, .threads = 2});
+      DenoiseParams dp;
+      dp.threads = 2;
+      const DenoiseResult r = denoise(voxels.cloud, dp);
+      const std::vector<std::uint32_t> kept = expandToInput(voxels, r.kept, 2);
+      std::array<double, kSynthSurfaceCount> total{}, in{};
+      for (const auto l : scan->labels) total[static_cast<std::size_t>(l)] += 1;
+      for (const auto i : kept) in[static_cast<std::size_t>(scan->labels[i])] += 1;
+      std::printf("%s, %s scan: %zu points, removed %.1f %%, support cut %.0f mm\n",
+                  turned ? "chamfered/turned/tilted/offset" : "sharp",
+                  scan == &pair.upper ? "upper (N)" : "lower (N+1)", scan->cloud.size(),
+                  100.0 * (1.0 - double(kept.size()) / double(scan->cloud.size())),
+                  r.support_cut_mm);
+      for (std::size_t s = 0; s < kSynthSurfaceCount; ++s)
+        std::printf("  %-11s %8.0f points, %6.2f %% kept\n",
+                    surfaceLabel(static_cast<SynthSurface>(s)), total[s],
+                    total[s] > 0 ? 100.0 * in[s] / total[s] : 0.0);
+    }
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
   using namespace towerscan::engine;
+  if (argc > 1 && std::string(argv[1]) == "synth")
+    return synthReport(argc > 2 ? std::stoull(argv[2]) : 1'000'000);
   const std::size_t points = argc > 1 ? std::stoull(argv[1]) : 1'000'000;
   const int threads = argc > 2 ? std::stoi(argv[2]) : 2;
   const double leaf_mm = argc > 3 ? std::stod(argv[3]) : 20.0;
