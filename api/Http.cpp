@@ -312,7 +312,13 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
       return;
     }
   }
-  UploadSlot slot(ctx.active_uploads, ctx.options.max_concurrent_uploads);
+  std::optional<UploadSlot> slot;
+  try {
+    slot.emplace(ctx.active_uploads, ctx.options.max_concurrent_uploads);
+  } catch (const ApiError&) {
+    res.set_header("Retry-After", "5");
+    throw;
+  }
   storage::UploadFile file(ctx.data);
   std::optional<ApiError> failure;
   const auto receive = [&](const char* data, std::size_t size) {

@@ -440,5 +440,38 @@ TEST_F(ServiceTest, KilledMidUploadLeavesNoPartialFileAndNoScan) {
   EXPECT_TRUE(body(client.Get("/api/v1/towers"))["towers"].empty());
 }
 
+TEST_F(ServiceTest, UploadsBeyondTheConcurrencyLimitAnswer503WithRetryAfter) {
+  ServerProcess server(data, kToken, {"--max-concurrent-uploads", "1"});
+  std::atomic<bool> release{false};
+  std::thread slow([&] {
+    auto client = server.client();
+    (void)client.Put(
+        scansUrl("tower=T&segment=S&units=mm"), 10000000,
+        [&](std::size_t offset, std::size_t, httplib::DataSink& sink) {
+          if (offset > 0) {
+            while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+            return false;
+          }
+          const std::string first(1 << 20, '1');
+          return sink.write(first.data(), first.size());
+        },
+        "application/octet-stream");
+  });
+  bool streaming = false;
+  for (int i = 0; i < 500 && !streaming; ++i) {
+    streaming = !std::filesystem::is_empty(data / "uploads");
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(streaming);
+  auto client = server.client();
+  auto busy = client.Put(scansUrl("tower=T&segment=S2&units=mm"), "1 2 3\n", "text/plain");
+  release = true;
+  slow.join();
+  ASSERT_TRUE(busy);
+  EXPECT_EQ(busy->status, 503);
+  EXPECT_EQ(busy->get_header_value("Retry-After"), "5");
+  EXPECT_TRUE(server.alive());
+}
+
 }  // namespace
 }  // namespace towerscan::testing
