@@ -76,7 +76,7 @@ struct AdaptiveVoxelParams {
 /// coarse centroid's k nearest centroids; the points of coarse voxels above the threshold
 /// are regridded at the fine leaf. Output: the coarse centroids of flat voxels, then the
 /// fine centroids. Throws Error("preprocess.voxel") as voxelDownsample does, and when
-/// fine_leaf_mm > coarse_leaf_mm.
+/// fine_leaf_mm > coarse_leaf_mm or k_neighbours < 3.
 [[nodiscard]] VoxelResult adaptiveVoxelDownsample(const Cloud& cloud,
                                                   const AdaptiveVoxelParams& params);
 
