@@ -321,8 +321,16 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   }
   storage::UploadFile file(ctx.data);
   std::optional<ApiError> failure;
+  const auto started = Clock::now();
   const auto receive = [&](const char* data, std::size_t size) {
     try {
+      const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
+      if (seconds > 30.0 && static_cast<double>(file.size()) / seconds <
+                                static_cast<double>(ctx.options.min_upload_bytes_per_s)) {
+        fail(408, "the upload is too slow: " + std::to_string(file.size()) + " bytes in " +
+                      std::to_string(static_cast<int>(seconds)) + " s (at least " +
+                      std::to_string(ctx.options.min_upload_bytes_per_s) + " bytes/s)");
+      }
       if (file.size() + size > ctx.options.max_upload_bytes) {
         fail(413, "the upload exceeds the limit of " +
                       std::to_string(ctx.options.max_upload_bytes) + " bytes");

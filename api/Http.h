@@ -24,6 +24,9 @@ struct ApiOptions {
   int max_concurrent_uploads = 4;
   /// Below this many free bytes on the data dir, uploads answer 507 and /readyz 503 (1 GiB).
   std::uint64_t min_free_bytes = std::uint64_t{1} << 30;
+  /// After the first 30 s, an upload slower than this on average is cut off with 408, so a
+  /// slow drip cannot hold a connection forever (16 KiB/s).
+  std::uint64_t min_upload_bytes_per_s = 16 * 1024;
   /// Largest JSON request body, bytes (64 KiB).
   std::size_t max_json_bytes = 64 * 1024;
   /// Parameters of the analyses, echoed in assembly reports.

@@ -142,6 +142,7 @@ int serve(const ServeFlags& flags) {
     context.options.max_upload_bytes = config.max_upload_bytes;
     context.options.max_concurrent_uploads = config.max_concurrent_uploads;
     context.options.min_free_bytes = config.min_free_bytes;
+    context.options.min_upload_bytes_per_s = config.min_upload_bytes_per_s;
     context.options.analysis = worker_options.analysis;
 
     httplib::Server http;
@@ -217,6 +218,8 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--max-upload-bytes", "max_upload_bytes", "largest upload (default 8 GiB)");
   add("--max-concurrent-uploads", "max_concurrent_uploads", "uploads at once (default 4)");
   add("--min-free-bytes", "min_free_bytes", "refuse uploads below this free disk (default 1 GiB)");
+  add("--min-upload-bytes-per-s", "min_upload_bytes_per_s",
+      "cut off uploads slower than this after 30 s (default 16384)");
   add("--http-threads", "http_threads", "HTTP connection threads (default 64)");
   add("--timeout-s", "timeout_s", "socket read/write timeout, seconds (default 30)");
   add("--log-format", "log_format", "text or json (default text)");

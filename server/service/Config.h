@@ -33,6 +33,8 @@ struct ServeConfig {
   int max_concurrent_uploads = 4;
   /// Uploads are refused and /readyz fails below this much free disk, bytes.
   std::uint64_t min_free_bytes = std::uint64_t{1} << 30;
+  /// Uploads slower than this on average after 30 s are cut off (408), bytes/s.
+  std::uint64_t min_upload_bytes_per_s = 16 * 1024;
   /// HTTP connection threads (each keep-alive client holds one).
   int http_threads = 64;
   /// Socket read and write timeouts, seconds (a stalled upload ends after this).
