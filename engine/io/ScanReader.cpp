@@ -2,6 +2,7 @@
 
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
+#include "engine/io/E57Reader.h"
 #include "engine/io/LasReader.h"
 #include "engine/io/PcdReader.h"
 #include "engine/io/PlyReader.h"
@@ -225,7 +226,8 @@ ScanData readScan(const std::filesystem::path& path, const ReadParams& params) {
       data = readLas(path, params);
       break;
     case ScanFormat::E57:
-      throw io_detail::readError(path, format, "E57 is not supported yet", ErrorKind::Unsupported);
+      data = readE57(path, params);
+      break;
   }
   data.elapsed_ms = stopwatch.elapsedMs();
   return data;

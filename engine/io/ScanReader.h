@@ -47,7 +47,7 @@ struct ScanData {
 /// Reads a scan. The format comes from params.format, else the extension, and must agree
 /// with the content (Error naming both otherwise); without either the content decides.
 /// Throws Error("io.<format>", ...) naming the file, the format and the problem for bad files,
-/// ErrorKind::Unsupported for LAZ and E57. Thread-safe (no shared state).
+/// ErrorKind::Unsupported for LAZ. Thread-safe (no shared state).
 [[nodiscard]] ScanData readScan(const std::filesystem::path& path, const ReadParams& params = {});
 
 }  // namespace towerscan::engine

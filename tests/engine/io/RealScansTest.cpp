@@ -20,7 +20,7 @@ struct RealScan {
   std::optional<std::array<double, 6>> bbox_m;  // min x y z, max x y z
 };
 
-// Copied from shared/data/real/expected.json (bounds rounded to 0.1 mm there).
+// Copied from shared/data/real/expected.json (bounds rounded to 0.1 mm there, 1 cm for the E57).
 const std::vector<RealScan> kScans = {
     {"mOSD_learn5_boxes.pcd", ScanFormat::Pcd, 199001, 307200,
      std::array{-0.4767, -0.4417, 0.4910, 0.4502, 0.2719, 1.3960}},
@@ -34,6 +34,8 @@ const std::vector<RealScan> kScans = {
      std::array{-13.7998, -6.4928, -1.3517, 15.4471, 7.9796, 1.7091}},
     {"pdal_sample_c.las", ScanFormat::Las, 14408, 14408, std::nullopt},
     {"pdal_1.2-with-color_FORMAT-ONLY.ptx", ScanFormat::Ptx, 1065, 1065, std::nullopt},
+    {"pumpAVisualReferenceImage.e57", ScanFormat::E57, 155201, 155201,
+     std::array{-2.90, -5.30, -1.90, 1.72, -0.79, 1.84}},
 };
 
 class RealScans : public ::testing::TestWithParam<RealScan> {};
@@ -48,9 +50,12 @@ TEST_P(RealScans, CountsAndBoundsMatchExpected) {
   EXPECT_EQ(data.stations, 1U);
   if (scan.bbox_m) {
     const Bounds bounds = boundsOf(data.cloud);
+    const double tolerance_mm = scan.format == ScanFormat::E57 ? 5.0 : 0.06;
     for (int a = 0; a < 3; ++a) {
-      EXPECT_NEAR(bounds.min_mm[a], (*scan.bbox_m)[static_cast<std::size_t>(a)] * 1000.0, 0.06);
-      EXPECT_NEAR(bounds.max_mm[a], (*scan.bbox_m)[static_cast<std::size_t>(a) + 3] * 1000.0, 0.06);
+      EXPECT_NEAR(bounds.min_mm[a], (*scan.bbox_m)[static_cast<std::size_t>(a)] * 1000.0,
+                  tolerance_mm);
+      EXPECT_NEAR(bounds.max_mm[a], (*scan.bbox_m)[static_cast<std::size_t>(a) + 3] * 1000.0,
+                  tolerance_mm);
     }
   }
 }
@@ -80,12 +85,6 @@ TEST(RealScans, PtxFirstPointAndIdentityTransform) {
   const ScanData data = readScan(testing::realDataDir() / "pdal_1.2-with-color_FORMAT-ONLY.ptx");
   ASSERT_FALSE(data.cloud.empty());
   EXPECT_LT((data.cloud.world(0) - Eigen::Vector3d(637012.24, 849028.31, 431.66)).norm(), 1e-3);
-}
-
-TEST(RealScans, E57IsNotSupportedYet) {
-  const Error e = testing::errorFrom(
-      [] { (void)readScan(testing::realDataDir() / "pumpAVisualReferenceImage.e57"); });
-  EXPECT_EQ(e.kind(), ErrorKind::Unsupported);
 }
 
 }  // namespace

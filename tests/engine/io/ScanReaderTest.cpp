@@ -92,12 +92,12 @@ TEST(ReadScan, TextFormatsAreInterchangeable) {
   EXPECT_NEAR(data.cloud.world(1).x(), 4000.0, 1e-6);
 }
 
-TEST(ReadScan, E57AndLazAreUnsupported) {
+TEST(ReadScan, E57GoesToItsReaderAndLazIsUnsupported) {
   testing::TempDir dir;
   testing::writeFile(dir / "scan.e57", "ASTM-E57" + std::string(40, '\0'));
   Error e = errorFrom([&] { (void)readScan(dir / "scan.e57"); });
-  EXPECT_EQ(e.kind(), ErrorKind::Unsupported);
-  EXPECT_THAT(e.what(), HasSubstr("E57 is not supported yet"));
+  EXPECT_EQ(e.stage(), "io.e57");
+  EXPECT_THAT(e.what(), HasSubstr("E57 version 0 is not supported"));
 
   std::string laz(227, '\0');
   laz.replace(0, 4, "LASF");
