@@ -93,7 +93,8 @@ struct EndFacesResult {
 
 /// Finds the segment axis and both end faces. Throws Error("faces", "no detectable end
 /// face …") when neither face is found, and on an empty or tiny cloud; a missing one of
-/// the two is a warning. Deterministic for a given seed. Thread-safe.
+/// the two is a warning. Deterministic for a given seed, whatever the thread count.
+/// Thread-safe.
 [[nodiscard]] EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params);
 
 }  // namespace towerscan::engine

@@ -70,7 +70,7 @@ struct PlaneSegmentationResult {
 
 /// Extracts planes one after another by RANSAC (T adapted to the best inlier ratio so
 /// far), refits each by PCA, then merges and removes planes by the paper's rules until
-/// nothing changes. Deterministic for a given seed and thread count. Throws
+/// nothing changes. Deterministic for a given seed, whatever the thread count. Throws
 /// Error("planes") on an empty cloud or invalid parameters. Thread-safe.
 [[nodiscard]] PlaneSegmentationResult segmentPlanes(const Cloud& cloud,
                                                     const PlaneSegmentationParams& params);

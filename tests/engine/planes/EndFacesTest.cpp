@@ -189,10 +189,12 @@ TEST(EndFaces, GroundBelowTheLowerFaceIsNotTheFace) {
   expectFaces(box, r);
 }
 
-TEST(EndFaces, SameAnswerForTheSameSeed) {
+TEST(EndFaces, SameAnswerForTheSameSeedWhateverTheThreads) {
   const Box box = makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.seed = 4});
   const auto a = extractEndFaces(box.cloud, params());
-  const auto b = extractEndFaces(box.cloud, params());
+  EndFaceParams one_thread = params();
+  one_thread.threads = 1;
+  const auto b = extractEndFaces(box.cloud, one_thread);  // nor on the thread count
   ASSERT_TRUE(a.upper && b.upper);
   EXPECT_EQ(a.upper->indices, b.upper->indices);
   EXPECT_EQ(a.upper->plane.normal, b.upper->plane.normal);
