@@ -502,15 +502,18 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
       scene.elevated.push_back(false);
     }
   }
+  // Its own stream, so that turning the registration error on keeps the rest of the scene.
+  Rng motion_rng(mixSeed(p.seed, 0x4e6, upper_scan ? 1 : 2));
   for (const auto& st : scene.stations) {
     scene.headings_rad.push_back(std::atan2(-st.y(), -st.x()));
     // A rigid error about the station: a shift of up to registration_mm and a turn that
     // moves a point 10 m away by up to as much again.
-    const Vec3 shift = randomDirection(rng) * rng.uniform(0.5, 1.0) * p.registration_mm;
-    const double angle = rng.uniform(-1.0, 1.0) * p.registration_mm / 10000.0;
+    const Vec3 shift =
+        randomDirection(motion_rng) * motion_rng.uniform(0.5, 1.0) * p.registration_mm;
+    const double angle = motion_rng.uniform(-1.0, 1.0) * p.registration_mm / 10000.0;
     Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
     motion.translate(st + shift);
-    motion.rotate(Eigen::AngleAxisd(angle, randomDirection(rng)));
+    motion.rotate(Eigen::AngleAxisd(angle, randomDirection(motion_rng)));
     motion.translate(-st);
     scene.misregistration.push_back(motion);
   }
