@@ -56,15 +56,16 @@ TEST_P(InfoOnRealScans, JsonHasTheExpectedPointCount) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedData, InfoOnRealScans,
-                         ::testing::Values(Expected{"mOSD_learn5_boxes.pcd", "pcd", 199001},
-                                           Expected{"mOSD_test16_stacked_boxes.pcd", "pcd", 187775},
-                                           Expected{"pcl_office1.pcd", "pcd", 254456},
-                                           Expected{"pcl_pairwise_capture0001.pcd", "pcd", 249647},
-                                           Expected{"pcl_room_scan1.pcd", "pcd", 112586},
-                                           Expected{"pdal_sample_c.las", "las", 14408},
-                                           Expected{"pdal_1.2-with-color_FORMAT-ONLY.ptx", "ptx",
-                                                    1065}));
+INSTANTIATE_TEST_SUITE_P(
+    SharedData, InfoOnRealScans,
+    ::testing::Values(Expected{"mOSD_learn5_boxes.pcd", "pcd", 199001},
+                      Expected{"mOSD_test16_stacked_boxes.pcd", "pcd", 187775},
+                      Expected{"pcl_office1.pcd", "pcd", 254456},
+                      Expected{"pcl_pairwise_capture0001.pcd", "pcd", 249647},
+                      Expected{"pcl_room_scan1.pcd", "pcd", 112586},
+                      Expected{"pdal_sample_c.las", "las", 14408},
+                      Expected{"pdal_1.2-with-color_FORMAT-ONLY.ptx", "ptx", 1065},
+                      Expected{"pumpAVisualReferenceImage.e57", "e57", 155201}));
 
 TEST(InfoCommand, OrganisedPcdWarnsAboutNanPoints) {
   const InfoRun run = info((testing::realDataDir() / "pcl_office1.pcd").string() + " --json");
