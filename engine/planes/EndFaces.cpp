@@ -626,7 +626,8 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     if (contrast < 2.0 * params.min_face_contrast)
       face.warnings.push_back("weak face: its slab holds only " + std::to_string(contrast) +
                               "× the points of a slab just inside");
-    if (connected.size() < on_face.size())
+    // A few outliers crossing the slab are routine; many mean a noisy scan.
+    if (50 * (on_face.size() - connected.size()) > on_face.size())
       face.warnings.push_back(std::to_string(on_face.size() - connected.size()) +
                               " isolated points near the face plane dropped");
     on_face = std::move(connected);
