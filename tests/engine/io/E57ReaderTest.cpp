@@ -146,6 +146,7 @@ std::string logicalBytes(const std::string& file) {
 /// Pages `logical` again with fresh checksums.
 std::string paged(std::string logical) {
   logical.resize((logical.size() + 1019) / 1020 * 1020, '\0');
+  testing::poke<std::uint64_t>(logical, 16, logical.size() / 1020 * 1024);
   std::string file;
   for (std::size_t page = 0; page < logical.size() / 1020; ++page) {
     file.append(logical, page * 1020, 1020);
@@ -153,7 +154,6 @@ std::string paged(std::string logical) {
         reinterpret_cast<const unsigned char*>(logical.data() + page * 1020), 1020);
     testing::put(file, crc, /*big=*/true);
   }
-  testing::poke<std::uint64_t>(file, 16, file.size());
   return file;
 }
 
@@ -199,6 +199,39 @@ TEST(E57Reader, XmlWithEntitiesCommentsAndCdataIsRead) {
   const ScanData data = readE57(dir / "ok.e57");
   ASSERT_EQ(data.cloud.size(), 3U);
   EXPECT_LT((data.cloud.world(2) - Eigen::Vector3d(7000, 8000, 9000)).norm(), 0.1);
+}
+
+TEST(E57Reader, IndexAndIgnoredPacketsAreSkipped) {
+  testing::TempDir dir;
+  const std::string good = withXml(dir, [](std::string xml) { return xml; });
+  std::string logical = logicalBytes(good);
+  // The one section starts right after the 48-byte header; its packets after 32 more.
+  const std::size_t section = 48;
+  std::string inserted;
+  for (const char type : {'\0', '\2'}) {
+    inserted += type;
+    inserted += '\0';
+    testing::put<std::uint16_t>(inserted, 7);  // 8 bytes
+    inserted.append(4, '\x55');
+  }
+  logical.insert(section + 32, inserted);
+  std::uint64_t length = 0;
+  std::memcpy(&length, logical.data() + section + 8, 8);
+  testing::poke<std::uint64_t>(logical, section + 8, length + inserted.size());
+  std::uint64_t xml_physical = 0;
+  std::memcpy(&xml_physical, logical.data() + 24, 8);
+  testing::poke<std::uint64_t>(
+      logical, 24,
+      e57_detail::logicalToPhysical(e57_detail::physicalToLogical(xml_physical) + inserted.size()));
+  testing::writeFile(dir / "skips.e57", paged(logical));
+  const ScanData data = readE57(dir / "skips.e57");
+  ASSERT_EQ(data.cloud.size(), 3U);
+  EXPECT_LT((data.cloud.world(1) - Eigen::Vector3d(4000, 5000, 6000)).norm(), 0.1);
+
+  logical[section + 32] = '\3';
+  testing::writeFile(dir / "unknown.e57", paged(logical));
+  EXPECT_THAT(errorFrom([&] { (void)readE57(dir / "unknown.e57"); }).what(),
+              HasSubstr("has the unknown type 3"));
 }
 
 TEST(E57Reader, BadCrcIsRefused) {
