@@ -17,7 +17,8 @@ namespace {
 using nlohmann::json;
 const std::string kToken = "e2e-token-7f3a";
 
-// One synthetic pair and its CLI report, made once for the whole suite.
+// One synthetic pair and its CLI report, made once for the whole suite: small (200k points)
+// and without outliers so that both faces are found and the checks have a report.
 struct Pair {
   TempDir dir;
   std::filesystem::path upper;
@@ -33,8 +34,8 @@ const Pair& pair() {
     auto p = std::make_unique<Pair>();
     const auto out = p->dir / "pair";
     const std::string bin = towerscanBinary().string();
-    const std::string synth =
-        bin + " synth " + out.string() + " --points 200000 --seed 7 2>/dev/null >/dev/null";
+    const std::string synth = bin + " synth " + out.string() +
+                              " --points 200000 --seed 7 --outliers 0 2>/dev/null >/dev/null";
     if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
     p->upper = out / "upper.ply";
     p->lower = out / "lower.ply";
