@@ -415,7 +415,7 @@ Vec3 randomDirection(Rng& rng) {
 
 /// Stations evenly spaced along the segment's outline grown by the standoff (a rounded
 /// rectangle), starting at the corner (−x, −y), with a little seeded jitter.
-std::vector<Vec3> placeStations(const SynthParams& p, double z, Rng& rng) {
+std::vector<Vec3> placeStations(const SynthParams& p, double z, double lowest_z, Rng& rng) {
   const double hx = 0.5 * p.length_mm;
   const double hy = 0.5 * p.width_mm;
   const double r = p.station_standoff_mm;
@@ -446,7 +446,7 @@ std::vector<Vec3> placeStations(const SynthParams& p, double z, Rng& rng) {
   for (int k = 0; k < p.stations; ++k) {
     const double t = 0.5 * arc + total * k / p.stations + rng.uniform(-300.0, 300.0);
     const Vec2 xy = at(t);
-    out.emplace_back(xy.x(), xy.y(), z + rng.uniform(-200.0, 200.0));
+    out.emplace_back(xy.x(), xy.y(), std::max(lowest_z, z + rng.uniform(-200.0, 200.0)));
   }
   return out;
 }
@@ -494,10 +494,11 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
 
   const bool high = upper_scan || p.both_faces;
   const bool low = !upper_scan || p.both_faces;
-  if (high) scene.stations = placeStations(p, g.upper.z0 + p.station_rise_mm, rng);
+  if (high) scene.stations = placeStations(p, g.upper.z0 + p.station_rise_mm, -1e300, rng);
   scene.elevated.assign(scene.stations.size(), true);
   if (low) {
-    for (const auto& st : placeStations(p, ground + p.low_station_height_mm, rng)) {
+    // A tripod stands on the floor: at least 50 mm above it.
+    for (const auto& st : placeStations(p, ground + p.low_station_height_mm, ground + 50.0, rng)) {
       scene.stations.push_back(st);
       scene.elevated.push_back(false);
     }
