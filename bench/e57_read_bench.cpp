@@ -1,7 +1,7 @@
 // Read rate of the E57 reader (docs/PERFORMANCE.md, "Reading scans"). Writes a 4-station E57
 // (0.1 mm scaled-integer x y z, 10-bit intensity, 2-bit invalid state, 4096 records a packet)
 // of uniform points in a 12.6 x 8.4 x 6 m box, then reads it several times in a child process,
-// so the child's peak RSS is the reader's own.
+// so the child's peak RSS is the reader's own (about 8 MB of it the program).
 //
 //   e57_read_bench [DIR] [--points N] [--repeats R]
 
@@ -71,7 +71,15 @@ int main(int argc, char** argv) {
   }
   std::filesystem::create_directories(dir);
   const auto path = dir / "bench.e57";
-  engine::writeE57(path, stations(points));
+  // Written by a child too, so the reading child does not inherit the writer's heap.
+  const pid_t writer = fork();
+  if (writer == 0) {
+    engine::writeE57(path, stations(points));
+    std::_Exit(0);
+  }
+  int written = 0;
+  waitpid(writer, &written, 0);
+  if (writer < 0 || !WIFEXITED(written) || WEXITSTATUS(written) != 0) return 1;
 
   std::fflush(stdout);
   const pid_t child = fork();
@@ -80,6 +88,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (child == 0) {
+    const double rss_before_mb = peakRssMb();
     const double file_mb = static_cast<double>(std::filesystem::file_size(path)) / 1e6;
     std::vector<double> seconds;
     std::size_t read = 0;
@@ -102,6 +111,7 @@ int main(int argc, char** argv) {
     std::printf("| E57, 4 stations | %zu | %.0f | %.3f | %.3f | %.0f | %.1f | %.0f | %.0f |\n",
                 read, file_mb, seconds.front(), median, file_mb / median,
                 static_cast<double>(read) / median / 1e6, cloud_mb, peakRssMb());
+    std::printf("<!-- RSS before the first read %.0f MB -->\n", rss_before_mb);
     std::fflush(stdout);
     std::_Exit(0);
   }
