@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <tuple>
 
 namespace {
 
@@ -185,7 +186,16 @@ int main(int argc, char** argv) {
                          worstCorner(pcl_lower.corners, pair.lower.face)),
                 worstErrorDeviation(pcl_upper.corners, pcl_lower.corners, pair));
   } else {
-    std::printf("  failed: %s %s\n", pcl_upper.note.c_str(), pcl_lower.note.c_str());
+    std::printf("\n");
+  }
+  for (const auto& [name, run, truth] : {std::tuple{"upper", &pcl_upper, &pair.upper.face},
+                                         std::tuple{"lower", &pcl_lower, &pair.lower.face}}) {
+    if (run->ok) {
+      std::printf("  %s face: max corner deviation %.2f mm\n", name,
+                  worstCorner(run->corners, *truth));
+    } else {
+      std::printf("  %s face failed: %s\n", name, run->note.c_str());
+    }
   }
 
   AnalysisParams params;
