@@ -436,6 +436,18 @@ class BitStream {
   std::uint64_t bit_ = 0;
 };
 
+/// A scan's fields, pose and section, checked before any point is allocated.
+struct ScanPlan {
+  std::vector<Field> fields;
+  std::array<int, kRoles> column{};
+  bool cartesian = true;
+  Role invalid_role = Role::CartesianInvalid;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  std::uint64_t count = 0;
+  std::uint64_t first_packet = 0;
+  std::uint64_t section_end = 0;
+};
+
 class E57Decoder {
  public:
   E57Decoder(const std::filesystem::path& path, PagedFile& file)
@@ -461,17 +473,18 @@ class E57Decoder {
       throw error("more scans than supported (65536)");
     }
     multi_ = scans.size() > 1;
-    std::vector<const XmlNode*> points(scans.size());
-    std::uint64_t total = 0;
+    std::vector<ScanPlan> plans;
     for (std::size_t s = 0; s < scans.size(); ++s) {
-      points[s] = scans[s].child("points");
-      if (points[s] == nullptr || points[s]->type() != "CompressedVector") {
+      const XmlNode* points = scans[s].child("points");
+      if (points == nullptr || points->type() != "CompressedVector") {
         badXmlThrow("scan " + std::to_string(s) + " has no <points> compressedVector");
       }
-      total += integerAttribute(*points[s], "recordCount");
+      plans.push_back(plan(scans[s], *points, s));
+      header_points_ += plans.back().count;
     }
-    header_points_ = total;
-    for (std::size_t s = 0; s < scans.size(); ++s) readScan(scans[s], *points[s], s);
+    builder_.reserve(static_cast<std::size_t>(header_points_));
+    if (multi_) station_.reserve(static_cast<std::size_t>(header_points_));
+    for (std::size_t s = 0; s < scans.size(); ++s) decode(plans[s], s);
 
     ScanData result = builder_.finish(path_, kE57, header_points_);
     result.stations = scans.size();
@@ -624,8 +637,9 @@ class E57Decoder {
     return pose;
   }
 
-  void readScan(const XmlNode& scan, const XmlNode& points, std::size_t s) {
+  ScanPlan plan(const XmlNode& scan, const XmlNode& points, std::size_t s) {
     const std::string label = "scan " + std::to_string(s);
+    ScanPlan plan;
     const std::uint64_t count = integerAttribute(points, "recordCount");
     const XmlNode* prototype = points.child("prototype");
     if (prototype == nullptr) badXmlThrow(label + " has no <prototype>");
@@ -637,22 +651,22 @@ class E57Decoder {
         }
       }
     }
-    std::vector<Field> fields;
+    std::vector<Field>& fields = plan.fields;
     collectFields(*prototype, true, s, fields);
-    std::array<int, kRoles> column{};
+    std::array<int, kRoles>& column = plan.column;
     column.fill(-1);
     for (std::size_t f = 0; f < fields.size(); ++f) {
       if (fields[f].role != Role::Other)
         column[static_cast<std::size_t>(fields[f].role)] = static_cast<int>(f);
     }
     const auto has = [&](Role r) { return column[static_cast<std::size_t>(r)] >= 0; };
-    const bool cartesian = has(Role::X) && has(Role::Y) && has(Role::Z);
-    if (!cartesian && !(has(Role::Range) && has(Role::Azimuth) && has(Role::Elevation))) {
+    plan.cartesian = has(Role::X) && has(Role::Y) && has(Role::Z);
+    if (!plan.cartesian && !(has(Role::Range) && has(Role::Azimuth) && has(Role::Elevation))) {
       throw error(label +
                   " has neither cartesianX/Y/Z nor sphericalRange/Azimuth/Elevation fields");
     }
-    const Role invalid_role = cartesian ? Role::CartesianInvalid : Role::SphericalInvalid;
-    const Eigen::Isometry3d pose = poseOf(scan, s);
+    plan.invalid_role = plan.cartesian ? Role::CartesianInvalid : Role::SphericalInvalid;
+    plan.pose = poseOf(scan, s);
 
     const std::uint64_t section =
         file_.logical(integerAttribute(points, "fileOffset"), "the binary section of a scan");
@@ -666,7 +680,7 @@ class E57Decoder {
       throw error("truncated file: " + label + "'s section of " + std::to_string(section_length) +
                   " bytes runs past its end");
     }
-    const std::uint64_t section_end = section + section_length;
+    plan.section_end = section + section_length;
     std::uint64_t bits_per_record = 0;
     for (const Field& f : fields) bits_per_record += f.bits;
     if (bits_per_record == 0) throw error(label + ": its prototype stores no bits");
@@ -675,15 +689,22 @@ class E57Decoder {
                   " is more than its section of " + std::to_string(section_length) +
                   " bytes could hold");
     }
-    if (s == 0) builder_.reserve(static_cast<std::size_t>(header_points_));
-    if (multi_ && s == 0) station_.reserve(static_cast<std::size_t>(header_points_));
-    if (count == 0) return;
-
-    std::uint64_t offset =
+    plan.count = count;
+    if (count == 0) return plan;
+    plan.first_packet =
         file_.logical(load<std::uint64_t>(header.data() + 16), "the first data packet");
-    if (offset < section + kSectionHeaderBytes || offset > section_end) {
+    if (plan.first_packet < section + kSectionHeaderBytes || plan.first_packet > plan.section_end) {
       throw error(label + ": its first data packet lies outside its section");
     }
+    return plan;
+  }
+
+  void decode(const ScanPlan& plan, std::size_t s) {
+    const std::string label = "scan " + std::to_string(s);
+    const std::vector<Field>& fields = plan.fields;
+    const std::uint64_t count = plan.count;
+    const std::uint64_t section_end = plan.section_end;
+    std::uint64_t offset = plan.first_packet;
     std::vector<BitStream> streams(fields.size());
     std::array<std::vector<double>, kRoles> values;
     std::vector<char> packet;
@@ -707,7 +728,7 @@ class E57Decoder {
         file_.read(offset, packet.size(), packet.data(), "a data packet");
         decodePacket(packet, fields, streams, where);
         const std::uint64_t n = decodable(fields, streams, count - done);
-        decodeRecords(fields, streams, column, invalid_role, cartesian, pose, n, values, s);
+        decodeRecords(plan, streams, n, values, s);
         done += n;
       } else if (type != 0 && type != 2) {  // 0 index, 2 empty: nothing for us
         throw error(where + " has the unknown type " + std::to_string(type));
@@ -750,10 +771,11 @@ class E57Decoder {
     return left;
   }
 
-  void decodeRecords(const std::vector<Field>& fields, std::vector<BitStream>& streams,
-                     const std::array<int, kRoles>& column, Role invalid_role, bool cartesian,
-                     const Eigen::Isometry3d& pose, std::uint64_t n,
+  void decodeRecords(const ScanPlan& plan, std::vector<BitStream>& streams, std::uint64_t n,
                      std::array<std::vector<double>, kRoles>& values, std::size_t s) {
+    const std::vector<Field>& fields = plan.fields;
+    const bool cartesian = plan.cartesian;
+    const Role invalid_role = plan.invalid_role;
     const auto count = static_cast<std::size_t>(n);
     for (std::size_t f = 0; f < fields.size(); ++f) {
       const Field& field = fields[f];
@@ -787,7 +809,7 @@ class E57Decoder {
     const auto col = [&](Role r) -> const std::vector<double>& {
       return values[static_cast<std::size_t>(r)];
     };
-    const bool has_state = column[static_cast<std::size_t>(invalid_role)] >= 0;
+    const bool has_state = plan.column[static_cast<std::size_t>(invalid_role)] >= 0;
     const std::vector<double>& a = col(cartesian ? Role::X : Role::Range);
     const std::vector<double>& b = col(cartesian ? Role::Y : Role::Azimuth);
     const std::vector<double>& c = col(cartesian ? Role::Z : Role::Elevation);
@@ -802,7 +824,7 @@ class E57Decoder {
         const double horizontal = a[i] * std::cos(c[i]);
         local = {horizontal * std::cos(b[i]), horizontal * std::sin(b[i]), a[i] * std::sin(c[i])};
       }
-      const Eigen::Vector3d p = pose * local;
+      const Eigen::Vector3d p = plan.pose * local;
       const std::size_t before = builder_.size();
       builder_.add(p.x(), p.y(), p.z());
       if (multi_ && builder_.size() > before) station_.push_back(static_cast<std::uint16_t>(s));

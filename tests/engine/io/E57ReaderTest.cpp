@@ -157,12 +157,13 @@ std::string paged(std::string logical) {
   return file;
 }
 
-/// A small valid file whose XML `edit` rewrites (the file is re-paged around it).
+/// A small valid file (`stations` scans of 3 points) whose XML `edit` rewrites (the file is
+/// re-paged around it).
 std::string withXml(const testing::TempDir& dir,
-                    const std::function<std::string(std::string)>& edit) {
+                    const std::function<std::string(std::string)>& edit, std::size_t stations = 1) {
   E57Scan scan;
   scan.points_m = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}};
-  writeE57(dir / "base.e57", {scan});
+  writeE57(dir / "base.e57", std::vector<E57Scan>(stations, scan));
   std::string logical = logicalBytes(testing::readFile(dir / "base.e57"));
   std::uint64_t xml_physical = 0;
   std::uint64_t xml_length = 0;
@@ -288,6 +289,15 @@ TEST(E57Reader, InconsistentContentIsRefused) {
   // More records than the section could hold: refused before allocating.
   EXPECT_THAT(bad("recordCount=\"3\"", "recordCount=\"3000000000000\"").what(),
               HasSubstr("could hold"));
+  // Also when it is the second scan's count, which comes after the first's points.
+  const std::string second = withXml(
+      dir,
+      [](std::string xml) {
+        const std::size_t at = xml.rfind("recordCount=\"3\"");
+        return xml.replace(at, 15, "recordCount=\"3000000000000\"");
+      },
+      2);
+  EXPECT_THAT(readError(dir, second).what(), HasSubstr("scan 1: recordCount 3000000000000"));
   // The data ends before the records do.
   EXPECT_THAT(bad("recordCount=\"3\"", "recordCount=\"9\"").what(), HasSubstr("truncated data"));
   EXPECT_THAT(bad("cartesianZ", "cartesianW").what(), HasSubstr("has neither cartesianX/Y/Z"));
