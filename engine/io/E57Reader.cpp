@@ -485,6 +485,11 @@ class E57Decoder {
     builder_.reserve(static_cast<std::size_t>(header_points_));
     if (multi_) station_.reserve(static_cast<std::size_t>(header_points_));
     for (std::size_t s = 0; s < scans.size(); ++s) decode(plans[s], s);
+    if (builder_.size() == 0 && direction_only_ + invalid_ == header_points_ &&
+        header_points_ > 0) {
+      throw error("all " + std::to_string(header_points_) +
+                  " points are marked invalid by their invalid-state field");
+    }
 
     ScanData result = builder_.finish(path_, kE57, header_points_);
     result.stations = scans.size();

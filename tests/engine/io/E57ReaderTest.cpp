@@ -311,6 +311,39 @@ TEST(E57Reader, InconsistentContentIsRefused) {
   EXPECT_THAT(string_field.what(), HasSubstr("<n> of type \"String\" is not supported"));
 }
 
+TEST(E57Reader, AllPointsInvalidIsRefused) {
+  testing::TempDir dir;
+  E57Scan scan;
+  scan.points_m = {{1, 2, 3}, {4, 5, 6}};
+  scan.invalid_state = {2, 1};
+  writeE57(dir / "invalid.e57", {scan});
+  EXPECT_THAT(errorFrom([&] { (void)readE57(dir / "invalid.e57"); }).what(),
+              HasSubstr("all 2 points are marked invalid"));
+}
+
+TEST(E57Reader, CorruptContentWithValidChecksumsNeverCrashes) {
+  testing::TempDir dir;
+  writeE57(dir / "base.e57", twoStations(), {.packet_records = 50});
+  const std::string logical = logicalBytes(testing::readFile(dir / "base.e57"));
+  std::mt19937_64 rng(8);
+  std::uniform_int_distribution<std::size_t> where(48, logical.size() - 1);
+  std::uniform_int_distribution<int> value(0, 255);
+  int refused = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::string bad = logical;
+    for (int k = 0; k < 4; ++k) bad[where(rng)] = static_cast<char>(value(rng));
+    testing::writeFile(dir / "bad.e57", paged(bad));
+    try {
+      const ScanData data = readE57(dir / "bad.e57");
+      EXPECT_LE(data.cloud.size(), 2000U);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.stage(), "io.e57");
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, 0);
+}
+
 TEST(E57Writer, RefusesBadInput) {
   testing::TempDir dir;
   E57Scan scan;
