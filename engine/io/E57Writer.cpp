@@ -244,6 +244,9 @@ void writeE57(const std::filesystem::path& path, const std::vector<E57Scan>& sca
       throw fail("scan " + std::to_string(s) + " has " + std::to_string(scan.points_m.size()) +
                  " points but " + std::to_string(scan.invalid_state.size()) + " invalid states");
     }
+    for (const Eigen::Vector3d& p : scan.points_m) {
+      if (!p.allFinite()) throw fail("scan " + std::to_string(s) + " has a NaN or Inf point");
+    }
     const std::vector<Field> fields = fieldsOf(scan, params);
     const std::uint64_t section =
         writeSection(logical, fields, scan.points_m.size(), params.packet_records);

@@ -36,8 +36,8 @@ struct E57WriteParams {
   bool intensity = true;
 };
 
-/// Writes `scans` to `path`. Throws Error("io.e57", ...) for no scans, an invalid_state of the
-/// wrong size, packet_records 0, a non-positive scale, or a write failure.
+/// Writes `scans` to `path`. Throws Error("io.e57", ...) for no scans, a NaN or Inf point, an
+/// invalid_state of the wrong size, packet_records 0, a non-positive scale, or a write failure.
 void writeE57(const std::filesystem::path& path, const std::vector<E57Scan>& scans,
               const E57WriteParams& params = {});
 

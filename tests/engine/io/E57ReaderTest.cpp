@@ -353,6 +353,10 @@ TEST(E57Writer, RefusesBadInput) {
               HasSubstr("1 points but 2 invalid states"));
   EXPECT_THAT(errorFrom([&] { writeE57(dir / "x.e57", {}); }).what(),
               HasSubstr("no scans to write"));
+  scan.invalid_state.clear();
+  scan.points_m[0].y() = std::nan("");
+  EXPECT_THAT(errorFrom([&] { writeE57(dir / "x.e57", {scan}); }).what(),
+              HasSubstr("scan 0 has a NaN or Inf point"));
 }
 
 }  // namespace
