@@ -32,16 +32,17 @@ CliRun towerscan(const std::string& args) {
 }
 
 /// A synthetic pair written as upper.ply / lower.ply (as `towerscan synth` names them),
-/// with the low stations placed so that 300k points show N+1's lower face well.
-engine::SynthPair writePair(const testing::TempDir& dir, double min_error_mm, double max_error_mm) {
+/// with the low stations placed so that 300k points show N+1's lower face well, and
+/// corner errors of 20–60 mm (out of the default 10 mm tolerance).
+engine::SynthPair writePair(const testing::TempDir& dir) {
   engine::SynthParams synth;
   synth.points = 300'000;
   synth.seed = 2;
   synth.support_height_mm = 1000.0;
   synth.low_station_height_mm = 100.0;
   synth.station_standoff_mm = 2500.0;
-  synth.next_min_error_mm = min_error_mm;
-  synth.next_max_error_mm = max_error_mm;
+  synth.next_min_error_mm = 20.0;
+  synth.next_max_error_mm = 60.0;
   synth.threads = 2;
   engine::SynthPair pair = engine::synthesizePair(synth);
   engine::writePly(dir / "upper.ply", pair.upper.cloud);
@@ -51,7 +52,7 @@ engine::SynthPair writePair(const testing::TempDir& dir, double min_error_mm, do
 
 TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
   testing::TempDir dir;
-  const engine::SynthPair pair = writePair(dir, 20.0, 60.0);
+  const engine::SynthPair pair = writePair(dir);
   const CliRun run = towerscan("check " + (dir / "upper.ply").string() + " " +
                                (dir / "lower.ply").string() + " --threads 2 --json");
   ASSERT_EQ(run.exit_code, 3) << run.out;
@@ -75,9 +76,9 @@ TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
 
 TEST(CheckCommand, WithinALargeToleranceExitsZero) {
   testing::TempDir dir;
-  (void)writePair(dir, 2.0, 8.0);
+  (void)writePair(dir);
   const CliRun run = towerscan("check " + (dir / "upper.ply").string() + " " +
-                               (dir / "lower.ply").string() + " --threads 2 --tolerance-mm 25");
+                               (dir / "lower.ply").string() + " --threads 2 --tolerance-mm 100");
   EXPECT_EQ(run.exit_code, 0) << run.out;
   EXPECT_NE(run.out.find("WITHIN TOLERANCE"), std::string::npos) << run.out;
 }
