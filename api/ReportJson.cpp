@@ -46,6 +46,15 @@ json methodJson(const engine::AnalysisParams& params) {
       {"contour", contourName(params.contour_method)},
       {"corners", params.corner_method == engine::CornerMethod::LineFit ? "linefit" : "extremum"},
       {"alphas_mm", params.alphas_mm},
+      {"alpha_mm", params.alpha_mm},
+      {"denoise", params.denoise},
+      {"denoise_leaf_mm", params.denoise_leaf_mm},
+      {"line_fit",
+       {{"band_near_mm", params.line_fit.band_near_mm},
+        {"band_far_mm", params.line_fit.band_far_mm},
+        {"side_tolerance_mm", params.line_fit.side_tolerance_mm},
+        {"corner_margin_mm", params.line_fit.corner_margin_mm}}},
+      {"extremum_gamma", params.extremum.gamma},
       {"seed", params.seed}};
 }
 

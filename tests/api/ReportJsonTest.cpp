@@ -93,6 +93,7 @@ TEST(ReportJson, AssemblyJsonHasTheIssueShape) {
   EXPECT_EQ(doc["best_fit"]["translation_mm"].size(), 3U);
   EXPECT_TRUE(doc["best_fit"]["rotation_deg"].is_number());
   EXPECT_EQ(doc["method"]["corners"], "linefit");
+  EXPECT_DOUBLE_EQ(doc["method"]["line_fit"]["band_far_mm"].get<double>(), 300.0);
   EXPECT_TRUE(doc["timings_ms"].contains("assembly"));
   EXPECT_EQ(doc["warnings"][0], "upper: a warning");
 }
