@@ -1,10 +1,12 @@
 // ASTM E2807-11 (E57) reader, hand-written: Debian 12 packages no E57 library (apt-cache search
-// e57 finds nothing; libE57Format is not packaged). What it reads, by section of the standard:
-// the 1024-byte pages with their CRC-32C (8.2), the file header (8.3), the XML tree (9, parsed by
-// the small parser below: elements, attributes, text, CDATA, the five entities), data3D scans
-// with their pose (rotation quaternion w x y z, then translation: p = R p_local + t), and the
-// compressedVector binary sections (8.4-8.6: data packets of bit-packed bytestreams, one per
-// prototype field, little-endian bit order, values continuing across packets). Spherical
+// e57 finds nothing; libE57Format is not packaged). What it reads: the 1024-byte pages with
+// their big-endian CRC-32C, the 48-byte file header, the XML tree (parsed by the small parser
+// below: elements, attributes, text, CDATA, comments, the five entities and character
+// references), data3D scans with their pose (rotation quaternion w x y z, then translation:
+// p = R p_local + t), and the compressedVector binary sections (a 32-byte section header, then
+// data packets of bit-packed bytestreams, one per prototype field, least significant bit first,
+// values continuing across packets; index and empty packets skipped). Integer fields take
+// ceil(log2(max - min + 1)) bits; ScaledInteger = (raw + min) * scale + offset. Spherical
 // coordinates give x = r cos(el) cos(az), y = r cos(el) sin(az), z = r sin(el).
 #include "engine/io/E57Reader.h"
 
