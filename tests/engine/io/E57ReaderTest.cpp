@@ -124,6 +124,8 @@ TEST(E57Reader, RealPumpScan) {
   EXPECT_EQ(data.header_points, 155201U);
   EXPECT_EQ(data.stations, 1U);
   EXPECT_TRUE(data.warnings.empty());
+  // The first record, decoded by hand: 24-bit fields, (raw - 2^23) * 1e-6 m.
+  EXPECT_LT((data.cloud.world(0) - Eigen::Vector3d(1702.286, -3193.588, -1841.843)).norm(), 0.001);
   // The file's own cartesianBounds (its pose is the identity).
   const Bounds bounds = boundsOf(data.cloud);
   const Eigen::Vector3d lo(-2903.764, -5301.103, -1899.705);
