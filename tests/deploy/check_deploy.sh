@@ -1,0 +1,158 @@
+#!/usr/bin/env bash
+# ctest deploy_files: the deploy/ files hold together without Docker, systemd or nginx running.
+#   tests/deploy/check_deploy.sh [path/to/towerscan]
+# With a built binary it also starts `towerscan serve --config deploy/towerscan.conf.example`
+# and runs the Dockerfile's HEALTHCHECK command against it.
+set -euo pipefail
+
+root=$(cd "$(dirname "$0")/../.." && pwd)
+deploy="$root/deploy"
+binary="${1:-}"
+if [ -n "$binary" ]; then
+  if [ -x "$binary" ]; then binary=$(readlink -f "$binary"); else echo "skip: $binary is not built"; binary=""; fi
+fi
+work=$(mktemp -d)
+server_pid=""
+cleanup() {
+  [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+failures=0
+fail() {
+  echo "FAIL: $*" >&2
+  failures=$((failures + 1))
+}
+ok() { echo "ok: $*"; }
+has() { grep -qE -- "$1" "$2"; }
+expect() {
+  if has "$2" "$3"; then ok "$1"; else fail "$1"; fi
+}
+# refuses MESSAGE COMMAND…: ok when COMMAND fails.
+refuses() {
+  local message=$1
+  shift
+  if "$@" >/dev/null 2>&1; then fail "not refused: $message"; else ok "refused: $message"; fi
+}
+
+# --- Dockerfile: structure and package lists, and the check can fail ---------------------
+if bash "$deploy/check-dockerfile-packages.sh" "$binary"; then ok "Dockerfile"; else fail "Dockerfile"; fi
+mutant="$work/deploy"
+cp -r "$deploy" "$mutant"
+sed -i 's/^USER .*/USER root/' "$mutant/Dockerfile"
+refuses "a Dockerfile running as root" bash "$mutant/check-dockerfile-packages.sh"
+cp "$deploy/Dockerfile" "$mutant/Dockerfile"
+sed -i 's/^\(       sqlite3 \\\)$/\1\n       libboost-dev \\/' "$mutant/Dockerfile"
+refuses "a runtime package from outside install-deps.sh" bash "$mutant/check-dockerfile-packages.sh"
+if [ -n "$binary" ]; then
+  cp "$deploy/Dockerfile" "$mutant/Dockerfile"
+  sed -i '/^       libsqlite3-0 \\$/d' "$mutant/Dockerfile"
+  refuses "a runtime list without a linked library" bash "$mutant/check-dockerfile-packages.sh" "$binary"
+fi
+
+# --- settings: the example config documents every key, and nothing else ------------------
+if [ -n "$binary" ]; then
+  mapfile -t keys < <("$binary" serve --help | grep -oE '^  --[a-z-]+' | sed 's/^  --//; s/-/_/g' | grep -vxE 'help|config')
+else
+  mapfile -t keys < <(sed -n '/settingDescriptions()/,/return keys/p' "$root/server/service/Config.cpp" |
+    grep -oE '^ +\{"[a-z_]+"' | grep -oE '[a-z_]+')
+fi
+[ ${#keys[@]} -ge 10 ] || fail "found only ${#keys[@]} setting keys"
+conf="$deploy/towerscan.conf.example"
+for k in "${keys[@]}"; do
+  has "^(# )?$k = " "$conf" || fail "towerscan.conf.example does not document $k"
+done
+while read -r k; do
+  printf '%s\n' "${keys[@]}" | grep -qx "$k" || fail "towerscan.conf.example sets unknown key $k"
+done < <(grep -oE '^(# )?[a-z_]+ = ' "$conf" | sed 's/^# //; s/ = $//')
+while read -r k; do
+  printf '%s\n' "${keys[@]}" | grep -qx "$k" || fail "towerscan.env.example sets unknown TOWERSCAN_${k^^}"
+done < <(grep -oE '^(# )?TOWERSCAN_[A-Z_]+=' "$deploy/towerscan.env.example" | sed 's/^# //; s/^TOWERSCAN_//; s/=$//' | tr '[:upper:]' '[:lower:]')
+expect "towerscan.env.example sets TOWERSCAN_TOKEN" '^TOWERSCAN_TOKEN=' "$deploy/towerscan.env.example"
+[ "$failures" -eq 0 ] && ok "towerscan.conf.example documents all ${#keys[@]} settings"
+
+# --- compose ------------------------------------------------------------------------------
+compose="$deploy/compose.yaml"
+if python3 -c 'import yaml' 2>/dev/null; then
+  if python3 - "$compose" "$deploy" <<'PY'; then ok "compose.yaml: build, env_file, data volume"; else fail "compose.yaml"; fi
+import os, sys, yaml
+path, deploy = sys.argv[1], sys.argv[2]
+doc = yaml.safe_load(open(path))
+svc = doc["services"]["towerscan"]
+base = os.path.dirname(path)
+assert os.path.isfile(os.path.join(base, svc["build"]["context"], svc["build"]["dockerfile"])), "build.dockerfile"
+assert svc["env_file"] == ["towerscan.env"], "env_file"
+assert os.path.isfile(os.path.join(deploy, "towerscan.env.example")), "towerscan.env.example"
+volume, target = svc["volumes"][0].split(":")
+assert target == "/var/lib/towerscan" and volume in doc["volumes"], "data volume"
+assert all(not str(k).startswith("TOWERSCAN_TOKEN") for k in (svc.get("environment") or {})), "token inline"
+PY
+else
+  echo "skip: python3 yaml missing, compose.yaml checked by grep only"
+  expect "compose.yaml mounts the data volume" 'towerscan-data:/var/lib/towerscan' "$compose"
+fi
+
+# --- systemd ------------------------------------------------------------------------------
+unit="$deploy/towerscan.service"
+for key in '^User=towerscan$' '^ProtectSystem=strict$' '^ReadWritePaths=/var/lib/towerscan$' \
+  '^NoNewPrivileges=yes$' '^PrivateTmp=yes$' '^ProtectHome=yes$' '^CapabilityBoundingSet=$' \
+  '^ExecStart=/usr/local/bin/towerscan serve --config /etc/towerscan/towerscan.conf$'; do
+  has "$key" "$unit" || fail "towerscan.service lacks ${key//[\^\$]/}"
+done
+has '^data_dir = /var/lib/towerscan$' "$conf" || fail "the example config's data_dir is not the unit's ReadWritePaths"
+if command -v systemd-analyze >/dev/null; then
+  # verify checks that ExecStart exists: point it at a real executable.
+  exe=${binary:-/bin/true}
+  sed "s#^ExecStart=/usr/local/bin/towerscan #ExecStart=$exe #" "$unit" >"$work/towerscan.service"
+  if out=$(systemd-analyze verify "$work/towerscan.service" 2>&1) && [ -z "$out" ]; then
+    ok "systemd-analyze verify"
+  else
+    fail "systemd-analyze verify: $out"
+  fi
+else
+  echo "skip: systemd-analyze not installed; the unit's keys were checked by grep"
+fi
+
+# --- nginx --------------------------------------------------------------------------------
+nginx="$deploy/nginx-towerscan.conf"
+for key in 'client_max_body_size 8g;' 'proxy_request_buffering off;' 'proxy_read_timeout [0-9]+s;' \
+  'proxy_send_timeout [0-9]+s;' 'ssl_certificate ' 'server 127\.0\.0\.1:8080;' 'proxy_pass http://towerscan;'; do
+  has "$key" "$nginx" || fail "nginx-towerscan.conf lacks $key"
+done
+if command -v nginx >/dev/null; then
+  echo "note: nginx is installed, but the example's certificate paths are placeholders; not run"
+else
+  echo "skip: nginx not installed; its example was checked by grep"
+fi
+
+# --- the example config and the HEALTHCHECK against a real server ------------------------
+if [ -n "$binary" ]; then
+  healthcheck=$(sed -e ':a' -e '/\\$/N; s/\\\n//; ta' "$deploy/Dockerfile" | grep '^HEALTHCHECK ' |
+    sed 's/.* CMD //')
+  run_healthcheck() {
+    python3 -c 'import json, os, subprocess, sys
+sys.exit(subprocess.run(json.loads(sys.argv[1]), timeout=5).returncode)' "$healthcheck"
+  }
+  mkfifo "$work/out"
+  "$binary" serve --config "$conf" --data-dir "$work/data" --port 0 >"$work/out" 2>"$work/err" &
+  server_pid=$!
+  if read -r -t 30 line <"$work/out" && [[ "$line" =~ :([0-9]+)$ ]]; then
+    export TOWERSCAN_PORT="${BASH_REMATCH[1]}"
+    ok "towerscan serve starts with towerscan.conf.example (port $TOWERSCAN_PORT)"
+    if run_healthcheck; then ok "HEALTHCHECK passes on a live server"; else fail "HEALTHCHECK on a live server"; fi
+    kill -TERM "$server_pid"
+    if wait "$server_pid"; then ok "SIGTERM stops the server with 0"; else fail "server exit after SIGTERM"; fi
+    server_pid=""
+    if run_healthcheck 2>/dev/null; then fail "HEALTHCHECK passes with no server"; else ok "HEALTHCHECK fails with no server"; fi
+  else
+    fail "towerscan serve --config towerscan.conf.example did not start: $(cat "$work/err")"
+  fi
+else
+  echo "skip: no built towerscan given; the example config and HEALTHCHECK were not run"
+fi
+
+if [ "$failures" -ne 0 ]; then
+  echo "$failures check(s) failed" >&2
+  exit 1
+fi
+echo "all deploy checks passed"
