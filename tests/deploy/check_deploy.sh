@@ -119,10 +119,33 @@ for key in 'client_max_body_size 8g;' 'proxy_request_buffering off;' 'proxy_read
   'proxy_send_timeout [0-9]+s;' 'ssl_certificate ' 'server 127\.0\.0\.1:8080;' 'proxy_pass http://towerscan;'; do
   has "$key" "$nginx" || fail "nginx-towerscan.conf lacks $key"
 done
-if command -v nginx >/dev/null; then
-  echo "note: nginx is installed, but the example's certificate paths are placeholders; not run"
+if command -v nginx >/dev/null && command -v openssl >/dev/null; then
+  # nginx -t (which binds no port) on the example in a throw-away prefix, self-signed certificate.
+  nx="$work/nginx"
+  mkdir -p "$nx/logs"
+  openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=towerscan.example.org \
+    -keyout "$nx/key.pem" -out "$nx/cert.pem" 2>/dev/null
+  sed -e "s#/etc/letsencrypt/live/towerscan.example.org/fullchain.pem#$nx/cert.pem#" \
+    -e "s#/etc/letsencrypt/live/towerscan.example.org/privkey.pem#$nx/key.pem#" \
+    "$nginx" >"$nx/site.conf"
+  cat >"$nx/nginx.conf" <<NGINX
+pid $nx/nginx.pid;
+error_log $nx/logs/error.log;
+events {}
+http {
+  access_log off;
+  client_body_temp_path $nx/body;
+  proxy_temp_path $nx/proxy;
+  include $nx/site.conf;
+}
+NGINX
+  if out=$(nginx -t -q -p "$nx" -e "$nx/logs/error.log" -c "$nx/nginx.conf" 2>&1); then
+    ok "nginx -t accepts nginx-towerscan.conf"
+  else
+    fail "nginx -t: $out"
+  fi
 else
-  echo "skip: nginx not installed; its example was checked by grep"
+  echo "skip: nginx or openssl not installed; the nginx example was checked by grep only"
 fi
 
 # --- the example config and the HEALTHCHECK against a real server ------------------------
