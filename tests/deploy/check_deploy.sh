@@ -157,18 +157,41 @@ if [ -n "$binary" ]; then
 sys.exit(subprocess.run(json.loads(sys.argv[1]), timeout=5).returncode)' "$healthcheck"
   }
   mkfifo "$work/out"
-  "$binary" serve --config "$conf" --data-dir "$work/data" --port 0 >"$work/out" 2>"$work/err" &
+  # The config example plus the env example (its token set), as systemd runs it; loopback.
+  (
+    set -a
+    # shellcheck source=/dev/null
+    . "$deploy/towerscan.env.example"
+    set +a
+    exec "$binary" serve --config "$conf" --data-dir "$work/data" --port 0
+  ) >"$work/out" 2>"$work/err" &
   server_pid=$!
   if read -r -t 30 line <"$work/out" && [[ "$line" =~ :([0-9]+)$ ]]; then
     export TOWERSCAN_PORT="${BASH_REMATCH[1]}"
-    ok "towerscan serve starts with towerscan.conf.example (port $TOWERSCAN_PORT)"
-    if run_healthcheck; then ok "HEALTHCHECK passes on a live server"; else fail "HEALTHCHECK on a live server"; fi
+    ok "towerscan serve starts with towerscan.conf.example and towerscan.env.example (port $TOWERSCAN_PORT)"
+    if run_healthcheck; then ok "HEALTHCHECK passes on a live server with a token"; else fail "HEALTHCHECK on a live server"; fi
+    exec 3<>"/dev/tcp/127.0.0.1/$TOWERSCAN_PORT"
+    printf 'GET /api/v1/towers HTTP/1.0\r\nHost: localhost\r\n\r\n' >&3
+    status=$(head -n 1 <&3)
+    exec 3<&-
+    if [[ "$status" == *" 401 "* ]]; then ok "the env example's token is required"; else fail "no token: $status"; fi
     kill -TERM "$server_pid"
     if wait "$server_pid"; then ok "SIGTERM stops the server with 0"; else fail "server exit after SIGTERM"; fi
     server_pid=""
     if run_healthcheck 2>/dev/null; then fail "HEALTHCHECK passes with no server"; else ok "HEALTHCHECK fails with no server"; fi
   else
     fail "towerscan serve --config towerscan.conf.example did not start: $(cat "$work/err")"
+  fi
+  # The image's ENV without a token must not start: it would listen on 0.0.0.0 unprotected.
+  mapfile -t image_env < <(sed -e ':a' -e '/\\$/N; s/\\\n//; ta' "$deploy/Dockerfile" | grep '^ENV ' |
+    grep -oE 'TOWERSCAN_[A-Z_]+=[^ ]+')
+  code=0
+  env -i PATH="$PATH" "${image_env[@]}" TOWERSCAN_DATA_DIR="$work/image-data" TOWERSCAN_PORT=0 \
+    timeout 10 "$binary" serve >/dev/null 2>"$work/image-err" || code=$?
+  if [ "$code" -eq 2 ] && grep -q 'set a token' "$work/image-err"; then
+    ok "the image's environment (${image_env[*]}) refuses to start without a token"
+  else
+    fail "the image's environment without a token exited with $code: $(cat "$work/image-err")"
   fi
 else
   echo "skip: no built towerscan given; the example config and HEALTHCHECK were not run"
