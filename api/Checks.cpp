@@ -54,14 +54,10 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
     engine::AssemblyParams assembly;
     assembly.tolerance_mm = check.tolerance_mm;
     const engine::AssemblyReport report = engine::checkAssembly(upper_face, lower_face, assembly);
-    json doc = assemblyJson(std::to_string(check.upper_scan), upper_face,
-                            std::to_string(check.lower_scan), lower_face, report, params);
-    for (const auto& [side, analysis] :
-         {std::pair{"upper", &*upper}, std::pair{"lower", &*lower}}) {
-      for (const auto& [stage, ms] : analysis->at("timings_ms").items()) {
-        doc["timings_ms"][std::string(side) + "." + stage] = ms;
-      }
-    }
+    // "scan" is the scan id here, where the CLI has the file path.
+    const json doc = checkReportJson(
+        scanSummaryFromJson(std::to_string(check.upper_scan), *upper), upper_face,
+        scanSummaryFromJson(std::to_string(check.lower_scan), *lower), lower_face, report, params);
     store.finishCheck(check.id, doc.dump());
   } catch (const engine::Error& e) {
     store.failCheck(check.id, e.what());

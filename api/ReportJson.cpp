@@ -2,7 +2,9 @@
 
 #include "engine/core/Error.h"
 
+#include <cstddef>
 #include <string_view>
+#include <utility>
 
 namespace towerscan::api {
 namespace {
@@ -132,13 +134,45 @@ json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisPa
   return doc;
 }
 
-json assemblyJson(const std::string& upper_scan, const engine::FaceAnalysis& upper_of_n,
-                  const std::string& lower_scan, const engine::FaceAnalysis& lower_of_next,
-                  const engine::AssemblyReport& report, const engine::AnalysisParams& params) {
+ScanSummary scanSummary(std::string scan, const engine::ScanAnalysis& analysis) {
+  return {std::move(scan), analysis.timings, analysis.warnings};
+}
+
+ScanSummary scanSummaryFromJson(std::string scan, const json& analysis) {
+  try {
+    ScanSummary out{std::move(scan), {}, {}};
+    for (const json& t : analysis.at("stages")) {
+      out.timings.push_back({t.at("stage").get<std::string>(), t.at("elapsed_ms").get<double>(),
+                             t.at("points_in").get<std::size_t>(),
+                             t.at("points_out").get<std::size_t>()});
+    }
+    // The service keeps the reader's warnings apart; the CLI counts them as the scan's.
+    if (analysis.contains("read"))
+      out.warnings = analysis.at("read").at("warnings").get<std::vector<std::string>>();
+    // analysisJson() lists the scan's warnings first, then each face's prefixed copies.
+    const auto warnings = analysis.at("warnings").get<std::vector<std::string>>();
+    std::size_t face_warnings = 0;
+    for (const char* side : {"upper", "lower"}) {
+      const json& face = analysis.at(side);
+      if (!face.is_null()) face_warnings += face.at("warnings").size();
+    }
+    if (face_warnings > warnings.size())
+      throw engine::Error("report", "stored analysis lists fewer warnings than its faces");
+    out.warnings.insert(out.warnings.end(), warnings.begin(),
+                        warnings.end() - static_cast<std::ptrdiff_t>(face_warnings));
+    return out;
+  } catch (const json::exception& e) {
+    throw engine::Error("report", std::string("not a stored analysis: ") + e.what());
+  }
+}
+
+json checkReportJson(const ScanSummary& upper_scan, const engine::FaceAnalysis& upper_of_n,
+                     const ScanSummary& lower_scan, const engine::FaceAnalysis& lower_of_next,
+                     const engine::AssemblyReport& report, const engine::AnalysisParams& params) {
   json upper = faceJson(upper_of_n, false);
-  upper["scan"] = upper_scan;
+  upper["scan"] = upper_scan.scan;
   json lower = faceJson(lower_of_next, false);
-  lower["scan"] = lower_scan;
+  lower["scan"] = lower_scan.scan;
   json pairs = json::array();
   json residuals = json::object();
   for (const engine::CornerName name : engine::kCornerNames) {
@@ -157,9 +191,17 @@ json assemblyJson(const std::string& upper_scan, const engine::FaceAnalysis& upp
   method["lower_corner_method"] = lower_of_next.corner_method;
   method["upper_contour_method"] = upper_of_n.contour_method;
   method["lower_contour_method"] = lower_of_next.contour_method;
+  json timings = {{"assembly", report.elapsed_ms}};
+  for (const auto& [prefix, summary] :
+       {std::pair{"upper_scan", &upper_scan}, std::pair{"lower_scan", &lower_scan}}) {
+    for (const auto& t : summary->timings)
+      timings[std::string(prefix) + "." + t.stage] = t.elapsed_ms;
+  }
   json warnings = report.warnings;
   addWarnings(warnings, "upper: ", upper_of_n.warnings);
   addWarnings(warnings, "lower: ", lower_of_next.warnings);
+  addWarnings(warnings, "upper_scan: ", upper_scan.warnings);
+  addWarnings(warnings, "lower_scan: ", lower_scan.warnings);
   return {{"upper", upper},
           {"lower", lower},
           {"pairs", pairs},
@@ -173,14 +215,8 @@ json assemblyJson(const std::string& upper_scan, const engine::FaceAnalysis& upp
             {"rotation_deg", report.best_fit.rotation_deg},
             {"translation_mm", vec(report.best_fit.translation_mm)}}},
           {"method", method},
-          {"timings_ms", {{"assembly", report.elapsed_ms}}},
+          {"timings_ms", timings},
           {"warnings", warnings}};
-}
-
-void addScanTimings(json& report, const std::string& prefix, const engine::ScanAnalysis& analysis) {
-  for (const auto& t : analysis.timings)
-    report["timings_ms"][prefix + "." + t.stage] = t.elapsed_ms;
-  addWarnings(report["warnings"], prefix + ": ", analysis.warnings);
 }
 
 engine::FaceAnalysis faceFromJson(const json& face) {

@@ -83,10 +83,9 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       engine::AssemblyParams assembly;
       assembly.tolerance_mm = options->tolerance_mm;
       const engine::AssemblyReport report = engine::checkAssembly(upper_face, lower_face, assembly);
-      nlohmann::json doc = api::assemblyJson(options->upper_scan, upper_face, options->lower_scan,
-                                             lower_face, report, params);
-      api::addScanTimings(doc, "upper_scan", upper);
-      api::addScanTimings(doc, "lower_scan", lower);
+      const nlohmann::json doc = api::checkReportJson(
+          api::scanSummary(options->upper_scan, upper), upper_face,
+          api::scanSummary(options->lower_scan, lower), lower_face, report, params);
       if (options->pipeline.json) {
         std::cout << doc.dump(2) << "\n";
       } else {

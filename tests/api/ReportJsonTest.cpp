@@ -70,12 +70,13 @@ TEST(ReportJson, FaceRoundTripsThroughAnalysisJson) {
   EXPECT_EQ(back.warnings, face.warnings);
 }
 
-TEST(ReportJson, AssemblyJsonHasTheIssueShape) {
+TEST(ReportJson, CheckReportJsonHasTheIssueShape) {
   const engine::FaceAnalysis upper = sampleFace(engine::FaceSide::Upper, 0.0);
   engine::FaceAnalysis lower = sampleFace(engine::FaceSide::Lower, 0.0);
   lower.corners[0].position_mm += Eigen::Vector3d(30.0, 40.0, 0.0);
   const engine::AssemblyReport report = engine::checkAssembly(upper, lower, {});
-  const nlohmann::json doc = assemblyJson("n.ply", upper, "n1.ply", lower, report, {});
+  const ScanSummary n{"n.ply", {{"faces", 3.5, 100, 90}}, {"few outer walls"}};
+  const nlohmann::json doc = checkReportJson(n, upper, {"n1.ply", {}, {}}, lower, report, {});
   EXPECT_EQ(doc["upper"]["scan"], "n.ply");
   EXPECT_EQ(doc["lower"]["scan"], "n1.ply");
   ASSERT_EQ(doc["upper"]["corners"]["bottom_left"].size(), 3U);
@@ -95,7 +96,86 @@ TEST(ReportJson, AssemblyJsonHasTheIssueShape) {
   EXPECT_EQ(doc["method"]["corners"], "linefit");
   EXPECT_DOUBLE_EQ(doc["method"]["line_fit"]["band_far_mm"].get<double>(), 300.0);
   EXPECT_TRUE(doc["timings_ms"].contains("assembly"));
+  EXPECT_DOUBLE_EQ(doc["timings_ms"]["upper_scan.faces"].get<double>(), 3.5);
+  ASSERT_EQ(doc["warnings"].size(), 3U);
   EXPECT_EQ(doc["warnings"][0], "upper: a warning");
+  EXPECT_EQ(doc["warnings"][1], "lower: a warning");
+  EXPECT_EQ(doc["warnings"][2], "upper_scan: few outer walls");
+}
+
+engine::ScanAnalysis sampleAnalysis(double shift_mm) {
+  engine::ScanAnalysis analysis;
+  analysis.input_points = 1000000;
+  analysis.kept_points = 900000;
+  analysis.upper = sampleFace(engine::FaceSide::Upper, shift_mm);
+  analysis.lower = sampleFace(engine::FaceSide::Lower, shift_mm - 6000.0);
+  analysis.lower->warnings.push_back("another");
+  analysis.timings = {{"preprocess", 12.5, 1000000, 900000}, {"faces", 1.0 / 3.0, 900000, 24000}};
+  analysis.warnings = {"heavy denoising"};
+  return analysis;
+}
+
+// The service's stored form: analysisJson() through text, the reader's warnings apart.
+nlohmann::json stored(engine::ScanAnalysis analysis, const std::vector<std::string>& read) {
+  analysis.warnings.erase(analysis.warnings.begin(),
+                          analysis.warnings.begin() + static_cast<std::ptrdiff_t>(read.size()));
+  nlohmann::json doc = analysisJson(analysis, {});
+  doc["read"] = {{"format", "ply"}, {"warnings", read}};
+  return nlohmann::json::parse(doc.dump());
+}
+
+TEST(ReportJson, CheckFromStoredAnalysesEqualsTheLiveOne) {
+  engine::ScanAnalysis n = sampleAnalysis(0.0);
+  engine::ScanAnalysis n1 = sampleAnalysis(1.0);
+  n1.upper->corners[2].position_mm += Eigen::Vector3d(1.0, -2.0, 0.5);
+  n1.lower->corners[2].position_mm += Eigen::Vector3d(3.0, -4.0, 0.25);
+  // As the CLI reads it: the reader's warnings first among the scan's.
+  n1.warnings.insert(n1.warnings.begin(), "dropped 7 non-finite points");
+  const engine::AnalysisParams params;
+
+  const engine::AssemblyReport live_report = engine::checkAssembly(*n.upper, *n1.lower, {});
+  const nlohmann::json live = checkReportJson(
+      scanSummary("n.ply", n), *n.upper, scanSummary("n1.ply", n1), *n1.lower, live_report, params);
+
+  const nlohmann::json n_json = stored(n, {});
+  const nlohmann::json n1_json = stored(n1, {"dropped 7 non-finite points"});
+  const engine::FaceAnalysis upper = faceFromJson(n_json.at("upper"));
+  const engine::FaceAnalysis lower = faceFromJson(n1_json.at("lower"));
+  engine::AssemblyReport report = engine::checkAssembly(upper, lower, {});
+  report.elapsed_ms = live_report.elapsed_ms;  // a timing, not a result
+  nlohmann::json service =
+      checkReportJson(scanSummaryFromJson("1", n_json), upper, scanSummaryFromJson("2", n1_json),
+                      lower, report, params);
+
+  EXPECT_EQ(service["upper"]["scan"], "1");
+  EXPECT_EQ(service["lower"]["scan"], "2");
+  service["upper"]["scan"] = "n.ply";
+  service["lower"]["scan"] = "n1.ply";
+  EXPECT_EQ(service, live) << nlohmann::json::diff(live, service).dump(1);
+
+  EXPECT_DOUBLE_EQ(live["timings_ms"]["lower_scan.faces"].get<double>(), 1.0 / 3.0);
+  EXPECT_TRUE(live["timings_ms"].contains("upper_scan.preprocess"));
+  const auto warnings = live["warnings"].get<std::vector<std::string>>();
+  const std::vector<std::string> expected = {"upper: a warning",
+                                             "lower: a warning",
+                                             "lower: another",
+                                             "upper_scan: heavy denoising",
+                                             "lower_scan: dropped 7 non-finite points",
+                                             "lower_scan: heavy denoising"};
+  EXPECT_EQ(warnings, expected);
+}
+
+TEST(ReportJson, StoredAnalysisWithoutItsWarningsIsAReportError) {
+  nlohmann::json doc = stored(sampleAnalysis(0.0), {});
+  doc["warnings"] = nlohmann::json::array({"upper: a warning"});
+  try {
+    (void)scanSummaryFromJson("1", doc);
+    FAIL() << "expected an Error";
+  } catch (const engine::Error& e) {
+    EXPECT_EQ(e.stage(), "report");
+  }
+  doc.erase("stages");
+  EXPECT_THROW((void)scanSummaryFromJson("1", doc), engine::Error);
 }
 
 TEST(ReportJson, ContourJsonListsTheRings) {
