@@ -52,14 +52,19 @@ void validate(const Cloud& cloud, const DenoiseParams& p) {
     throw Error(kStage, "more than 2^32 points");
   if (p.k_neighbours < 1) throw Error(kStage, "k_neighbours must be at least 1");
   if (!(p.radius_factor > 0.0)) throw Error(kStage, "radius_factor must be positive");
-  if (p.min_cluster_fraction < 0.0 || p.attach_gap_mm < 0.0 || p.min_body_spread_mm < 0.0)
-    throw Error(kStage, "cluster fraction, attach gap and body spread must not be negative");
+  if (p.min_cluster_fraction < 0.0 || p.attach_gap_mm < 0.0 || p.min_body_spread_mm < 0.0 ||
+      p.link_gap_factor < 0.0)
+    throw Error(kStage,
+                "cluster fraction, attach gap, link gap and body spread must not be negative");
   if (p.ground.enabled &&
       (!(p.ground.band_mm > 0.0) || !(p.ground.search_height_mm > 0.0) || p.ground.iterations < 1))
     throw Error(kStage, "ground band, search height and iterations must be positive");
   if (p.supports.enabled && (!(p.supports.slice_mm > 0.0) || !(p.supports.cell_mm > 0.0) ||
-                             p.supports.min_cell_points < 1))
-    throw Error(kStage, "support slice, cell size and cell points must be positive");
+                             p.supports.min_cell_points < 1 || !(p.supports.jump_ratio > 1.0) ||
+                             p.supports.face_slab_mm < 0.0))
+    throw Error(kStage,
+                "support slice, cell size and cell points must be positive, the jump "
+                "ratio above 1 and the face slab not negative");
 }
 
 struct GroundFit {
@@ -199,14 +204,47 @@ double supportCut(const Cloud& cloud, const std::vector<std::uint32_t>& work,
     if (run - i >= static_cast<std::size_t>(s.min_cell_points))
       occupancy[keys[i].key / (ncx * ncy)] += 1.0;
   }
-  std::vector<double> nonzero;
-  for (const double o : occupancy)
-    if (o > 0) nonzero.push_back(o);
-  const double median = quantile(nonzero, 0.5);
-  std::size_t first = 0;
-  while (first < occupancy.size() && occupancy[first] < s.min_occupancy_ratio * median) ++first;
-  if (first < 2) return 0.0;
+  // Supports fill a few cells of each slice; the segment's lowest slab (its face ring,
+  // walls and chamber walls) many more, however sparsely its walls are scanned higher up.
+  std::size_t first = 1;
+  double below = occupancy[0];
+  while (first < occupancy.size() && !(occupancy[first] >= s.jump_ratio * below && below > 0.0)) {
+    below = std::max(below, occupancy[first]);
+    ++first;
+  }
+  if (first >= occupancy.size() || first < 2) return 0.0;
   return base_mm + static_cast<double>(first - 1) * s.slice_mm;
+}
+
+double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+}
+
+// Andrew's monotone chain, counter-clockwise; fewer than 3 points give an empty hull.
+std::vector<Eigen::Vector2d> convexHull(std::vector<Eigen::Vector2d> p) {
+  if (p.size() < 3) return {};
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, lower = k + 1; i-- > 0;) {
+    while (k >= lower && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  h.resize(k - 1);
+  return h.size() >= 3 ? h : std::vector<Eigen::Vector2d>{};
+}
+
+bool insideConvex(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& q) {
+  if (hull.empty()) return false;
+  for (std::size_t i = 0; i < hull.size(); ++i)
+    if (cross(hull[i], hull[(i + 1) % hull.size()], q) < 0) return false;
+  return true;
 }
 
 struct Clusters {
@@ -302,6 +340,69 @@ std::size_t segmentCluster(const Clusters& c, const std::vector<LocalPoint>& poi
   }
   warnings.push_back("no cluster is thick enough to be the segment; kept the largest");
   return by_size[0];
+}
+
+// Clusters joined to `main` through chains of clusters of at least min_size points whose
+// points come within gap_mm of each other. The test runs on one representative point per
+// cluster and cell of gap_mm / 4, so gaps are seen a little smaller than they are.
+std::vector<std::uint8_t> linkedClusters(const Clusters& c, const std::vector<LocalPoint>& points,
+                                         std::size_t main, double min_size, double gap_mm,
+                                         int threads) {
+  std::vector<std::uint8_t> linked(c.size.size(), 0);
+  linked[main] = 1;
+  if (!(gap_mm > 0.0)) return linked;
+  const double cell = gap_mm / 4.0;
+  Eigen::AlignedBox3f box;
+  for (const auto& b : c.box) box.extend(b);
+  const Eigen::Array3d span = (box.max() - box.min()).cast<double>().array() / cell + 1.0;
+  if (span.prod() * static_cast<double>(c.size.size()) > 0x1p62) return linked;
+  const auto nx = static_cast<std::uint64_t>(span.x()), ny = static_cast<std::uint64_t>(span.y());
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> cells;  // (cluster, cell) key, point
+  for (std::size_t o = 0; o < points.size(); ++o) {
+    const auto id = static_cast<std::size_t>(c.label[o]);
+    if (static_cast<double>(c.size[id]) < min_size) continue;
+    const Eigen::Array3d g = (points[o] - box.min()).cast<double>().array() / cell;
+    const std::uint64_t key =
+        static_cast<std::uint64_t>(g.x()) +
+        nx * (static_cast<std::uint64_t>(g.y()) + ny * static_cast<std::uint64_t>(g.z()));
+    cells.emplace_back(key * c.size.size() + id, static_cast<std::uint32_t>(o));
+  }
+  std::sort(cells.begin(), cells.end());
+  std::vector<LocalPoint> reps;
+  std::vector<std::uint32_t> rep_cluster;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (i > 0 && cells[i].first == cells[i - 1].first) continue;
+    reps.push_back(points[cells[i].second]);
+    rep_cluster.push_back(static_cast<std::uint32_t>(c.label[cells[i].second]));
+  }
+  if (reps.empty()) return linked;
+  const KdTree tree(reps);
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> edges(
+      static_cast<std::size_t>(threads));
+  const auto m = static_cast<std::ptrdiff_t>(reps.size());
+#pragma omp parallel num_threads(threads)
+  {
+    Neighbours nb;
+    auto& mine = edges[static_cast<std::size_t>(omp_get_thread_num())];
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t r = 0; r < m; ++r) {
+      (void)tree.radius(reps[static_cast<std::size_t>(r)], static_cast<float>(gap_mm), nb, false);
+      for (const std::uint32_t q : nb.indices)
+        if (rep_cluster[q] > rep_cluster[static_cast<std::size_t>(r)])
+          mine.emplace_back(rep_cluster[static_cast<std::size_t>(r)], rep_cluster[q]);
+    }
+  }
+  std::vector<std::uint32_t> parent(c.size.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto root = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const auto& list : edges)
+    for (const auto& [a, b] : list) parent[root(a)] = root(b);
+  const std::uint32_t segment = root(static_cast<std::uint32_t>(main));
+  for (std::uint32_t i = 0; i < parent.size(); ++i) linked[i] = root(i) == segment;
+  return linked;
 }
 
 }  // namespace
@@ -439,10 +540,12 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   grown.min().array() -= gap;
   grown.max().array() += gap;
   const double min_size = params.min_cluster_fraction * static_cast<double>(clusters.size[main]);
-  std::vector<std::uint8_t> keep_cluster(clusters.size.size(), 0);
+  std::vector<std::uint8_t> keep_cluster =
+      linkedClusters(clusters, wp, main, min_size, params.link_gap_factor * sigma, threads);
+
   for (std::size_t c = 0; c < clusters.size.size(); ++c)
-    keep_cluster[c] = c == main || (static_cast<double>(clusters.size[c]) >= min_size &&
-                                    grown.contains(clusters.box[c]));
+    keep_cluster[c] = keep_cluster[c] || (static_cast<double>(clusters.size[c]) >= min_size &&
+                                          grown.contains(clusters.box[c]));
   for (std::size_t o = 0; o < wp.size(); ++o)
     if (keep_cluster[static_cast<std::size_t>(clusters.label[o])]) out.kept.push_back(work[o]);
   std::sort(out.kept.begin(), out.kept.end());
@@ -461,6 +564,29 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
       out.support_points = out.kept.size() - kept;
       out.kept.resize(kept);
       out.support_cut_mm = cut;
+      // The lower face rests on the supports, whose shadows break it into pieces too small
+      // to cluster with the segment: the slab above the cut keeps every point inside the
+      // convex outline of the segment's kept points there.
+      const double slab_top = cut + params.supports.face_slab_mm;
+      std::vector<Eigen::Vector2d> slab;
+      std::vector<std::uint8_t> is_kept(n, 0);
+      for (const std::uint32_t i : out.kept) {
+        is_kept[i] = 1;
+        const double h = heightOf(i);
+        if (h >= cut && h < slab_top) slab.push_back(cloud.points[i].head<2>().cast<double>());
+      }
+      const std::vector<Eigen::Vector2d> hull = convexHull(std::move(slab));
+      std::size_t added = 0;
+      for (const std::uint32_t i : work) {
+        if (is_kept[i]) continue;
+        const double h = heightOf(i);
+        if (h >= cut && h < slab_top &&
+            insideConvex(hull, cloud.points[i].head<2>().cast<double>())) {
+          out.kept.push_back(i);
+          ++added;
+        }
+      }
+      if (added > 0) std::sort(out.kept.begin(), out.kept.end());
     }
   }
 

@@ -39,9 +39,10 @@ struct GroundParams {
 
 /// Supports (blocks, stools) stand between the ground and the segment and cluster with
 /// it. In the kept clusters, the occupied XY cells are counted per height slice above the
-/// ground; the segment begins at the lowest slice holding at least min_occupancy_ratio ×
-/// the median occupancy, and points more than one slice below it are dropped as supports.
-/// Needs the ground plane: without one nothing is cut.
+/// ground; the segment begins at the lowest slice holding at least jump_ratio × the most
+/// occupied slice below it (supports fill few cells, the segment's lowest slab many), and
+/// points more than one slice below it are dropped as supports. No such jump: nothing is
+/// cut. Needs the ground plane: without one nothing is cut.
 struct SupportParams {
   /// Off to keep whatever the segment stands on.
   bool enabled = true;
@@ -50,10 +51,14 @@ struct SupportParams {
   /// Edge of an XY occupancy cell, mm: coarse enough that a sparsely scanned wall still
   /// fills its cells.
   double cell_mm = 100.0;
-  /// Occupancy, relative to the median slice, at which the segment is taken to begin.
-  double min_occupancy_ratio = 0.4;
+  /// Occupancy, relative to the most occupied slice below, at which the segment begins.
+  double jump_ratio = 2.0;
   /// Points a cell needs to count as occupied (stray outliers are gone by then).
   int min_cell_points = 1;
+  /// The lower face rests on the supports, whose shadows break it into pieces too small to
+  /// cluster with the segment: up to this above the cut, every point inside the convex XY
+  /// outline of the kept points there is kept too, mm.
+  double face_slab_mm = 200.0;
 };
 
 struct DenoiseParams {
@@ -72,6 +77,12 @@ struct DenoiseParams {
   double min_cluster_fraction = 0.001;
   /// See min_cluster_fraction, mm.
   double attach_gap_mm = 50.0;
+  /// A sparsely scanned segment falls apart where supports shadow its corners and where
+  /// walls are seen at grazing angles: clusters of min_cluster_fraction that come within
+  /// link_gap_factor·σ_p of the segment's (directly or through other such clusters) are
+  /// kept with it. About 230 mm at 300k points a scan, under the clearance of objects
+  /// standing near a segment; 0 turns it off.
+  double link_gap_factor = 10.0;
   GroundParams ground;
   SupportParams supports;
   /// Seed of the ground RANSAC.
