@@ -548,6 +548,16 @@ components:
         finished_at: {type: [string, "null"]}
         error: {type: string}
         waiting_for_scans: {type: array, items: {type: integer}}
+        upper:
+          description: N's upper face; `scan` is the scan id as a string (the CLI puts the file path).
+          allOf:
+            - {$ref: "#/components/schemas/Face"}
+            - {type: object, properties: {scan: {type: string}}}
+        lower:
+          description: N+1's lower face; `scan` is the scan id as a string (the CLI puts the file path).
+          allOf:
+            - {$ref: "#/components/schemas/Face"}
+            - {type: object, properties: {scan: {type: string}}}
         pairs:
           type: array
           items:
@@ -563,4 +573,13 @@ components:
         tolerance_mm: {type: number}
         within_tolerance: {type: boolean}
         best_fit: {type: object}
+        method: {type: object}
+        timings_ms:
+          type: object
+          description: "`assembly`, and each scan's analysis stages as `upper_scan.<stage>`, `lower_scan.<stage>`."
+          additionalProperties: {type: number}
+        warnings:
+          type: array
+          description: "The check's (`assembly: `), then the faces' (`upper: `, `lower: `), then the scans' (`upper_scan: `, `lower_scan: `)."
+          items: {type: string}
         links: {$ref: "#/components/schemas/Links"}
