@@ -13,7 +13,10 @@
 #include "engine/planes/EndFaces.h"
 #include "engine/preprocess/Denoise.h"
 #include "engine/preprocess/VoxelDownsample.h"
+#include "engine/spatial/KdTree.h"
 
+#include <algorithm>
+#include <cmath>
 #include <string_view>
 
 namespace towerscan::engine {
@@ -39,18 +42,59 @@ class Stages {
   ScanAnalysis& analysis_;
 };
 
-ContourResult contourOf(const EndFace& face, const AnalysisParams& params) {
-  switch (params.contour_method) {
-    case ContourMethod::Alpha:
-      return alphaShapeContour(face.plan_points_mm, {params.alpha_mm});
-    case ContourMethod::Raster:
-      return rasterContour(face.plan_points_mm, {});
-    case ContourMethod::MultiscaleAlpha:
-      break;
+ContourResult alphaContour(const EndFace& face, const AnalysisParams& params, double scale) {
+  if (params.contour_method == ContourMethod::Alpha) {
+    return alphaShapeContour(face.plan_points_mm, {scale * params.alpha_mm});
   }
   MultiscaleAlphaParams multiscale;
   multiscale.alphas_mm = params.alphas_mm;
+  for (double& a : multiscale.alphas_mm) a *= scale;
   return multiscaleAlphaContour(face.plan_points_mm, multiscale);
+}
+
+// Median distance from a face point to its nearest other one, on an even sample.
+double faceSpacing(const std::vector<Eigen::Vector2d>& plan) {
+  const KdTree2d tree(plan);
+  const std::size_t stride = std::max<std::size_t>(1, plan.size() / 20000);
+  std::vector<double> d;
+  for (std::size_t i = 0; i < plan.size(); i += stride) {
+    const Neighbours2d nb = tree.knn(plan[i], 2);
+    if (nb.sq_distances_mm2.size() == 2) d.push_back(std::sqrt(nb.sq_distances_mm2[1]));
+  }
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+// The paper's radii suit a face scanned at 2–5 mm. A far sparser face falls apart into small
+// pieces at them, and its largest outer ring is a fragment rather than the section (under
+// half the perimeter of the outer walls): the contour is then redone with the radii scaled
+// so that the largest is four times the face's point spacing, with a warning.
+ContourResult contourOf(const EndFace& face, const EndFacesResult& faces,
+                        const AnalysisParams& params) {
+  if (params.contour_method == ContourMethod::Raster) return rasterContour(face.plan_points_mm, {});
+  ContourResult contour = alphaContour(face, params, 1.0);
+  const double perimeter = 2.0 * (faces.length_mm + faces.width_mm);
+  if (!(faces.length_mm > 0.0 && faces.width_mm > 0.0) ||
+      contour.outer_length_mm >= 0.5 * perimeter) {
+    return contour;
+  }
+  const double largest = params.contour_method == ContourMethod::Alpha
+                             ? params.alpha_mm
+                             : *std::max_element(params.alphas_mm.begin(), params.alphas_mm.end());
+  const double spacing = faceSpacing(face.plan_points_mm);
+  const double scale = 4.0 * spacing / largest;
+  if (!(scale > 1.0)) return contour;
+  ContourResult wider = alphaContour(face, params, scale);
+  if (wider.outer_length_mm <= contour.outer_length_mm) return contour;
+  wider.warnings.insert(wider.warnings.begin(),
+                        "face points lie " +
+                            std::to_string(static_cast<int>(std::lround(spacing))) +
+                            " mm apart, too sparse for the alpha radii: its outer ring was " +
+                            std::to_string(static_cast<int>(std::lround(contour.outer_length_mm))) +
+                            " mm long; contour redone with the radii " +
+                            std::to_string(static_cast<int>(std::lround(scale))) + "× as large");
+  return wider;
 }
 
 FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const EndFace& face,
@@ -65,7 +109,7 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
 
   stages.begin("contours", fraction);
   const Stopwatch contour_watch;
-  ContourResult contour = contourOf(face, params);
+  ContourResult contour = contourOf(face, faces, params);
   stages.record("contours." + side, contour_watch, face.plan_points_mm.size(),
                 contour.boundary_point_count);
   out.contour_method = contour.method;
