@@ -9,7 +9,10 @@
 //    (h the height above the face plane) is a robust plane, and h = 0 is its
 //    intersection with the face plane. The wall is the plate's outer surface, which the
 //    outer ring's boundary meets, so both estimate the same line.
-// Points near the corners are left out. Adjacent lines intersect at the corners; the
+// Points near the corners are left out. A side with neither estimate near the face (its
+// wall hidden there by supports, its boundary thin from chamfers and partial visibility)
+// takes the second one from its wall further off, extrapolated to h = 0, with a larger
+// uncertainty. Adjacent lines intersect at the corners; the
 // corner covariance is J·C·Jᵀ over the two lines' (c, a) covariances.
 #include "engine/corners/LineFitCorners.h"
 
@@ -139,6 +142,28 @@ double alongSpacing(const std::vector<Sample>& samples) {
   return median(gaps);
 }
 
+/// A side's wall further off the face: the densest strip across the side among
+/// `candidates`, then the robust plane through that strip.
+LineFit farWallFit(const std::vector<Sample>& candidates, const LineFitParams& params) {
+  if (candidates.size() < params.min_wall_points) return {};
+  const double bin_mm = 0.5 * params.side_tolerance_mm;
+  const double e_min = -params.side_tolerance_mm;
+  const auto bins = static_cast<std::size_t>((params.fallback_search_mm - e_min) / bin_mm) + 1;
+  std::vector<std::size_t> count(bins, 0);
+  for (const auto& p : candidates) {
+    ++count[std::min(bins - 1, static_cast<std::size_t>((p.e - e_min) / bin_mm))];
+  }
+  const auto densest =
+      static_cast<double>(std::max_element(count.begin(), count.end()) - count.begin());
+  const double centre = e_min + (densest + 0.5) * bin_mm;
+  std::vector<Sample> strip;
+  for (const auto& p : candidates) {
+    if (std::abs(p.e - centre) <= params.side_tolerance_mm) strip.push_back(p);
+  }
+  if (strip.size() < params.min_wall_points) return {};
+  return robustFit(strip, true, params.irls_iterations);
+}
+
 std::array<SideFrame, 4> sidesFromCorners(const std::array<Eigen::Vector2d, 4>& corners) {
   std::array<SideFrame, 4> sides;
   for (std::size_t k = 0; k < 4; ++k) {
@@ -219,14 +244,17 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
                                std::to_string(boundary.size()) + " outer boundary points");
   }
   if (params.band_near_mm < 0.0 || params.band_far_mm <= params.band_near_mm ||
-      params.side_tolerance_mm <= 0.0 || params.corner_margin_mm < 0.0) {
-    throw Error("corners", "invalid line-fit parameters (band, tolerance or margin)");
+      params.side_tolerance_mm <= 0.0 || params.corner_margin_mm < 0.0 ||
+      params.fallback_band_far_mm < params.band_far_mm || params.fallback_search_mm < 0.0 ||
+      params.fallback_sigma_mm < 0.0) {
+    throw Error("corners", "invalid line-fit parameters (band, tolerance, margin or fallback)");
   }
   if (std::abs(input.plane.normal.dot(input.frame.z_axis)) < 0.5) {
     throw Error("corners", "face plane is not across the frame's z axis");
   }
 
-  // Wall candidates once: plan position and height above the face plane.
+  // Wall candidates once, out to the fallback band: plan position and height above the
+  // face plane.
   std::vector<Sample> wall_points;
   const bool all_points = input.cloud != nullptr && input.wall_indices.empty();
   if (input.cloud != nullptr) {
@@ -234,7 +262,7 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
     const auto take = [&](std::size_t i) {
       const Eigen::Vector3d p = cloud.world(i);
       const double h = input.plane.signedDistance(p);
-      if (std::abs(h) < params.band_near_mm || std::abs(h) > params.band_far_mm) return;
+      if (std::abs(h) < params.band_near_mm || std::abs(h) > params.fallback_band_far_mm) return;
       if (input.body_side != 0 && h * input.body_side < 0.0) return;
       const Eigen::Vector2d q = input.frame.toPlan(p);
       wall_points.push_back({q.x(), q.y(), h});
@@ -285,20 +313,31 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
       // Without wall planes every band point is a candidate, inner plate surfaces seen
       // through the open end too: those lie inside the boundary, the outer wall outside.
       const double wall_in = all_points ? params.side_tolerance_mm : wall_out;
-      for (const auto& p : wall_points) local(p.e, p.s, p.h, wall_in, wall_out, wall);
+      for (const auto& p : wall_points) {
+        if (std::abs(p.h) <= params.band_far_mm) local(p.e, p.s, p.h, wall_in, wall_out, wall);
+      }
 
       const LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
-      const LineFit wall_fit = wall.size() >= params.min_wall_points
-                                   ? robustFit(wall, true, params.irls_iterations)
-                                   : LineFit{};
+      LineFit wall_fit = wall.size() >= params.min_wall_points
+                             ? robustFit(wall, true, params.irls_iterations)
+                             : LineFit{};
       const std::string name = kSideNames[k];
+      bool far_wall = false;
+      if (!edge_fit.ok && !wall_fit.ok) {
+        std::vector<Sample> far;
+        for (const auto& p : wall_points) {
+          local(p.e, p.s, p.h, params.side_tolerance_mm, params.fallback_search_mm, far);
+        }
+        wall_fit = farWallFit(far, params);
+        far_wall = wall_fit.ok;
+      }
       if (!edge_fit.ok && !wall_fit.ok) {
         throw Error("corners",
                     "face does not have four sides: no line found along the " + name + " side");
       }
       double s_min = std::numeric_limits<double>::infinity();
       double s_max = -std::numeric_limits<double>::infinity();
-      for (const LineFit* f : {&edge_fit, &wall_fit}) {
+      for (const LineFit* f : std::array<const LineFit*, 2>{&edge_fit, &wall_fit}) {
         if (!f->ok) continue;
         s_min = std::min(s_min, f->s_min);
         s_max = std::max(s_max, f->s_max);
@@ -327,6 +366,14 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
       } else if (wall_fit.ok) {
         covs[k] = wall_fit.cov;
         lines[k] = wall_fit.x;
+        if (far_wall) {
+          covs[k](0, 0) += params.fallback_sigma_mm * params.fallback_sigma_mm;
+          warnings.push_back("corners: the " + name +
+                             " side has no boundary or side-wall points near the face; its "
+                             "line is its side wall up to " +
+                             std::to_string(static_cast<int>(params.fallback_band_far_mm)) +
+                             " mm off the face, extrapolated (lower confidence)");
+        }
       } else {
         covs[k] = edge_cov;
         lines[k] = edge_fit.x;

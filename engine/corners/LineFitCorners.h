@@ -30,6 +30,14 @@ struct LineFitParams {
   /// A side whose boundary and wall lines differ by more than this gets a warning: a
   /// sparse face's boundary lies about half its spacing inside the wall, mm.
   double max_boundary_gap_mm = 20.0;
+  /// A side with no line in the band near the face (its wall hidden there, its boundary
+  /// thin, e.g. chamfers and partial visibility) takes its wall from up to this far, mm.
+  double fallback_band_far_mm = 5000.0;
+  /// …searched this far outward of its first estimate (a partly seen face's first
+  /// rectangle can be short by most of the hidden part), mm.
+  double fallback_search_mm = 1500.0;
+  /// Added 1-sigma offset of such a side: its wall is extrapolated to the face, mm.
+  double fallback_sigma_mm = 1.0;
   /// Iteratively reweighted least-squares rounds (Tukey biweight).
   int irls_iterations = 8;
 };
@@ -37,7 +45,9 @@ struct LineFitParams {
 /// Fits each outer side as a line in the plan frame from the outer boundary points and,
 /// when `cloud` is given, the outer side wall's points in the band near the face (a
 /// robust plane, intersected with the face plane); adjacent sides intersect at the
-/// corners. Uncertainty per corner comes from the line-fit covariances. Throws
+/// corners. A side with neither boundary nor wall points near the face takes its line
+/// from its wall further off (with a warning and a larger uncertainty). Uncertainty per
+/// corner comes from the line-fit covariances. Throws
 /// Error("corners", "face does not have four sides …") when a side cannot be found.
 /// Thread-safe (pure function).
 [[nodiscard]] CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& params);

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 namespace towerscan::engine {
 namespace {
 
@@ -85,6 +87,78 @@ TEST(LineFitCorners, CircleHasNoFourSides) {
   } catch (const Error& e) {
     EXPECT_EQ(e.stage(), "corners");
     EXPECT_NE(e.message().find("four sides"), std::string::npos) << e.message();
+  }
+}
+
+/// The lower end face of a chamfered segment seen partly, as in synth seed 7: the
+/// boundary stops `hidden_mm` short of the right side, and supports hide the right wall
+/// within 1200 mm of the face and on its lower half; the other walls are seen down to
+/// 4000 mm. The body lies below the face.
+struct PartlySeenFace {
+  CornerInput input;
+  Cloud walls;
+};
+
+PartlySeenFace partlySeenFace(bool right_wall_seen) {
+  PartlySeenFace face;
+  CornerInput& input = face.input;
+  input.frame = farFrame(12.0);
+  input.plane = planeOf(input.frame);
+  input.body_side = -1;
+  const double hx = kLength / 2.0;
+  const double hy = kWidth / 2.0;
+  const double chamfer = 250.0;
+  for (const auto& p : rectangleBoundary(kLength, kWidth, chamfer, 10.0, 0.5, 21)) {
+    if (p.x() < hx - 950.0) input.outer_boundary_mm.push_back(p);
+  }
+  Cloud& walls = face.walls;
+  walls.origin_mm = input.frame.origin_mm;
+  std::mt19937_64 rng(22);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  const auto add = [&](double x, double y, double h) {
+    const Eigen::Vector3d p =
+        input.frame.toScan(Eigen::Vector2d(x, y), h) + Eigen::Vector3d(noise(rng), 0.0, 0.0);
+    walls.points.push_back(walls.local(p));
+  };
+  for (double h = -20.0; h >= -4000.0; h -= 40.0) {
+    for (double x = -hx + chamfer; x <= hx - chamfer; x += 40.0) {
+      add(x, -hy, h);
+      add(x, hy, h);
+    }
+    for (double y = -hy + chamfer; y <= hy - chamfer; y += 40.0) {
+      add(-hx, y, h);
+      if (right_wall_seen && h < -1200.0 && y > -1000.0) add(hx, y, h);
+    }
+  }
+  input.cloud = &walls;
+  return face;
+}
+
+TEST(LineFitCorners, SideHiddenNearThePartlySeenFaceTakesItsWallFurtherOff) {
+  const PartlySeenFace face = partlySeenFace(true);
+  const CornerResult result = lineFitCorners(face.input, {});
+  expectCornersNear(result, face.input.frame, 0.5);
+  ASSERT_EQ(result.warnings.size(), 1U);
+  EXPECT_NE(result.warnings[0].find("right side has no boundary or side-wall points near"),
+            std::string::npos)
+      << result.warnings[0];
+  // The extrapolated side is the less certain one.
+  const auto at = [&](CornerName c) { return result.corners[static_cast<std::size_t>(c)]; };
+  EXPECT_GE(at(CornerName::BottomRight).uncertainty_mm, 1.0);
+  EXPECT_GE(at(CornerName::TopRight).uncertainty_mm, 1.0);
+  EXPECT_LT(at(CornerName::BottomLeft).uncertainty_mm, 0.5);
+  EXPECT_LT(at(CornerName::TopLeft).uncertainty_mm, 0.5);
+}
+
+TEST(LineFitCorners, SideSeenNowhereHasNoCorner) {
+  const PartlySeenFace face = partlySeenFace(false);
+  try {
+    (void)lineFitCorners(face.input, {});
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.stage(), "corners");
+    EXPECT_NE(e.message().find("no line found along the right side"), std::string::npos)
+        << e.message();
   }
 }
 
