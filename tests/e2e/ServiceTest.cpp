@@ -17,8 +17,8 @@ namespace {
 using nlohmann::json;
 const std::string kToken = "e2e-token-7f3a";
 
-// One synthetic pair and its CLI report, made once for the whole suite: small (200k points)
-// and without outliers so that both faces are found and the checks have a report.
+// One synthetic pair (the default scene at 200k points) and its CLI report, made once for
+// the whole suite.
 struct Pair {
   TempDir dir;
   std::filesystem::path upper;
@@ -34,8 +34,8 @@ const Pair& pair() {
     auto p = std::make_unique<Pair>();
     const auto out = p->dir / "pair";
     const std::string bin = towerscanBinary().string();
-    const std::string synth = bin + " synth " + out.string() +
-                              " --points 200000 --seed 7 --outliers 0 2>/dev/null >/dev/null";
+    const std::string synth =
+        bin + " synth " + out.string() + " --points 200000 --seed 1 2>/dev/null >/dev/null";
     if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
     p->upper = out / "upper.ply";
     p->lower = out / "lower.ply";
@@ -99,64 +99,52 @@ TEST_F(ServiceTest, UploadPollAnalyseCheckAndRestartKeepsEverything) {
     const json job_a = waitForJob(client, a["job_id"]);
     const json job_b = waitForJob(client, b["job_id"]);
     ASSERT_FALSE(job_a.is_null());
+    ASSERT_EQ(job_a["state"], "succeeded") << job_a.dump();
+    ASSERT_EQ(job_b["state"], "succeeded") << job_b.dump();
+    ASSERT_TRUE(cliChecked()) << "towerscan check exited " << p.cli_exit;
 
-    if (job_a["state"] == "succeeded") {
-      const json analysis =
-          body(client.Get("/api/v1/scans/" + std::to_string(upper_scan) + "/analysis"));
-      EXPECT_TRUE(analysis.contains("upper"));
-      EXPECT_TRUE(analysis.contains("timings_ms"));
-      auto contour =
-          client.Get("/api/v1/scans/" + std::to_string(upper_scan) + "/faces/upper/contour");
-      ASSERT_TRUE(contour);
-      EXPECT_EQ(contour->status, 200);
-    } else {
-      EXPECT_FALSE(job_a.value("error", "").empty()) << "a failed job carries its reason";
-    }
+    const json analysis =
+        body(client.Get("/api/v1/scans/" + std::to_string(upper_scan) + "/analysis"));
+    EXPECT_TRUE(analysis.contains("upper"));
+    EXPECT_TRUE(analysis.contains("timings_ms"));
+    auto contour =
+        client.Get("/api/v1/scans/" + std::to_string(upper_scan) + "/faces/upper/contour");
+    ASSERT_TRUE(contour);
+    EXPECT_EQ(contour->status, 200);
 
     // The check between adjacent segments was created by itself.
     json checks;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
     do {
       checks = body(client.Get("/api/v1/towers/T1/assembly-checks"));
-    } while (job_a["state"] == "succeeded" && job_b["state"] == "succeeded" &&
-             checks["assembly_checks"].empty() && std::chrono::steady_clock::now() < deadline);
-
-    if (job_a["state"] == "succeeded" && job_b["state"] == "succeeded") {
-      ASSERT_EQ(checks["assembly_checks"].size(), 1u);
-      const json& auto_check = checks["assembly_checks"][0];
-      EXPECT_EQ(auto_check["upper_scan"], upper_scan);
-      EXPECT_EQ(auto_check["lower_scan"], lower_scan);
-      // Asking again computes at once: 201 (or a 422 problem when the faces cannot pair).
-      auto res = client.Post(
-          "/api/v1/assembly-checks",
-          json{{"upper_scan", upper_scan}, {"lower_scan", lower_scan}, {"tolerance_mm", 10}}.dump(),
-          "application/json");
-      ASSERT_TRUE(res);
-      check_doc = json::parse(res->body);
-      if (cliChecked()) {
-        ASSERT_EQ(res->status, 201) << res->body;
-        EXPECT_EQ(res->get_header_value("Location"),
-                  "/api/v1/assembly-checks/" + std::to_string(check_doc["id"].get<int>()));
-        // The same report as `towerscan check --json` for the same pair.
-        ASSERT_EQ(check_doc["pairs"].size(), 4u);
-        for (std::size_t i = 0; i < 4; ++i) {
-          EXPECT_EQ(check_doc["pairs"][i]["corner"], p.cli_report["pairs"][i]["corner"]);
-          EXPECT_NEAR(check_doc["pairs"][i]["error_mm"].get<double>(),
-                      p.cli_report["pairs"][i]["error_mm"].get<double>(), 1e-3);
-        }
-        EXPECT_EQ(check_doc["within_tolerance"], p.cli_report["within_tolerance"]);
-        EXPECT_EQ(check_doc["segments"]["upper"]["segment"], "S13");
-        EXPECT_TRUE(check_doc.contains("created_at"));
-        const json fetched = body(client.Get(check_doc["links"]["self"].get<std::string>()));
-        EXPECT_EQ(fetched["pairs"], check_doc["pairs"]);
-      } else {
-        EXPECT_EQ(res->status, 422) << res->body;
-        expectProblem(check_doc, 422);
-      }
-    } else {
-      // The CLI could not analyse this pair either.
-      EXPECT_FALSE(cliChecked());
+    } while (checks["assembly_checks"].empty() && std::chrono::steady_clock::now() < deadline);
+    ASSERT_EQ(checks["assembly_checks"].size(), 1u);
+    const json& auto_check = checks["assembly_checks"][0];
+    EXPECT_EQ(auto_check["upper_scan"], upper_scan);
+    EXPECT_EQ(auto_check["lower_scan"], lower_scan);
+    // Asking again computes at once.
+    auto res = client.Post(
+        "/api/v1/assembly-checks",
+        json{{"upper_scan", upper_scan}, {"lower_scan", lower_scan}, {"tolerance_mm", 10}}.dump(),
+        "application/json");
+    ASSERT_TRUE(res);
+    check_doc = json::parse(res->body);
+    ASSERT_EQ(res->status, 201) << res->body;
+    EXPECT_EQ(res->get_header_value("Location"),
+              "/api/v1/assembly-checks/" + std::to_string(check_doc["id"].get<int>()));
+    // The same report as `towerscan check --json` for the same pair.
+    ASSERT_EQ(check_doc["pairs"].size(), 4u);
+    ASSERT_EQ(p.cli_report["pairs"].size(), 4u);
+    for (std::size_t i = 0; i < 4; ++i) {
+      EXPECT_EQ(check_doc["pairs"][i]["corner"], p.cli_report["pairs"][i]["corner"]);
+      EXPECT_NEAR(check_doc["pairs"][i]["error_mm"].get<double>(),
+                  p.cli_report["pairs"][i]["error_mm"].get<double>(), 1e-3);
     }
+    EXPECT_EQ(check_doc["within_tolerance"], p.cli_report["within_tolerance"]);
+    EXPECT_EQ(check_doc["segments"]["upper"]["segment"], "S13");
+    EXPECT_TRUE(check_doc.contains("created_at"));
+    const json fetched = body(client.Get(check_doc["links"]["self"].get<std::string>()));
+    EXPECT_EQ(fetched["pairs"], check_doc["pairs"]);
     EXPECT_EQ(server.terminate(), 0) << server.log();
   }
 

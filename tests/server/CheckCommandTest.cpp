@@ -32,15 +32,12 @@ CliRun towerscan(const std::string& args) {
 }
 
 /// A synthetic pair written as upper.ply / lower.ply (as `towerscan synth` names them),
-/// with the low stations placed so that 300k points show N+1's lower face well, and
-/// corner errors of 20–60 mm (out of the default 10 mm tolerance).
+/// the default scene at 300k points with corner errors of 20–60 mm (out of the default
+/// 10 mm tolerance).
 engine::SynthPair writePair(const testing::TempDir& dir) {
   engine::SynthParams synth;
   synth.points = 300'000;
   synth.seed = 2;
-  synth.support_height_mm = 1000.0;
-  synth.low_station_height_mm = 100.0;
-  synth.station_standoff_mm = 2500.0;
   synth.next_min_error_mm = 20.0;
   synth.next_max_error_mm = 60.0;
   synth.threads = 2;

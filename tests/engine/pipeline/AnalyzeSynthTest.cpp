@@ -10,15 +10,11 @@ namespace {
 /// The looser test bound; bench/accuracy_bench shows the tight figures at 1M points.
 constexpr double kBoundMm = 2.0;
 
-/// 300k points per scan keep the test quick; at that count the default low stations see
-/// too little of N+1's lower face, so they stand nearer and lower, under a taller stack.
+/// 300k points per scan keep the test quick; the scene is otherwise the default one.
 SynthParams testPair(std::uint64_t seed) {
   SynthParams synth;
   synth.points = 300'000;
   synth.seed = seed;
-  synth.support_height_mm = 1000.0;
-  synth.low_station_height_mm = 100.0;
-  synth.station_standoff_mm = 2500.0;
   return synth;
 }
 
