@@ -9,11 +9,11 @@
 //    (h the height above the face plane) is a robust plane, and h = 0 is its
 //    intersection with the face plane. The wall is the plate's outer surface, which the
 //    outer ring's boundary meets, so both estimate the same line.
-// Points near the corners are left out. A side with neither estimate near the face (its
-// wall hidden there by supports, its boundary thin from chamfers and partial visibility)
-// takes the second one from its wall further off, extrapolated to h = 0, with a larger
-// uncertainty. Adjacent lines intersect at the corners; the
-// corner covariance is J·C·Jᵀ over the two lines' (c, a) covariances.
+// Points near the corners are left out. A side whose estimates near the face miss or
+// cover too little of it (its wall hidden there by supports, its boundary thin from
+// chamfers and partial visibility) takes its line from its wall further off alone,
+// extrapolated to h = 0, with a larger uncertainty. Adjacent lines intersect at the
+// corners; the corner covariance is J·C·Jᵀ over the two lines' (c, a) covariances.
 #include "engine/corners/LineFitCorners.h"
 
 #include "engine/core/Error.h"
@@ -317,35 +317,43 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
         if (std::abs(p.h) <= params.band_far_mm) local(p.e, p.s, p.h, wall_in, wall_out, wall);
       }
 
-      const LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
+      LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
       LineFit wall_fit = wall.size() >= params.min_wall_points
                              ? robustFit(wall, true, params.irls_iterations)
                              : LineFit{};
       const std::string name = kSideNames[k];
+      const auto coverage = [&] {
+        double s_min = std::numeric_limits<double>::infinity();
+        double s_max = -std::numeric_limits<double>::infinity();
+        for (const LineFit* f : std::array<const LineFit*, 2>{&edge_fit, &wall_fit}) {
+          if (!f->ok) continue;
+          s_min = std::min(s_min, f->s_min);
+          s_max = std::max(s_max, f->s_max);
+        }
+        return usable > 0.0 && s_max > s_min ? (s_max - s_min) / (2.0 * usable) : 0.0;
+      };
+      // Too little near the face: the side's wall further off, alone (a short stub of
+      // boundary would only pull it).
       bool far_wall = false;
-      if (!edge_fit.ok && !wall_fit.ok) {
+      if (coverage() < params.min_coverage) {
         std::vector<Sample> far;
         for (const auto& p : wall_points) {
           local(p.e, p.s, p.h, params.side_tolerance_mm, params.fallback_search_mm, far);
         }
-        wall_fit = farWallFit(far, params);
-        far_wall = wall_fit.ok;
+        const LineFit far_fit = farWallFit(far, params);
+        if (far_fit.ok && far_fit.s_max - far_fit.s_min >= params.min_coverage * 2.0 * usable) {
+          edge_fit = LineFit{};
+          wall_fit = far_fit;
+          far_wall = true;
+        }
       }
       if (!edge_fit.ok && !wall_fit.ok) {
         throw Error("corners",
                     "face does not have four sides: no line found along the " + name + " side");
       }
-      double s_min = std::numeric_limits<double>::infinity();
-      double s_max = -std::numeric_limits<double>::infinity();
-      for (const LineFit* f : std::array<const LineFit*, 2>{&edge_fit, &wall_fit}) {
-        if (!f->ok) continue;
-        s_min = std::min(s_min, f->s_min);
-        s_max = std::max(s_max, f->s_max);
-      }
-      const double coverage = usable > 0.0 ? (s_max - s_min) / (2.0 * usable) : 0.0;
-      if (coverage < params.min_coverage) {
+      if (coverage() < params.min_coverage) {
         throw Error("corners", "face does not have four sides: the " + name + " side is covered " +
-                                   std::to_string(static_cast<int>(100.0 * coverage)) +
+                                   std::to_string(static_cast<int>(100.0 * coverage())) +
                                    " % of its length");
       }
       Eigen::Matrix2d edge_cov = edge_fit.cov;
@@ -369,7 +377,7 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
         if (far_wall) {
           covs[k](0, 0) += params.fallback_sigma_mm * params.fallback_sigma_mm;
           warnings.push_back("corners: the " + name +
-                             " side has no boundary or side-wall points near the face; its "
+                             " side has too little boundary or side wall near the face; its "
                              "line is its side wall up to " +
                              std::to_string(static_cast<int>(params.fallback_band_far_mm)) +
                              " mm off the face, extrapolated (lower confidence)");

@@ -30,8 +30,9 @@ struct LineFitParams {
   /// A side whose boundary and wall lines differ by more than this gets a warning: a
   /// sparse face's boundary lies about half its spacing inside the wall, mm.
   double max_boundary_gap_mm = 20.0;
-  /// A side with no line in the band near the face (its wall hidden there, its boundary
-  /// thin, e.g. chamfers and partial visibility) takes its wall from up to this far, mm.
+  /// A side whose boundary and band near the face miss or cover less than min_coverage
+  /// (its wall hidden there, its boundary thin: chamfers and partial visibility) takes its
+  /// wall alone from up to this far, mm.
   double fallback_band_far_mm = 5000.0;
   /// …searched this far outward of its first estimate (a partly seen face's first
   /// rectangle can be short by most of the hidden part), mm.
@@ -45,7 +46,7 @@ struct LineFitParams {
 /// Fits each outer side as a line in the plan frame from the outer boundary points and,
 /// when `cloud` is given, the outer side wall's points in the band near the face (a
 /// robust plane, intersected with the face plane); adjacent sides intersect at the
-/// corners. A side with neither boundary nor wall points near the face takes its line
+/// corners. A side with too little boundary and wall near the face takes its line
 /// from its wall further off (with a warning and a larger uncertainty). Uncertainty per
 /// corner comes from the line-fit covariances. Throws
 /// Error("corners", "face does not have four sides …") when a side cannot be found.

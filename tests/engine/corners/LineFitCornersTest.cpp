@@ -139,7 +139,7 @@ TEST(LineFitCorners, SideHiddenNearThePartlySeenFaceTakesItsWallFurtherOff) {
   const CornerResult result = lineFitCorners(face.input, {});
   expectCornersNear(result, face.input.frame, 0.5);
   ASSERT_EQ(result.warnings.size(), 1U);
-  EXPECT_NE(result.warnings[0].find("right side has no boundary or side-wall points near"),
+  EXPECT_NE(result.warnings[0].find("right side has too little boundary or side wall near"),
             std::string::npos)
       << result.warnings[0];
   // The extrapolated side is the less certain one.
