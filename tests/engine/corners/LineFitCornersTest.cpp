@@ -93,13 +93,14 @@ TEST(LineFitCorners, CircleHasNoFourSides) {
 /// The lower end face of a chamfered segment seen partly, as in synth seed 7: the
 /// boundary stops `hidden_mm` short of the right side, and supports hide the right wall
 /// within 1200 mm of the face and on its lower half; the other walls are seen down to
-/// 4000 mm. The body lies below the face.
+/// 4000 mm. The body lies below the face. `right_stub`: a 1 m stub of the right side's
+/// boundary is seen, 5 mm inside (too short to give the side).
 struct PartlySeenFace {
   CornerInput input;
   Cloud walls;
 };
 
-PartlySeenFace partlySeenFace(bool right_wall_seen) {
+PartlySeenFace partlySeenFace(bool right_wall_seen, bool right_stub = false) {
   PartlySeenFace face;
   CornerInput& input = face.input;
   input.frame = farFrame(12.0);
@@ -110,6 +111,9 @@ PartlySeenFace partlySeenFace(bool right_wall_seen) {
   const double chamfer = 250.0;
   for (const auto& p : rectangleBoundary(kLength, kWidth, chamfer, 10.0, 0.5, 21)) {
     if (p.x() < hx - 950.0) input.outer_boundary_mm.push_back(p);
+  }
+  for (double y = 2500.0; right_stub && y <= 3500.0; y += 10.0) {
+    input.outer_boundary_mm.emplace_back(hx - 5.0, y);
   }
   Cloud& walls = face.walls;
   walls.origin_mm = input.frame.origin_mm;
@@ -148,6 +152,15 @@ TEST(LineFitCorners, SideHiddenNearThePartlySeenFaceTakesItsWallFurtherOff) {
   EXPECT_GE(at(CornerName::TopRight).uncertainty_mm, 1.0);
   EXPECT_LT(at(CornerName::BottomLeft).uncertainty_mm, 0.5);
   EXPECT_LT(at(CornerName::TopLeft).uncertainty_mm, 0.5);
+}
+
+TEST(LineFitCorners, SideWithAShortBoundaryStubTakesItsWallFurtherOff) {
+  const PartlySeenFace face = partlySeenFace(true, true);
+  const CornerResult result = lineFitCorners(face.input, {});
+  expectCornersNear(result, face.input.frame, 0.5);
+  ASSERT_EQ(result.warnings.size(), 1U);
+  EXPECT_NE(result.warnings[0].find("right side has too little"), std::string::npos)
+      << result.warnings[0];
 }
 
 TEST(LineFitCorners, SideSeenNowhereHasNoCorner) {
