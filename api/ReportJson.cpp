@@ -1,5 +1,7 @@
 #include "api/ReportJson.h"
 
+#include "api/JsonVectors.h"
+
 #include "engine/core/Error.h"
 
 #include <cstddef>
@@ -10,22 +12,6 @@ namespace towerscan::api {
 namespace {
 
 using nlohmann::json;
-
-json vec(const Eigen::Vector3d& v) {
-  return json::array({v.x(), v.y(), v.z()});
-}
-json vec(const Eigen::Vector2d& v) {
-  return json::array({v.x(), v.y()});
-}
-
-Eigen::Vector3d vec3(const json& j) {
-  if (!j.is_array() || j.size() != 3) throw engine::Error("report", "expected [x, y, z]");
-  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
-}
-Eigen::Vector2d vec2(const json& j) {
-  if (!j.is_array() || j.size() != 2) throw engine::Error("report", "expected [x, y]");
-  return {j[0].get<double>(), j[1].get<double>()};
-}
 
 std::string_view sideName(engine::FaceSide side) {
   return side == engine::FaceSide::Upper ? "upper" : "lower";

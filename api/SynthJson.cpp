@@ -1,24 +1,13 @@
 #include "api/SynthJson.h"
 
+#include "api/JsonVectors.h"
+
 #include <string>
 
 namespace towerscan::api {
 namespace {
 
 using nlohmann::json;
-
-json vec(const Eigen::Vector3d& v) {
-  return json::array({v.x(), v.y(), v.z()});
-}
-json vec(const Eigen::Vector2d& v) {
-  return json::array({v.x(), v.y()});
-}
-Eigen::Vector3d vec3(const json& j) {
-  return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()};
-}
-Eigen::Vector2d vec2(const json& j) {
-  return {j.at(0).get<double>(), j.at(1).get<double>()};
-}
 
 json matrix(const Eigen::Matrix3d& m) {
   json rows = json::array();

@@ -13,24 +13,6 @@
 namespace towerscan::server {
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  ///< stdout only
-};
-
-CliRun towerscan(const std::string& args) {
-  const std::string command = testing::towerscanBinary().string() + " " + args + " 2>/dev/null";
-  CliRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return run;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
-
 /// A synthetic pair written as upper.ply / lower.ply (as `towerscan synth` names them),
 /// the default scene at 300k points with corner errors of 20–60 mm (out of the default
 /// 10 mm tolerance).
@@ -50,8 +32,9 @@ engine::SynthPair writePair(const testing::TempDir& dir) {
 TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
   testing::TempDir dir;
   const engine::SynthPair pair = writePair(dir);
-  const CliRun run = towerscan("check " + (dir / "upper.ply").string() + " " +
-                               (dir / "lower.ply").string() + " --threads 2 --json");
+  const testing::CommandRun run =
+      testing::runTowerscan("check " + (dir / "upper.ply").string() + " " +
+                            (dir / "lower.ply").string() + " --threads 2 --json");
   ASSERT_EQ(run.exit_code, 3) << run.out;
   const auto doc = nlohmann::json::parse(run.out);
   ASSERT_EQ(doc.at("pairs").size(), 4U);
@@ -74,8 +57,9 @@ TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
 TEST(CheckCommand, WithinALargeToleranceExitsZero) {
   testing::TempDir dir;
   (void)writePair(dir);
-  const CliRun run = towerscan("check " + (dir / "upper.ply").string() + " " +
-                               (dir / "lower.ply").string() + " --threads 2 --tolerance-mm 100");
+  const testing::CommandRun run =
+      testing::runTowerscan("check " + (dir / "upper.ply").string() + " " +
+                            (dir / "lower.ply").string() + " --threads 2 --tolerance-mm 100");
   EXPECT_EQ(run.exit_code, 0) << run.out;
   EXPECT_NE(run.out.find("WITHIN TOLERANCE"), std::string::npos) << run.out;
 }
@@ -84,13 +68,16 @@ TEST(CheckCommand, BadInputFailsWithOneAndUsageWithTwo) {
   testing::TempDir dir;
   testing::writeFile(dir / "empty.xyz", "");
   testing::writeFile(dir / "tiny.xyz", "0 0 0\n1 0 0\n0 1 0\n");
-  EXPECT_EQ(towerscan("check " + (dir / "tiny.xyz").string() + " " + (dir / "tiny.xyz").string())
+  EXPECT_EQ(testing::runTowerscan("check " + (dir / "tiny.xyz").string() + " " +
+                                  (dir / "tiny.xyz").string())
                 .exit_code,
             1);
-  EXPECT_EQ(towerscan("analyze " + (dir / "empty.xyz").string()).exit_code, 1);
-  EXPECT_EQ(towerscan("check " + (dir / "tiny.xyz").string()).exit_code, 2);
-  EXPECT_EQ(towerscan("analyze " + (dir / "tiny.xyz").string() + " --method nope").exit_code, 2);
-  EXPECT_EQ(towerscan("analyze " + (dir / "missing.ply").string()).exit_code, 2);
+  EXPECT_EQ(testing::runTowerscan("analyze " + (dir / "empty.xyz").string()).exit_code, 1);
+  EXPECT_EQ(testing::runTowerscan("check " + (dir / "tiny.xyz").string()).exit_code, 2);
+  EXPECT_EQ(
+      testing::runTowerscan("analyze " + (dir / "tiny.xyz").string() + " --method nope").exit_code,
+      2);
+  EXPECT_EQ(testing::runTowerscan("analyze " + (dir / "missing.ply").string()).exit_code, 2);
 }
 
 }  // namespace

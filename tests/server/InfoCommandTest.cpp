@@ -12,23 +12,8 @@
 namespace towerscan::server {
 namespace {
 
-struct InfoRun {
-  int exit_code = -1;
-  std::string out;  ///< stdout only
-};
-
-InfoRun info(const std::string& args, const std::string& stderr_path = "/dev/null") {
-  const std::string command =
-      testing::towerscanBinary().string() + " info " + args + " 2>" + stderr_path;
-  InfoRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return run;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
+testing::CommandRun info(const std::string& args, const std::string& stderr_to = "/dev/null") {
+  return testing::runTowerscan("info " + args, stderr_to);
 }
 
 struct Expected {
@@ -42,7 +27,8 @@ class InfoOnRealScans : public ::testing::TestWithParam<Expected> {};
 // Point counts from shared/data/real/expected.json.
 TEST_P(InfoOnRealScans, JsonHasTheExpectedPointCount) {
   const Expected& expected = GetParam();
-  const InfoRun run = info((testing::realDataDir() / expected.file).string() + " --units m --json");
+  const testing::CommandRun run =
+      info((testing::realDataDir() / expected.file).string() + " --units m --json");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   const auto json = nlohmann::json::parse(run.out);
   EXPECT_EQ(json.at("format"), expected.format);
@@ -68,7 +54,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Expected{"pumpAVisualReferenceImage.e57", "e57", 155201}));
 
 TEST(InfoCommand, OrganisedPcdWarnsAboutNanPoints) {
-  const InfoRun run = info((testing::realDataDir() / "pcl_office1.pcd").string() + " --json");
+  const testing::CommandRun run =
+      info((testing::realDataDir() / "pcl_office1.pcd").string() + " --json");
   ASSERT_EQ(run.exit_code, 0);
   const auto json = nlohmann::json::parse(run.out);
   // Its VIEWPOINT (a half turn about x) draws a second warning: the points are kept as stored.
@@ -81,7 +68,7 @@ TEST(InfoCommand, OrganisedPcdWarnsAboutNanPoints) {
 }
 
 TEST(InfoCommand, TextOutputNamesFormatAndPoints) {
-  const InfoRun run = info((testing::realDataDir() / "pdal_sample_c.las").string());
+  const testing::CommandRun run = info((testing::realDataDir() / "pdal_sample_c.las").string());
   ASSERT_EQ(run.exit_code, 0);
   EXPECT_NE(run.out.find("format:    las"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("points:    14408"), std::string::npos) << run.out;
@@ -91,7 +78,7 @@ TEST(InfoCommand, BadFilesAndUsage) {
   testing::TempDir dir;
   testing::writeFile(dir / "bad.ply", "ply\nformat ascii 1.0\nend_header\n");
   const std::string err = (dir / "err.txt").string();
-  const InfoRun bad = info((dir / "bad.ply").string(), err);
+  const testing::CommandRun bad = info((dir / "bad.ply").string(), err);
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_EQ(testing::readFile(err).rfind("towerscan info: io.ply: ", 0), 0U)
       << testing::readFile(err);

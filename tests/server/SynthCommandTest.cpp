@@ -12,23 +12,8 @@
 namespace towerscan::server {
 namespace {
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;  ///< stdout and stderr
-};
-
-CommandRun runTowerscan(const std::string& args) {
-  const std::string command = testing::towerscanBinary().string() + " " + args + " 2>&1";
-  CommandRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return run;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    run.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
+testing::CommandRun runTowerscan(const std::string& args) {
+  return testing::runTowerscan(args, "&1");
 }
 
 std::string plyHeader(const std::filesystem::path& path) {
@@ -39,12 +24,13 @@ std::string plyHeader(const std::filesystem::path& path) {
 TEST(SynthCommand, WritesScansPtxAndAParseableTruth) {
   testing::TempDir dir;
   const auto out = dir / "pair";
-  const CommandRun run = runTowerscan("synth " + out.string() +
-                                      " --points 30000 --seed 3 --chamfer-mm 200 --yaw-deg 15 "
-                                      "--tilt-deg 2 --offset-mm 2.5e6 1.1e6 3e4 --noise-mm 0.5 "
-                                      "--outliers 0.05 --stations 2 --double --threads 2");
-  ASSERT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_NE(run.output.find("upper.ply"), std::string::npos) << run.output;
+  const testing::CommandRun run =
+      runTowerscan("synth " + out.string() +
+                   " --points 30000 --seed 3 --chamfer-mm 200 --yaw-deg 15 "
+                   "--tilt-deg 2 --offset-mm 2.5e6 1.1e6 3e4 --noise-mm 0.5 "
+                   "--outliers 0.05 --stations 2 --double --threads 2");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("upper.ply"), std::string::npos) << run.out;
   for (const char* name : {"upper.ply", "lower.ply", "upper.ptx", "lower.ptx", "truth.json"}) {
     EXPECT_TRUE(std::filesystem::exists(out / name)) << name;
   }
@@ -96,10 +82,10 @@ TEST(SynthCommand, SameSeedWritesTheSameFiles) {
 
 TEST(SynthCommand, BadOptionsExitWithOneAndAMessage) {
   testing::TempDir dir;
-  const CommandRun run =
+  const testing::CommandRun run =
       runTowerscan("synth " + (dir / "x").string() + " --points 20000 --outliers 0.9");
   EXPECT_EQ(run.exit_code, 1);
-  EXPECT_NE(run.output.find("outliers"), std::string::npos) << run.output;
+  EXPECT_NE(run.out.find("outliers"), std::string::npos) << run.out;
   EXPECT_FALSE(std::filesystem::exists(dir / "x" / "truth.json"));
 }
 
