@@ -23,12 +23,12 @@
 #include "engine/contours/RasterContour.h"
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
+#include "engine/spatial/KdTree.h"
 
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
-#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -55,21 +55,6 @@ double circumradius(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Ei
   if (cross == 0.0) return std::numeric_limits<double>::infinity();
   return ab.norm() * ac.norm() * (c - b).norm() / (2.0 * cross);
 }
-
-struct PlanPoints {
-  const std::vector<Eigen::Vector2d>& points;
-  [[nodiscard]] std::size_t kdtree_get_point_count() const { return points.size(); }
-  [[nodiscard]] double kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    return points[i][static_cast<Eigen::Index>(dim)];
-  }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-using PlanTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PlanPoints>,
-                                        PlanPoints, 2, std::uint32_t>;
 
 std::string formatMm(double value) {
   std::ostringstream out;
@@ -289,20 +274,12 @@ ContourResult multiscaleAlphaContour(const std::vector<Eigen::Vector2d>& plan_po
   for (std::size_t v = 0; v < plan_points_mm.size(); ++v) {
     if (merged[v] != 0) fused.push_back(plan_points_mm[v]);
   }
-  if (params.delta_mm > 0.0) {
+  if (params.delta_mm > 0.0 && !fused.empty()) {
     // Eq. 14: every face point within δ of a fused boundary point is a contour point.
-    const PlanPoints adaptor{fused};
-    const PlanTree tree(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-    const double delta_sq = params.delta_mm * params.delta_mm;
+    const KdTree2d tree(fused);
     for (std::size_t v = 0; v < plan_points_mm.size(); ++v) {
-      if (merged[v] != 0) {
+      if (merged[v] != 0 || tree.nearest(plan_points_mm[v]).distance_mm <= params.delta_mm)
         result.boundary_points_mm.push_back(plan_points_mm[v]);
-        continue;
-      }
-      std::uint32_t nearest = 0;
-      double sq = 0.0;
-      tree.knnSearch(plan_points_mm[v].data(), 1, &nearest, &sq);
-      if (sq <= delta_sq) result.boundary_points_mm.push_back(plan_points_mm[v]);
     }
   } else {
     result.boundary_points_mm = std::move(fused);

@@ -32,18 +32,6 @@ struct PcdLayout {
   std::size_t data_offset = 0;
 };
 
-std::vector<std::string_view> words(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    const std::size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-  return out;
-}
-
 std::optional<std::size_t> toSize(std::string_view word) {
   std::size_t value = 0;
   const auto result = std::from_chars(word.data(), word.data() + word.size(), value);
@@ -65,7 +53,7 @@ PcdLayout parseLayout(const std::filesystem::path& path, std::string_view file) 
   while (layout.data.empty()) {
     const std::size_t newline = file.find('\n', pos);
     if (newline == std::string_view::npos) throw bad("no DATA line");
-    const auto w = words(file.substr(pos, newline - pos));
+    const auto w = io_detail::words(file.substr(pos, newline - pos));
     pos = newline + 1;
     if (w.empty() || w[0].front() == '#') continue;
     const auto numbers = [&](std::vector<std::size_t>& out) {

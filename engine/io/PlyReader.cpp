@@ -87,18 +87,6 @@ struct Header {
   std::size_t data_offset = 0;
 };
 
-std::vector<std::string_view> words(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    const std::size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-  return out;
-}
-
 Header parseHeader(const std::filesystem::path& path, std::string_view file) {
   Header header;
   std::size_t pos = 0;
@@ -112,7 +100,7 @@ Header parseHeader(const std::filesystem::path& path, std::string_view file) {
     const std::string_view line = file.substr(pos, newline - pos);
     pos = newline + 1;
     ++line_no;
-    const auto w = words(line);
+    const auto w = io_detail::words(line);
     const auto bad = [&](const std::string& why) {
       return io_detail::readError(path, kPly,
                                   "header line " + std::to_string(line_no) + " (\"" +

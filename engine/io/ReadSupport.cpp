@@ -91,6 +91,18 @@ std::string_view TextCursor::restOfLine() const {
   return {pos_, static_cast<std::size_t>(stop - pos_)};
 }
 
+std::vector<std::string_view> words(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const std::size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > start) out.push_back(line.substr(start, i - start));
+  }
+  return out;
+}
+
 std::string excerpt(std::string_view text, std::size_t max) {
   std::string out;
   for (char c : text.substr(0, max)) {

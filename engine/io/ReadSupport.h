@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace towerscan::engine::io_detail {
 
@@ -148,6 +149,9 @@ class TextCursor {
 };
 
 /// Shown in messages: at most `max` characters of `text`, printable.
+/// The blank-separated words of a header line (spaces, tabs, a trailing CR).
+[[nodiscard]] std::vector<std::string_view> words(std::string_view line);
+
 [[nodiscard]] std::string excerpt(std::string_view text, std::size_t max = 40);
 
 }  // namespace towerscan::engine::io_detail

@@ -12,8 +12,7 @@
 
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
-
-#include <nanoflann.hpp>
+#include "engine/spatial/KdTree.h"
 
 #include <algorithm>
 #include <cmath>
@@ -24,21 +23,6 @@ namespace towerscan::engine {
 namespace {
 
 constexpr const char* kStage = "metrics";
-
-struct PlanPoints {
-  const std::vector<Eigen::Vector2d>& points;
-  [[nodiscard]] std::size_t kdtree_get_point_count() const { return points.size(); }
-  [[nodiscard]] double kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    return points[i][static_cast<Eigen::Index>(dim)];
-  }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-using PlanTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PlanPoints>,
-                                        PlanPoints, 2, std::uint32_t>;
 
 struct Segment {
   Eigen::Vector2d a;
@@ -81,37 +65,22 @@ SampledRings sample(const std::vector<Ring>& rings, double step_mm) {
 
 std::vector<double> nearestDistances(const std::vector<Eigen::Vector2d>& queries,
                                      const std::vector<Eigen::Vector2d>& targets) {
-  const PlanPoints adaptor{targets};
-  const PlanTree tree(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-  std::vector<double> distances(queries.size());
-  for (std::size_t i = 0; i < queries.size(); ++i) {
-    std::uint32_t index = 0;
-    double sq = 0.0;
-    tree.knnSearch(queries[i].data(), 1, &index, &sq);
-    distances[i] = std::sqrt(sq);
-  }
-  return distances;
+  const KdTree2d tree(targets);
+  return engine::nearestDistances(tree, queries);
 }
 
 /// Exact distances to the rings' segments: the nearest segment's closest point lies
 /// within half a step of a sample, so only segments of samples within d + step count.
 std::vector<double> segmentDistances(const std::vector<Eigen::Vector2d>& queries,
                                      const SampledRings& rings, double step_mm) {
-  const PlanPoints adaptor{rings.points};
-  const PlanTree tree(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const KdTree2d tree(rings.points);
   std::vector<double> distances(queries.size());
-  std::vector<std::pair<std::uint32_t, double>> found;
   for (std::size_t i = 0; i < queries.size(); ++i) {
-    std::uint32_t index = 0;
-    double sq = 0.0;
-    tree.knnSearch(queries[i].data(), 1, &index, &sq);
-    const double reach = std::sqrt(sq) + step_mm;
-    tree.radiusSearch(queries[i].data(), reach * reach, found,
-                      nanoflann::SearchParams(32, 0.f, false));
-    double best = rings.segments[rings.segment_of[index]].distance(queries[i]);
-    for (const auto& [sample, unused] : found) {
+    const KdTree2d::Nearest nearest = tree.nearest(queries[i]);
+    double best = rings.segments[rings.segment_of[nearest.index]].distance(queries[i]);
+    for (const std::uint32_t sample :
+         tree.radius(queries[i], nearest.distance_mm + step_mm).indices)
       best = std::min(best, rings.segments[rings.segment_of[sample]].distance(queries[i]));
-    }
     distances[i] = best;
   }
   return distances;
