@@ -7,6 +7,15 @@
 # (npm: dockerfile-utils) when it is on PATH; hadolint is in neither Debian 12 nor npm.
 set -euo pipefail
 
+# True when $1 is one of the remaining arguments (no pipe: grep -q under pipefail
+# can fail on the writer's SIGPIPE when the machine is busy).
+in_list() {
+  local needle=$1 item
+  shift
+  for item in "$@"; do [ "$item" = "$needle" ] && return 0; done
+  return 1
+}
+
 here=$(cd "$(dirname "$0")" && pwd)
 dockerfile="$here/Dockerfile"
 deps="$here/install-deps.sh"
@@ -89,7 +98,7 @@ for p in "${runtime_packages[@]}"; do
   fi
 done
 for t in "${tools[@]}"; do
-  printf '%s\n' "${build_packages[@]}" | grep -qx "$t" || fail "runtime tool $t is not in deploy/install-deps.sh"
+  in_list "$t" "${build_packages[@]}" || fail "runtime tool $t is not in deploy/install-deps.sh"
 done
 [ "$failures" -eq 0 ] && ok "${#runtime_packages[@]} runtime packages all built from install-deps.sh's sources"
 
@@ -109,7 +118,7 @@ if [ -n "$binary" ] && [ -x "$binary" ]; then
     [ -n "${listed[$p]:-}" ] || fail "the binary links $p, missing from the Dockerfile's runtime packages"
   done
   for p in "${runtime_packages[@]}"; do
-    printf '%s\n' "${tools[@]}" | grep -qx "$p" && continue
+    in_list "$p" "${tools[@]}" && continue
     [ -n "${needed[$p]:-}" ] || fail "runtime package $p is not linked by the binary (drop it or list it as a tool)"
   done
   [ "$failures" -eq 0 ] && ok "runtime libraries = the binary's NEEDED libraries' packages (${#needed[@]})"

@@ -5,6 +5,15 @@
 # and runs the Dockerfile's HEALTHCHECK command against it.
 set -euo pipefail
 
+# True when $1 is one of the remaining arguments (no pipe: grep -q under pipefail
+# can fail on the writer's SIGPIPE when the machine is busy).
+in_list() {
+  local needle=$1 item
+  shift
+  for item in "$@"; do [ "$item" = "$needle" ] && return 0; done
+  return 1
+}
+
 root=$(cd "$(dirname "$0")/../.." && pwd)
 deploy="$root/deploy"
 binary="${1:-}"
@@ -63,10 +72,10 @@ for k in "${keys[@]}"; do
   has "^(# )?$k = " "$conf" || fail "towerscan.conf.example does not document $k"
 done
 while read -r k; do
-  printf '%s\n' "${keys[@]}" | grep -qx "$k" || fail "towerscan.conf.example sets unknown key $k"
+  in_list "$k" "${keys[@]}" || fail "towerscan.conf.example sets unknown key $k"
 done < <(grep -oE '^(# )?[a-z_]+ = ' "$conf" | sed 's/^# //; s/ = $//')
 while read -r k; do
-  printf '%s\n' "${keys[@]}" | grep -qx "$k" || fail "towerscan.env.example sets unknown TOWERSCAN_${k^^}"
+  in_list "$k" "${keys[@]}" || fail "towerscan.env.example sets unknown TOWERSCAN_${k^^}"
 done < <(grep -oE '^(# )?TOWERSCAN_[A-Z_]+=' "$deploy/towerscan.env.example" | sed 's/^# //; s/^TOWERSCAN_//; s/=$//' | tr '[:upper:]' '[:lower:]')
 expect "towerscan.env.example sets TOWERSCAN_TOKEN" '^TOWERSCAN_TOKEN=' "$deploy/towerscan.env.example"
 [ "$failures" -eq 0 ] && ok "towerscan.conf.example documents all ${#keys[@]} settings"
