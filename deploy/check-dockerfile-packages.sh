@@ -7,16 +7,9 @@
 # (npm: dockerfile-utils) when it is on PATH; hadolint is in neither Debian 12 nor npm.
 set -euo pipefail
 
-# True when $1 is one of the remaining arguments (no pipe: grep -q under pipefail
-# can fail on the writer's SIGPIPE when the machine is busy).
-in_list() {
-  local needle=$1 item
-  shift
-  for item in "$@"; do [ "$item" = "$needle" ] && return 0; done
-  return 1
-}
-
 here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=deploy/check-helpers.sh
+source "$here/check-helpers.sh"
 dockerfile="$here/Dockerfile"
 deps="$here/install-deps.sh"
 binary="${1:-}"

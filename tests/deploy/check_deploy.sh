@@ -5,17 +5,10 @@
 # and runs the Dockerfile's HEALTHCHECK command against it.
 set -euo pipefail
 
-# True when $1 is one of the remaining arguments (no pipe: grep -q under pipefail
-# can fail on the writer's SIGPIPE when the machine is busy).
-in_list() {
-  local needle=$1 item
-  shift
-  for item in "$@"; do [ "$item" = "$needle" ] && return 0; done
-  return 1
-}
-
 root=$(cd "$(dirname "$0")/../.." && pwd)
 deploy="$root/deploy"
+# shellcheck source=deploy/check-helpers.sh
+source "$deploy/check-helpers.sh"
 binary="${1:-}"
 if [ -n "$binary" ]; then
   if [ -x "$binary" ]; then binary=$(readlink -f "$binary"); else echo "skip: $binary is not built"; binary=""; fi
