@@ -6,7 +6,7 @@ find_package(nanoflann REQUIRED)
 # PCL's config looks for VTK (only its visualisation needs it) and Debian's VTK
 # config then fails on missing MPI targets, so tell CMake VTK is not wanted.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
-find_package(PCL 1.12 REQUIRED COMPONENTS common io search kdtree filters sample_consensus segmentation surface)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io search kdtree filters sample_consensus segmentation surface features registration)
 find_package(CGAL REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
