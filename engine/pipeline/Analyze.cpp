@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string_view>
 
 namespace towerscan::engine {
@@ -106,6 +107,12 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   out.frame = face.frame;
   out.face_points = face.indices.size();
   out.warnings = face.warnings;
+  if (params.face_sample_points > 0) {
+    const std::size_t n = face.plan_points_mm.size();
+    const std::size_t stride = (n + params.face_sample_points - 1) / params.face_sample_points;
+    for (std::size_t i = 0; i < n; i += std::max<std::size_t>(stride, 1))
+      out.sample_mm.push_back(face.plan_points_mm[i].cast<float>());
+  }
 
   stages.begin("contours", fraction);
   const Stopwatch contour_watch;
@@ -180,6 +187,7 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
     denoise_params.threads = params.threads;
     const DenoiseResult denoised = denoise(voxels.cloud, denoise_params);
     kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, params.threads));
+    std::fprintf(stderr, "DBG voxels %zu sigma %.1f denoise %.0f ms kept %zu clusters %zu\n", voxels.cloud.size(), denoised.sigma_p_mm, denoised.elapsed_ms, kept_cloud.size(), denoised.cluster_count);
     work = &kept_cloud;
     analysis.warnings.insert(analysis.warnings.end(), voxels.warnings.begin(),
                              voxels.warnings.end());

@@ -44,6 +44,8 @@ struct AnalysisParams {
   std::uint64_t seed = 1;
   /// Threads the engine's parallel loops may use.
   int threads = 1;
+  /// Face points kept per face for pictures (FaceAnalysis::sample_mm), evenly spread.
+  std::size_t face_sample_points = 20000;
 };
 
 /// Time spent in one stage and the points it took and gave.
@@ -71,6 +73,9 @@ struct FaceAnalysis {
   std::string corner_method;
   Corners corners{};
   std::vector<std::string> warnings;
+  /// At most AnalysisParams::face_sample_points of the face's points, plan frame, mm; for
+  /// pictures only (float is ample at their scale), so no report carries them.
+  std::vector<Eigen::Vector2f> sample_mm;
 };
 
 struct ScanAnalysis {
