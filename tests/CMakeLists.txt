@@ -27,3 +27,14 @@ towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)
 towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_httplib nlohmann_json::nlohmann_json)
 add_test(NAME deploy_files COMMAND bash ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh $<TARGET_FILE:towerscan>)
+
+# The fuzz targets' seeds and findings, replayed by the ordinary build (tests/fuzz).
+add_executable(fuzz_replay_tests fuzz/FuzzReplayTest.cpp fuzz/FuzzTargets.cpp support/TestSupport.cpp)
+target_include_directories(fuzz_replay_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(fuzz_replay_tests PRIVATE towerscan_api GTest::gtest GTest::gtest_main)
+target_compile_definitions(fuzz_replay_tests PRIVATE
+  TOWERSCAN_REAL_DATA_DIR="${TOWERSCAN_REAL_DATA_DIR}"
+  TOWERSCAN_BINARY="$<TARGET_FILE:towerscan>"
+  TOWERSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+towerscan_warnings(fuzz_replay_tests)
+gtest_discover_tests(fuzz_replay_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,0 +1,57 @@
+#include "api/RequestBodies.h"
+
+#include "api/Problem.h"
+#include "api/Text.h"
+
+#include <string>
+
+namespace towerscan::api {
+namespace {
+
+using nlohmann::json;
+
+constexpr int kMaxJsonDepth = 16;
+
+std::int64_t scanIdField(const json& body, const char* key) {
+  if (!body.contains(key)) throw ApiError(400, std::string(key) + " is required");
+  const json& v = body.at(key);
+  // 2^63 and above parse as unsigned and wrap to negative here, so they are refused too.
+  if (!v.is_number_integer() || v.get<std::int64_t>() <= 0) {
+    throw ApiError(400, std::string(key) + " must be a positive integer scan id");
+  }
+  return v.get<std::int64_t>();
+}
+
+}  // namespace
+
+json parseJsonBody(std::string_view text) {
+  if (text.empty()) throw ApiError(400, "a JSON body is required");
+  if (jsonDepth(text) > kMaxJsonDepth) throw ApiError(400, "the JSON body is nested too deeply");
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw ApiError(400, std::string("the body is not valid JSON: ") + e.what());
+  }
+}
+
+CheckRequest parseCheckRequest(std::string_view text) {
+  const json body = parseJsonBody(text);
+  if (!body.is_object()) throw ApiError(400, "the body must be a JSON object");
+  CheckRequest request;
+  request.upper_scan = scanIdField(body, "upper_scan");
+  request.lower_scan = scanIdField(body, "lower_scan");
+  if (body.contains("tolerance_mm")) {
+    const json& v = body.at("tolerance_mm");
+    if (!v.is_number()) throw ApiError(400, "tolerance_mm must be a number");
+    request.tolerance_mm = v.get<double>();
+    if (!(request.tolerance_mm > 0.0 && request.tolerance_mm < 1e6)) {
+      throw ApiError(400, "tolerance_mm must be above 0");
+    }
+  }
+  if (request.upper_scan == request.lower_scan) {
+    throw ApiError(422, "upper_scan and lower_scan are the same scan");
+  }
+  return request;
+}
+
+}  // namespace towerscan::api

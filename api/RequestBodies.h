@@ -1,0 +1,28 @@
+#pragma once
+/// Parsing of JSON request bodies, apart from the handlers so that the fuzz targets in
+/// tests/fuzz call the very code the server runs. Failures throw ApiError (4xx).
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string_view>
+
+namespace towerscan::api {
+
+/// The document of a non-empty JSON body. 400 for an empty body, nesting deeper than 16
+/// or invalid JSON. The size limit is the reader's (the handler counts bytes as they come).
+[[nodiscard]] nlohmann::json parseJsonBody(std::string_view text);
+
+/// POST /api/v1/assembly-checks.
+struct CheckRequest {
+  std::int64_t upper_scan = 0;
+  std::int64_t lower_scan = 0;
+  /// Corner tolerance, mm; 10 when the body has none.
+  double tolerance_mm = 10.0;
+};
+
+/// 400 unless the body is an object with positive integer upper_scan and lower_scan and,
+/// optionally, a tolerance_mm in (0, 1e6); 422 when both name the same scan.
+[[nodiscard]] CheckRequest parseCheckRequest(std::string_view text);
+
+}  // namespace towerscan::api
