@@ -28,6 +28,54 @@ paths:
           content:
             application/json:
               schema: {type: object, properties: {status: {const: ok}}}
+  /:
+    get:
+      summary: The dashboard (a static page; it asks for the token and sends it to the API)
+      description: |
+        Towers, segments, scans with their job progress, and each assembly check's picture
+        and corner-error table. The page and its assets need no token; every API call the
+        page makes sends the token typed into it. Served with an ETag, `Cache-Control:
+        no-cache` and a Content-Security-Policy that allows no inline script.
+      security: []
+      responses:
+        "200":
+          description: The file.
+          headers:
+            ETag: {schema: {type: string}}
+            Content-Security-Policy: {schema: {type: string}}
+          content:
+            text/html: {schema: {type: string}}
+        "304": {description: Not modified (If-None-Match matched the ETag).}
+  /app.js:
+    get:
+      summary: The dashboard's script
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/javascript: {schema: {type: string}}
+        "304": {description: Not modified.}
+  /style.css:
+    get:
+      summary: The dashboard's style sheet
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/css: {schema: {type: string}}
+        "304": {description: Not modified.}
+  /favicon.svg:
+    get:
+      summary: The dashboard's icon
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            image/svg+xml: {schema: {type: string}}
+        "304": {description: Not modified.}
   /readyz:
     get:
       summary: Readiness (database open, free disk above the threshold)

@@ -6,3 +6,17 @@ target_link_libraries(towerscan_api PUBLIC towerscan_storage nlohmann_json::nloh
                                     towerscan_httplib
                                     PRIVATE spdlog::spdlog)
 towerscan_warnings(towerscan_api)
+
+# The dashboard (api/web/) compiled into the binary, so it serves from any working directory.
+set(TOWERSCAN_WEB_FILES index.html app.js style.css favicon.svg)
+list(TRANSFORM TOWERSCAN_WEB_FILES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/web/ OUTPUT_VARIABLE web_paths)
+string(REPLACE ";" "," web_names "${TOWERSCAN_WEB_FILES}")
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/WebAssets.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/WebAssets.cpp
+          -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web -DFILES=${web_names}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/web/embed.cmake
+  DEPENDS ${web_paths} ${CMAKE_CURRENT_SOURCE_DIR}/web/embed.cmake
+  COMMENT "Embedding api/web/ (the dashboard)"
+  VERBATIM)
+target_sources(towerscan_api PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/WebAssets.cpp)

@@ -1,6 +1,7 @@
 #include "api/Http.h"
 
 #include "api/Checks.h"
+#include "api/Dashboard.h"
 #include "api/HttpSupport.h"
 #include "api/Problem.h"
 #include "api/ReportJson.h"
@@ -570,6 +571,10 @@ std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>>
     }
     sendJson(res, 200, {{"status", "ready"}, {"free_bytes", free_bytes}});
   };
+  h[{Method::Get, "/"}].first = serveDashboard;
+  h[{Method::Get, "/app.js"}].first = serveDashboard;
+  h[{Method::Get, "/style.css"}].first = serveDashboard;
+  h[{Method::Get, "/favicon.svg"}].first = serveDashboard;
   const ReaderHandler upload = [&ctx](const auto& req, auto& res, const auto& reader) {
     handleUpload(req, res, reader, ctx);
   };
@@ -696,7 +701,7 @@ httplib::Server::HandlerWithContentReader guarded(ReaderHandler handler, ApiCont
 }
 
 bool isPublic(const std::string& path) {
-  return path == "/healthz" || path == "/readyz";
+  return path == "/healthz" || path == "/readyz" || dashboardAsset(path) != nullptr;
 }
 
 // Empty when the request may pass; otherwise the 401 detail.

@@ -8,6 +8,10 @@ namespace {
 constexpr std::array kRoutes = {
     Route{Method::Get, "/healthz"},
     Route{Method::Get, "/readyz"},
+    Route{Method::Get, "/"},  // the dashboard (api/Dashboard.h) and its assets
+    Route{Method::Get, "/app.js"},
+    Route{Method::Get, "/style.css"},
+    Route{Method::Get, "/favicon.svg"},
     Route{Method::Post, "/api/v1/scans"},
     Route{Method::Put, "/api/v1/scans"},
     Route{Method::Get, "/api/v1/scans/{id}"},
