@@ -91,6 +91,20 @@ paths:
                   status: {const: ready}
                   free_bytes: {type: integer}
         "503": {$ref: "#/components/responses/Problem"}
+  /metrics:
+    get:
+      summary: Prometheus metrics (text exposition format 0.0.4)
+      description: |
+        Requests by method, route template and status, request durations, upload bytes,
+        jobs by state, queue length, stage durations and process figures; see docs/API.md.
+        Needs the bearer token when the server has one.
+      responses:
+        "200":
+          description: The metrics.
+          content:
+            text/plain; version=0.0.4:
+              schema: {type: string}
+        "401": {$ref: "#/components/responses/Problem"}
 
   /api/v1/scans:
     post:

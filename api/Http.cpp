@@ -3,6 +3,8 @@
 #include "api/Checks.h"
 #include "api/Dashboard.h"
 #include "api/HttpSupport.h"
+#include "api/Metrics.h"
+#include "api/MetricsHandler.h"
 #include "api/Problem.h"
 #include "api/ReportJson.h"
 #include "api/Routes.h"
@@ -648,6 +650,9 @@ std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>>
     if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
     sendJson(res, 200, checkJson(store, *check));
   };
+  h[{Method::Get, "/metrics"}].first = [&ctx](const auto& req, auto& res) {
+    serveMetrics(req, res, ctx);
+  };
   return h;
 }
 
@@ -888,6 +893,13 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
       }));
 
   server.set_logger([&ctx](const httplib::Request& req, const httplib::Response& res) {
+    if (ctx.metrics) {
+      const auto seconds = t_request.active
+                               ? std::chrono::duration<double>(Clock::now() - t_request.start)
+                               : std::chrono::duration<double>::zero();
+      ctx.metrics->countRequest(req.method, req.path, res.status, seconds.count());
+      ctx.metrics->countUploadBytes(t_request.bytes_in);
+    }
     if (ctx.log_request) {
       RequestLog entry;
       entry.id = res.get_header_value("X-Request-Id");

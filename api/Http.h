@@ -15,6 +15,8 @@
 
 namespace towerscan::api {
 
+class Metrics;
+
 struct ApiOptions {
   /// Bearer token every /api request must carry; empty: no authentication (loopback only).
   std::string token;
@@ -57,6 +59,8 @@ struct ApiContext {
   /// Receives internal failures (the client only sees "internal error").
   std::function<void(const std::string&)> log_error;
   std::atomic<int> active_uploads{0};
+  /// Counts every answered request and serves GET /metrics; none: /metrics answers 404.
+  Metrics* metrics = nullptr;
 };
 
 /// Registers every route of routes() and the middleware on `server`. Throws

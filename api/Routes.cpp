@@ -12,6 +12,7 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/app.js"},
     Route{Method::Get, "/style.css"},
     Route{Method::Get, "/favicon.svg"},
+    Route{Method::Get, "/metrics"},
     Route{Method::Post, "/api/v1/scans"},
     Route{Method::Put, "/api/v1/scans"},
     Route{Method::Get, "/api/v1/scans/{id}"},

@@ -1,0 +1,13 @@
+#pragma once
+/// GET /metrics: the registry's counters plus the job gauges read from the store.
+
+#include "api/Http.h"
+
+#include <httplib.h>
+
+namespace towerscan::api {
+
+/// Answers 200 with the exposition text; 404 when the server collects no metrics.
+void serveMetrics(const httplib::Request& req, httplib::Response& res, ApiContext& ctx);
+
+}  // namespace towerscan::api
