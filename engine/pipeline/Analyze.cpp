@@ -17,7 +17,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string_view>
 
 namespace towerscan::engine {
@@ -187,7 +186,6 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
     denoise_params.threads = params.threads;
     const DenoiseResult denoised = denoise(voxels.cloud, denoise_params);
     kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, params.threads));
-    std::fprintf(stderr, "DBG voxels %zu sigma %.1f denoise %.0f ms kept %zu clusters %zu\n", voxels.cloud.size(), denoised.sigma_p_mm, denoised.elapsed_ms, kept_cloud.size(), denoised.cluster_count);
     work = &kept_cloud;
     analysis.warnings.insert(analysis.warnings.end(), voxels.warnings.begin(),
                              voxels.warnings.end());
