@@ -6,6 +6,7 @@
 #include "api/Metrics.h"
 #include "api/MetricsHandler.h"
 #include "api/Problem.h"
+#include "api/RequestBodies.h"
 #include "api/ReportJson.h"
 #include "api/Routes.h"
 #include "api/Text.h"
@@ -361,7 +362,8 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
 
 // --- JSON bodies -------------------------------------------------------------------------
 
-json readJsonBody(const httplib::ContentReader& reader, const ApiContext& ctx) {
+// The body text within max_json_bytes; api/RequestBodies parses it.
+std::string readJsonBody(const httplib::ContentReader& reader, const ApiContext& ctx) {
   std::string text;
   bool too_large = false;
   const bool ok = reader([&](const char* data, std::size_t size) {
@@ -376,22 +378,7 @@ json readJsonBody(const httplib::ContentReader& reader, const ApiContext& ctx) {
     fail(413, "the JSON body exceeds " + std::to_string(ctx.options.max_json_bytes) + " bytes");
   }
   if (!ok) fail(400, "the body was interrupted");
-  if (text.empty()) fail(400, "a JSON body is required");
-  if (jsonDepth(text) > 16) fail(400, "the JSON body is nested too deeply");
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    fail(400, std::string("the body is not valid JSON: ") + e.what());
-  }
-}
-
-Id scanIdField(const json& body, const char* key) {
-  if (!body.contains(key)) fail(400, std::string(key) + " is required");
-  const json& v = body.at(key);
-  if (!v.is_number_integer() || v.get<std::int64_t>() <= 0) {
-    fail(400, std::string(key) + " must be a positive integer scan id");
-  }
-  return v.get<Id>();
+  return text;
 }
 
 // --- Handlers ---------------------------------------------------------------------------
@@ -402,17 +389,10 @@ using ReaderHandler =
 
 void createCheck(const httplib::Request&, httplib::Response& res,
                  const httplib::ContentReader& reader, ApiContext& ctx) {
-  const json body = readJsonBody(reader, ctx);
-  if (!body.is_object()) fail(400, "the body must be a JSON object");
-  const Id upper = scanIdField(body, "upper_scan");
-  const Id lower = scanIdField(body, "lower_scan");
-  double tolerance = 10.0;
-  if (body.contains("tolerance_mm")) {
-    if (!body["tolerance_mm"].is_number()) fail(400, "tolerance_mm must be a number");
-    tolerance = body["tolerance_mm"].get<double>();
-    if (!(tolerance > 0.0 && tolerance < 1e6)) fail(400, "tolerance_mm must be above 0");
-  }
-  if (upper == lower) fail(422, "upper_scan and lower_scan are the same scan");
+  const CheckRequest request = parseCheckRequest(readJsonBody(reader, ctx));
+  const Id upper = request.upper_scan;
+  const Id lower = request.lower_scan;
+  const double tolerance = request.tolerance_mm;
   for (const Id id : {upper, lower}) {
     if (!ctx.store.scan(id)) fail(422, "scan " + std::to_string(id) + " does not exist");
   }
