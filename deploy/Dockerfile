@@ -8,7 +8,7 @@ FROM debian:bookworm-slim AS build
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 WORKDIR /src
 COPY deploy/install-deps.sh deploy/install-deps.sh
-RUN bash deploy/install-deps.sh && rm -rf /var/lib/apt/lists/*
+RUN TOWERSCAN_BROWSER_TESTS=0 bash deploy/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . .
 # Only the executable: the tests need the shared real-data folder and far more time.
 RUN --mount=type=cache,target=/root/.cache/ccache \

@@ -17,6 +17,14 @@ for p in "${packages[@]}"; do
   status=$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null || true)
   [ "$status" = "installed" ] || missing+=("$p")
 done
+# The dashboard's browser test (tests/dashboard): Debian's Chromium, Node.js and npm.
+# TOWERSCAN_BROWSER_TESTS=0 skips them (the Docker build runs no tests). A Node.js that
+# has its own npm (NodeSource's, which conflicts with Debian's npm) is kept as it is.
+if [ "${TOWERSCAN_BROWSER_TESTS:-1}" != 0 ]; then
+  command -v chromium >/dev/null || missing+=(chromium)
+  command -v node >/dev/null || missing+=(nodejs)
+  command -v npm >/dev/null || missing+=(npm)
+fi
 [ ${#missing[@]} -eq 0 ] && exit 0
 
 echo "install-deps: installing ${missing[*]}" >&2

@@ -38,3 +38,8 @@ target_compile_definitions(fuzz_replay_tests PRIVATE
   TOWERSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 towerscan_warnings(fuzz_replay_tests)
 gtest_discover_tests(fuzz_replay_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# The dashboard in Debian's headless Chromium (playwright-core installed by npm ci into the build dir).
+add_test(NAME dashboard_browser
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/dashboard/run.sh $<TARGET_FILE:towerscan>
+                 ${CMAKE_BINARY_DIR}/dashboard-node)
+set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 180)
