@@ -45,6 +45,8 @@ class Statement {
     return bind(index, std::string_view(text));
   }
   Statement& bindNull(int index);
+  /// Binds raw bytes as a BLOB.
+  Statement& bindBlob(int index, std::string_view bytes);
   template <typename T>
   Statement& bind(int index, const std::optional<T>& value) {
     return value ? bind(index, *value) : bindNull(index);
@@ -60,6 +62,8 @@ class Statement {
   [[nodiscard]] std::int64_t integer(int column) const;
   [[nodiscard]] double real(int column) const;
   [[nodiscard]] std::string text(int column) const;
+  /// A BLOB column's bytes (empty for NULL).
+  [[nodiscard]] std::string blob(int column) const;
   [[nodiscard]] std::optional<std::string> optionalText(int column) const;
   [[nodiscard]] std::optional<std::int64_t> optionalInteger(int column) const;
 

@@ -72,7 +72,18 @@ CREATE INDEX checks_upper ON assembly_checks(upper_scan);
 CREATE INDEX checks_lower ON assembly_checks(lower_scan);
 )sql";
 
-constexpr std::array kMigrations = {Migration{1, kV1}};
+// An even sample of each end face's points (plan frame, float x,y pairs, native byte order)
+// for the face pictures; kept apart so that the analysis JSON stays lean.
+constexpr std::string_view kV2 = R"sql(
+CREATE TABLE face_samples (
+  scan_id INTEGER NOT NULL REFERENCES scans(id),
+  side TEXT NOT NULL CHECK (side IN ('upper','lower')),
+  xy BLOB NOT NULL,
+  PRIMARY KEY (scan_id, side)
+);
+)sql";
+
+constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}};
 
 }  // namespace
 

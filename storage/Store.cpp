@@ -1,6 +1,7 @@
 #include "storage/Store.h"
 
 #include <array>
+#include <cstring>
 
 namespace towerscan::storage {
 namespace {
@@ -455,6 +456,35 @@ std::optional<std::string> Store::analysis(Id scan_id) {
     s.bind(1, scan_id);
     if (!s.step()) return std::nullopt;
     return s.text(0);
+  });
+}
+
+void Store::putFaceSamples(Id scan_id, std::span<const float> upper_xy,
+                           std::span<const float> lower_xy) {
+  with([&](Database& db) {
+    Transaction tx(db);
+    Statement(db, "DELETE FROM face_samples WHERE scan_id = ?").bind(1, scan_id).run();
+    for (const auto& [side, xy] : {std::pair{"upper", upper_xy}, std::pair{"lower", lower_xy}}) {
+      if (xy.empty()) continue;
+      Statement(db, "INSERT INTO face_samples (scan_id, side, xy) VALUES (?, ?, ?)")
+          .bind(1, scan_id)
+          .bind(2, side)
+          .bindBlob(3, {reinterpret_cast<const char*>(xy.data()), xy.size_bytes()})
+          .run();
+    }
+    tx.commit();
+  });
+}
+
+std::optional<std::vector<float>> Store::faceSample(Id scan_id, const std::string& side) {
+  return with([&](Database& db) -> std::optional<std::vector<float>> {
+    Statement s(db, "SELECT xy FROM face_samples WHERE scan_id = ? AND side = ?");
+    s.bind(1, scan_id).bind(2, side);
+    if (!s.step()) return std::nullopt;
+    const std::string bytes = s.blob(0);
+    std::vector<float> xy(bytes.size() / sizeof(float));
+    std::memcpy(xy.data(), bytes.data(), xy.size() * sizeof(float));
+    return xy;
   });
 }
 

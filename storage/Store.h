@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -161,6 +162,11 @@ class Store {
 
   // Analyses.
   [[nodiscard]] std::optional<std::string> analysis(Id scan_id);
+  /// Replaces the scan's face samples (x, y pairs, plan frame, mm); an empty side keeps none.
+  /// Stored before completeJob, so an analysed scan has the samples of its analysis.
+  void putFaceSamples(Id scan_id, std::span<const float> upper_xy, std::span<const float> lower_xy);
+  /// One face's sample (x, y pairs); nullopt when none is stored (e.g. analysed before v2).
+  [[nodiscard]] std::optional<std::vector<float>> faceSample(Id scan_id, const std::string& side);
   /// Latest analysed scans of the segments next to `scan_id`'s by order, as
   /// (upper_scan, lower_scan) pairs: the lower order is segment N, whose upper face is used.
   [[nodiscard]] std::vector<std::pair<Id, Id>> adjacentPairs(Id scan_id);
