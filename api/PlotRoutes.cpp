@@ -1,0 +1,70 @@
+#include "api/PlotRoutes.h"
+
+#include "api/Checks.h"
+#include "api/HttpSupport.h"
+#include "api/Plot.h"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace towerscan::api {
+namespace {
+
+using nlohmann::json;
+using storage::Id;
+
+// One face of a stored analysis, or null when the scan has none stored.
+json storedFace(storage::Store& store, Id scan_id, const char* side) {
+  const auto text = store.analysis(scan_id);
+  if (!text) return nullptr;
+  return json::parse(*text).value(side, json());
+}
+
+std::string waitingDetail(const storage::CheckRow& check, const json& doc) {
+  std::string detail = "assembly check " + std::to_string(check.id);
+  if (check.state == "failed") return detail + " failed: " + check.error.value_or("?");
+  detail += " is " + check.state;
+  std::string scans;
+  for (const json& id : doc.value("waiting_for_scans", json::array()))
+    scans += (scans.empty() ? "" : ", ") + id.dump();
+  if (!scans.empty()) detail += ", waiting for the analysis of scan " + scans;
+  return detail + "; it has no picture yet";
+}
+
+}  // namespace
+
+void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {
+  const Id id = idParam(req);
+  const auto check = store.check(id);
+  if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
+  const json doc = checkJson(store, *check);
+  if (check->state != "succeeded" || !check->report_json) {
+    Problem problem = makeProblem(409, waitingDetail(*check, doc));
+    problem.instance = checkLink(id);
+    sendProblem(res, problem);
+    return;
+  }
+  const std::string svg = checkPlotSvg(doc, storedFace(store, check->upper_scan, "upper"),
+                                       storedFace(store, check->lower_scan, "lower"));
+  res.status = 200;
+  res.set_content(svg, kSvgContentType);
+}
+
+void facePlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {
+  const Id id = idParam(req);
+  const std::string side = req.matches[2];
+  const storage::ScanRow scan = requireScan(store, id);
+  const json analysis = storedAnalysis(store, id);
+  if (analysis.value(side, json()).is_null()) {
+    fail(404, "scan " + std::to_string(id) + " has no " + side + " end face");
+  }
+  const std::vector<float> sample = store.faceSample(id, side).value_or(std::vector<float>{});
+  const FacePlotCaption caption{
+      "tower " + scan.tower + ", segment " + scan.segment + ", scan " + std::to_string(id),
+      scan.created_at};
+  res.status = 200;
+  res.set_content(facePlotSvg(analysis.at(side), sample, caption), kSvgContentType);
+}
+
+}  // namespace towerscan::api
