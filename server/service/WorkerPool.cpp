@@ -10,6 +10,7 @@
 #include <unistd.h>
 #include <chrono>
 #include <new>
+#include <span>
 
 namespace towerscan::server {
 namespace {
@@ -23,6 +24,13 @@ std::string scrub(std::string message, const std::string& path, const std::strin
     at += replacement.size();
   }
   return message;
+}
+
+// A face's picture sample as x, y floats; empty without the face.
+std::span<const float> sampleXy(const std::optional<engine::FaceAnalysis>& face) {
+  static_assert(sizeof(Eigen::Vector2f) == 2 * sizeof(float));
+  if (!face || face->sample_mm.empty()) return {};
+  return {face->sample_mm.front().data(), 2 * face->sample_mm.size()};
 }
 
 struct Stop {
@@ -80,6 +88,8 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
                    {"stations", data.stations},
                    {"elapsed_ms", data.elapsed_ms},
                    {"warnings", data.warnings}};
+    // Before the analysis, so that an analysed scan always has its pictures' points.
+    store.putFaceSamples(scan->id, sampleXy(analysis.upper), sampleXy(analysis.lower));
     store.completeJob(job.id, scan->id,
                       doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
                       analysis.upper.has_value(), analysis.lower.has_value());
