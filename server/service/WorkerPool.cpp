@@ -93,6 +93,10 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
     store.completeJob(job.id, scan->id,
                       doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
                       analysis.upper.has_value(), analysis.lower.has_value());
+    if (options.stage_finished) {
+      options.stage_finished("read", data.elapsed_ms);
+      for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);
+    }
     if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");
   } catch (const engine::Error& e) {
     if (e.kind() == engine::ErrorKind::Cancelled) {

@@ -11,6 +11,7 @@
 #include <functional>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -25,6 +26,9 @@ struct WorkerOptions {
   int progress_interval_ms = 250;
   /// Receives one line per job event (start, finish, failure).
   std::function<void(const std::string&)> log;
+  /// Receives the duration of each stage of a succeeded analysis (read, then the engine's
+  /// timings), ms.
+  std::function<void(std::string_view stage, double ms)> stage_finished;
 };
 
 /// Thread-safe: wake() and stop() may be called from any thread.
