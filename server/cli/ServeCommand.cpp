@@ -1,4 +1,5 @@
 #include "api/Http.h"
+#include "api/Metrics.h"
 #include "server/cli/Commands.h"
 #include "server/service/Config.h"
 #include "server/service/WorkerPool.h"
@@ -126,10 +127,14 @@ int serve(const ServeFlags& flags) {
                "previous process stopped");
     }
 
+    api::Metrics metrics;
     WorkerOptions worker_options;
     worker_options.workers = config.workers;
     worker_options.analysis.threads = config.threads_per_job;
     worker_options.log = [&log](const std::string& line) { log.info(line); };
+    worker_options.stage_finished = [&metrics](std::string_view stage, double ms) {
+      metrics.observeStage(stage, ms / 1000.0);
+    };
     WorkerPool workers(store, worker_options);
 
     api::ApiContext context{store,
@@ -138,6 +143,7 @@ int serve(const ServeFlags& flags) {
                             [&workers] { workers.wake(); },
                             [&log](const api::RequestLog& r) { log.request(r); },
                             [&log](const std::string& line) { log.error(line); }};
+    context.metrics = &metrics;
     context.options.token = config.token;
     context.options.max_upload_bytes = config.max_upload_bytes;
     context.options.max_concurrent_uploads = config.max_concurrent_uploads;
