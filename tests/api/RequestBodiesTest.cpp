@@ -1,0 +1,58 @@
+#include "api/RequestBodies.h"
+
+#include "api/Problem.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace towerscan::api {
+namespace {
+
+int statusOf(std::string_view body) {
+  try {
+    (void)parseCheckRequest(body);
+  } catch (const ApiError& e) {
+    return e.status();
+  }
+  return 0;
+}
+
+TEST(RequestBodiesTest, CheckRequestTakesTheScansAndTheTolerance) {
+  const CheckRequest a = parseCheckRequest(R"({"upper_scan": 13, "lower_scan": 14})");
+  EXPECT_EQ(a.upper_scan, 13);
+  EXPECT_EQ(a.lower_scan, 14);
+  EXPECT_EQ(a.tolerance_mm, 10.0);
+  EXPECT_EQ(parseCheckRequest(R"({"upper_scan":1,"lower_scan":2,"tolerance_mm":2.5})").tolerance_mm,
+            2.5);
+}
+
+TEST(RequestBodiesTest, BadCheckBodiesAreClientErrors) {
+  EXPECT_EQ(statusOf(""), 400);
+  EXPECT_EQ(statusOf("{"), 400);
+  EXPECT_EQ(statusOf("[1, 2]"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 0, "lower_scan": 2})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1.5, "lower_scan": 2})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": "1", "lower_scan": 2})"), 400);
+  // Above INT64_MAX nlohmann keeps an unsigned value that wraps negative: still refused.
+  EXPECT_EQ(statusOf(R"({"upper_scan": 18446744073709551615, "lower_scan": 2})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "tolerance_mm": 0})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "tolerance_mm": "5"})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "tolerance_mm": 1e6})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 3, "lower_scan": 3})"), 422);
+}
+
+TEST(RequestBodiesTest, DeepNestingIsRefusedBeforeParsing) {
+  EXPECT_NO_THROW((void)parseJsonBody(std::string(16, '[') + std::string(16, ']')));
+  try {
+    (void)parseJsonBody(std::string(100000, '['));
+    FAIL() << "a 100000-deep body was parsed";
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_NE(std::string(e.what()).find("nested too deeply"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace towerscan::api
