@@ -208,6 +208,39 @@ paths:
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
 
+  /api/v1/scans/{id}/faces/{face}/plot.svg:
+    get:
+      summary: A picture of one end face (SVG)
+      description: >-
+        The face in its own plan frame (x along the longer side, y across, seen from above):
+        an even sample of its points (at most 20,000, stored at analysis time), the outer and
+        inner contours, the four corners labelled with their plan coordinates, a title block
+        (tower, segment, scan, date, point counts, methods) and a scale bar in metres. A scan
+        analysed before the samples were kept is drawn without points and says so.
+      parameters:
+        - {$ref: "#/components/parameters/Id"}
+        - name: face
+          in: path
+          required: true
+          schema: {type: string, enum: [upper, lower]}
+      responses:
+        "200":
+          description: The picture.
+          content:
+            image/svg+xml:
+              schema: {type: string}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404":
+          description: No such scan, or the scan has no such end face.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "409":
+          description: Not analysed yet (the detail names the job and its state).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+
   /api/v1/jobs:
     get:
       summary: Jobs, oldest first, paginated
@@ -409,6 +442,35 @@ paths:
               schema: {$ref: "#/components/schemas/AssemblyCheck"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/assembly-checks/{id}/plot.svg:
+    get:
+      summary: A picture of the check in plan (SVG)
+      description: >-
+        Drawn in the plan frame of segment N's upper face (x along the longer side, y across,
+        seen from above), N+1 projected onto it: both outlines (N solid, N+1 dashed, with a
+        legend), the four corners of each, labelled, the error vectors exaggerated by a factor
+        the picture states ("error vectors × 50": the largest of 1, 2, 5 × 10^n that draws the
+        largest error at most 5 % of the section), each corner's error in mm (red, bold and
+        marked ✗ beyond the tolerance), a title block (tower, segments, date, tolerance,
+        pass/fail) and a scale bar in metres. Names are XML-escaped.
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: The picture.
+          content:
+            image/svg+xml:
+              schema: {type: string}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409":
+          description: >-
+            The check is pending or failed, so there is no picture; the detail says which
+            (and what it waits for, or why it failed) and `instance` links the check, whose
+            JSON route answers 200 with its state document.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
 
 components:
   securitySchemes:

@@ -5,6 +5,7 @@
 #include "api/HttpSupport.h"
 #include "api/Metrics.h"
 #include "api/MetricsHandler.h"
+#include "api/PlotRoutes.h"
 #include "api/Problem.h"
 #include "api/RequestBodies.h"
 #include "api/ReportJson.h"
@@ -633,6 +634,10 @@ std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>>
   h[{Method::Get, "/metrics"}].first = [&ctx](const auto& req, auto& res) {
     serveMetrics(req, res, ctx);
   };
+  h[{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"}].first =
+      [&store](const auto& req, auto& res) { checkPlot(req, res, store); };
+  h[{Method::Get, "/api/v1/scans/{id}/faces/{face}/plot.svg"}].first =
+      [&store](const auto& req, auto& res) { facePlot(req, res, store); };
   return h;
 }
 

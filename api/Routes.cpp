@@ -18,6 +18,7 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/api/v1/scans/{id}"},
     Route{Method::Get, "/api/v1/scans/{id}/analysis"},
     Route{Method::Get, "/api/v1/scans/{id}/faces/{face}/contour"},
+    Route{Method::Get, "/api/v1/scans/{id}/faces/{face}/plot.svg"},
     Route{Method::Get, "/api/v1/jobs"},
     Route{Method::Get, "/api/v1/jobs/{id}"},
     Route{Method::Delete, "/api/v1/jobs/{id}"},
@@ -27,6 +28,7 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/api/v1/towers/{tower}/assembly-checks"},
     Route{Method::Post, "/api/v1/assembly-checks"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}"},
+    Route{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"},
 };
 
 }  // namespace
