@@ -186,6 +186,9 @@ int main(int argc, char** argv) {
   const auto job = nlohmann::json::parse(job_res->body)["job_id"].get<long>();
   const std::string path = "/api/v1/jobs/" + std::to_string(job);
   std::vector<std::vector<double>> latencies(static_cast<std::size_t>(pollers));
+  // (latency, start offset in s) of each poll, to place the slowest ones in time.
+  std::vector<std::vector<std::pair<double, double>>> timed(static_cast<std::size_t>(pollers));
+  const auto poll_start = Clock::now();
   std::atomic<int> failures{0};
   std::atomic<int> running_seen{0};
   const auto stop_at = Clock::now() + std::chrono::seconds(poll_s);
@@ -204,6 +207,8 @@ int main(int argc, char** argv) {
         }
         if (r->body.find("\"running\"") != std::string::npos) ++running_seen;
         latencies[static_cast<std::size_t>(t)].push_back(ms);
+        timed[static_cast<std::size_t>(t)].emplace_back(
+            ms, std::chrono::duration<double>(a - poll_start).count());
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
       }
     });
@@ -217,9 +222,29 @@ int main(int argc, char** argv) {
       all.size(), poll_s, pollers, running_seen.load(), failures.load(), percentile(all, 0.5),
       percentile(all, 0.99), percentile(all, 1.0));
 
+  std::vector<std::pair<double, double>> slowest;
+  for (const auto& l : timed) slowest.insert(slowest.end(), l.begin(), l.end());
+  std::sort(slowest.rbegin(), slowest.rend());
+  std::printf("slowest polls (ms @ s after the first):");
+  for (std::size_t i = 0; i < std::min<std::size_t>(5, slowest.size()); ++i)
+    std::printf(" %.1f@%.2f", slowest[i].first, slowest[i].second);
+  std::printf("\n");
+
   ::kill(server.pid, SIGTERM);
   int status = 0;
   ::waitpid(server.pid, &status, 0);
+  // The server's own time for each poll (its request log), against what the clients saw.
+  std::vector<double> served;
+  std::ifstream log(dir / "serve.err");
+  for (std::string line; std::getline(log, line);) {
+    const auto at = line.find("GET " + path + " 200 ");
+    const auto ms_end = line.find("ms id=");
+    if (at == std::string::npos || ms_end == std::string::npos) continue;
+    const auto ms_start = line.rfind(' ', ms_end);
+    served.push_back(std::stod(line.substr(ms_start + 1, ms_end - ms_start - 1)));
+  }
+  std::printf("server-side poll time: %zu logged, p99 %.2f ms, max %.2f ms\n", served.size(),
+              percentile(served, 0.99), percentile(served, 1.0));
   fs::remove_all(dir);
   return 0;
 }

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <pthread.h>
+#include <sys/socket.h>
 #include <csignal>
 #include <iostream>
 #include <memory>
@@ -160,6 +161,15 @@ int serve(const ServeFlags& flags) {
     http.set_tcp_nodelay(true);
     http.set_keep_alive_timeout(5);
     http.set_keep_alive_max_count(1000);
+    // httplib listens with a backlog of 5: a burst of connections (50 pollers starting at
+    // once) overflows it, and each dropped handshake waits 1 s for the SYN-ACK retransmit.
+    // The socket is captured here and its backlog widened after binding.
+    int listen_fd = -1;
+    http.set_socket_options([&listen_fd](int sock) {
+      int yes = 1;
+      ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+      listen_fd = sock;
+    });
     api::mountApi(http, context);
 
     const int port = config.port == 0
@@ -168,6 +178,9 @@ int serve(const ServeFlags& flags) {
     if (port < 0) {
       log.error("cannot listen on " + config.bind + ":" + std::to_string(config.port));
       return kExitFailure;
+    }
+    if (::listen(listen_fd, SOMAXCONN) != 0) {
+      log.warn("cannot widen the listen backlog; bursts of new connections may stall");
     }
     workers.start();
     const std::string host =
