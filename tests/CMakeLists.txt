@@ -25,7 +25,8 @@ towerscan_test_suite(engine_tests engine towerscan_engine)
 towerscan_test_suite(storage_tests storage towerscan_storage)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)
-towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_httplib nlohmann_json::nlohmann_json)
+towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_storage towerscan_httplib
+                     nlohmann_json::nlohmann_json)
 add_test(NAME deploy_files COMMAND bash ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh $<TARGET_FILE:towerscan>)
 
 # The fuzz targets' seeds and findings, replayed by the ordinary build (tests/fuzz).
