@@ -13,7 +13,7 @@ const view = {
   timer: 0,
   generation: 0, // bumps on token change and navigation: stale answers are dropped
   reports: new Map(), // check id -> finished report (a succeeded check does not change)
-  pictures: new Map(), // check id -> {url} or {error}
+  pictures: new Map(), // check id, or "scan/face", -> {url} or {error}
 };
 
 class HttpError extends Error {
@@ -180,12 +180,36 @@ function renderScan(scan) {
     .replaceChildren(
       ...fields.filter(([, v]) => v !== null).flatMap(([k, v]) => [el('dt', {}, k), el('dd', {}, v)]),
     );
+  document.getElementById('scan-faces').replaceChildren(
+    ...(scan.analysed ? FACES : []).map((face) =>
+      el(
+        'figure',
+        { dataset: { face } },
+        pictureOf(`${scan.id}/${face}`, `${face} end face of scan ${scan.id}: points, contours, corners`),
+        el('figcaption', {}, `${face} end face`),
+      ),
+    ),
+  );
+}
+
+const FACES = ['upper', 'lower'];
+
+async function refreshScan(id, generation) {
+  const scan = await getJson(`/api/v1/scans/${id}`);
+  if (scan.analysed) {
+    await Promise.all(
+      FACES.filter((face) => !view.pictures.has(`${id}/${face}`)).map((face) =>
+        loadPicture(`${id}/${face}`, `/api/v1/scans/${id}/faces/${face}/plot.svg`, generation),
+      ),
+    );
+  }
+  if (generation === view.generation && view.scan === id) renderScan(scan);
 }
 
 async function showScan(id) {
   view.scan = id;
   try {
-    renderScan(await getJson(`/api/v1/scans/${id}`));
+    await refreshScan(id, view.generation);
   } catch (e) {
     setStatus(e.message, true);
   }
@@ -193,15 +217,23 @@ async function showScan(id) {
 
 // --- Assembly checks ------------------------------------------------------------------------
 
-async function loadPicture(id, generation) {
+// An <img src> cannot send the token: fetch the SVG and show it from a blob: URL.
+async function loadPicture(key, path, generation) {
   try {
-    const blob = await (await fetchOk(`/api/v1/assembly-checks/${id}/plot.svg`)).blob();
+    const blob = await (await fetchOk(path)).blob();
     if (generation !== view.generation) return;
-    view.pictures.set(id, { url: URL.createObjectURL(blob) });
+    view.pictures.set(key, { url: URL.createObjectURL(blob) });
   } catch (e) {
     if (generation !== view.generation) return;
-    view.pictures.set(id, { error: e.message });
+    view.pictures.set(key, { error: e.message });
   }
+}
+
+function pictureOf(key, alt) {
+  const picture = view.pictures.get(key);
+  if (!picture) return el('p', { class: 'note' }, 'Loading the picture…');
+  if (picture.url) return el('img', { src: picture.url, alt });
+  return el('p', { class: 'note picture-unavailable' }, `Picture unavailable (${picture.error}).`);
 }
 
 function segmentLabel(ref, scanId) {
@@ -271,12 +303,7 @@ function renderCheck(summary) {
     ),
     el('tbody', {}, ...rows),
   );
-  const picture = view.pictures.get(summary.id);
-  let figure;
-  if (!picture) figure = el('p', { class: 'note' }, 'Loading the picture…');
-  else if (picture.url) {
-    figure = el('img', { src: picture.url, alt: `Plan of check ${summary.id}: outlines, corners and error vectors` });
-  } else figure = el('p', { class: 'note picture-unavailable' }, `Picture unavailable (${picture.error}).`);
+  const figure = pictureOf(summary.id, `Plan of check ${summary.id}: outlines, corners and error vectors`);
   card.append(el('div', { class: 'check-body' }, table, figure));
   if (report.warnings && report.warnings.length) {
     card.append(
@@ -296,7 +323,9 @@ async function loadChecks(checks, generation) {
         }),
       );
     }
-    if (c.state === 'succeeded' && !view.pictures.has(c.id)) pending.push(loadPicture(c.id, generation));
+    if (c.state === 'succeeded' && !view.pictures.has(c.id)) {
+      pending.push(loadPicture(c.id, `/api/v1/assembly-checks/${c.id}/plot.svg`, generation));
+    }
   }
   await Promise.all(pending);
 }
@@ -333,7 +362,7 @@ async function refresh() {
     renderTowers(towers);
     document.getElementById('tower').hidden = view.tower === null;
     if (view.tower !== null) busy = await refreshTower(view.tower, generation);
-    if (view.scan !== null) renderScan(await getJson(`/api/v1/scans/${view.scan}`));
+    if (view.scan !== null) await refreshScan(view.scan, generation);
     if (generation !== view.generation) return;
     setStatus(`Updated ${new Date().toLocaleTimeString()}${busy ? ' (jobs running)' : ''}`);
   } catch (e) {
@@ -412,6 +441,10 @@ function start() {
     restart();
   });
   document.getElementById('upload').addEventListener('submit', upload);
+  document.getElementById('scan-close').addEventListener('click', () => {
+    view.scan = null;
+    document.getElementById('scan').hidden = true;
+  });
   window.addEventListener('hashchange', () => {
     view.scan = null;
     document.getElementById('scan').hidden = true;

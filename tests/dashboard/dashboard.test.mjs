@@ -233,6 +233,19 @@ async function main() {
   await page.waitForSelector('#scan:not([hidden]) dd');
   const scanTitle = await page.textContent('#scan-title');
   check('a scan\'s details open from its row', () => assert.equal(scanTitle, `Scan 1: ${TOWER} / ${UPPER_SEGMENT}`));
+  if (hasPicture) {
+    // Scan 1 is segment N: its upper face is the one checked, and has a picture.
+    const faceImg = '#scan-faces figure[data-face="upper"] img';
+    await page.waitForFunction((sel) => {
+      const img = document.querySelector(sel);
+      return img && img.complete && img.naturalWidth > 0;
+    }, faceImg, { timeout: 15000 });
+    const faceSrc = await page.getAttribute(faceImg, 'src');
+    check('the scan\'s upper face picture is shown from a blob: URL', () => assert.match(faceSrc, /^blob:/));
+  }
+
+  const shot = process.env.DASHBOARD_SCREENSHOT; // a full-page PNG to look at
+  if (shot) await page.screenshot({ path: shot, fullPage: true });
 
   // A reload keeps the token (sessionStorage) and shows the table again.
   await page.reload();
@@ -250,8 +263,6 @@ async function main() {
     assert.deepEqual(unexpected, []);
   });
 
-  const shot = process.env.DASHBOARD_SCREENSHOT;
-  if (shot) await page.screenshot({ path: shot, fullPage: true });
 }
 
 try {
