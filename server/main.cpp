@@ -1,4 +1,5 @@
 #include "server/cli/Commands.h"
+#include "server/cli/Progress.h"
 
 #include <iostream>
 
@@ -6,12 +7,14 @@ int main(int argc, char** argv) {
   using namespace towerscan::server;
   CLI::App app{"towerscan: virtual pre-assembly of steel bridge-tower segments from laser scans"};
   app.require_subcommand(1);
+  addGlobalOptions(app);
   int exit_code = kExitOk;
   registerInfoCommand(app, exit_code);
   registerSynthCommand(app, exit_code);
   registerAnalyzeCommand(app, exit_code);
   registerCheckCommand(app, exit_code);
   registerServeCommand(app, exit_code);
+  addHelpFooters(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -41,10 +41,13 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
       ->required()
       ->check(CLI::ExistingFile);
   addPipelineOptions(*command, *options);
-  command->callback([scan, options, &exit_code] {
+  command->callback([scan, options, &app, &exit_code] {
     try {
       const engine::AnalysisParams params = analysisParams(*options);
-      const engine::ScanAnalysis analysis = readAndAnalyze(*scan, *options, params, "analyze");
+      Progress progress("analyze", verbosity(app));
+      const engine::ScanAnalysis analysis =
+          readAndAnalyze(*scan, *options, params, progress, "", 0.0, 1.0);
+      progress.finish();
       if (options->json) {
         std::cout << api::analysisJson(analysis, params).dump(2) << "\n";
       } else {

@@ -69,13 +69,15 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   addPipelineOptions(*command, options->pipeline);
   command->footer("Exit status: 0 within tolerance, 3 out of tolerance, 1 failure, 2 usage.");
-  command->callback([options, &exit_code] {
+  command->callback([options, &app, &exit_code] {
     try {
       const engine::AnalysisParams params = analysisParams(options->pipeline);
-      const engine::ScanAnalysis upper =
-          readAndAnalyze(options->upper_scan, options->pipeline, params, "check: upper scan");
-      const engine::ScanAnalysis lower =
-          readAndAnalyze(options->lower_scan, options->pipeline, params, "check: lower scan");
+      Progress progress("check", verbosity(app));
+      const engine::ScanAnalysis upper = readAndAnalyze(options->upper_scan, options->pipeline,
+                                                        params, progress, "upper scan", 0.0, 0.5);
+      const engine::ScanAnalysis lower = readAndAnalyze(options->lower_scan, options->pipeline,
+                                                        params, progress, "lower scan", 0.5, 1.0);
+      progress.finish();
       const engine::FaceAnalysis& upper_face =
           requireFace(upper.upper, options->upper_scan, "upper");
       const engine::FaceAnalysis& lower_face =

@@ -2,6 +2,7 @@
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 #include "server/cli/Commands.h"
+#include "server/cli/Progress.h"
 
 #include <cstdio>
 #include <iostream>
@@ -50,11 +51,14 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"mm", "m"}))
       ->capture_default_str();
   command->add_flag("--json", options->json, "Print one JSON object");
-  command->callback([options, &exit_code] {
+  command->callback([options, &app, &exit_code] {
     try {
       engine::ReadParams params;
       params.units = *engine::parseUnits(options->units);
+      Progress progress("info", verbosity(app));
+      progress.update("read", 0.0);
       const engine::ScanData data = engine::readScan(options->scan, params);
+      progress.finish();
       if (options->json) {
         std::cout << api::scanInfoJson(data).dump() << "\n";
       } else {

@@ -4,10 +4,6 @@
 #include "engine/io/ScanReader.h"
 #include "engine/io/Units.h"
 
-#include <unistd.h>
-
-#include <cstdio>
-#include <iostream>
 #include <thread>
 
 namespace towerscan::server {
@@ -42,24 +38,25 @@ engine::AnalysisParams analysisParams(const PipelineOptions& options) {
 
 engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
                                     const PipelineOptions& options,
-                                    const engine::AnalysisParams& params,
-                                    const std::string& label) {
-  const bool live = isatty(fileno(stderr)) != 0;
-  const auto report = [&](std::string_view stage, double progress) {
-    const int percent = static_cast<int>(100.0 * progress);
-    if (live) {
-      std::cerr << "\r" << label << ": " << stage << " " << percent << " %\x1b[K" << std::flush;
-    } else {
-      std::cerr << label << ": " << stage << " " << percent << " %\n";
-    }
-    return true;
-  };
-  report("read", 0.0);
+                                    const engine::AnalysisParams& params, Progress& progress,
+                                    const std::string& label, double from, double to) {
+  // Reading is the first tenth of a scan's part; the engine's own progress the rest.
+  const double read_end = from + 0.1 * (to - from);
+  const std::string prefix = label.empty() ? "" : label + ": ";
+  progress.part(label, from, read_end)("read", 0.0);
   engine::ReadParams read;
   read.units = *engine::parseUnits(options.units);
   engine::ScanData data = engine::readScan(scan, read);
-  engine::ScanAnalysis analysis = engine::analyzeScan(data.cloud, params, report);
-  if (live) std::cerr << "\r\x1b[K" << std::flush;
+  progress.note(prefix + "read " + std::to_string(data.cloud.size()) + " points (" +
+                std::string(engine::formatName(data.format)) + ")");
+  for (const auto& w : data.warnings) progress.note(prefix + "warning: " + w);
+  engine::ScanAnalysis analysis =
+      engine::analyzeScan(data.cloud, params, progress.part(label, read_end, to));
+  for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
+  for (const auto* face : {&analysis.upper, &analysis.lower}) {
+    if (!face->has_value()) continue;
+    for (const auto& w : (*face)->warnings) progress.note(prefix + "warning: " + w);
+  }
   analysis.warnings.insert(analysis.warnings.begin(), data.warnings.begin(), data.warnings.end());
   return analysis;
 }

@@ -2,6 +2,7 @@
 /// Options and helpers shared by the `analyze` and `check` subcommands.
 
 #include "engine/pipeline/Analyze.h"
+#include "server/cli/Progress.h"
 
 #include <CLI/CLI.hpp>
 
@@ -24,12 +25,14 @@ void addPipelineOptions(CLI::App& command, PipelineOptions& options);
 
 [[nodiscard]] engine::AnalysisParams analysisParams(const PipelineOptions& options);
 
-/// Reads and analyses one scan, reporting progress on stderr (a live line on a
-/// terminal, plain lines otherwise) labelled with `label`. Read warnings are added to
-/// the analysis warnings. Throws engine::Error from any stage.
+/// Reads and analyses one scan as the part [from, to] of the command's work in `progress`,
+/// its stages named "`label`: stage" (just "stage" for an empty label). Read warnings are
+/// added to the analysis warnings; when verbose, every warning is also noted as it comes.
+/// Throws engine::Error from any stage.
 [[nodiscard]] engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
                                                   const PipelineOptions& options,
                                                   const engine::AnalysisParams& params,
-                                                  const std::string& label);
+                                                  Progress& progress, const std::string& label,
+                                                  double from, double to);
 
 }  // namespace towerscan::server

@@ -4,6 +4,7 @@
 #include "engine/io/PtxWriter.h"
 #include "engine/synth/SegmentSynth.h"
 #include "server/cli/Commands.h"
+#include "server/cli/Progress.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -34,7 +35,7 @@ void writeTruth(const std::filesystem::path& path, const nlohmann::json& truth) 
     throw engine::Error("synth", "cannot write " + path.string(), engine::ErrorKind::Internal);
 }
 
-void run(const SynthOptions& options) {
+void run(const SynthOptions& options, Progress& progress, Verbosity verbosity) {
   engine::SynthParams params = options.params;
   if (!options.offset_mm.empty()) {
     params.offset_mm = {options.offset_mm[0], options.offset_mm[1], options.offset_mm[2]};
@@ -44,6 +45,7 @@ void run(const SynthOptions& options) {
                        ? options.threads
                        : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 
+  progress.update("synthesize", 0.0);
   const engine::SynthPair pair = engine::synthesizePair(params);
   const std::filesystem::path dir(options.outdir);
   std::error_code ec;
@@ -53,15 +55,19 @@ void run(const SynthOptions& options) {
   api::SynthFiles files;
   engine::PlyWriteParams ply;
   ply.double_precision = options.double_precision;
+  progress.update("write " + files.upper_ply, 0.7);
   engine::writePly(dir / files.upper_ply, pair.upper.cloud, ply);
+  progress.update("write " + files.lower_ply, 0.8);
   engine::writePly(dir / files.lower_ply, pair.lower.cloud, ply);
   if (options.stations > 0) {
+    progress.update("write PTX", 0.9);
     files.upper_ptx = "upper.ptx";
     files.lower_ptx = "lower.ptx";
     engine::writePtx(dir / files.upper_ptx, engine::ptxStations(pair.upper), engine::Units::Metres);
     engine::writePtx(dir / files.lower_ptx, engine::ptxStations(pair.lower), engine::Units::Metres);
   }
   writeTruth(dir / "truth.json", api::synthTruthJson(pair, params, files));
+  progress.finish();
 
   std::printf(
       "synth %s: upper.ply (segment N) %zu points, lower.ply (segment N+1) %zu points%s, corner "
@@ -69,7 +75,9 @@ void run(const SynthOptions& options) {
       dir.string().c_str(), pair.upper.cloud.size(), pair.lower.cloud.size(),
       options.stations > 0 ? ", upper.ptx and lower.ptx" : "", pair.min_error_mm, pair.max_error_mm,
       pair.elapsed_ms / 1000.0);
-  for (const auto& w : pair.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (verbosity != Verbosity::Quiet) {
+    for (const auto& w : pair.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
 }
 
 }  // namespace
@@ -108,9 +116,11 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
   command->footer(
       "upper.ply is segment N, whose upper face is checked: the first argument of `towerscan "
       "check`; lower.ply is segment N+1, the second. See docs/SYNTH.md.");
-  command->callback([options, &exit_code] {
+  command->callback([options, &app, &exit_code] {
     try {
-      run(*options);
+      const Verbosity level = verbosity(app);
+      Progress progress("synth", level);
+      run(*options, progress, level);
       exit_code = kExitOk;
     } catch (const std::exception& e) {
       std::cerr << "towerscan synth: " << e.what() << '\n';
