@@ -44,3 +44,7 @@ add_test(NAME dashboard_browser
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/dashboard/run.sh $<TARGET_FILE:towerscan>
                  ${CMAKE_BINARY_DIR}/dashboard-node)
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 180)
+# docs/WALKTHROUGH.md's commands against a real server (rules in the script's header).
+add_test(NAME docs_walkthrough
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/docs/walkthrough_test.sh $<TARGET_FILE:towerscan>)
+set_tests_properties(docs_walkthrough PROPERTIES TIMEOUT 360)

@@ -369,6 +369,8 @@ async function refresh() {
     if (generation !== view.generation) return;
     setStatus(e.status === 401 ? `${e.message}. Enter the token above.` : e.message, true);
   }
+  // Refreshes can overlap (navigation, upload, tab shown): keep one timer only.
+  clearTimeout(view.timer);
   view.timer = setTimeout(refresh, busy && !document.hidden ? FAST_POLL_MS : SLOW_POLL_MS);
 }
 

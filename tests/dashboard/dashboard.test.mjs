@@ -80,6 +80,19 @@ async function waitFor(what, fn, timeoutMs) {
   }
 }
 
+// Waits until the <img> has decoded its picture; returns its src.
+async function shownPicture(page, selector) {
+  await page.waitForFunction(
+    (sel) => {
+      const img = document.querySelector(sel);
+      return img && img.complete && img.naturalWidth > 0;
+    },
+    selector,
+    { timeout: 15000 },
+  );
+  return page.getAttribute(selector, 'src');
+}
+
 async function main() {
   execFileSync(binary, ['synth', join(work, 'pair'), '--points', '200000', '--seed', '1'], {
     stdio: ['ignore', 'ignore', 'pipe'], // its "few points on the faces" warnings are expected
@@ -160,7 +173,7 @@ async function main() {
   assert.equal(summary.state, 'succeeded', JSON.stringify(summary));
   const report = await (await api(`/api/v1/assembly-checks/${summary.id}`)).json();
   const plot = await api(`/api/v1/assembly-checks/${summary.id}/plot.svg`);
-  const hasPicture = plot.status === 200;
+  check('the check\'s picture is served', () => assert.equal(plot.status, 200));
 
   // Polling alone (no reload) must bring the table.
   const rowSelector = `article.check[data-check="${summary.id}"] table.corners tbody tr`;
@@ -206,21 +219,8 @@ async function main() {
     assert.equal(tolerance, `${report.tolerance_mm.toFixed(2)} mm`);
   });
 
-  if (hasPicture) {
-    await page.waitForFunction(
-      (sel) => {
-        const img = document.querySelector(`${sel} img`);
-        return img && img.complete && img.naturalWidth > 0;
-      },
-      card,
-      { timeout: 15000 },
-    );
-    const src = await page.getAttribute(`${card} img`, 'src');
-    check('the picture is shown from a blob: URL', () => assert.match(src, /^blob:/));
-  } else {
-    await page.waitForSelector(`${card} .picture-unavailable`, { timeout: 15000 });
-    console.log(`note: plot.svg answered ${plot.status}; the page says "picture unavailable"`);
-  }
+  const src = await shownPicture(page, `${card} img`);
+  check('the picture is shown from a blob: URL', () => assert.match(src, /^blob:/));
 
   const names = await page.$$eval('#segments tbody tr td:first-child', (tds) => tds.map((td) => td.textContent));
   const injected = await page.$$('#injected');
@@ -233,15 +233,20 @@ async function main() {
   await page.waitForSelector('#scan:not([hidden]) dd');
   const scanTitle = await page.textContent('#scan-title');
   check('a scan\'s details open from its row', () => assert.equal(scanTitle, `Scan 1: ${TOWER} / ${UPPER_SEGMENT}`));
-  if (hasPicture) {
-    // Scan 1 is segment N: its upper face is the one checked, and has a picture.
-    const faceImg = '#scan-faces figure[data-face="upper"] img';
-    await page.waitForFunction((sel) => {
-      const img = document.querySelector(sel);
-      return img && img.complete && img.naturalWidth > 0;
-    }, faceImg, { timeout: 15000 });
-    const faceSrc = await page.getAttribute(faceImg, 'src');
-    check('the scan\'s upper face picture is shown from a blob: URL', () => assert.match(faceSrc, /^blob:/));
+  // Each face picture the server has is shown; a face it has none of says so.
+  for (const face of ['upper', 'lower']) {
+    const status = (await api(`/api/v1/scans/1/faces/${face}/plot.svg`)).status;
+    const figure = `#scan-faces figure[data-face="${face}"]`;
+    if (status === 200) {
+      const faceSrc = await shownPicture(page, `${figure} img`);
+      check(`scan 1's ${face} face picture is shown from a blob: URL`, () => assert.match(faceSrc, /^blob:/));
+    } else {
+      await page.waitForSelector(`${figure} .picture-unavailable`, { timeout: 15000 });
+      const note = await page.textContent(`${figure} .picture-unavailable`);
+      check(`scan 1's ${face} face: "picture unavailable" for HTTP ${status}`, () =>
+        assert.match(note, new RegExp(`HTTP ${status}`)),
+      );
+    }
   }
 
   const shot = process.env.DASHBOARD_SCREENSHOT; // a full-page PNG to look at
@@ -257,7 +262,7 @@ async function main() {
 
   check('no console errors (CSP violations included)', () => {
     const unexpected = consoleErrors.filter(
-      // The first load is refused for want of a token, and the picture route may not exist.
+      // The first load is refused for want of a token; a missing face answers 404.
       (text) => !/status of 401|status of 404/.test(text),
     );
     assert.deepEqual(unexpected, []);

@@ -14,8 +14,9 @@
 # - "build/towerscan" becomes the binary under test, "127.0.0.1:8080" the test server's
 #   address, and "curl " becomes "curl --fail-with-body ", so an HTTP error fails the step.
 # - Expected outputs: each `…_mm` number and `within_tolerance` shown in a block's
-#   comment lines ("# {…}") must appear in that block's output (numbers to the decimals
-#   shown); the report must hold the four corner pairs; check-1.svg must be an SVG holding
+#   comment lines ("# {…}") must appear in that block's output, numbers within 0.1 mm (a
+#   hair's change in the analysis does not fail the docs; another pair or method does);
+#   the report must hold the four corner pairs; check-1.svg must be an SVG holding
 #   the report's max error; the dashboard URL the doc names must serve the HTML page.
 set -euo pipefail
 export LC_ALL=C
@@ -104,23 +105,14 @@ for block in "${blocks[@]}"; do
         fail "block $name: the doc shows $key:$shown, the output has $(grep -oE "$key:[a-z]+" <<<"$output" | sort -u | tr '\n' ' ')"
       continue
     fi
-    decimals=0
-    if [[ $shown == *.* ]]; then
-      fraction=${shown#*.}
-      decimals=${#fraction}
-    fi
-    found=no
-    actual=()
-    while read -r value; do
-      [ -n "$value" ] || continue
-      rounded=$(printf "%.${decimals}f" "$value")
-      actual+=("$rounded")
-      [ "$rounded" = "$shown" ] && found=yes
-    done < <(grep -oE "$key:-?[0-9.]+(e-?[0-9]+)?" <<<"$output" | cut -d: -f2)
-    if [ "$found" = yes ]; then
+    values=$(grep -oE "$key:-?[0-9.]+(e-?[0-9]+)?" <<<"$output" | cut -d: -f2 | tr '\n' ' ')
+    if awk -v shown="$shown" -v values="$values" 'BEGIN {
+         n = split(values, v, " ")
+         for (i = 1; i <= n; i++) { d = v[i] - shown; if (d < 0) d = -d; if (d <= 0.1 + 1e-9) exit 0 }
+         exit 1 }'; then
       ok "block $name: $key:$shown"
     else
-      fail "block $name: the doc shows $key:$shown, the output has ${actual[*]:-nothing}"
+      fail "block $name: the doc shows $key:$shown, the output has ${values:-nothing}"
     fi
   done < <(grep '^#' "$block" | grep -oE '"[a-z_]*(_mm|within_tolerance)":(-?[0-9.]+|true|false)' | sort -u)
 done
