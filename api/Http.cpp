@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
 #include <chrono>
 #include <map>
 #include <random>
@@ -201,6 +202,11 @@ void drainBody(const httplib::Request& req, const httplib::ContentReader& reader
   }
 }
 
+// ENOSPC, EDQUOT, or EFBIG past the process's file-size limit: no room for the upload.
+bool outOfSpace(const storage::FileError& e) {
+  return e.noSpace() || e.errorNumber() == EFBIG;
+}
+
 class UploadSlot {
  public:
   explicit UploadSlot(std::atomic<int>& counter, int limit) : counter_(counter) {
@@ -257,7 +263,7 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
     } catch (const ApiError& e) {
       failure = e;
     } catch (const storage::FileError& e) {
-      if (!e.noSpace()) throw;
+      if (!outOfSpace(e)) throw;
       failure = ApiError(507, "the disk is full; the partial upload was removed");
     }
     return false;
@@ -298,7 +304,7 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   try {
     file.finish();
   } catch (const storage::FileError& e) {
-    if (e.noSpace()) fail(507, "the disk is full; the partial upload was removed");
+    if (outOfSpace(e)) fail(507, "the disk is full; the partial upload was removed");
     throw;
   }
 

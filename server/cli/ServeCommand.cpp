@@ -110,6 +110,9 @@ int serve(const ServeFlags& flags) {
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
+  // Past a file-size limit (RLIMIT_FSIZE) a write then fails with EFBIG, answered like a
+  // full disk, instead of killing the server.
+  std::signal(SIGXFSZ, SIG_IGN);
 
   ServiceLog log(config.log_format == "json");
   try {
