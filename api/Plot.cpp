@@ -25,12 +25,14 @@ using nlohmann::json;
 constexpr double kWidth = 1100.0;
 constexpr double kHeight = 860.0;
 constexpr double kMargin = 20.0;
-constexpr double kTitleHeight = 112.0;
-// The drawing's area, with room around the section for the corner labels.
+constexpr double kTitleHeight = 130.0;
+// The drawing's area.
 constexpr double kPlotTop = kMargin + kTitleHeight + 20.0;
 constexpr double kPlotBottom = 730.0;
-constexpr double kLabelRoom = 120.0;
-constexpr double kFooterTop = 752.0;
+// Room around the section for the corner labels, which sit above and below the corners.
+constexpr double kLabelSide = 40.0;
+constexpr double kLabelRoom = 56.0;
+constexpr double kFooterTop = 756.0;
 
 constexpr const char* kInk = "#222222";
 constexpr const char* kMuted = "#5f6368";
@@ -154,7 +156,8 @@ void scaleBar(SvgWriter& svg, double x, double y, double px_per_mm) {
   svg.close();
 }
 
-// Text lines beside a corner, away from the section's centre.
+// Text lines above a top corner or below a bottom one, running inwards, so that they
+// stay within the section's width.
 struct LabelLine {
   std::string text;
   SvgAttributes attributes;
@@ -162,14 +165,14 @@ struct LabelLine {
 
 void cornerLabel(SvgWriter& svg, const Vector2d& at, const Vector2d& centre,
                  const std::vector<LabelLine>& lines) {
-  Vector2d dir = at - centre;
-  dir = dir.norm() > 1e-9 ? Vector2d(dir.normalized()) : Vector2d(1.0, 0.0);
-  const double x = at.x() + (dir.x() >= 0.0 ? 12.0 : -12.0);
+  const bool left = at.x() < centre.x();
+  const bool below = at.y() >= centre.y();
+  const double x = at.x() + (left ? -8.0 : 8.0);
   const double n = static_cast<double>(lines.size());
-  double y = dir.y() >= 0.0 ? at.y() + 20.0 : at.y() - 10.0 - 16.0 * (n - 1.0);
+  double y = below ? at.y() + 24.0 : at.y() - 14.0 - 16.0 * (n - 1.0);
   for (const auto& line : lines) {
     SvgAttributes attributes = line.attributes;
-    attributes.emplace_back("text-anchor", dir.x() >= 0.0 ? "start" : "end");
+    attributes.emplace_back("text-anchor", left ? "start" : "end");
     svg.text(x, y, line.text, attributes);
     y += 16.0;
   }
@@ -309,8 +312,8 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
       box.add(d.upper_mm);
       box.add(d.upper_mm + factor * d.delta_mm);
     }
-    const PlanView view(box, kMargin + kLabelRoom, kPlotTop + 50.0, kWidth - kMargin - kLabelRoom,
-                        kPlotBottom - 50.0);
+    const PlanView view(box, kMargin + kLabelSide, kPlotTop + kLabelRoom,
+                        kWidth - kMargin - kLabelSide, kPlotBottom - kLabelRoom);
 
     const std::string id = check.contains("id") ? check.at("id").dump() : std::string();
     const std::string tower = checkTower(check);
@@ -339,7 +342,13 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
                     mm(tolerance), " · max error ", mm(check.at("max_error_mm").get<double>()),
                     " · min error ", mm(check.at("min_error_mm").get<double>())),
              {{"id", "title-figures"}, {"fill", kInk}});
-    svg.text(kMargin + 12.0, kMargin + 96.0,
+    const json& fit = check.at("best_fit");
+    svg.text(kMargin + 12.0, kMargin + 94.0,
+             concat("best rigid fit of N+1 onto N: rotation ",
+                    fixed(fit.at("rotation_deg").get<double>(), 4), "°, corner residuals rms ",
+                    mm(fit.at("rms_mm").get<double>())),
+             {{"id", "title-fit"}, {"fill", kInk}});
+    svg.text(kMargin + 12.0, kMargin + 118.0,
              "Plan view from above in the frame of segment N's upper face (x along the longer "
              "side, y across); N+1 projected onto it.",
              {{"id", "frame"}, {"font-size", "12"}, {"fill", kMuted}});
@@ -351,7 +360,7 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
               {"font-weight", "bold"},
               {"fill", within ? kGood : kBad}});
     svg.text(
-        kWidth - kMargin - 14.0, kMargin + 96.0,
+        kWidth - kMargin - 14.0, kMargin + 118.0,
         concat("error vectors × ", fixed(factor, 0), " (outlines true to scale)"),
         {{"id", "exaggeration"}, {"text-anchor", "end"}, {"font-weight", "bold"}, {"fill", kInk}});
     svg.close();
@@ -462,8 +471,8 @@ std::string facePlotSvg(const json& face_doc, std::span<const float> sample_xy_m
     if (face.rings.empty()) {
       for (std::size_t i = 0; i < samples; ++i) box.add(sample(i));
     }
-    const PlanView view(box, kMargin + kLabelRoom, kPlotTop + 30.0, kWidth - kMargin - kLabelRoom,
-                        kPlotBottom - 30.0);
+    const PlanView view(box, kMargin + kLabelSide, kPlotTop + kLabelRoom,
+                        kWidth - kMargin - kLabelSide, kPlotBottom - kLabelRoom);
 
     const std::string heading =
         concat(side == "upper" ? "Upper" : "Lower", " end face · ", caption.subject);
@@ -485,11 +494,14 @@ std::string facePlotSvg(const json& face_doc, std::span<const float> sample_xy_m
     svg.text(kMargin + 12.0, kMargin + 72.0,
              concat("contour ", face.contour_method, ": ", std::to_string(face.rings.size()),
                     " rings (", std::to_string(holes), " inner), outer length ",
-                    fixed(face.outer_length_mm / 1000.0, 2), " m · corners by ", face.corner_method,
-                    " · section ", fixed(face.length_mm, 1), " × ", fixed(face.width_mm, 1), " mm"),
+                    fixed(face.outer_length_mm / 1000.0, 2), " m"),
              {{"id", "title-contour"}, {"fill", kInk}});
+    svg.text(kMargin + 12.0, kMargin + 94.0,
+             concat("corners by ", face.corner_method, " · section ", fixed(face.length_mm, 1),
+                    " × ", fixed(face.width_mm, 1), " mm"),
+             {{"id", "title-corners"}, {"fill", kInk}});
     svg.text(
-        kMargin + 12.0, kMargin + 96.0,
+        kMargin + 12.0, kMargin + 118.0,
         "Plan view from above in this face's own frame (x along the longer side, y across), mm.",
         {{"id", "frame"}, {"font-size", "12"}, {"fill", kMuted}});
     svg.close();
@@ -510,8 +522,8 @@ std::string facePlotSvg(const json& face_doc, std::span<const float> sample_xy_m
     }
     svg.element("path", {{"id", "points"},
                          {"d", dots},
-                         {"stroke", "#9aa0a6"},
-                         {"stroke-width", "1.6"},
+                         {"stroke", "#80868b"},
+                         {"stroke-width", "2"},
                          {"stroke-linecap", "round"}});
     svg.element("path", {{"id", "rings-inner"},
                          {"d", ringsPath(face.rings, view, false)},
@@ -547,7 +559,7 @@ std::string facePlotSvg(const json& face_doc, std::span<const float> sample_xy_m
     svg.open("g", {{"id", "legend"}});
     const double lx = kMargin + 10.0;
     legendLine(svg, lx, kFooterTop + 14.0,
-               {{"stroke", "#9aa0a6"},
+               {{"stroke", "#80868b"},
                 {"stroke-width", "3"},
                 {"stroke-dasharray", "1 5"},
                 {"stroke-linecap", "round"}},

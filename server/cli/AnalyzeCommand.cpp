@@ -2,6 +2,7 @@
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
 #include "server/cli/PipelineOptions.h"
+#include "server/cli/SvgOutput.h"
 
 #include <cstdio>
 #include <iostream>
@@ -37,11 +38,16 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
       "analyze", "find both end faces of a segment scan: planes, contours, corners");
   auto scan = std::make_shared<std::string>();
   auto options = std::make_shared<PipelineOptions>();
+  auto svg = std::make_shared<std::string>();
   command->add_option("SCAN", *scan, "segment scan (PLY, PCD, XYZ, PTS, CSV, PTX, LAS)")
       ->required()
       ->check(CLI::ExistingFile);
   addPipelineOptions(*command, *options);
-  command->callback([scan, options, &app, &exit_code] {
+  command->add_option("--svg", *svg,
+                      "also draw each end face found (SVG, as GET "
+                      "/api/v1/scans/{id}/faces/{face}/plot.svg draws it), to FILE with the face "
+                      "inserted: faces.svg gives faces-upper.svg and faces-lower.svg");
+  command->callback([scan, options, svg, &app, &exit_code] {
     try {
       const engine::AnalysisParams params = analysisParams(*options);
       Progress progress("analyze", verbosity(app));
@@ -66,6 +72,11 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
         for (const auto* face : {&analysis.upper, &analysis.lower}) {
           if (!face->has_value()) continue;
           for (const auto& w : (*face)->warnings) std::printf("warning: %s\n", w.c_str());
+        }
+      }
+      if (!svg->empty()) {
+        for (const auto& path : writeFaceSvgs(*svg, *scan, analysis, params)) {
+          if (!options->json) std::printf("picture: %s\n", path.c_str());
         }
       }
       exit_code = kExitOk;

@@ -3,6 +3,7 @@
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
 #include "server/cli/PipelineOptions.h"
+#include "server/cli/SvgOutput.h"
 
 #include <cstdio>
 #include <iostream>
@@ -15,6 +16,7 @@ struct CheckOptions {
   std::string upper_scan;
   std::string lower_scan;
   double tolerance_mm = 10.0;
+  std::string svg;
   PipelineOptions pipeline;
 };
 
@@ -68,6 +70,9 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   addPipelineOptions(*command, options->pipeline);
+  command->add_option("--svg", options->svg,
+                      "also write the check's picture to FILE (SVG, as GET "
+                      "/api/v1/assembly-checks/{id}/plot.svg draws it)");
   command->footer("Exit status: 0 within tolerance, 3 out of tolerance, 1 failure, 2 usage.");
   command->callback([options, &app, &exit_code] {
     try {
@@ -88,6 +93,7 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       const nlohmann::json doc = api::checkReportJson(
           api::scanSummary(options->upper_scan, upper), upper_face,
           api::scanSummary(options->lower_scan, lower), lower_face, report, params);
+      if (!options->svg.empty()) writeCheckSvg(options->svg, doc, upper, lower, params);
       if (options->pipeline.json) {
         std::cout << doc.dump(2) << "\n";
       } else {

@@ -1,0 +1,69 @@
+#include "server/cli/SvgOutput.h"
+
+#include "api/Plot.h"
+#include "api/ReportJson.h"
+#include "engine/core/Error.h"
+
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <span>
+
+namespace towerscan::server {
+namespace {
+
+// The run's time, as the service dates its records (ISO 8601, UTC).
+std::string utcNow() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+void writeText(const std::filesystem::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  if (!out) throw engine::Error("svg", "cannot write " + file.string());
+}
+
+}  // namespace
+
+void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
+                   const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
+                   const engine::AnalysisParams& params) {
+  report["created_at"] = utcNow();
+  writeText(file, api::checkPlotSvg(report, api::analysisJson(upper, params).at("upper"),
+                                    api::analysisJson(lower, params).at("lower")));
+}
+
+std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string_view side) {
+  std::filesystem::path out = file;
+  out.replace_filename(file.stem().string() + "-" + std::string(side) + file.extension().string());
+  return out;
+}
+
+std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& file,
+                                                 const std::string& scan,
+                                                 const engine::ScanAnalysis& analysis,
+                                                 const engine::AnalysisParams& params) {
+  const nlohmann::json doc = api::analysisJson(analysis, params);
+  const std::string date = utcNow();
+  std::vector<std::filesystem::path> written;
+  for (const auto* face : {&analysis.upper, &analysis.lower}) {
+    if (!face->has_value()) continue;
+    const char* side = (*face)->side == engine::FaceSide::Upper ? "upper" : "lower";
+    const auto& sample = (*face)->sample_mm;
+    const std::span<const float> xy =
+        sample.empty() ? std::span<const float>()
+                       : std::span<const float>(sample.front().data(), 2 * sample.size());
+    const std::filesystem::path path = faceSvgPath(file, side);
+    writeText(path, api::facePlotSvg(doc.at(side), xy, {scan, date}));
+    written.push_back(path);
+  }
+  return written;
+}
+
+}  // namespace towerscan::server
