@@ -34,7 +34,8 @@ namespace towerscan::api {
 struct FacePlotCaption {
   /// The scan: "tower T1, segment S13, scan 3" (service) or its file path (CLI).
   std::string subject;
-  /// When the scan was recorded (ISO 8601); empty leaves the line out.
+  /// The date the title block shows (ISO 8601): the upload (service) or the run (CLI);
+  /// empty leaves it out.
   std::string date;
 };
 
