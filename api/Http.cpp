@@ -187,12 +187,13 @@ void replay(httplib::Response& res, const storage::StoredResponse& stored) {
   res.set_content(stored.body, "application/json");
 }
 
+// Not worth reading more of a refused body: the leftover bytes then fail to parse as a
+// request and httplib ends the connection.
+constexpr std::uint64_t kMaxDrainBytes = std::uint64_t{64} << 20;
+
 // Reads and discards the rest of a body, so that a refused request leaves the
 // keep-alive connection at the start of the next request.
 void drainBody(const httplib::Request& req, const httplib::ContentReader& reader) {
-  // Not worth reading a huge refused body: the leftover bytes then fail to parse as a
-  // request and httplib ends the connection.
-  constexpr std::uint64_t kMaxDrainBytes = std::uint64_t{64} << 20;
   if (req.get_header_value<std::uint64_t>("Content-Length") > kMaxDrainBytes) return;
   if (req.is_multipart_form_data()) {
     reader([](const httplib::MultipartFormData&) { return true; },
@@ -245,7 +246,14 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   storage::UploadFile file(ctx.data);
   std::optional<ApiError> failure;
   const auto started = Clock::now();
+  std::uint64_t discarded = 0;
   const auto receive = [&](const char* data, std::size_t size) {
+    // Refused mid-body (full disk, too large): read on for a while, so a client that is
+    // still sending gets to read the answer instead of a reset connection.
+    if (failure) {
+      discarded += size;
+      return failure->status() != 408 && discarded <= kMaxDrainBytes;
+    }
     try {
       const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
       if (seconds > 30.0 && static_cast<double>(file.size()) / seconds <
@@ -266,7 +274,7 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
       if (!outOfSpace(e)) throw;
       failure = ApiError(507, "the disk is full; the partial upload was removed");
     }
-    return false;
+    return failure->status() != 408;
   };
 
   bool complete = false;
