@@ -24,6 +24,7 @@ class ServerProcess {
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   [[nodiscard]] int port() const { return port_; }
+  [[nodiscard]] pid_t pid() const { return pid_; }
   /// A client that sends the bearer token (when there is one).
   [[nodiscard]] httplib::Client client() const;
   /// A client without any token.
@@ -42,6 +43,30 @@ class ServerProcess {
   std::filesystem::path out_;
   std::filesystem::path err_;
 };
+
+/// A raw TCP connection to 127.0.0.1, for requests httplib's client would correct.
+class RawConnection {
+ public:
+  /// Connects; throws std::runtime_error when it cannot.
+  explicit RawConnection(int port);
+  ~RawConnection();
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+  /// Sends all of `bytes`; false once the peer has closed or reset the connection.
+  bool send(const std::string& bytes);
+  /// Reads until the server closes the connection or `timeout` passes.
+  [[nodiscard]] std::string receive(std::chrono::milliseconds timeout);
+
+ private:
+  int fd_ = -1;
+};
+
+/// Sends `request` on a new connection and returns what came back (see RawConnection).
+[[nodiscard]] std::string rawRequest(int port, const std::string& request,
+                                     std::chrono::milliseconds timeout = std::chrono::seconds(10));
+
+/// The status of a raw response ("HTTP/1.1 404 Not Found…" gives 404); 0 without one.
+[[nodiscard]] int rawStatus(const std::string& response);
 
 /// The JSON body of a response (fails the test on a transport error or invalid JSON).
 [[nodiscard]] nlohmann::json body(const httplib::Result& result);
