@@ -15,12 +15,34 @@
 #include "engine/preprocess/VoxelDownsample.h"
 #include "engine/spatial/KdTree.h"
 
+#include <sys/resource.h>
+
+#include <ctime>
+
 #include <algorithm>
 #include <cmath>
 #include <string_view>
 
 namespace towerscan::engine {
 namespace {
+
+double processCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+double peakRssMib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // KiB on Linux
+}
+
+// Wall and process CPU time since construction.
+struct StageClock {
+  Stopwatch wall;
+  double cpu_start_ms = processCpuMs();
+};
 
 class Stages {
  public:
@@ -33,8 +55,9 @@ class Stages {
       throw Error(std::string(stage), "cancelled", ErrorKind::Cancelled);
     }
   }
-  void record(std::string stage, const Stopwatch& watch, std::size_t in, std::size_t out) {
-    analysis_.timings.push_back({std::move(stage), watch.elapsedMs(), in, out});
+  void record(std::string stage, const StageClock& clock, std::size_t in, std::size_t out) {
+    analysis_.timings.push_back({std::move(stage), clock.wall.elapsedMs(), in, out,
+                                 processCpuMs() - clock.cpu_start_ms, peakRssMib()});
   }
 
  private:
@@ -114,7 +137,7 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   }
 
   stages.begin("contours", fraction);
-  const Stopwatch contour_watch;
+  const StageClock contour_watch;
   ContourResult contour = contourOf(face, faces, params);
   stages.record("contours." + side, contour_watch, face.plan_points_mm.size(),
                 contour.boundary_point_count);
@@ -125,7 +148,7 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   out.warnings.insert(out.warnings.end(), contour.warnings.begin(), contour.warnings.end());
 
   stages.begin("corners", fraction + 0.15);
-  const Stopwatch corner_watch;
+  const StageClock corner_watch;
   CornerInput input;
   input.frame = face.frame;
   input.plane = face.plane;
@@ -177,15 +200,28 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
   Cloud kept_cloud;
   const Cloud* work = &cloud;
   if (params.denoise) {
-    const Stopwatch watch;
-    const VoxelResult voxels = voxelDownsample(
-        cloud,
-        {.leaf_mm = params.denoise_leaf_mm, .record_point_voxel = true, .threads = params.threads});
+    const StageClock watch;
+    VoxelParams voxel_params{.leaf_mm = params.denoise_leaf_mm, .threads = params.threads};
+    if (params.denoise_max_voxels > 0) {
+      const LeafChoice leaf = leafForVoxelBudget(
+          cloud, {.min_leaf_mm = params.denoise_leaf_mm, .max_voxels = params.denoise_max_voxels});
+      if (leaf.leaf_mm > params.denoise_leaf_mm) {
+        voxel_params.leaf_mm = leaf.leaf_mm;
+        voxel_params.min_typical_share = params.denoise_min_typical_share;
+      }
+    }
+    const VoxelResult voxels = voxelDownsample(cloud, voxel_params);
+    analysis.denoise_leaf_mm = voxel_params.leaf_mm;
+    stages.record("preprocess.voxel", watch, cloud.size(), voxels.cloud.size());
+    const StageClock denoise_watch;
     DenoiseParams denoise_params;
     denoise_params.seed = params.seed;
     denoise_params.threads = params.threads;
     const DenoiseResult denoised = denoise(voxels.cloud, denoise_params);
+    stages.record("preprocess.denoise", denoise_watch, voxels.cloud.size(), denoised.kept.size());
+    const StageClock map_watch;
     kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, params.threads));
+    stages.record("preprocess.map", map_watch, voxels.cloud.size(), kept_cloud.size());
     work = &kept_cloud;
     analysis.warnings.insert(analysis.warnings.end(), voxels.warnings.begin(),
                              voxels.warnings.end());
@@ -198,7 +234,7 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
       1.0 - static_cast<double>(work->size()) / static_cast<double>(cloud.size());
 
   stages.begin("faces", 0.1);
-  const Stopwatch faces_watch;
+  const StageClock faces_watch;
   EndFaceParams face_params;
   face_params.seed = params.seed;
   face_params.threads = params.threads;

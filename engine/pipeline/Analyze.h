@@ -34,8 +34,15 @@ struct AnalysisParams {
   /// Denoise (ground, supports, clutter, outliers) before the end faces.
   bool denoise = true;
   /// Voxel leaf of the cloud the denoising runs on; its verdict is mapped back to
-  /// every input point, mm.
+  /// every input point, mm. With denoise_max_voxels, the finest leaf allowed.
   double denoise_leaf_mm = 20.0;
+  /// The leaf is raised from the measured density until the surfaces fill at most this many
+  /// voxels (leafForVoxelBudget), so that denoising costs the same at 1M and 100M points;
+  /// 0 denoises at denoise_leaf_mm whatever the density (the paper's route, for comparison).
+  std::size_t denoise_max_voxels = 30000;
+  /// With a raised leaf, voxels holding under this share of a typical voxel's points are
+  /// dropped before denoising (VoxelParams::min_typical_share): a dense scan's outliers.
+  double denoise_min_typical_share = 0.05;
   /// Parameters of the line-fit corners (CornerMethod::LineFit).
   LineFitParams line_fit;
   /// Parameters of the extremum corners (CornerMethod::Extremum).
@@ -54,6 +61,12 @@ struct StageTiming {
   double elapsed_ms = 0.0;
   std::size_t points_in = 0;
   std::size_t points_out = 0;
+  /// CPU time of the whole process during the stage (all threads; other work of the process
+  /// counts too), ms.
+  double cpu_ms = 0.0;
+  /// The process's peak resident set at the end of the stage (a high-water mark since the
+  /// process started, so the first stage that reaches it shows it), MiB.
+  double peak_rss_mib = 0.0;
 };
 
 /// One end face: its plane, plan frame, contour and corners.
@@ -80,8 +93,9 @@ struct FaceAnalysis {
 
 struct ScanAnalysis {
   std::size_t input_points = 0;
-  std::size_t kept_points = 0;      ///< after denoising
-  double removed_fraction = 0.0;    ///< share of points removed as noise and clutter
+  std::size_t kept_points = 0;    ///< after denoising
+  double removed_fraction = 0.0;  ///< share of points removed as noise and clutter
+  double denoise_leaf_mm = 0.0;   ///< voxel leaf the denoising ran on (0: no denoising)
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< segment axis, pointing up
   std::optional<FaceAnalysis> upper;
   std::optional<FaceAnalysis> lower;

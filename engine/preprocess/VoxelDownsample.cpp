@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -21,6 +22,9 @@ namespace {
 constexpr const char* kStage = "preprocess.voxel";
 // Radius, in coarse leaves, of the neighbourhood whose PCA gives a voxel's curvature.
 constexpr double kNeighbourhoodLeaves = 4.0;
+// leafForVoxelBudget measures the area at up to 2^5 = 32 finest leaves (640 mm at 20 mm):
+// coarser voxels merge a plate's two faces and its ribs.
+constexpr int kAreaLevels = 5;
 
 // A regular grid over the cloud's local bounds; key = ix + nx·(iy + ny·iz).
 struct Grid {
@@ -123,6 +127,33 @@ void appendCentroids(const Cloud& cloud, const std::vector<KeyIndex>& pairs, int
   }
 }
 
+// Points of the voxel that holds the median point (sorted pairs).
+double typicalCount(const std::vector<KeyIndex>& pairs) {
+  std::vector<std::uint32_t> runs;
+  for (std::size_t i = 0, end = 0; i < pairs.size(); i = end) {
+    while (end < pairs.size() && pairs[end].key == pairs[i].key) ++end;
+    runs.push_back(static_cast<std::uint32_t>(end - i));
+  }
+  std::sort(runs.begin(), runs.end());
+  std::size_t seen = 0;
+  for (const auto r : runs) {
+    seen += r;
+    if (2 * seen >= pairs.size()) return r;
+  }
+  return runs.empty() ? 0.0 : runs.back();
+}
+
+// Spreads the low 21 bits of v to every third bit (Morton interleaving).
+std::uint64_t spread3(std::uint64_t v) {
+  v &= 0x1FFFFF;
+  v = (v | v << 32) & 0x1F00000000FFFFULL;
+  v = (v | v << 16) & 0x1F0000FF0000FFULL;
+  v = (v | v << 8) & 0x100F00F00F00F00FULL;
+  v = (v | v << 4) & 0x10C30C30C30C30C3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
 void finish(const Cloud& cloud, const Stopwatch& clock, VoxelResult& out) {
   out.input_points = cloud.size();
   out.kept_fraction = static_cast<double>(out.cloud.size()) / static_cast<double>(cloud.size());
@@ -150,8 +181,12 @@ VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params) {
   VoxelResult out;
   out.cloud.origin_mm = cloud.origin_mm;
   if (params.record_point_voxel) out.point_voxel.assign(cloud.size(), kNoVoxel);
-  appendCentroids(cloud, pairs, threads, params.record_point_voxel,
-                  static_cast<std::uint32_t>(std::max(1, params.min_points)), out);
+  auto min_points = static_cast<std::uint32_t>(std::max(1, params.min_points));
+  if (params.min_typical_share > 0.0)
+    min_points = std::max(
+        min_points,
+        static_cast<std::uint32_t>(std::ceil(params.min_typical_share * typicalCount(pairs))));
+  appendCentroids(cloud, pairs, threads, params.record_point_voxel, min_points, out);
   if (out.cloud.empty())
     throw Error(kStage,
                 "no voxel holds min_points = " + std::to_string(params.min_points) + " points");
@@ -226,6 +261,63 @@ VoxelResult adaptiveVoxelDownsample(const Cloud& cloud, const AdaptiveVoxelParam
   out.refined_voxels = static_cast<std::size_t>(std::count(refine.begin(), refine.end(), 1));
   out.warnings = coarse.warnings;
   finish(cloud, clock, out);
+  return out;
+}
+
+LeafChoice leafForVoxelBudget(const Cloud& cloud, const LeafBudgetParams& params) {
+  checkLeaf(params.min_leaf_mm, "min_leaf_mm");
+  if (cloud.empty()) throw Error(kStage, "empty cloud");
+  if (params.max_voxels < 1 || params.sample_points < 2)
+    throw Error(kStage, "max_voxels and sample_points must be positive");
+  const std::size_t n = cloud.size();
+  const std::size_t m = std::min(n, params.sample_points);
+  Eigen::Vector3f lo = cloud.points[0];
+  for (std::size_t s = 0; s < m; ++s) lo = lo.cwiseMin(cloud.points[s * n / m]);
+  // 21 bits an axis: 42 km at a 20 mm leaf; farther points share the last cell.
+  const double inv = 1.0 / params.min_leaf_mm;
+  std::vector<std::uint64_t> codes(m);
+  for (std::size_t s = 0; s < m; ++s) {
+    const Eigen::Vector3f d = cloud.points[s * n / m] - lo;
+    std::uint64_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double c = std::clamp(std::floor(static_cast<double>(d[a]) * inv), 0.0, 2097151.0);
+      code |= spread3(static_cast<std::uint64_t>(c)) << a;
+    }
+    codes[s] = code;
+  }
+  std::sort(codes.begin(), codes.end());
+  // At the leaves min_leaf_mm × 2^k the subsample's well-filled voxels stand for about a
+  // leaf² of surface each; finer, the sparse parts are missed, so the largest such area is
+  // taken. Voxels under min_typical_share of the typical count (and single points) are the
+  // outliers', which fill more voxels the coarser the leaf.
+  LeafChoice out{params.min_leaf_mm, 0.0};
+  std::vector<std::size_t> runs;
+  for (int k = 0; k <= kAreaLevels; ++k) {
+    const int shift = 3 * k;
+    runs.clear();
+    for (std::size_t i = 0, end = 0; i < m; i = end) {
+      while (end < m && (codes[end] >> shift) == (codes[i] >> shift)) ++end;
+      runs.push_back(end - i);
+    }
+    std::vector<std::size_t> sorted = runs;
+    std::sort(sorted.begin(), sorted.end());
+    std::size_t seen = 0, typical = 0;
+    for (const auto r : sorted) {
+      seen += r;
+      typical = r;
+      if (2 * seen >= m) break;
+    }
+    const auto least =
+        std::max<std::size_t>(2, static_cast<std::size_t>(std::ceil(params.min_typical_share *
+                                                                    static_cast<double>(typical))));
+    const auto voxels = static_cast<double>(
+        std::count_if(runs.begin(), runs.end(), [&](std::size_t r) { return r >= least; }));
+    const double leaf = params.min_leaf_mm * std::exp2(k);
+    out.surface_area_mm2 = std::max(out.surface_area_mm2, voxels * leaf * leaf);
+  }
+  if (n > params.max_voxels)
+    out.leaf_mm = std::max(params.min_leaf_mm, std::sqrt(out.surface_area_mm2 /
+                                                         static_cast<double>(params.max_voxels)));
   return out;
 }
 

@@ -21,6 +21,11 @@ struct VoxelParams {
   /// Voxels holding fewer points are dropped (1 keeps all). In a dense scan a stray
   /// outlier keeps a voxel to itself; 2 drops those before anything else sees them.
   int min_points = 1;
+  /// Voxels holding fewer than this share of a typical voxel's points (the count of the
+  /// voxel that holds the median point) are dropped too, 0 keeps all. At a coarse leaf a
+  /// dense scan's uniform outliers fill many voxels with a few points each, while a surface
+  /// voxel holds hundreds: a count relative to the typical one drops the former only.
+  double min_typical_share = 0.0;
   /// Threads for the parallel loops.
   int threads = 1;
 };
@@ -79,6 +84,33 @@ struct AdaptiveVoxelParams {
 /// fine_leaf_mm > coarse_leaf_mm or k_neighbours < 3.
 [[nodiscard]] VoxelResult adaptiveVoxelDownsample(const Cloud& cloud,
                                                   const AdaptiveVoxelParams& params);
+
+struct LeafBudgetParams {
+  /// The leaf is never finer than this, mm.
+  double min_leaf_mm = 20.0;
+  /// Surface voxels wanted at most.
+  std::size_t max_voxels = 30000;
+  /// Points of the even subsample the voxels are counted on.
+  std::size_t sample_points = 100000;
+  /// Voxels under this share of the typical voxel's points are not counted as surface (as
+  /// VoxelParams::min_typical_share).
+  double min_typical_share = 0.05;
+};
+
+struct LeafChoice {
+  double leaf_mm = 0.0;
+  /// Surface area the subsample covers, mm²: the largest, over the leaves min_leaf_mm × 2^k
+  /// (k ≤ 5), of leaf² × its voxels holding two or more of its points and at least
+  /// min_typical_share of the typical count (outliers fill the others).
+  double surface_area_mm2 = 0.0;
+};
+
+/// The leaf at which the scan's surfaces fill about max_voxels voxels (area / leaf²), at
+/// least min_leaf_mm; min_leaf_mm when the cloud has no more points than that. The leaf
+/// follows the measured density and extent, so that a stage run on the voxels costs about
+/// the same for 1M and 100M points. One sort of an even subsample's Morton codes gives the
+/// area. Throws Error("preprocess.voxel") on an empty cloud or bad parameters.
+[[nodiscard]] LeafChoice leafForVoxelBudget(const Cloud& cloud, const LeafBudgetParams& params);
 
 /// The input points whose voxel is in `kept_voxels` (indices into result.cloud), in
 /// ascending order: maps a selection made on the downsampled cloud back to the full one.
