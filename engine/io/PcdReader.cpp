@@ -231,6 +231,27 @@ ScanData readPcd(const std::filesystem::path& path, const ReadParams& params) {
   Eigen::Quaternionf sensor_orientation;
   int version = 0;
   pcl::PCDReader reader;
+  // PCL parses the header again its own way (it stops at the first line it does not know,
+  // ignores a WIDTH x HEIGHT without POINTS), and its decoder crashes on sizes other than
+  // the ones checked above: refuse a header that PCL reads differently.
+  bool same_header = false;
+  try {
+    int data_type = -1;
+    unsigned int data_idx = 0;
+    same_header = reader.readHeader(path.string(), blob, sensor_origin, sensor_orientation, version,
+                                    data_type, data_idx) >= 0 &&
+                  data_idx == layout.data_offset &&
+                  data_type == (layout.data == "binary" ? 1 : 2) &&
+                  std::size_t{blob.width} * blob.height == layout.points &&
+                  blob.point_step == layout.point_bytes && blob.fields.size() == layout.fields;
+  } catch (const std::exception&) {
+    // same_header stays false
+  }
+  if (!same_header) {
+    throw io_detail::readError(path, kPcd,
+                               "header: PCL's decoder reads it differently (an unknown or "
+                               "misplaced line, or no POINTS line)");
+  }
   int status = -1;
   try {
     status = reader.read(path.string(), blob, sensor_origin, sensor_orientation, version);
