@@ -256,8 +256,9 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
     }
     try {
       const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
-      if (seconds > 30.0 && static_cast<double>(file.size()) / seconds <
-                                static_cast<double>(ctx.options.min_upload_bytes_per_s)) {
+      if (seconds > ctx.options.upload_rate_grace_s &&
+          static_cast<double>(file.size()) / seconds <
+              static_cast<double>(ctx.options.min_upload_bytes_per_s)) {
         fail(408, "the upload is too slow: " + std::to_string(file.size()) + " bytes in " +
                       std::to_string(static_cast<int>(seconds)) + " s (at least " +
                       std::to_string(ctx.options.min_upload_bytes_per_s) + " bytes/s)");

@@ -29,6 +29,8 @@ struct ApiOptions {
   /// After the first 30 s, an upload slower than this on average is cut off with 408, so a
   /// slow drip cannot hold a connection forever (16 KiB/s).
   std::uint64_t min_upload_bytes_per_s = 16 * 1024;
+  /// Seconds an upload runs before min_upload_bytes_per_s applies (30).
+  int upload_rate_grace_s = 30;
   /// Largest JSON request body, bytes (64 KiB).
   std::size_t max_json_bytes = 64 * 1024;
   /// Parameters of the analyses, echoed in assembly reports.

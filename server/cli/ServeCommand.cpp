@@ -153,6 +153,7 @@ int serve(const ServeFlags& flags) {
     context.options.max_concurrent_uploads = config.max_concurrent_uploads;
     context.options.min_free_bytes = config.min_free_bytes;
     context.options.min_upload_bytes_per_s = config.min_upload_bytes_per_s;
+    context.options.upload_rate_grace_s = config.upload_rate_grace_s;
     context.options.analysis = worker_options.analysis;
 
     httplib::Server http;
@@ -242,6 +243,8 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--min-free-bytes", "min_free_bytes", "refuse uploads below this free disk (default 1 GiB)");
   add("--min-upload-bytes-per-s", "min_upload_bytes_per_s",
       "cut off uploads slower than this after 30 s (default 16384)");
+  add("--upload-rate-grace-s", "upload_rate_grace_s",
+      "seconds before the upload rate limit applies (default 30)");
   add("--http-threads", "http_threads", "HTTP connection threads (default 64)");
   add("--timeout-s", "timeout_s", "socket read/write timeout, seconds (default 30)");
   add("--log-format", "log_format", "text or json (default text)");

@@ -60,6 +60,7 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"max_concurrent_uploads", "uploads streamed at once"},
       {"min_free_bytes", "free disk below which uploads are refused"},
       {"min_upload_bytes_per_s", "slowest accepted upload after 30 s"},
+      {"upload_rate_grace_s", "seconds before the upload rate is checked"},
       {"http_threads", "HTTP connection threads"},
       {"timeout_s", "socket read/write timeout"},
       {"log_format", "text or json"},
@@ -163,6 +164,9 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   if (const auto* v = get("min_upload_bytes_per_s")) {
     config.min_upload_bytes_per_s =
         parseUnsigned("min_upload_bytes_per_s", *v, 0, std::uint64_t{1} << 40);
+  }
+  if (const auto* v = get("upload_rate_grace_s")) {
+    config.upload_rate_grace_s = parseInt("upload_rate_grace_s", *v, 1, 3600);
   }
   if (const auto* v = get("http_threads"))
     config.http_threads = parseInt("http_threads", *v, 2, 4096);

@@ -35,6 +35,8 @@ struct ServeConfig {
   std::uint64_t min_free_bytes = std::uint64_t{1} << 30;
   /// Uploads slower than this on average after 30 s are cut off (408), bytes/s.
   std::uint64_t min_upload_bytes_per_s = 16 * 1024;
+  /// Seconds an upload may run before min_upload_bytes_per_s applies.
+  int upload_rate_grace_s = 30;
   /// HTTP connection threads (each keep-alive client holds one).
   int http_threads = 64;
   /// Socket read and write timeouts, seconds (a stalled upload ends after this).
