@@ -80,7 +80,7 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
   const Stopwatch stopwatch;
   io_detail::MappedFile file(path, "io.ptx");
   const std::string_view text = file.view();
-  io_detail::CloudBuilder builder(params.units);
+  io_detail::CloudBuilder builder(params.units, &params.progress);
   const std::size_t lines = file.countLines();
   builder.reserve(lines);
   PtxParser parser(path, text);

@@ -22,6 +22,7 @@ Error readError(const std::filesystem::path& path, ScanFormat format, const std:
 }
 
 void CloudBuilder::reserve(std::size_t points) {
+  expected_ = points;
   cloud_.points.reserve(points);
   constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
   const auto begin = reinterpret_cast<std::uintptr_t>(cloud_.points.data());
@@ -30,6 +31,13 @@ void CloudBuilder::reserve(std::size_t points) {
   const std::uintptr_t last = end / kHugePage * kHugePage;
   // Only a hint: without THP the pages stay small and nothing else changes.
   if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
+void CloudBuilder::reportProgress() const {
+  const double share = expected_ > 0 ? std::min(1.0, static_cast<double>(cloud_.points.size()) /
+                                                         static_cast<double>(expected_))
+                                     : 0.0;
+  if (!(*progress_)("read", share)) throw Error("read", "cancelled", ErrorKind::Cancelled);
 }
 
 void CloudBuilder::originHint(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {

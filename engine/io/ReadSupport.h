@@ -30,7 +30,10 @@ namespace towerscan::engine::io_detail {
 /// sub-micrometre steps across a tower segment even 1e7 mm from the scan origin.
 class CloudBuilder {
  public:
-  explicit CloudBuilder(Units units) : scale_mm_(unitScaleMm(units)) {}
+  /// `progress` (may be null) hears of every kProgressStride points added.
+  explicit CloudBuilder(Units units, const ProgressFn* progress = nullptr)
+      : scale_mm_(unitScaleMm(units)), progress_(progress && *progress ? progress : nullptr) {}
+  static constexpr std::size_t kProgressStride = std::size_t{1} << 18;
 
   /// Uses the centre of these bounds (file units) as origin, when finite.
   void originHint(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
@@ -56,6 +59,7 @@ class CloudBuilder {
       return;
     }
     cloud_.points.push_back(p);
+    if (progress_ && cloud_.points.size() % kProgressStride == 0) reportProgress();
   }
   [[nodiscard]] std::size_t size() const { return cloud_.points.size(); }
 
@@ -66,10 +70,14 @@ class CloudBuilder {
 
  private:
   void setOrigin(const Eigen::Vector3d& p_mm);
+  /// Calls progress_ with the share of the reserved points; throws when it cancels.
+  void reportProgress() const;
 
   double scale_mm_;
   bool has_origin_ = false;
   std::size_t dropped_ = 0;
+  const ProgressFn* progress_;
+  std::size_t expected_ = 0;  ///< points reserved
   Cloud cloud_;
 };
 

@@ -2,6 +2,7 @@
 /// Reading scan files of every supported format into one engine::Cloud.
 
 #include "engine/core/Cloud.h"
+#include "engine/core/Progress.h"
 #include "engine/io/Units.h"
 
 #include <cstddef>
@@ -29,6 +30,10 @@ struct ReadParams {
   /// Forced format (e.g. an upload's ?format=) instead of the extension; still confirmed by
   /// sniffing.
   std::optional<ScanFormat> format = std::nullopt;
+  /// Called with stage "read" and the share of the points read so far, every 262,144 points
+  /// (a few MB; PLY, PTX, XYZ/PTS/CSV and LAS); false cancels with ErrorKind::Cancelled.
+  /// May be empty.
+  ProgressFn progress = {};
 };
 
 struct ScanData {

@@ -56,6 +56,7 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
       engine::ReadParams params;
       params.units = *engine::parseUnits(options->units);
       Progress progress("info", verbosity(app));
+      params.progress = progress.part("", 0.0, 1.0);
       progress.update("read", 0.0);
       const engine::ScanData data = engine::readScan(options->scan, params);
       progress.finish();

@@ -46,6 +46,7 @@ engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
   progress.part(label, from, read_end)("read", 0.0);
   engine::ReadParams read;
   read.units = *engine::parseUnits(options.units);
+  read.progress = progress.part(label, from, read_end);
   engine::ScanData data = engine::readScan(scan, read);
   progress.note(prefix + "read " + std::to_string(data.cloud.size()) + " points (" +
                 std::string(engine::formatName(data.format)) + ")");

@@ -75,6 +75,9 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
     engine::ReadParams read;
     read.units = engine::parseUnits(scan->units).value_or(engine::Units::Millimetres);
     read.format = engine::formatFromExtension("scan." + scan->format);
+    read.progress = [&](std::string_view stage, double share) {
+      return boundary(stage, 0.05 * share);
+    };
     const engine::ScanData data = engine::readScan(scan->file_path, read);
     if (!boundary("analyse", 0.05)) {
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
