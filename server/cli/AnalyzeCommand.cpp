@@ -43,10 +43,12 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
       ->required()
       ->check(CLI::ExistingFile);
   addPipelineOptions(*command, *options);
-  command->add_option("--svg", *svg,
-                      "also draw each end face found (SVG, as GET "
-                      "/api/v1/scans/{id}/faces/{face}/plot.svg draws it), to FILE with the face "
-                      "inserted: faces.svg gives faces-upper.svg and faces-lower.svg");
+  command
+      ->add_option("--svg", *svg,
+                   "also draw each end face found (SVG, as GET "
+                   "/api/v1/scans/{id}/faces/{face}/plot.svg draws it), to FILE with the face "
+                   "inserted: faces.svg gives faces-upper.svg and faces-lower.svg")
+      ->type_name("FILE");
   command->callback([scan, options, svg, &app, &exit_code] {
     try {
       const engine::AnalysisParams params = analysisParams(*options);

@@ -70,9 +70,11 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   addPipelineOptions(*command, options->pipeline);
-  command->add_option("--svg", options->svg,
-                      "also write the check's picture to FILE (SVG, as GET "
-                      "/api/v1/assembly-checks/{id}/plot.svg draws it)");
+  command
+      ->add_option("--svg", options->svg,
+                   "also write the check's picture to FILE (SVG, as GET "
+                   "/api/v1/assembly-checks/{id}/plot.svg draws it)")
+      ->type_name("FILE");
   command->footer("Exit status: 0 within tolerance, 3 out of tolerance, 1 failure, 2 usage.");
   command->callback([options, &app, &exit_code] {
     try {
