@@ -19,6 +19,7 @@
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/spatial/KdTree.h"
+#include "engine/spatial/Parallel.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -322,7 +323,7 @@ Spacing spacingOf(const std::vector<LocalPoint>& pts, const EndFaceParams& param
   out.dm.resize(pts.size());
   out.dk.resize(pts.size());
   const auto n = static_cast<std::ptrdiff_t>(pts.size());
-#pragma omp parallel num_threads(params.threads)
+#pragma omp parallel num_threads(threadsFor(pts.size(), kParallelMinQueries, params.threads))
   {
     std::vector<std::uint32_t> idx(kd + 1);
     std::vector<float> sq(kd + 1);
@@ -501,7 +502,8 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
         w.plane.normal.cast<float>(),
         static_cast<float>(-w.plane.normal.dot(w.plane.point_mm - cloud.origin_mm)));
   const auto wall_th = static_cast<float>(pp.distance_threshold_mm);
-#pragma omp parallel for num_threads(params.threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
+    schedule(static)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     const auto& p = cloud.points[static_cast<std::size_t>(i)];
     h[static_cast<std::size_t>(i)] = axis_f.dot(p);
@@ -556,7 +558,8 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     const double sign = s == 0 ? 1.0 : -1.0;
     const double ref = s == 0 ? h_top : h_bottom;
     std::vector<std::uint8_t> in_band(cloud.size(), 0);
-#pragma omp parallel for num_threads(params.threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
+    schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       in_band[u] = std::abs(static_cast<double>(h[u]) - ref) <= params.band_mm &&
@@ -585,7 +588,8 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     const auto fd = static_cast<float>(-fit->normal.dot(fit->point_mm - cloud.origin_mm));
     const auto probe = static_cast<float>(sign * params.face_probe_mm);
     std::vector<std::uint8_t> mark(cloud.size(), 0);
-#pragma omp parallel for num_threads(params.threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
+    schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       const float d = fn.dot(cloud.points[u]) + fd;

@@ -16,6 +16,7 @@
 
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
+#include "engine/spatial/Parallel.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -47,7 +48,8 @@ std::vector<std::uint32_t> inliersOf(const Cloud& cloud, const std::vector<std::
                                      const LocalPlane& plane, float threshold, int threads) {
   const auto n = static_cast<std::ptrdiff_t>(pool.size());
   std::vector<std::uint8_t> keep(pool.size());
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(pool.size(), kParallelMinCheap, threads)) \
+    schedule(static)
   for (std::ptrdiff_t k = 0; k < n; ++k) {
     const auto& p = cloud.points[pool[static_cast<std::size_t>(k)]];
     keep[static_cast<std::size_t>(k)] = std::abs(plane.normal.dot(p) + plane.offset) < threshold;

@@ -14,6 +14,7 @@
 #include "engine/core/Stopwatch.h"
 #include "engine/preprocess/RadixSort.h"
 #include "engine/spatial/KdTree.h"
+#include "engine/spatial/Parallel.h"
 
 #include <omp.h>
 #include <Eigen/Eigenvalues>
@@ -187,7 +188,8 @@ double supportCut(const Cloud& cloud, const std::vector<std::uint32_t>& work,
     return 0.0;
   std::vector<KeyIndex> keys(work.size());
   const auto m = static_cast<std::ptrdiff_t>(work.size());
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(work.size(), kParallelMinCheap, threads)) \
+    schedule(static)
   for (std::ptrdiff_t w = 0; w < m; ++w) {
     const auto& p = cloud.points[work[w]];
     const auto cx = std::min(ncx - 1, static_cast<std::uint64_t>((p.x() - lo.x()) / s.cell_mm));
@@ -380,7 +382,7 @@ std::vector<std::uint8_t> linkedClusters(const Clusters& c, const std::vector<Lo
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> edges(
       static_cast<std::size_t>(threads));
   const auto m = static_cast<std::ptrdiff_t>(reps.size());
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(threadsFor(reps.size(), kParallelMinQueries, threads))
   {
     Neighbours nb;
     auto& mine = edges[static_cast<std::size_t>(omp_get_thread_num())];
@@ -461,7 +463,8 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   const std::size_t stride = strideFor(wp.size(), kSampleLimit);
   std::vector<double> nn_dist((wp.size() + stride - 1) / stride);
   const auto ns = static_cast<std::ptrdiff_t>(nn_dist.size());
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(nn_dist.size(), kParallelMinQueries, threads)) \
+    schedule(static)
   for (std::ptrdiff_t s = 0; s < ns; ++s) {
     std::uint32_t idx[2];
     float d2[2];
@@ -480,7 +483,7 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   const double inv2s2 = 1.0 / (2.0 * sigma * sigma);
   const auto m = static_cast<std::ptrdiff_t>(wp.size());
   std::vector<double> rho(wp.size());
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(threadsFor(wp.size(), kParallelMinQueries, threads))
   {
     std::vector<std::uint32_t> idx(k + 1);
     std::vector<float> d2(k + 1);
@@ -507,7 +510,7 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   out.max_radius_mm = *rmax;
   std::vector<std::vector<std::uint32_t>> part(static_cast<std::size_t>(threads));
   std::vector<std::span<const std::uint32_t>> adjacency(wp.size());
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(threadsFor(wp.size(), kParallelMinQueries, threads))
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
     const auto t = static_cast<std::size_t>(omp_get_thread_num());

@@ -2,6 +2,7 @@
 #include "engine/preprocess/RadixSort.h"
 
 #include "engine/core/Error.h"
+#include "engine/spatial/Parallel.h"
 
 #include <omp.h>
 
@@ -16,7 +17,7 @@ namespace towerscan::engine {
 // contiguous chunks (per-thread histograms keep it stable). Passes whose digit is the
 // same for every key are skipped.
 void radixSortByKey(std::vector<KeyIndex>& a, std::uint64_t max_key, int threads_in) {
-  const int threads = std::max(1, threads_in);
+  const int threads = threadsFor(a.size(), kParallelMinCheap, threads_in);
   constexpr int kDigitBits = 11;
   constexpr std::size_t kBuckets = std::size_t{1} << kDigitBits;
   const int bits = 64 - std::countl_zero(max_key);
@@ -76,7 +77,8 @@ std::vector<std::uint32_t> spatialOrder(std::span<const LocalPoint> points, doub
   const double inv = 1.0 / cell_mm;
   std::vector<KeyIndex> pairs(points.size());
   const auto n = static_cast<std::ptrdiff_t>(points.size());
-#pragma omp parallel for num_threads(std::max(1, threads)) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(points.size(), kParallelMinCheap, threads)) \
+    schedule(static)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     const Eigen::Vector3d c = ((points[i] - lo).cast<double>() * inv).array().floor();
     const auto cx = std::min(static_cast<std::uint64_t>(c.x()), nx - 1);

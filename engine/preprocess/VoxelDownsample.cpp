@@ -7,6 +7,7 @@
 #include "engine/core/Stopwatch.h"
 #include "engine/preprocess/RadixSort.h"
 #include "engine/spatial/KdTree.h"
+#include "engine/spatial/Parallel.h"
 
 #include <omp.h>
 #include <Eigen/Eigenvalues>
@@ -66,7 +67,7 @@ LocalBounds checkedBounds(const Cloud& cloud, int threads) {
   Eigen::Vector3f hi = Eigen::Vector3f::Constant(std::numeric_limits<float>::lowest());
   bool finite = true;
   const auto n = static_cast<std::ptrdiff_t>(cloud.size());
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(threadsFor(cloud.size(), kParallelMinCheap, threads))
   {
     Eigen::Vector3f tlo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
     Eigen::Vector3f thi = Eigen::Vector3f::Constant(std::numeric_limits<float>::lowest());
@@ -113,7 +114,8 @@ void appendCentroids(const Cloud& cloud, const std::vector<KeyIndex>& pairs, int
   out.cloud.points.resize(first + voxels);
   out.counts.resize(first + voxels);
   const auto nv = static_cast<std::ptrdiff_t>(voxels);
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(pairs.size(), kParallelMinCheap, threads)) \
+    schedule(static)
   for (std::ptrdiff_t v = 0; v < nv; ++v) {
     const std::size_t begin = starts[2 * v], end = starts[2 * v + 1];
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -173,7 +175,8 @@ VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params) {
 
   std::vector<KeyIndex> pairs(cloud.size());
   const auto n = static_cast<std::ptrdiff_t>(cloud.size());
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, threads)) \
+    schedule(static)
   for (std::ptrdiff_t i = 0; i < n; ++i)
     pairs[i] = {grid.key(cloud.points[i]), static_cast<std::uint32_t>(i)};
   radixSortByKey(pairs, grid.maxKey(), threads);
@@ -332,7 +335,7 @@ std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
   }
   // Two passes (count, then fill) over per-thread chunks keep the output ascending.
   const std::size_t n = result.point_voxel.size();
-  const int nt = std::max(1, threads);
+  const int nt = threadsFor(n, kParallelMinCheap, threads);
   std::vector<std::size_t> offsets(static_cast<std::size_t>(nt) + 1, 0);
   std::vector<std::uint32_t> out;
 #pragma omp parallel num_threads(nt)

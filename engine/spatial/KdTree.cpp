@@ -2,6 +2,7 @@
 #include "engine/spatial/KdTree.h"
 
 #include "engine/core/Error.h"
+#include "engine/spatial/Parallel.h"
 
 #include <nanoflann.hpp>
 
@@ -240,7 +241,8 @@ std::vector<double> nearestDistances(const KdTree2d& tree, std::span<const Eigen
   if (tree.size() == 0) throw Error("spatial", "nearest distances to an empty point set");
   std::vector<double> out(queries.size());
   const auto n = static_cast<std::ptrdiff_t>(queries.size());
-#pragma omp parallel for num_threads(std::max(1, threads)) schedule(static)
+#pragma omp parallel for num_threads(threadsFor(queries.size(), kParallelMinQueries, threads)) \
+    schedule(static)
   for (std::ptrdiff_t i = 0; i < n; ++i) out[i] = tree.nearest(queries[i]).distance_mm;
   return out;
 }
