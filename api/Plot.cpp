@@ -551,7 +551,7 @@ std::string facePlotSvg(const json& face_doc, std::span<const float> sample_xy_m
       cornerLabel(svg, at, centre,
                   {{label, {{"id", "corner-" + label}, {"font-weight", "bold"}, {"fill", kInk}}},
                    {concat("(", fixed(c.plan_mm.x(), 1), ", ", fixed(c.plan_mm.y(), 1), ") mm ± ",
-                           fixed(c.uncertainty_mm, 1)),
+                           fixed(c.uncertainty_mm, 2)),
                     {{"fill", kMuted}}}});
     }
     svg.close();
