@@ -1,0 +1,95 @@
+#pragma once
+/// Refinement of multi-station registration: each station against the merged others by
+/// point-to-plane ICP with validated correspondences (alpha-shape paper, Sec. 2.1).
+
+#include "engine/core/Cloud.h"
+
+#include <Eigen/Geometry>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace towerscan::engine {
+
+struct IcpParams {
+  /// Voxel leaf each station is downsampled to before ICP, mm; the correction found on
+  /// the samples is then applied to every point.
+  double leaf_mm = 20.0;
+  /// Neighbours of a sample whose plane gives its normal.
+  int normal_neighbours = 12;
+  /// Correspondence distance of the first iteration, mm; must exceed the expected
+  /// registration error (20 mm and 0.2° move a point 10 m away by up to ~55 mm). Both
+  /// bounds below shrink from here by 0.7 per iteration.
+  double max_distance_mm = 100.0;
+  /// Final bound on the point-to-point distance of a correspondence, mm: at least the
+  /// sample spacing (about leaf_mm on dense scans).
+  double min_distance_mm = 40.0;
+  /// Final bound on the point-to-plane distance, mm: rejects matches on a parallel
+  /// surface nearby (the far side of a 60 mm plate) that a point-to-point bound at the
+  /// sample spacing lets through.
+  double plane_distance_mm = 5.0;
+  /// Largest angle between the normals of a correspondence, degrees (sign-blind).
+  double max_normal_angle_deg = 20.0;
+  /// Iterations per station and round.
+  int max_iterations = 40;
+  /// Passes over all stations per leaf; later passes see the others' refined positions.
+  int rounds = 3;
+  /// An iteration moving the samples less than this (at their centroid) and turning less
+  /// than converged_deg ends ICP once the distances are at their minimum, mm.
+  double converged_mm = 0.005;
+  double converged_deg = 0.0005;
+  /// A total correction beyond either bound is refused: the given transform is kept.
+  double max_correction_mm = 100.0;
+  double max_correction_deg = 0.5;
+  /// A motion direction constrained less than this share of the best-constrained one is
+  /// left as given: stations sharing only parallel planes cannot fix the slide along them.
+  double min_constraint = 0.002;
+  /// Fewer accepted correspondences than this, or a lower fitness, counts as diverged.
+  std::size_t min_correspondences = 200;
+  double min_fitness = 0.02;
+  /// The station that stays fixed and defines the frame.
+  std::size_t anchor = 0;
+  /// Threads for normals and correspondence search.
+  int threads = 1;
+};
+
+/// ICP figures of one station.
+struct IcpStation {
+  std::size_t station = 0;
+  std::size_t samples = 0;  ///< downsampled points ICP ran on
+  /// Share of the samples with an accepted correspondence in the last iteration.
+  double fitness = 0.0;
+  /// RMS point-to-plane distance of the accepted correspondences, mm.
+  double rmse_mm = 0.0;
+  std::size_t correspondences = 0;
+  /// The correction (scan frame) and its size: the shift of the station's centroid, mm,
+  /// and the rotation angle, degrees. Identity when refused.
+  Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();
+  double correction_mm = 0.0;
+  double correction_deg = 0.0;
+  int iterations = 0;
+  bool converged = false;
+  /// False when the given transform was kept (the anchor, divergence, a refused bound).
+  bool applied = false;
+  bool anchor = false;
+  std::vector<std::string> warnings;
+};
+
+struct IcpResult {
+  /// One entry per station index of the cloud.
+  std::vector<IcpStation> stations;
+  /// Per station, the correction to apply (identity where refused): applyStationCorrections.
+  std::vector<Eigen::Isometry3d> corrections;
+  std::vector<std::string> warnings;
+  double elapsed_ms = 0.0;
+};
+
+/// Registers every station of `cloud` (Cloud::station) but the anchor against all the
+/// others. A station whose ICP diverges, or whose correction exceeds a bound, keeps its
+/// given transform with a warning. Deterministic for any thread count. Throws
+/// Error("registration", ...) for an empty cloud or an invalid parameter; a cloud without
+/// station indices is one station, a warning.
+[[nodiscard]] IcpResult registerStations(const Cloud& cloud, const IcpParams& params);
+
+}  // namespace towerscan::engine

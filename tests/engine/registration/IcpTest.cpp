@@ -1,0 +1,135 @@
+#include "engine/registration/Icp.h"
+
+#include "engine/core/Error.h"
+#include "engine/registration/Stations.h"
+#include "engine/synth/SegmentSynth.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+namespace towerscan::engine {
+namespace {
+
+// A rigid motion about `centre` that moves points within 10 m of it by up to
+// shift_mm + 10 m · turn.
+Eigen::Isometry3d perturbation(std::mt19937_64& rng, double shift_mm, double turn_deg,
+                               const Eigen::Vector3d& centre) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Eigen::Vector3d axis(unit(rng), unit(rng), unit(rng));
+  axis.normalize();
+  Eigen::Vector3d shift(unit(rng), unit(rng), unit(rng));
+  shift = shift.normalized() * shift_mm;
+  const double angle = turn_deg * std::numbers::pi / 180.0;
+  return Eigen::Translation3d(centre + shift) * Eigen::AngleAxisd(angle, axis) *
+         Eigen::Translation3d(-centre);
+}
+
+const SynthPair& pair() {
+  static const SynthPair p = [] {
+    SynthParams params;
+    params.points = 300'000;
+    params.seed = 3;
+    params.yaw_deg = 20.0;
+    params.offset_mm = {2.5e6, 1.1e6, 3.0e4};
+    params.threads = 2;
+    return synthesizePair(params);
+  }();
+  return p;
+}
+
+// Largest distance any point of station s moved between `a` and `b` (same order).
+double largestDisplacement(const Cloud& a, const Cloud& b) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    worst = std::max(worst, (a.world(i) - b.world(i)).norm());
+  return worst;
+}
+
+IcpParams testParams() {
+  IcpParams params;
+  // 200k points over ~700 m² are ~50 mm apart: correspondences must reach that far.
+  params.leaf_mm = 40.0;
+  params.min_distance_mm = 80.0;
+  params.threads = 2;
+  return params;
+}
+
+TEST(Icp, ExactStationsStayPut) {
+  Cloud cloud = pair().upper.cloud;
+  const IcpResult result = registerStations(cloud, testParams());
+  applyStationCorrections(cloud, result.corrections);
+  EXPECT_LT(largestDisplacement(cloud, pair().upper.cloud), 0.3);
+  for (const auto& st : result.stations) {
+    if (st.anchor) continue;
+    EXPECT_TRUE(st.applied);
+    EXPECT_TRUE(st.converged);
+    EXPECT_GT(st.fitness, 0.3);
+    EXPECT_LT(st.rmse_mm, 1.5);  // the synthetic range noise is 1 mm
+    EXPECT_LT(st.correction_mm, 0.3);
+    EXPECT_LT(st.correction_deg, 0.01);
+  }
+}
+
+TEST(Icp, ACorrectionBeyondTheBoundKeepsTheGivenTransform) {
+  const Cloud& truth = pair().upper.cloud;
+  Cloud cloud = truth;
+  std::vector<Eigen::Isometry3d> moves(pair().upper.stations.size(), Eigen::Isometry3d::Identity());
+  moves[2] = Eigen::Translation3d(30.0, 0.0, 0.0) * Eigen::Isometry3d::Identity();
+  applyStationCorrections(cloud, moves);
+  IcpParams params = testParams();
+  params.max_correction_mm = 10.0;
+  const IcpResult result = registerStations(cloud, params);
+  EXPECT_FALSE(result.stations[2].applied);
+  EXPECT_TRUE(result.corrections[2].isApprox(Eigen::Isometry3d::Identity()));
+  bool warned = false;
+  for (const auto& w : result.warnings) warned = warned || w.find("station 2") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(Icp, AStationWithoutOverlapDivergesAndKeepsItsTransform) {
+  const Cloud& truth = pair().upper.cloud;
+  Cloud cloud = truth;
+  std::vector<Eigen::Isometry3d> moves(pair().upper.stations.size(), Eigen::Isometry3d::Identity());
+  moves[1] = Eigen::Translation3d(0.0, 0.0, 50'000.0) * Eigen::Isometry3d::Identity();
+  applyStationCorrections(cloud, moves);
+  const IcpResult result = registerStations(cloud, testParams());
+  EXPECT_FALSE(result.stations[1].applied);
+  ASSERT_FALSE(result.stations[1].warnings.empty());
+  EXPECT_NE(result.stations[1].warnings[0].find("diverged"), std::string::npos);
+}
+
+TEST(Icp, OneStationIsAWarningAndBadParamsThrow) {
+  Cloud single;
+  single.points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  const IcpResult one = registerStations(single, IcpParams{});
+  ASSERT_EQ(one.corrections.size(), 1U);
+  EXPECT_FALSE(one.warnings.empty());
+  EXPECT_THROW((void)registerStations(Cloud{}, IcpParams{}), Error);
+  IcpParams bad;
+  bad.min_distance_mm = 200.0;
+  EXPECT_THROW((void)registerStations(single, bad), Error);
+}
+
+TEST(Icp, SameResultForAnyThreadCount) {
+  Cloud cloud = pair().upper.cloud;
+  std::mt19937_64 rng(5);
+  std::vector<Eigen::Isometry3d> moves(pair().upper.stations.size(), Eigen::Isometry3d::Identity());
+  moves[3] = perturbation(rng, 10.0, 0.1, cloud.world(0));
+  applyStationCorrections(cloud, moves);
+  IcpParams one = testParams();
+  one.threads = 1;
+  one.rounds = 1;
+  IcpParams two = one;
+  two.threads = 2;
+  const IcpResult a = registerStations(cloud, one);
+  const IcpResult b = registerStations(cloud, two);
+  for (std::size_t s = 0; s < a.corrections.size(); ++s) {
+    EXPECT_TRUE(a.corrections[s].isApprox(b.corrections[s], 0.0)) << s;
+  }
+}
+
+}  // namespace
+}  // namespace towerscan::engine

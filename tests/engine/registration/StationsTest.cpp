@@ -1,0 +1,141 @@
+#include "engine/registration/Stations.h"
+
+#include "engine/core/Error.h"
+#include "engine/io/PlyWriter.h"
+#include "engine/io/PtxWriter.h"
+#include "engine/pipeline/Analyze.h"
+#include "engine/synth/SegmentSynth.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+namespace towerscan::engine {
+namespace {
+
+using testing::TempDir;
+
+TEST(RigidTransform, AcceptsARotationAndScalesTheTranslation) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  m.topRightCorner<3, 1>() = Eigen::Vector3d(1.0, 2.0, 3.0);
+  const Eigen::Isometry3d t = rigidTransform(m, 1000.0, "station 1");
+  EXPECT_TRUE(t.translation().isApprox(Eigen::Vector3d(1000.0, 2000.0, 3000.0)));
+  EXPECT_TRUE(t.linear().isApprox(m.topLeftCorner<3, 3>()));
+}
+
+TEST(RigidTransform, RefusesScalingReflectionAndABadLastRow) {
+  const auto message = [](const Eigen::Matrix4d& m) {
+    try {
+      (void)rigidTransform(m, 1.0, "station 2 (b.ply)");
+    } catch (const Error& e) {
+      EXPECT_EQ(e.stage(), "registration");
+      return std::string(e.message());
+    }
+    return std::string("no error");
+  };
+  Eigen::Matrix4d scaled = Eigen::Matrix4d::Identity();
+  scaled(0, 0) = 1.01;
+  EXPECT_NE(message(scaled).find("not rigid"), std::string::npos);
+  EXPECT_NE(message(scaled).find("station 2 (b.ply)"), std::string::npos);
+  Eigen::Matrix4d mirror = Eigen::Matrix4d::Identity();
+  mirror(2, 2) = -1.0;
+  EXPECT_NE(message(mirror).find("reflection"), std::string::npos);
+  Eigen::Matrix4d row = Eigen::Matrix4d::Identity();
+  row(3, 0) = 5.0;
+  EXPECT_NE(message(row).find("last row"), std::string::npos);
+}
+
+TEST(ReadStations, MergesFilesWithTheirTransformsAndStationIndices) {
+  const TempDir dir;
+  Cloud a;
+  a.points = {{0, 0, 0}, {1, 0, 0}};
+  Cloud b;
+  b.points = {{0, 0, 0}};
+  writePly(dir / "a.ply", a);
+  writePly(dir / "b.ply", b);
+  Eigen::Matrix4d shift = Eigen::Matrix4d::Identity();
+  shift(0, 3) = 2.0;  // metres
+  StationsParams params;
+  params.units = Units::Metres;
+  const StationsScan scan = readStations({{dir / "a.ply", "a.ply", std::nullopt, std::nullopt},
+                                          {dir / "b.ply", "b.ply", std::nullopt, shift}},
+                                         params);
+  ASSERT_EQ(scan.data.cloud.size(), 3U);
+  ASSERT_EQ(scan.stations.size(), 2U);
+  EXPECT_EQ(scan.data.stations, 2U);
+  EXPECT_EQ(scan.data.cloud.station, (std::vector<std::uint16_t>{0, 0, 1}));
+  EXPECT_NEAR(scan.data.cloud.world(2).x(), 2000.0, 1e-3);
+  EXPECT_NEAR(scan.data.cloud.world(1).x(), 1000.0, 1e-3);
+  EXPECT_EQ(scan.stations[1].points, 1U);
+  EXPECT_NEAR(scan.stations[1].transform.translation().x(), 2000.0, 1e-9);
+  EXPECT_FALSE(scan.registration.has_value());
+}
+
+TEST(ReadStations, NamesTheFileWithABadTransformOrAMissingFile) {
+  const TempDir dir;
+  Cloud a;
+  a.points = {{0, 0, 0}};
+  writePly(dir / "a.ply", a);
+  Eigen::Matrix4d shear = Eigen::Matrix4d::Identity();
+  shear(0, 1) = 0.2;
+  try {
+    (void)readStations({{dir / "a.ply", "a.ply", std::nullopt, shear}}, {});
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("station file 1 (a.ply)"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)readStations({}, {}), Error);
+  EXPECT_THROW((void)readStations({{dir / "missing.ply", "", std::nullopt, std::nullopt}}, {}),
+               Error);
+}
+
+// The accuracy check of issue 8: each of the 4 stations as its own PTX file in metres (with
+// its station-to-scan transform) gives the corners of the merged PLY scan within 0.5 mm.
+class StationFilesAccuracy : public ::testing::TestWithParam<bool> {};
+
+TEST_P(StationFilesAccuracy, FourPtxStationsInMetresGiveTheMergedPlyCorners) {
+  const bool upper = GetParam();
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 1;
+  synth.offset_mm = {2.5e6, 1.1e6, 3.0e4};
+  synth.threads = 2;
+  const SynthPair pair = synthesizePair(synth);
+  const SynthScan& scan = upper ? pair.upper : pair.lower;
+  const TempDir dir;
+  writePly(dir / "merged.ply", scan.cloud);
+  std::vector<StationFile> files;
+  const std::vector<PtxStation> stations = ptxStations(scan);
+  ASSERT_EQ(stations.size(), 4U);
+  for (std::size_t s = 0; s < stations.size(); ++s) {
+    const auto path = dir / ("station" + std::to_string(s + 1) + ".ptx");
+    writePtx(path, {stations[s]}, Units::Metres);
+    files.push_back({path, path.filename().string(), std::nullopt, std::nullopt});
+  }
+  StationsParams read;
+  read.units = Units::Metres;
+  const StationsScan merged = readStations(files, read);
+  EXPECT_EQ(merged.data.cloud.size(), scan.cloud.size());
+  EXPECT_EQ(merged.stations.size(), 4U);
+
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis from_ptx = analyzeScan(merged.data.cloud, params);
+  const ScanAnalysis from_ply = analyzeScan(readScan(dir / "merged.ply").cloud, params);
+  const auto& a = upper ? from_ptx.upper : from_ptx.lower;
+  const auto& b = upper ? from_ply.upper : from_ply.lower;
+  ASSERT_TRUE(a.has_value());
+  ASSERT_TRUE(b.has_value());
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_LT((a->corners[c].position_mm - b->corners[c].position_mm).norm(), 0.5)
+        << "corner " << c;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Faces, StationFilesAccuracy, ::testing::Values(true, false),
+                         [](const auto& test) { return test.param ? "Upper" : "Lower"; });
+
+}  // namespace
+}  // namespace towerscan::engine
