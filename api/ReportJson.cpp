@@ -37,6 +37,8 @@ json methodJson(const engine::AnalysisParams& params) {
       {"alpha_mm", params.alpha_mm},
       {"denoise", params.denoise},
       {"denoise_leaf_mm", params.denoise_leaf_mm},
+      {"denoise_max_voxels", params.denoise_max_voxels},
+      {"denoise_min_typical_share", params.denoise_min_typical_share},
       {"line_fit",
        {{"band_near_mm", params.line_fit.band_near_mm},
         {"band_far_mm", params.line_fit.band_far_mm},
@@ -96,12 +98,15 @@ json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisPa
     stages.push_back({{"stage", t.stage},
                       {"elapsed_ms", t.elapsed_ms},
                       {"points_in", t.points_in},
-                      {"points_out", t.points_out}});
+                      {"points_out", t.points_out},
+                      {"cpu_ms", t.cpu_ms},
+                      {"peak_rss_mib", t.peak_rss_mib}});
   }
   json warnings = analysis.warnings;
   json doc = {{"input_points", analysis.input_points},
               {"kept_points", analysis.kept_points},
               {"removed_fraction", analysis.removed_fraction},
+              {"denoise_leaf_mm", analysis.denoise_leaf_mm},
               {"axis", vec(analysis.axis)},
               {"upper", nullptr},
               {"lower", nullptr},
@@ -130,7 +135,8 @@ ScanSummary scanSummaryFromJson(std::string scan, const json& analysis) {
     for (const json& t : analysis.at("stages")) {
       out.timings.push_back({t.at("stage").get<std::string>(), t.at("elapsed_ms").get<double>(),
                              t.at("points_in").get<std::size_t>(),
-                             t.at("points_out").get<std::size_t>()});
+                             t.at("points_out").get<std::size_t>(), t.value("cpu_ms", 0.0),
+                             t.value("peak_rss_mib", 0.0)});
     }
     // The service keeps the reader's warnings apart; the CLI counts them as the scan's.
     if (analysis.contains("read"))
