@@ -120,6 +120,17 @@ TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
   ASSERT_TRUE(cancel);
   ASSERT_EQ(cancel->status, 200) << cancel->body;
   const std::string c_scan = std::to_string(c["scan_id"].get<int>());
+  // A truncated scan, queued too: the check asked for now fails when its job does.
+  TempDir bad;
+  const std::string bytes = readFile(p.lower);
+  writeFile(bad / "cut.ply", bytes.substr(0, bytes.size() / 3));
+  const json d = upload(client, "tower=T9&segment=Y&units=mm", bad / "cut.ply");
+  auto doomed = client.Post("/api/v1/assembly-checks",
+                            json{{"upper_scan", a["scan_id"]}, {"lower_scan", d["scan_id"]}}.dump(),
+                            "application/json");
+  ASSERT_TRUE(doomed);
+  ASSERT_EQ(doomed->status, 202) << doomed->body;
+  const std::string doomed_link = json::parse(doomed->body)["links"]["self"];
 
   // A check waiting for an analysis has no picture yet; neither has an unanalysed face.
   auto pending = client.Post(
@@ -138,6 +149,13 @@ TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
 
   ASSERT_EQ(waitForJob(client, a["job_id"])["state"], "succeeded");
   ASSERT_EQ(waitForJob(client, b["job_id"])["state"], "succeeded");
+  ASSERT_EQ(waitForJob(client, d["job_id"])["state"], "failed");
+  EXPECT_EQ(body(client.Get(doomed_link))["state"], "failed");
+  const auto failed = client.Get(doomed_link + "/plot.svg");
+  expectProblem(failed, 409);
+  EXPECT_NE(json::parse(failed->body)["detail"].get<std::string>().find(" failed: "),
+            std::string::npos)
+      << failed->body;
   auto created = client.Post(
       "/api/v1/assembly-checks",
       json{{"upper_scan", a["scan_id"]}, {"lower_scan", b["scan_id"]}, {"tolerance_mm", 10}}.dump(),
