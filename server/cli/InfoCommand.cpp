@@ -5,12 +5,15 @@
 #include "server/cli/Progress.h"
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
 
 namespace towerscan::server {
 namespace {
+
+constexpr std::uintmax_t kBigScanBytes = std::uintmax_t{32} << 20;
 
 struct InfoOptions {
   std::string scan;
@@ -55,7 +58,11 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
     try {
       engine::ReadParams params;
       params.units = *engine::parseUnits(options->units);
-      Progress progress("info", verbosity(app));
+      // A small file is read in a blink: its progress would only be noise.
+      std::error_code size_error;
+      const bool big = std::filesystem::file_size(options->scan, size_error) >= kBigScanBytes;
+      const Verbosity level = verbosity(app);
+      Progress progress("info", big || level == Verbosity::Verbose ? level : Verbosity::Quiet);
       params.progress = progress.part("", 0.0, 1.0);
       progress.update("read", 0.0);
       const engine::ScanData data = engine::readScan(options->scan, params);

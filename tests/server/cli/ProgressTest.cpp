@@ -1,5 +1,6 @@
 #include "server/cli/Progress.h"
 
+#include "engine/io/PlyWriter.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -169,6 +170,22 @@ TEST(ProgressTest, VerboseAfterTheCommandTimesEachStageAndBothTogetherAreBadUsag
   EXPECT_NE(lines.find("[analyze] preprocess took "), std::string::npos) << lines;
   EXPECT_NE(lines.find("[analyze] warning: "), std::string::npos) << lines;
   EXPECT_EQ(testing::runTowerscan("-q analyze " + scan().string() + " -v").exit_code, 2);
+}
+
+TEST(ProgressTest, InfoShowsTheReadOnlyOfBigFiles) {
+  testing::TempDir dir;
+  engine::Cloud cloud;
+  for (int i = 0; i < 3000000; ++i) {  // 36 MB of binary PLY
+    cloud.points.emplace_back(static_cast<float>(i % 2000), static_cast<float>(i / 2000), 0.0f);
+  }
+  engine::writePly(dir / "big.ply", cloud, {});
+  const auto err = dir / "stderr.txt";
+  ASSERT_EQ(testing::runTowerscan("info " + (dir / "big.ply").string(), err.string()).exit_code, 0);
+  const std::string lines = testing::readFile(err);
+  EXPECT_NE(lines.find("[info] read 0 %\n"), std::string::npos) << lines;
+  EXPECT_NE(lines.find("[info] read 52 %\n"), std::string::npos) << lines;  // 6 x 262,144 points
+  ASSERT_EQ(testing::runTowerscan("info " + scan().string(), err.string()).exit_code, 0);
+  EXPECT_EQ(testing::readFile(err), "");
 }
 
 TEST(ProgressTest, OnATerminalAnalyzeDrawsABarAndStdoutStaysClean) {
