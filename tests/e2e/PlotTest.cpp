@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -150,7 +151,13 @@ TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
   ASSERT_EQ(waitForJob(client, a["job_id"])["state"], "succeeded");
   ASSERT_EQ(waitForJob(client, b["job_id"])["state"], "succeeded");
   ASSERT_EQ(waitForJob(client, d["job_id"])["state"], "failed");
-  EXPECT_EQ(body(client.Get(doomed_link))["state"], "failed");
+  // The worker fails the scan's checks just after its job.
+  json doomed_doc;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  do {
+    doomed_doc = body(client.Get(doomed_link));
+  } while (doomed_doc["state"] == "pending" && std::chrono::steady_clock::now() < deadline);
+  ASSERT_EQ(doomed_doc["state"], "failed") << doomed_doc.dump();
   const auto failed = client.Get(doomed_link + "/plot.svg");
   expectProblem(failed, 409);
   EXPECT_NE(json::parse(failed->body)["detail"].get<std::string>().find(" failed: "),
