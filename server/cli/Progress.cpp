@@ -86,7 +86,9 @@ void Progress::update(std::string_view stage, double fraction) {
       }
       return;
     case ProgressStyle::Bar:
-      if (!bar_shown_ || now - last_draw_ >= kBarInterval) {
+      // A new stage is drawn at once (a skipped one could stand for minutes); within a
+      // stage, at most ten redraws a second.
+      if (changed || !bar_shown_ || now - last_draw_ >= kBarInterval) {
         draw(percent);
         last_draw_ = now;
       }

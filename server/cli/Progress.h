@@ -31,7 +31,7 @@ void addHelpFooters(CLI::App& app);
 [[nodiscard]] Verbosity verbosity(const CLI::App& app);
 
 enum class ProgressStyle {
-  Bar,    ///< one line redrawn in place with carriage returns, ≤ 10 times a second
+  Bar,    ///< one line redrawn in place: on a stage change, else ≤ 10 times a second
   Lines,  ///< "[analyze] faces 10 %", on a stage change or every 10 %
   None,
 };

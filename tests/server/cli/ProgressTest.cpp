@@ -107,7 +107,7 @@ TEST(ProgressTest, QuietWritesNothingAndNormalTakesNoNotes) {
   EXPECT_EQ(normal.text(), "[analyze] read 0 %\n");
 }
 
-TEST(ProgressTest, TheBarRedrawsInPlaceAtMostTenTimesASecondAndIsClearedAtTheEnd) {
+TEST(ProgressTest, TheBarRedrawsInPlaceOnStagesAndAtMostTenTimesASecondAndIsClearedAtTheEnd) {
   Capture capture;
   const auto start = std::chrono::steady_clock::now();
   {
@@ -121,8 +121,9 @@ TEST(ProgressTest, TheBarRedrawsInPlaceAtMostTenTimesASecondAndIsClearedAtTheEnd
   EXPECT_EQ(text.find('\n'), std::string::npos) << "a bar never starts a new line";
   EXPECT_EQ(text.rfind("[analyze] [", 1), 1U) << text;
   const auto draws = std::count(text.begin(), text.end(), '\r') - 1;  // the last one clears
-  EXPECT_GE(draws, 1);
-  EXPECT_LE(static_cast<double>(draws), 1.0 + elapsed_ms / 100.0) << text;
+  EXPECT_GE(draws, 2);                                                // both stages
+  EXPECT_NE(text.find("% faces"), std::string::npos);
+  EXPECT_LE(static_cast<double>(draws), 2.0 + elapsed_ms / 100.0) << text;
   EXPECT_EQ(text.substr(text.size() - 4), "\r\x1b[K");
 }
 
