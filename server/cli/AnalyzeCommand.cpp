@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace towerscan::server {
 namespace {
@@ -36,10 +38,13 @@ void printFace(const engine::FaceAnalysis& face) {
 void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
   auto* command = app.add_subcommand(
       "analyze", "find both end faces of a segment scan: planes, contours, corners");
-  auto scan = std::make_shared<std::string>();
+  auto scans = std::make_shared<std::vector<std::string>>();
   auto options = std::make_shared<PipelineOptions>();
   auto svg = std::make_shared<std::string>();
-  command->add_option("SCAN", *scan, "segment scan (PLY, PCD, XYZ, PTS, CSV, PTX, LAS)")
+  command
+      ->add_option("SCAN", *scans,
+                   "segment scan (PLY, PCD, XYZ, PTS, CSV, PTX, LAS, E57); several files are the "
+                   "stations of one scan, or give one station manifest (.json, docs/API.md)")
       ->required()
       ->check(CLI::ExistingFile);
   addPipelineOptions(*command, *options);
@@ -49,18 +54,23 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
                    "/api/v1/scans/{id}/faces/{face}/plot.svg draws it), to FILE with the face "
                    "inserted: faces.svg gives faces-upper.svg and faces-lower.svg")
       ->type_name("FILE");
-  command->callback([scan, options, svg, &app, &exit_code] {
+  command->callback([scans, options, svg, &app, &exit_code] {
     try {
       const engine::AnalysisParams params = analysisParams(*options);
       Progress progress("analyze", verbosity(app));
-      const engine::ScanAnalysis analysis =
-          readAndAnalyze(*scan, *options, params, progress, "", 0.0, 1.0);
+      const StationsAnalysis read =
+          readAndAnalyzeStations(*scans, *options, params, progress, "", 0.0, 1.0);
+      const engine::ScanAnalysis& analysis = read.analysis;
+      std::string scan = (*scans)[0];
+      for (std::size_t i = 1; i < scans->size(); ++i) scan += " + " + (*scans)[i];
       progress.finish();
       if (options->json) {
-        std::cout << api::analysisJson(analysis, params).dump(2) << "\n";
+        nlohmann::json doc = api::analysisJson(analysis, params);
+        if (!read.stations.is_null()) doc["stations"] = read.stations;
+        std::cout << doc.dump(2) << "\n";
       } else {
         std::printf("%s: %zu points, %zu kept (%.1f %% removed), axis (%.5f, %.5f, %.5f)\n",
-                    scan->c_str(), analysis.input_points, analysis.kept_points,
+                    scan.c_str(), analysis.input_points, analysis.kept_points,
                     100.0 * analysis.removed_fraction, analysis.axis.x(), analysis.axis.y(),
                     analysis.axis.z());
         for (const auto* face : {&analysis.upper, &analysis.lower}) {
@@ -77,7 +87,7 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
         }
       }
       if (!svg->empty()) {
-        for (const auto& path : writeFaceSvgs(*svg, *scan, analysis, params)) {
+        for (const auto& path : writeFaceSvgs(*svg, scan, analysis, params)) {
           if (!options->json) std::printf("picture: %s\n", path.c_str());
         }
       }

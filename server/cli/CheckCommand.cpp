@@ -5,9 +5,12 @@
 #include "server/cli/PipelineOptions.h"
 #include "server/cli/SvgOutput.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace towerscan::server {
 namespace {
@@ -15,6 +18,9 @@ namespace {
 struct CheckOptions {
   std::string upper_scan;
   std::string lower_scan;
+  /// The station files (or one manifest) of each scan.
+  std::vector<std::string> upper_files;
+  std::vector<std::string> lower_files;
   double tolerance_mm = 10.0;
   std::string svg;
   PipelineOptions pipeline;
@@ -60,12 +66,40 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
   auto* command = app.add_subcommand(
       "check", "assembly errors between segment N's upper face and segment N+1's lower face");
   auto options = std::make_shared<CheckOptions>();
-  command->add_option("UPPER_SCAN", options->upper_scan, "scan of segment N (its upper face)")
+  // CLI11 fills the first list positional with everything, "--" included; the validator
+  // turns it away from the upper list once the "--" has been seen (it is kept in
+  // remaining()), so the files after it go to LOWER_SCAN.
+  struct Split {
+    std::vector<std::string> accepted;
+    std::size_t replayed = 0;
+  };
+  auto split = std::make_shared<Split>();
+  const auto before_separator = [command, split](std::string& value) {
+    const auto rest = command->remaining();
+    if (std::find(rest.begin(), rest.end(), "--") == rest.end()) {
+      split->accepted.push_back(value);
+      return std::string();
+    }
+    // After parsing, CLI11 validates the stored values again, in order.
+    if (split->replayed < split->accepted.size() && split->accepted[split->replayed] == value) {
+      ++split->replayed;
+      return std::string();
+    }
+    return std::string("after --");
+  };
+  command
+      ->add_option("UPPER_SCAN", options->upper_files,
+                   "scan of segment N (its upper face): one file, a station manifest (.json), or "
+                   "several station files ended by --")
       ->required()
+      ->check(CLI::Validator(before_separator, "", "before --"))
       ->check(CLI::ExistingFile);
-  command->add_option("LOWER_SCAN", options->lower_scan, "scan of segment N+1 (its lower face)")
-      ->required()
+  command
+      ->add_option("LOWER_SCAN", options->lower_files,
+                   "scan of segment N+1 (its lower face), the same way")
       ->check(CLI::ExistingFile);
+  command->validate_positionals();
+  command->allow_extras();
   command->add_option("--tolerance-mm", options->tolerance_mm, "largest allowed corner error")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -75,15 +109,38 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
                    "also write the check's picture to FILE (SVG, as GET "
                    "/api/v1/assembly-checks/{id}/plot.svg draws it)")
       ->type_name("FILE");
-  command->footer("Exit status: 0 within tolerance, 3 out of tolerance, 1 failure, 2 usage.");
-  command->callback([options, &app, &exit_code] {
+  command->footer(
+      "Several station files per scan: towerscan check a1.ptx a2.ptx -- b1.e57 b2.e57 (the "
+      "upper scan's stations, --, the lower scan's). Exit status: 0 within tolerance, 3 out of "
+      "tolerance, 1 failure, 2 usage.");
+  command->callback([options, command, &app, &exit_code] {
+    for (const auto& extra : command->remaining()) {
+      if (extra != "--") throw CLI::ExtrasError({extra});
+    }
+    if (options->lower_files.empty()) {
+      if (options->upper_files.size() != 2) {
+        throw CLI::ValidationError("LOWER_SCAN",
+                                   "give the upper scan's files, --, then the lower scan's");
+      }
+      options->lower_files = {options->upper_files[1]};
+      options->upper_files.resize(1);
+    }
+    const auto join = [](const std::vector<std::string>& files) {
+      std::string out = files[0];
+      for (std::size_t i = 1; i < files.size(); ++i) out += " + " + files[i];
+      return out;
+    };
+    options->upper_scan = join(options->upper_files);
+    options->lower_scan = join(options->lower_files);
     try {
       const engine::AnalysisParams params = analysisParams(options->pipeline);
       Progress progress("check", verbosity(app));
-      const engine::ScanAnalysis upper = readAndAnalyze(options->upper_scan, options->pipeline,
-                                                        params, progress, "upper scan", 0.0, 0.5);
-      const engine::ScanAnalysis lower = readAndAnalyze(options->lower_scan, options->pipeline,
-                                                        params, progress, "lower scan", 0.5, 1.0);
+      const StationsAnalysis upper_read = readAndAnalyzeStations(
+          options->upper_files, options->pipeline, params, progress, "upper scan", 0.0, 0.5);
+      const StationsAnalysis lower_read = readAndAnalyzeStations(
+          options->lower_files, options->pipeline, params, progress, "lower scan", 0.5, 1.0);
+      const engine::ScanAnalysis& upper = upper_read.analysis;
+      const engine::ScanAnalysis& lower = lower_read.analysis;
       progress.finish();
       const engine::FaceAnalysis& upper_face =
           requireFace(upper.upper, options->upper_scan, "upper");
@@ -92,9 +149,11 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       engine::AssemblyParams assembly;
       assembly.tolerance_mm = options->tolerance_mm;
       const engine::AssemblyReport report = engine::checkAssembly(upper_face, lower_face, assembly);
-      const nlohmann::json doc = api::checkReportJson(
+      nlohmann::json doc = api::checkReportJson(
           api::scanSummary(options->upper_scan, upper), upper_face,
           api::scanSummary(options->lower_scan, lower), lower_face, report, params);
+      if (!upper_read.stations.is_null()) doc["upper"]["stations"] = upper_read.stations;
+      if (!lower_read.stations.is_null()) doc["lower"]["stations"] = lower_read.stations;
       if (!options->svg.empty()) writeCheckSvg(options->svg, doc, upper, lower, params);
       if (options->pipeline.json) {
         std::cout << doc.dump(2) << "\n";

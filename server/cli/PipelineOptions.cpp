@@ -1,8 +1,10 @@
 #include "server/cli/PipelineOptions.h"
 
+#include "api/Stations.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 #include "engine/io/Units.h"
+#include "engine/registration/Stations.h"
 
 #include <thread>
 
@@ -11,6 +13,7 @@ namespace towerscan::server {
 void addPipelineOptions(CLI::App& command, PipelineOptions& options) {
   command.add_option("--units", options.units, "units of the scan files' coordinates")
       ->check(CLI::IsMember({"mm", "m"}))
+      ->each([&options](const std::string&) { options.units_given = true; })
       ->capture_default_str();
   command.add_option("--method", options.method, "contour method")
       ->check(CLI::IsMember({"multiscale", "alpha", "raster"}))
@@ -22,6 +25,12 @@ void addPipelineOptions(CLI::App& command, PipelineOptions& options) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   command.add_flag("--json", options.json, "print the JSON report");
+  command
+      .add_option("--register", options.register_method,
+                  "refine the stations of a multi-station scan: none, or icp (each against "
+                  "the others, point-to-plane)")
+      ->check(CLI::IsMember({"none", "icp"}))
+      ->capture_default_str();
 }
 
 engine::AnalysisParams analysisParams(const PipelineOptions& options) {
@@ -60,6 +69,42 @@ engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
   }
   analysis.warnings.insert(analysis.warnings.begin(), data.warnings.begin(), data.warnings.end());
   return analysis;
+}
+
+StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
+                                        const PipelineOptions& options,
+                                        const engine::AnalysisParams& params, Progress& progress,
+                                        const std::string& label, double from, double to) {
+  const bool icp = options.register_method == "icp";
+  api::StationList list = api::stationList(scans);
+  if (list.files.size() == 1 && !list.files[0].transform && !icp && !list.units) {
+    return {readAndAnalyze(list.files[0].path, options, params, progress, label, from, to),
+            nullptr};
+  }
+  const engine::Units units = *engine::parseUnits(options.units);
+  if (list.units && options.units_given && *list.units != units) {
+    throw engine::Error("stations", "mixed units: --units " + options.units +
+                                        " but the manifest says " +
+                                        (*list.units == engine::Units::Metres ? "m" : "mm"));
+  }
+  const double read_end = from + 0.1 * (to - from);
+  const std::string prefix = label.empty() ? "" : label + ": ";
+  progress.part(label, from, read_end)("read", 0.0);
+  engine::StationsParams read;
+  read.units = list.units.value_or(units);
+  read.register_icp = icp;
+  read.icp.threads = params.threads;
+  const engine::StationsScan scan = engine::readStations(list.files, read);
+  progress.note(prefix + "read " + std::to_string(scan.data.cloud.size()) + " points from " +
+                std::to_string(scan.stations.size()) + " stations in " +
+                std::to_string(list.files.size()) + " files");
+  for (const auto& w : scan.data.warnings) progress.note(prefix + "warning: " + w);
+  engine::ScanAnalysis analysis =
+      engine::analyzeScan(scan.data.cloud, params, progress.part(label, read_end, to));
+  for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
+  analysis.warnings.insert(analysis.warnings.begin(), scan.data.warnings.begin(),
+                           scan.data.warnings.end());
+  return {std::move(analysis), api::stationsJson(scan)};
 }
 
 }  // namespace towerscan::server

@@ -5,9 +5,11 @@
 #include "server/cli/Progress.h"
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace towerscan::server {
 
@@ -18,9 +20,13 @@ struct PipelineOptions {
   /// 0 means every hardware thread.
   int threads = 0;
   bool json = false;
+  /// Station refinement: "none" or "icp".
+  std::string register_method = "none";
+  /// --units was given (a manifest naming other units is then an error).
+  bool units_given = false;
 };
 
-/// Adds --units, --method, --corners, --threads and --json to `command`.
+/// Adds --units, --method, --corners, --threads, --json and --register to `command`.
 void addPipelineOptions(CLI::App& command, PipelineOptions& options);
 
 [[nodiscard]] engine::AnalysisParams analysisParams(const PipelineOptions& options);
@@ -34,5 +40,21 @@ void addPipelineOptions(CLI::App& command, PipelineOptions& options);
                                                   const engine::AnalysisParams& params,
                                                   Progress& progress, const std::string& label,
                                                   double from, double to);
+
+/// One scan's analysis and, for several stations, its `stations` report section.
+struct StationsAnalysis {
+  engine::ScanAnalysis analysis;
+  /// Null for a single file read without registration.
+  nlohmann::json stations;
+};
+
+/// As readAndAnalyze, for a scan given as station files or one station manifest
+/// (api::stationList); a single file without --register reads as readAndAnalyze does.
+/// Throws engine::Error naming the file or manifest.
+[[nodiscard]] StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
+                                                      const PipelineOptions& options,
+                                                      const engine::AnalysisParams& params,
+                                                      Progress& progress, const std::string& label,
+                                                      double from, double to);
 
 }  // namespace towerscan::server

@@ -24,6 +24,8 @@ struct SynthOptions {
   std::vector<double> offset_mm;
   int stations = 0;  ///< 0: not given, no PTX
   bool double_precision = false;
+  /// Each station as its own PTX file in metres, with a station manifest per scan.
+  bool stations_ptx = false;
   int threads = 0;
 };
 
@@ -33,6 +35,20 @@ void writeTruth(const std::filesystem::path& path, const nlohmann::json& truth) 
   out.close();
   if (!out)
     throw engine::Error("synth", "cannot write " + path.string(), engine::ErrorKind::Internal);
+}
+
+// upper_s1.ptx ... (one station each, its station-to-scan transform in the header) and
+// upper_stations.json, the manifest that `towerscan check` and `analyze` accept.
+void writeStationFiles(const std::filesystem::path& dir, const std::string& scan,
+                       const engine::SynthScan& synth) {
+  nlohmann::json manifest = {{"units", "m"}, {"stations", nlohmann::json::array()}};
+  const std::vector<engine::PtxStation> stations = engine::ptxStations(synth);
+  for (std::size_t s = 0; s < stations.size(); ++s) {
+    const std::string name = scan + "_s" + std::to_string(s + 1) + ".ptx";
+    engine::writePtx(dir / name, {stations[s]}, engine::Units::Metres);
+    manifest["stations"].push_back({{"file", name}});
+  }
+  writeTruth(dir / (scan + "_stations.json"), manifest);
 }
 
 void run(const SynthOptions& options, Progress& progress, Verbosity verbosity) {
@@ -65,6 +81,11 @@ void run(const SynthOptions& options, Progress& progress, Verbosity verbosity) {
     files.lower_ptx = "lower.ptx";
     engine::writePtx(dir / files.upper_ptx, engine::ptxStations(pair.upper), engine::Units::Metres);
     engine::writePtx(dir / files.lower_ptx, engine::ptxStations(pair.lower), engine::Units::Metres);
+  }
+  if (options.stations_ptx) {
+    progress.update("write station PTX files", 0.95);
+    writeStationFiles(dir, "upper", pair.upper);
+    writeStationFiles(dir, "lower", pair.lower);
   }
   writeTruth(dir / "truth.json", api::synthTruthJson(pair, params, files));
   progress.finish();
@@ -112,6 +133,9 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
   command->add_flag("--both-faces", p.both_faces,
                     "scan each segment whole: elevated and low stations, both end faces");
   command->add_flag("--double", options->double_precision, "double x, y, z in the PLY files");
+  command->add_flag("--stations-ptx", options->stations_ptx,
+                    "also write each station as its own PTX in metres (upper_s1.ptx, ...) with "
+                    "the manifests upper_stations.json and lower_stations.json");
   command->add_option("--threads", options->threads, "threads (default: all cores)");
   command->footer(
       "upper.ply is segment N, whose upper face is checked: the first argument of `towerscan "
