@@ -382,10 +382,14 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
 std::string readJsonBody(const httplib::ContentReader& reader, const ApiContext& ctx) {
   std::string text;
   bool too_large = false;
+  std::uint64_t seen = 0;
   const bool ok = reader([&](const char* data, std::size_t size) {
-    if (text.size() + size > ctx.options.max_json_bytes) {
+    seen += size;
+    if (too_large || text.size() + size > ctx.options.max_json_bytes) {
+      // Read on for a while, so a client still sending gets to read the 413.
       too_large = true;
-      return false;
+      text.clear();
+      return seen <= kMaxDrainBytes;
     }
     text.append(data, size);
     return true;
