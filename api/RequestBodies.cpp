@@ -29,7 +29,7 @@ json parseJsonBody(std::string_view text) {
   if (jsonDepth(text) > kMaxJsonDepth) throw ApiError(400, "the JSON body is nested too deeply");
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e400
     throw ApiError(400, std::string("the body is not valid JSON: ") + e.what());
   }
 }
