@@ -728,6 +728,26 @@ std::string authProblem(const httplib::Request& req, const ApiContext& ctx) {
   return {};
 }
 
+// Empty when the body's framing is sound. httplib reads Content-Length "1e3" as 1 and
+// takes the first of two differing lengths; either would leave bytes of the body to be
+// read as another request.
+std::string framingProblem(const httplib::Request& req) {
+  const std::size_t lengths = req.get_header_value_count("Content-Length");
+  if (lengths == 0) return {};
+  if (req.has_header("Transfer-Encoding")) {
+    return "a request must not have both Content-Length and Transfer-Encoding";
+  }
+  const std::string first = req.get_header_value("Content-Length");
+  for (std::size_t i = 0; i < lengths; ++i) {
+    const std::string value = req.get_header_value("Content-Length", i);
+    if (value != first) return "the request has differing Content-Length headers";
+    if (value.empty() || value.find_first_not_of("0123456789") != std::string::npos) {
+      return "Content-Length must be a decimal number of bytes";
+    }
+  }
+  return {};
+}
+
 void answerUnauthorized(httplib::Response& res, const std::string& detail) {
   res.set_header("WWW-Authenticate", "Bearer");
   sendProblem(res, makeProblem(401, detail));
@@ -816,6 +836,22 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
 
   server.set_pre_routing_handler([&ctx](const httplib::Request& req, httplib::Response& res) {
     beginRequest(res);
+    // httplib bounds each header line (8 KiB) but not their number.
+    constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
+    std::size_t header_bytes = 0;
+    for (const auto& [name, value] : req.headers) header_bytes += name.size() + value.size() + 4;
+    if (header_bytes > kMaxHeaderBytes) {
+      res.set_header("Connection", "close");
+      sendProblem(res,
+                  makeProblem(431, "the request headers are " + std::to_string(header_bytes) +
+                                       " bytes; the limit is " + std::to_string(kMaxHeaderBytes)));
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (const std::string problem = framingProblem(req); !problem.empty()) {
+      res.set_header("Connection", "close");
+      sendProblem(res, makeProblem(400, problem));
+      return httplib::Server::HandlerResponse::Handled;
+    }
     const bool has_body = req.has_header("Transfer-Encoding") ||
                           req.get_header_value<std::uint64_t>("Content-Length") > 0;
     // A request with a body is authenticated by its handler, which can drain the body.
