@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <fstream>
@@ -159,11 +160,35 @@ bool RawConnection::send(const std::string& bytes) {
   return true;
 }
 
-std::string RawConnection::receive(std::chrono::milliseconds timeout) {
+namespace {
+
+// How many whole responses `text` holds (a response without Content-Length has no body).
+int completeResponses(const std::string& text) {
+  int count = 0;
+  std::size_t at = 0;
+  while (true) {
+    const auto end = text.find("\r\n\r\n", at);
+    if (end == std::string::npos) return count;
+    std::size_t length = 0;
+    std::string head = text.substr(at, end - at);
+    std::transform(head.begin(), head.end(), head.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (const auto field = head.find("\r\ncontent-length:"); field != std::string::npos) {
+      length = std::stoul(head.substr(field + 17));
+    }
+    if (text.size() < end + 4 + length) return count;
+    ++count;
+    at = end + 4 + length;
+  }
+}
+
+}  // namespace
+
+std::string RawConnection::receive(std::chrono::milliseconds timeout, int responses) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::string text;
   char buffer[65536];
-  while (true) {
+  while (completeResponses(text) < responses) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) break;

@@ -54,14 +54,15 @@ class RawConnection {
   RawConnection& operator=(const RawConnection&) = delete;
   /// Sends all of `bytes`; false once the peer has closed or reset the connection.
   bool send(const std::string& bytes);
-  /// Reads until the server closes the connection or `timeout` passes.
-  [[nodiscard]] std::string receive(std::chrono::milliseconds timeout);
+  /// Reads until the server closes the connection, `responses` whole responses (headers
+  /// and Content-Length body) have arrived, or `timeout` passes.
+  [[nodiscard]] std::string receive(std::chrono::milliseconds timeout, int responses = 1);
 
  private:
   int fd_ = -1;
 };
 
-/// Sends `request` on a new connection and returns what came back (see RawConnection).
+/// Sends `request` on a new connection and returns the first response (see RawConnection).
 [[nodiscard]] std::string rawRequest(int port, const std::string& request,
                                      std::chrono::milliseconds timeout = std::chrono::seconds(10));
 
