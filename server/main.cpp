@@ -5,7 +5,8 @@
 
 int main(int argc, char** argv) {
   using namespace towerscan::server;
-  CLI::App app{"towerscan: virtual pre-assembly of steel bridge-tower segments from laser scans"};
+  CLI::App app{"towerscan: virtual pre-assembly of steel bridge-tower segments from laser scans",
+               "towerscan"};
   app.require_subcommand(1);
   addGlobalOptions(app);
   int exit_code = kExitOk;
