@@ -18,6 +18,9 @@ option(TOWERSCAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 if(TOWERSCAN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12 under ASan sees libstdc++'s std::regex std::function members as maybe
+  # uninitialized (a false positive in the standard library's headers, not in our code).
+  add_compile_options(-Wno-maybe-uninitialized)
 endif()
 option(TOWERSCAN_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang only)" OFF)
 
