@@ -18,9 +18,6 @@ option(TOWERSCAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 if(TOWERSCAN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
-  # GCC 12 under ASan sees libstdc++'s std::regex std::function members as maybe
-  # uninitialized (a false positive in the standard library's headers, not in our code).
-  add_compile_options(-Wno-maybe-uninitialized)
 endif()
 option(TOWERSCAN_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang only)" OFF)
 
@@ -33,6 +30,11 @@ enable_testing()
 add_subdirectory(engine)
 add_subdirectory(storage)
 add_subdirectory(api)
+if(TOWERSCAN_SANITIZE)
+  # GCC 12 under ASan sees libstdc++'s std::regex std::function members (Http.cpp) as maybe
+  # uninitialized: a false positive in the standard library's headers, not in our code.
+  target_compile_options(towerscan_api PRIVATE -Wno-maybe-uninitialized)
+endif()
 add_subdirectory(server)
 add_subdirectory(tests)
 add_subdirectory(bench)
