@@ -83,7 +83,24 @@ CREATE TABLE face_samples (
 );
 )sql";
 
-constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}};
+// Multi-station scans: every station file of a scan (the scan's own file_path is station 1),
+// and whether the worker refines the stations by ICP.
+constexpr std::string_view kV3 = R"sql(
+CREATE TABLE station_files (
+  scan_id INTEGER NOT NULL REFERENCES scans(id),
+  idx INTEGER NOT NULL,
+  path TEXT NOT NULL,
+  format TEXT NOT NULL,
+  original_name TEXT,
+  size_bytes INTEGER NOT NULL,
+  sha256 TEXT NOT NULL,
+  transform_json TEXT,
+  PRIMARY KEY (scan_id, idx)
+);
+ALTER TABLE scans ADD COLUMN register_method TEXT NOT NULL DEFAULT 'none';
+)sql";
+
+constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3}};
 
 }  // namespace
 

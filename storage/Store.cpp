@@ -13,7 +13,7 @@ constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "s
 
 const std::string kScanColumns =
     "s.id, s.segment_id, t.name, g.name, g.\"order\", s.units, s.format, s.file_path, "
-    "s.original_name, s.size_bytes, s.sha256, s.created_at "
+    "s.original_name, s.size_bytes, s.sha256, s.created_at, s.register_method "
     "FROM scans s JOIN segments g ON g.id = s.segment_id JOIN towers t ON t.id = g.tower_id ";
 
 ScanRow readScan(const Statement& s) {
@@ -29,6 +29,7 @@ ScanRow readScan(const Statement& s) {
   r.original_name = s.optionalText(8);
   r.size_bytes = s.integer(9);
   r.sha256 = s.text(10);
+  r.register_method = s.text(12);
   r.created_at = s.text(11);
   return r;
 }
@@ -141,14 +142,16 @@ Store::~Store() = default;
 
 std::pair<Id, Id> Store::createScan(
     const NewScan& scan, const std::function<std::string(Id)>& place_file,
-    const std::function<std::pair<int, std::string>(Id, Id)>& respond) {
+    const std::function<std::pair<int, std::string>(Id, Id)>& respond,
+    const std::function<std::vector<StationFileRow>(Id)>& place_stations) {
   return with([&](Database& db) {
     Transaction tx(db);
     const Id tower_id = upsertTower(db, scan.tower);
     const Id segment_id = upsertSegment(db, tower_id, scan.segment, scan.order);
     Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
-                              "original_name, size_bytes, sha256, idempotency_key, created_at) "
-                              "VALUES (?, ?, ?, '', ?, ?, ?, ?, ") +
+                              "original_name, size_bytes, sha256, idempotency_key, "
+                              "register_method, created_at) "
+                              "VALUES (?, ?, ?, '', ?, ?, ?, ?, ?, ") +
                       kNow + ")")
         .bind(1, segment_id)
         .bind(2, scan.units)
@@ -157,6 +160,7 @@ std::pair<Id, Id> Store::createScan(
         .bind(5, scan.size_bytes)
         .bind(6, scan.sha256)
         .bind(7, scan.idempotency_key)
+        .bind(8, scan.register_method)
         .run();
     const Id scan_id = db.lastInsertId();
     Statement(db, std::string("INSERT INTO jobs (scan_id, state, created_at, updated_at) "
@@ -175,6 +179,22 @@ std::pair<Id, Id> Store::createScan(
         .bind(3, body)
         .bind(4, scan_id)
         .run();
+    if (place_stations) {
+      for (const StationFileRow& row : place_stations(scan_id)) {
+        Statement(db,
+                  "INSERT INTO station_files (scan_id, idx, path, format, original_name, "
+                  "size_bytes, sha256, transform_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
+            .bind(1, scan_id)
+            .bind(2, row.index)
+            .bind(3, row.path)
+            .bind(4, row.format)
+            .bind(5, row.original_name)
+            .bind(6, row.size_bytes)
+            .bind(7, row.sha256)
+            .bind(8, row.transform_json)
+            .run();
+      }
+    }
     tx.commit();
     return std::pair{scan_id, job_id};
   });
@@ -210,9 +230,31 @@ std::vector<ScanRow> Store::scansOfSegment(Id segment_id) {
   });
 }
 
+std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
+  return with([&](Database& db) {
+    Statement s(db,
+                "SELECT idx, path, format, original_name, size_bytes, sha256, transform_json "
+                "FROM station_files WHERE scan_id = ? ORDER BY idx");
+    s.bind(1, scan_id);
+    std::vector<StationFileRow> rows;
+    while (s.step()) {
+      StationFileRow r;
+      r.index = s.integer(0);
+      r.path = s.text(1);
+      r.format = s.text(2);
+      r.original_name = s.optionalText(3);
+      r.size_bytes = s.integer(4);
+      r.sha256 = s.text(5);
+      r.transform_json = s.optionalText(6);
+      rows.push_back(std::move(r));
+    }
+    return rows;
+  });
+}
+
 std::vector<std::string> Store::scanFilePaths() {
   return with([&](Database& db) {
-    Statement s(db, "SELECT file_path FROM scans");
+    Statement s(db, "SELECT file_path FROM scans UNION SELECT path FROM station_files");
     std::vector<std::string> paths;
     while (s.step()) paths.push_back(s.text(0));
     return paths;

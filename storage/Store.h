@@ -52,6 +52,7 @@ struct ScanRow {
   std::int64_t size_bytes = 0;
   std::string sha256;
   std::string created_at;
+  std::string register_method = "none";
 };
 
 struct JobRow {
@@ -82,6 +83,18 @@ struct CheckRow {
   std::optional<std::string> finished_at;
 };
 
+/// One station file of a multi-station scan.
+struct StationFileRow {
+  std::int64_t index = 1;  ///< 1-based; station 1 is the scan's own file
+  std::string path;
+  std::string format;
+  std::optional<std::string> original_name;
+  std::int64_t size_bytes = 0;
+  std::string sha256;
+  /// The client's 4×4 transform (JSON, row-major, the scan's units), if any.
+  std::optional<std::string> transform_json;
+};
+
 /// A scan to record; the file is already complete on disk.
 struct NewScan {
   std::string tower;
@@ -93,6 +106,8 @@ struct NewScan {
   std::int64_t size_bytes = 0;
   std::string sha256;
   std::optional<std::string> idempotency_key;
+  /// Station refinement the worker runs: "none" or "icp".
+  std::string register_method = "none";
 };
 
 /// The answer first given to an upload, replayed for a retried Idempotency-Key.
@@ -125,9 +140,14 @@ class Store {
   // Scans. `place_file(scan_id)` moves the upload to its final path and returns it;
   // `respond(scan_id, job_id)` builds the answer kept for idempotent retries. Both run
   // inside the transaction, so a crash leaves either everything or nothing.
-  std::pair<Id, Id> createScan(const NewScan& scan,
-                               const std::function<std::string(Id)>& place_file,
-                               const std::function<std::pair<int, std::string>(Id, Id)>& respond);
+  // `place_stations(scan_id)`, for a multi-station upload, moves the other station files
+  // and returns every station's row (station 1 included), recorded in the same transaction.
+  std::pair<Id, Id> createScan(
+      const NewScan& scan, const std::function<std::string(Id)>& place_file,
+      const std::function<std::pair<int, std::string>(Id, Id)>& respond,
+      const std::function<std::vector<StationFileRow>(Id)>& place_stations = {});
+  /// The station files of a multi-station scan, by index; empty for a single-file scan.
+  [[nodiscard]] std::vector<StationFileRow> stationFiles(Id scan_id);
   [[nodiscard]] std::optional<StoredResponse> responseForKey(const std::string& key);
   [[nodiscard]] std::optional<ScanRow> scan(Id id);
   [[nodiscard]] std::vector<ScanRow> scansOfSegment(Id segment_id);
