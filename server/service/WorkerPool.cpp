@@ -79,6 +79,7 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       return boundary(stage, 0.05 * share);
     };
     const engine::ScanData data = engine::readScan(scan->file_path, read);
+    if (options.stage_finished) options.stage_finished("read", data.elapsed_ms);
     if (!boundary("analyse", 0.05)) {
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
     }
@@ -97,7 +98,6 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
                       doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
                       analysis.upper.has_value(), analysis.lower.has_value());
     if (options.stage_finished) {
-      options.stage_finished("read", data.elapsed_ms);
       for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);
     }
     if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");

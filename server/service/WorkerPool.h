@@ -26,8 +26,8 @@ struct WorkerOptions {
   int progress_interval_ms = 250;
   /// Receives one line per job event (start, finish, failure).
   std::function<void(const std::string&)> log;
-  /// Receives the duration of each stage of a succeeded analysis (read, then the engine's
-  /// timings), ms.
+  /// Receives stage durations, ms: the read as soon as it is done, the engine's stages
+  /// when the analysis has succeeded (its timings come with its result).
   std::function<void(std::string_view stage, double ms)> stage_finished;
 };
 
