@@ -1,6 +1,7 @@
-// The plain PCL pipeline of issue 3 against `check` (analyzeScan on both scans, then
-// checkAssembly), side by side on one synthetic 1M-point pair with sharp corners: times,
-// corner accuracy against the truth, and the speed ratio.
+// The plain PCL pipeline of issue 3 against `check` (analyzeScan on both scans with the
+// default parameters, then checkAssembly), side by side on one synthetic pair with sharp
+// corners (1M points a scan by default; issue 6 also asks for 5M): times, corner accuracy
+// against the truth, and the speed ratio.
 // PCL pipeline: VoxelGrid → StatisticalOutlierRemoval → SACSegmentation (plane
 // perpendicular to Z) → largest EuclideanClusterExtraction → ConcaveHull (α = 20 mm) →
 // extremum corners. A plain pipeline has no axis-aware face search, so it is handed the
@@ -218,7 +219,7 @@ int main(int argc, char** argv) {
                          worstCorner(lower.lower->corners, pair.lower.face)),
                 worst_error);
     for (const auto* a : {&upper, &lower}) {
-      std::printf("  stages:");
+      std::printf("  denoising leaf %.0f mm, stages:", a->denoise_leaf_mm);
       for (const auto& t : a->timings) std::printf(" %s %.0f ms;", t.stage.c_str(), t.elapsed_ms);
       std::printf("\n");
     }
