@@ -114,7 +114,11 @@ paths:
         (SHA-256) and stored under the data dir by the new scan's id. The format is
         `format`, else the multipart file name's extension, else sniffed from the content;
         a declared format that the content contradicts is refused (422). A job is queued
-        to analyse the scan.
+        to analyse the scan. A multipart upload with several file parts is one scan from
+        several stations (in part order, station 1 first); a text part `transform_N` gives
+        station N's 4x4 transform (JSON, row-major, translation in the scan's `units`),
+        applied after any pose its PTX or E57 file carries. A non-rigid transform is refused
+        (422). See docs/API.md, "Multi-station scans".
       operationId: uploadScan
       parameters: &uploadParameters
         - {$ref: "#/components/parameters/Tower"}
@@ -122,6 +126,7 @@ paths:
         - {$ref: "#/components/parameters/Units"}
         - {$ref: "#/components/parameters/Order"}
         - {$ref: "#/components/parameters/Format"}
+        - {$ref: "#/components/parameters/Register"}
         - {$ref: "#/components/parameters/IdempotencyKey"}
       requestBody: &uploadBody
         required: true
@@ -133,7 +138,13 @@ paths:
               type: object
               required: [file]
               properties:
-                file: {type: string, format: binary}
+                file:
+                  description: A station file; repeat the part for every station of the scan.
+                  type: string
+                  format: binary
+              additionalProperties:
+                description: transform_N, station N's 4x4 transform as JSON (row-major).
+                type: string
       responses: &uploadResponses
         "202":
           description: Stored; the analysis job is queued. A retried Idempotency-Key replays this answer.
@@ -517,6 +528,11 @@ components:
       name: format
       in: query
       schema: {type: string, enum: [ply, pcd, xyz, pts, csv, txt, asc, ptx, las, laz, e57]}
+    Register:
+      name: register
+      in: query
+      description: Refine the stations of a multi-station scan by point-to-plane ICP before the analysis.
+      schema: {type: string, enum: [none, icp], default: none}
     IdempotencyKey:
       name: Idempotency-Key
       in: header
@@ -604,6 +620,10 @@ components:
         timings_ms: {type: object, additionalProperties: {type: number}}
         warnings: {type: array, items: {type: string}}
         read: {type: object}
+        stations:
+          description: Multi-station scans only; per station its file, points, transform (row-major, mm) and ICP figures (docs/API.md).
+          type: array
+          items: {type: object}
     Face:
       type: [object, "null"]
       properties:

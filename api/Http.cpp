@@ -7,9 +7,10 @@
 #include "api/MetricsHandler.h"
 #include "api/PlotRoutes.h"
 #include "api/Problem.h"
-#include "api/RequestBodies.h"
 #include "api/ReportJson.h"
+#include "api/RequestBodies.h"
 #include "api/Routes.h"
+#include "api/Stations.h"
 #include "api/Text.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
@@ -20,6 +21,7 @@
 #include <cerrno>
 #include <chrono>
 #include <map>
+#include <memory>
 #include <random>
 #include <regex>
 #include <stdexcept>
@@ -225,9 +227,86 @@ class UploadSlot {
   std::atomic<int>& counter_;
 };
 
+constexpr std::size_t kMaxStations = 64;
+
+// A further station file of a multipart upload.
+struct StationUpload {
+  explicit StationUpload(const storage::DataDir& dir) : file(dir) {}
+  storage::UploadFile file;
+  std::optional<std::string> original_name;
+  std::optional<engine::ScanFormat> declared;
+};
+
+// The format of a received station file, as for the first: declared or sniffed, and
+// agreeing. Throws ApiError 422 naming the station.
+engine::ScanFormat stationFormat(storage::UploadFile& file,
+                                 std::optional<engine::ScanFormat> declared,
+                                 const std::string& what) {
+  if (file.size() == 0) fail(400, what + " is empty");
+  try {
+    file.finish();
+  } catch (const storage::FileError& e) {
+    if (outOfSpace(e)) fail(507, "the disk is full; the partial upload was removed");
+    throw;
+  }
+  engine::ScanFormat sniffed;
+  try {
+    sniffed = engine::sniffFormat(file.path());
+  } catch (const engine::Error& e) {
+    fail(422, what + ": " + scrub(e.what(), file.path().string(), "the file"));
+  }
+  if (declared && !compatible(*declared, sniffed)) {
+    fail(422, what + ": its name says " + std::string(engine::formatName(*declared)) +
+                  " but the content is " + std::string(engine::formatName(sniffed)));
+  }
+  return declared ? *declared : sniffed;
+}
+
+// The station rows of a multi-station upload (paths are set when the scan id is known);
+// empty for a single file without a transform. Transforms are checked here, so that a
+// non-rigid one is refused before anything is stored.
+std::vector<storage::StationFileRow> checkStations(
+    const UploadRequest& up, const std::vector<std::unique_ptr<StationUpload>>& extra,
+    const std::map<std::int64_t, std::string>& transforms) {
+  if (extra.empty() && transforms.empty()) return {};
+  const std::int64_t count = static_cast<std::int64_t>(extra.size()) + 1;
+  std::vector<storage::StationFileRow> rows;
+  rows.push_back({1, "", up.scan.format, up.scan.original_name, up.scan.size_bytes, up.scan.sha256,
+                  std::nullopt});
+  for (std::size_t i = 0; i < extra.size(); ++i) {
+    const std::string what = "station " + std::to_string(i + 2);
+    const engine::ScanFormat format = stationFormat(extra[i]->file, extra[i]->declared, what);
+    rows.push_back({static_cast<std::int64_t>(i + 2), "", std::string(engine::formatName(format)),
+                    extra[i]->original_name, static_cast<std::int64_t>(extra[i]->file.size()),
+                    extra[i]->file.sha256(), std::nullopt});
+  }
+  const double mm_per_unit = up.scan.units == "m" ? 1000.0 : 1.0;
+  for (const auto& [n, text] : transforms) {
+    if (n < 1 || n > count) {
+      fail(400, "transform_" + std::to_string(n) + " names no station (the upload has " +
+                    std::to_string(count) + ")");
+    }
+    const std::string what = "transform_" + std::to_string(n);
+    try {
+      const Eigen::Matrix4d m = transformFromJson(json::parse(text), what);
+      (void)engine::rigidTransform(m, mm_per_unit, what);
+    } catch (const json::parse_error&) {
+      fail(400, what + " is not JSON: a 4x4 matrix, row-major, as [[...], [...], [...], [...]]");
+    } catch (const engine::Error& e) {
+      fail(422, e.message());
+    }
+    rows[static_cast<std::size_t>(n - 1)].transform_json = json::parse(text).dump();
+  }
+  return rows;
+}
+
 void handleUpload(const httplib::Request& req, httplib::Response& res,
                   const httplib::ContentReader& reader, ApiContext& ctx) {
   UploadRequest up = preflightUpload(req, ctx);
+  if (const auto method = param(req, "register")) {
+    if (*method != "none" && *method != "icp") fail(400, "register must be none or icp");
+    up.scan.register_method = *method;
+  }
   if (up.scan.idempotency_key) {
     if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
       // Drain the repeated body so the client can read the answer.
@@ -244,6 +323,11 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
     throw;
   }
   storage::UploadFile file(ctx.data);
+  // A multipart upload's further file parts are further stations of the same scan.
+  std::vector<std::unique_ptr<StationUpload>> extra;
+  std::map<std::int64_t, std::string> transforms;  // transform_N parts, N from 1
+  storage::UploadFile* current = &file;
+  std::uint64_t total = 0;
   std::optional<ApiError> failure;
   const auto started = Clock::now();
   std::uint64_t discarded = 0;
@@ -257,17 +341,18 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
     try {
       const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
       if (seconds > ctx.options.upload_rate_grace_s &&
-          static_cast<double>(file.size()) / seconds <
+          static_cast<double>(total) / seconds <
               static_cast<double>(ctx.options.min_upload_bytes_per_s)) {
-        fail(408, "the upload is too slow: " + std::to_string(file.size()) + " bytes in " +
+        fail(408, "the upload is too slow: " + std::to_string(total) + " bytes in " +
                       std::to_string(static_cast<int>(seconds)) + " s (at least " +
                       std::to_string(ctx.options.min_upload_bytes_per_s) + " bytes/s)");
       }
-      if (file.size() + size > ctx.options.max_upload_bytes) {
+      if (total + size > ctx.options.max_upload_bytes) {
         fail(413, "the upload exceeds the limit of " +
                       std::to_string(ctx.options.max_upload_bytes) + " bytes");
       }
-      file.write(data, size);
+      current->write(data, size);
+      total += size;
       return true;
     } catch (const ApiError& e) {
       failure = e;
@@ -282,10 +367,34 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   bool saw_file = false;
   if (req.is_multipart_form_data()) {
     bool in_file = false;
+    std::string* in_transform = nullptr;
     complete = reader(
         [&](const httplib::MultipartFormData& part) {
-          in_file = !saw_file && (part.name == "file" || !part.filename.empty());
-          if (in_file) {
+          in_file = part.name == "file" || !part.filename.empty();
+          in_transform = nullptr;
+          if (!in_file && part.name.rfind("transform_", 0) == 0) {
+            const std::string n = part.name.substr(10);
+            if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != n.npos) {
+              failure = ApiError(400,
+                                 "a transform part is named transform_N, N the station "
+                                 "number from 1");
+              return false;
+            }
+            in_transform = &transforms[std::stoll(n)];
+          }
+          if (in_file && saw_file) {
+            if (extra.size() + 2 > kMaxStations) {
+              failure = ApiError(
+                  400, "at most " + std::to_string(kMaxStations) + " station files per scan");
+              return false;
+            }
+            extra.push_back(std::make_unique<StationUpload>(ctx.data));
+            current = &extra.back()->file;
+            if (!part.filename.empty()) {
+              extra.back()->original_name = part.filename.substr(0, 255);
+              extra.back()->declared = engine::formatFromExtension(part.filename);
+            }
+          } else if (in_file) {
             saw_file = true;
             if (!part.filename.empty()) {
               up.scan.original_name = part.filename.substr(0, 255);
@@ -294,18 +403,28 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
           }
           return true;
         },
-        [&](const char* data, std::size_t size) { return in_file ? receive(data, size) : true; });
+        [&](const char* data, std::size_t size) {
+          if (in_transform) {
+            if (in_transform->size() + size > 4096) {
+              failure = ApiError(400, "a transform part exceeds 4096 bytes");
+              return false;
+            }
+            in_transform->append(data, size);
+            return true;
+          }
+          return in_file ? receive(data, size) : true;
+        });
   } else {
     saw_file = true;
     complete = reader(receive);
   }
-  t_request.bytes_in = file.size();
+  t_request.bytes_in = total;
   if (failure) {
     throw *failure;
   }
   if (!complete) {
     fail(400,
-         "the upload was interrupted after " + std::to_string(file.size()) +
+         "the upload was interrupted after " + std::to_string(total) +
              " bytes (a shorter body than announced, a timeout or a malformed multipart body)");
   }
   if (!saw_file) fail(400, "the multipart body has no part named \"file\"");
@@ -336,6 +455,7 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   up.scan.format = engine::formatName(format);
   up.scan.size_bytes = static_cast<std::int64_t>(file.size());
   up.scan.sha256 = file.sha256();
+  const std::vector<storage::StationFileRow> stations = checkStations(up, extra, transforms);
 
   std::pair<Id, Id> ids;
   std::string body;
@@ -358,6 +478,22 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
                              {"job", jobLink(job_id)},
                              {"analysis", scanLink(scan_id) + "/analysis"}}}});
           return std::pair{202, body};
+        },
+        [&](Id scan_id) {
+          std::vector<storage::StationFileRow> rows = stations;
+          for (auto& row : rows) {
+            std::string extension;
+            if (row.index > 1) {
+              extension = 's';
+              extension += std::to_string(row.index);
+              extension += '.';
+            }
+            extension += row.format;
+            row.path = ctx.data.scanPath(scan_id, extension).string();
+            if (row.index > 1)
+              extra[static_cast<std::size_t>(row.index - 2)]->file.moveTo(row.path);
+          }
+          return rows;
         });
   } catch (const storage::DbError& e) {
     // A concurrent upload with the same key won: answer as it did.
@@ -370,6 +506,7 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
     throw;
   }
   file.keep();
+  for (auto& station : extra) station->file.keep();
   if (ctx.wake_workers) ctx.wake_workers();
   res.status = 202;
   res.set_header("Location", scanLink(ids.first));

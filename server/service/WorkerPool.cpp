@@ -2,9 +2,11 @@
 
 #include "api/Checks.h"
 #include "api/ReportJson.h"
+#include "api/Stations.h"
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
+#include "engine/registration/Stations.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -31,6 +33,22 @@ std::span<const float> sampleXy(const std::optional<engine::FaceAnalysis>& face)
   static_assert(sizeof(Eigen::Vector2f) == 2 * sizeof(float));
   if (!face || face->sample_mm.empty()) return {};
   return {face->sample_mm.front().data(), 2 * face->sample_mm.size()};
+}
+
+std::vector<engine::StationFile> stationFiles(const std::vector<storage::StationFileRow>& rows) {
+  std::vector<engine::StationFile> files;
+  for (const auto& row : rows) {
+    engine::StationFile file;
+    file.path = row.path;
+    file.label = row.original_name.value_or("station " + std::to_string(row.index));
+    file.format = engine::formatFromExtension("scan." + row.format);
+    if (row.transform_json) {
+      file.transform = api::transformFromJson(nlohmann::json::parse(*row.transform_json),
+                                              "station " + std::to_string(row.index));
+    }
+    files.push_back(std::move(file));
+  }
+  return files;
 }
 
 struct Stop {
@@ -69,7 +87,9 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
     return true;
   };
 
+  std::vector<storage::StationFileRow> station_rows;
   try {
+    station_rows = store.stationFiles(scan->id);
     if (!boundary("read", 0.0))
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
     engine::ReadParams read;
@@ -78,7 +98,18 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
     read.progress = [&](std::string_view stage, double share) {
       return boundary(stage, 0.05 * share);
     };
-    const engine::ScanData data = engine::readScan(scan->file_path, read);
+    std::optional<engine::StationsScan> stations;
+    engine::ScanData data;
+    if (station_rows.empty()) {
+      data = engine::readScan(scan->file_path, read);
+    } else {
+      engine::StationsParams params;
+      params.units = read.units;
+      params.register_icp = scan->register_method == "icp";
+      params.icp.threads = options.analysis.threads;
+      stations = engine::readStations(stationFiles(station_rows), params);
+      data = std::move(stations->data);
+    }
     if (options.stage_finished) options.stage_finished("read", data.elapsed_ms);
     if (!boundary("analyse", 0.05)) {
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
@@ -92,6 +123,7 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
                    {"stations", data.stations},
                    {"elapsed_ms", data.elapsed_ms},
                    {"warnings", data.warnings}};
+    if (stations) doc["stations"] = api::stationsJson(*stations);
     // Before the analysis, so that an analysed scan always has its pictures' points.
     store.putFaceSamples(scan->id, sampleXy(analysis.upper), sampleXy(analysis.lower));
     store.completeJob(job.id, scan->id,
@@ -112,7 +144,10 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       }
       return;
     }
-    const std::string reason = scrub(e.what(), scan->file_path, label);
+    std::string reason = scrub(e.what(), scan->file_path, label);
+    for (const auto& row : station_rows) {
+      reason = scrub(reason, row.path, label + " station " + std::to_string(row.index));
+    }
     store.failJob(job.id, reason);
     if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);
   } catch (const std::bad_alloc&) {
