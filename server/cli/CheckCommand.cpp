@@ -111,8 +111,8 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       ->type_name("FILE");
   command->footer(
       "Several station files per scan: towerscan check a1.ptx a2.ptx -- b1.e57 b2.e57 (the "
-      "upper scan's stations, --, the lower scan's). Exit status: 0 within tolerance, 3 out of "
-      "tolerance, 1 failure, 2 usage.");
+      "upper scan's stations, --, the lower scan's; options before the --). Exit status: 0 within "
+      "tolerance, 3 out of tolerance, 1 failure, 2 usage.");
   command->callback([options, command, &app, &exit_code] {
     for (const auto& extra : command->remaining()) {
       if (extra != "--") throw CLI::ExtrasError({extra});
