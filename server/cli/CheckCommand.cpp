@@ -92,12 +92,9 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
                    "scan of segment N (its upper face): one file, a station manifest (.json), or "
                    "several station files ended by --")
       ->required()
-      ->check(CLI::Validator(before_separator, "", "before --"))
-      ->check(CLI::ExistingFile);
-  command
-      ->add_option("LOWER_SCAN", options->lower_files,
-                   "scan of segment N+1 (its lower face), the same way")
-      ->check(CLI::ExistingFile);
+      ->check(CLI::Validator(before_separator, "", "before --"));
+  command->add_option("LOWER_SCAN", options->lower_files,
+                      "scan of segment N+1 (its lower face), the same way");
   command->validate_positionals();
   command->allow_extras();
   command->add_option("--tolerance-mm", options->tolerance_mm, "largest allowed corner error")
@@ -124,6 +121,17 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       }
       options->lower_files = {options->upper_files[1]};
       options->upper_files.resize(1);
+    }
+    // Checked here rather than by a validator, which would send a missing upper file to
+    // the lower list.
+    for (const auto* files : {&options->upper_files, &options->lower_files}) {
+      for (const auto& file : *files) {
+        const std::string problem = CLI::ExistingFile(std::string(file));
+        if (!problem.empty()) {
+          throw CLI::ValidationError(files == &options->upper_files ? "UPPER_SCAN" : "LOWER_SCAN",
+                                     problem);
+        }
+      }
     }
     const auto join = [](const std::vector<std::string>& files) {
       std::string out = files[0];
