@@ -30,6 +30,9 @@ TEST(RequestBodiesTest, CheckRequestTakesTheScansAndTheTolerance) {
 TEST(RequestBodiesTest, BadCheckBodiesAreClientErrors) {
   EXPECT_EQ(statusOf(""), 400);
   EXPECT_EQ(statusOf("{"), 400);
+  // nlohmann throws out_of_range, not parse_error, for a number beyond double.
+  EXPECT_EQ(statusOf("2E3333333333333"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "tolerance_mm": 1e999})"), 400);
   EXPECT_EQ(statusOf("[1, 2]"), 400);
   EXPECT_EQ(statusOf(R"({"upper_scan": 1})"), 400);
   EXPECT_EQ(statusOf(R"({"upper_scan": 0, "lower_scan": 2})"), 400);
