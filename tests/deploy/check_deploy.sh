@@ -38,6 +38,19 @@ refuses() {
 }
 
 # --- Dockerfile: structure and package lists, and the check can fail ---------------------
+# The linter, dockerfile-utils (npm; hadolint is in neither Debian 12 nor npm), comes from
+# the committed lock, installed once beside the binary's build dir.
+if [ -n "$binary" ]; then
+  command -v npm >/dev/null || { echo "FAIL: npm is missing; run deploy/install-deps.sh" >&2; exit 1; }
+  lint_dir="$(dirname "$binary")/deploy-lint"
+  if ! cmp -s "$root/tests/deploy/package-lock.json" "$lint_dir/package-lock.json" ||
+    [ ! -x "$lint_dir/node_modules/.bin/dockerfile-utils" ]; then
+    mkdir -p "$lint_dir"
+    cp "$root/tests/deploy/package.json" "$root/tests/deploy/package-lock.json" "$lint_dir/"
+    (cd "$lint_dir" && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
+  fi
+  PATH="$lint_dir/node_modules/.bin:$PATH"
+fi
 if bash "$deploy/check-dockerfile-packages.sh" "$binary"; then ok "Dockerfile"; else fail "Dockerfile"; fi
 mutant="$work/deploy"
 cp -r "$deploy" "$mutant"
@@ -47,6 +60,9 @@ cp "$deploy/Dockerfile" "$mutant/Dockerfile"
 sed -i 's/^\(       sqlite3 \\\)$/\1\n       libboost-dev \\/' "$mutant/Dockerfile"
 refuses "a runtime package from outside install-deps.sh" bash "$mutant/check-dockerfile-packages.sh"
 if [ -n "$binary" ]; then
+  cp "$deploy/Dockerfile" "$mutant/Dockerfile"
+  sed -i 's/^HEALTHCHECK /HEALTHCHECK --bogus=1 /' "$mutant/Dockerfile"
+  refuses "a Dockerfile the linter rejects" bash "$mutant/check-dockerfile-packages.sh"
   cp "$deploy/Dockerfile" "$mutant/Dockerfile"
   sed -i '/^       libsqlite3-0 \\$/d' "$mutant/Dockerfile"
   refuses "a runtime list without a linked library" bash "$mutant/check-dockerfile-packages.sh" "$binary"
