@@ -5,11 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <map>
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 namespace towerscan::testing {
 namespace {
@@ -57,9 +59,18 @@ TEST(MetricsE2eTest, AfterAnUploadAndAFinishedJobMetricsAndJsonLogsShowThem) {
   ASSERT_TRUE(missing);
   EXPECT_EQ(missing->status, 404);
 
+  // The logger counts a request after its answer went out, and each request here is a new
+  // connection on another server thread: wait until the 404 just answered is counted.
+  const std::string not_found_key =
+      "towerscan_http_requests_total{method=\"GET\",route=\"other\",status=\"404\"}";
   auto res = client.Get("/metrics");
-  ASSERT_TRUE(res);
-  ASSERT_EQ(res->status, 200) << res->body;
+  for (int attempt = 0;; ++attempt) {
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 200) << res->body;
+    if (sampleValue(res->body, not_found_key) >= 1.0 || attempt == 50) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    res = client.Get("/metrics");
+  }
   EXPECT_EQ(res->get_header_value("Content-Type").rfind("text/plain; version=0.0.4", 0), 0U);
   const std::string& text = res->body;
   EXPECT_EQ(sampleValue(text, "towerscan_upload_bytes_total"), static_cast<double>(scan.size()));
@@ -87,10 +98,7 @@ TEST(MetricsE2eTest, AfterAnUploadAndAFinishedJobMetricsAndJsonLogsShowThem) {
                         "towerscan_http_requests_total{method=\"GET\",route=\"/"
                         "metrics\",status=\"401\"}"),
             1.0);
-  EXPECT_EQ(
-      sampleValue(text,
-                  "towerscan_http_requests_total{method=\"GET\",route=\"other\",status=\"404\"}"),
-      1.0);
+  EXPECT_EQ(sampleValue(text, not_found_key), 1.0);
   // No raw path becomes a label.
   EXPECT_EQ(text.find("/api/v1/jobs/1\""), std::string::npos);
   EXPECT_GT(sampleValue(text, "process_resident_memory_bytes"), 0.0);
