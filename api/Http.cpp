@@ -10,7 +10,6 @@
 #include "api/ReportJson.h"
 #include "api/RequestBodies.h"
 #include "api/Routes.h"
-#include "api/Stations.h"
 #include "api/Text.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
@@ -287,14 +286,7 @@ std::vector<storage::StationFileRow> checkStations(
                     std::to_string(count) + ")");
     }
     const std::string what = "transform_" + std::to_string(n);
-    try {
-      const Eigen::Matrix4d m = transformFromJson(json::parse(text), what);
-      (void)engine::rigidTransform(m, mm_per_unit, what);
-    } catch (const json::parse_error&) {
-      fail(400, what + " is not JSON: a 4x4 matrix, row-major, as [[...], [...], [...], [...]]");
-    } catch (const engine::Error& e) {
-      fail(422, e.message());
-    }
+    (void)parseStationTransform(text, what, mm_per_unit);
     rows[static_cast<std::size_t>(n - 1)].transform_json = json::parse(text).dump();
   }
   return rows;

@@ -1,7 +1,10 @@
 #include "api/RequestBodies.h"
 
 #include "api/Problem.h"
+#include "api/Stations.h"
 #include "api/Text.h"
+#include "engine/core/Error.h"
+#include "engine/registration/Stations.h"
 
 #include <string>
 
@@ -52,6 +55,24 @@ CheckRequest parseCheckRequest(std::string_view text) {
     throw ApiError(422, "upper_scan and lower_scan are the same scan");
   }
   return request;
+}
+
+Eigen::Matrix4d parseStationTransform(std::string_view text, const std::string& what,
+                                      double mm_per_unit) {
+  json value;
+  try {
+    value = parseJsonBody(text);
+  } catch (const ApiError&) {
+    throw ApiError(400,
+                   what + " is not JSON: a 4x4 matrix, row-major, as [[...], [...], [...], [...]]");
+  }
+  try {
+    const Eigen::Matrix4d m = transformFromJson(value, what);
+    (void)engine::rigidTransform(m, mm_per_unit, what);
+    return m;
+  } catch (const engine::Error& e) {
+    throw ApiError(422, e.message());
+  }
 }
 
 }  // namespace towerscan::api

@@ -2,9 +2,11 @@
 /// Parsing of JSON request bodies, apart from the handlers so that the fuzz targets in
 /// tests/fuzz call the very code the server runs. Failures throw ApiError (4xx).
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 namespace towerscan::api {
@@ -24,5 +26,11 @@ struct CheckRequest {
 /// 400 unless the body is an object with positive integer upper_scan and lower_scan and,
 /// optionally, a tolerance_mm in (0, 1e6); 422 when both name the same scan.
 [[nodiscard]] CheckRequest parseCheckRequest(std::string_view text);
+
+/// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,
+/// translation in the scan's units (`mm_per_unit` converts). 400 naming `what` when it is not
+/// JSON; 422 unless it is 4 rows of 4 numbers (or 16 numbers) forming a rigid matrix.
+[[nodiscard]] Eigen::Matrix4d parseStationTransform(std::string_view text, const std::string& what,
+                                                    double mm_per_unit);
 
 }  // namespace towerscan::api

@@ -57,5 +57,31 @@ TEST(RequestBodiesTest, DeepNestingIsRefusedBeforeParsing) {
   }
 }
 
+int transformStatusOf(std::string_view text) {
+  try {
+    (void)parseStationTransform(text, "transform_2", 1000.0);
+  } catch (const ApiError& e) {
+    EXPECT_NE(std::string(e.what()).find("transform_2"), std::string::npos) << e.what();
+    return e.status();
+  }
+  return 0;
+}
+
+TEST(RequestBodiesTest, StationTransformsAreRigidMatricesOrClientErrors) {
+  const Eigen::Matrix4d m =
+      parseStationTransform("[[0,-1,0,1.5],[1,0,0,-2],[0,0,1,0.25],[0,0,0,1]]", "t", 1000.0);
+  EXPECT_EQ(m(0, 1), -1.0);
+  EXPECT_EQ(m(1, 3), -2.0);
+  EXPECT_EQ(transformStatusOf("[0,-1,0,1.5, 1,0,0,-2, 0,0,1,0.25, 0,0,0,1]"), 0);
+  // A number nlohmann cannot hold is out_of_range, not parse_error: once a 500.
+  EXPECT_EQ(transformStatusOf("[[1,0,0,2E3333333333333],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"), 400);
+  EXPECT_EQ(transformStatusOf("not json"), 400);
+  EXPECT_EQ(transformStatusOf(""), 400);
+  EXPECT_EQ(transformStatusOf(std::string(100, '[') + std::string(100, ']')), 400);
+  EXPECT_EQ(transformStatusOf("[[1,0,0],[0,1,0],[0,0,1]]"), 422);
+  EXPECT_EQ(transformStatusOf("[[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"), 422);
+  EXPECT_EQ(transformStatusOf("[[-1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"), 422);
+}
+
 }  // namespace
 }  // namespace towerscan::api
