@@ -9,14 +9,19 @@ set(TOWERSCAN_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-omit-f
 
 # Only the code under test, instrumented: the readers and the request-body parsers, not the
 # whole engine (PCL, CGAL and OpenCV stages would triple the build for nothing fuzzed).
+# parseStationTransform checks rigidity with engine/registration, which brings its ICP along.
 file(GLOB fuzzed_sources CONFIGURE_DEPENDS
-     ${PROJECT_SOURCE_DIR}/engine/io/*.cpp ${PROJECT_SOURCE_DIR}/engine/core/*.cpp)
+     ${PROJECT_SOURCE_DIR}/engine/io/*.cpp ${PROJECT_SOURCE_DIR}/engine/core/*.cpp
+     ${PROJECT_SOURCE_DIR}/engine/registration/*.cpp ${PROJECT_SOURCE_DIR}/engine/spatial/*.cpp
+     ${PROJECT_SOURCE_DIR}/engine/preprocess/VoxelDownsample.cpp
+     ${PROJECT_SOURCE_DIR}/engine/preprocess/RadixSort.cpp)
 add_library(towerscan_fuzzed STATIC ${fuzzed_sources}
             ${PROJECT_SOURCE_DIR}/api/RequestBodies.cpp ${PROJECT_SOURCE_DIR}/api/Text.cpp
-            ${PROJECT_SOURCE_DIR}/api/Problem.cpp ${CMAKE_CURRENT_SOURCE_DIR}/FuzzTargets.cpp)
+            ${PROJECT_SOURCE_DIR}/api/Problem.cpp ${PROJECT_SOURCE_DIR}/api/Stations.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/FuzzTargets.cpp)
 target_include_directories(towerscan_fuzzed PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(towerscan_fuzzed PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-                                       PRIVATE towerscan_pcl)
+                                       PRIVATE towerscan_pcl OpenMP::OpenMP_CXX nanoflann::nanoflann)
 target_compile_options(towerscan_fuzzed PRIVATE ${TOWERSCAN_FUZZ_FLAGS})
 towerscan_warnings(towerscan_fuzzed)
 
