@@ -26,7 +26,7 @@ target_compile_options(towerscan_fuzzed PRIVATE ${TOWERSCAN_FUZZ_FLAGS})
 towerscan_warnings(towerscan_fuzzed)
 
 set(fuzz_entries ply=fuzzPly pcd=fuzzPcd text=fuzzText ptx=fuzzPtx las=fuzzLas e57=fuzzE57
-                 check_body=fuzzCheckBody)
+                 check_body=fuzzCheckBody station_transform=fuzzStationTransform)
 set(fuzz_targets)
 foreach(entry IN LISTS fuzz_entries)
   string(REPLACE "=" ";" parts ${entry})

@@ -105,4 +105,17 @@ Outcome fuzzCheckBody(const std::uint8_t* data, std::size_t size) {
   }
 }
 
+Outcome fuzzStationTransform(const std::uint8_t* data, std::size_t size) {
+  try {
+    const Eigen::Matrix4d m = api::parseStationTransform(
+        std::string_view(reinterpret_cast<const char*>(data), size), "transform_1", 1.0);
+    if (!m.allFinite())
+      throw std::logic_error("parseStationTransform accepted a non-finite matrix");
+    return Outcome::Accepted;
+  } catch (const api::ApiError& e) {
+    if (e.status() < 400 || e.status() >= 500) throw;
+    return Outcome::Rejected;
+  }
+}
+
 }  // namespace towerscan::fuzz

@@ -33,6 +33,8 @@ Outcome fuzzLas(const std::uint8_t* data, std::size_t size);
 Outcome fuzzE57(const std::uint8_t* data, std::size_t size);
 /// The POST /api/v1/assembly-checks body.
 Outcome fuzzCheckBody(const std::uint8_t* data, std::size_t size);
+/// A multi-station upload's transform_N part.
+Outcome fuzzStationTransform(const std::uint8_t* data, std::size_t size);
 
 /// Every target above, by name.
 inline constexpr NamedTarget kTargets[] = {
@@ -43,6 +45,7 @@ inline constexpr NamedTarget kTargets[] = {
     {"las", fuzzLas},
     {"e57", fuzzE57},
     {"check_body", fuzzCheckBody},
+    {"station_transform", fuzzStationTransform},
 };
 
 }  // namespace towerscan::fuzz

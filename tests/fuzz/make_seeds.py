@@ -134,6 +134,8 @@ def bodies():
     put("check_body", "tolerance.json", '{"upper_scan": 13, "lower_scan": 14, "tolerance_mm": 7.5}')
     put("check_body", "nested.json",
         '{"upper_scan":1,"lower_scan":2,"note":{"a":[1,2,{"b":null}],"c":"\\u00e9"},"tolerance_mm":1e1}')
+    put("station_transform", "identity.json", "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]")
+    put("station_transform", "rotated_flat.json", "[0,-1,0,1500.5, 1,0,0,-20, 0,0,1,3.25, 0,0,0,1]")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "$build" && pwd)
 work=${WORK_DIR:-$build/fuzz-work}
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(ply pcd text ptx las e57 check_body)
+[ ${#targets[@]} -gt 0 ] || targets=(ply pcd text ptx las e57 check_body station_transform)
 mkdir -p "$work/artifacts"
 work=$(cd "$work" && pwd)
 cd "$work"  # -jobs writes fuzz-<job>.log into the current folder
