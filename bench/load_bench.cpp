@@ -7,6 +7,8 @@
 //   build/bench/load_bench [TOWERSCAN_BINARY] [--seconds 60] [--upload-mb 200]
 //                          [--uploaders 4] [--pollers 50]
 
+#include "bench/support/ServeProcess.h"
+
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
@@ -27,68 +29,15 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-struct Server {
-  pid_t pid = -1;
-  int port = 0;
-};
-
-Server start(const std::string& binary, const fs::path& dir) {
-  std::vector<std::string> args = {binary,      "serve",      "--port",
-                                   "0",         "--data-dir", (dir / "var").string(),
-                                   "--workers", "1",          "--max-concurrent-uploads",
-                                   "8"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  const auto out = dir / "serve.out";
-  const auto err = dir / "serve.err";
-  posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  Server s;
-  if (posix_spawn(&s.pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) {
-    throw std::runtime_error("cannot start " + binary);
-  }
-  posix_spawn_file_actions_destroy(&actions);
-  const std::string marker = "listening on http://127.0.0.1:";
-  for (int i = 0; i < 1500; ++i) {
-    const std::string text = slurp(out);
-    if (const auto at = text.find(marker); at != std::string::npos) {
-      s.port = std::stoi(text.substr(at + marker.size()));
-      return s;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  throw std::runtime_error("server printed no port");
-}
-
-long rssKb(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  }
-  return -1;
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
-}
+namespace bench = towerscan::bench;
+using bench::percentile;
+using bench::rssKb;
+using bench::slurp;
+using bench::startServe;
 
 // A PLY that declares one vertex and carries `bytes` in all: its job reads 12 bytes and
 // ends at once, so the uploads load the server's streaming path, not the engine.
@@ -125,7 +74,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string scan = slurp(dir / "synth" / "upper.ply");
-  const Server server = start(binary, dir);
+  const bench::ServeProcess server =
+      startServe(binary, dir, {"--workers", "1", "--max-concurrent-uploads", "8"});
   const long rss_idle = rssKb(server.pid);
 
   std::atomic<bool> done{false};

@@ -7,6 +7,8 @@
 //   pipeline_service_bench TOWERSCAN_BINARY PAIR_DIR [--workers 2]
 // PAIR_DIR holds upper.ply, lower.ply and truth.json from `towerscan synth PAIR_DIR`.
 
+#include "bench/support/ServeProcess.h"
+
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
@@ -26,56 +28,19 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 namespace fs = std::filesystem;
+namespace bench = towerscan::bench;
+using bench::percentile;
+using bench::rssKb;
+using bench::slurp;
+using bench::startServe;
 
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-struct Server {
-  pid_t pid = -1;
-  int port = 0;
-};
-
-Server start(const std::string& binary, const fs::path& dir, int workers) {
-  std::vector<std::string> args = {binary,       "serve",
-                                   "--port",     "0",
-                                   "--data-dir", (dir / "var").string(),
-                                   "--workers",  std::to_string(workers)};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  const auto out = dir / "serve.out";
-  const auto err = dir / "serve.err";
-  posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  Server s;
-  if (posix_spawn(&s.pid, argv[0], &actions, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error("cannot start " + binary);
-  posix_spawn_file_actions_destroy(&actions);
-  const std::string marker = "listening on http://127.0.0.1:";
-  for (int i = 0; i < 1500; ++i) {
-    const std::string text = slurp(out);
-    if (const auto at = text.find(marker); at != std::string::npos) {
-      s.port = std::stoi(text.substr(at + marker.size()));
-      return s;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  throw std::runtime_error("server printed no port");
 }
 
 struct Upload {
@@ -130,7 +95,8 @@ int main(int argc, char** argv) {
       fs::temp_directory_path() / ("towerscan-pipeline-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   std::signal(SIGPIPE, SIG_IGN);
-  const Server server = start(binary, dir, workers);
+  const bench::ServeProcess server =
+      bench::startServe(binary, dir, {"--workers", std::to_string(workers)});
   int status = 0;
   try {
     const auto t0 = Clock::now();

@@ -4,6 +4,8 @@
 //
 //   build/bench/service_bench build/towerscan [--upload-mb 500] [--pollers 50] [--poll-s 5]
 
+#include "bench/support/ServeProcess.h"
+
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
@@ -24,72 +26,20 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
-
-struct Server {
-  pid_t pid = -1;
-  int port = 0;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-Server start(const std::string& binary, const fs::path& dir) {
-  std::vector<std::string> args = {
-      binary, "serve", "--port", "0", "--data-dir", (dir / "var").string(), "--workers", "1"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  const auto out = dir / "serve.out";
-  const auto err = dir / "serve.err";
-  posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  Server s;
-  if (posix_spawn(&s.pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) {
-    throw std::runtime_error("cannot start " + binary);
-  }
-  posix_spawn_file_actions_destroy(&actions);
-  const std::string marker = "listening on http://127.0.0.1:";
-  for (int i = 0; i < 1500; ++i) {
-    const std::string text = slurp(out);
-    if (const auto at = text.find(marker); at != std::string::npos) {
-      s.port = std::stoi(text.substr(at + marker.size()));
-      return s;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  throw std::runtime_error("server printed no port");
-}
-
-long rssKb(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  }
-  return -1;
-}
+namespace bench = towerscan::bench;
+using bench::percentile;
+using bench::rssKb;
+using bench::slurp;
+using bench::startServe;
 
 // A binary PLY whose header declares `points` float xyz vertices, streamed in 1 MiB chunks.
 std::string plyHeader(std::uint64_t points) {
   return "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(points) +
          "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1));
-  return v[i];
 }
 
 }  // namespace
@@ -114,7 +64,7 @@ int main(int argc, char** argv) {
       fs::temp_directory_path() / ("towerscan-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   std::signal(SIGPIPE, SIG_IGN);
-  const Server server = start(binary, dir);
+  const bench::ServeProcess server = startServe(binary, dir, {"--workers", "1"});
   httplib::Client client("127.0.0.1", server.port);
   client.set_read_timeout(300, 0);
   client.set_write_timeout(300, 0);
