@@ -209,6 +209,16 @@ bool outOfSpace(const storage::FileError& e) {
   return e.noSpace() || e.errorNumber() == EFBIG;
 }
 
+// Flushes and syncs a received file; a full disk (or file-size limit) answers 507.
+void finishUpload(storage::UploadFile& file) {
+  try {
+    file.finish();
+  } catch (const storage::FileError& e) {
+    if (outOfSpace(e)) fail(507, "the disk is full; the partial upload was removed");
+    throw;
+  }
+}
+
 class UploadSlot {
  public:
   explicit UploadSlot(std::atomic<int>& counter, int limit) : counter_(counter) {
@@ -242,12 +252,7 @@ engine::ScanFormat stationFormat(storage::UploadFile& file,
                                  std::optional<engine::ScanFormat> declared,
                                  const std::string& what) {
   if (file.size() == 0) fail(400, what + " is empty");
-  try {
-    file.finish();
-  } catch (const storage::FileError& e) {
-    if (outOfSpace(e)) fail(507, "the disk is full; the partial upload was removed");
-    throw;
-  }
+  finishUpload(file);
   engine::ScanFormat sniffed;
   try {
     sniffed = engine::sniffFormat(file.path());
@@ -421,12 +426,7 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   }
   if (!saw_file) fail(400, "the multipart body has no part named \"file\"");
   if (file.size() == 0) fail(400, "the upload is empty");
-  try {
-    file.finish();
-  } catch (const storage::FileError& e) {
-    if (outOfSpace(e)) fail(507, "the disk is full; the partial upload was removed");
-    throw;
-  }
+  finishUpload(file);
 
   engine::ScanFormat sniffed;
   try {
