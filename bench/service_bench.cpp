@@ -46,19 +46,22 @@ std::string plyHeader(std::uint64_t points) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::cerr
-        << "usage: service_bench TOWERSCAN_BINARY [--upload-mb 500] [--pollers 50] [--poll-s 5]\n";
+    std::cerr << "usage: service_bench TOWERSCAN_BINARY [--upload-mb 500] [--pollers 50] [--poll-s "
+                 "5] [--job-points 5000000]\n";
     return 2;
   }
   const std::string binary = argv[1];
   std::uint64_t upload_mb = 500;
   int pollers = 50;
   int poll_s = 5;
+  // Large enough that the analysis outlasts the polling (a 1M-point job takes under a second).
+  std::uint64_t job_points = 5000000;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--upload-mb") upload_mb = std::stoull(argv[i + 1]);
     if (flag == "--pollers") pollers = std::stoi(argv[i + 1]);
     if (flag == "--poll-s") poll_s = std::stoi(argv[i + 1]);
+    if (flag == "--job-points") job_points = std::stoull(argv[i + 1]);
   }
   const fs::path dir =
       fs::temp_directory_path() / ("towerscan-bench-" + std::to_string(::getpid()));
@@ -115,10 +118,10 @@ int main(int argc, char** argv) {
               static_cast<double>(rss_peak.load()) / 1024.0,
               static_cast<double>(rss_peak.load() - rss_before) / 1024.0);
 
-  // 2. Status polls while a job runs: a 1M-point synthetic segment.
+  // 2. Status polls while a job runs: a synthetic segment of job_points points.
   const auto synth = dir / "synth";
-  const std::string cmd =
-      binary + " synth " + synth.string() + " --points 1000000 --seed 5 >/dev/null 2>&1";
+  const std::string cmd = binary + " synth " + synth.string() + " --points " +
+                          std::to_string(job_points) + " --seed 5 >/dev/null 2>&1";
   if (std::system(cmd.c_str()) != 0) {
     std::cerr << "synth failed\n";
     return 1;
@@ -136,6 +139,7 @@ int main(int argc, char** argv) {
   const auto job = nlohmann::json::parse(job_res->body)["job_id"].get<long>();
   const std::string path = "/api/v1/jobs/" + std::to_string(job);
   std::vector<std::vector<double>> latencies(static_cast<std::size_t>(pollers));
+  std::vector<std::vector<double>> running_latencies(static_cast<std::size_t>(pollers));
   // (latency, start offset in s) of each poll, to place the slowest ones in time.
   std::vector<std::vector<std::pair<double, double>>> timed(static_cast<std::size_t>(pollers));
   const auto poll_start = Clock::now();
@@ -155,7 +159,10 @@ int main(int argc, char** argv) {
           ++failures;
           continue;
         }
-        if (r->body.find("\"running\"") != std::string::npos) ++running_seen;
+        if (r->body.find("\"running\"") != std::string::npos) {
+          ++running_seen;
+          running_latencies[static_cast<std::size_t>(t)].push_back(ms);
+        }
         latencies[static_cast<std::size_t>(t)].push_back(ms);
         timed[static_cast<std::size_t>(t)].emplace_back(
             ms, std::chrono::duration<double>(a - poll_start).count());
@@ -171,6 +178,11 @@ int main(int argc, char** argv) {
       "p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
       all.size(), poll_s, pollers, running_seen.load(), failures.load(), percentile(all, 0.5),
       percentile(all, 0.99), percentile(all, 1.0));
+  std::vector<double> running;
+  for (const auto& l : running_latencies) running.insert(running.end(), l.begin(), l.end());
+  std::printf("polls answered 'running': %zu; p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
+              running.size(), percentile(running, 0.5), percentile(running, 0.99),
+              percentile(running, 1.0));
 
   std::vector<std::pair<double, double>> slowest;
   for (const auto& l : timed) slowest.insert(slowest.end(), l.begin(), l.end());
