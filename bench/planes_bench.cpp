@@ -91,12 +91,7 @@ int main(int argc, char** argv) {
     sp.seed = seed;
     sp.labels = true;
     sp.threads = threads;
-    if (turned) {
-      sp.chamfer_mm = 250.0;
-      sp.yaw_deg = 12.0;
-      sp.tilt_deg = 0.4;
-      sp.offset_mm = {2.5e6, 1.1e6, 3e4};
-    }
+    if (turned) sp = chamferedTurnedTiltedOffset(sp);
     const SynthPair pair = synthesizePair(sp);
     std::printf("%s pair, %zu points per scan, %d threads\n",
                 turned ? "chamfered 250 mm, turned 12 deg, tilted 0.4 deg, offset" : "sharp",

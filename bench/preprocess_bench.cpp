@@ -106,12 +106,7 @@ int synthReport(std::size_t points) {
     sp.points = points;
     sp.labels = true;
     sp.threads = 2;
-    if (turned) {
-      sp.chamfer_mm = 250;
-      sp.yaw_deg = 12;
-      sp.tilt_deg = 0.4;
-      sp.offset_mm = {2.5e6, 1.1e6, 3e4};
-    }
+    if (turned) sp = chamferedTurnedTiltedOffset(sp);
     const SynthPair pair = synthesizePair(sp);
     for (const SynthScan* scan : {&pair.upper, &pair.lower}) {
       const VoxelResult voxels = voxelDownsample(scan->cloud, {.leaf_mm = 20.0, .threads = 2});

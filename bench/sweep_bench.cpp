@@ -53,12 +53,7 @@ int main(int argc, char** argv) {
     synth.points = points;
     synth.seed = seed;
     synth.threads = threads;
-    if (hard) {
-      synth.chamfer_mm = 250.0;
-      synth.yaw_deg = 12.0;
-      synth.tilt_deg = 0.4;
-      synth.offset_mm = {2.5e6, 1.1e6, 3e4};
-    }
+    if (hard) synth = chamferedTurnedTiltedOffset(synth);
     const SynthPair pair = synthesizePair(synth);
     params.seed = seed;
     std::printf("seed %3llu ", static_cast<unsigned long long>(seed));

@@ -1014,6 +1014,14 @@ Segment drawSegmentNext(const SynthParams& p, Rng& rng) {
 
 }  // namespace
 
+SynthParams chamferedTurnedTiltedOffset(SynthParams params) {
+  params.chamfer_mm = 250.0;
+  params.yaw_deg = 12.0;
+  params.tilt_deg = 0.4;
+  params.offset_mm = {2.5e6, 1.1e6, 3e4};
+  return params;
+}
+
 SynthPair synthesizePair(const SynthParams& params) {
   const Stopwatch watch;
   validate(params);

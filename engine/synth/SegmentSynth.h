@@ -174,6 +174,10 @@ struct SynthPair {
   double elapsed_ms = 0.0;
 };
 
+/// The hard case the accuracy targets name: corners chamfered 250 mm, the pair turned 12°,
+/// tilted 0.4° and offset (2.5e6, 1.1e6, 3e4) mm from the origin. Other fields unchanged.
+[[nodiscard]] SynthParams chamferedTurnedTiltedOffset(SynthParams params);
+
 /// Generates both scans and their truth. O(points); deterministic for a seed and
 /// independent of `threads`. Throws Error("synth", ...) for invalid parameters.
 [[nodiscard]] SynthPair synthesizePair(const SynthParams& params);

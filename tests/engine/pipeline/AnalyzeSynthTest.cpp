@@ -55,10 +55,7 @@ TEST(AnalyzeSynth, SharpPairCornersAndErrorsMatchTruth) {
 
 TEST(AnalyzeSynth, ChamferedTurnedTiltedFarPairCornersAndErrorsMatchTruth) {
   SynthParams synth = testPair(4);
-  synth.chamfer_mm = 250.0;
-  synth.yaw_deg = 12.0;
-  synth.tilt_deg = 0.4;
-  synth.offset_mm = {2.5e6, 1.1e6, 3e4};
+  synth = chamferedTurnedTiltedOffset(synth);
   expectPairMatchesTruth(synth);
 }
 

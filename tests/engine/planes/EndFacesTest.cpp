@@ -296,10 +296,7 @@ TEST(EndFaces, SynthPairChamferedTurnedTiltedOffset) {
   sp.labels = true;
   sp.threads = 2;
   sp.seed = 7;
-  sp.chamfer_mm = 250.0;
-  sp.yaw_deg = 12.0;
-  sp.tilt_deg = 0.4;
-  sp.offset_mm = {2.5e6, 1.1e6, 3e4};
+  sp = chamferedTurnedTiltedOffset(sp);
   expectSynthFaces(sp);
 }
 

@@ -24,10 +24,7 @@ TEST(DenoiseSynthTest, KeepsBothEndFacesAndDropsGroundWallsClutterAndSupports) {
   sp.points = 300'000;
   sp.labels = true;
   sp.threads = 2;
-  sp.chamfer_mm = 250;
-  sp.yaw_deg = 12;
-  sp.tilt_deg = 0.4;
-  sp.offset_mm = {2.5e6, 1.1e6, 3e4};
+  sp = chamferedTurnedTiltedOffset(sp);
   const SynthPair pair = synthesizePair(sp);
   for (const SynthScan* scan : {&pair.upper, &pair.lower}) {
     const VoxelResult voxels = voxelDownsample(scan->cloud, {.leaf_mm = 20.0, .threads = 2});
