@@ -3,7 +3,8 @@
 // about the scan centre), then refined against the others; prints the largest point
 // displacement from the true position before and after, the per-station ICP figures, and
 // the upper-face corner offsets from those of the unperturbed scan.
-//   stations_bench [POINTS] [SHIFT_MM] [TURN_DEG] [SEED]
+//   stations_bench [POINTS] [SHIFT_MM] [TURN_DEG] [SEED] [blind]
+// (blind: without the stations' viewpoints, unoriented normals)
 #include "engine/pipeline/Analyze.h"
 #include "engine/registration/Icp.h"
 #include "engine/registration/Stations.h"
@@ -60,6 +61,11 @@ int main(int argc, char** argv) {
       cloud.size(), moves.size(), shift_mm, turn_deg, largestDisplacement(cloud, truth));
   IcpParams params;
   params.threads = 2;
+  // Each station's position as given: the perturbed transform moved it too.
+  for (std::size_t s = 0; s < moves.size(); ++s) {
+    params.viewpoints_mm.push_back(moves[s] * pair.upper.stations[s].position_mm);
+  }
+  if (argc > 5 && std::string(argv[5]) == "blind") params.viewpoints_mm.clear();
   const IcpResult icp = registerStations(cloud, params);
   applyStationCorrections(cloud, icp.corrections);
   for (const auto& st : icp.stations) {

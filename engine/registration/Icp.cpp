@@ -1,28 +1,30 @@
 // Station refinement after the alpha-shape paper (Sec. 2.1): the stations are first put
-// into one frame by their target-based transforms (eq. 1), then each is refined against
-// the merged others by point-to-plane ICP whose correspondences are validated by
-// distance, normal angle and one-to-one uniqueness, in a few rounds over all stations so
-// that each sees the others' refined positions (the anchor station stays fixed).
+// into one frame by their target-based transforms (eq. 1), then refined by point-to-plane
+// ICP whose correspondences are validated by distance, normal angle and one-to-one
+// uniqueness. Unlike the paper's station-against-the-rest ICP, all stations move at once:
+// every overlapping pair gives correspondences and one linearised least-squares system over
+// all non-anchor stations' motions is solved per iteration. Registering one station at a
+// time against the others, stations that all start wrong pull each other into a wrong
+// minimum (docs/ACCURACY.md, "Multi-station").
 #include "engine/registration/Icp.h"
 
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/preprocess/VoxelDownsample.h"
+#include "engine/spatial/KdTree.h"
+#include "engine/spatial/Parallel.h"
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
-
-#include <pcl/features/normal_3d_omp.h>
-#include <pcl/point_types.h>
-#include <pcl/registration/correspondence_estimation.h>
-#include <pcl/registration/correspondence_rejection_distance.h>
-#include <pcl/registration/correspondence_rejection_one_to_one.h>
-#include <pcl/search/kdtree.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
 #include <numbers>
 #include <optional>
+#include <string>
 
 namespace towerscan::engine {
 namespace {
@@ -30,8 +32,14 @@ namespace {
 constexpr const char* kStage = "registration";
 // Each iteration narrows the correspondence distance by this factor.
 constexpr double kShrink = 0.7;
+// Correspondences per block of the normal equations: blocks are summed in order, so the
+// result does not depend on the thread count.
+constexpr std::size_t kBlock = 4096;
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
-using PclCloud = pcl::PointCloud<pcl::PointNormal>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Vector12d = Eigen::Matrix<double, 12, 1>;
+using Matrix12d = Eigen::Matrix<double, 12, 12>;
 
 double degrees(double radians) {
   return radians * 180.0 / std::numbers::pi;
@@ -41,17 +49,25 @@ double rotationDeg(const Eigen::Isometry3d& t) {
   return degrees(Eigen::AngleAxisd(t.linear()).angle());
 }
 
-// Downsampled points of one station, centred on the scan's sample centre, with normals.
+// Downsampled points of one station in the centred frame, with normals (toward the station
+// when its viewpoint is known) and a KD-tree over them.
 struct Samples {
-  std::vector<Eigen::Vector3d> points;
-  std::vector<Eigen::Vector3d> normals;
+  std::vector<LocalPoint> points;
+  std::vector<Eigen::Vector3f> normals;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  std::unique_ptr<KdTree> tree;
 };
 
-void validate(const IcpParams& p) {
+void validate(const IcpParams& p, std::size_t stations) {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(p.leaf_mm)) throw Error(kStage, "leaf_mm must be positive");
+  if (!(std::isfinite(p.coarse_leaf_mm) && p.coarse_leaf_mm >= 0.0)) {
+    throw Error(kStage, "coarse_leaf_mm must be 0 or positive");
+  }
   if (p.normal_neighbours < 3) throw Error(kStage, "normal_neighbours must be at least 3");
+  if (!(p.max_curvature > 0.0 && p.max_curvature <= 1.0 / 3.0)) {
+    throw Error(kStage, "max_curvature must be in (0, 1/3]");
+  }
   if (!positive(p.min_distance_mm) || !positive(p.plane_distance_mm) ||
       p.min_distance_mm > p.max_distance_mm || p.plane_distance_mm > p.max_distance_mm) {
     throw Error(kStage, "need 0 < min_distance_mm, plane_distance_mm <= max_distance_mm");
@@ -59,246 +75,319 @@ void validate(const IcpParams& p) {
   if (!(p.max_normal_angle_deg > 0.0 && p.max_normal_angle_deg <= 90.0)) {
     throw Error(kStage, "max_normal_angle_deg must be in (0, 90]");
   }
-  if (p.max_iterations < 1 || p.rounds < 1) {
-    throw Error(kStage, "max_iterations and rounds must be at least 1");
-  }
+  if (p.max_iterations < 1) throw Error(kStage, "max_iterations must be at least 1");
   if (!positive(p.max_correction_mm) || !positive(p.max_correction_deg)) {
     throw Error(kStage, "the correction bounds must be positive");
   }
+  if (!p.viewpoints_mm.empty() && p.viewpoints_mm.size() != stations) {
+    throw Error(kStage, std::to_string(p.viewpoints_mm.size()) + " viewpoints for " +
+                            std::to_string(stations) + " stations");
+  }
+  for (const auto& v : p.viewpoints_mm) {
+    if (!v.allFinite()) throw Error(kStage, "a viewpoint is not finite");
+  }
 }
 
-std::vector<Samples> sampleStations(const Cloud& cloud, std::size_t stations, double leaf_mm,
-                                    const Eigen::Vector3d& local_centre, const IcpParams& params) {
-  std::vector<std::vector<std::uint32_t>> members(stations);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    members[cloud.station[i]].push_back(static_cast<std::uint32_t>(i));
-  }
-  std::vector<Cloud> sampled(stations);
+std::vector<Samples> sampleStations(const Cloud& cloud,
+                                    const std::vector<std::vector<std::uint32_t>>& members,
+                                    double leaf_mm, const Eigen::Vector3d& local_centre,
+                                    const Eigen::Vector3d& centre, const IcpParams& params) {
+  const std::size_t stations = members.size();
+  std::vector<Samples> out(stations);
+  const auto k = static_cast<std::size_t>(params.normal_neighbours);
   for (std::size_t s = 0; s < stations; ++s) {
-    if (members[s].empty()) continue;
+    if (members[s].size() < k) continue;
     VoxelParams voxel;
     voxel.leaf_mm = leaf_mm;
     voxel.record_point_voxel = false;
     voxel.threads = params.threads;
-    sampled[s] = voxelDownsample(selectPoints(cloud, members[s]), voxel).cloud;
-  }
-
-  std::vector<Samples> out(stations);
-  for (std::size_t s = 0; s < stations; ++s) {
-    const Cloud& c = sampled[s];
-    if (c.size() < 3) continue;
-    PclCloud::Ptr pcl_cloud(new PclCloud);
-    pcl_cloud->resize(c.size());
-    for (std::size_t i = 0; i < c.size(); ++i) {
-      const Eigen::Vector3f p = (c.points[i].cast<double>() - local_centre).cast<float>();
-      (*pcl_cloud)[i].x = p.x();
-      (*pcl_cloud)[i].y = p.y();
-      (*pcl_cloud)[i].z = p.z();
+    const Cloud sampled = voxelDownsample(selectPoints(cloud, members[s]), voxel).cloud;
+    if (sampled.size() < k) continue;
+    std::vector<LocalPoint> centred(sampled.size());
+    const Eigen::Vector3f shift = local_centre.cast<float>();
+    for (std::size_t i = 0; i < sampled.size(); ++i) centred[i] = sampled.points[i] - shift;
+    const KdTree tree(centred);
+    const bool oriented = !params.viewpoints_mm.empty();
+    const Eigen::Vector3f eye =
+        oriented ? Eigen::Vector3f((params.viewpoints_mm[s] - centre).cast<float>())
+                 : Eigen::Vector3f::Zero();
+    std::vector<Eigen::Vector3f> normals(centred.size(), Eigen::Vector3f::Zero());
+    const auto n = static_cast<std::ptrdiff_t>(centred.size());
+#pragma omp parallel num_threads(threadsFor(centred.size(), kParallelMinQueries, params.threads))
+    {
+      std::vector<std::uint32_t> idx(k);
+      std::vector<float> d2(k);
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        const LocalPoint& p = centred[static_cast<std::size_t>(i)];
+        const std::size_t found = tree.knn(p, k, idx.data(), d2.data());
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::size_t j = 0; j < found; ++j) mean += centred[idx[j]].cast<double>();
+        mean /= static_cast<double>(found);
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (std::size_t j = 0; j < found; ++j) {
+          const Eigen::Vector3d d = centred[idx[j]].cast<double>() - mean;
+          cov += d * d.transpose();
+        }
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+        const double sum = eig.eigenvalues().sum();
+        if (!(sum > 0.0) || eig.eigenvalues()[0] > params.max_curvature * sum) continue;
+        Eigen::Vector3f normal = eig.eigenvectors().col(0).cast<float>();
+        if (oriented && normal.dot(eye - p) < 0.0F) normal = -normal;
+        normals[static_cast<std::size_t>(i)] = normal;
+      }
     }
-    pcl::NormalEstimationOMP<pcl::PointNormal, pcl::PointNormal> ne;
-    ne.setNumberOfThreads(static_cast<unsigned>(std::max(params.threads, 1)));
-    ne.setInputCloud(pcl_cloud);
-    ne.setSearchMethod(
-        pcl::search::KdTree<pcl::PointNormal>::Ptr(new pcl::search::KdTree<pcl::PointNormal>));
-    ne.setKSearch(params.normal_neighbours);
-    PclCloud with_normals;
-    ne.compute(with_normals);
     Samples& samples = out[s];
-    for (std::size_t i = 0; i < c.size(); ++i) {
-      const auto& n = with_normals[i];
-      if (!std::isfinite(n.normal_x) || !std::isfinite(n.normal_y) || !std::isfinite(n.normal_z))
-        continue;
-      const auto& p = (*pcl_cloud)[i];
-      samples.points.emplace_back(p.x, p.y, p.z);
-      samples.normals.emplace_back(n.normal_x, n.normal_y, n.normal_z);
-      samples.centroid += samples.points.back();
+    for (std::size_t i = 0; i < centred.size(); ++i) {
+      if (normals[i].isZero()) continue;
+      samples.points.push_back(centred[i]);
+      samples.normals.push_back(normals[i]);
+      samples.centroid += centred[i].cast<double>();
     }
-    if (!samples.points.empty()) samples.centroid /= static_cast<double>(samples.points.size());
+    if (samples.points.size() < k) {
+      samples = Samples{};
+      continue;
+    }
+    samples.centroid /= static_cast<double>(samples.points.size());
+    samples.tree = std::make_unique<KdTree>(samples.points);
   }
   return out;
 }
 
-void append(PclCloud& out, const Samples& samples, const Eigen::Isometry3d& t) {
-  const Eigen::Matrix3d r = t.linear();
-  for (std::size_t i = 0; i < samples.points.size(); ++i) {
-    const Eigen::Vector3d p = t * samples.points[i];
-    const Eigen::Vector3d n = r * samples.normals[i];
-    pcl::PointNormal q;
-    q.x = static_cast<float>(p.x());
-    q.y = static_cast<float>(p.y());
-    q.z = static_cast<float>(p.z());
-    q.normal_x = static_cast<float>(n.x());
-    q.normal_y = static_cast<float>(n.y());
-    q.normal_z = static_cast<float>(n.z());
-    out.push_back(q);
+// One accepted correspondence of a source sample of station s with a target sample of t.
+struct Match {
+  std::uint32_t target = kNone;  ///< sample of t
+  float sq_distance = 0.0F;
+  float residual = 0.0F;  ///< point-to-plane, along t's normal, mm
+};
+
+// Current correspondences of every ordered station pair, matches[s][t][i] for sample i of s.
+using PairMatches = std::vector<std::vector<std::vector<Match>>>;
+
+struct MatchBounds {
+  double distance_mm = 0.0;
+  double cos_angle = 0.0;
+  bool oriented = false;
+};
+
+void findMatches(const std::vector<Samples>& samples, const std::vector<Eigen::Isometry3d>& pose,
+                 const std::vector<bool>& usable, const MatchBounds& bounds, int threads,
+                 PairMatches& matches) {
+  const std::size_t stations = samples.size();
+  const auto max_sq = static_cast<float>(bounds.distance_mm * bounds.distance_mm);
+  for (std::size_t s = 0; s < stations; ++s) {
+    for (std::size_t t = 0; t < stations; ++t) {
+      std::vector<Match>& out = matches[s][t];
+      out.assign(samples[s].points.size(), Match{});
+      if (s == t || !usable[s] || !usable[t]) continue;
+      // Sample i of s in t's sample frame, and t's normal in the scan frame.
+      const Eigen::Isometry3f to_t = (pose[t].inverse() * pose[s]).cast<float>();
+      const Eigen::Matrix3f rotate_t = pose[t].linear().cast<float>();
+      const Eigen::Matrix3f rotate_s = pose[s].linear().cast<float>();
+      const auto cos_angle = static_cast<float>(bounds.cos_angle);
+      const Samples& a = samples[s];
+      const Samples& b = samples[t];
+      const auto n = static_cast<std::ptrdiff_t>(a.points.size());
+#pragma omp parallel for num_threads(threadsFor(a.points.size(), kParallelMinQueries, threads)) \
+    schedule(static)
+      for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+        const auto i = static_cast<std::size_t>(ii);
+        const LocalPoint q = to_t * a.points[i];
+        std::uint32_t j = 0;
+        float d2 = 0.0F;
+        if (b.tree->knnWithin(q, 1, static_cast<float>(bounds.distance_mm), &j, &d2) == 0 ||
+            d2 > max_sq) {
+          continue;
+        }
+        const Eigen::Vector3f nt = rotate_t * b.normals[j];
+        const float dot = (rotate_s * a.normals[i]).dot(nt);
+        if ((bounds.oriented ? dot : std::abs(dot)) < cos_angle) continue;
+        out[i] = {j, d2, (rotate_t * (q - b.points[j])).dot(nt)};
+      }
+    }
   }
 }
 
-// The linearised point-to-plane step (Low 2004) about the source centroid, solved only
-// in the well-constrained directions: stations that share nothing but parallel planes
-// cannot fix the slide along them, and PCL's TransformationEstimationPointToPlaneLLS
-// would move them there by noise. Rotations are scaled by the samples' radius so all six
-// unknowns are in mm. Returns nullopt when nothing is constrained.
-std::optional<Eigen::Isometry3d> pointToPlaneStep(const PclCloud& source, const PclCloud& target,
-                                                  const pcl::Correspondences& matches,
-                                                  double min_constraint) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& m : matches)
-    c += source[static_cast<std::size_t>(m.index_query)].getVector3fMap().cast<double>();
-  c /= static_cast<double>(matches.size());
-  double radius_sq = 0.0;
-  for (const auto& m : matches) {
-    radius_sq +=
-        (source[static_cast<std::size_t>(m.index_query)].getVector3fMap().cast<double>() - c)
-            .squaredNorm();
+// Drops, per ordered pair, the matches beyond the point-to-plane bound and all but the
+// nearest source sample of each target sample.
+void validateMatches(const std::vector<Samples>& samples, double plane_bound,
+                     PairMatches& matches) {
+  const std::size_t stations = samples.size();
+  std::vector<std::uint32_t> best;
+  for (std::size_t s = 0; s < stations; ++s) {
+    for (std::size_t t = 0; t < stations; ++t) {
+      std::vector<Match>& m = matches[s][t];
+      if (s == t || m.empty()) continue;
+      best.assign(samples[t].points.size(), kNone);
+      for (std::size_t i = 0; i < m.size(); ++i) {
+        if (m[i].target == kNone) continue;
+        if (std::abs(m[i].residual) > plane_bound) {
+          m[i].target = kNone;
+          continue;
+        }
+        std::uint32_t& holder = best[m[i].target];
+        if (holder == kNone) {
+          holder = static_cast<std::uint32_t>(i);
+        } else if (m[i].sq_distance < m[holder].sq_distance) {
+          m[holder].target = kNone;
+          holder = static_cast<std::uint32_t>(i);
+        } else {
+          m[i].target = kNone;
+        }
+      }
+    }
   }
-  const double radius = std::max(std::sqrt(radius_sq / static_cast<double>(matches.size())), 1.0);
-  using Vector6d = Eigen::Matrix<double, 6, 1>;
-  using Matrix6d = Eigen::Matrix<double, 6, 6>;
-  Matrix6d ata = Matrix6d::Zero();
-  Vector6d atb = Vector6d::Zero();
-  for (const auto& m : matches) {
-    const auto& a = source[static_cast<std::size_t>(m.index_query)];
-    const auto& b = target[static_cast<std::size_t>(m.index_match)];
-    const Eigen::Vector3d p = a.getVector3fMap().cast<double>() - c;
-    const Eigen::Vector3d q = b.getVector3fMap().cast<double>() - c;
-    const Eigen::Vector3d n = b.getNormalVector3fMap().cast<double>();
-    Vector6d row;
-    row << p.cross(n) / radius, n;
-    ata += row * row.transpose();
-    atb += row * n.dot(q - p);
+}
+
+double medianAbsResidual(const PairMatches& matches) {
+  std::vector<float> r;
+  for (const auto& row : matches)
+    for (const auto& pair : row)
+      for (const auto& m : pair)
+        if (m.target != kNone) r.push_back(std::abs(m.residual));
+  if (r.empty()) return 0.0;
+  const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
+  std::nth_element(r.begin(), mid, r.end());
+  return *mid;
+}
+
+struct StationFigures {
+  std::size_t correspondences = 0;
+  std::size_t matched = 0;  ///< samples with a correspondence to any other station
+  double sum_sq = 0.0;
+};
+
+std::vector<StationFigures> figures(const std::vector<Samples>& samples,
+                                    const PairMatches& matches) {
+  std::vector<StationFigures> out(samples.size());
+  for (std::size_t s = 0; s < samples.size(); ++s) {
+    for (std::size_t i = 0; i < samples[s].points.size(); ++i) {
+      bool any = false;
+      for (std::size_t t = 0; t < samples.size(); ++t) {
+        const Match& m = matches[s][t][i];
+        if (m.target == kNone) continue;
+        any = true;
+        ++out[s].correspondences;
+        out[s].sum_sq += static_cast<double>(m.residual) * m.residual;
+      }
+      if (any) ++out[s].matched;
+    }
   }
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(ata);
+  return out;
+}
+
+// The joint Gauss-Newton step: the 6-DoF increments of all free stations (rotation about
+// the centred frame's origin scaled by `radius` so all unknowns are in mm) minimising the
+// Tukey-weighted point-to-plane residuals of every pair, solved only in the directions the
+// system constrains: stations that share nothing but parallel planes cannot fix the slide
+// along them, and a plain solve would move them there by noise. Returns one increment per
+// station (zero for fixed ones), or nothing when nothing is constrained.
+std::optional<std::vector<Vector6d>> jointStep(const std::vector<Samples>& samples,
+                                               const std::vector<Eigen::Isometry3d>& pose,
+                                               const std::vector<int>& unknown,
+                                               const PairMatches& matches, double tukey,
+                                               double radius, double min_constraint, int threads) {
+  const std::size_t stations = samples.size();
+  int free_count = 0;
+  for (int u : unknown) free_count = std::max(free_count, u + 1);
+  if (free_count == 0) return std::nullopt;
+  const auto dim = static_cast<Eigen::Index>(6 * free_count);
+  Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd atb = Eigen::VectorXd::Zero(dim);
+  const double c2 = tukey * tukey;
+  for (std::size_t s = 0; s < stations; ++s) {
+    for (std::size_t t = 0; t < stations; ++t) {
+      const std::vector<Match>& m = matches[s][t];
+      if (s == t || m.empty() || (unknown[s] < 0 && unknown[t] < 0)) continue;
+      const std::size_t blocks = (m.size() + kBlock - 1) / kBlock;
+      std::vector<Matrix12d> block_ata(blocks, Matrix12d::Zero());
+      std::vector<Vector12d> block_atb(blocks, Vector12d::Zero());
+      const Samples& a = samples[s];
+      const Samples& b = samples[t];
+      const auto nb = static_cast<std::ptrdiff_t>(blocks);
+#pragma omp parallel for num_threads(threadsFor(m.size(), kParallelMinQueries, threads)) \
+    schedule(static)
+      for (std::ptrdiff_t k = 0; k < nb; ++k) {
+        const std::size_t begin = static_cast<std::size_t>(k) * kBlock;
+        const std::size_t end = std::min(m.size(), begin + kBlock);
+        Matrix12d& h = block_ata[static_cast<std::size_t>(k)];
+        Vector12d& g = block_atb[static_cast<std::size_t>(k)];
+        for (std::size_t i = begin; i < end; ++i) {
+          if (m[i].target == kNone) continue;
+          const double r = m[i].residual;
+          const double u = 1.0 - r * r / c2;
+          if (u <= 0.0) continue;
+          const double w = u * u;
+          const Eigen::Vector3d p = pose[s] * a.points[i].cast<double>();
+          const Eigen::Vector3d q = pose[t] * b.points[m[i].target].cast<double>();
+          const Eigen::Vector3d n = pose[t].linear() * b.normals[m[i].target].cast<double>();
+          Vector12d row;
+          row << p.cross(n) / radius, n, -q.cross(n) / radius, -n;
+          h.selfadjointView<Eigen::Lower>().rankUpdate(row, w);
+          g += row * (w * r);
+        }
+      }
+      Matrix12d h = Matrix12d::Zero();
+      Vector12d g = Vector12d::Zero();
+      for (std::size_t k = 0; k < blocks; ++k) {
+        h += block_ata[k];
+        g += block_atb[k];
+      }
+      h = h.selfadjointView<Eigen::Lower>();
+      const std::array<int, 2> idx{unknown[s], unknown[t]};
+      for (int x = 0; x < 2; ++x) {
+        if (idx[static_cast<std::size_t>(x)] < 0) continue;
+        const Eigen::Index rx = 6 * idx[static_cast<std::size_t>(x)];
+        atb.segment<6>(rx) += g.segment<6>(6 * x);
+        for (int y = 0; y < 2; ++y) {
+          if (idx[static_cast<std::size_t>(y)] < 0) continue;
+          const Eigen::Index ry = 6 * idx[static_cast<std::size_t>(y)];
+          ata.block<6, 6>(rx, ry) += h.block<6, 6>(6 * x, 6 * y);
+        }
+      }
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(ata);
   const double strongest = eig.eigenvalues().maxCoeff();
   if (!(strongest > 0.0)) return std::nullopt;
-  Vector6d x = Vector6d::Zero();
-  for (int k = 0; k < 6; ++k) {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(dim);
+  for (Eigen::Index k = 0; k < dim; ++k) {
     const double lambda = eig.eigenvalues()[k];
     if (lambda < min_constraint * strongest) continue;
-    const Vector6d v = eig.eigenvectors().col(k);
-    x += v * (v.dot(atb) / lambda);
+    const Eigen::VectorXd v = eig.eigenvectors().col(k);
+    x -= v * (v.dot(atb) / lambda);
   }
+  if (!x.allFinite()) return std::nullopt;
+  std::vector<Vector6d> steps(stations, Vector6d::Zero());
+  for (std::size_t s = 0; s < stations; ++s) {
+    if (unknown[s] >= 0) steps[s] = x.segment<6>(6 * unknown[s]);
+  }
+  return steps;
+}
+
+Eigen::Isometry3d increment(const Vector6d& x, double radius) {
   const Eigen::Vector3d w = x.head<3>() / radius;
   Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
   if (w.norm() > 0.0)
     step.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
-  // About c: p' = R (p - c) + c + t.
-  step.translation() = c - step.linear() * c + x.tail<3>();
+  step.translation() = x.tail<3>();
   return step;
 }
 
-struct IcpRun {
-  Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
-  std::size_t correspondences = 0;
-  double fitness = 0.0;
-  double rmse_mm = 0.0;
-  int iterations = 0;
-  bool converged = false;
+struct StationState {
   bool diverged = false;
   std::string why;
+  int iterations = 0;
 };
-
-IcpRun icp(const Samples& source, const PclCloud::ConstPtr& target, Eigen::Isometry3d start,
-           const IcpParams& params) {
-  IcpRun run;
-  run.transform = start;
-  pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal> estimation;
-  estimation.setInputTarget(target);
-  pcl::registration::CorrespondenceRejectorDistance by_distance;
-  pcl::registration::CorrespondenceRejectorOneToOne one_to_one;
-  const double min_cos = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
-  double distance = params.max_distance_mm;
-  for (int it = 0; it < params.max_iterations; ++it) {
-    PclCloud::Ptr moved(new PclCloud);
-    append(*moved, source, run.transform);
-    estimation.setInputSource(moved);
-    pcl::Correspondences all;
-    estimation.determineCorrespondences(all);
-    by_distance.setMaximumDistance(static_cast<float>(std::max(distance, params.min_distance_mm)));
-    pcl::Correspondences near;
-    by_distance.getRemainingCorrespondences(all, near);
-    // PCL's surface-normal rejector compares signed normals; normals of unorganised
-    // station clouds have no consistent orientation, so the angle test is sign-blind.
-    pcl::Correspondences aligned;
-    std::vector<double> offsets;
-    aligned.reserve(near.size());
-    for (const auto& c : near) {
-      const auto& a = (*moved)[static_cast<std::size_t>(c.index_query)];
-      const auto& b = (*target)[static_cast<std::size_t>(c.index_match)];
-      const double dot =
-          a.normal_x * b.normal_x + a.normal_y * b.normal_y + a.normal_z * b.normal_z;
-      if (std::abs(dot) < min_cos) continue;
-      aligned.push_back(c);
-      offsets.push_back(
-          std::abs((a.x - b.x) * b.normal_x + (a.y - b.y) * b.normal_y + (a.z - b.z) * b.normal_z));
-    }
-    // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for Gaussian
-    // ones): wrong matches on nearby parallel surfaces would otherwise bias the first
-    // steps, and a station slides along its weakly constrained directions into a wrong
-    // minimum it cannot leave once the bound is tight.
-    double plane_bound = std::max(distance, params.plane_distance_mm);
-    if (!offsets.empty()) {
-      std::vector<double> sorted = offsets;
-      const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
-      std::nth_element(sorted.begin(), mid, sorted.end());
-      plane_bound = std::min(plane_bound, std::max(params.plane_distance_mm, 4.4 * *mid));
-    }
-    pcl::Correspondences planar;
-    planar.reserve(aligned.size());
-    for (std::size_t k = 0; k < aligned.size(); ++k) {
-      if (offsets[k] <= plane_bound) planar.push_back(aligned[k]);
-    }
-    pcl::Correspondences unique;
-    one_to_one.getRemainingCorrespondences(planar, unique);
-    run.iterations = it + 1;
-    run.correspondences = unique.size();
-    run.fitness = static_cast<double>(unique.size()) /
-                  static_cast<double>(std::max<std::size_t>(source.points.size(), 1));
-    double sum_sq = 0.0;
-    for (const auto& c : unique) {
-      const auto& a = (*moved)[static_cast<std::size_t>(c.index_query)];
-      const auto& b = (*target)[static_cast<std::size_t>(c.index_match)];
-      const double r =
-          (a.x - b.x) * b.normal_x + (a.y - b.y) * b.normal_y + (a.z - b.z) * b.normal_z;
-      sum_sq += r * r;
-    }
-    run.rmse_mm = unique.empty() ? 0.0 : std::sqrt(sum_sq / static_cast<double>(unique.size()));
-    if (unique.size() < params.min_correspondences || run.fitness < params.min_fitness) {
-      run.diverged = true;
-      run.why = std::to_string(unique.size()) + " accepted correspondences (fitness " +
-                std::to_string(run.fitness) + ") within " +
-                std::to_string(std::max(distance, params.min_distance_mm)) + " mm";
-      return run;
-    }
-    const auto solved = pointToPlaneStep(*moved, *target, unique, params.min_constraint);
-    if (!solved || !solved->matrix().allFinite()) {
-      run.diverged = true;
-      run.why = "the point-to-plane solve is degenerate";
-      return run;
-    }
-    const Eigen::Isometry3d step = *solved;
-    run.transform = step * run.transform;
-    const Eigen::Vector3d c = run.transform * source.centroid;
-    const double moved_mm = (step * c - c).norm();
-    const bool at_min = distance <= params.min_distance_mm;
-    if (at_min && moved_mm < params.converged_mm && rotationDeg(step) < params.converged_deg) {
-      run.converged = true;
-      return run;
-    }
-    distance =
-        std::max(std::min(params.min_distance_mm, params.plane_distance_mm), distance * kShrink);
-  }
-  return run;
-}
 
 }  // namespace
 
 IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
   const Stopwatch stopwatch;
-  validate(params);
   if (cloud.empty()) throw Error(kStage, "the scan has no points");
   IcpResult result;
   if (cloud.station.empty()) {
+    validate(params, 1);
     result.stations.push_back({});
     result.stations[0].anchor = true;
     result.corrections.push_back(Eigen::Isometry3d::Identity());
@@ -311,39 +400,105 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
   }
   const std::size_t stations =
       static_cast<std::size_t>(*std::max_element(cloud.station.begin(), cloud.station.end())) + 1;
+  validate(params, stations);
   if (params.anchor >= stations) {
     throw Error(kStage, "the anchor station " + std::to_string(params.anchor) +
                             " is not one of the scan's " + std::to_string(stations));
   }
-  // Centred coordinates keep the float PCL clouds and the linearised solve well scaled.
+  // Centred coordinates keep the float samples and the linearised solve well scaled.
   Eigen::Vector3d local_centre = Eigen::Vector3d::Zero();
   for (const auto& p : cloud.points) local_centre += p.cast<double>();
   local_centre /= static_cast<double>(cloud.size());
   const Eigen::Vector3d centre = cloud.origin_mm + local_centre;
+  std::vector<std::vector<std::uint32_t>> members(stations);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    members[cloud.station[i]].push_back(static_cast<std::uint32_t>(i));
+  }
 
-  std::vector<Eigen::Isometry3d> current(stations, Eigen::Isometry3d::Identity());
-  std::vector<IcpRun> last(stations);
-  std::vector<int> iterations(stations, 0);
-  std::vector<bool> placed(stations, false);
-  const std::vector<Samples> samples =
-      sampleStations(cloud, stations, params.leaf_mm, local_centre, params);
-  for (int round = 0; round < params.rounds; ++round) {
-    const bool final_round = round + 1 == params.rounds;
+  std::vector<Eigen::Isometry3d> pose(stations, Eigen::Isometry3d::Identity());
+  std::vector<StationState> state(stations);
+  std::vector<StationFigures> last(stations);
+  std::vector<bool> converged(stations, false);
+  std::vector<std::size_t> sample_count(stations, 0);
+  std::vector<Eigen::Vector3d> centroid(stations, Eigen::Vector3d::Zero());
+  std::vector<double> leaves;
+  if (params.coarse_leaf_mm > params.leaf_mm) leaves.push_back(params.coarse_leaf_mm);
+  leaves.push_back(params.leaf_mm);
+  const bool oriented = !params.viewpoints_mm.empty();
+  for (std::size_t level = 0; level < leaves.size(); ++level) {
+    const bool fine = level + 1 == leaves.size();
+    const std::vector<Samples> samples =
+        sampleStations(cloud, members, leaves[level], local_centre, centre, params);
+    double radius_sq = 0.0;
+    std::size_t total = 0;
     for (std::size_t s = 0; s < stations; ++s) {
-      if (s == params.anchor || samples[s].points.empty()) continue;
-      PclCloud::Ptr target(new PclCloud);
-      for (std::size_t j = 0; j < stations; ++j) {
-        if (j != s) append(*target, samples[j], current[j]);
+      for (const auto& p : samples[s].points) radius_sq += p.cast<double>().squaredNorm();
+      total += samples[s].points.size();
+      if (fine) {
+        sample_count[s] = samples[s].points.size();
+        centroid[s] = samples[s].centroid;
       }
-      if (target->size() < params.min_correspondences) continue;
-      IcpRun run = icp(samples[s], target, current[s], params);
-      iterations[s] += run.iterations;
-      // An early round without enough overlap leaves the station to the later ones.
-      if (!run.diverged) {
-        current[s] = run.transform;
-        placed[s] = true;
+    }
+    const double radius =
+        std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0);
+    // The coarse pass ends at its own sample spacing; the fine pass starts where it ended.
+    const double floor_mm = std::max(params.min_distance_mm, fine ? 0.0 : 2.0 * leaves[level]);
+    double distance = level == 0 ? params.max_distance_mm
+                                 : std::max(params.min_distance_mm, 2.0 * leaves[level - 1]);
+    PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
+    MatchBounds bounds;
+    bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
+    bounds.oriented = oriented;
+    for (int it = 0; it < params.max_iterations; ++it) {
+      std::vector<bool> usable(stations);
+      std::vector<int> unknown(stations, -1);
+      int free_count = 0;
+      for (std::size_t s = 0; s < stations; ++s) {
+        usable[s] = samples[s].tree != nullptr && !state[s].diverged;
+        if (usable[s] && s != params.anchor) unknown[s] = free_count++;
       }
-      if (final_round || !run.diverged) last[s] = run;
+      bounds.distance_mm = distance;
+      findMatches(samples, pose, usable, bounds, params.threads, matches);
+      // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for Gaussian
+      // ones) and is also the Tukey weight's cut-off: wrong matches on nearby parallel
+      // surfaces would otherwise bias the first steps.
+      const double plane_bound =
+          std::max(params.plane_distance_mm, std::min(distance, 4.4 * medianAbsResidual(matches)));
+      validateMatches(samples, plane_bound, matches);
+      last = figures(samples, matches);
+      bool refreeze = false;
+      for (std::size_t s = 0; s < stations; ++s) {
+        if (unknown[s] < 0) continue;
+        ++state[s].iterations;
+        const double fitness =
+            static_cast<double>(last[s].matched) / static_cast<double>(samples[s].points.size());
+        if (last[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
+          state[s].diverged = true;
+          state[s].why = std::to_string(last[s].correspondences) +
+                         " accepted correspondences (fitness " + std::to_string(fitness) +
+                         ") within " + std::to_string(distance) + " mm";
+          pose[s] = Eigen::Isometry3d::Identity();
+          refreeze = true;
+        }
+      }
+      // A station dropped out: its correspondences are stale, match again without it.
+      if (refreeze) continue;
+      const auto steps = jointStep(samples, pose, unknown, matches, plane_bound, radius,
+                                   params.min_constraint, params.threads);
+      if (!steps) break;
+      bool all_converged = true;
+      for (std::size_t s = 0; s < stations; ++s) {
+        if (unknown[s] < 0) continue;
+        const Eigen::Isometry3d step = increment((*steps)[s], radius);
+        pose[s] = step * pose[s];
+        const Eigen::Vector3d c = pose[s] * samples[s].centroid;
+        const bool small =
+            (step * c - c).norm() < params.converged_mm && rotationDeg(step) < params.converged_deg;
+        converged[s] = small && distance <= floor_mm;
+        all_converged = all_converged && converged[s];
+      }
+      if (all_converged) break;
+      distance = std::max(floor_mm, distance * kShrink);
     }
   }
 
@@ -353,24 +508,27 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
   for (std::size_t s = 0; s < stations; ++s) {
     IcpStation& out = result.stations[s];
     out.station = s;
-    out.samples = samples[s].points.size();
+    out.samples = sample_count[s];
     out.anchor = s == params.anchor;
     if (out.anchor) continue;
-    const IcpRun& run = last[s];
-    out.fitness = run.fitness;
-    out.rmse_mm = run.rmse_mm;
-    out.correspondences = run.correspondences;
-    out.iterations = iterations[s];
-    out.converged = run.converged;
+    out.correspondences = last[s].correspondences;
+    out.fitness = sample_count[s] == 0
+                      ? 0.0
+                      : static_cast<double>(last[s].matched) / static_cast<double>(sample_count[s]);
+    out.rmse_mm = last[s].correspondences == 0
+                      ? 0.0
+                      : std::sqrt(last[s].sum_sq / static_cast<double>(last[s].correspondences));
+    out.iterations = state[s].iterations;
+    out.converged = converged[s];
     const std::string name = "registration: station " + std::to_string(s);
-    if (samples[s].points.empty()) {
+    if (sample_count[s] == 0) {
       out.warnings.push_back(name + " has too few points to register; its transform is kept");
-    } else if (run.diverged || !placed[s]) {
-      out.warnings.push_back(name + " diverged (" + run.why + "); its transform is kept");
+    } else if (state[s].diverged) {
+      out.warnings.push_back(name + " diverged (" + state[s].why + "); its transform is kept");
     } else {
-      const Eigen::Vector3d c = samples[s].centroid;
-      const double shift = (current[s] * c - c).norm();
-      const double turn = rotationDeg(current[s]);
+      const Eigen::Vector3d c = centroid[s];
+      const double shift = (pose[s] * c - c).norm();
+      const double turn = rotationDeg(pose[s]);
       if (shift > params.max_correction_mm || turn > params.max_correction_deg) {
         out.warnings.push_back(name + ": the ICP correction of " + std::to_string(shift) +
                                " mm and " + std::to_string(turn) + " deg exceeds the bound (" +
@@ -381,9 +539,9 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
         out.applied = true;
         out.correction_mm = shift;
         out.correction_deg = turn;
-        out.correction = to_scan * current[s] * to_scan.inverse();
+        out.correction = to_scan * pose[s] * to_scan.inverse();
         result.corrections[s] = out.correction;
-        if (!run.converged) {
+        if (!out.converged) {
           out.warnings.push_back(name + " did not converge within " +
                                  std::to_string(params.max_iterations) +
                                  " iterations; its last estimate is used");

@@ -1,6 +1,7 @@
 #pragma once
-/// Refinement of multi-station registration: each station against the merged others by
-/// point-to-plane ICP with validated correspondences (alpha-shape paper, Sec. 2.1).
+/// Refinement of multi-station registration: all stations at once by a joint point-to-plane
+/// ICP over every overlapping pair, with validated correspondences (alpha-shape paper,
+/// Sec. 2.1) and robust weights.
 
 #include "engine/core/Cloud.h"
 
@@ -16,8 +17,17 @@ struct IcpParams {
   /// Voxel leaf each station is downsampled to before ICP, mm; the correction found on
   /// the samples is then applied to every point.
   double leaf_mm = 20.0;
+  /// Leaf of a first, coarser pass, mm (0: none): fewer samples while the bounds are wide.
+  double coarse_leaf_mm = 0.0;
   /// Neighbours of a sample whose plane gives its normal.
   int normal_neighbours = 12;
+  /// Samples whose neighbourhood is less planar than this (smallest eigenvalue over the
+  /// sum, 1/3 for isotropic scatter) are not matched: outliers, edges, clutter.
+  double max_curvature = 0.05;
+  /// Each station's position in the scan frame as given (before correction), mm: normals
+  /// are turned toward it and matches need like-facing normals, so the far side of a plate
+  /// is rejected outright. Empty: unknown, normals are unoriented and the test sign-blind.
+  std::vector<Eigen::Vector3d> viewpoints_mm;
   /// Correspondence distance of the first iteration, mm; must exceed the expected
   /// registration error (20 mm and 0.2° move a point 10 m away by up to ~55 mm). Both
   /// bounds below shrink from here by 0.7 per iteration.
@@ -29,12 +39,10 @@ struct IcpParams {
   /// surface nearby (the far side of a 60 mm plate) that a point-to-point bound at the
   /// sample spacing lets through.
   double plane_distance_mm = 5.0;
-  /// Largest angle between the normals of a correspondence, degrees (sign-blind).
+  /// Largest angle between the normals of a correspondence, degrees.
   double max_normal_angle_deg = 20.0;
-  /// Iterations per station and round.
+  /// Joint iterations per pass (coarse, then fine).
   int max_iterations = 40;
-  /// Passes over all stations per leaf; later passes see the others' refined positions.
-  int rounds = 3;
   /// An iteration moving the samples less than this (at their centroid) and turning less
   /// than converged_deg ends ICP once the distances are at their minimum, mm.
   double converged_mm = 0.005;
@@ -50,7 +58,7 @@ struct IcpParams {
   double min_fitness = 0.02;
   /// The station that stays fixed and defines the frame.
   std::size_t anchor = 0;
-  /// Threads for normals and correspondence search.
+  /// Threads for normals, correspondence search and the normal equations.
   int threads = 1;
 };
 
@@ -86,10 +94,10 @@ struct IcpResult {
 };
 
 /// Registers every station of `cloud` (Cloud::station) but the anchor against all the
-/// others. A station whose ICP diverges, or whose correction exceeds a bound, keeps its
-/// given transform with a warning. Deterministic for any thread count. Throws
-/// Error("registration", ...) for an empty cloud or an invalid parameter; a cloud without
-/// station indices is one station, a warning.
+/// others, jointly: one least-squares step over all stations' motions per iteration. A station
+/// whose ICP diverges, or whose correction exceeds a bound, keeps its given transform with a
+/// warning. Deterministic for any thread count. Throws Error("registration", ...) for an empty
+/// cloud or an invalid parameter; a cloud without station indices is one station, a warning.
 [[nodiscard]] IcpResult registerStations(const Cloud& cloud, const IcpParams& params);
 
 }  // namespace towerscan::engine

@@ -121,7 +121,6 @@ TEST(Icp, SameResultForAnyThreadCount) {
   applyStationCorrections(cloud, moves);
   IcpParams one = testParams();
   one.threads = 1;
-  one.rounds = 1;
   IcpParams two = one;
   two.threads = 2;
   const IcpResult a = registerStations(cloud, one);
