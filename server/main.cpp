@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   registerAnalyzeCommand(app, exit_code);
   registerCheckCommand(app, exit_code);
   registerServeCommand(app, exit_code);
+  registerRunJobCommand(app, exit_code);
   addHelpFooters(app);
   try {
     app.parse(argc, argv);

@@ -19,5 +19,7 @@ void registerSynthCommand(CLI::App& app, int& exit_code);
 void registerAnalyzeCommand(CLI::App& app, int& exit_code);
 void registerCheckCommand(CLI::App& app, int& exit_code);
 void registerServeCommand(CLI::App& app, int& exit_code);
+/// Internal, hidden from the help: the child process of one `serve` job.
+void registerRunJobCommand(CLI::App& app, int& exit_code);
 
 }  // namespace towerscan::server

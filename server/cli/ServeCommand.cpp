@@ -139,6 +139,10 @@ int serve(const ServeFlags& flags) {
     worker_options.stage_finished = [&metrics](std::string_view stage, double ms) {
       metrics.observeStage(stage, ms / 1000.0);
     };
+    // Each analysis runs in a child process of this binary: it shares no memory or locks
+    // with the HTTP threads, and a crash or an OOM kill fails the job, not the server.
+    worker_options.executable = "/proc/self/exe";
+    worker_options.data_dir = std::filesystem::absolute(data.root()).string();
     WorkerPool workers(store, worker_options);
 
     api::ApiContext context{store,

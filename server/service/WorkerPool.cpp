@@ -7,6 +7,7 @@
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 #include "engine/registration/Stations.h"
+#include "server/service/JobProcess.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -158,6 +159,22 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
   }
 }
 
+std::vector<std::string> runJobArguments(const WorkerOptions& options, storage::Id job_id) {
+  // Every setting the child's runJob reads from WorkerOptions, explicitly.
+  return {options.executable,
+          "run-job",
+          "--data-dir",
+          options.data_dir,
+          "--job",
+          std::to_string(job_id),
+          "--threads",
+          std::to_string(options.analysis.threads),
+          "--progress-interval-ms",
+          std::to_string(options.progress_interval_ms),
+          "--parent-pid",
+          std::to_string(::getpid())};
+}
+
 WorkerPool::WorkerPool(storage::Store& store, WorkerOptions options)
     : store_(store), options_(std::move(options)) {}
 
@@ -192,7 +209,8 @@ void WorkerPool::log(const std::string& line) const {
 
 void WorkerPool::loop() {
   // Analyses are batch work: below the HTTP threads, so status polls stay fast while a job
-  // runs. Linux keeps nice per thread, and the engine's OpenMP threads inherit it.
+  // runs. Linux keeps nice per thread; the engine's OpenMP threads and a job's child
+  // process inherit it.
   if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10) != 0) {
     log("cannot lower the worker's priority; polls may slow down while jobs run");
   }
@@ -225,7 +243,13 @@ void WorkerPool::loop() {
 void WorkerPool::run(const storage::JobRow& job) {
   log("job " + std::to_string(job.id) + " started (scan " + std::to_string(job.scan_id) +
       ", attempt " + std::to_string(job.attempts) + ")");
-  runJob(store_, job, options_, [this] { return !stopping_.load(); });
+  if (options_.executable.empty()) {
+    runJob(store_, job, options_, [this] { return !stopping_.load(); });
+  } else {
+    runInChild(job);
+  }
+  // The assembly checks stay here: they are small, and checks_mutex_ keeps two workers
+  // that finish neighbours together from creating the same check twice.
   const auto done = store_.job(job.id);
   if (!done) return;
   if (done->state == storage::JobState::Succeeded) {
@@ -236,6 +260,39 @@ void WorkerPool::run(const storage::JobRow& job) {
                                      " could not be analysed: " + done->error.value_or("?"));
     }
   }
+}
+
+void WorkerPool::runInChild(const storage::JobRow& job) {
+  const std::string name = "job " + std::to_string(job.id);
+  ChildExit exit;
+  try {
+    exit = runChild(
+        runJobArguments(options_, job.id), ChildOptions{options_.sched_policy},
+        [this](std::string_view line) {
+          dispatchEvent(
+              line, [this](const std::string& text) { log(text); },
+              [this](std::string_view stage, double ms) {
+                if (options_.stage_finished) options_.stage_finished(stage, ms);
+              });
+        },
+        [this] { return stopping_.load(); });
+  } catch (const std::exception& e) {
+    store_.failJob(job.id, "internal error: the analysis could not be started; see the server log");
+    log(name + ": " + e.what());
+    return;
+  }
+  const auto after = store_.job(job.id);
+  if (!after || after->state != storage::JobState::Running) return;
+  // The child ended without taking the job to an end state: stopped before it installed
+  // its handler, crashed, or was killed (the OOM killer sends SIGKILL).
+  if (stopping_) {
+    store_.requeueJob(job.id);
+    log(name + " re-queued at shutdown");
+    return;
+  }
+  const std::string reason = "analysis process " + describe(exit) + " before finishing the job";
+  store_.failJob(job.id, reason);
+  log(name + " failed: " + reason);
 }
 
 void WorkerPool::afterAnalysis(storage::Id scan_id) {

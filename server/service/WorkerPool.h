@@ -1,6 +1,8 @@
 #pragma once
 /// The worker pool: N threads take jobs from the persistent queue in SQLite and run
 /// read → analyse → store → assembly checks. The only threads of the service besides HTTP's.
+/// With `WorkerOptions::executable` each thread runs its job's read → analyse → store in a
+/// child process (`towerscan run-job`, see JobProcess.h) and waits for it.
 
 #include "engine/pipeline/Analyze.h"
 #include "storage/ScanFiles.h"
@@ -29,6 +31,13 @@ struct WorkerOptions {
   /// Receives stage durations, ms: the read as soon as it is done, the engine's stages
   /// when the analysis has succeeded (its timings come with its result).
   std::function<void(std::string_view stage, double ms)> stage_finished;
+  /// When set, the program run as each job's child process (the server's own binary,
+  /// /proc/self/exe); empty runs the job on the worker thread.
+  std::string executable;
+  /// The data dir the child opens its database in (with `executable`).
+  std::string data_dir;
+  /// The child's scheduling policy: SCHED_OTHER (0) or SCHED_BATCH.
+  int sched_policy = 0;
 };
 
 /// Thread-safe: wake() and stop() may be called from any thread.
@@ -48,6 +57,7 @@ class WorkerPool {
  private:
   void loop();
   void run(const storage::JobRow& job);
+  void runInChild(const storage::JobRow& job);
   void afterAnalysis(storage::Id scan_id);
   void log(const std::string& line) const;
 
@@ -61,8 +71,13 @@ class WorkerPool {
   std::vector<std::thread> threads_;
 };
 
-/// Runs one job to its end state on the calling thread (what each worker does).
-/// `keep_going()` false at a stage boundary puts the job back in the queue.
+/// The arguments of the child process that runs `job_id` with `options`: `executable
+/// run-job --data-dir … --job … --threads … --progress-interval-ms … --parent-pid …`.
+[[nodiscard]] std::vector<std::string> runJobArguments(const WorkerOptions& options,
+                                                       storage::Id job_id);
+
+/// Runs one job to its end state on the calling thread (what each worker, or its child
+/// process, does). `keep_going()` false at a stage boundary puts the job back in the queue.
 void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptions& options,
             const std::function<bool()>& keep_going);
 

@@ -1,0 +1,89 @@
+// `towerscan run-job`: internal, not in the help. The child process in which `towerscan
+// serve` runs one analysis job (see server/service/JobProcess.h): it opens the server's
+// database itself (SQLite WAL serves both processes), runs the job to its end state and
+// reports log lines and stage timings on its events descriptor.
+
+#include "server/cli/Commands.h"
+#include "server/service/JobProcess.h"
+#include "server/service/WorkerPool.h"
+#include "storage/ScanFiles.h"
+#include "storage/Store.h"
+
+#include <unistd.h>
+#include <cerrno>
+#include <csignal>
+#include <memory>
+
+namespace towerscan::server {
+namespace {
+
+struct RunJobFlags {
+  std::string data_dir;
+  storage::Id job = 0;
+  int threads = 1;
+  int progress_interval_ms = 250;
+  std::int64_t parent_pid = 0;
+};
+
+// Set by SIGTERM (the server's shutdown): the job stops at its next stage boundary.
+volatile std::sig_atomic_t stop_requested = 0;
+
+extern "C" void onStop(int /*signal*/) {
+  stop_requested = 1;
+}
+
+// Whole lines to the events descriptor. Errors are ignored: without a reader the parent is
+// gone, and its death signal ends this process.
+void emit(const std::string& line) {
+  std::size_t written = 0;
+  while (written < line.size()) {
+    const ssize_t n = ::write(kJobEventsFd, line.data() + written, line.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    written += static_cast<std::size_t>(n);
+  }
+}
+
+int runJobCommand(const RunJobFlags& flags) {
+  if (!tieToParent(static_cast<pid_t>(flags.parent_pid))) return kExitFailure;
+  struct sigaction on_stop {};
+  on_stop.sa_handler = onStop;
+  sigemptyset(&on_stop.sa_mask);
+  ::sigaction(SIGTERM, &on_stop, nullptr);
+  const std::string name = "job " + std::to_string(flags.job);
+  try {
+    storage::Store store(storage::DataDir(flags.data_dir).databasePath());
+    const auto job = store.job(flags.job);
+    if (!job || job->state != storage::JobState::Running) {
+      emit(logEvent(name + " is not running any more; nothing to do"));
+      return kExitOk;
+    }
+    WorkerOptions options;
+    options.analysis.threads = flags.threads;
+    options.progress_interval_ms = flags.progress_interval_ms;
+    options.log = [](const std::string& line) { emit(logEvent(line)); };
+    options.stage_finished = [](std::string_view stage, double ms) { emit(stageEvent(stage, ms)); };
+    runJob(store, *job, options, [] { return stop_requested == 0; });
+  } catch (const std::exception& e) {
+    emit(logEvent(name + ": " + e.what()));
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void registerRunJobCommand(CLI::App& app, int& exit_code) {
+  auto* command = app.add_subcommand("run-job", "internal: one job of `towerscan serve`");
+  command->group("");  // hidden from the help
+  auto flags = std::make_shared<RunJobFlags>();
+  command->add_option("--data-dir", flags->data_dir, "the server's data dir")->required();
+  command->add_option("--job", flags->job, "the job id (claimed by the server)")->required();
+  command->add_option("--threads", flags->threads, "engine threads");
+  command->add_option("--progress-interval-ms", flags->progress_interval_ms,
+                      "shortest interval between two progress writes");
+  command->add_option("--parent-pid", flags->parent_pid, "the server's pid")->required();
+  command->callback([flags, &exit_code] { exit_code = runJobCommand(*flags); });
+}
+
+}  // namespace towerscan::server

@@ -1,0 +1,194 @@
+// Each analysis of `towerscan serve` runs in a child process (`towerscan run-job`): the
+// child's death fails its job and not the server, it dies with the server, and it stops
+// at a stage boundary on shutdown and cancel. The child is found through /proc.
+
+#include "storage/Database.h"
+#include "tests/e2e/ServerProcess.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+namespace towerscan::testing {
+namespace {
+
+using nlohmann::json;
+const std::string kToken = "child-token-9d41";
+
+// A 1M-point synthetic scan: its job lasts long enough to be caught running.
+const std::string& scanBytes() {
+  static const std::unique_ptr<std::string> bytes = [] {
+    static TempDir dir;
+    const std::string synth = towerscanBinary().string() + " synth " + (dir / "s").string() +
+                              " --points 1000000 --seed 3 >/dev/null 2>/dev/null";
+    if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
+    return std::make_unique<std::string>(readFile(dir / "s" / "upper.ply"));
+  }();
+  return *bytes;
+}
+
+// /proc/PID/stat after the command's closing parenthesis: state, ppid, … (fields 3…).
+std::vector<std::string> statFields(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = text.rfind(')');
+  if (close == std::string::npos) return {};
+  std::istringstream rest(text.substr(close + 1));
+  std::vector<std::string> fields;
+  for (std::string field; rest >> field;) fields.push_back(field);
+  return fields;
+}
+
+bool isRunJob(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/cmdline");
+  std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return cmdline.find(std::string("run-job") + '\0') != std::string::npos;
+}
+
+// The server's `run-job` child, polled for every 2 ms until `timeout`.
+std::optional<pid_t> findChild(pid_t server, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+      const std::string name = entry.path().filename().string();
+      if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+      const auto pid = static_cast<pid_t>(std::stol(name));
+      const auto fields = statFields(pid);
+      if (fields.size() > 1 && fields[1] == std::to_string(server) && isRunJob(pid)) return pid;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return std::nullopt;
+}
+
+// Gone, or a zombie waiting for init.
+bool deadWithin(pid_t pid, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto fields = statFields(pid);
+    if (fields.empty() || fields[0] == "Z" || fields[0] == "X") return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+std::int64_t uploadScan(httplib::Client& client, const std::string& segment) {
+  auto res = client.Put("/api/v1/scans?tower=T&segment=" + segment + "&units=mm", scanBytes(),
+                        "application/octet-stream");
+  EXPECT_TRUE(res);
+  if (!res) return 0;
+  EXPECT_EQ(res->status, 202) << res->body;
+  return json::parse(res->body).value("job_id", std::int64_t{0});
+}
+
+std::string jobState(const std::filesystem::path& db_path, std::int64_t job_id) {
+  storage::Database db(db_path.string());
+  storage::Statement s(db, "SELECT state FROM jobs WHERE id = ?");
+  s.bind(1, job_id);
+  return s.step() ? s.text(0) : "";
+}
+
+struct JobProcessTest : ::testing::Test {
+  TempDir dir;
+  std::filesystem::path data = dir / "var";
+};
+
+TEST_F(JobProcessTest, AKilledAnalysisProcessFailsItsJobAndTheServerGoesOn) {
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  const std::int64_t job = uploadScan(client, "A");
+  const auto child = findChild(server.pid(), std::chrono::seconds(30));
+  ASSERT_TRUE(child) << server.log();
+
+  // Below the HTTP threads, and holding none of the server's sockets.
+  const auto fields = statFields(*child);
+  ASSERT_GT(fields.size(), 16u);
+  EXPECT_EQ(fields[16], "10") << "nice of the analysis process";
+  for (const auto& fd : std::filesystem::directory_iterator(
+           "/proc/" + std::to_string(*child) + "/fd",
+           std::filesystem::directory_options::skip_permission_denied)) {
+    std::error_code ec;
+    const auto target = std::filesystem::read_symlink(fd.path(), ec).string();
+    EXPECT_EQ(target.find("socket:"), std::string::npos) << fd.path() << " → " << target;
+  }
+
+  // What the OOM killer would do.
+  ASSERT_EQ(::kill(*child, SIGKILL), 0);
+  const json failed = waitForJob(client, job, std::chrono::seconds(30));
+  EXPECT_EQ(failed["state"], "failed") << failed.dump();
+  EXPECT_NE(failed.value("error", "").find("analysis process killed by signal 9"),
+            std::string::npos)
+      << failed.dump();
+  EXPECT_TRUE(server.alive());
+  auto health = client.Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+
+  const json next = waitForJob(client, uploadScan(client, "B"));
+  EXPECT_EQ(next["state"], "succeeded") << next.dump() << server.log();
+  EXPECT_NE(server.log().find("job " + std::to_string(job) + " failed: analysis process killed"),
+            std::string::npos)
+      << server.log();
+  EXPECT_EQ(server.terminate(), 0) << server.log();
+}
+
+TEST_F(JobProcessTest, TheAnalysisProcessDiesWithAKilledServer) {
+  std::int64_t job = 0;
+  {
+    ServerProcess server(data, kToken, {"--workers", "1"});
+    auto client = server.client();
+    job = uploadScan(client, "A");
+    const auto child = findChild(server.pid(), std::chrono::seconds(30));
+    ASSERT_TRUE(child) << server.log();
+    server.kill9();
+    EXPECT_TRUE(deadWithin(*child, std::chrono::seconds(5)));
+  }
+  // Nothing lost: the restarted server runs the job again.
+  ServerProcess again(data, kToken, {"--workers", "1"});
+  auto client = again.client();
+  const json done = waitForJob(client, job);
+  EXPECT_EQ(done["state"], "succeeded") << done.dump() << again.log();
+  EXPECT_EQ(done["attempts"], 2);
+}
+
+TEST_F(JobProcessTest, SigtermStopsTheAnalysisProcessAndRequeuesItsJob) {
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  const std::int64_t job = uploadScan(client, "A");
+  const auto child = findChild(server.pid(), std::chrono::seconds(30));
+  ASSERT_TRUE(child) << server.log();
+  EXPECT_EQ(server.terminate(), 0) << server.log();
+  EXPECT_TRUE(deadWithin(*child, std::chrono::seconds(1)));
+  // Unless it finished first, the job is back in the queue, not failed.
+  const std::string state = jobState(data / "towerscan.db", job);
+  EXPECT_TRUE(state == "queued" || state == "succeeded") << state << "\n" << server.log();
+  if (state == "queued") {
+    EXPECT_NE(server.log().find("job " + std::to_string(job) + " re-queued at shutdown"),
+              std::string::npos)
+        << server.log();
+  }
+}
+
+TEST_F(JobProcessTest, CancelStopsTheAnalysisProcessAtItsNextBoundary) {
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  const std::int64_t job = uploadScan(client, "A");
+  ASSERT_TRUE(findChild(server.pid(), std::chrono::seconds(30))) << server.log();
+  auto cancel = client.Delete("/api/v1/jobs/" + std::to_string(job));
+  ASSERT_TRUE(cancel);
+  ASSERT_TRUE(cancel->status == 202 || cancel->status == 409) << cancel->body;
+  const json ended = waitForJob(client, job, std::chrono::seconds(30));
+  if (cancel->status == 202) {
+    EXPECT_EQ(ended["state"], "cancelled") << ended.dump();
+  }
+  EXPECT_EQ(server.terminate(), 0) << server.log();
+}
+
+}  // namespace
+}  // namespace towerscan::testing
