@@ -28,6 +28,9 @@ towerscan_test_suite(server_tests server towerscan_server)
 towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_storage towerscan_httplib
                      nlohmann_json::nlohmann_json)
 add_test(NAME deploy_files COMMAND bash ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh $<TARGET_FILE:towerscan>)
+if(TOWERSCAN_SANITIZE)
+  set_tests_properties(deploy_files PROPERTIES ENVIRONMENT TOWERSCAN_SANITIZED_BUILD=1)
+endif()
 
 # The fuzz targets' seeds and findings, replayed by the ordinary build (tests/fuzz).
 add_executable(fuzz_replay_tests fuzz/FuzzReplayTest.cpp fuzz/FuzzTargets.cpp support/TestSupport.cpp)

@@ -13,6 +13,10 @@ binary="${1:-}"
 if [ -n "$binary" ]; then
   if [ -x "$binary" ]; then binary=$(readlink -f "$binary"); else echo "skip: $binary is not built"; binary=""; fi
 fi
+# The image ships a Release build: a sanitizer build's links (libasan, and gcc's
+# --no-as-needed around it keeps every library) say nothing about its runtime list.
+link_binary=$binary
+[ "${TOWERSCAN_SANITIZED_BUILD:-0}" = 1 ] && link_binary=""
 work=$(mktemp -d)
 server_pid=""
 cleanup() {
@@ -51,7 +55,7 @@ if [ -n "$binary" ]; then
   fi
   PATH="$lint_dir/node_modules/.bin:$PATH"
 fi
-if bash "$deploy/check-dockerfile-packages.sh" "$binary"; then ok "Dockerfile"; else fail "Dockerfile"; fi
+if bash "$deploy/check-dockerfile-packages.sh" "$link_binary"; then ok "Dockerfile"; else fail "Dockerfile"; fi
 mutant="$work/deploy"
 cp -r "$deploy" "$mutant"
 sed -i 's/^USER .*/USER root/' "$mutant/Dockerfile"
@@ -63,9 +67,11 @@ if [ -n "$binary" ]; then
   cp "$deploy/Dockerfile" "$mutant/Dockerfile"
   sed -i 's/^HEALTHCHECK /HEALTHCHECK --bogus=1 /' "$mutant/Dockerfile"
   refuses "a Dockerfile the linter rejects" bash "$mutant/check-dockerfile-packages.sh"
+fi
+if [ -n "$link_binary" ]; then
   cp "$deploy/Dockerfile" "$mutant/Dockerfile"
   sed -i '/^       libsqlite3-0 \\$/d' "$mutant/Dockerfile"
-  refuses "a runtime list without a linked library" bash "$mutant/check-dockerfile-packages.sh" "$binary"
+  refuses "a runtime list without a linked library" bash "$mutant/check-dockerfile-packages.sh" "$link_binary"
 fi
 
 # --- settings: the example config documents every key, and nothing else ------------------
