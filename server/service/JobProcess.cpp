@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <sched.h>
 #include <spawn.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -42,7 +41,7 @@ class SpawnSetup {
   posix_spawnattr_t attr{};
 };
 
-pid_t spawn(const std::vector<std::string>& argv, const ChildOptions& options, int events_fd) {
+pid_t spawn(const std::vector<std::string>& argv, int events_fd) {
   SpawnSetup setup;
   posix_spawn_file_actions_adddup2(&setup.actions, events_fd, kJobEventsFd);
   // The server's sockets and database descriptors stay with the server: a client connection
@@ -57,15 +56,10 @@ pid_t spawn(const std::vector<std::string>& argv, const ChildOptions& options, i
   sigaddset(&defaults, SIGTERM);
   sigaddset(&defaults, SIGINT);
   posix_spawnattr_setsigdefault(&setup.attr, &defaults);
-  int flags = POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF;
-  if (options.sched_policy != SCHED_OTHER) {
-    sched_param param{};
-    param.sched_priority = 0;
-    posix_spawnattr_setschedpolicy(&setup.attr, options.sched_policy);
-    posix_spawnattr_setschedparam(&setup.attr, &param);
-    flags |= POSIX_SPAWN_SETSCHEDULER;
-  }
-  posix_spawnattr_setflags(&setup.attr, static_cast<short>(flags));
+  // A session of its own, hence (with sched_autogroup) a CPU share of its own: see
+  // lowerCpuShare.
+  posix_spawnattr_setflags(&setup.attr,
+                           POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSID);
 
   std::vector<char*> args;
   for (const auto& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
@@ -93,7 +87,7 @@ ChildExit exitOf(int status) {
 
 }  // namespace
 
-ChildExit runChild(const std::vector<std::string>& argv, const ChildOptions& options,
+ChildExit runChild(const std::vector<std::string>& argv,
                    const std::function<void(std::string_view line)>& on_line,
                    const std::function<bool()>& stop_requested) {
   if (argv.empty()) throw std::runtime_error("no analysis process to start");
@@ -103,7 +97,7 @@ ChildExit runChild(const std::vector<std::string>& argv, const ChildOptions& opt
   }
   pid_t pid = -1;
   try {
-    pid = spawn(argv, options, fds[1]);
+    pid = spawn(argv, fds[1]);
   } catch (...) {
     ::close(fds[0]);
     ::close(fds[1]);
@@ -166,6 +160,13 @@ bool tieToParent(pid_t parent) {
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   // The parent may have died before the prctl, when nothing would be sent any more.
   return ::getppid() == parent;
+}
+
+void lowerCpuShare(int nice) {
+  std::FILE* autogroup = std::fopen("/proc/self/autogroup", "w");
+  if (autogroup == nullptr) return;  // kernel without autogroups
+  std::fprintf(autogroup, "%d", nice);
+  std::fclose(autogroup);
 }
 
 std::string logEvent(std::string_view text) {

@@ -24,18 +24,13 @@ struct ChildExit {
   int signal = 0;  ///< the signal that ended it, when signalled
 };
 
-struct ChildOptions {
-  /// Scheduling policy for the child (SCHED_OTHER, SCHED_BATCH); nice is inherited from
-  /// the spawning thread.
-  int sched_policy = 0;
-};
-
-/// Spawns `argv` (argv[0] is the executable's path) with its events on kJobEventsFd, every
-/// other descriptor above stderr closed, the stop signals unblocked and at their defaults.
+/// Spawns `argv` (argv[0] is the executable's path) in a session of its own, with its events
+/// on kJobEventsFd, every other descriptor above stderr closed, the stop signals unblocked
+/// and at their defaults; nice is inherited from the calling thread.
 /// Calls `on_line` for each line it writes there, asks `stop_requested` every 100 ms and
 /// sends SIGTERM once when it turns true, and returns when the child has exited.
 /// Throws std::runtime_error when the child cannot be started.
-ChildExit runChild(const std::vector<std::string>& argv, const ChildOptions& options,
+ChildExit runChild(const std::vector<std::string>& argv,
                    const std::function<void(std::string_view line)>& on_line,
                    const std::function<bool()>& stop_requested);
 
@@ -45,6 +40,11 @@ ChildExit runChild(const std::vector<std::string>& argv, const ChildOptions& opt
 /// In the child, first thing: die with the parent (SIGKILL when it goes). False when the
 /// parent is already gone, i.e. getppid() is no longer `parent`.
 [[nodiscard]] bool tieToParent(pid_t parent);
+
+/// In the child: lower the CPU share of its session's autogroup (Linux's
+/// sched_autogroup_enabled gives each session an equal share whatever its threads' nice;
+/// the child has a session of its own). Does nothing where there are no autogroups.
+void lowerCpuShare(int nice);
 
 /// The event lines; text is kept on one line.
 [[nodiscard]] std::string logEvent(std::string_view text);

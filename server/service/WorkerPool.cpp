@@ -267,7 +267,7 @@ void WorkerPool::runInChild(const storage::JobRow& job) {
   ChildExit exit;
   try {
     exit = runChild(
-        runJobArguments(options_, job.id), ChildOptions{options_.sched_policy},
+        runJobArguments(options_, job.id),
         [this](std::string_view line) {
           dispatchEvent(
               line, [this](const std::string& text) { log(text); },

@@ -36,8 +36,6 @@ struct WorkerOptions {
   std::string executable;
   /// The data dir the child opens its database in (with `executable`).
   std::string data_dir;
-  /// The child's scheduling policy: SCHED_OTHER (0) or SCHED_BATCH.
-  int sched_policy = 0;
 };
 
 /// Thread-safe: wake() and stop() may be called from any thread.

@@ -32,8 +32,7 @@ ChildExit runShell(
     const std::string& script, std::vector<std::string>& lines,
     const std::function<bool()>& stop = [] { return false; }) {
   return runChild(
-      {"/bin/sh", "-c", script}, {}, [&](std::string_view line) { lines.emplace_back(line); },
-      stop);
+      {"/bin/sh", "-c", script}, [&](std::string_view line) { lines.emplace_back(line); }, stop);
 }
 
 TEST(JobEvents, LogAndStageLinesRoundTrip) {
@@ -108,7 +107,7 @@ TEST(RunChild, TheChildInheritsNoDescriptorAboveItsEventsPipe) {
 
 TEST(RunChild, AMissingExecutableThrows) {
   EXPECT_THROW(runChild(
-                   {"/nonexistent/towerscan"}, {}, [](std::string_view) {}, [] { return false; }),
+                   {"/nonexistent/towerscan"}, [](std::string_view) {}, [] { return false; }),
                std::runtime_error);
 }
 
