@@ -28,6 +28,16 @@ double largestDisplacement(const Cloud& a, const Cloud& b) {
   return worst;
 }
 
+// The same, per station.
+std::vector<double> stationDisplacements(const Cloud& a, const Cloud& b, std::size_t stations) {
+  std::vector<double> worst(stations, 0.0);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    double& w = worst[a.station[i]];
+    w = std::max(w, (a.world(i) - b.world(i)).norm());
+  }
+  return worst;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -39,6 +49,9 @@ int main(int argc, char** argv) {
   synth.points = points;
   synth.seed = 1;
   synth.threads = 2;
+  if (const char* v = std::getenv("ICP_CLUTTER")) synth.clutter_objects = std::stoi(v);
+  if (const char* v = std::getenv("ICP_SYNTHSEED")) synth.seed = std::stoull(v);
+  if (const char* v = std::getenv("ICP_YAW")) synth.yaw_deg = std::stod(v);
   const SynthPair pair = synthesizePair(synth);
   const Cloud& truth = pair.upper.cloud;
   Cloud cloud = truth;
@@ -66,6 +79,11 @@ int main(int argc, char** argv) {
     params.viewpoints_mm.push_back(moves[s] * pair.upper.stations[s].position_mm);
   }
   if (argc > 5 && std::string(argv[5]) == "blind") params.viewpoints_mm.clear();
+  if (const char* v = std::getenv("ICP_MINC")) params.min_constraint = std::stod(v);
+  if (const char* v = std::getenv("ICP_LEAF")) params.leaf_mm = std::stod(v);
+  if (const char* v = std::getenv("ICP_COARSE")) params.coarse_leaf_mm = std::stod(v);
+  if (const char* v = std::getenv("ICP_MIND")) params.min_distance_mm = std::stod(v);
+  if (const char* v = std::getenv("ICP_IT")) params.max_iterations = std::stoi(v);
   const IcpResult icp = registerStations(cloud, params);
   applyStationCorrections(cloud, icp.corrections);
   for (const auto& st : icp.stations) {
@@ -74,6 +92,10 @@ int main(int argc, char** argv) {
         "iterations %d converged %d applied %d\n",
         st.station, st.samples, st.fitness, st.rmse_mm, st.correction_mm, st.correction_deg,
         st.iterations, st.converged ? 1 : 0, st.applied ? 1 : 0);
+  }
+  const std::vector<double> left = stationDisplacements(cloud, truth, moves.size());
+  for (std::size_t s = 0; s < left.size(); ++s) {
+    std::printf("station %zu: largest error after ICP %.2f mm\n", s, left[s]);
   }
   for (const auto& w : icp.warnings) std::printf("warning: %s\n", w.c_str());
   std::printf("after ICP (%.1f s): largest error %.2f mm\n", icp.elapsed_ms / 1000.0,

@@ -32,6 +32,11 @@ namespace {
 constexpr const char* kStage = "registration";
 // Each iteration narrows the correspondence distance by this factor.
 constexpr double kShrink = 0.7;
+// The point-to-plane bound narrows only once no station moves more than this share of it:
+// the relative slide of stations that share mostly parallel planes is fixed by the few
+// surfaces across them (clutter, poles), whose residuals a bound tightened early would
+// reject, leaving the slide to creep by a fraction of a millimetre per iteration.
+constexpr double kAnnealStep = 0.02;
 // Correspondences per block of the normal equations: blocks are summed in order, so the
 // result does not depend on the thread count.
 constexpr std::size_t kBlock = 4096;
@@ -65,9 +70,6 @@ void validate(const IcpParams& p, std::size_t stations) {
     throw Error(kStage, "coarse_leaf_mm must be 0 or positive");
   }
   if (p.normal_neighbours < 3) throw Error(kStage, "normal_neighbours must be at least 3");
-  if (!(p.max_curvature > 0.0 && p.max_curvature <= 1.0 / 3.0)) {
-    throw Error(kStage, "max_curvature must be in (0, 1/3]");
-  }
   if (!positive(p.min_distance_mm) || !positive(p.plane_distance_mm) ||
       p.min_distance_mm > p.max_distance_mm || p.plane_distance_mm > p.max_distance_mm) {
     throw Error(kStage, "need 0 < min_distance_mm, plane_distance_mm <= max_distance_mm");
@@ -76,6 +78,10 @@ void validate(const IcpParams& p, std::size_t stations) {
     throw Error(kStage, "max_normal_angle_deg must be in (0, 90]");
   }
   if (p.max_iterations < 1) throw Error(kStage, "max_iterations must be at least 1");
+  if (!(p.min_constraint >= 0.0 && p.min_constraint < 1.0 && p.min_constraint_unoriented >= 0.0 &&
+        p.min_constraint_unoriented < 1.0)) {
+    throw Error(kStage, "min_constraint and min_constraint_unoriented must be in [0, 1)");
+  }
   if (!positive(p.max_correction_mm) || !positive(p.max_correction_deg)) {
     throw Error(kStage, "the correction bounds must be positive");
   }
@@ -99,8 +105,8 @@ std::vector<Samples> sampleStations(const Cloud& cloud,
     if (members[s].size() < k) continue;
     VoxelParams voxel;
     voxel.leaf_mm = leaf_mm;
-    voxel.record_point_voxel = false;
     voxel.threads = params.threads;
+    voxel.record_point_voxel = false;
     const Cloud sampled = voxelDownsample(selectPoints(cloud, members[s]), voxel).cloud;
     if (sampled.size() < k) continue;
     std::vector<LocalPoint> centred(sampled.size());
@@ -130,8 +136,9 @@ std::vector<Samples> sampleStations(const Cloud& cloud,
           cov += d * d.transpose();
         }
         const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-        const double sum = eig.eigenvalues().sum();
-        if (!(sum > 0.0) || eig.eigenvalues()[0] > params.max_curvature * sum) continue;
+        // Curved samples (poles, clutter) are kept: across stations that share mostly
+        // parallel planes they are what fixes the slide along those planes.
+        if (!(eig.eigenvalues().sum() > 0.0)) continue;
         Eigen::Vector3f normal = eig.eigenvectors().col(0).cast<float>();
         if (oriented && normal.dot(eye - p) < 0.0F) normal = -normal;
         normals[static_cast<std::size_t>(i)] = normal;
@@ -449,6 +456,8 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
     MatchBounds bounds;
     bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
     bounds.oriented = oriented;
+    // Without viewpoints a wide bound lets in the far sides of plates.
+    double anneal = oriented ? distance : 0.0;
     for (int it = 0; it < params.max_iterations; ++it) {
       std::vector<bool> usable(stations);
       std::vector<int> unknown(stations, -1);
@@ -462,8 +471,8 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
       // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for Gaussian
       // ones) and is also the Tukey weight's cut-off: wrong matches on nearby parallel
       // surfaces would otherwise bias the first steps.
-      const double plane_bound =
-          std::max(params.plane_distance_mm, std::min(distance, 4.4 * medianAbsResidual(matches)));
+      const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
+      const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
       validateMatches(samples, plane_bound, matches);
       last = figures(samples, matches);
       bool refreeze = false;
@@ -483,10 +492,12 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
       }
       // A station dropped out: its correspondences are stale, match again without it.
       if (refreeze) continue;
-      const auto steps = jointStep(samples, pose, unknown, matches, plane_bound, radius,
-                                   params.min_constraint, params.threads);
+      const auto steps = jointStep(
+          samples, pose, unknown, matches, plane_bound, radius,
+          oriented ? params.min_constraint : params.min_constraint_unoriented, params.threads);
       if (!steps) break;
       bool all_converged = true;
+      double largest_step = 0.0;
       for (std::size_t s = 0; s < stations; ++s) {
         if (unknown[s] < 0) continue;
         const Eigen::Isometry3d step = increment((*steps)[s], radius);
@@ -494,11 +505,16 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
         const Eigen::Vector3d c = pose[s] * samples[s].centroid;
         const bool small =
             (step * c - c).norm() < params.converged_mm && rotationDeg(step) < params.converged_deg;
-        converged[s] = small && distance <= floor_mm;
+        largest_step = std::max(largest_step, (step * c - c).norm());
+        converged[s] =
+            small && distance <= floor_mm && (!oriented || anneal <= params.plane_distance_mm);
         all_converged = all_converged && converged[s];
       }
       if (all_converged) break;
       distance = std::max(floor_mm, distance * kShrink);
+      if (largest_step < kAnnealStep * anneal) {
+        anneal = std::max(params.plane_distance_mm, anneal * kShrink);
+      }
     }
   }
 

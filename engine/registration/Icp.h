@@ -21,12 +21,11 @@ struct IcpParams {
   double coarse_leaf_mm = 0.0;
   /// Neighbours of a sample whose plane gives its normal.
   int normal_neighbours = 12;
-  /// Samples whose neighbourhood is less planar than this (smallest eigenvalue over the
-  /// sum, 1/3 for isotropic scatter) are not matched: outliers, edges, clutter.
-  double max_curvature = 0.05;
   /// Each station's position in the scan frame as given (before correction), mm: normals
   /// are turned toward it and matches need like-facing normals, so the far side of a plate
-  /// is rejected outright. Empty: unknown, normals are unoriented and the test sign-blind.
+  /// is rejected outright, and the point-to-plane bound can stay wide until the stations
+  /// settle. Empty: unknown, normals are unoriented, the test sign-blind and the bound
+  /// follows the residuals from the first iteration.
   std::vector<Eigen::Vector3d> viewpoints_mm;
   /// Correspondence distance of the first iteration, mm; must exceed the expected
   /// registration error (20 mm and 0.2° move a point 10 m away by up to ~55 mm). Both
@@ -50,9 +49,14 @@ struct IcpParams {
   /// A total correction beyond either bound is refused: the given transform is kept.
   double max_correction_mm = 100.0;
   double max_correction_deg = 0.5;
-  /// A motion direction constrained less than this share of the best-constrained one is
-  /// left as given: stations sharing only parallel planes cannot fix the slide along them.
-  double min_constraint = 0.002;
+  /// A direction of the joint motion constrained less than this share of the
+  /// best-constrained one is left as given (an eigenvalue of the normal equations): truly
+  /// unconstrained slides stay put. Two pairs of stations that share mostly parallel planes
+  /// and a few poles and boxes slide against each other at ~5e-5, which must be solved.
+  double min_constraint = 1e-6;
+  /// The same without viewpoints, where matches on the far side of a plate cannot be
+  /// rejected and would drive the weak slides: they are left as given.
+  double min_constraint_unoriented = 0.002;
   /// Fewer accepted correspondences than this, or a lower fitness, counts as diverged.
   std::size_t min_correspondences = 200;
   double min_fitness = 0.02;
