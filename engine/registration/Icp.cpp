@@ -422,100 +422,126 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
     members[cloud.station[i]].push_back(static_cast<std::uint32_t>(i));
   }
 
-  std::vector<Eigen::Isometry3d> pose(stations, Eigen::Isometry3d::Identity());
-  std::vector<StationState> state(stations);
-  std::vector<StationFigures> last(stations);
-  std::vector<bool> converged(stations, false);
-  std::vector<std::size_t> sample_count(stations, 0);
-  std::vector<Eigen::Vector3d> centroid(stations, Eigen::Vector3d::Zero());
   std::vector<double> leaves;
   if (params.coarse_leaf_mm > params.leaf_mm) leaves.push_back(params.coarse_leaf_mm);
   leaves.push_back(params.leaf_mm);
   const bool oriented = !params.viewpoints_mm.empty();
-  for (std::size_t level = 0; level < leaves.size(); ++level) {
-    const bool fine = level + 1 == leaves.size();
-    const std::vector<Samples> samples =
-        sampleStations(cloud, members, leaves[level], local_centre, centre, params);
+  std::vector<std::vector<Samples>> level_samples;
+  std::vector<double> radius;
+  for (double leaf : leaves) {
+    level_samples.push_back(sampleStations(cloud, members, leaf, local_centre, centre, params));
     double radius_sq = 0.0;
     std::size_t total = 0;
-    for (std::size_t s = 0; s < stations; ++s) {
-      for (const auto& p : samples[s].points) radius_sq += p.cast<double>().squaredNorm();
-      total += samples[s].points.size();
-      if (fine) {
-        sample_count[s] = samples[s].points.size();
-        centroid[s] = samples[s].centroid;
-      }
+    for (const auto& st : level_samples.back()) {
+      for (const auto& p : st.points) radius_sq += p.cast<double>().squaredNorm();
+      total += st.points.size();
     }
-    const double radius =
-        std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0);
-    // The coarse pass ends at its own sample spacing; the fine pass starts where it ended.
-    const double floor_mm = std::max(params.min_distance_mm, fine ? 0.0 : 2.0 * leaves[level]);
-    double distance = level == 0 ? params.max_distance_mm
-                                 : std::max(params.min_distance_mm, 2.0 * leaves[level - 1]);
-    PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
-    MatchBounds bounds;
-    bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
-    bounds.oriented = oriented;
-    // Without viewpoints a wide bound lets in the far sides of plates.
-    double anneal = oriented ? distance : 0.0;
-    for (int it = 0; it < params.max_iterations; ++it) {
-      std::vector<bool> usable(stations);
-      std::vector<int> unknown(stations, -1);
-      int free_count = 0;
-      for (std::size_t s = 0; s < stations; ++s) {
-        usable[s] = samples[s].tree != nullptr && !state[s].diverged;
-        if (usable[s] && s != params.anchor) unknown[s] = free_count++;
-      }
-      bounds.distance_mm = distance;
-      findMatches(samples, pose, usable, bounds, params.threads, matches);
-      // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for Gaussian
-      // ones) and is also the Tukey weight's cut-off: wrong matches on nearby parallel
-      // surfaces would otherwise bias the first steps.
-      const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
-      const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
-      validateMatches(samples, plane_bound, matches);
-      last = figures(samples, matches);
-      bool refreeze = false;
-      for (std::size_t s = 0; s < stations; ++s) {
-        if (unknown[s] < 0) continue;
-        ++state[s].iterations;
-        const double fitness =
-            static_cast<double>(last[s].matched) / static_cast<double>(samples[s].points.size());
-        if (last[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
-          state[s].diverged = true;
-          state[s].why = std::to_string(last[s].correspondences) +
-                         " accepted correspondences (fitness " + std::to_string(fitness) +
-                         ") within " + std::to_string(distance) + " mm";
-          pose[s] = Eigen::Isometry3d::Identity();
-          refreeze = true;
+    radius.push_back(
+        std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0));
+  }
+  const std::vector<Samples>& finest = level_samples.back();
+
+  std::vector<Eigen::Isometry3d> pose(stations, Eigen::Isometry3d::Identity());
+  std::vector<StationState> state(stations);
+  std::vector<StationFigures> last(stations);
+  std::vector<bool> converged(stations, false);
+  // A station whose correction leaves the bounds is dropped and the others are solved
+  // again without it: in the joint solve it pulled them along.
+  std::vector<std::string> refused(stations);
+  while (true) {
+    std::vector<bool> in_pass(stations);
+    for (std::size_t s = 0; s < stations; ++s) {
+      in_pass[s] = finest[s].tree != nullptr && !state[s].diverged && refused[s].empty();
+      if (in_pass[s]) pose[s] = Eigen::Isometry3d::Identity();
+    }
+    for (std::size_t level = 0; level < leaves.size(); ++level) {
+      const bool fine = level + 1 == leaves.size();
+      const std::vector<Samples>& samples = level_samples[level];
+      // The coarse pass ends at its own sample spacing; the fine pass starts where it ended.
+      const double floor_mm = std::max(params.min_distance_mm, fine ? 0.0 : 2.0 * leaves[level]);
+      double distance = level == 0 ? params.max_distance_mm
+                                   : std::max(params.min_distance_mm, 2.0 * leaves[level - 1]);
+      PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
+      MatchBounds bounds;
+      bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
+      bounds.oriented = oriented;
+      // Without viewpoints a wide bound lets in the far sides of plates.
+      double anneal = oriented ? distance : 0.0;
+      for (int it = 0; it < params.max_iterations; ++it) {
+        std::vector<bool> usable(stations);
+        std::vector<int> unknown(stations, -1);
+        int free_count = 0;
+        for (std::size_t s = 0; s < stations; ++s) {
+          usable[s] = samples[s].tree != nullptr && !state[s].diverged && refused[s].empty();
+          if (usable[s] && s != params.anchor) unknown[s] = free_count++;
+        }
+        bounds.distance_mm = distance;
+        findMatches(samples, pose, usable, bounds, params.threads, matches);
+        // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for
+        // Gaussian ones) once annealed, and is also the Tukey weight's cut-off.
+        const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
+        const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
+        validateMatches(samples, plane_bound, matches);
+        const std::vector<StationFigures> now = figures(samples, matches);
+        bool refreeze = false;
+        for (std::size_t s = 0; s < stations; ++s) {
+          if (unknown[s] < 0) continue;
+          last[s] = now[s];
+          ++state[s].iterations;
+          const double fitness =
+              static_cast<double>(now[s].matched) / static_cast<double>(samples[s].points.size());
+          if (now[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
+            state[s].diverged = true;
+            state[s].why = std::to_string(now[s].correspondences) +
+                           " accepted correspondences (fitness " + std::to_string(fitness) +
+                           ") within " + std::to_string(distance) + " mm";
+            pose[s] = Eigen::Isometry3d::Identity();
+            refreeze = true;
+          }
+        }
+        // A station dropped out: its correspondences are stale, match again without it.
+        if (refreeze) continue;
+        const auto steps = jointStep(
+            samples, pose, unknown, matches, plane_bound, radius[level],
+            oriented ? params.min_constraint : params.min_constraint_unoriented, params.threads);
+        if (!steps) break;
+        bool all_converged = true;
+        double largest_step = 0.0;
+        for (std::size_t s = 0; s < stations; ++s) {
+          if (unknown[s] < 0) continue;
+          const Eigen::Isometry3d step = increment((*steps)[s], radius[level]);
+          pose[s] = step * pose[s];
+          const Eigen::Vector3d c = pose[s] * samples[s].centroid;
+          const double moved = (step * c - c).norm();
+          largest_step = std::max(largest_step, moved);
+          converged[s] = moved < params.converged_mm && rotationDeg(step) < params.converged_deg &&
+                         distance <= floor_mm && (!oriented || anneal <= params.plane_distance_mm);
+          all_converged = all_converged && converged[s];
+        }
+        if (all_converged) break;
+        distance = std::max(floor_mm, distance * kShrink);
+        if (largest_step < kAnnealStep * anneal) {
+          anneal = std::max(params.plane_distance_mm, anneal * kShrink);
         }
       }
-      // A station dropped out: its correspondences are stale, match again without it.
-      if (refreeze) continue;
-      const auto steps = jointStep(
-          samples, pose, unknown, matches, plane_bound, radius,
-          oriented ? params.min_constraint : params.min_constraint_unoriented, params.threads);
-      if (!steps) break;
-      bool all_converged = true;
-      double largest_step = 0.0;
-      for (std::size_t s = 0; s < stations; ++s) {
-        if (unknown[s] < 0) continue;
-        const Eigen::Isometry3d step = increment((*steps)[s], radius);
-        pose[s] = step * pose[s];
-        const Eigen::Vector3d c = pose[s] * samples[s].centroid;
-        const bool small =
-            (step * c - c).norm() < params.converged_mm && rotationDeg(step) < params.converged_deg;
-        largest_step = std::max(largest_step, (step * c - c).norm());
-        converged[s] =
-            small && distance <= floor_mm && (!oriented || anneal <= params.plane_distance_mm);
-        all_converged = all_converged && converged[s];
-      }
-      if (all_converged) break;
-      distance = std::max(floor_mm, distance * kShrink);
-      if (largest_step < kAnnealStep * anneal) {
-        anneal = std::max(params.plane_distance_mm, anneal * kShrink);
+    }
+    bool dropped = false;
+    for (std::size_t s = 0; s < stations; ++s) {
+      if (s == params.anchor || !in_pass[s] || state[s].diverged) continue;
+      const Eigen::Vector3d c = finest[s].centroid;
+      const double shift = (pose[s] * c - c).norm();
+      const double turn = rotationDeg(pose[s]);
+      if (shift > params.max_correction_mm || turn > params.max_correction_deg) {
+        refused[s] = "registration: station " + std::to_string(s) + ": the ICP correction of " +
+                     std::to_string(shift) + " mm and " + std::to_string(turn) +
+                     " deg exceeds the bound (" + std::to_string(params.max_correction_mm) +
+                     " mm, " + std::to_string(params.max_correction_deg) +
+                     " deg); its transform is kept";
+        pose[s] = Eigen::Isometry3d::Identity();
+        dropped = true;
       }
     }
+    if (!dropped) break;
   }
 
   const Eigen::Translation3d to_scan(centre);
@@ -524,44 +550,36 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
   for (std::size_t s = 0; s < stations; ++s) {
     IcpStation& out = result.stations[s];
     out.station = s;
-    out.samples = sample_count[s];
+    out.samples = finest[s].points.size();
     out.anchor = s == params.anchor;
     if (out.anchor) continue;
     out.correspondences = last[s].correspondences;
-    out.fitness = sample_count[s] == 0
+    out.fitness = out.samples == 0
                       ? 0.0
-                      : static_cast<double>(last[s].matched) / static_cast<double>(sample_count[s]);
+                      : static_cast<double>(last[s].matched) / static_cast<double>(out.samples);
     out.rmse_mm = last[s].correspondences == 0
                       ? 0.0
                       : std::sqrt(last[s].sum_sq / static_cast<double>(last[s].correspondences));
     out.iterations = state[s].iterations;
     out.converged = converged[s];
     const std::string name = "registration: station " + std::to_string(s);
-    if (sample_count[s] == 0) {
+    if (out.samples == 0) {
       out.warnings.push_back(name + " has too few points to register; its transform is kept");
     } else if (state[s].diverged) {
       out.warnings.push_back(name + " diverged (" + state[s].why + "); its transform is kept");
+    } else if (!refused[s].empty()) {
+      out.warnings.push_back(refused[s]);
     } else {
-      const Eigen::Vector3d c = centroid[s];
-      const double shift = (pose[s] * c - c).norm();
-      const double turn = rotationDeg(pose[s]);
-      if (shift > params.max_correction_mm || turn > params.max_correction_deg) {
-        out.warnings.push_back(name + ": the ICP correction of " + std::to_string(shift) +
-                               " mm and " + std::to_string(turn) + " deg exceeds the bound (" +
-                               std::to_string(params.max_correction_mm) + " mm, " +
-                               std::to_string(params.max_correction_deg) +
-                               " deg); its transform is kept");
-      } else {
-        out.applied = true;
-        out.correction_mm = shift;
-        out.correction_deg = turn;
-        out.correction = to_scan * pose[s] * to_scan.inverse();
-        result.corrections[s] = out.correction;
-        if (!out.converged) {
-          out.warnings.push_back(name + " did not converge within " +
-                                 std::to_string(params.max_iterations) +
-                                 " iterations; its last estimate is used");
-        }
+      const Eigen::Vector3d c = finest[s].centroid;
+      out.applied = true;
+      out.correction_mm = (pose[s] * c - c).norm();
+      out.correction_deg = rotationDeg(pose[s]);
+      out.correction = to_scan * pose[s] * to_scan.inverse();
+      result.corrections[s] = out.correction;
+      if (!out.converged) {
+        out.warnings.push_back(name + " did not converge within " +
+                               std::to_string(params.max_iterations) +
+                               " iterations; its last estimate is used");
       }
     }
     result.warnings.insert(result.warnings.end(), out.warnings.begin(), out.warnings.end());

@@ -71,7 +71,9 @@ struct StationsScan {
 
 /// Reads `files` in order, applies their transforms, merges them and, when asked, refines
 /// every station against the others (the first station stays fixed and defines the
-/// frame). Throws Error naming the file for an unreadable file or a bad transform, and
+/// frame). When every file is a PTX file and params.icp has no viewpoints, each station's
+/// scanner position (its 4x4's translation, moved by the file's transform) is passed to
+/// ICP. Throws Error naming the file for an unreadable file or a bad transform, and
 /// Error("registration", ...) for an empty list or more than 65535 stations.
 [[nodiscard]] StationsScan readStations(const std::vector<StationFile>& files,
                                         const StationsParams& params);

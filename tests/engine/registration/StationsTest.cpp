@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 
 #include <numbers>
+#include <optional>
+#include <random>
 
 namespace towerscan::engine {
 namespace {
@@ -130,6 +132,72 @@ TEST_P(StationFilesAccuracy, FourPtxStationsInMetresGiveTheMergedPlyCorners) {
   ASSERT_TRUE(b.has_value());
   for (std::size_t c = 0; c < 4; ++c) {
     EXPECT_LT((a->corners[c].position_mm - b->corners[c].position_mm).norm(), 0.5)
+        << "corner " << c;
+  }
+}
+
+// The second half of issue 8's accuracy check: the same PTX files with the transforms of
+// stations 2-4 wrong by 20 mm and 0.2° (about the scan centre), refined by ICP, which takes
+// the scanner positions from the PTX headers. 16 clutter objects instead of 6: at 300k points
+// the slide of the station pairs along the long walls is fixed by what both pairs see
+// (IcpTest.cpp, clutteredPair).
+TEST(PerturbedStationFiles, PtxStationsWithIcpGiveTheMergedPlyCorners) {
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 1;
+  synth.offset_mm = {2.5e6, 1.1e6, 3.0e4};
+  synth.clutter_objects = 16;
+  synth.threads = 2;
+  const SynthScan scan = synthesizePair(synth).upper;
+  const TempDir dir;
+  writePly(dir / "merged.ply", scan.cloud);
+  const Bounds bounds = boundsOf(scan.cloud);
+  const Eigen::Vector3d centre = bounds.min_mm + 0.5 * bounds.extent_mm();
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<StationFile> files;
+  const std::vector<PtxStation> stations = ptxStations(scan);
+  for (std::size_t s = 0; s < stations.size(); ++s) {
+    const auto path = dir / ("station" + std::to_string(s + 1) + ".ptx");
+    writePtx(path, {stations[s]}, Units::Metres);
+    std::optional<Eigen::Matrix4d> wrong;
+    if (s > 0) {
+      const Eigen::Vector3d axis = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+      const Eigen::Vector3d shift = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+      const Eigen::Isometry3d move = Eigen::Translation3d(centre + 20.0 * shift) *
+                                     Eigen::AngleAxisd(0.2 * std::numbers::pi / 180.0, axis) *
+                                     Eigen::Translation3d(-centre);
+      wrong = move.matrix();
+      wrong->topRightCorner<3, 1>() /= 1000.0;  // metres, as the files
+    }
+    files.push_back({path, path.filename().string(), std::nullopt, wrong});
+  }
+  StationsParams read;
+  read.units = Units::Metres;
+  read.register_icp = true;
+  read.icp.leaf_mm = 40.0;  // 300k points are ~50 mm apart (IcpTest.cpp)
+  read.icp.min_distance_mm = 80.0;
+  read.icp.threads = 2;
+  const StationsScan merged = readStations(files, read);
+  ASSERT_TRUE(merged.registration.has_value());
+  EXPECT_TRUE(merged.warnings.empty()) << merged.warnings.front();
+  for (const auto& st : merged.stations) {
+    ASSERT_TRUE(st.icp.has_value());
+    if (st.index == 0) continue;
+    EXPECT_TRUE(st.icp->applied) << st.index;
+    EXPECT_GT(st.icp->correction_mm, 5.0) << st.index;
+  }
+
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis from_ptx = analyzeScan(merged.data.cloud, params);
+  const ScanAnalysis from_ply = analyzeScan(readScan(dir / "merged.ply").cloud, params);
+  ASSERT_TRUE(from_ptx.upper.has_value());
+  ASSERT_TRUE(from_ply.upper.has_value());
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_LT(
+        (from_ptx.upper->corners[c].position_mm - from_ply.upper->corners[c].position_mm).norm(),
+        0.5)
         << "corner " << c;
   }
 }
