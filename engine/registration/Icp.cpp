@@ -161,6 +161,24 @@ std::vector<Samples> sampleStations(const Cloud& cloud,
   return out;
 }
 
+// Median distance from a sample to its nearest neighbour in the same station, over every
+// 16th sample of every station, mm.
+double spacing(const std::vector<Samples>& samples) {
+  std::vector<float> d;
+  for (const auto& st : samples) {
+    if (!st.tree) continue;
+    for (std::size_t i = 0; i < st.points.size(); i += 16) {
+      std::array<std::uint32_t, 2> idx{};
+      std::array<float, 2> d2{};
+      if (st.tree->knn(st.points[i], 2, idx.data(), d2.data()) == 2) d.push_back(std::sqrt(d2[1]));
+    }
+  }
+  if (d.empty()) return 0.0;
+  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  return *mid;
+}
+
 // One accepted correspondence of a source sample of station s with a target sample of t.
 struct Match {
   std::uint32_t target = kNone;  ///< sample of t
@@ -440,6 +458,10 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
         std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0));
   }
   const std::vector<Samples>& finest = level_samples.back();
+  // On a sparse scan the samples lie further apart than the leaf: a bound below twice their
+  // spacing loses the true matches of every other sample and leaves the weak slides to noise.
+  const double min_distance =
+      std::min(params.max_distance_mm, std::max(params.min_distance_mm, 2.0 * spacing(finest)));
 
   std::vector<Eigen::Isometry3d> pose(stations, Eigen::Isometry3d::Identity());
   std::vector<StationState> state(stations);
@@ -458,9 +480,9 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
       const bool fine = level + 1 == leaves.size();
       const std::vector<Samples>& samples = level_samples[level];
       // The coarse pass ends at its own sample spacing; the fine pass starts where it ended.
-      const double floor_mm = std::max(params.min_distance_mm, fine ? 0.0 : 2.0 * leaves[level]);
-      double distance = level == 0 ? params.max_distance_mm
-                                   : std::max(params.min_distance_mm, 2.0 * leaves[level - 1]);
+      const double floor_mm = std::max(min_distance, fine ? 0.0 : 2.0 * leaves[level]);
+      double distance =
+          level == 0 ? params.max_distance_mm : std::max(min_distance, 2.0 * leaves[level - 1]);
       PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
       MatchBounds bounds;
       bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);

@@ -32,7 +32,8 @@ struct IcpParams {
   /// bounds below shrink from here by 0.7 per iteration.
   double max_distance_mm = 100.0;
   /// Final bound on the point-to-point distance of a correspondence, mm: at least the
-  /// sample spacing (about leaf_mm on dense scans).
+  /// sample spacing (about leaf_mm on dense scans). Raised to twice the samples' median
+  /// spacing on sparse scans.
   double min_distance_mm = 40.0;
   /// Final bound on the point-to-plane distance, mm: rejects matches on a parallel
   /// surface nearby (the far side of a 60 mm plate) that a point-to-point bound at the
