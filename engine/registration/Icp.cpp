@@ -37,6 +37,7 @@ constexpr double kShrink = 0.7;
 // surfaces across them (clutter, poles), whose residuals a bound tightened early would
 // reject, leaving the slide to creep by a fraction of a millimetre per iteration.
 constexpr double kAnnealStep = 0.02;
+constexpr std::size_t kWideStride = 4;
 // Correspondences per block of the normal equations: blocks are summed in order, so the
 // result does not depend on the thread count.
 constexpr std::size_t kBlock = 4096;
@@ -193,6 +194,8 @@ struct MatchBounds {
   double distance_mm = 0.0;
   double cos_angle = 0.0;
   bool oriented = false;
+  /// Only every stride-th sample of a station looks for correspondences.
+  std::size_t stride = 1;
 };
 
 void findMatches(const std::vector<Samples>& samples, const std::vector<Eigen::Isometry3d>& pose,
@@ -217,6 +220,7 @@ void findMatches(const std::vector<Samples>& samples, const std::vector<Eigen::I
     schedule(static)
       for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
+        if (i % bounds.stride != 0) continue;
         const LocalPoint q = to_t * a.points[i];
         std::uint32_t j = 0;
         float d2 = 0.0F;
@@ -277,16 +281,18 @@ double medianAbsResidual(const PairMatches& matches) {
 }
 
 struct StationFigures {
+  std::size_t sources = 0;  ///< samples that looked for correspondences
   std::size_t correspondences = 0;
   std::size_t matched = 0;  ///< samples with a correspondence to any other station
   double sum_sq = 0.0;
 };
 
-std::vector<StationFigures> figures(const std::vector<Samples>& samples,
-                                    const PairMatches& matches) {
+std::vector<StationFigures> figures(const std::vector<Samples>& samples, const PairMatches& matches,
+                                    std::size_t stride) {
   std::vector<StationFigures> out(samples.size());
   for (std::size_t s = 0; s < samples.size(); ++s) {
-    for (std::size_t i = 0; i < samples[s].points.size(); ++i) {
+    for (std::size_t i = 0; i < samples[s].points.size(); i += stride) {
+      ++out[s].sources;
       bool any = false;
       for (std::size_t t = 0; t < samples.size(); ++t) {
         const Match& m = matches[s][t][i];
@@ -487,8 +493,9 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
       MatchBounds bounds;
       bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
       bounds.oriented = oriented;
-      // Without viewpoints a wide bound lets in the far sides of plates.
-      double anneal = oriented ? distance : 0.0;
+      // Without viewpoints a wide bound lets in the far sides of plates; after a coarse pass
+      // the stations have settled and the fine pass starts annealed.
+      double anneal = oriented && level == 0 ? distance : 0.0;
       for (int it = 0; it < params.max_iterations; ++it) {
         std::vector<bool> usable(stations);
         std::vector<int> unknown(stations, -1);
@@ -498,20 +505,22 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
           if (usable[s] && s != params.anchor) unknown[s] = free_count++;
         }
         bounds.distance_mm = distance;
+        // While the bound is wide a quarter of the samples steer as well as all of them.
+        bounds.stride = anneal > params.plane_distance_mm ? kWideStride : 1;
         findMatches(samples, pose, usable, bounds, params.threads, matches);
         // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for
         // Gaussian ones) once annealed, and is also the Tukey weight's cut-off.
         const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
         const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
         validateMatches(samples, plane_bound, matches);
-        const std::vector<StationFigures> now = figures(samples, matches);
+        const std::vector<StationFigures> now = figures(samples, matches, bounds.stride);
         bool refreeze = false;
         for (std::size_t s = 0; s < stations; ++s) {
           if (unknown[s] < 0) continue;
           last[s] = now[s];
           ++state[s].iterations;
           const double fitness =
-              static_cast<double>(now[s].matched) / static_cast<double>(samples[s].points.size());
+              static_cast<double>(now[s].matched) / static_cast<double>(now[s].sources);
           if (now[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
             state[s].diverged = true;
             state[s].why = std::to_string(now[s].correspondences) +
@@ -576,9 +585,9 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
     out.anchor = s == params.anchor;
     if (out.anchor) continue;
     out.correspondences = last[s].correspondences;
-    out.fitness = out.samples == 0
+    out.fitness = last[s].sources == 0
                       ? 0.0
-                      : static_cast<double>(last[s].matched) / static_cast<double>(out.samples);
+                      : static_cast<double>(last[s].matched) / static_cast<double>(last[s].sources);
     out.rmse_mm = last[s].correspondences == 0
                       ? 0.0
                       : std::sqrt(last[s].sum_sq / static_cast<double>(last[s].correspondences));
