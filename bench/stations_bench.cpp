@@ -4,7 +4,10 @@
 // displacement from the true position before and after, the per-station ICP figures, and
 // the upper-face corner offsets from those of the unperturbed scan.
 //   stations_bench [POINTS] [SHIFT_MM] [TURN_DEG] [SEED] [blind]
-// (blind: without the stations' viewpoints, unoriented normals)
+// (blind: without the stations' viewpoints, unoriented normals). Environment, for the
+// sparse and scene variants in the docs: ICP_LEAF, ICP_MIND, ICP_MINC, ICP_IT set IcpParams'
+// leaf_mm, min_distance_mm, min_constraint, max_iterations; ICP_CLUTTER, ICP_SYNTHSEED,
+// ICP_YAW set SynthParams' clutter_objects, seed, yaw_deg.
 #include "engine/pipeline/Analyze.h"
 #include "engine/registration/Icp.h"
 #include "engine/registration/Stations.h"
@@ -81,7 +84,6 @@ int main(int argc, char** argv) {
   if (argc > 5 && std::string(argv[5]) == "blind") params.viewpoints_mm.clear();
   if (const char* v = std::getenv("ICP_MINC")) params.min_constraint = std::stod(v);
   if (const char* v = std::getenv("ICP_LEAF")) params.leaf_mm = std::stod(v);
-  if (const char* v = std::getenv("ICP_COARSE")) params.coarse_leaf_mm = std::stod(v);
   if (const char* v = std::getenv("ICP_MIND")) params.min_distance_mm = std::stod(v);
   if (const char* v = std::getenv("ICP_IT")) params.max_iterations = std::stoi(v);
   const IcpResult icp = registerStations(cloud, params);

@@ -67,9 +67,6 @@ struct Samples {
 void validate(const IcpParams& p, std::size_t stations) {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(p.leaf_mm)) throw Error(kStage, "leaf_mm must be positive");
-  if (!(std::isfinite(p.coarse_leaf_mm) && p.coarse_leaf_mm >= 0.0)) {
-    throw Error(kStage, "coarse_leaf_mm must be 0 or positive");
-  }
   if (p.normal_neighbours < 3) throw Error(kStage, "normal_neighbours must be at least 3");
   if (!positive(p.min_distance_mm) || !positive(p.plane_distance_mm) ||
       p.min_distance_mm > p.max_distance_mm || p.plane_distance_mm > p.max_distance_mm) {
@@ -446,28 +443,22 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
     members[cloud.station[i]].push_back(static_cast<std::uint32_t>(i));
   }
 
-  std::vector<double> leaves;
-  if (params.coarse_leaf_mm > params.leaf_mm) leaves.push_back(params.coarse_leaf_mm);
-  leaves.push_back(params.leaf_mm);
   const bool oriented = !params.viewpoints_mm.empty();
-  std::vector<std::vector<Samples>> level_samples;
-  std::vector<double> radius;
-  for (double leaf : leaves) {
-    level_samples.push_back(sampleStations(cloud, members, leaf, local_centre, centre, params));
-    double radius_sq = 0.0;
-    std::size_t total = 0;
-    for (const auto& st : level_samples.back()) {
-      for (const auto& p : st.points) radius_sq += p.cast<double>().squaredNorm();
-      total += st.points.size();
-    }
-    radius.push_back(
-        std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0));
+  const std::vector<Samples> samples =
+      sampleStations(cloud, members, params.leaf_mm, local_centre, centre, params);
+  double radius_sq = 0.0;
+  std::size_t total = 0;
+  for (const auto& st : samples) {
+    for (const auto& p : st.points) radius_sq += p.cast<double>().squaredNorm();
+    total += st.points.size();
   }
-  const std::vector<Samples>& finest = level_samples.back();
+  // Rotations are scaled by the samples' RMS radius so all six unknowns are in mm.
+  const double radius =
+      std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0);
   // On a sparse scan the samples lie further apart than the leaf: a bound below twice their
   // spacing loses the true matches of every other sample and leaves the weak slides to noise.
   const double min_distance =
-      std::min(params.max_distance_mm, std::max(params.min_distance_mm, 2.0 * spacing(finest)));
+      std::min(params.max_distance_mm, std::max(params.min_distance_mm, 2.0 * spacing(samples)));
 
   std::vector<Eigen::Isometry3d> pose(stations, Eigen::Isometry3d::Identity());
   std::vector<StationState> state(stations);
@@ -479,87 +470,80 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
   while (true) {
     std::vector<bool> in_pass(stations);
     for (std::size_t s = 0; s < stations; ++s) {
-      in_pass[s] = finest[s].tree != nullptr && !state[s].diverged && refused[s].empty();
+      in_pass[s] = samples[s].tree != nullptr && !state[s].diverged && refused[s].empty();
       if (in_pass[s]) pose[s] = Eigen::Isometry3d::Identity();
     }
-    for (std::size_t level = 0; level < leaves.size(); ++level) {
-      const bool fine = level + 1 == leaves.size();
-      const std::vector<Samples>& samples = level_samples[level];
-      // The coarse pass ends at its own sample spacing; the fine pass starts where it ended.
-      const double floor_mm = std::max(min_distance, fine ? 0.0 : 2.0 * leaves[level]);
-      double distance =
-          level == 0 ? params.max_distance_mm : std::max(min_distance, 2.0 * leaves[level - 1]);
-      PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
-      MatchBounds bounds;
-      bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
-      bounds.oriented = oriented;
-      // Without viewpoints a wide bound lets in the far sides of plates; after a coarse pass
-      // the stations have settled and the fine pass starts annealed.
-      double anneal = oriented && level == 0 ? distance : 0.0;
-      for (int it = 0; it < params.max_iterations; ++it) {
-        std::vector<bool> usable(stations);
-        std::vector<int> unknown(stations, -1);
-        int free_count = 0;
-        for (std::size_t s = 0; s < stations; ++s) {
-          usable[s] = samples[s].tree != nullptr && !state[s].diverged && refused[s].empty();
-          if (usable[s] && s != params.anchor) unknown[s] = free_count++;
+    double distance = params.max_distance_mm;
+    PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
+    MatchBounds bounds;
+    bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
+    bounds.oriented = oriented;
+    // Without viewpoints a wide bound lets in the far sides of plates.
+    double anneal = oriented ? distance : 0.0;
+    for (int it = 0; it < params.max_iterations; ++it) {
+      std::vector<bool> usable(stations);
+      std::vector<int> unknown(stations, -1);
+      int free_count = 0;
+      for (std::size_t s = 0; s < stations; ++s) {
+        usable[s] = samples[s].tree != nullptr && !state[s].diverged && refused[s].empty();
+        if (usable[s] && s != params.anchor) unknown[s] = free_count++;
+      }
+      bounds.distance_mm = distance;
+      // While the bound is wide a quarter of the samples steer as well as all of them.
+      bounds.stride = anneal > params.plane_distance_mm ? kWideStride : 1;
+      findMatches(samples, pose, usable, bounds, params.threads, matches);
+      // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for
+      // Gaussian ones) once annealed, and is also the Tukey weight's cut-off.
+      const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
+      const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
+      validateMatches(samples, plane_bound, matches);
+      const std::vector<StationFigures> now = figures(samples, matches, bounds.stride);
+      bool refreeze = false;
+      for (std::size_t s = 0; s < stations; ++s) {
+        if (unknown[s] < 0) continue;
+        last[s] = now[s];
+        ++state[s].iterations;
+        const double fitness =
+            static_cast<double>(now[s].matched) / static_cast<double>(now[s].sources);
+        if (now[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
+          state[s].diverged = true;
+          state[s].why = std::to_string(now[s].correspondences) +
+                         " accepted correspondences (fitness " + std::to_string(fitness) +
+                         ") within " + std::to_string(distance) + " mm";
+          pose[s] = Eigen::Isometry3d::Identity();
+          refreeze = true;
         }
-        bounds.distance_mm = distance;
-        // While the bound is wide a quarter of the samples steer as well as all of them.
-        bounds.stride = anneal > params.plane_distance_mm ? kWideStride : 1;
-        findMatches(samples, pose, usable, bounds, params.threads, matches);
-        // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for
-        // Gaussian ones) once annealed, and is also the Tukey weight's cut-off.
-        const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
-        const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
-        validateMatches(samples, plane_bound, matches);
-        const std::vector<StationFigures> now = figures(samples, matches, bounds.stride);
-        bool refreeze = false;
-        for (std::size_t s = 0; s < stations; ++s) {
-          if (unknown[s] < 0) continue;
-          last[s] = now[s];
-          ++state[s].iterations;
-          const double fitness =
-              static_cast<double>(now[s].matched) / static_cast<double>(now[s].sources);
-          if (now[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
-            state[s].diverged = true;
-            state[s].why = std::to_string(now[s].correspondences) +
-                           " accepted correspondences (fitness " + std::to_string(fitness) +
-                           ") within " + std::to_string(distance) + " mm";
-            pose[s] = Eigen::Isometry3d::Identity();
-            refreeze = true;
-          }
-        }
-        // A station dropped out: its correspondences are stale, match again without it.
-        if (refreeze) continue;
-        const auto steps = jointStep(
-            samples, pose, unknown, matches, plane_bound, radius[level],
-            oriented ? params.min_constraint : params.min_constraint_unoriented, params.threads);
-        if (!steps) break;
-        bool all_converged = true;
-        double largest_step = 0.0;
-        for (std::size_t s = 0; s < stations; ++s) {
-          if (unknown[s] < 0) continue;
-          const Eigen::Isometry3d step = increment((*steps)[s], radius[level]);
-          pose[s] = step * pose[s];
-          const Eigen::Vector3d c = pose[s] * samples[s].centroid;
-          const double moved = (step * c - c).norm();
-          largest_step = std::max(largest_step, moved);
-          converged[s] = moved < params.converged_mm && rotationDeg(step) < params.converged_deg &&
-                         distance <= floor_mm && (!oriented || anneal <= params.plane_distance_mm);
-          all_converged = all_converged && converged[s];
-        }
-        if (all_converged) break;
-        distance = std::max(floor_mm, distance * kShrink);
-        if (largest_step < kAnnealStep * anneal) {
-          anneal = std::max(params.plane_distance_mm, anneal * kShrink);
-        }
+      }
+      // A station dropped out: its correspondences are stale, match again without it.
+      if (refreeze) continue;
+      const auto steps = jointStep(
+          samples, pose, unknown, matches, plane_bound, radius,
+          oriented ? params.min_constraint : params.min_constraint_unoriented, params.threads);
+      if (!steps) break;
+      bool all_converged = true;
+      double largest_step = 0.0;
+      for (std::size_t s = 0; s < stations; ++s) {
+        if (unknown[s] < 0) continue;
+        const Eigen::Isometry3d step = increment((*steps)[s], radius);
+        pose[s] = step * pose[s];
+        const Eigen::Vector3d c = pose[s] * samples[s].centroid;
+        const double moved = (step * c - c).norm();
+        largest_step = std::max(largest_step, moved);
+        converged[s] = moved < params.converged_mm && rotationDeg(step) < params.converged_deg &&
+                       distance <= min_distance &&
+                       (!oriented || anneal <= params.plane_distance_mm);
+        all_converged = all_converged && converged[s];
+      }
+      if (all_converged) break;
+      distance = std::max(min_distance, distance * kShrink);
+      if (largest_step < kAnnealStep * anneal) {
+        anneal = std::max(params.plane_distance_mm, anneal * kShrink);
       }
     }
     bool dropped = false;
     for (std::size_t s = 0; s < stations; ++s) {
       if (s == params.anchor || !in_pass[s] || state[s].diverged) continue;
-      const Eigen::Vector3d c = finest[s].centroid;
+      const Eigen::Vector3d c = samples[s].centroid;
       const double shift = (pose[s] * c - c).norm();
       const double turn = rotationDeg(pose[s]);
       if (shift > params.max_correction_mm || turn > params.max_correction_deg) {
@@ -581,7 +565,7 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
   for (std::size_t s = 0; s < stations; ++s) {
     IcpStation& out = result.stations[s];
     out.station = s;
-    out.samples = finest[s].points.size();
+    out.samples = samples[s].points.size();
     out.anchor = s == params.anchor;
     if (out.anchor) continue;
     out.correspondences = last[s].correspondences;
@@ -601,7 +585,7 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
     } else if (!refused[s].empty()) {
       out.warnings.push_back(refused[s]);
     } else {
-      const Eigen::Vector3d c = finest[s].centroid;
+      const Eigen::Vector3d c = samples[s].centroid;
       out.applied = true;
       out.correction_mm = (pose[s] * c - c).norm();
       out.correction_deg = rotationDeg(pose[s]);

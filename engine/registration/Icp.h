@@ -17,8 +17,6 @@ struct IcpParams {
   /// Voxel leaf each station is downsampled to before ICP, mm; the correction found on
   /// the samples is then applied to every point.
   double leaf_mm = 20.0;
-  /// Leaf of a first, coarser pass, mm (0: none): fewer samples while the bounds are wide.
-  double coarse_leaf_mm = 0.0;
   /// Neighbours of a sample whose plane gives its normal.
   int normal_neighbours = 12;
   /// Each station's position in the scan frame as given (before correction), mm: normals
@@ -41,7 +39,7 @@ struct IcpParams {
   double plane_distance_mm = 5.0;
   /// Largest angle between the normals of a correspondence, degrees.
   double max_normal_angle_deg = 20.0;
-  /// Joint iterations per pass (coarse, then fine).
+  /// Joint iterations (again for the others when a station is refused by the bounds).
   int max_iterations = 40;
   /// An iteration moving the samples less than this (at their centroid) and turning less
   /// than converged_deg ends ICP once the distances are at their minimum, mm.
