@@ -49,7 +49,6 @@ int runJobCommand(const RunJobFlags& flags) {
   if (!tieToParent(static_cast<pid_t>(flags.parent_pid))) return kExitFailure;
   // Spawned as /proc/self/exe, it would show as "exe" in ps and top.
   ::prctl(PR_SET_NAME, "towerscan-job");
-  lowerCpuShare(10);
   struct sigaction on_stop {};
   on_stop.sa_handler = onStop;
   sigemptyset(&on_stop.sa_mask);

@@ -56,8 +56,9 @@ pid_t spawn(const std::vector<std::string>& argv, int events_fd) {
   sigaddset(&defaults, SIGTERM);
   sigaddset(&defaults, SIGINT);
   posix_spawnattr_setsigdefault(&setup.attr, &defaults);
-  // A session of its own, hence (with sched_autogroup) a CPU share of its own: see
-  // lowerCpuShare.
+  // A session of its own: where the kernel groups CPU time by session (autogroup), the
+  // analysis then no longer uses up the server's share, and status polls do not wait behind
+  // other sessions for it (docs/PERFORMANCE.md "Service").
   posix_spawnattr_setflags(&setup.attr,
                            POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSID);
 
@@ -160,13 +161,6 @@ bool tieToParent(pid_t parent) {
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   // The parent may have died before the prctl, when nothing would be sent any more.
   return ::getppid() == parent;
-}
-
-void lowerCpuShare(int nice) {
-  std::FILE* autogroup = std::fopen("/proc/self/autogroup", "w");
-  if (autogroup == nullptr) return;  // kernel without autogroups
-  std::fprintf(autogroup, "%d", nice);
-  std::fclose(autogroup);
 }
 
 std::string logEvent(std::string_view text) {

@@ -41,11 +41,6 @@ ChildExit runChild(const std::vector<std::string>& argv,
 /// parent is already gone, i.e. getppid() is no longer `parent`.
 [[nodiscard]] bool tieToParent(pid_t parent);
 
-/// In the child: lower the CPU share of its session's autogroup (Linux's
-/// sched_autogroup_enabled gives each session an equal share whatever its threads' nice;
-/// the child has a session of its own). Does nothing where there are no autogroups.
-void lowerCpuShare(int nice);
-
 /// The event lines; text is kept on one line.
 [[nodiscard]] std::string logEvent(std::string_view text);
 [[nodiscard]] std::string stageEvent(std::string_view stage, double ms);

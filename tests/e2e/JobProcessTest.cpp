@@ -106,20 +106,11 @@ TEST_F(JobProcessTest, AKilledAnalysisProcessFailsItsJobAndTheServerGoesOn) {
   const auto child = findChild(server.pid(), std::chrono::seconds(30));
   ASSERT_TRUE(child) << server.log();
 
-  // Below the HTTP threads, and holding none of the server's sockets.
+  // At nice 10, in a session of its own, holding none of the server's sockets.
   const auto fields = statFields(*child);
   ASSERT_GT(fields.size(), 16u);
   EXPECT_EQ(fields[16], "10") << "nice of the analysis process";
-  // A CPU share of its own, lowered as its first step (where the kernel has autogroups).
-  const std::filesystem::path autogroup = "/proc/" + std::to_string(*child) + "/autogroup";
-  if (std::filesystem::exists(autogroup)) {
-    std::string text;
-    for (int i = 0; i < 100 && text.find(" nice 10") == std::string::npos; ++i) {
-      text = readFile(autogroup);
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    EXPECT_NE(text.find(" nice 10"), std::string::npos) << text;
-  }
+  EXPECT_EQ(fields[3], std::to_string(*child)) << "a session of its own";
   for (const auto& fd : std::filesystem::directory_iterator(
            "/proc/" + std::to_string(*child) + "/fd",
            std::filesystem::directory_options::skip_permission_denied)) {
