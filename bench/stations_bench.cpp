@@ -15,6 +15,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <numbers>
 #include <random>
 #include <string>
@@ -86,7 +87,9 @@ int main(int argc, char** argv) {
   if (const char* v = std::getenv("ICP_LEAF")) params.leaf_mm = std::stod(v);
   if (const char* v = std::getenv("ICP_MIND")) params.min_distance_mm = std::stod(v);
   if (const char* v = std::getenv("ICP_IT")) params.max_iterations = std::stoi(v);
+  const std::clock_t cpu = std::clock();
   const IcpResult icp = registerStations(cloud, params);
+  const double cpu_s = static_cast<double>(std::clock() - cpu) / CLOCKS_PER_SEC;
   applyStationCorrections(cloud, icp.corrections);
   for (const auto& st : icp.stations) {
     std::printf(
@@ -100,8 +103,8 @@ int main(int argc, char** argv) {
     std::printf("station %zu: largest error after ICP %.2f mm\n", s, left[s]);
   }
   for (const auto& w : icp.warnings) std::printf("warning: %s\n", w.c_str());
-  std::printf("after ICP (%.1f s): largest error %.2f mm\n", icp.elapsed_ms / 1000.0,
-              largestDisplacement(cloud, truth));
+  std::printf("after ICP (%.1f s, %.1f s CPU): largest error %.2f mm\n", icp.elapsed_ms / 1000.0,
+              cpu_s, largestDisplacement(cloud, truth));
   AnalysisParams analysis;
   analysis.threads = 2;
   const ScanAnalysis a = analyzeScan(truth, analysis);

@@ -464,8 +464,8 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
   std::vector<StationState> state(stations);
   std::vector<StationFigures> last(stations);
   std::vector<bool> converged(stations, false);
-  // A station whose correction leaves the bounds is dropped and the others are solved
-  // again without it: in the joint solve it pulled them along.
+  // A station that does not converge or whose correction leaves the bounds is dropped and
+  // the others are solved again without it: in the joint solve it pulled them along.
   std::vector<std::string> refused(stations);
   while (true) {
     std::vector<bool> in_pass(stations);
@@ -540,18 +540,35 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
         anneal = std::max(params.plane_distance_mm, anneal * kShrink);
       }
     }
-    bool dropped = false;
+    // Stations beyond the bounds go first: while one is far off, the others it drags may
+    // not settle either, and are given another pass without it.
+    std::vector<std::size_t> beyond;
+    std::vector<std::size_t> unsettled;
     for (std::size_t s = 0; s < stations; ++s) {
       if (s == params.anchor || !in_pass[s] || state[s].diverged) continue;
       const Eigen::Vector3d c = samples[s].centroid;
       const double shift = (pose[s] * c - c).norm();
       const double turn = rotationDeg(pose[s]);
+      const std::string name = "registration: station " + std::to_string(s);
       if (shift > params.max_correction_mm || turn > params.max_correction_deg) {
-        refused[s] = "registration: station " + std::to_string(s) + ": the ICP correction of " +
-                     std::to_string(shift) + " mm and " + std::to_string(turn) +
-                     " deg exceeds the bound (" + std::to_string(params.max_correction_mm) +
-                     " mm, " + std::to_string(params.max_correction_deg) +
-                     " deg); its transform is kept";
+        refused[s] = name + ": the ICP correction of " + std::to_string(shift) + " mm and " +
+                     std::to_string(turn) + " deg exceeds the bound (" +
+                     std::to_string(params.max_correction_mm) + " mm, " +
+                     std::to_string(params.max_correction_deg) + " deg); its transform is kept";
+        beyond.push_back(s);
+      } else if (!converged[s]) {
+        // Still moving after max_iterations: a wrong minimum as often as a slow right one.
+        refused[s] = name + " did not converge within " + std::to_string(params.max_iterations) +
+                     " iterations; its transform is kept";
+        unsettled.push_back(s);
+      }
+    }
+    if (!beyond.empty()) {
+      for (std::size_t s : unsettled) refused[s].clear();
+    }
+    bool dropped = false;
+    for (std::size_t s = 0; s < stations; ++s) {
+      if (in_pass[s] && !refused[s].empty()) {
         pose[s] = Eigen::Isometry3d::Identity();
         dropped = true;
       }
@@ -591,11 +608,6 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
       out.correction_deg = rotationDeg(pose[s]);
       out.correction = to_scan * pose[s] * to_scan.inverse();
       result.corrections[s] = out.correction;
-      if (!out.converged) {
-        out.warnings.push_back(name + " did not converge within " +
-                               std::to_string(params.max_iterations) +
-                               " iterations; its last estimate is used");
-      }
     }
     result.warnings.insert(result.warnings.end(), out.warnings.begin(), out.warnings.end());
   }

@@ -98,9 +98,10 @@ struct IcpResult {
 
 /// Registers every station of `cloud` (Cloud::station) but the anchor against all the
 /// others, jointly: one least-squares step over all stations' motions per iteration. A station
-/// whose ICP diverges, or whose correction exceeds a bound, keeps its given transform with a
-/// warning. Deterministic for any thread count. Throws Error("registration", ...) for an empty
-/// cloud or an invalid parameter; a cloud without station indices is one station, a warning.
+/// whose ICP diverges, does not converge, or whose correction exceeds a bound, keeps its given
+/// transform with a warning (and the others are solved again without it). Deterministic for any
+/// thread count. Throws Error("registration", ...) for an empty cloud or an invalid parameter; a
+/// cloud without station indices is one station, a warning.
 [[nodiscard]] IcpResult registerStations(const Cloud& cloud, const IcpParams& params);
 
 }  // namespace towerscan::engine
