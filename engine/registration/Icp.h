@@ -26,16 +26,17 @@ struct IcpParams {
   /// follows the residuals from the first iteration.
   std::vector<Eigen::Vector3d> viewpoints_mm;
   /// Correspondence distance of the first iteration, mm; must exceed the expected
-  /// registration error (20 mm and 0.2° move a point 10 m away by up to ~55 mm). Both
-  /// bounds below shrink from here by 0.7 per iteration.
+  /// registration error (20 mm and 0.2° move a point 10 m away by up to ~55 mm). The
+  /// point-to-point bound shrinks from here by 0.7 per iteration; the point-to-plane bound
+  /// (also the cut-off of the Tukey weights) by 0.7 whenever no station moved more than 2 %
+  /// of it, down to the larger of plane_distance_mm and 4.4 median residuals.
   double max_distance_mm = 100.0;
   /// Final bound on the point-to-point distance of a correspondence, mm: at least the
   /// sample spacing (about leaf_mm on dense scans). Raised to twice the samples' median
   /// spacing on sparse scans.
   double min_distance_mm = 40.0;
-  /// Final bound on the point-to-plane distance, mm: rejects matches on a parallel
-  /// surface nearby (the far side of a 60 mm plate) that a point-to-point bound at the
-  /// sample spacing lets through.
+  /// Smallest bound on the point-to-plane distance, mm: rejects matches on a parallel
+  /// surface nearby (a rib) that a point-to-point bound at the sample spacing lets through.
   double plane_distance_mm = 5.0;
   /// Largest angle between the normals of a correspondence, degrees.
   double max_normal_angle_deg = 20.0;
