@@ -1,7 +1,8 @@
-// `towerscan run-job`: internal, not in the help. The child process in which `towerscan
-// serve` runs one analysis job (see server/service/JobProcess.h): it opens the server's
-// database itself (SQLite WAL serves both processes), runs the job to its end state and
-// reports log lines and stage timings on its events descriptor.
+// `towerscan run-job`: internal, not in the help. The child process in which a worker of
+// `towerscan serve` runs its analysis jobs (see server/service/JobProcess.h): it opens the
+// server's database itself (SQLite WAL serves both processes), reads job ids from stdin,
+// runs each job to its end state and reports log lines and stage timings on its events
+// descriptor. It exits at the end of stdin, or after the job a SIGTERM stopped.
 
 #include "server/cli/Commands.h"
 #include "server/service/JobProcess.h"
@@ -9,10 +10,12 @@
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
+#include <malloc.h>
 #include <sys/prctl.h>
 #include <unistd.h>
 #include <cerrno>
 #include <csignal>
+#include <iostream>
 #include <memory>
 
 namespace towerscan::server {
@@ -20,13 +23,13 @@ namespace {
 
 struct RunJobFlags {
   std::string data_dir;
-  storage::Id job = 0;
   int threads = 1;
   int progress_interval_ms = 250;
   std::int64_t parent_pid = 0;
 };
 
-// Set by SIGTERM (the server's shutdown): the job stops at its next stage boundary.
+// Set by SIGTERM (the server's shutdown): the job stops at its next stage boundary. Without
+// SA_RESTART, it also ends a wait for the next job id.
 volatile std::sig_atomic_t stop_requested = 0;
 
 extern "C" void onStop(int /*signal*/) {
@@ -53,22 +56,28 @@ int runJobCommand(const RunJobFlags& flags) {
   on_stop.sa_handler = onStop;
   sigemptyset(&on_stop.sa_mask);
   ::sigaction(SIGTERM, &on_stop, nullptr);
-  const std::string name = "job " + std::to_string(flags.job);
   try {
     storage::Store store(storage::DataDir(flags.data_dir).databasePath());
-    const auto job = store.job(flags.job);
-    if (!job || job->state != storage::JobState::Running) {
-      emit(logEvent(name + " is not running any more; nothing to do"));
-      return kExitOk;
-    }
     WorkerOptions options;
     options.analysis.threads = flags.threads;
     options.progress_interval_ms = flags.progress_interval_ms;
     options.log = [](const std::string& line) { emit(logEvent(line)); };
     options.stage_finished = [](std::string_view stage, double ms) { emit(stageEvent(stage, ms)); };
-    runJob(store, *job, options, [] { return stop_requested == 0; });
+    for (std::string line; stop_requested == 0 && std::getline(std::cin, line);) {
+      const storage::Id id = std::stoll(line);
+      emit(startEvent(id));
+      const auto job = store.job(id);
+      if (job && job->state == storage::JobState::Running) {
+        runJob(store, *job, options, [] { return stop_requested == 0; });
+      } else {
+        emit(logEvent("job " + line + " is not running any more; nothing to do"));
+      }
+      emit(doneEvent(id));
+      // An idle analysis process holds no memory of its last scan.
+      ::malloc_trim(0);
+    }
   } catch (const std::exception& e) {
-    emit(logEvent(name + ": " + e.what()));
+    emit(logEvent(std::string("analysis process: ") + e.what()));
     return kExitFailure;
   }
   return kExitOk;
@@ -81,7 +90,6 @@ void registerRunJobCommand(CLI::App& app, int& exit_code) {
   command->group("");  // hidden from the help
   auto flags = std::make_shared<RunJobFlags>();
   command->add_option("--data-dir", flags->data_dir, "the server's data dir")->required();
-  command->add_option("--job", flags->job, "the job id (claimed by the server)")->required();
   command->add_option("--threads", flags->threads, "engine threads");
   command->add_option("--progress-interval-ms", flags->progress_interval_ms,
                       "shortest interval between two progress writes");

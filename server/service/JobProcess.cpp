@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <spawn.h>
 #include <sys/prctl.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <cerrno>
@@ -12,7 +13,6 @@
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
-#include <thread>
 
 extern char** environ;
 
@@ -41,8 +41,9 @@ class SpawnSetup {
   posix_spawnattr_t attr{};
 };
 
-pid_t spawn(const std::vector<std::string>& argv, int events_fd) {
+pid_t spawn(const std::vector<std::string>& argv, int jobs_fd, int events_fd) {
   SpawnSetup setup;
+  posix_spawn_file_actions_adddup2(&setup.actions, jobs_fd, STDIN_FILENO);
   posix_spawn_file_actions_adddup2(&setup.actions, events_fd, kJobEventsFd);
   // The server's sockets and database descriptors stay with the server: a client connection
   // the server closes must not be held open by a child.
@@ -88,62 +89,95 @@ ChildExit exitOf(int status) {
 
 }  // namespace
 
-ChildExit runChild(const std::vector<std::string>& argv,
-                   const std::function<void(std::string_view line)>& on_line,
-                   const std::function<bool()>& stop_requested) {
-  if (argv.empty()) throw std::runtime_error("no analysis process to start");
-  int fds[2];
-  if (::pipe2(fds, O_CLOEXEC) != 0) {
-    throw std::runtime_error("cannot create the analysis process's pipe: " + errnoText(errno));
+JobRunner::JobRunner(std::vector<std::string> argv) : argv_(std::move(argv)) {
+  if (argv_.empty()) throw std::runtime_error("no analysis process to start");
+}
+
+JobRunner::~JobRunner() {
+  if (pid_ >= 0) reap();
+}
+
+void JobRunner::start() {
+  // A socket for the job ids, so that writing to a process that has died fails with EPIPE
+  // (MSG_NOSIGNAL) instead of raising SIGPIPE.
+  int jobs[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, jobs) != 0) {
+    throw std::runtime_error("cannot create the analysis process's socket: " + errnoText(errno));
   }
-  pid_t pid = -1;
+  int events[2];
+  if (::pipe2(events, O_CLOEXEC) != 0) {
+    const int error = errno;
+    ::close(jobs[0]);
+    ::close(jobs[1]);
+    throw std::runtime_error("cannot create the analysis process's pipe: " + errnoText(error));
+  }
   try {
-    pid = spawn(argv, fds[1]);
+    pid_ = spawn(argv_, jobs[1], events[1]);
   } catch (...) {
-    ::close(fds[0]);
-    ::close(fds[1]);
+    for (const int fd : {jobs[0], jobs[1], events[0], events[1]}) ::close(fd);
     throw;
   }
-  ::close(fds[1]);
+  ::close(jobs[1]);
+  ::close(events[1]);
+  to_child_ = jobs[0];
+  from_child_ = events[0];
+}
 
-  bool stop_sent = false;
-  const auto checkStop = [&] {
-    if (!stop_sent && stop_requested()) {
-      ::kill(pid, SIGTERM);
-      stop_sent = true;
-    }
-  };
-  std::string pending;
-  char chunk[4096];
-  for (;;) {
-    checkStop();
-    pollfd ready{fds[0], POLLIN, 0};
-    const int n_ready = ::poll(&ready, 1, 100);
-    if (n_ready < 0 && errno != EINTR) break;
-    if (n_ready <= 0) continue;
-    const ssize_t n = ::read(fds[0], chunk, sizeof chunk);
-    if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
-    if (n <= 0) break;
-    pending.append(chunk, static_cast<std::size_t>(n));
-    for (std::size_t end = pending.find('\n'); end != std::string::npos; end = pending.find('\n')) {
-      on_line(std::string_view(pending).substr(0, end));
-      pending.erase(0, end + 1);
-    }
+ChildExit JobRunner::reap() {
+  // Without its stdin the process exits after the job it is running, if any.
+  ::close(to_child_);
+  ::close(from_child_);
+  to_child_ = from_child_ = -1;
+  int status = 0;
+  while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
   }
-  if (!pending.empty()) on_line(pending);
-  ::close(fds[0]);
+  pid_ = -1;
+  return exitOf(status);
+}
 
-  // The pipe closes when the child exits; a stop request still reaches a child that closed
-  // it early.
-  for (;;) {
-    int status = 0;
-    const pid_t done = ::waitpid(pid, &status, WNOHANG);
-    if (done == pid) return exitOf(status);
-    if (done < 0 && errno != EINTR) {
-      throw std::runtime_error("cannot wait for the analysis process: " + errnoText(errno));
+std::optional<ChildExit> JobRunner::run(std::int64_t job_id,
+                                        const std::function<void(std::string_view line)>& on_line,
+                                        const std::function<bool()>& stop_requested) {
+  const std::string start_line = startEvent(job_id);
+  const std::string done_line = doneEvent(job_id);
+  bool stop_sent = false;
+  for (int attempt = 0;; ++attempt) {
+    if (pid_ < 0) start();
+    const std::string id = std::to_string(job_id) + "\n";
+    bool started = false;
+    if (::send(to_child_, id.data(), id.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(id.size())) {
+      std::string pending;
+      char chunk[4096];
+      for (;;) {
+        if (!stop_sent && stop_requested()) {
+          ::kill(pid_, SIGTERM);
+          stop_sent = true;
+        }
+        pollfd ready{from_child_, POLLIN, 0};
+        const int n_ready = ::poll(&ready, 1, 100);
+        if (n_ready < 0 && errno != EINTR) break;
+        if (n_ready <= 0) continue;
+        const ssize_t n = ::read(from_child_, chunk, sizeof chunk);
+        if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+        if (n <= 0) break;
+        pending.append(chunk, static_cast<std::size_t>(n));
+        for (std::size_t end = pending.find('\n'); end != std::string::npos;
+             end = pending.find('\n')) {
+          const std::string line = pending.substr(0, end + 1);
+          pending.erase(0, end + 1);
+          if (line == done_line) return std::nullopt;
+          if (line == start_line) {
+            started = true;
+          } else {
+            on_line(std::string_view(line).substr(0, line.size() - 1));
+          }
+        }
+      }
+      if (!pending.empty()) on_line(pending);
     }
-    checkStop();
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const ChildExit exit = reap();
+    // A process that had died while idle never saw this job: start another, once.
+    if (started || attempt > 0 || stop_sent) return exit;
   }
 }
 
@@ -161,6 +195,14 @@ bool tieToParent(pid_t parent) {
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   // The parent may have died before the prctl, when nothing would be sent any more.
   return ::getppid() == parent;
+}
+
+std::string startEvent(std::int64_t job_id) {
+  return "start " + std::to_string(job_id) + "\n";
+}
+
+std::string doneEvent(std::int64_t job_id) {
+  return "done " + std::to_string(job_id) + "\n";
 }
 
 std::string logEvent(std::string_view text) {

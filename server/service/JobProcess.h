@@ -3,11 +3,14 @@
 /// and its `towerscan run-job` child. The child shares no address space, allocator or locks
 /// with the HTTP threads, and a crash or an OOM kill takes down the job, not the server.
 ///
-/// The child reports on one pipe, one event per line: "log TEXT" (a job event for the
-/// service log) and "stage NAME MS" (a stage duration for /metrics).
+/// The child reports on one pipe, one event per line: "start ID" and "done ID" around each
+/// job, "log TEXT" (a job event for the service log) and "stage NAME MS" (a stage duration
+/// for /metrics).
 
 #include <sys/types.h>
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -24,15 +27,44 @@ struct ChildExit {
   int signal = 0;  ///< the signal that ended it, when signalled
 };
 
-/// Spawns `argv` (argv[0] is the executable's path) in a session of its own, with its events
-/// on kJobEventsFd, every other descriptor above stderr closed, the stop signals unblocked
-/// and at their defaults; nice is inherited from the calling thread.
-/// Calls `on_line` for each line it writes there, asks `stop_requested` every 100 ms and
-/// sends SIGTERM once when it turns true, and returns when the child has exited.
-/// Throws std::runtime_error when the child cannot be started.
-ChildExit runChild(const std::vector<std::string>& argv,
-                   const std::function<void(std::string_view line)>& on_line,
-                   const std::function<bool()>& stop_requested);
+/// The analysis process of one worker: started on its first job, it runs jobs one at a time
+/// (their ids on its stdin, one per line) and reports "start ID", the job's events and
+/// "done ID" on kJobEventsFd. One process for many jobs, since starting the binary (its 90
+/// shared libraries) costs 40 ms on an idle machine and seconds while uploads fill the page
+/// cache. If it dies, the next job starts a new one. Not thread-safe: one per worker thread,
+/// which must outlive it (the process's death signal follows the spawning thread).
+class JobRunner {
+ public:
+  /// `argv[0]` is the executable's path.
+  explicit JobRunner(std::vector<std::string> argv);
+  /// Closes the process's stdin and waits for it to exit.
+  ~JobRunner();
+  JobRunner(const JobRunner&) = delete;
+  JobRunner& operator=(const JobRunner&) = delete;
+
+  /// Runs job `job_id`: starts the process if needed (in a session of its own, with every
+  /// descriptor above stderr but kJobEventsFd closed, the stop signals unblocked and at
+  /// their defaults, nice inherited from the calling thread), sends the id and hands each
+  /// event line to `on_line` until the job is done. Asks `stop_requested` every 100 ms and
+  /// sends SIGTERM once when it turns true (the job stops at its next stage boundary).
+  /// Returns nullopt when the job is done, or how the process ended before that.
+  /// Throws std::runtime_error when the process cannot be started.
+  std::optional<ChildExit> run(std::int64_t job_id,
+                               const std::function<void(std::string_view line)>& on_line,
+                               const std::function<bool()>& stop_requested);
+
+  /// The process's pid, -1 when none runs.
+  [[nodiscard]] pid_t pid() const { return pid_; }
+
+ private:
+  void start();
+  ChildExit reap();
+
+  std::vector<std::string> argv_;
+  pid_t pid_ = -1;
+  int to_child_ = -1;
+  int from_child_ = -1;
+};
 
 /// "killed by signal 9 (SIGKILL: out of memory?)", "exited with status 1".
 [[nodiscard]] std::string describe(const ChildExit& exit);
@@ -44,9 +76,11 @@ ChildExit runChild(const std::vector<std::string>& argv,
 /// The event lines; text is kept on one line.
 [[nodiscard]] std::string logEvent(std::string_view text);
 [[nodiscard]] std::string stageEvent(std::string_view stage, double ms);
+[[nodiscard]] std::string startEvent(std::int64_t job_id);
+[[nodiscard]] std::string doneEvent(std::int64_t job_id);
 
-/// Dispatches one event line; unknown or malformed lines go to `log` as they are, so that
-/// nothing the child said is lost.
+/// Dispatches one "log" or "stage" line; unknown or malformed lines go to `log` as they are,
+/// so that nothing the child said is lost.
 void dispatchEvent(std::string_view line, const std::function<void(const std::string&)>& log,
                    const std::function<void(std::string_view stage, double ms)>& stage);
 

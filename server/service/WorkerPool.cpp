@@ -7,7 +7,6 @@
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 #include "engine/registration/Stations.h"
-#include "server/service/JobProcess.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -159,14 +158,12 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
   }
 }
 
-std::vector<std::string> runJobArguments(const WorkerOptions& options, storage::Id job_id) {
+std::vector<std::string> runJobArguments(const WorkerOptions& options) {
   // Every setting the child's runJob reads from WorkerOptions, explicitly.
   return {options.executable,
           "run-job",
           "--data-dir",
           options.data_dir,
-          "--job",
-          std::to_string(job_id),
           "--threads",
           std::to_string(options.analysis.threads),
           "--progress-interval-ms",
@@ -214,6 +211,9 @@ void WorkerPool::loop() {
   if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10) != 0) {
     log("cannot lower the worker's priority; polls may slow down while jobs run");
   }
+  // Started from this thread, which it must not outlive (its death signal follows the thread).
+  std::unique_ptr<JobRunner> runner;
+  if (!options_.executable.empty()) runner = std::make_unique<JobRunner>(runJobArguments(options_));
   while (!stopping_) {
     std::uint64_t seen = 0;
     {
@@ -233,20 +233,20 @@ void WorkerPool::loop() {
       continue;
     }
     try {
-      run(*job);
+      run(*job, runner.get());
     } catch (const std::exception& e) {
       log("job " + std::to_string(job->id) + ": " + e.what());
     }
   }
 }
 
-void WorkerPool::run(const storage::JobRow& job) {
+void WorkerPool::run(const storage::JobRow& job, JobRunner* runner) {
   log("job " + std::to_string(job.id) + " started (scan " + std::to_string(job.scan_id) +
       ", attempt " + std::to_string(job.attempts) + ")");
-  if (options_.executable.empty()) {
+  if (runner == nullptr) {
     runJob(store_, job, options_, [this] { return !stopping_.load(); });
   } else {
-    runInChild(job);
+    runInChild(job, *runner);
   }
   // The assembly checks stay here: they are small, and checks_mutex_ keeps two workers
   // that finish neighbours together from creating the same check twice.
@@ -262,12 +262,12 @@ void WorkerPool::run(const storage::JobRow& job) {
   }
 }
 
-void WorkerPool::runInChild(const storage::JobRow& job) {
+void WorkerPool::runInChild(const storage::JobRow& job, JobRunner& runner) {
   const std::string name = "job " + std::to_string(job.id);
-  ChildExit exit;
+  std::optional<ChildExit> exit;
   try {
-    exit = runChild(
-        runJobArguments(options_, job.id),
+    exit = runner.run(
+        job.id,
         [this](std::string_view line) {
           dispatchEvent(
               line, [this](const std::string& text) { log(text); },
@@ -283,14 +283,16 @@ void WorkerPool::runInChild(const storage::JobRow& job) {
   }
   const auto after = store_.job(job.id);
   if (!after || after->state != storage::JobState::Running) return;
-  // The child ended without taking the job to an end state: stopped before it installed
-  // its handler, crashed, or was killed (the OOM killer sends SIGKILL).
+  // The job is not at an end state: the process stopped before it installed its handler,
+  // crashed or was killed (the OOM killer sends SIGKILL), or said done without finishing.
   if (stopping_) {
     store_.requeueJob(job.id);
     log(name + " re-queued at shutdown");
     return;
   }
-  const std::string reason = "analysis process " + describe(exit) + " before finishing the job";
+  const std::string reason =
+      exit ? "analysis process " + describe(*exit) + " before finishing the job"
+           : std::string("internal error: the analysis process left the job unfinished");
   store_.failJob(job.id, reason);
   log(name + " failed: " + reason);
 }

@@ -1,16 +1,18 @@
 #pragma once
 /// The worker pool: N threads take jobs from the persistent queue in SQLite and run
 /// read → analyse → store → assembly checks. The only threads of the service besides HTTP's.
-/// With `WorkerOptions::executable` each thread runs its job's read → analyse → store in a
-/// child process (`towerscan run-job`, see JobProcess.h) and waits for it.
+/// With `WorkerOptions::executable` each thread runs its jobs' read → analyse → store in a
+/// child process of its own (`towerscan run-job`, see JobProcess.h) and waits for each.
 
 #include "engine/pipeline/Analyze.h"
+#include "server/service/JobProcess.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
 #include <atomic>
 #include <condition_variable>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -54,8 +56,8 @@ class WorkerPool {
 
  private:
   void loop();
-  void run(const storage::JobRow& job);
-  void runInChild(const storage::JobRow& job);
+  void run(const storage::JobRow& job, JobRunner* runner);
+  void runInChild(const storage::JobRow& job, JobRunner& runner);
   void afterAnalysis(storage::Id scan_id);
   void log(const std::string& line) const;
 
@@ -69,10 +71,9 @@ class WorkerPool {
   std::vector<std::thread> threads_;
 };
 
-/// The arguments of the child process that runs `job_id` with `options`: `executable
-/// run-job --data-dir … --job … --threads … --progress-interval-ms … --parent-pid …`.
-[[nodiscard]] std::vector<std::string> runJobArguments(const WorkerOptions& options,
-                                                       storage::Id job_id);
+/// The arguments of the child process that runs jobs with `options`: `executable run-job
+/// --data-dir … --threads … --progress-interval-ms … --parent-pid …`.
+[[nodiscard]] std::vector<std::string> runJobArguments(const WorkerOptions& options);
 
 /// Runs one job to its end state on the calling thread (what each worker, or its child
 /// process, does). `keep_going()` false at a stage boundary puts the job back in the queue.

@@ -21,12 +21,12 @@ namespace {
 using nlohmann::json;
 const std::string kToken = "child-token-9d41";
 
-// A 1M-point synthetic scan: its job lasts long enough to be caught running.
+// A 2M-point synthetic scan: its job lasts long enough to be caught running.
 const std::string& scanBytes() {
   static const std::unique_ptr<std::string> bytes = [] {
     static TempDir dir;
     const std::string synth = towerscanBinary().string() + " synth " + (dir / "s").string() +
-                              " --points 1000000 --seed 3 >/dev/null 2>/dev/null";
+                              " --points 2000000 --seed 3 >/dev/null 2>/dev/null";
     if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
     return std::make_unique<std::string>(readFile(dir / "s" / "upper.ply"));
   }();
@@ -102,11 +102,12 @@ struct JobProcessTest : ::testing::Test {
 TEST_F(JobProcessTest, AKilledAnalysisProcessFailsItsJobAndTheServerGoesOn) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
-  const std::int64_t job = uploadScan(client, "A");
+  std::int64_t job = uploadScan(client, "A");
   const auto child = findChild(server.pid(), std::chrono::seconds(30));
   ASSERT_TRUE(child) << server.log();
 
-  // At nice 10, in a session of its own, holding none of the server's sockets.
+  // At nice 10, in a session of its own, holding none of the server's sockets (its stdin,
+  // fd 0, is the socket its job ids come on).
   const auto fields = statFields(*child);
   ASSERT_GT(fields.size(), 16u);
   EXPECT_EQ(fields[16], "10") << "nice of the analysis process";
@@ -116,13 +117,31 @@ TEST_F(JobProcessTest, AKilledAnalysisProcessFailsItsJobAndTheServerGoesOn) {
            std::filesystem::directory_options::skip_permission_denied)) {
     std::error_code ec;
     const auto target = std::filesystem::read_symlink(fd.path(), ec).string();
+    if (fd.path().filename() == "0") continue;
     EXPECT_EQ(target.find("socket:"), std::string::npos) << fd.path() << " → " << target;
   }
 
-  // What the OOM killer would do.
-  ASSERT_EQ(::kill(*child, SIGKILL), 0);
+  // What the OOM killer would do, while the job reads its scan: well inside the job (a
+  // process killed before it took its job is replaced and the job runs). A poll that misses
+  // the read stage tries again with the next scan.
+  bool killed = false;
+  for (int round = 0; round < 5 && !killed; ++round) {
+    if (round > 0) job = uploadScan(client, std::to_string(round));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < deadline) {
+      const json seen = body(client.Get("/api/v1/jobs/" + std::to_string(job)));
+      if (seen.value("state", "") == "running" && seen.value("stage", "") == "read") {
+        ASSERT_EQ(::kill(*child, SIGKILL), 0);
+        killed = true;
+        break;
+      }
+      if (seen.value("state", "") != "queued" && seen.value("state", "") != "running") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  ASSERT_TRUE(killed) << server.log();
   const json failed = waitForJob(client, job, std::chrono::seconds(30));
-  EXPECT_EQ(failed["state"], "failed") << failed.dump();
+  ASSERT_EQ(failed["state"], "failed") << failed.dump() << server.log();
   EXPECT_NE(failed.value("error", "").find("analysis process killed by signal 9"),
             std::string::npos)
       << failed.dump();

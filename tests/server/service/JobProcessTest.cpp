@@ -28,12 +28,20 @@ Heard dispatchAll(const std::vector<std::string>& lines) {
   return heard;
 }
 
-ChildExit runShell(
-    const std::string& script, std::vector<std::string>& lines,
-    const std::function<bool()>& stop = [] { return false; }) {
-  return runChild(
-      {"/bin/sh", "-c", script}, [&](std::string_view line) { lines.emplace_back(line); }, stop);
-}
+// A shell as the analysis process; `lines` collects what it reports.
+struct ShellRunner {
+  explicit ShellRunner(const std::string& script) : runner({"/bin/sh", "-c", script}) {}
+  std::optional<ChildExit> run(
+      std::int64_t job, const std::function<bool()>& stop = [] { return false; }) {
+    return runner.run(
+        job, [this](std::string_view line) { lines.emplace_back(line); }, stop);
+  }
+  JobRunner runner;
+  std::vector<std::string> lines;
+};
+
+const std::string kLoop = "while read id; do echo \"start $id\" >&3; ";
+const std::string kDone = "echo \"done $id\" >&3; done";
 
 TEST(JobEvents, LogAndStageLinesRoundTrip) {
   const Heard heard =
@@ -58,56 +66,69 @@ TEST(JobExit, DescribesSignalsAndStatuses) {
   EXPECT_EQ(describe({false, 1, 0}), "exited with status 1");
 }
 
-TEST(RunChild, ReadsEventLinesAndTheExitStatus) {
-  std::vector<std::string> lines;
-  const ChildExit exit = runShell("echo 'log one' >&3; printf 'stage read 2' >&3; exit 4", lines);
-  EXPECT_FALSE(exit.signalled);
-  EXPECT_EQ(exit.code, 4);
-  EXPECT_EQ(lines, (std::vector<std::string>{"log one", "stage read 2"}));
+TEST(JobRunner, RunsJobsOneAfterAnotherInOneProcess) {
+  ShellRunner shell(kLoop + "echo \"log job $id in $$\" >&3; echo 'stage read 2' >&3; " + kDone);
+  EXPECT_FALSE(shell.run(1));
+  const pid_t pid = shell.runner.pid();
+  EXPECT_GT(pid, 0);
+  EXPECT_FALSE(shell.run(2));
+  EXPECT_EQ(shell.runner.pid(), pid);
+  const std::string in = " in " + std::to_string(pid);
+  EXPECT_EQ(shell.lines, (std::vector<std::string>{"log job 1" + in, "stage read 2",
+                                                   "log job 2" + in, "stage read 2"}));
 }
 
-TEST(RunChild, ReportsTheSignalThatKilledTheChild) {
-  std::vector<std::string> lines;
-  const ChildExit exit = runShell("echo 'log before' >&3; kill -SEGV $$", lines);
-  EXPECT_TRUE(exit.signalled);
-  EXPECT_EQ(exit.signal, SIGSEGV);
-  EXPECT_EQ(lines, std::vector<std::string>{"log before"});
+TEST(JobRunner, ReportsTheSignalThatKilledItAndStartsAnewForTheNextJob) {
+  ShellRunner shell(kLoop + "echo 'log before' >&3; [ $id = 1 ] && kill -SEGV $$; " + kDone);
+  const auto exit = shell.run(1);
+  ASSERT_TRUE(exit);
+  EXPECT_TRUE(exit->signalled);
+  EXPECT_EQ(exit->signal, SIGSEGV);
+  EXPECT_EQ(shell.runner.pid(), -1);
+  EXPECT_FALSE(shell.run(2));
+  EXPECT_EQ(shell.lines, (std::vector<std::string>{"log before", "log before"}));
 }
 
-TEST(RunChild, AStopRequestSendsSigterm) {
+TEST(JobRunner, AProcessThatDiedIdleIsReplacedWithoutFailingTheJob) {
+  ShellRunner shell("read id; echo \"start $id\" >&3; echo \"done $id\" >&3; exit 3");
+  EXPECT_FALSE(shell.run(1));
+  EXPECT_FALSE(shell.run(2));
+}
+
+TEST(JobRunner, AStopRequestSendsSigterm) {
   // The server blocks SIGTERM in its threads; the child must get it unblocked.
   sigset_t term;
   sigemptyset(&term);
   sigaddset(&term, SIGTERM);
   sigset_t before;
   pthread_sigmask(SIG_BLOCK, &term, &before);
-  std::vector<std::string> lines;
-  const ChildExit exit = runShell(
-      "trap 'echo \"log stopping\" >&3; exit 0' TERM; echo 'log ready' >&3; "
-      "while :; do sleep 0.01; done",
-      lines, [&] { return !lines.empty(); });
+  ShellRunner shell("trap 'stop=1' TERM; " + kLoop +
+                    "echo 'log ready' >&3; while [ -z \"$stop\" ]; do sleep 0.01; done; "
+                    "echo 'log stopping' >&3; " +
+                    kDone);
+  const auto exit = shell.run(1, [&] { return !shell.lines.empty(); });
   pthread_sigmask(SIG_SETMASK, &before, nullptr);
-  EXPECT_FALSE(exit.signalled);
-  EXPECT_EQ(exit.code, 0);
-  EXPECT_EQ(lines, (std::vector<std::string>{"log ready", "log stopping"}));
+  EXPECT_FALSE(exit);
+  EXPECT_EQ(shell.lines, (std::vector<std::string>{"log ready", "log stopping"}));
 }
 
-TEST(RunChild, TheChildInheritsNoDescriptorAboveItsEventsPipe) {
+TEST(JobRunner, TheProcessInheritsNoDescriptorAboveItsEventsPipe) {
   // Inheritable, like a socket without close-on-exec; high, so the shell cannot reuse it.
   const int extra = ::fcntl(2, F_DUPFD, 50);
   ASSERT_GE(extra, 50);
-  std::vector<std::string> lines;
-  const ChildExit exit =
-      runShell("for fd in /proc/self/fd/*; do echo \"log ${fd##*/}\" >&3; done", lines);
+  ShellRunner shell(kLoop + "for fd in /proc/self/fd/*; do echo \"log ${fd##*/}\" >&3; done; " +
+                    kDone);
+  EXPECT_FALSE(shell.run(1));
   ::close(extra);
-  EXPECT_EQ(exit.code, 0);
+  const auto& lines = shell.lines;
   EXPECT_NE(std::find(lines.begin(), lines.end(), "log 3"), lines.end());
   EXPECT_EQ(std::find(lines.begin(), lines.end(), "log " + std::to_string(extra)), lines.end());
 }
 
-TEST(RunChild, AMissingExecutableThrows) {
-  EXPECT_THROW(runChild(
-                   {"/nonexistent/towerscan"}, [](std::string_view) {}, [] { return false; }),
+TEST(JobRunner, AMissingExecutableThrows) {
+  JobRunner runner({"/nonexistent/towerscan"});
+  EXPECT_THROW(runner.run(
+                   1, [](std::string_view) {}, [] { return false; }),
                std::runtime_error);
 }
 
