@@ -37,6 +37,8 @@ constexpr double kShrink = 0.7;
 // surfaces across them (clutter, poles), whose residuals a bound tightened early would
 // reject, leaving the slide to creep by a fraction of a millimetre per iteration.
 constexpr double kAnnealStep = 0.02;
+// Once settled the stations follow a halved bound at once (0.7 took 3 more iterations).
+constexpr double kAnnealShrink = 0.5;
 constexpr std::size_t kWideStride = 4;
 // Correspondences per block of the normal equations: blocks are summed in order, so the
 // result does not depend on the thread count.
@@ -133,7 +135,8 @@ std::vector<Samples> sampleStations(const Cloud& cloud,
           const Eigen::Vector3d d = centred[idx[j]].cast<double>() - mean;
           cov += d * d.transpose();
         }
-        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+        eig.computeDirect(cov);
         // Curved samples (poles, clutter) are kept: across stations that share mostly
         // parallel planes they are what fixes the slide along those planes.
         if (!(eig.eigenvalues().sum() > 0.0)) continue;
@@ -537,7 +540,7 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
       if (all_converged) break;
       distance = std::max(min_distance, distance * kShrink);
       if (largest_step < kAnnealStep * anneal) {
-        anneal = std::max(params.plane_distance_mm, anneal * kShrink);
+        anneal = std::max(params.plane_distance_mm, anneal * kAnnealShrink);
       }
     }
     // Stations beyond the bounds go first: while one is far off, the others it drags may
