@@ -28,7 +28,7 @@ struct IcpParams {
   /// Correspondence distance of the first iteration, mm; must exceed the expected
   /// registration error (20 mm and 0.2° move a point 10 m away by up to ~55 mm). The
   /// point-to-point bound shrinks from here by 0.7 per iteration; the point-to-plane bound
-  /// (also the cut-off of the Tukey weights) by 0.7 whenever no station moved more than 2 %
+  /// (also the cut-off of the Tukey weights) by 0.5 whenever no station moved more than 2 %
   /// of it, down to the larger of plane_distance_mm and 4.4 median residuals.
   double max_distance_mm = 100.0;
   /// Final bound on the point-to-point distance of a correspondence, mm: at least the
