@@ -1,11 +1,11 @@
 // Station refinement after the alpha-shape paper (Sec. 2.1): the stations are first put
 // into one frame by their target-based transforms (eq. 1), then refined by point-to-plane
 // ICP whose correspondences are validated by distance, normal angle and one-to-one
-// uniqueness. Unlike the paper's station-against-the-rest ICP, all stations move at once:
-// every overlapping pair gives correspondences and one linearised least-squares system over
-// all non-anchor stations' motions is solved per iteration. Registering one station at a
-// time against the others, stations that all start wrong pull each other into a wrong
-// minimum (docs/ACCURACY.md, "Multi-station").
+// uniqueness. The paper fuses local scans around targets; here whole stations are refined
+// without targets, all at once: every overlapping pair gives correspondences and one
+// linearised least-squares system over all non-anchor stations' motions is solved per
+// iteration. Registered one at a time against the others, stations that all start wrong
+// pull each other into a wrong minimum (docs/ACCURACY.md, "Multi-station").
 #include "engine/registration/Icp.h"
 
 #include "engine/core/Error.h"
