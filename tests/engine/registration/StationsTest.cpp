@@ -202,6 +202,61 @@ TEST(PerturbedStationFiles, PtxStationsWithIcpGiveTheMergedPlyCorners) {
   }
 }
 
+// Two PTX files of two stations each: the scanner positions of every station in a file are
+// read (a file's later stations follow its earlier ones' points), and the second file's
+// 20 mm / 0.2° error moves both its stations.
+TEST(PerturbedStationFiles, MultiStationPtxFilesWithIcpGiveTheMergedPlyCorners) {
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 2;
+  synth.offset_mm = {2.5e6, 1.1e6, 3.0e4};
+  synth.clutter_objects = 16;
+  synth.threads = 2;
+  const SynthScan scan = synthesizePair(synth).upper;
+  const TempDir dir;
+  const std::vector<PtxStation> stations = ptxStations(scan);
+  ASSERT_EQ(stations.size(), 4U);
+  writePtx(dir / "a.ptx", {stations[0], stations[1]}, Units::Metres);
+  writePtx(dir / "b.ptx", {stations[2], stations[3]}, Units::Metres);
+  const Bounds bounds = boundsOf(scan.cloud);
+  const Eigen::Vector3d centre = bounds.min_mm + 0.5 * bounds.extent_mm();
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, -0.8, 0.5).normalized();
+  const Eigen::Isometry3d move = Eigen::Translation3d(centre + Eigen::Vector3d(12.0, -14.0, 6.0)) *
+                                 Eigen::AngleAxisd(0.2 * std::numbers::pi / 180.0, axis) *
+                                 Eigen::Translation3d(-centre);
+  Eigen::Matrix4d wrong = move.matrix();
+  wrong.topRightCorner<3, 1>() /= 1000.0;
+  StationsParams read;
+  read.units = Units::Metres;
+  read.register_icp = true;
+  read.icp.leaf_mm = 40.0;
+  read.icp.min_distance_mm = 80.0;
+  read.icp.threads = 2;
+  const StationsScan merged = readStations({{dir / "a.ptx", "a.ptx", std::nullopt, std::nullopt},
+                                            {dir / "b.ptx", "b.ptx", std::nullopt, wrong}},
+                                           read);
+  ASSERT_EQ(merged.stations.size(), 4U);
+  EXPECT_TRUE(merged.warnings.empty()) << merged.warnings.front();
+  for (std::size_t s = 1; s < 4; ++s) {
+    ASSERT_TRUE(merged.stations[s].icp.has_value());
+    EXPECT_TRUE(merged.stations[s].icp->applied) << s;
+  }
+  EXPECT_GT(merged.stations[2].icp->correction_mm, 5.0);
+  EXPECT_GT(merged.stations[3].icp->correction_mm, 5.0);
+
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis refined = analyzeScan(merged.data.cloud, params);
+  const ScanAnalysis truth = analyzeScan(scan.cloud, params);
+  ASSERT_TRUE(refined.upper.has_value());
+  ASSERT_TRUE(truth.upper.has_value());
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_LT((refined.upper->corners[c].position_mm - truth.upper->corners[c].position_mm).norm(),
+              0.5)
+        << "corner " << c;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Faces, StationFilesAccuracy, ::testing::Values(true, false),
                          [](const auto& test) { return test.param ? "Upper" : "Lower"; });
 
