@@ -621,9 +621,15 @@ components:
         warnings: {type: array, items: {type: string}}
         read: {type: object}
         stations:
-          description: Multi-station scans only; per station its file, points, transform (row-major, mm) and ICP figures (docs/API.md).
+          description: Multi-station scans only; per station its file, points, transform (row-major, mm), scanner position and ICP figures (docs/API.md).
           type: array
-          items: {type: object}
+          items:
+            type: object
+            properties:
+              origin_mm:
+                description: Where the station's scanner stood, scan frame, mm (PTX and E57 stations; null for other formats).
+                type: [array, "null"]
+                items: {type: number}
     Face:
       type: [object, "null"]
       properties:
