@@ -6,7 +6,8 @@ find_package(nanoflann REQUIRED)
 # PCL's config looks for VTK (only its visualisation needs it) and Debian's VTK
 # config then fails on missing MPI targets, so tell CMake VTK is not wanted.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
-find_package(PCL 1.12 REQUIRED COMPONENTS common io search kdtree filters sample_consensus segmentation surface features registration)
+# The engine reads PCD through PCL; bench/pcl_baseline_bench runs the plain PCL pipeline.
+find_package(PCL 1.12 REQUIRED COMPONENTS common io search kdtree filters sample_consensus segmentation surface)
 find_package(CGAL REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -29,11 +29,7 @@ RUN apt-get update -qq \
        libgomp1 \
        libopencv-core406 \
        libopencv-imgproc406 \
-       libpcl-common1.13 \
-       libpcl-features1.13 \
        libpcl-io1.13 \
-       libpcl-registration1.13 \
-       libpcl-search1.13 \
        libspdlog1.10 \
        libsqlite3-0 \
        libssl3 \
