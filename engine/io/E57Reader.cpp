@@ -495,6 +495,10 @@ class E57Decoder {
 
     ScanData result = builder_.finish(path_, kE57, header_points_);
     result.stations = scans.size();
+    // A scan's points are in its scanner's frame, so the pose's translation is the scanner.
+    for (const ScanPlan& p : plans) {
+      result.station_origins_mm.push_back(p.pose.translation() * unitScaleMm(Units::Metres));
+    }
     if (multi_) result.cloud.station = std::move(station_);
     if (direction_only_ > 0 || invalid_ > 0) {
       result.warnings.push_back("skipped " + std::to_string(direction_only_ + invalid_) + " of " +

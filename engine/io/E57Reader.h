@@ -13,7 +13,8 @@ namespace towerscan::engine {
 /// always metres converted to millimetres. Points whose invalid-state field says
 /// "direction only" (1) or "invalid" (2) are skipped and counted in a warning. Each scan's
 /// pose (quaternion w x y z, translation) maps its points into the file's frame;
-/// stations = number of data3D scans, Cloud::station filled when there are several.
+/// stations = number of data3D scans, Cloud::station filled when there are several;
+/// station_origins_mm = each pose's translation (the origin when a scan has no pose).
 /// images2D are not read.
 [[nodiscard]] ScanData readE57(const std::filesystem::path& path, const ReadParams& params = {});
 

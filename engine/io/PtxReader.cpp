@@ -87,6 +87,7 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
   TextCursor& cursor = parser.cursor();
 
   std::vector<std::uint16_t> station_of_point;  // filled from the second station on
+  std::vector<Eigen::Vector3d> origins;
   std::size_t stations = 0;
   std::size_t header_points = 0;
   std::size_t no_return = 0;
@@ -115,6 +116,8 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
     }
     const Eigen::Matrix3d rotation = m.topLeftCorner<3, 3>().transpose();
     const Eigen::Vector3d translation = m.row(3).head<3>().transpose();
+    // The points are in the scanner's own frame, so the scanner stands at the translation.
+    origins.push_back(translation * unitScaleMm(params.units));
 
     // Each point takes at least "0 0 0\n": refuse grids the rest of the file cannot hold.
     const std::size_t left = text.size() - cursor.offset();
@@ -162,6 +165,7 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
   }
   ScanData result = builder.finish(path, kPtx, header_points);
   result.stations = stations;
+  result.station_origins_mm = std::move(origins);
   if (stations > 1) result.cloud.station = std::move(station_of_point);
   result.elapsed_ms = stopwatch.elapsedMs();
   return result;

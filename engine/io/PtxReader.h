@@ -6,6 +6,7 @@
 namespace towerscan::engine {
 
 /// See readScan for the contract; throws Error("io.ptx", ...) for a bad file.
+/// station_origins_mm = each station's 4x4 translation, scaled to mm by params.units.
 [[nodiscard]] ScanData readPtx(const std::filesystem::path& path, const ReadParams& params = {});
 
 }  // namespace towerscan::engine

@@ -5,6 +5,8 @@
 #include "engine/core/Progress.h"
 #include "engine/io/Units.h"
 
+#include <Eigen/Core>
+
 #include <cstddef>
 #include <filesystem>
 #include <optional>
@@ -45,6 +47,10 @@ struct ScanData {
   /// Points dropped because a coordinate was NaN or Inf.
   std::size_t dropped_nonfinite = 0;
   std::size_t stations = 1;
+  /// Where each station's scanner stood, one per station, mm, in the frame the points are
+  /// read into (after the file's own poses; absolute, not relative to cloud.origin_mm).
+  /// Empty when the format carries none (PLY, PCD, XYZ/PTS/CSV, LAS).
+  std::vector<Eigen::Vector3d> station_origins_mm;
   std::vector<std::string> warnings;
   double elapsed_ms = 0;
 };

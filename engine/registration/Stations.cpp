@@ -8,10 +8,8 @@
 #include <Eigen/SVD>
 
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,37 +20,12 @@ constexpr const char* kStage = "registration";
 // Rotation entries are often printed to 6 decimals; more than this is not a rotation.
 constexpr double kOrthonormalTolerance = 1e-5;
 
-// The scanner position of each station of a PTX file, mm, in the frame its points are read
-// into: the translation of the station's 4x4 (row-vector convention, translation in the last
-// row), since the points are in the scanner's own frame. ScanData does not carry it, and
-// the reader has already checked the file, so any surprise here only means "unknown".
-std::optional<std::vector<Eigen::Vector3d>> ptxScannerPositions(const std::filesystem::path& path,
-                                                                double mm_per_unit) {
-  std::ifstream in(path);
+// Every station's scanner position, or none when one is unknown.
+std::vector<Eigen::Vector3d> allOrigins(const std::vector<StationReport>& stations) {
   std::vector<Eigen::Vector3d> out;
-  std::string line;
-  const auto nextLine = [&]() {
-    while (std::getline(in, line)) {
-      if (line.find_first_not_of(" \t\r") != std::string::npos) return true;
-    }
-    return false;
-  };
-  while (nextLine()) {
-    std::uint64_t columns = 0;
-    std::uint64_t rows = 0;
-    if (!(std::istringstream(line) >> columns) || !nextLine() ||
-        !(std::istringstream(line) >> rows)) {
-      return std::nullopt;
-    }
-    for (int k = 0; k < 7; ++k) {
-      if (!nextLine()) return std::nullopt;
-    }
-    Eigen::Vector3d t;
-    if (!nextLine() || !(std::istringstream(line) >> t.x() >> t.y() >> t.z())) return std::nullopt;
-    out.push_back(t * mm_per_unit);
-    for (std::uint64_t i = 0; i < columns * rows; ++i) {
-      if (!nextLine()) return std::nullopt;
-    }
+  for (const auto& s : stations) {
+    if (!s.origin_mm) return {};
+    out.push_back(*s.origin_mm);
   }
   return out;
 }
@@ -112,9 +85,6 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
   read.units = params.units;
   Cloud& merged = out.data.cloud;
   std::size_t station_base = 0;
-  // Scanner positions in the scan frame, while every station so far has one.
-  std::optional<std::vector<Eigen::Vector3d>> viewpoints;
-  if (params.register_icp) viewpoints.emplace();
   for (std::size_t f = 0; f < files.size(); ++f) {
     const StationFile& file = files[f];
     const std::string label = file.label.empty() ? file.path.string() : file.label;
@@ -132,16 +102,6 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
     if (f == 0) {
       out.data.format = data.format;
       merged.origin_mm = transform * data.cloud.origin_mm;
-    }
-    if (viewpoints) {
-      const auto positions = data.format == ScanFormat::Ptx
-                                 ? ptxScannerPositions(file.path, unitScaleMm(params.units))
-                                 : std::nullopt;
-      if (positions && positions->size() == file_stations) {
-        for (const auto& p : *positions) viewpoints->push_back(transform * p);
-      } else {
-        viewpoints.reset();
-      }
     }
     const Cloud& c = data.cloud;
     const Eigen::Matrix3f r = transform.linear().cast<float>();
@@ -162,6 +122,9 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
       report.station_in_file = s;
       report.points = per_station[s];
       report.transform = transform;
+      if (data.station_origins_mm.size() == file_stations) {
+        report.origin_mm = transform * data.station_origins_mm[s];
+      }
       out.stations.push_back(report);
     }
     station_base += file_stations;
@@ -176,16 +139,21 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
 
   if (params.register_icp) {
     IcpParams icp_params = params.icp;
-    // PTX stations know where their scanner stood: normals can face it (Icp.h).
-    if (icp_params.viewpoints_mm.empty() && viewpoints) icp_params.viewpoints_mm = *viewpoints;
+    // PTX and E57 stations know where their scanner stood: normals can face it (Icp.h).
+    if (icp_params.viewpoints_mm.empty()) icp_params.viewpoints_mm = allOrigins(out.stations);
     IcpResult icp = registerStations(merged, icp_params);
     applyStationCorrections(merged, icp.corrections);
+    for (std::size_t s = 0; s < out.stations.size() && s < icp.corrections.size(); ++s) {
+      auto& origin = out.stations[s].origin_mm;
+      if (origin) *origin = icp.corrections[s] * *origin;
+    }
     for (std::size_t s = 0; s < out.stations.size() && s < icp.stations.size(); ++s) {
       out.stations[s].icp = icp.stations[s];
     }
     out.warnings.insert(out.warnings.end(), icp.warnings.begin(), icp.warnings.end());
     out.registration = std::move(icp);
   }
+  out.data.station_origins_mm = allOrigins(out.stations);
   out.data.warnings.insert(out.data.warnings.end(), out.warnings.begin(), out.warnings.end());
   out.elapsed_ms = stopwatch.elapsedMs();
   out.data.elapsed_ms = out.elapsed_ms;

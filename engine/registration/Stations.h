@@ -54,13 +54,17 @@ struct StationReport {
   std::size_t points = 0;
   /// The file's transform as applied, scan frame, mm (identity when none was given).
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
+  /// Where the scanner stood, scan frame, mm (the file's position moved by `transform` and
+  /// any ICP correction), when the file carries it (PTX, E57).
+  std::optional<Eigen::Vector3d> origin_mm;
   /// ICP refinement, when it ran.
   std::optional<IcpStation> icp;
 };
 
 struct StationsScan {
   /// The merged cloud (station index per point when more than one station) and the read
-  /// figures summed over the files; `format` is the first file's.
+  /// figures summed over the files; `format` is the first file's; station_origins_mm in
+  /// the scan frame when every station has one, else empty.
   ScanData data;
   std::vector<StationReport> stations;
   /// Set when StationsParams::register_icp.
@@ -71,10 +75,11 @@ struct StationsScan {
 
 /// Reads `files` in order, applies their transforms, merges them and, when asked, refines
 /// every station against the others (the first station stays fixed and defines the
-/// frame). When every file is a PTX file and params.icp has no viewpoints, each station's
-/// scanner position (its 4x4's translation, moved by the file's transform) is passed to
-/// ICP. Throws Error naming the file for an unreadable file or a bad transform, and
-/// Error("registration", ...) for an empty list or more than 65535 stations.
+/// frame). When every station has a scanner position (ScanData::station_origins_mm: PTX
+/// and E57) and params.icp has no viewpoints, those positions, moved by the file's
+/// transform, are passed to ICP. Throws Error naming the file for an unreadable file or a
+/// bad transform, and Error("registration", ...) for an empty list or more than 65535
+/// stations.
 [[nodiscard]] StationsScan readStations(const std::vector<StationFile>& files,
                                         const StationsParams& params);
 

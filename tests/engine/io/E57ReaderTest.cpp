@@ -83,6 +83,21 @@ TEST_P(E57RoundTrip, TwoPosedStationsReadBack) {
   EXPECT_THAT(data.warnings[0], HasSubstr("256 direction only, 200 invalid"));
 }
 
+TEST(E57Reader, EachPoseTranslationIsItsStationOrigin) {
+  testing::TempDir dir;
+  std::vector<E57Scan> scans = twoStations();
+  scans.emplace_back();  // identity pose: the scanner at the file frame's origin
+  scans.back().points_m = {{1.0, 2.0, 3.0}};
+  writeE57(dir / "three.e57", scans);
+  // E57 is metres whatever the caller says.
+  const ScanData data = readE57(dir / "three.e57", {.units = Units::Millimetres});
+  ASSERT_EQ(data.station_origins_mm.size(), 3U);
+  EXPECT_LT((data.station_origins_mm[0] - Eigen::Vector3d(100000.0, -50000.0, 2000.0)).norm(),
+            1e-9);
+  EXPECT_LT((data.station_origins_mm[1] - Eigen::Vector3d(-3000.0, 4000.0, 500.0)).norm(), 1e-9);
+  EXPECT_EQ(data.station_origins_mm[2], Eigen::Vector3d::Zero());
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Encodings, E57RoundTrip,
     ::testing::Values(Encoding{"ScaledInteger", E57Coordinates::ScaledInteger, 0.1},
@@ -132,6 +147,9 @@ TEST(E57Reader, RealPumpScan) {
   const Eigen::Vector3d hi(1721.604, -792.647, 1843.003);
   EXPECT_LT((bounds.min_mm - lo).cwiseAbs().maxCoeff(), 0.01);
   EXPECT_LT((bounds.max_mm - hi).cwiseAbs().maxCoeff(), 0.01);
+  // No <pose>: the identity, so the scanner stood at the file's origin.
+  ASSERT_EQ(data.station_origins_mm.size(), 1U);
+  EXPECT_EQ(data.station_origins_mm[0], Eigen::Vector3d::Zero());
 }
 
 // ---- bad files ----

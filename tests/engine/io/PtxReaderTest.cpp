@@ -41,6 +41,21 @@ TEST(PtxReader, TwoStationsLandInTheCommonFrame) {
   EXPECT_EQ(data.cloud.station, (std::vector<std::uint16_t>{0, 0, 0, 1, 1}));
 }
 
+// A station's points are in its scanner's frame, so the scanner stands at its 4x4's
+// translation, scaled by the units like the points.
+TEST(PtxReader, StationOriginsAreTheTransformTranslationsInMillimetres) {
+  testing::TempDir dir;
+  testing::writeFile(dir / "two.ptx", kTwoStations);
+  const ScanData metres = readPtx(dir / "two.ptx", {.units = Units::Metres});
+  ASSERT_EQ(metres.station_origins_mm.size(), 2U);
+  EXPECT_EQ(metres.station_origins_mm[0], Eigen::Vector3d::Zero());
+  EXPECT_LT((metres.station_origins_mm[1] - Eigen::Vector3d(10000.0, 20000.0, 1000.0)).norm(),
+            1e-9);
+  const ScanData mm = readPtx(dir / "two.ptx");
+  ASSERT_EQ(mm.station_origins_mm.size(), 2U);
+  EXPECT_LT((mm.station_origins_mm[1] - Eigen::Vector3d(10.0, 20.0, 1.0)).norm(), 1e-12);
+}
+
 TEST(PtxReader, OneStationHasNoStationIndex) {
   testing::TempDir dir;
   testing::writeFile(dir / "one.ptx", kTwoStations.substr(0, kTwoStations.find("1\n3\n")));

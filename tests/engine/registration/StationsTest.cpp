@@ -1,6 +1,7 @@
 #include "engine/registration/Stations.h"
 
 #include "engine/core/Error.h"
+#include "engine/io/E57Writer.h"
 #include "engine/io/PlyWriter.h"
 #include "engine/io/PtxWriter.h"
 #include "engine/pipeline/Analyze.h"
@@ -91,6 +92,33 @@ TEST(ReadStations, NamesTheFileWithABadTransformOrAMissingFile) {
   EXPECT_THROW((void)readStations({}, {}), Error);
   EXPECT_THROW((void)readStations({{dir / "missing.ply", "", std::nullopt, std::nullopt}}, {}),
                Error);
+}
+
+TEST(ReadStations, ScannerPositionsFollowTheFileTransform) {
+  const TempDir dir;
+  PtxStation station;
+  station.cloud.points = {{1000, 0, 0}, {0, 1000, 0}};
+  station.station_to_common = Eigen::Translation3d(5000, 0, 0) *
+                              Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ());
+  writePtx(dir / "a.ptx", {station}, Units::Millimetres);
+  Cloud plain;
+  plain.points = {{0, 0, 0}};
+  writePly(dir / "b.ply", plain);
+  Eigen::Matrix4d lift = Eigen::Matrix4d::Identity();
+  lift(2, 3) = 300.0;
+  const StationsScan with_ply = readStations(
+      {{dir / "a.ptx", "a.ptx", std::nullopt, lift}, {dir / "b.ply", "b.ply", std::nullopt, {}}},
+      {});
+  ASSERT_EQ(with_ply.stations.size(), 2U);
+  ASSERT_TRUE(with_ply.stations[0].origin_mm.has_value());
+  EXPECT_LT((*with_ply.stations[0].origin_mm - Eigen::Vector3d(5000, 0, 300)).norm(), 1e-9);
+  EXPECT_FALSE(with_ply.stations[1].origin_mm.has_value());
+  // One station without a position: the scan has none (ICP would get no viewpoints).
+  EXPECT_TRUE(with_ply.data.station_origins_mm.empty());
+
+  const StationsScan alone = readStations({{dir / "a.ptx", "a.ptx", std::nullopt, lift}}, {});
+  ASSERT_EQ(alone.data.station_origins_mm.size(), 1U);
+  EXPECT_LT((alone.data.station_origins_mm[0] - Eigen::Vector3d(5000, 0, 300)).norm(), 1e-9);
 }
 
 // The accuracy check of issue 8: each of the 4 stations as its own PTX file in metres (with
@@ -243,6 +271,80 @@ TEST(PerturbedStationFiles, MultiStationPtxFilesWithIcpGiveTheMergedPlyCorners) 
   }
   EXPECT_GT(merged.stations[2].icp->correction_mm, 5.0);
   EXPECT_GT(merged.stations[3].icp->correction_mm, 5.0);
+
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis refined = analyzeScan(merged.data.cloud, params);
+  const ScanAnalysis truth = analyzeScan(scan.cloud, params);
+  ASSERT_TRUE(refined.upper.has_value());
+  ASSERT_TRUE(truth.upper.has_value());
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_LT((refined.upper->corners[c].position_mm - truth.upper->corners[c].position_mm).norm(),
+              0.5)
+        << "corner " << c;
+  }
+}
+
+// PerturbedStationFiles.PtxStationsWithIcpGiveTheMergedPlyCorners with E57 files: each
+// station a data3D scan whose pose is its station-to-scan transform, so its translation is
+// the scanner position ICP orients the normals toward.
+TEST(PerturbedStationFiles, E57StationsWithIcpGiveTheTrueCorners) {
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 1;
+  synth.offset_mm = {2.5e6, 1.1e6, 3.0e4};
+  synth.clutter_objects = 16;
+  synth.threads = 2;
+  const SynthScan scan = synthesizePair(synth).upper;
+  const TempDir dir;
+  const Bounds bounds = boundsOf(scan.cloud);
+  const Eigen::Vector3d centre = bounds.min_mm + 0.5 * bounds.extent_mm();
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<StationFile> files;
+  const std::vector<PtxStation> stations = ptxStations(scan);
+  ASSERT_EQ(stations.size(), 4U);
+  for (std::size_t s = 0; s < stations.size(); ++s) {
+    E57Scan e57;
+    e57.points_m.reserve(stations[s].cloud.size());
+    for (std::size_t i = 0; i < stations[s].cloud.size(); ++i) {
+      e57.points_m.push_back(stations[s].cloud.world(i) / 1000.0);
+    }
+    e57.rotation = Eigen::Quaterniond(stations[s].station_to_common.linear());
+    e57.translation_m = stations[s].station_to_common.translation() / 1000.0;
+    const auto path = dir / ("station" + std::to_string(s + 1) + ".e57");
+    writeE57(path, {e57});
+    std::optional<Eigen::Matrix4d> wrong;
+    if (s > 0) {
+      const Eigen::Vector3d axis = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+      const Eigen::Vector3d shift = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+      const Eigen::Isometry3d move = Eigen::Translation3d(centre + 20.0 * shift) *
+                                     Eigen::AngleAxisd(0.2 * std::numbers::pi / 180.0, axis) *
+                                     Eigen::Translation3d(-centre);
+      wrong = move.matrix();
+    }
+    files.push_back({path, path.filename().string(), std::nullopt, wrong});
+  }
+  StationsParams read;
+  read.register_icp = true;
+  read.icp.leaf_mm = 40.0;
+  read.icp.min_distance_mm = 80.0;
+  read.icp.threads = 2;
+  const StationsScan merged = readStations(files, read);
+  ASSERT_TRUE(merged.registration.has_value());
+  EXPECT_EQ(merged.data.cloud.size(), scan.cloud.size());
+  EXPECT_TRUE(merged.warnings.empty()) << merged.warnings.front();
+  ASSERT_EQ(merged.stations.size(), 4U);
+  for (std::size_t s = 0; s < 4; ++s) {
+    const auto& st = merged.stations[s];
+    ASSERT_TRUE(st.icp.has_value());
+    ASSERT_TRUE(st.origin_mm.has_value());
+    // Refined, each scanner is back where it stood (within the corner tolerance's order).
+    EXPECT_LT((*st.origin_mm - stations[s].station_to_common.translation()).norm(), 2.0) << s;
+    if (s == 0) continue;
+    EXPECT_TRUE(st.icp->applied) << s;
+    EXPECT_GT(st.icp->correction_mm, 5.0) << s;
+  }
 
   AnalysisParams params;
   params.threads = 2;
