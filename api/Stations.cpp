@@ -135,10 +135,12 @@ StationList stationList(const std::vector<std::string>& arguments) {
 json stationsJson(const engine::StationsScan& scan) {
   json out = json::array();
   for (const auto& s : scan.stations) {
-    json entry = {{"index", s.index},     {"file", s.label},
-                  {"file_index", s.file}, {"station_in_file", s.station_in_file},
-                  {"points", s.points},   {"transform", matrixJson(s.transform)},
-                  {"icp", nullptr},       {"warnings", json::array()}};
+    json entry = {{"index", s.index},         {"file", s.label},
+                  {"file_index", s.file},     {"station_in_file", s.station_in_file},
+                  {"points", s.points},       {"transform", matrixJson(s.transform)},
+                  {"origin_mm", nullptr},     {"icp", nullptr},
+                  {"warnings", json::array()}};
+    if (s.origin_mm) entry["origin_mm"] = {s.origin_mm->x(), s.origin_mm->y(), s.origin_mm->z()};
     if (s.icp) {
       const auto& icp = *s.icp;
       entry["icp"] = {{"anchor", icp.anchor},

@@ -35,8 +35,9 @@ struct StationList {
 /// The stations of a command line: one manifest (a .json file), or scan files.
 [[nodiscard]] StationList stationList(const std::vector<std::string>& arguments);
 
-/// The report section: per station its file, points, transform (row-major, mm) and, when
-/// ICP ran, its figures and warnings.
+/// The report section: per station its file, points, transform (row-major, mm), scanner
+/// position (`origin_mm`, scan frame, mm, null when the file carries none) and, when ICP
+/// ran, its figures and warnings.
 [[nodiscard]] nlohmann::json stationsJson(const engine::StationsScan& scan);
 
 }  // namespace towerscan::api

@@ -38,6 +38,10 @@ void printText(const InfoOptions& options, const engine::ScanData& data) {
             << "bbox max:  " << formatVector(bounds.max_mm) << " mm\n"
             << "extent:    " << formatVector(bounds.extent_mm()) << " mm\n"
             << "read in:   " << static_cast<long>(data.elapsed_ms + 0.5) << " ms\n";
+  for (std::size_t s = 0; s < data.station_origins_mm.size(); ++s) {
+    std::cout << "station " << s + 1 << ": " << formatVector(data.station_origins_mm[s])
+              << " mm (scanner position)\n";
+  }
   for (const auto& warning : data.warnings) std::cout << "warning:   " << warning << "\n";
 }
 
@@ -47,8 +51,8 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<InfoOptions>();
   auto* command = app.add_subcommand(
       "info",
-      "Read a scan (PLY, PCD, XYZ/PTS/CSV, PTX, LAS) and print its format, points, "
-      "bounding box in mm, stations and warnings");
+      "Read a scan (PLY, PCD, XYZ/PTS/CSV, PTX, LAS, E57) and print its format, points, "
+      "bounding box in mm, stations (with their scanner positions, PTX and E57) and warnings");
   command->add_option("SCAN", options->scan, "The scan file")->required();
   command->add_option("--units", options->units, "Units of the file's coordinates")
       ->check(CLI::IsMember({"mm", "m"}))
@@ -68,7 +72,13 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
       const engine::ScanData data = engine::readScan(options->scan, params);
       progress.finish();
       if (options->json) {
-        std::cout << api::scanInfoJson(data).dump() << "\n";
+        nlohmann::json json = api::scanInfoJson(data);
+        // Scanner positions, mm, in the frame of the points; empty when the format has none.
+        json["station_origins_mm"] = nlohmann::json::array();
+        for (const auto& o : data.station_origins_mm) {
+          json["station_origins_mm"].push_back({o.x(), o.y(), o.z()});
+        }
+        std::cout << json.dump() << "\n";
       } else {
         printText(*options, data);
       }

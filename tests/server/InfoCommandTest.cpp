@@ -74,6 +74,33 @@ TEST(InfoCommand, TextOutputNamesFormatAndPoints) {
   EXPECT_NE(run.out.find("points:    14408"), std::string::npos) << run.out;
 }
 
+TEST(InfoCommand, PrintsTheScannerPositionsOfAPtxFile) {
+  testing::TempDir dir;
+  // Two stations, the second's scanner at (10, 20, 1) m (the 4x4's last row).
+  testing::writeFile(dir / "two.ptx",
+                     "1\n1\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+                     "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n"
+                     "1 2 3 0.5\n"
+                     "1\n1\n10 20 1\n1 0 0\n0 1 0\n0 0 1\n"
+                     "1 0 0 0\n0 1 0 0\n0 0 1 0\n10 20 1 1\n"
+                     "1 0 0 0.5\n");
+  const testing::CommandRun text = info((dir / "two.ptx").string() + " --units m");
+  ASSERT_EQ(text.exit_code, 0);
+  EXPECT_NE(text.out.find("station 1: [0.000, 0.000, 0.000] mm"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("station 2: [10000.000, 20000.000, 1000.000] mm"), std::string::npos)
+      << text.out;
+  const testing::CommandRun json = info((dir / "two.ptx").string() + " --units m --json");
+  ASSERT_EQ(json.exit_code, 0);
+  const auto doc = nlohmann::json::parse(json.out);
+  EXPECT_EQ(doc.at("station_origins_mm"),
+            nlohmann::json::parse("[[0, 0, 0], [10000, 20000, 1000]]"));
+
+  const testing::CommandRun las =
+      info((testing::realDataDir() / "pdal_sample_c.las").string() + " --json");
+  ASSERT_EQ(las.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(las.out).at("station_origins_mm"), nlohmann::json::array());
+}
+
 TEST(InfoCommand, BadFilesAndUsage) {
   testing::TempDir dir;
   testing::writeFile(dir / "bad.ply", "ply\nformat ascii 1.0\nend_header\n");
