@@ -339,8 +339,8 @@ TEST(PerturbedStationFiles, E57StationsWithIcpGiveTheTrueCorners) {
     const auto& st = merged.stations[s];
     ASSERT_TRUE(st.icp.has_value());
     ASSERT_TRUE(st.origin_mm.has_value());
-    // Refined, each scanner is back where it stood (within the corner tolerance's order).
-    EXPECT_LT((*st.origin_mm - stations[s].station_to_common.translation()).norm(), 2.0) << s;
+    // Refined, each scanner is back where it stood (20-54 mm off without the viewpoints).
+    EXPECT_LT((*st.origin_mm - stations[s].station_to_common.translation()).norm(), 1.0) << s;
     if (s == 0) continue;
     EXPECT_TRUE(st.icp->applied) << s;
     EXPECT_GT(st.icp->correction_mm, 5.0) << s;
