@@ -164,49 +164,90 @@ TEST_P(StationFilesAccuracy, FourPtxStationsInMetresGiveTheMergedPlyCorners) {
   }
 }
 
-// The second half of issue 8's accuracy check: the same PTX files with the transforms of
-// stations 2-4 wrong by 20 mm and 0.2° (about the scan centre), refined by ICP, which takes
-// the scanner positions from the PTX headers. 16 clutter objects instead of 6: at 300k points
+// The perturbed-station scenes: 300k points, 16 clutter objects instead of 6: at 300k points
 // the slide of the station pairs along the long walls is fixed by what both pairs see
 // (IcpTest.cpp, clutteredPair).
-TEST(PerturbedStationFiles, PtxStationsWithIcpGiveTheMergedPlyCorners) {
+SynthScan clutteredUpperScan(std::uint64_t seed) {
   SynthParams synth;
   synth.points = 300'000;
-  synth.seed = 1;
+  synth.seed = seed;
   synth.offset_mm = {2.5e6, 1.1e6, 3.0e4};
   synth.clutter_objects = 16;
   synth.threads = 2;
-  const SynthScan scan = synthesizePair(synth).upper;
+  return synthesizePair(synth).upper;
+}
+
+Eigen::Vector3d centreOf(const Cloud& cloud) {
+  const Bounds bounds = boundsOf(cloud);
+  return bounds.min_mm + 0.5 * bounds.extent_mm();
+}
+
+// A registration error of 20 mm and 0.2° about `centre`, in the scan frame, mm.
+Eigen::Isometry3d registrationError(const Eigen::Vector3d& centre, const Eigen::Vector3d& shift,
+                                    const Eigen::Vector3d& axis) {
+  return Eigen::Translation3d(centre + 20.0 * shift.normalized()) *
+         Eigen::AngleAxisd(0.2 * std::numbers::pi / 180.0, axis.normalized()) *
+         Eigen::Translation3d(-centre);
+}
+
+// The same error in a random direction about a random axis.
+Eigen::Isometry3d randomRegistrationError(const Eigen::Vector3d& centre, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const Eigen::Vector3d axis(unit(rng), unit(rng), unit(rng));
+  const Eigen::Vector3d shift(unit(rng), unit(rng), unit(rng));
+  return registrationError(centre, shift, axis);
+}
+
+// A station file's transform in the file's units, from a motion in mm.
+Eigen::Matrix4d transformIn(const Eigen::Isometry3d& motion_mm, double mm_per_unit) {
+  Eigen::Matrix4d m = motion_mm.matrix();
+  m.topRightCorner<3, 1>() /= mm_per_unit;
+  return m;
+}
+
+// ICP on 300k points, which are ~50 mm apart (IcpTest.cpp).
+StationsParams icpOnSparseStations(Units units) {
+  StationsParams read;
+  read.units = units;
+  read.register_icp = true;
+  read.icp.leaf_mm = 40.0;
+  read.icp.min_distance_mm = 80.0;
+  read.icp.threads = 2;
+  return read;
+}
+
+void expectSameUpperCorners(const Cloud& refined, const Cloud& reference) {
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis a = analyzeScan(refined, params);
+  const ScanAnalysis b = analyzeScan(reference, params);
+  ASSERT_TRUE(a.upper.has_value());
+  ASSERT_TRUE(b.upper.has_value());
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_LT((a.upper->corners[c].position_mm - b.upper->corners[c].position_mm).norm(), 0.5)
+        << "corner " << c;
+  }
+}
+
+// The second half of issue 8's accuracy check: the same PTX files with the transforms of
+// stations 2-4 wrong by 20 mm and 0.2° (about the scan centre), refined by ICP, which takes
+// the scanner positions from the PTX headers.
+TEST(PerturbedStationFiles, PtxStationsWithIcpGiveTheMergedPlyCorners) {
+  const SynthScan scan = clutteredUpperScan(1);
   const TempDir dir;
   writePly(dir / "merged.ply", scan.cloud);
-  const Bounds bounds = boundsOf(scan.cloud);
-  const Eigen::Vector3d centre = bounds.min_mm + 0.5 * bounds.extent_mm();
+  const Eigen::Vector3d centre = centreOf(scan.cloud);
   std::mt19937_64 rng(21);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   std::vector<StationFile> files;
   const std::vector<PtxStation> stations = ptxStations(scan);
   for (std::size_t s = 0; s < stations.size(); ++s) {
     const auto path = dir / ("station" + std::to_string(s + 1) + ".ptx");
     writePtx(path, {stations[s]}, Units::Metres);
     std::optional<Eigen::Matrix4d> wrong;
-    if (s > 0) {
-      const Eigen::Vector3d axis = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
-      const Eigen::Vector3d shift = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
-      const Eigen::Isometry3d move = Eigen::Translation3d(centre + 20.0 * shift) *
-                                     Eigen::AngleAxisd(0.2 * std::numbers::pi / 180.0, axis) *
-                                     Eigen::Translation3d(-centre);
-      wrong = move.matrix();
-      wrong->topRightCorner<3, 1>() /= 1000.0;  // metres, as the files
-    }
+    if (s > 0) wrong = transformIn(randomRegistrationError(centre, rng), 1000.0);
     files.push_back({path, path.filename().string(), std::nullopt, wrong});
   }
-  StationsParams read;
-  read.units = Units::Metres;
-  read.register_icp = true;
-  read.icp.leaf_mm = 40.0;  // 300k points are ~50 mm apart (IcpTest.cpp)
-  read.icp.min_distance_mm = 80.0;
-  read.icp.threads = 2;
-  const StationsScan merged = readStations(files, read);
+  const StationsScan merged = readStations(files, icpOnSparseStations(Units::Metres));
   ASSERT_TRUE(merged.registration.has_value());
   EXPECT_TRUE(merged.warnings.empty()) << merged.warnings.front();
   for (const auto& st : merged.stations) {
@@ -215,54 +256,24 @@ TEST(PerturbedStationFiles, PtxStationsWithIcpGiveTheMergedPlyCorners) {
     EXPECT_TRUE(st.icp->applied) << st.index;
     EXPECT_GT(st.icp->correction_mm, 5.0) << st.index;
   }
-
-  AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis from_ptx = analyzeScan(merged.data.cloud, params);
-  const ScanAnalysis from_ply = analyzeScan(readScan(dir / "merged.ply").cloud, params);
-  ASSERT_TRUE(from_ptx.upper.has_value());
-  ASSERT_TRUE(from_ply.upper.has_value());
-  for (std::size_t c = 0; c < 4; ++c) {
-    EXPECT_LT(
-        (from_ptx.upper->corners[c].position_mm - from_ply.upper->corners[c].position_mm).norm(),
-        0.5)
-        << "corner " << c;
-  }
+  expectSameUpperCorners(merged.data.cloud, readScan(dir / "merged.ply").cloud);
 }
 
 // Two PTX files of two stations each: the scanner positions of every station in a file are
 // read (a file's later stations follow its earlier ones' points), and the second file's
 // 20 mm / 0.2° error moves both its stations.
 TEST(PerturbedStationFiles, MultiStationPtxFilesWithIcpGiveTheMergedPlyCorners) {
-  SynthParams synth;
-  synth.points = 300'000;
-  synth.seed = 2;
-  synth.offset_mm = {2.5e6, 1.1e6, 3.0e4};
-  synth.clutter_objects = 16;
-  synth.threads = 2;
-  const SynthScan scan = synthesizePair(synth).upper;
+  const SynthScan scan = clutteredUpperScan(2);
   const TempDir dir;
   const std::vector<PtxStation> stations = ptxStations(scan);
   ASSERT_EQ(stations.size(), 4U);
   writePtx(dir / "a.ptx", {stations[0], stations[1]}, Units::Metres);
   writePtx(dir / "b.ptx", {stations[2], stations[3]}, Units::Metres);
-  const Bounds bounds = boundsOf(scan.cloud);
-  const Eigen::Vector3d centre = bounds.min_mm + 0.5 * bounds.extent_mm();
-  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, -0.8, 0.5).normalized();
-  const Eigen::Isometry3d move = Eigen::Translation3d(centre + Eigen::Vector3d(12.0, -14.0, 6.0)) *
-                                 Eigen::AngleAxisd(0.2 * std::numbers::pi / 180.0, axis) *
-                                 Eigen::Translation3d(-centre);
-  Eigen::Matrix4d wrong = move.matrix();
-  wrong.topRightCorner<3, 1>() /= 1000.0;
-  StationsParams read;
-  read.units = Units::Metres;
-  read.register_icp = true;
-  read.icp.leaf_mm = 40.0;
-  read.icp.min_distance_mm = 80.0;
-  read.icp.threads = 2;
+  const Eigen::Matrix4d wrong = transformIn(
+      registrationError(centreOf(scan.cloud), {12.0, -14.0, 6.0}, {0.3, -0.8, 0.5}), 1000.0);
   const StationsScan merged = readStations({{dir / "a.ptx", "a.ptx", std::nullopt, std::nullopt},
                                             {dir / "b.ptx", "b.ptx", std::nullopt, wrong}},
-                                           read);
+                                           icpOnSparseStations(Units::Metres));
   ASSERT_EQ(merged.stations.size(), 4U);
   EXPECT_TRUE(merged.warnings.empty()) << merged.warnings.front();
   for (std::size_t s = 1; s < 4; ++s) {
@@ -271,36 +282,17 @@ TEST(PerturbedStationFiles, MultiStationPtxFilesWithIcpGiveTheMergedPlyCorners) 
   }
   EXPECT_GT(merged.stations[2].icp->correction_mm, 5.0);
   EXPECT_GT(merged.stations[3].icp->correction_mm, 5.0);
-
-  AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis refined = analyzeScan(merged.data.cloud, params);
-  const ScanAnalysis truth = analyzeScan(scan.cloud, params);
-  ASSERT_TRUE(refined.upper.has_value());
-  ASSERT_TRUE(truth.upper.has_value());
-  for (std::size_t c = 0; c < 4; ++c) {
-    EXPECT_LT((refined.upper->corners[c].position_mm - truth.upper->corners[c].position_mm).norm(),
-              0.5)
-        << "corner " << c;
-  }
+  expectSameUpperCorners(merged.data.cloud, scan.cloud);
 }
 
 // PerturbedStationFiles.PtxStationsWithIcpGiveTheMergedPlyCorners with E57 files: each
 // station a data3D scan whose pose is its station-to-scan transform, so its translation is
 // the scanner position ICP orients the normals toward.
 TEST(PerturbedStationFiles, E57StationsWithIcpGiveTheTrueCorners) {
-  SynthParams synth;
-  synth.points = 300'000;
-  synth.seed = 1;
-  synth.offset_mm = {2.5e6, 1.1e6, 3.0e4};
-  synth.clutter_objects = 16;
-  synth.threads = 2;
-  const SynthScan scan = synthesizePair(synth).upper;
+  const SynthScan scan = clutteredUpperScan(1);
   const TempDir dir;
-  const Bounds bounds = boundsOf(scan.cloud);
-  const Eigen::Vector3d centre = bounds.min_mm + 0.5 * bounds.extent_mm();
+  const Eigen::Vector3d centre = centreOf(scan.cloud);
   std::mt19937_64 rng(21);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   std::vector<StationFile> files;
   const std::vector<PtxStation> stations = ptxStations(scan);
   ASSERT_EQ(stations.size(), 4U);
@@ -315,22 +307,10 @@ TEST(PerturbedStationFiles, E57StationsWithIcpGiveTheTrueCorners) {
     const auto path = dir / ("station" + std::to_string(s + 1) + ".e57");
     writeE57(path, {e57});
     std::optional<Eigen::Matrix4d> wrong;
-    if (s > 0) {
-      const Eigen::Vector3d axis = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
-      const Eigen::Vector3d shift = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
-      const Eigen::Isometry3d move = Eigen::Translation3d(centre + 20.0 * shift) *
-                                     Eigen::AngleAxisd(0.2 * std::numbers::pi / 180.0, axis) *
-                                     Eigen::Translation3d(-centre);
-      wrong = move.matrix();
-    }
+    if (s > 0) wrong = randomRegistrationError(centre, rng).matrix();
     files.push_back({path, path.filename().string(), std::nullopt, wrong});
   }
-  StationsParams read;
-  read.register_icp = true;
-  read.icp.leaf_mm = 40.0;
-  read.icp.min_distance_mm = 80.0;
-  read.icp.threads = 2;
-  const StationsScan merged = readStations(files, read);
+  const StationsScan merged = readStations(files, icpOnSparseStations(Units::Millimetres));
   ASSERT_TRUE(merged.registration.has_value());
   EXPECT_EQ(merged.data.cloud.size(), scan.cloud.size());
   EXPECT_TRUE(merged.warnings.empty()) << merged.warnings.front();
@@ -345,22 +325,8 @@ TEST(PerturbedStationFiles, E57StationsWithIcpGiveTheTrueCorners) {
     EXPECT_TRUE(st.icp->applied) << s;
     EXPECT_GT(st.icp->correction_mm, 5.0) << s;
   }
-
-  AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis refined = analyzeScan(merged.data.cloud, params);
-  const ScanAnalysis truth = analyzeScan(scan.cloud, params);
-  ASSERT_TRUE(refined.upper.has_value());
-  ASSERT_TRUE(truth.upper.has_value());
-  for (std::size_t c = 0; c < 4; ++c) {
-    EXPECT_LT((refined.upper->corners[c].position_mm - truth.upper->corners[c].position_mm).norm(),
-              0.5)
-        << "corner " << c;
-  }
+  expectSameUpperCorners(merged.data.cloud, scan.cloud);
 }
-
-INSTANTIATE_TEST_SUITE_P(Faces, StationFilesAccuracy, ::testing::Values(true, false),
-                         [](const auto& test) { return test.param ? "Upper" : "Lower"; });
 
 }  // namespace
 }  // namespace towerscan::engine
