@@ -28,16 +28,19 @@ Eigen::Isometry3d perturbation(std::mt19937_64& rng, double shift_mm, double tur
          Eigen::Translation3d(-centre);
 }
 
+SynthPair scene(int clutter_objects) {
+  SynthParams params;
+  params.points = 300'000;
+  params.seed = 3;
+  params.yaw_deg = 20.0;
+  params.offset_mm = {2.5e6, 1.1e6, 3.0e4};
+  params.clutter_objects = clutter_objects;
+  params.threads = 2;
+  return synthesizePair(params);
+}
+
 const SynthPair& pair() {
-  static const SynthPair p = [] {
-    SynthParams params;
-    params.points = 300'000;
-    params.seed = 3;
-    params.yaw_deg = 20.0;
-    params.offset_mm = {2.5e6, 1.1e6, 3.0e4};
-    params.threads = 2;
-    return synthesizePair(params);
-  }();
+  static const SynthPair p = scene(SynthParams{}.clutter_objects);
   return p;
 }
 
@@ -46,16 +49,7 @@ const SynthPair& pair() {
 // see (docs/ACCURACY.md, "Multi-station"); with 6 the corners land 0.25-0.44 mm off, too
 // close to the 0.5 mm target for a test, while the 2M-point bench lands within 0.05 mm.
 const SynthPair& clutteredPair() {
-  static const SynthPair p = [] {
-    SynthParams params;
-    params.points = 300'000;
-    params.seed = 3;
-    params.yaw_deg = 20.0;
-    params.offset_mm = {2.5e6, 1.1e6, 3.0e4};
-    params.clutter_objects = 16;
-    params.threads = 2;
-    return synthesizePair(params);
-  }();
+  static const SynthPair p = scene(16);
   return p;
 }
 
