@@ -328,5 +328,8 @@ TEST(PerturbedStationFiles, E57StationsWithIcpGiveTheTrueCorners) {
   expectSameUpperCorners(merged.data.cloud, scan.cloud);
 }
 
+INSTANTIATE_TEST_SUITE_P(Faces, StationFilesAccuracy, ::testing::Values(true, false),
+                         [](const auto& test) { return test.param ? "Upper" : "Lower"; });
+
 }  // namespace
 }  // namespace towerscan::engine
