@@ -1,8 +1,8 @@
 # Tests mirror the source tree: one executable per layer, discovered by ctest.
 include(GoogleTest)
 
-set(TOWERSCAN_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PATH
-    "Folder of real public scans (shared/data/real)")
+set(TOWERSCAN_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/tests/data/real" CACHE PATH
+    "Folder of real public scans (tests/data/real, copied from shared/data/real with its SOURCES.md)")
 
 function(towerscan_test_suite name folder)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)

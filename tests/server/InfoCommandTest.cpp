@@ -24,7 +24,7 @@ struct Expected {
 
 class InfoOnRealScans : public ::testing::TestWithParam<Expected> {};
 
-// Point counts from shared/data/real/expected.json.
+// Point counts from tests/data/real/expected.json.
 TEST_P(InfoOnRealScans, JsonHasTheExpectedPointCount) {
   const Expected& expected = GetParam();
   const testing::CommandRun run =

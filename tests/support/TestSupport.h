@@ -22,7 +22,7 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-/// ../shared/data/real, the public real scans.
+/// tests/data/real, the public real scans (a copy of shared/data/real).
 [[nodiscard]] std::filesystem::path realDataDir();
 /// The built `towerscan` executable.
 [[nodiscard]] std::filesystem::path towerscanBinary();

@@ -1,4 +1,4 @@
-// The real public scans (../shared/data/real): the largest planes of a boxes-on-a-table
+// The real public scans (tests/data/real): the largest planes of a boxes-on-a-table
 // scan and a room scan give closed, consistently oriented contours by every method.
 
 #include "engine/contours/AlphaShape.h"

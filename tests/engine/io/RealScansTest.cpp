@@ -1,4 +1,4 @@
-// The public real scans in shared/data/real: counts and bounds from its expected.json.
+// The public real scans in tests/data/real: counts and bounds from its expected.json.
 #include "engine/io/ScanReader.h"
 
 #include "tests/engine/io/IoTestSupport.h"
@@ -20,7 +20,7 @@ struct RealScan {
   std::optional<std::array<double, 6>> bbox_m;  // min x y z, max x y z
 };
 
-// Copied from shared/data/real/expected.json (bounds rounded to 0.1 mm there, 1 cm for the E57).
+// Copied from tests/data/real/expected.json (bounds rounded to 0.1 mm there, 1 cm for the E57).
 const std::vector<RealScan> kScans = {
     {"mOSD_learn5_boxes.pcd", ScanFormat::Pcd, 199001, 307200,
      std::array{-0.4767, -0.4417, 0.4910, 0.4502, 0.2719, 1.3960}},

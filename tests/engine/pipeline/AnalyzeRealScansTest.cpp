@@ -1,4 +1,4 @@
-// The real public scans (../shared/data/real) are rooms and boxes, not tower segments:
+// The real public scans (tests/data/real) are rooms and boxes, not tower segments:
 // the whole analysis must either find faces with four finite, square-ish corners or
 // refuse with an Error naming its stage, never crash nor make corners up.
 
