@@ -100,7 +100,8 @@ json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisPa
                       {"points_in", t.points_in},
                       {"points_out", t.points_out},
                       {"cpu_ms", t.cpu_ms},
-                      {"peak_rss_mib", t.peak_rss_mib}});
+                      {"peak_rss_mib", t.peak_rss_mib},
+                      {"points_used", t.points_used}});
   }
   json warnings = analysis.warnings;
   json doc = {{"input_points", analysis.input_points},
@@ -136,7 +137,7 @@ ScanSummary scanSummaryFromJson(std::string scan, const json& analysis) {
       out.timings.push_back({t.at("stage").get<std::string>(), t.at("elapsed_ms").get<double>(),
                              t.at("points_in").get<std::size_t>(),
                              t.at("points_out").get<std::size_t>(), t.value("cpu_ms", 0.0),
-                             t.value("peak_rss_mib", 0.0)});
+                             t.value("peak_rss_mib", 0.0), t.value("points_used", std::size_t{0})});
     }
     // The service keeps the reader's warnings apart; the CLI counts them as the scan's.
     if (analysis.contains("read"))

@@ -39,6 +39,8 @@ struct CornerResult {
   /// RMS residual of the side fits, mm.
   double rms_mm = 0.0;
   std::vector<std::string> warnings;
+  /// Points the fits ran on: boundary points and the side-wall candidates read.
+  std::size_t points_used = 0;
   double elapsed_ms = 0.0;
 };
 

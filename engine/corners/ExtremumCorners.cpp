@@ -89,6 +89,7 @@ CornerResult extremumCorners(const CornerInput& input, const ExtremumParams& par
       }
     }
   }
+  result.points_used = points.size();
   result.elapsed_ms = watch.elapsedMs();
   return result;
 }

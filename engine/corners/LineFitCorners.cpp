@@ -267,15 +267,23 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
       const Eigen::Vector2d q = input.frame.toPlan(p);
       wall_points.push_back({q.x(), q.y(), h});
     };
-    if (input.wall_indices.empty()) {
-      for (std::size_t i = 0; i < cloud.size(); ++i) take(i);
-    } else {
-      for (const auto i : input.wall_indices) {
-        if (i >= cloud.size()) throw Error("corners", "wall index out of range");
-        take(i);
+    const std::size_t total = input.wall_indices.empty() ? cloud.size() : input.wall_indices.size();
+    const std::size_t read = std::min(total, std::max<std::size_t>(1, params.max_wall_points));
+    for (std::size_t k = 0; k < read; ++k) {
+      const std::size_t j = read == total ? k : k * total / read;
+      if (input.wall_indices.empty()) {
+        take(j);
+        continue;
       }
+      const auto i = input.wall_indices[j];
+      if (i >= cloud.size()) throw Error("corners", "wall index out of range");
+      take(i);
     }
   }
+  // The side loops below read only what lies within band_far_mm; the fallback reads all.
+  std::vector<Sample> near_points;
+  for (const auto& p : wall_points)
+    if (std::abs(p.h) <= params.band_far_mm) near_points.push_back(p);
 
   CornerResult result;
   std::array<Eigen::Vector2d, 4> corners = initialCorners(boundary);
@@ -313,9 +321,7 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
       // Without wall planes every band point is a candidate, inner plate surfaces seen
       // through the open end too: those lie inside the boundary, the outer wall outside.
       const double wall_in = all_points ? params.side_tolerance_mm : wall_out;
-      for (const auto& p : wall_points) {
-        if (std::abs(p.h) <= params.band_far_mm) local(p.e, p.s, p.h, wall_in, wall_out, wall);
-      }
+      for (const auto& p : near_points) local(p.e, p.s, p.h, wall_in, wall_out, wall);
 
       LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
       LineFit wall_fit = wall.size() >= params.min_wall_points
@@ -438,6 +444,7 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
     }
   }
   result.rms_mm = std::sqrt(sum_rms2 / 4.0);
+  result.points_used = boundary.size() + wall_points.size();
   result.warnings = std::move(warnings);
   result.elapsed_ms = watch.elapsedMs();
   return result;

@@ -39,6 +39,10 @@ struct LineFitParams {
   double fallback_search_mm = 1500.0;
   /// Added 1-sigma offset of such a side: its wall is extrapolated to the face, mm.
   double fallback_sigma_mm = 1.0;
+  /// Side-wall candidates are read evenly from the wall points (or the cloud) up to this
+  /// many, so a dense scan's walls cost no more than a fit needs (a side near the face then
+  /// still holds thousands), mm-precise lines being set by the noise, not the count.
+  std::size_t max_wall_points = 1'000'000;
   /// Iteratively reweighted least-squares rounds (Tukey biweight).
   int irls_iterations = 8;
 };

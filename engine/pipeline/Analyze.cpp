@@ -7,6 +7,7 @@
 #include "engine/pipeline/Analyze.h"
 
 #include "engine/contours/AlphaShape.h"
+#include "engine/contours/ContourSample.h"
 #include "engine/contours/RasterContour.h"
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
@@ -55,9 +56,10 @@ class Stages {
       throw Error(std::string(stage), "cancelled", ErrorKind::Cancelled);
     }
   }
-  void record(std::string stage, const StageClock& clock, std::size_t in, std::size_t out) {
+  void record(std::string stage, const StageClock& clock, std::size_t in, std::size_t out,
+              std::size_t used = 0) {
     analysis_.timings.push_back({std::move(stage), clock.wall.elapsedMs(), in, out,
-                                 processCpuMs() - clock.cpu_start_ms, peakRssMib()});
+                                 processCpuMs() - clock.cpu_start_ms, peakRssMib(), used});
   }
 
  private:
@@ -65,14 +67,15 @@ class Stages {
   ScanAnalysis& analysis_;
 };
 
-ContourResult alphaContour(const EndFace& face, const AnalysisParams& params, double scale) {
+ContourResult alphaContour(const std::vector<Eigen::Vector2d>& plan, const AnalysisParams& params,
+                           double scale) {
   if (params.contour_method == ContourMethod::Alpha) {
-    return alphaShapeContour(face.plan_points_mm, {scale * params.alpha_mm});
+    return alphaShapeContour(plan, {scale * params.alpha_mm});
   }
   MultiscaleAlphaParams multiscale;
   multiscale.alphas_mm = params.alphas_mm;
   for (double& a : multiscale.alphas_mm) a *= scale;
-  return multiscaleAlphaContour(face.plan_points_mm, multiscale);
+  return multiscaleAlphaContour(plan, multiscale);
 }
 
 // Median distance from a face point to its nearest other one, on an even sample.
@@ -93,10 +96,10 @@ double faceSpacing(const std::vector<Eigen::Vector2d>& plan) {
 // pieces at them, and its largest outer ring is a fragment rather than the section (under
 // half the perimeter of the outer walls): the contour is then redone with the radii scaled
 // so that the largest is four times the face's point spacing, with a warning.
-ContourResult contourOf(const EndFace& face, const EndFacesResult& faces,
+ContourResult contourOf(const std::vector<Eigen::Vector2d>& plan, const EndFacesResult& faces,
                         const AnalysisParams& params) {
-  if (params.contour_method == ContourMethod::Raster) return rasterContour(face.plan_points_mm, {});
-  ContourResult contour = alphaContour(face, params, 1.0);
+  if (params.contour_method == ContourMethod::Raster) return rasterContour(plan, {});
+  ContourResult contour = alphaContour(plan, params, 1.0);
   const double perimeter = 2.0 * (faces.length_mm + faces.width_mm);
   if (!(faces.length_mm > 0.0 && faces.width_mm > 0.0) ||
       contour.outer_length_mm >= 0.5 * perimeter) {
@@ -105,10 +108,10 @@ ContourResult contourOf(const EndFace& face, const EndFacesResult& faces,
   const double largest = params.contour_method == ContourMethod::Alpha
                              ? params.alpha_mm
                              : *std::max_element(params.alphas_mm.begin(), params.alphas_mm.end());
-  const double spacing = faceSpacing(face.plan_points_mm);
+  const double spacing = faceSpacing(plan);
   const double scale = 4.0 * spacing / largest;
   if (!(scale > 1.0)) return contour;
-  ContourResult wider = alphaContour(face, params, scale);
+  ContourResult wider = alphaContour(plan, params, scale);
   if (wider.outer_length_mm <= contour.outer_length_mm) return contour;
   wider.warnings.insert(wider.warnings.begin(),
                         "face points lie " +
@@ -138,9 +141,17 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
 
   stages.begin("contours", fraction);
   const StageClock contour_watch;
-  ContourResult contour = contourOf(face, faces, params);
+  // Every method gets the grid sample: the alpha shapes triangulate it, the raster draws
+  // it at a pixel its spacing sets (a sub-millimetre face would need an oversized image).
+  std::vector<Eigen::Vector2d> sampled;
+  if (params.contour_cell_mm > 0.0) {
+    ContourSample sample = contourSample(face.plan_points_mm, {.cell_mm = params.contour_cell_mm});
+    if (!sample.all_points) sampled = std::move(sample.points_mm);
+  }
+  const auto& plan = sampled.empty() ? face.plan_points_mm : sampled;
+  ContourResult contour = contourOf(plan, faces, params);
   stages.record("contours." + side, contour_watch, face.plan_points_mm.size(),
-                contour.boundary_point_count);
+                contour.boundary_point_count, plan.size());
   out.contour_method = contour.method;
   out.rings = std::move(contour.rings);
   out.boundary_points = contour.boundary_point_count;
@@ -166,7 +177,8 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   const CornerResult corners = params.corner_method == CornerMethod::Extremum
                                    ? extremumCorners(input, params.extremum)
                                    : lineFitCorners(input, params.line_fit);
-  stages.record("corners." + side, corner_watch, input.outer_boundary_mm.size(), 4);
+  stages.record("corners." + side, corner_watch, input.outer_boundary_mm.size(), 4,
+                corners.points_used);
   out.corner_method = corners.method;
   out.corners = corners.corners;
   out.warnings.insert(out.warnings.end(), corners.warnings.begin(), corners.warnings.end());
@@ -240,11 +252,12 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
   face_params.threads = params.threads;
   face_params.planes.seed = params.seed;
   face_params.planes.threads = params.threads;
+  face_params.axis.up_hint = params.up_hint;
   const EndFacesResult faces = extractEndFaces(*work, face_params);
   std::size_t face_points = 0;
   for (const auto* f : {&faces.upper, &faces.lower})
     face_points += f->has_value() ? (*f)->indices.size() : 0;
-  stages.record("faces", faces_watch, work->size(), face_points);
+  stages.record("faces", faces_watch, work->size(), face_points, faces.points_used);
   analysis.axis = faces.axis;
   analysis.warnings.insert(analysis.warnings.end(), faces.warnings.begin(), faces.warnings.end());
 

@@ -29,6 +29,10 @@ struct AnalysisParams {
   std::vector<double> alphas_mm = {5.0, 10.0, 20.0};
   /// Radius of the conventional alpha shape (ContourMethod::Alpha), mm.
   double alpha_mm = 10.0;
+  /// The alpha contours run on a grid sample of the face at this cell (ContourSample: one
+  /// point per cell, the rim's own points at the edge), so that a dense face costs what its
+  /// area sets; 0 contours every face point. 2 mm is the spacing the radii were chosen for.
+  double contour_cell_mm = 2.0;
   /// Scans with fewer points are refused as tiny.
   std::size_t min_points = 1000;
   /// Denoise (ground, supports, clutter, outliers) before the end faces.
@@ -47,6 +51,9 @@ struct AnalysisParams {
   LineFitParams line_fit;
   /// Parameters of the extremum corners (CornerMethod::Extremum).
   ExtremumParams extremum;
+  /// The segment's up direction in the scan frame, if known (zero: none). Only a segment
+  /// lying on its side needs it: its shape cannot tell which end face is upper.
+  Eigen::Vector3d up_hint = Eigen::Vector3d::Zero();
   /// Seed for every random stage; the same input and seed give the same report.
   std::uint64_t seed = 1;
   /// Threads the engine's parallel loops may use.
@@ -67,6 +74,9 @@ struct StageTiming {
   /// The process's peak resident set at the end of the stage (a high-water mark since the
   /// process started, so the first stage that reaches it shows it), MiB.
   double peak_rss_mib = 0.0;
+  /// Points the stage's searches, fits and triangulations ran on (bounded by the section and
+  /// the scanner, not by the face's density); linear labelling passes are not counted.
+  std::size_t points_used = 0;
 };
 
 /// One end face: its plane, plan frame, contour and corners.

@@ -16,6 +16,8 @@
 
 #include "engine/planes/EndFaces.h"
 
+#include "engine/planes/SegmentAxis.h"
+
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/spatial/KdTree.h"
@@ -66,70 +68,6 @@ double quantile(std::vector<float> v, double q) {
   const auto at = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
   std::nth_element(v.begin(), v.begin() + at, v.end());
   return static_cast<double>(v[static_cast<std::size_t>(at)]);
-}
-
-Eigen::Vector3d smallestEigenvector(const Eigen::Matrix3d& m) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m);
-  return eig.eigenvectors().col(0).normalized();
-}
-
-Eigen::Vector3d upward(Eigen::Vector3d a) {
-  return a.z() < 0.0 ? Eigen::Vector3d(-a) : a;
-}
-
-// The axis: the direction most of the (heavy) planes' normals are perpendicular to.
-// Candidates are cross products of non-parallel plane pairs; the best-supported one is
-// refined as the smallest-eigenvalue direction of its supporters' weighted normal scatter.
-struct AxisEstimate {
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
-  std::vector<std::size_t> supporters;
-};
-
-std::vector<std::size_t> supportersOf(const std::vector<DetectedPlane>& planes,
-                                      const Eigen::Vector3d& a, double sin_tilt) {
-  std::vector<std::size_t> out;
-  for (std::size_t k = 0; k < planes.size(); ++k)
-    if (std::abs(planes[k].plane.normal.dot(a)) < sin_tilt) out.push_back(k);
-  return out;
-}
-
-double weightOf(const std::vector<DetectedPlane>& planes, const std::vector<std::size_t>& ks) {
-  double w = 0.0;
-  for (const auto k : ks) w += static_cast<double>(planes[k].inliers.size());
-  return w;
-}
-
-std::optional<AxisEstimate> estimateAxis(const std::vector<DetectedPlane>& planes,
-                                         const EndFaceParams& params) {
-  const double sin_tilt = std::sin(params.wall_tilt_deg * kDeg);
-  const double cos_axis = std::cos(params.max_axis_tilt_deg * kDeg);
-  std::optional<AxisEstimate> best;
-  double best_weight = 0.0;
-  for (std::size_t i = 0; i < planes.size(); ++i) {
-    for (std::size_t j = i + 1; j < planes.size(); ++j) {
-      const Eigen::Vector3d c = planes[i].plane.normal.cross(planes[j].plane.normal);
-      if (c.norm() < std::sin(45.0 * kDeg)) continue;  // near-parallel pairs fix no axis
-      const Eigen::Vector3d a = upward(c.normalized());
-      if (a.z() < cos_axis) continue;
-      auto sup = supportersOf(planes, a, sin_tilt);
-      const double w = weightOf(planes, sup);
-      if (w > best_weight) {
-        best_weight = w;
-        best = AxisEstimate{a, std::move(sup)};
-      }
-    }
-  }
-  if (!best) return best;
-  for (int round = 0; round < 3; ++round) {
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (const auto k : best->supporters) {
-      const Eigen::Vector3d& n = planes[k].plane.normal;
-      scatter += static_cast<double>(planes[k].inliers.size()) * n * n.transpose();
-    }
-    best->axis = upward(smallestEigenvector(scatter));
-    best->supporters = supportersOf(planes, best->axis, sin_tilt);
-  }
-  return best;
 }
 
 // Outer side walls among the vertical planes. The walls of one direction (family) are
@@ -340,6 +278,95 @@ Spacing spacingOf(const std::vector<LocalPoint>& pts, const EndFaceParams& param
   return out;
 }
 
+Eigen::Vector3d smallestEigenvector(const Eigen::Matrix3d& m) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m);
+  return eig.eigenvectors().col(0).normalized();
+}
+
+// Face points with fewer than min_neighbours others within radius_mm are isolated: outliers
+// crossing the slab. On a grid of cells whose diagonal is the radius, a point sharing its
+// cell with min_neighbours others passes at once (nearly every point of a dense face); only
+// the rest are measured against the 5 × 5 cells around them. So one pass whatever the
+// face's density, and the same verdict as the neighbour search it replaces.
+std::vector<std::uint32_t> connectedOnGrid(const Cloud& cloud,
+                                           const std::vector<std::uint32_t>& on_face,
+                                           const Eigen::Vector3d& normal, double radius_mm,
+                                           std::size_t min_neighbours) {
+  if (on_face.empty()) return {};
+  const Eigen::Vector3f e1 = normal.unitOrthogonal().cast<float>();
+  const Eigen::Vector3f e2 = normal.cast<float>().cross(e1);
+  std::vector<Eigen::Vector2f> uv(on_face.size());
+  Eigen::Vector2f lo(1e30f, 1e30f), hi(-1e30f, -1e30f);
+  for (std::size_t k = 0; k < on_face.size(); ++k) {
+    const auto& p = cloud.points[on_face[k]];
+    uv[k] = {e1.dot(p), e2.dot(p)};
+    lo = lo.cwiseMin(uv[k]);
+    hi = hi.cwiseMax(uv[k]);
+  }
+  // At most 16M cells (a 12.6 × 8.4 m face at 25 mm / √2 holds 340k).
+  const double area =
+      (static_cast<double>(hi.x() - lo.x()) + 1.0) * (static_cast<double>(hi.y() - lo.y()) + 1.0);
+  const double cell = std::max(radius_mm / std::sqrt(2.0), std::sqrt(area / 16e6));
+  // Cells wider than radius/√2 (a huge sparse face) reach further than 2 cells.
+  const auto reach = static_cast<std::ptrdiff_t>(std::ceil(radius_mm / cell));
+  const auto inv = static_cast<float>(1.0 / cell);
+  const auto cols = static_cast<std::size_t>((hi.x() - lo.x()) * inv) + 1;
+  const auto rows = static_cast<std::size_t>((hi.y() - lo.y()) * inv) + 1;
+  std::vector<std::uint32_t> start(cols * rows + 1, 0);
+  std::vector<std::uint32_t> cell_of(on_face.size());
+  for (std::size_t k = 0; k < on_face.size(); ++k) {
+    const auto c = std::min(cols - 1, static_cast<std::size_t>((uv[k].x() - lo.x()) * inv));
+    const auto r = std::min(rows - 1, static_cast<std::size_t>((uv[k].y() - lo.y()) * inv));
+    cell_of[k] = static_cast<std::uint32_t>(r * cols + c);
+    ++start[cell_of[k] + 1];
+  }
+  for (std::size_t c = 0; c < cols * rows; ++c) start[c + 1] += start[c];
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1), members(on_face.size());
+  for (std::size_t k = 0; k < on_face.size(); ++k)
+    members[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
+  const auto r2 = static_cast<float>(radius_mm * radius_mm);
+  std::vector<std::uint32_t> out;
+  out.reserve(on_face.size());
+  for (std::size_t k = 0; k < on_face.size(); ++k) {
+    const std::size_t own = cell_of[k];
+    bool connected = start[own + 1] - start[own] > min_neighbours;
+    const auto c = static_cast<std::ptrdiff_t>(own % cols),
+               r = static_cast<std::ptrdiff_t>(own / cols);
+    std::size_t near = 0;
+    for (std::ptrdiff_t rr = std::max<std::ptrdiff_t>(0, r - reach);
+         !connected &&
+         rr <= std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(rows) - 1, r + reach);
+         ++rr) {
+      for (std::ptrdiff_t cc = std::max<std::ptrdiff_t>(0, c - reach);
+           !connected &&
+           cc <= std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(cols) - 1, c + reach);
+           ++cc) {
+        const auto cell_index = static_cast<std::size_t>(rr) * cols + static_cast<std::size_t>(cc);
+        for (std::uint32_t m = start[cell_index]; m < start[cell_index + 1]; ++m) {
+          if (members[m] != k && (uv[members[m]] - uv[k]).squaredNorm() <= r2) ++near;
+        }
+        connected = near >= min_neighbours;
+      }
+    }
+    if (connected) out.push_back(on_face[k]);
+  }
+  return out;
+}
+
+// The radius filter's radius for the face points (Spacing): from the spacing of an even
+// sample of at most kSpacingSample of them, scaled by √(sample share) back to the whole face.
+constexpr std::size_t kSpacingSample = 20000;
+
+double isolationRadius(const Cloud& cloud, const std::vector<std::uint32_t>& on_face,
+                       const EndFaceParams& params) {
+  const std::vector<std::uint32_t> some = thinEvenly(on_face, kSpacingSample);
+  std::vector<LocalPoint> pts(some.size());
+  for (std::size_t k = 0; k < some.size(); ++k) pts[k] = cloud.points[some[k]];
+  const Spacing sp = spacingOf(pts, params);
+  const double share = static_cast<double>(some.size()) / static_cast<double>(on_face.size());
+  return std::max(params.radius_mm, 3.0 * median(sp.dm) * std::sqrt(share));
+}
+
 // Weighted total least squares (eq. 9 with the density weights ω).
 Plane weightedPlane(const Cloud& cloud, const std::vector<std::uint32_t>& idx,
                     const std::vector<double>& weight, const std::vector<std::size_t>& use) {
@@ -479,14 +506,17 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
 
   // 2. The axis.
   std::vector<std::size_t> vertical;
-  if (const auto est = estimateAxis(seg.planes, params)) {
+  if (auto est = findSegmentAxis(seg.planes, sample, params.axis)) {
     result.axis = est->axis;
-    vertical = est->supporters;
+    result.lying = est->lying;
+    vertical = std::move(est->supporters);
+    result.warnings.insert(result.warnings.end(), est->warnings.begin(), est->warnings.end());
   } else {
     result.warnings.push_back(
         "no two side walls fix the segment axis; world Z taken, faces may be off");
-    vertical = supportersOf(seg.planes, result.axis, std::sin(params.wall_tilt_deg * kDeg));
+    vertical = axisSupporters(seg.planes, result.axis, std::sin(params.axis.wall_tilt_deg * kDeg));
   }
+  result.points_used = sample.size();
   result.axis_planes = vertical.size();
   const Eigen::Vector3d axis = result.axis;
   const Eigen::Vector3f axis_f = axis.cast<float>();
@@ -520,7 +550,7 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
       if (wall_bits[i] & (1u << w)) inliers.push_back(static_cast<std::uint32_t>(i));
     if (inliers.size() < 3) continue;
     const Eigen::Vector3d outward = walls[w].plane.normal;
-    walls[w].plane = fitPlanePca(cloud, inliers);
+    walls[w].plane = fitPlanePca(cloud, thinEvenly(inliers, params.max_fit_points));
     if (walls[w].plane.normal.dot(outward) < 0.0) walls[w].plane.normal = -walls[w].plane.normal;
     for (const auto i : inliers) wall_h.push_back(h[i]);
     walls[w].inliers = std::move(inliers);
@@ -568,9 +598,10 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     std::vector<std::uint32_t> cand;
     for (std::size_t i = 0; i < cloud.size(); ++i)
       if (in_band[i]) cand.push_back(static_cast<std::uint32_t>(i));
-    const std::optional<Plane> fit =
-        fitFacePlane(cloud, thinEvenly(cand, params.max_fit_points), axis, params,
-                     params.seed + static_cast<std::uint64_t>(s) + 1);
+    const std::vector<std::uint32_t> fit_points = thinEvenly(cand, params.max_fit_points);
+    result.points_used += fit_points.size();
+    const std::optional<Plane> fit = fitFacePlane(cloud, fit_points, axis, params,
+                                                  params.seed + static_cast<std::uint64_t>(s) + 1);
     if (!fit) {
       result.warnings.push_back(std::string("no ") + name +
                                 " end face: no plane across the axis near the segment's " +
@@ -618,12 +649,9 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     }
 
     // Isolated points in the slab (outliers crossing it) are no part of the face.
-    std::vector<LocalPoint> face_pts(on_face.size());
-    for (std::size_t k = 0; k < on_face.size(); ++k) face_pts[k] = cloud.points[on_face[k]];
-    const Spacing sp = spacingOf(face_pts, params);
-    std::vector<std::uint32_t> connected;
-    for (std::size_t k = 0; k < on_face.size(); ++k)
-      if (sp.dm[k] <= sp.radius_mm) connected.push_back(on_face[k]);
+    std::vector<std::uint32_t> connected =
+        connectedOnGrid(cloud, on_face, fit->normal, isolationRadius(cloud, on_face, params),
+                        params.min_neighbours);
 
     EndFace face;
     face.side = side;

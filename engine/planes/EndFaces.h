@@ -6,6 +6,7 @@
 #include "engine/core/Geometry.h"
 #include "engine/pipeline/Analyze.h"
 #include "engine/planes/PlaneSegmentation.h"
+#include "engine/planes/SegmentAxis.h"
 
 #include <Eigen/Core>
 
@@ -25,18 +26,18 @@ struct EndFaceParams {
   PlaneSegmentationParams planes = {.distance_threshold_mm = 10.0, .max_planes = 16};
   /// A plane is a wall candidate when it holds at least this share of the subsample.
   double wall_min_share = 0.01;
-  /// A side wall's normal lies within this of perpendicular to the axis, degrees.
-  double wall_tilt_deg = 5.0;
-  /// The axis lies within this of world +Z, degrees (scanners level themselves; this
-  /// keeps the ground or a lying plate from being taken for a wall pair).
-  double max_axis_tilt_deg = 30.0;
+  /// The axis search: side-wall tilt, the standing search's cone about +Z, the fill that
+  /// makes a plane a whole plate, and an up hint for segments lying on their side.
+  SegmentAxisParams axis;
   /// Δh: the face is searched within this of the segment's robust top (bottom), mm.
   double band_mm = 60.0;
   /// Candidates are thinned evenly to at most this many before the plane fit.
   std::size_t max_fit_points = 150000;
   /// Radius filter of the candidates (the paper's r = 5σ_z, as a length), mm.
   double radius_mm = 25.0;
-  /// Candidates with fewer neighbours within radius_mm are isolated noise.
+  /// Candidates with fewer neighbours within radius_mm are isolated noise. Face points
+  /// are tested on a grid of radius_mm cells instead (fewer than this many others in the
+  /// 3 × 3 cells around), so that the test costs one pass whatever the face's density.
   std::size_t min_neighbours = 3;
   /// RANSAC inlier distance of the face plane, mm.
   double fit_threshold_mm = 4.0;
@@ -76,7 +77,9 @@ struct EndFace {
 };
 
 struct EndFacesResult {
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit, pointing up
+  /// Unit, pointing up; for a segment lying on its side (lying), up as SegmentAxis decides.
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  bool lying = false;
   /// Planes (of the subsample) that agree with the axis.
   std::size_t axis_planes = 0;
   /// The outer side walls found (up to four), normals pointing outward, inliers from
@@ -88,13 +91,18 @@ struct EndFacesResult {
   std::optional<EndFace> upper;
   std::optional<EndFace> lower;
   std::vector<std::string> warnings;
+  /// Points the stage's searches and fits ran on: the plane subsample and each face's
+  /// fit candidates (bounded by plane_sample_points and max_fit_points), not the linear
+  /// labelling passes over the whole cloud.
+  std::size_t points_used = 0;
   double elapsed_ms = 0.0;
 };
 
 /// Finds the segment axis and both end faces. Throws Error("faces", "no detectable end
-/// face …") when neither face is found, and on an empty or tiny cloud; a missing one of
-/// the two is a warning. Deterministic for a given seed, whatever the thread count.
-/// Thread-safe.
+/// face …") when neither face is found, Error("faces", "no segment axis …") when the scan
+/// is closed along every axis its planes fix (findSegmentAxis), and on an empty or tiny
+/// cloud; a missing one of the two faces is a warning. Deterministic for a given seed, whatever the
+/// thread count. Thread-safe.
 [[nodiscard]] EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params);
 
 }  // namespace towerscan::engine

@@ -25,7 +25,8 @@ double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 // end faces, with 1 mm noise and uniform outliers around it; then placed by `pose`.
 struct BoxOptions {
   bool faces = true;
-  bool ground = false;  ///< a ground plane 400 mm below the lower face
+  bool ground = false;       ///< a ground plane 400 mm below the lower face
+  bool closed_ends = false;  ///< end faces as whole plates: a closed box, no segment
   double outlier_share = 0.05;
   std::uint64_t seed = 1;
 };
@@ -73,7 +74,9 @@ Box makeBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& origin, const 
     rect(1, s * yi, {0, kH}, {-xi, xi}, wall, false);
     rect(0, s * kT / 2, {-yi, yi}, {0, kH}, wall, false);  // the chamber wall
   }
-  if (o.faces) {
+  if (o.faces && o.closed_ends) {
+    for (const double z : {0.0, kH}) rect(2, z, {-x0, x0}, {-y0, y0}, face, true);
+  } else if (o.faces) {
     for (const double z : {0.0, kH}) {
       rect(2, z, {-x0, x0}, {yi, y0}, face, true);
       rect(2, z, {-x0, x0}, {-y0, -yi}, face, true);
@@ -298,6 +301,77 @@ TEST(EndFaces, SynthPairChamferedTurnedTiltedOffset) {
   sp.seed = 7;
   sp = chamferedTurnedTiltedOffset(sp);
   expectSynthFaces(sp);
+}
+
+}  // namespace
+}  // namespace towerscan::engine
+
+namespace towerscan::engine {
+namespace {
+
+// The box lying on its side: turned 90° about X (its axis along world −Y), far from the
+// origin, 1 m above a horizontal ground that reaches 3 m beyond it (no preprocessing).
+Box lyingBox(std::uint64_t seed) {
+  const Eigen::Vector3d at(2.5e6, 1.1e6, 3e4);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translate(at);
+  pose.rotate(Eigen::AngleAxisd(90.0 * kDeg, Eigen::Vector3d::UnitX()));
+  Box box = makeBox(pose, at, {.seed = seed});
+  std::mt19937_64 rng(seed + 100);
+  std::uniform_real_distribution<double> x(-kL / 2 - 3000, kL / 2 + 3000), y(-kH - 3000, 3000);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const double ground_z = -kW / 2 - 1000.0;
+  for (int k = 0; k < 60000; ++k) {
+    box.cloud.points.push_back(
+        box.cloud.local(at + Eigen::Vector3d(x(rng), y(rng), ground_z + noise(rng))));
+    box.on_face.push_back(false);
+  }
+  return box;
+}
+
+TEST(EndFacesLying, AxisFoundAndTheUpHintNamesTheUpperFace) {
+  const Box box = lyingBox(21);
+  EndFaceParams p = params();
+  p.axis.up_hint = box.pose.linear() * Eigen::Vector3d::UnitZ();
+  const auto r = extractEndFaces(box.cloud, p);
+  EXPECT_TRUE(r.lying);
+  expectFaces(box, r);  // upper at the design top, as the hint says
+  EXPECT_TRUE(std::any_of(r.warnings.begin(), r.warnings.end(), [](const std::string& w) {
+    return w.find("lies on its side") != std::string::npos;
+  }));
+}
+
+TEST(EndFacesLying, WithoutAHintUpperIsTheEndTowardsPositiveWorldAxis) {
+  const Box box = lyingBox(12);
+  const auto r = extractEndFaces(box.cloud, params());
+  EXPECT_TRUE(r.lying);
+  EXPECT_LT(angleDeg(r.axis, Eigen::Vector3d::UnitY()), 0.02);  // design +Z is world −Y
+  ASSERT_TRUE(r.upper && r.lower);
+  EXPECT_LT(std::abs(r.upper->plane.signedDistance(box.pose * Eigen::Vector3d(0, 0, 0))), 0.5);
+  EXPECT_LT(std::abs(r.lower->plane.signedDistance(box.pose * Eigen::Vector3d(0, 0, kH))), 0.5);
+  EXPECT_EQ(r.side_walls.size(), 4u);
+  EXPECT_NEAR(r.length_mm, kL, 5.0);
+  EXPECT_NEAR(r.width_mm, kW, 5.0);
+}
+
+TEST(EndFacesLying, StandingBoxIsNotTakenForLying) {
+  const Box box =
+      makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.ground = true, .seed = 13});
+  const auto r = extractEndFaces(box.cloud, params());
+  EXPECT_FALSE(r.lying);
+  for (const auto& w : r.warnings) EXPECT_EQ(w.find("lies on its side"), std::string::npos) << w;
+}
+
+TEST(EndFacesLying, AClosedBoxHasNoSegmentAxisAndIsRefused) {
+  const Box box =
+      makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.closed_ends = true, .seed = 14});
+  try {
+    const auto r = extractEndFaces(box.cloud, params());
+    FAIL() << "expected Error, got an axis " << r.axis.transpose();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.stage(), "faces");
+    EXPECT_NE(e.message().find("no segment axis"), std::string::npos) << e.message();
+  }
 }
 
 }  // namespace
