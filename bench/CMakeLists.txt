@@ -1,5 +1,5 @@
 # Benchmark programs: they print figures for docs/PERFORMANCE.md and docs/ACCURACY.md; never tests.
-add_library(towerscan_bench_support STATIC support/ServeProcess.cpp)
+add_library(towerscan_bench_support STATIC support/ServeProcess.cpp support/DenseFaces.cpp)
 target_link_libraries(towerscan_bench_support PUBLIC towerscan_server)
 towerscan_warnings(towerscan_bench_support)
 

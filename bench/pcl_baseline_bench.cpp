@@ -6,7 +6,11 @@
 // perpendicular to Z) → largest EuclideanClusterExtraction → ConcaveHull (α = 20 mm) →
 // extremum corners. A plain pipeline has no axis-aware face search, so it is handed the
 // true face height (a ±100 mm pass-through band): that favours the baseline.
-// Usage: pcl_baseline_bench [POINTS=1000000] [SEED=1] [THREADS=2] [LEAF_MM=10]
+// FACE_SHARE > 0 densifies both compared faces until that share of each scan lies on them
+// (bench/support/DenseFaces: a uniform 60 mm plate ring inside the true outline).
+// Usage: pcl_baseline_bench [POINTS=1000000] [SEED=1] [THREADS=2] [LEAF_MM=10] [FACE_SHARE=0]
+#include "bench/support/DenseFaces.h"
+
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
@@ -168,14 +172,17 @@ int main(int argc, char** argv) {
   const std::uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1;
   const int threads = argc > 3 ? std::atoi(argv[3]) : 2;
   const double leaf_mm = argc > 4 ? std::atof(argv[4]) : 10.0;
+  const double face_share = argc > 5 ? std::atof(argv[5]) : 0.0;
   SynthParams synth;
   synth.points = points;
   synth.seed = seed;
   synth.threads = threads;
-  const SynthPair pair = synthesizePair(synth);
-  std::printf("pcl_baseline_bench: sharp pair, %zu + %zu points, seed %llu, %d threads\n",
-              pair.upper.cloud.size(), pair.lower.cloud.size(),
-              static_cast<unsigned long long>(seed), threads);
+  SynthPair pair = synthesizePair(synth);
+  towerscan::bench::densifyPair(pair, face_share, seed);
+  std::printf(
+      "pcl_baseline_bench: sharp pair, %zu + %zu points (face share %.2f), seed %llu, %d threads\n",
+      pair.upper.cloud.size(), pair.lower.cloud.size(), face_share,
+      static_cast<unsigned long long>(seed), threads);
 
   const Timed pcl_upper = pclPipeline(pair.upper, leaf_mm);
   const Timed pcl_lower = pclPipeline(pair.lower, leaf_mm);
@@ -223,7 +230,7 @@ int main(int argc, char** argv) {
       for (const auto& t : a->timings) std::printf(" %s %.0f ms;", t.stage.c_str(), t.elapsed_ms);
       std::printf("\n");
     }
-    std::printf("speed-up: %.1fx (target >= 20x)\n", pcl_ms / ours_ms);
+    std::printf("speed-up: %.1fx (target >= 30x)\n", pcl_ms / ours_ms);
   } catch (const Error& e) {
     std::printf("check : failed: %s\n", e.what());
     return 1;

@@ -97,6 +97,50 @@ void throwIfEmpty(const AlphaBoundary& boundary, double alpha_mm) {
   }
 }
 
+// Cells of size δ within one cell of a given point set's cells: a point outside them is
+// further than δ from every point of the set. Everything is "near" when the face's box
+// would need more than kMaxCells cells.
+class NearCells {
+ public:
+  NearCells(const std::vector<Eigen::Vector2d>& points, double cell_mm) : inv_(1.0 / cell_mm) {
+    lo_ = points.front();
+    Eigen::Vector2d hi = lo_;
+    for (const auto& p : points) {
+      lo_ = lo_.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    lo_ -= Eigen::Vector2d::Constant(2.0 * cell_mm);
+    hi += Eigen::Vector2d::Constant(2.0 * cell_mm);
+    const double cols = (hi.x() - lo_.x()) * inv_ + 1.0, rows = (hi.y() - lo_.y()) * inv_ + 1.0;
+    if (cols * rows > kMaxCells) return;
+    cols_ = static_cast<std::size_t>(cols);
+    rows_ = static_cast<std::size_t>(rows);
+    bits_.assign(cols_ * rows_, false);
+    for (const auto& p : points) {
+      const auto [c, r] = cellOf(p);
+      for (std::size_t rr = r - 1; rr <= r + 1; ++rr)
+        for (std::size_t cc = c - 1; cc <= c + 1; ++cc) bits_[rr * cols_ + cc] = true;
+    }
+  }
+  [[nodiscard]] bool maybe(const Eigen::Vector2d& p) const {
+    if (bits_.empty()) return true;
+    if (p.x() < lo_.x() || p.y() < lo_.y()) return false;
+    const auto [c, r] = cellOf(p);
+    return c < cols_ && r < rows_ && bits_[r * cols_ + c];
+  }
+
+ private:
+  static constexpr double kMaxCells = 4e9;
+  [[nodiscard]] std::pair<std::size_t, std::size_t> cellOf(const Eigen::Vector2d& p) const {
+    return {static_cast<std::size_t>((p.x() - lo_.x()) * inv_),
+            static_cast<std::size_t>((p.y() - lo_.y()) * inv_)};
+  }
+  double inv_;
+  Eigen::Vector2d lo_;
+  std::size_t cols_ = 0, rows_ = 0;
+  std::vector<bool> bits_;
+};
+
 }  // namespace
 
 AlphaSpectrum buildAlphaSpectrum(const std::vector<Eigen::Vector2d>& plan_points_mm) {
@@ -275,10 +319,14 @@ ContourResult multiscaleAlphaContour(const std::vector<Eigen::Vector2d>& plan_po
     if (merged[v] != 0) fused.push_back(plan_points_mm[v]);
   }
   if (params.delta_mm > 0.0 && !fused.empty()) {
-    // Eq. 14: every face point within δ of a fused boundary point is a contour point.
+    // Eq. 14: every face point within δ of a fused boundary point is a contour point. Only
+    // points in a δ-cell next to a fused point's cell can be (a bitmap over the face), so
+    // only those are measured.
     const KdTree2d tree(fused);
+    const NearCells near(fused, params.delta_mm);
     for (std::size_t v = 0; v < plan_points_mm.size(); ++v) {
-      if (merged[v] != 0 || tree.nearest(plan_points_mm[v]).distance_mm <= params.delta_mm)
+      if (merged[v] != 0 || (near.maybe(plan_points_mm[v]) &&
+                             tree.nearest(plan_points_mm[v]).distance_mm <= params.delta_mm))
         result.boundary_points_mm.push_back(plan_points_mm[v]);
     }
   } else {

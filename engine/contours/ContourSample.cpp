@@ -62,41 +62,44 @@ ContourSample contourSample(const std::vector<Eigen::Vector2d>& plan_points_mm,
                      std::min(rows - 1, static_cast<std::size_t>((p.y() - lo.y()) * inv))};
   };
 
-  // Tiles that hold points, then their cells.
+  // Tiles that hold points, then their cells; each point's cell is computed once.
   std::vector<std::uint32_t> tile(tcols * trows, kNone);
+  std::vector<std::uint32_t> slot_of(n);
   std::uint32_t tiles = 0;
-  for (const auto& p : plan_points_mm) {
-    const auto [c, r] = cellOf(p);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto [c, r] = cellOf(plan_points_mm[i]);
     auto& t = tile[(r / kTile) * tcols + c / kTile];
     if (t == kNone) t = tiles++;
+    slot_of[i] = static_cast<std::uint32_t>(t * kTile * kTile + (r % kTile) * kTile + c % kTile);
   }
   std::vector<CellPicks> cells(static_cast<std::size_t>(tiles) * kTile * kTile);
-  const auto slot = [&](std::size_t c, std::size_t r) -> CellPicks* {
+  const auto slot = [&](std::size_t c, std::size_t r) -> const CellPicks* {
     const std::uint32_t t = tile[(r / kTile) * tcols + c / kTile];
     if (t == kNone) return nullptr;
     return &cells[static_cast<std::size_t>(t) * kTile * kTile + (r % kTile) * kTile + c % kTile];
   };
-  const auto centreDist = [&](std::uint32_t i, std::size_t c, std::size_t r) {
-    const Eigen::Vector2d centre =
-        lo + cell * Eigen::Vector2d(static_cast<double>(c) + 0.5, static_cast<double>(r) + 0.5);
-    return (plan_points_mm[i] - centre).squaredNorm();
+  // Offset from the cell centre, in cells: the fraction of the scaled coordinate less ½.
+  const auto centreDist = [&](std::uint32_t i) {
+    const Eigen::Vector2d q = (plan_points_mm[i] - lo) * inv;
+    const double dx = q.x() - std::floor(q.x()) - 0.5, dy = q.y() - std::floor(q.y()) - 0.5;
+    return dx * dx + dy * dy;
   };
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d& p = plan_points_mm[i];
-    const auto [c, r] = cellOf(p);
-    CellPicks& k = *slot(c, r);
+    CellPicks& k = cells[slot_of[i]];
     const auto u = static_cast<std::uint32_t>(i);
     if (k.centre == kNone) {
       k.centre = u;
       k.extreme = {u, u, u, u};
       continue;
     }
-    if (centreDist(u, c, r) < centreDist(k.centre, c, r)) k.centre = u;
+    if (centreDist(u) < centreDist(k.centre)) k.centre = u;
     if (p.x() < plan_points_mm[k.extreme[0]].x()) k.extreme[0] = u;
     if (p.x() > plan_points_mm[k.extreme[1]].x()) k.extreme[1] = u;
     if (p.y() < plan_points_mm[k.extreme[2]].y()) k.extreme[2] = u;
     if (p.y() > plan_points_mm[k.extreme[3]].y()) k.extreme[3] = u;
   }
+  slot_of = {};
 
   // Picks in tile order (spatially coherent, which the triangulation's sort likes).
   std::vector<std::uint32_t> picks;

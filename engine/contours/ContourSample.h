@@ -11,9 +11,10 @@
 namespace towerscan::engine {
 
 struct ContourSampleParams {
-  /// Grid cell, mm. 2 mm is the spacing the alpha-shape paper chose its radii (5, 10,
-  /// 20 mm) for; a face sparser than this keeps every point.
-  double cell_mm = 2.0;
+  /// Grid cell, mm: the largest at which the paper's smallest alpha (5 mm) still keeps the
+  /// sample's own triangles with room for jitter (circumradius about cell/√2 = 2.1 mm); a
+  /// face sparser than this keeps every point.
+  double cell_mm = 3.0;
   /// The cell grows when the face's bounding box would need more cells than this.
   std::size_t max_cells = 64'000'000;
   /// When the sample would keep at least this share of the points, all are kept.

@@ -29,10 +29,10 @@ struct AnalysisParams {
   std::vector<double> alphas_mm = {5.0, 10.0, 20.0};
   /// Radius of the conventional alpha shape (ContourMethod::Alpha), mm.
   double alpha_mm = 10.0;
-  /// The alpha contours run on a grid sample of the face at this cell (ContourSample: one
-  /// point per cell, the rim's own points at the edge), so that a dense face costs what its
-  /// area sets; 0 contours every face point. 2 mm is the spacing the radii were chosen for.
-  double contour_cell_mm = 2.0;
+  /// The contours run on a grid sample of the face at this cell (ContourSample: one point
+  /// per cell, the rim's own points at the edge), so that a dense face costs what its area
+  /// sets; 0 contours every face point. See ContourSampleParams::cell_mm for the 3 mm.
+  double contour_cell_mm = 3.0;
   /// Scans with fewer points are refused as tiny.
   std::size_t min_points = 1000;
   /// Denoise (ground, supports, clutter, outliers) before the end faces.

@@ -31,8 +31,11 @@ struct EndFaceParams {
   SegmentAxisParams axis;
   /// Δh: the face is searched within this of the segment's robust top (bottom), mm.
   double band_mm = 60.0;
-  /// Candidates are thinned evenly to at most this many before the plane fit.
-  std::size_t max_fit_points = 150000;
+  /// Candidates are thinned evenly to at most this many before the plane fit (and wall
+  /// planes refitted on at most this many of their inliers): a plane from 40,000 points with
+  /// 1 mm noise is good to microradians, and the fit's neighbour search costs the same on a
+  /// dense face as on a sparse one.
+  std::size_t max_fit_points = 40000;
   /// Radius filter of the candidates (the paper's r = 5σ_z, as a length), mm.
   double radius_mm = 25.0;
   /// Candidates with fewer neighbours within radius_mm are isolated noise. Face points
