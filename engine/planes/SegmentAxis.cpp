@@ -115,21 +115,23 @@ class AxisSearch {
       : planes_(planes), params_(params), sin_tilt_(std::sin(params.wall_tilt_deg * kDeg)) {
     for (const auto& pl : planes) {
       shapes_.push_back(shapePoints(pl, sample));
-      filled_.push_back(fillOf(pl, sample) >= params.min_fill);
+      fill_.push_back(fillOf(pl, sample));
     }
   }
 
   // Why `a` is no segment axis, or empty when it may be one.
   [[nodiscard]] std::string closedBecause(const Eigen::Vector3d& a) const {
+    // Side walls seen at grazing angles from low stations fill less than a plate across
+    // the axis seen whole: half the fill makes a wall.
     std::vector<std::size_t> walls;
     for (const auto k : axisSupporters(planes_, a, sin_tilt_))
-      if (filled_[k]) walls.push_back(k);
+      if (fill_[k] >= 0.5 * params_.min_fill) walls.push_back(k);
     bool crossed = false;
     for (const auto i : walls)
       for (const auto j : walls)
         crossed = crossed || planes_[i].plane.normal.cross(planes_[j].plane.normal).norm() >
                                  std::sin(45.0 * kDeg);
-    if (!crossed) return "no two filled side walls at right angles along it";
+    if (!crossed) return "no two side walls at right angles along it fill their extent";
     std::size_t heaviest = walls.front();
     for (const auto k : walls)
       if (planes_[k].inliers.size() > planes_[heaviest].inliers.size()) heaviest = k;
@@ -149,7 +151,8 @@ class AxisSearch {
     const double lateral_margin = 0.1 * std::max(across_u.size(), across_w.size()) + 200.0;
     const double cos_tilt = std::cos(params_.wall_tilt_deg * kDeg);
     for (std::size_t k = 0; k < planes_.size(); ++k) {
-      if (!filled_[k] || std::abs(planes_[k].plane.normal.dot(a)) < cos_tilt) continue;
+      if (fill_[k] < params_.min_fill || std::abs(planes_[k].plane.normal.dot(a)) < cos_tilt)
+        continue;
       const auto [a0, a1] = spread(shapes_[k], a, 0.02);
       const auto [u0, u1] = spread(shapes_[k], u, 0.02);
       const auto [w0, w1] = spread(shapes_[k], w, 0.02);
@@ -223,7 +226,7 @@ class AxisSearch {
   const SegmentAxisParams& params_;
   double sin_tilt_;
   std::vector<std::vector<Eigen::Vector3d>> shapes_;
-  std::vector<bool> filled_;
+  std::vector<double> fill_;
 };
 
 }  // namespace

@@ -21,8 +21,9 @@ struct SegmentAxisParams {
   /// themselves, so standing segments are found as before); a segment lying on its side
   /// is searched for in every direction only when that axis is closed across (below).
   double max_axis_tilt_deg = 30.0;
-  /// A plane is filled (a plate seen whole) when its points occupy at least this share of
-  /// the cells over its extent; end faces are rings and fill far less.
+  /// A plane across the axis closes it (a plate seen whole) when its points occupy at least
+  /// this share of the cells over its extent; end faces are rings and fill far less. Side
+  /// walls (seen at grazing angles from low stations) need half of it.
   double min_fill = 0.5;
   /// The segment's up direction in the scan frame, if known; zero: none. Decides which end
   /// of a lying segment is upper; standing segments point up regardless.
