@@ -22,6 +22,15 @@ namespace {
 
 constexpr ScanFormat kPcd = ScanFormat::Pcd;
 
+// The largest point accepted, bytes: PCL's largest descriptor point (SHOT1344, 1344 floats
+// plus a reference frame) is under 6 KB; a scan's x y z intensity rgb normal is 40.
+constexpr std::size_t kMaxPointBytes = 16 * 1024;
+
+// LZF, the binary_compressed coding, writes at best a 3-byte back-reference for 264 bytes
+// of output, so a block cannot unpack to more than 88 times its size. A header that claims
+// more would make PCL allocate the claimed size from a few hundred bytes of file.
+constexpr std::size_t kMaxLzfRatio = 88;
+
 struct PcdLayout {
   std::size_t points = 0;
   std::size_t point_bytes = 0;
@@ -106,6 +115,10 @@ PcdLayout parseLayout(const std::filesystem::path& path, std::string_view file) 
     layout.point_bytes += sizes[i] * count;
     layout.counts.push_back(count);
   }
+  if (layout.point_bytes > kMaxPointBytes) {
+    throw bad("a point of " + std::to_string(layout.point_bytes) + " bytes is more than the " +
+              std::to_string(kMaxPointBytes) + " a scan's fields can need");
+  }
   return layout;
 }
 
@@ -127,6 +140,13 @@ void checkBodySize(const std::filesystem::path& path, std::string_view file,
     std::array<std::uint32_t, 2> sizes{};
     std::memcpy(sizes.data(), file.data() + layout.data_offset, sizeof sizes);
     if (sizes[0] > left - 8) throw refuse(std::size_t{sizes[0]} + 8);
+    if (sizes[1] > std::size_t{sizes[0]} * kMaxLzfRatio + 16) {
+      throw io_detail::readError(path, kPcd,
+                                 "the compressed block of " + std::to_string(sizes[0]) +
+                                     " bytes claims to unpack to " + std::to_string(sizes[1]) +
+                                     " bytes, more than LZF's " + std::to_string(kMaxLzfRatio) +
+                                     "-fold maximum");
+    }
     if (layout.points > std::numeric_limits<std::size_t>::max() / layout.point_bytes ||
         sizes[1] != layout.points * layout.point_bytes) {
       throw io_detail::readError(path, kPcd,
@@ -136,7 +156,10 @@ void checkBodySize(const std::filesystem::path& path, std::string_view file,
                                      std::to_string(layout.point_bytes) + " bytes");
     }
   } else if (layout.data == "ascii") {
-    if (layout.points > left / (2 * layout.fields)) throw refuse(layout.points * 2 * layout.fields);
+    // Each value takes at least a digit and a separator.
+    std::size_t values = 0;
+    for (const std::size_t count : layout.counts) values += count;
+    if (layout.points > left / (2 * values)) throw refuse(layout.points * 2 * values);
   } else {
     throw io_detail::readError(path, kPcd, "unknown DATA encoding \"" + layout.data + "\"");
   }

@@ -68,6 +68,39 @@ class PcdMalformed : public ::testing::Test {
   testing::TempDir dir_;
 };
 
+// The 460-byte file that made the analysis take 7.8 GB: a compressed block claiming
+// 500 points of a million doubles each (4,000,006,000 bytes).
+std::string hugePointPcd() {
+  std::string bytes = header("x y z big", "4 4 4 8", "F F F F", 500, 1, "binary_compressed");
+  bytes.replace(bytes.find("TYPE"), 0, "COUNT 1 1 1 1000000\n");
+  put(bytes, std::uint32_t{16});
+  put(bytes, std::uint32_t{500u * (12u + 8'000'000u)});
+  bytes += std::string(16, '\0');
+  return bytes;
+}
+
+TEST_F(PcdMalformed, APointOfMegabytesIsRefused) {
+  EXPECT_THAT(errorFor(hugePointPcd()), HasSubstr("a point of 8000012 bytes"));
+}
+
+TEST_F(PcdMalformed, ACompressedBlockClaimingMoreThanLzfCanUnpackIsRefused) {
+  // 10 million points of 12 bytes from a 16-byte block: 7.5 million times its size.
+  std::string bytes = header("x y z", "4 4 4", "F F F", 10'000'000, 1, "binary_compressed");
+  put(bytes, std::uint32_t{16});
+  put(bytes, std::uint32_t{120'000'000});
+  bytes += std::string(16, '\0');
+  EXPECT_THAT(errorFor(bytes), HasSubstr("more than LZF's 88-fold maximum"));
+}
+
+TEST_F(PcdMalformed, AsciiValuesCountEveryCountOfAField) {
+  // A field of 1000 values per point: 3 points need 6000 bytes, not the 24 that 4 fields
+  // of one value would.
+  std::string bytes = header("x y z w", "4 4 4 4", "F F F F", 3, 1, "ascii");
+  bytes.replace(bytes.find("TYPE"), 0, "COUNT 1 1 1 1000\n");
+  for (int i = 0; i < 4; ++i) bytes += "1 2 3 4\n";
+  EXPECT_THAT(errorFor(bytes), HasSubstr("truncated"));
+}
+
 TEST_F(PcdMalformed, TruncatedBinary) {
   std::string bytes = binaryPcd(3);
   bytes.resize(bytes.size() - 4);
