@@ -38,7 +38,23 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
                            const engine::AnalysisParams& params) {
   const auto upper = storedAnalysis(store, check.upper_scan);
   const auto lower = storedAnalysis(store, check.lower_scan);
-  if (!upper || !lower) return check;
+  if (!upper || !lower) {
+    // A scan whose last job failed or was cancelled gets no analysis until a retry (which
+    // runs the check again): fail the check now rather than leave it pending for ever.
+    for (const auto& [id, analysis] : {std::pair{check.upper_scan, upper.has_value()},
+                                       std::pair{check.lower_scan, lower.has_value()}}) {
+      const auto job = analysis ? std::nullopt : store.latestJobOfScan(id);
+      if (job &&
+          (job->state == storage::JobState::Failed || job->state == storage::JobState::Cancelled)) {
+        store.failCheck(check.id, "scan " + std::to_string(id) + " could not be analysed: job " +
+                                      std::to_string(job->id) + " is " +
+                                      std::string(storage::jobStateName(job->state)) +
+                                      (job->error ? ": " + *job->error : std::string()));
+        return store.check(check.id).value_or(check);
+      }
+    }
+    return check;
+  }
   try {
     // Segment N contributes its upper face, segment N+1 its lower face.
     if (upper->at("upper").is_null()) {

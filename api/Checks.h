@@ -11,7 +11,8 @@ namespace towerscan::api {
 
 /// Computes check `id` from the two stored analyses when both exist and stores the
 /// report (or the reason it failed). Returns the updated row; a check still waiting for
-/// an analysis stays pending. Thread-safe (the store is).
+/// an analysis stays pending, unless that scan's last job failed or was cancelled, which
+/// fails the check with the job's reason. Thread-safe (the store is).
 storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
                            const engine::AnalysisParams& params);
 

@@ -9,14 +9,18 @@
 #include "api/Problem.h"
 #include "api/ReportJson.h"
 #include "api/RequestBodies.h"
+#include "api/RequestChecks.h"
 #include "api/Routes.h"
 #include "api/Text.h"
+#include "api/UploadReplay.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 #include "storage/Sha256.h"
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <map>
@@ -194,14 +198,20 @@ constexpr std::uint64_t kMaxDrainBytes = std::uint64_t{64} << 20;
 
 // Reads and discards the rest of a body, so that a refused request leaves the
 // keep-alive connection at the start of the next request.
-void drainBody(const httplib::Request& req, const httplib::ContentReader& reader) {
-  if (req.get_header_value<std::uint64_t>("Content-Length") > kMaxDrainBytes) return;
+// A chunked body announces no length: it is read up to the same bound, and the reader's
+// false then ends the connection.
+// Returns false when the rest was not read: the connection must then close.
+bool drainBody(const httplib::Request& req, const httplib::ContentReader& reader) {
+  if (req.get_header_value<std::uint64_t>("Content-Length") > kMaxDrainBytes) return false;
+  std::uint64_t seen = 0;
+  const auto discard = [&seen](const char*, std::size_t size) {
+    seen += size;
+    return seen <= kMaxDrainBytes;
+  };
   if (req.is_multipart_form_data()) {
-    reader([](const httplib::MultipartFormData&) { return true; },
-           [](const char*, std::size_t) { return true; });
-  } else {
-    reader([](const char*, std::size_t) { return true; });
+    return reader([](const httplib::MultipartFormData&) { return true; }, discard);
   }
+  return reader(discard);
 }
 
 // ENOSPC, EDQUOT, or EFBIG past the process's file-size limit: no room for the upload.
@@ -306,8 +316,16 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
   }
   if (up.scan.idempotency_key) {
     if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
-      // Drain the repeated body so the client can read the answer.
-      drainBody(req, reader);
+      const storage::ScanRow first = requireScan(ctx.store, stored->scan_id);
+      if (const std::string differs = keyReuseProblem(up.scan, up.declared, first);
+          !differs.empty()) {
+        refuseKeyReuse(*up.scan.idempotency_key, differs);
+      }
+      // Read the repeated body: the client can then read the answer, and a different file
+      // under the same key is refused rather than silently dropped.
+      if (bodySha256(req, reader, ctx.options.max_upload_bytes) != first.sha256) {
+        refuseKeyReuse(*up.scan.idempotency_key, "file (SHA-256)");
+      }
       replay(res, *stored);
       return;
     }
@@ -455,9 +473,8 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
     ids = ctx.store.createScan(
         up.scan,
         [&](Id scan_id) {
-          const auto destination = ctx.data.scanPath(scan_id, up.scan.format);
-          file.moveTo(destination);
-          return destination.string();
+          file.moveTo(ctx.data.scanPath(scan_id, up.scan.format));
+          return storage::DataDir::storedScanPath(scan_id, up.scan.format);
         },
         [&](Id scan_id, Id job_id) {
           body = dumpJson({{"scan_id", scan_id},
@@ -481,9 +498,10 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
               extension += '.';
             }
             extension += row.format;
-            row.path = ctx.data.scanPath(scan_id, extension).string();
+            row.path = storage::DataDir::storedScanPath(scan_id, extension);
             if (row.index > 1)
-              extra[static_cast<std::size_t>(row.index - 2)]->file.moveTo(row.path);
+              extra[static_cast<std::size_t>(row.index - 2)]->file.moveTo(
+                  ctx.data.resolve(row.path));
           }
           return rows;
         });
@@ -491,6 +509,14 @@ void handleUpload(const httplib::Request& req, httplib::Response& res,
     // A concurrent upload with the same key won: answer as it did.
     if (e.isConstraint() && up.scan.idempotency_key) {
       if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
+        const storage::ScanRow first = requireScan(ctx.store, stored->scan_id);
+        if (const std::string differs = keyReuseProblem(up.scan, up.declared, first);
+            !differs.empty()) {
+          refuseKeyReuse(*up.scan.idempotency_key, differs);
+        }
+        if (up.scan.sha256 != first.sha256) {
+          refuseKeyReuse(*up.scan.idempotency_key, "file (SHA-256)");
+        }
         replay(res, *stored);
         return;
       }
@@ -536,14 +562,31 @@ using Handler = std::function<void(const httplib::Request&, httplib::Response&)>
 using ReaderHandler =
     std::function<void(const httplib::Request&, httplib::Response&, const httplib::ContentReader&)>;
 
-void createCheck(const httplib::Request&, httplib::Response& res,
+void createCheck(const httplib::Request& req, httplib::Response& res,
                  const httplib::ContentReader& reader, ApiContext& ctx) {
+  // A browser sends text/plain across sites without asking (a CORS "simple" request).
+  if (!isJsonMediaType(req.get_header_value("Content-Type"))) {
+    fail(415, "the body must be sent as Content-Type: application/json");
+  }
   const CheckRequest request = parseCheckRequest(readJsonBody(reader, ctx));
   const Id upper = request.upper_scan;
   const Id lower = request.lower_scan;
   const double tolerance = request.tolerance_mm;
+  std::vector<storage::ScanRow> scans;
   for (const Id id : {upper, lower}) {
-    if (!ctx.store.scan(id)) fail(422, "scan " + std::to_string(id) + " does not exist");
+    const auto scan = ctx.store.scan(id);
+    if (!scan) fail(422, "scan " + std::to_string(id) + " does not exist");
+    scans.push_back(*scan);
+  }
+  if (scans[0].tower != scans[1].tower) {
+    fail(422, "scan " + std::to_string(upper) + " is of tower \"" + scans[0].tower +
+                  "\" and scan " + std::to_string(lower) + " of tower \"" + scans[1].tower +
+                  "\": a check pairs two segments of one tower");
+  }
+  if (scans[0].segment_id == scans[1].segment_id) {
+    fail(422, "scans " + std::to_string(upper) + " and " + std::to_string(lower) +
+                  " are both of segment \"" + scans[0].segment +
+                  "\": a check pairs two different segments");
   }
   const Id id = ctx.store.createCheck(upper, lower, tolerance, false);
   const storage::CheckRow check = runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
@@ -599,6 +642,12 @@ void cancelJob(const httplib::Request& req, httplib::Response& res, ApiContext& 
       break;
   }
   const auto job = ctx.store.job(id);
+  if (job->state == storage::JobState::Cancelled) {
+    // Checks waiting for this scan's analysis fail with the reason instead of waiting.
+    for (const auto& check : ctx.store.unfinishedChecks(job->scan_id)) {
+      (void)runCheck(ctx.store, check, ctx.options.analysis);
+    }
+  }
   // A running job stops at its next stage boundary: accepted, not done.
   sendJson(res, job->state == storage::JobState::Cancelled ? 200 : 202, jobJson(*job));
 }
@@ -792,10 +841,16 @@ std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>>
 // The one place a failure becomes a problem document.
 void answerFailure(httplib::Response& res, const std::exception& error, ApiContext& ctx) {
   const Problem problem = problemFrom(error);
-  if (problem.status >= 500 && ctx.log_error) {
-    ctx.log_error("request " + t_request.id + ": " + error.what());
+  const std::string line = "request " + t_request.id + ": " + error.what();
+  // Busy (503) and a full disk (507) are the site's conditions, not server faults.
+  if (problem.status == 503 || problem.status == 507) {
+    if (ctx.log_warning) ctx.log_warning(line);
+  } else if (problem.status >= 500 && ctx.log_error) {
+    ctx.log_error(line);
   }
+  // A cut-off upload's rest is not read: the connection ends with the answer.
   sendProblem(res, problem);
+  if (problem.status == 408) closeAfterAnswer(res);
 }
 
 Handler guarded(Handler handler, ApiContext& ctx) {
@@ -814,14 +869,17 @@ httplib::Server::HandlerWithContentReader guarded(ReaderHandler handler, ApiCont
   return [handler = std::move(handler), &ctx](const httplib::Request& req, httplib::Response& res,
                                               const httplib::ContentReader& reader) {
     bool consumed = false;
+    bool read_all = false;  // the body was read to its end
     const httplib::ContentReader tracked(
         [&](httplib::ContentReceiver receiver) {
           consumed = true;
-          return reader(std::move(receiver));
+          read_all = reader(std::move(receiver));
+          return read_all;
         },
         [&](httplib::MultipartContentHeader header, httplib::ContentReceiver receiver) {
           consumed = true;
-          return reader(std::move(header), std::move(receiver));
+          read_all = reader(std::move(header), std::move(receiver));
+          return read_all;
         });
     try {
       // Requests with a body are authenticated here rather than before routing, so that a
@@ -832,8 +890,10 @@ httplib::Server::HandlerWithContentReader guarded(ReaderHandler handler, ApiCont
       }
       handler(req, res, tracked);
     } catch (const std::exception& e) {
-      if (!consumed) drainBody(req, reader);
+      const bool drained = consumed ? read_all : drainBody(req, reader);
       answerFailure(res, e, ctx);
+      // The unread rest of the body must not be read as the next request.
+      if (!drained) closeAfterAnswer(res);
     }
   };
 }
@@ -845,10 +905,16 @@ bool isPublic(const std::string& path) {
 // Empty when the request may pass; otherwise the 401 detail.
 std::string authProblem(const httplib::Request& req, const ApiContext& ctx) {
   if (ctx.options.token.empty() || isPublic(req.path)) return {};
-  const std::string header = req.get_header_value("Authorization");
-  constexpr std::string_view scheme = "Bearer ";
+  // Whole: httplib's get_header_value would end "Bearer secret\0garbage" at the NUL.
+  const std::string header = wholeHeader(req, "Authorization");
+  constexpr std::string_view scheme = "bearer ";
   if (header.empty()) return "an Authorization: Bearer token is required";
-  if (header.size() <= scheme.size() || header.compare(0, scheme.size(), scheme) != 0) {
+  // The scheme is case-insensitive (RFC 9110 11.1).
+  const auto same = [](char expected, char got) {
+    return std::tolower(static_cast<unsigned char>(got)) == static_cast<unsigned char>(expected);
+  };
+  if (header.size() <= scheme.size() ||
+      !std::equal(scheme.begin(), scheme.end(), header.begin(), same)) {
     return "the Authorization header must be \"Bearer <token>\"";
   }
   if (!tokenMatches(std::string_view(header).substr(scheme.size()), ctx.options.token)) {
@@ -861,6 +927,9 @@ std::string authProblem(const httplib::Request& req, const ApiContext& ctx) {
 // takes the first of two differing lengths; either would leave bytes of the body to be
 // read as another request.
 std::string framingProblem(const httplib::Request& req) {
+  if (req.get_header_value_count("Authorization") > 1) {
+    return "the request has more than one Authorization header";
+  }
   const std::size_t lengths = req.get_header_value_count("Content-Length");
   if (lengths == 0) return {};
   if (req.has_header("Transfer-Encoding")) {
@@ -970,16 +1039,31 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
     std::size_t header_bytes = 0;
     for (const auto& [name, value] : req.headers) header_bytes += name.size() + value.size() + 4;
     if (header_bytes > kMaxHeaderBytes) {
-      res.set_header("Connection", "close");
       sendProblem(res,
                   makeProblem(431, "the request headers are " + std::to_string(header_bytes) +
                                        " bytes; the limit is " + std::to_string(kMaxHeaderBytes)));
+      closeAfterAnswer(res);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (const std::string problem = transferCodingProblem(req); !problem.empty()) {
+      sendProblem(res, makeProblem(501, problem));
+      closeAfterAnswer(res);
       return httplib::Server::HandlerResponse::Handled;
     }
     if (const std::string problem = framingProblem(req); !problem.empty()) {
-      res.set_header("Connection", "close");
       sendProblem(res, makeProblem(400, problem));
+      closeAfterAnswer(res);
       return httplib::Server::HandlerResponse::Handled;
+    }
+    if (ctx.options.token.empty()) {
+      std::string problem = loopbackHostProblem(req, ctx.options.port);
+      if (problem.empty()) problem = crossOriginProblem(req);
+      if (!problem.empty()) {
+        // The refused body is not read: the connection ends with this answer.
+        sendProblem(res, makeProblem(403, problem));
+        closeAfterAnswer(res);
+        return httplib::Server::HandlerResponse::Handled;
+      }
     }
     const bool has_body = req.has_header("Transfer-Encoding") ||
                           req.get_header_value<std::uint64_t>("Content-Length") > 0;
@@ -1053,11 +1137,14 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
         } else if (res.status == 413) {
           problem = makeProblem(413, "the body is larger than the limit");
         } else if (res.status == 400) {
+          // What follows a request httplib could not parse cannot be trusted as a request.
           problem = makeProblem(400, "malformed request (request line, headers or body)");
         } else {
           problem = makeProblem(res.status, "the request could not be served");
         }
         sendProblem(res, problem);
+        // What follows a request httplib could not parse cannot be trusted as a request.
+        if (res.status == 400 || res.status == 414) closeAfterAnswer(res);
         return httplib::Server::HandlerResponse::Handled;
       }));
 
@@ -1076,7 +1163,8 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
       entry.path = req.path;
       entry.status = res.status;
       entry.bytes_in = t_request.bytes_in;
-      entry.bytes_out = res.body.size();
+      // A closing answer (closeAfterAnswer) has its body in a provider.
+      entry.bytes_out = res.body.empty() ? res.content_length_ : res.body.size();
       entry.ms =
           t_request.active
               ? std::chrono::duration<double, std::milli>(Clock::now() - t_request.start).count()

@@ -31,6 +31,9 @@ struct ApiOptions {
   std::uint64_t min_upload_bytes_per_s = 16 * 1024;
   /// Seconds an upload runs before min_upload_bytes_per_s applies (30).
   int upload_rate_grace_s = 30;
+  /// The port the server listens on; without a token, a Host naming another port is
+  /// refused (0: any port).
+  int port = 0;
   /// Largest JSON request body, bytes (64 KiB).
   std::size_t max_json_bytes = 64 * 1024;
   /// Parameters of the analyses, echoed in assembly reports.
@@ -60,6 +63,8 @@ struct ApiContext {
   std::function<void(const RequestLog&)> log_request;
   /// Receives internal failures (the client only sees "internal error").
   std::function<void(const std::string&)> log_error;
+  /// Receives 503 and 507 answers' reasons (conditions of the site, not faults).
+  std::function<void(const std::string&)> log_warning;
   std::atomic<int> active_uploads{0};
   /// Counts every answered request and serves GET /metrics; none: /metrics answers 404.
   Metrics* metrics = nullptr;

@@ -1,6 +1,8 @@
 #include "api/Problem.h"
 
 #include "engine/core/Error.h"
+#include "storage/Database.h"
+#include "storage/ScanFiles.h"
 
 namespace towerscan::api {
 namespace {
@@ -37,6 +39,8 @@ std::string reasonPhrase(int status) {
       return "Request Header Fields Too Large";
     case 500:
       return "Internal Server Error";
+    case 501:
+      return "Not Implemented";
     case 503:
       return "Service Unavailable";
     case 507:
@@ -84,6 +88,13 @@ Problem problemFrom(const std::exception& error) {
   }
   if (const auto* engine_error = dynamic_cast<const engine::Error*>(&error)) {
     return makeProblem(statusFor(engine_error->kind()), engine_error->what());
+  }
+  // A full disk is the site's to fix, not a server fault: 507 wherever it strikes.
+  if (const auto* db = dynamic_cast<const storage::DbError*>(&error); db && db->isFull()) {
+    return makeProblem(507, "the database's disk is full; free space and retry");
+  }
+  if (const auto* file = dynamic_cast<const storage::FileError*>(&error); file && file->noSpace()) {
+    return makeProblem(507, "the data disk is full; free space and retry");
   }
   return makeProblem(500, "internal error; see the server log");
 }

@@ -23,7 +23,8 @@ struct Problem {
 [[nodiscard]] Problem makeProblem(int status, std::string detail);
 
 /// Maps any exception to a problem: engine::Error by its kind, ApiError by its
-/// status, anything else to a 500 whose detail names no internals.
+/// status, a full disk (SQLITE_FULL, ENOSPC) to 507, anything else to a 500 whose detail
+/// names no internals.
 [[nodiscard]] Problem problemFrom(const std::exception& error);
 
 /// Thrown by handlers to answer with a given status and detail.

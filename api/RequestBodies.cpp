@@ -6,7 +6,11 @@
 #include "engine/core/Error.h"
 #include "engine/registration/Stations.h"
 
+#include <cmath>
+#include <cstdio>
+#include <set>
 #include <string>
+#include <vector>
 
 namespace towerscan::api {
 namespace {
@@ -30,8 +34,23 @@ std::int64_t scanIdField(const json& body, const char* key) {
 json parseJsonBody(std::string_view text) {
   if (text.empty()) throw ApiError(400, "a JSON body is required");
   if (jsonDepth(text) > kMaxJsonDepth) throw ApiError(400, "the JSON body is nested too deeply");
+  // nlohmann keeps the last of two equal keys; a client meaning the first would get an
+  // answer to another question, so duplicates are refused.
+  std::vector<std::set<std::string>> keys;
+  const json::parser_callback_t no_duplicates = [&keys](int, json::parse_event_t event,
+                                                        json& parsed) {
+    if (event == json::parse_event_t::object_start) {
+      keys.emplace_back();
+    } else if (event == json::parse_event_t::object_end) {
+      keys.pop_back();
+    } else if (event == json::parse_event_t::key &&
+               !keys.back().insert(parsed.get<std::string>()).second) {
+      throw ApiError(400, "the JSON body repeats the key \"" + parsed.get<std::string>() + "\"");
+    }
+    return true;
+  };
   try {
-    return json::parse(text);
+    return json::parse(text, no_duplicates);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e400
     throw ApiError(400, std::string("the body is not valid JSON: ") + e.what());
   }
@@ -68,6 +87,15 @@ Eigen::Matrix4d parseStationTransform(std::string_view text, const std::string& 
   }
   try {
     const Eigen::Matrix4d m = transformFromJson(value, what);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double mm = m(axis, 3) * mm_per_unit;
+      if (!(std::abs(mm) <= kMaxTranslationMm)) {
+        char why[96];
+        std::snprintf(why, sizeof why, ": the %c translation %g mm is beyond +-%g mm", "xyz"[axis],
+                      mm, kMaxTranslationMm);
+        throw ApiError(422, what + why);
+      }
+    }
     (void)engine::rigidTransform(m, mm_per_unit, what);
     return m;
   } catch (const engine::Error& e) {

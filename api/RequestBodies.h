@@ -11,8 +11,9 @@
 
 namespace towerscan::api {
 
-/// The document of a non-empty JSON body. 400 for an empty body, nesting deeper than 16
-/// or invalid JSON. The size limit is the reader's (the handler counts bytes as they come).
+/// The document of a non-empty JSON body. 400 for an empty body, nesting deeper than 16,
+/// a key repeated in one object or invalid JSON. The size limit is the reader's (the handler counts
+/// bytes as they come).
 [[nodiscard]] nlohmann::json parseJsonBody(std::string_view text);
 
 /// POST /api/v1/assembly-checks.
@@ -29,7 +30,13 @@ struct CheckRequest {
 
 /// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,
 /// translation in the scan's units (`mm_per_unit` converts). 400 naming `what` when it is not
-/// JSON; 422 unless it is 4 rows of 4 numbers (or 16 numbers) forming a rigid matrix.
+/// JSON; 422 unless it is 4 rows of 4 numbers (or 16 numbers) forming a rigid matrix whose
+/// translation is within kMaxTranslationMm on each axis.
+/// The largest station translation accepted, mm per axis: 1e10 mm (10 000 km) is the
+/// largest UTM northing, so any georeferenced frame fits, while 1e308 (which overflows once
+/// converted from metres) is refused at upload instead of failing the analysis later.
+inline constexpr double kMaxTranslationMm = 1e10;
+
 [[nodiscard]] Eigen::Matrix4d parseStationTransform(std::string_view text, const std::string& what,
                                                     double mm_per_unit);
 

@@ -13,6 +13,30 @@ int hexValue(char c) {
   return -1;
 }
 
+// Spaces, zero-width characters, direction marks and overrides: a name made only of these
+// shows as nothing (or as another name) in every list.
+bool isInvisible(std::uint32_t code) {
+  return code == 0x20 || code == 0xA0 || code == 0x061C || code == 0x115F || code == 0x1160 ||
+         code == 0x1680 || code == 0x180E || (code >= 0x2000 && code <= 0x200F) ||
+         (code >= 0x2028 && code <= 0x202F) || (code >= 0x205F && code <= 0x206F) ||
+         code == 0x3000 || code == 0x3164 || code == 0xFEFF || code == 0xFFA0;
+}
+
+// True when valid UTF-8 `text` has a code point other than the invisible ones.
+bool hasVisibleCharacter(std::string_view text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    const std::size_t extra = c < 0x80 ? 0 : (c & 0xE0) == 0xC0 ? 1 : (c & 0xF0) == 0xE0 ? 2 : 3;
+    std::uint32_t code = extra == 0 ? c : c & (0x3F >> extra);
+    for (std::size_t k = 1; k <= extra; ++k) {
+      code = (code << 6) | (static_cast<unsigned char>(text[i + k]) & 0x3F);
+    }
+    if (!isInvisible(code)) return true;
+    i += extra + 1;
+  }
+  return false;
+}
+
 }  // namespace
 
 std::optional<std::string> percentDecode(std::string_view text) {
@@ -75,6 +99,9 @@ std::string nameProblem(std::string_view field, const std::optional<std::string>
   for (const char c : *value) {
     const auto u = static_cast<unsigned char>(c);
     if (u < 0x20 || u == 0x7F) return name + " contains a control character";
+  }
+  if (!hasVisibleCharacter(*value)) {
+    return name + " has no visible character (only spaces, zero-width or direction marks)";
   }
   return {};
 }

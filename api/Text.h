@@ -14,7 +14,8 @@ namespace towerscan::api {
 [[nodiscard]] bool isValidUtf8(std::string_view text);
 
 /// Why `value` is not acceptable as a tower or segment name ("" when it is): required,
-/// at most 200 bytes, valid UTF-8, no control characters. Any other character is fine:
+/// at most 200 bytes, valid UTF-8, no control characters, at least one character that is not
+/// a space, zero-width character or direction mark. Any other character is fine:
 /// names are only ever stored and compared, never used as paths.
 [[nodiscard]] std::string nameProblem(std::string_view field,
                                       const std::optional<std::string>& value);

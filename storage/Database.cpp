@@ -18,6 +18,10 @@ bool DbError::isConstraint() const {
   return (code_ & 0xff) == SQLITE_CONSTRAINT;
 }
 
+bool DbError::isFull() const {
+  return (code_ & 0xff) == SQLITE_FULL;
+}
+
 Statement::Statement(Database& db, std::string_view sql) : db_(db) {
   if (sqlite3_prepare_v2(db.handle(), sql.data(), static_cast<int>(sql.size()), &stmt_, nullptr) !=
       SQLITE_OK) {

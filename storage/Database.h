@@ -20,6 +20,8 @@ class DbError : public std::runtime_error {
   [[nodiscard]] int code() const { return code_; }
   /// True for UNIQUE / PRIMARY KEY violations.
   [[nodiscard]] bool isConstraint() const;
+  /// True for SQLITE_FULL: the database's disk (or its page limit) is full.
+  [[nodiscard]] bool isFull() const;
 
  private:
   int code_;

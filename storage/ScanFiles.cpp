@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cstring>
 #include <random>
 #include <set>
@@ -53,6 +54,14 @@ std::filesystem::path DataDir::scanPath(std::int64_t scan_id, std::string_view e
   return scansDir() / (std::to_string(scan_id) + "." + std::string(extension));
 }
 
+std::string DataDir::storedScanPath(std::int64_t scan_id, std::string_view extension) {
+  return "scans/" + std::to_string(scan_id) + "." + std::string(extension);
+}
+
+std::filesystem::path DataDir::resolve(const std::string& stored) const {
+  return scansDir() / std::filesystem::path(stored).filename();
+}
+
 int DataDir::removePartialUploads() const {
   int removed = 0;
   for (const auto& entry : std::filesystem::directory_iterator(uploadsDir())) {
@@ -64,12 +73,15 @@ int DataDir::removePartialUploads() const {
   return removed;
 }
 
-int DataDir::removeOrphanScans(const std::vector<std::string>& known_paths) const {
-  std::set<std::filesystem::path> known;
-  for (const auto& p : known_paths) known.insert(std::filesystem::path(p).lexically_normal());
+int DataDir::removeOrphanScans(const std::vector<std::int64_t>& known_scan_ids) const {
+  const std::set<std::int64_t> known(known_scan_ids.begin(), known_scan_ids.end());
   int removed = 0;
   for (const auto& entry : std::filesystem::directory_iterator(scansDir())) {
-    if (!entry.is_regular_file() || known.count(entry.path().lexically_normal())) continue;
+    if (!entry.is_regular_file()) continue;
+    const std::string name = entry.path().filename().string();
+    std::int64_t id = 0;
+    const auto [end, ec] = std::from_chars(name.data(), name.data() + name.size(), id);
+    if (ec != std::errc{} || end == name.data() || *end != '.' || known.count(id)) continue;
     std::error_code ignored;
     if (std::filesystem::remove(entry.path(), ignored)) ++removed;
   }

@@ -38,10 +38,19 @@ class DataDir {
   /// data-dir/scans/<id>.<extension>; the extension is one of ours (e.g. "ply").
   [[nodiscard]] std::filesystem::path scanPath(std::int64_t scan_id,
                                                std::string_view extension) const;
+  /// What a database row stores for that file: "scans/<id>.<extension>", relative to the
+  /// data dir, so that the same folder reached by another path (absolute, a symlink, a
+  /// restored copy) still finds its files.
+  [[nodiscard]] static std::string storedScanPath(std::int64_t scan_id, std::string_view extension);
+  /// The file a row's stored path names: its file name in scans/ (rows written before paths
+  /// were relative hold the data dir as it was then written, which may no longer lead there).
+  [[nodiscard]] std::filesystem::path resolve(const std::string& stored) const;
   /// At start: uploads that never completed (a crash mid-upload). Returns how many.
   int removePartialUploads() const;
-  /// At start: scan files without a database row (a crash between rename and commit).
-  int removeOrphanScans(const std::vector<std::string>& known_paths) const;
+  /// At start: scan files whose scan id has no database row (a crash between rename and
+  /// commit). Only files named <id>.… are candidates: a file whose id has a row, or any
+  /// other file, is never deleted.
+  int removeOrphanScans(const std::vector<std::int64_t>& known_scan_ids) const;
   /// Bytes free for an unprivileged writer on the data dir's file system.
   [[nodiscard]] std::uintmax_t freeBytes() const;
 

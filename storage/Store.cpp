@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cstring>
+#include <tuple>
 
 namespace towerscan::storage {
 namespace {
@@ -252,12 +253,39 @@ std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
   });
 }
 
-std::vector<std::string> Store::scanFilePaths() {
+std::vector<Id> Store::scanIds() {
   return with([&](Database& db) {
-    Statement s(db, "SELECT file_path FROM scans UNION SELECT path FROM station_files");
-    std::vector<std::string> paths;
-    while (s.step()) paths.push_back(s.text(0));
-    return paths;
+    Statement s(db, "SELECT id FROM scans");
+    std::vector<Id> ids;
+    while (s.step()) ids.push_back(s.integer(0));
+    return ids;
+  });
+}
+
+int Store::relativizeFilePaths() {
+  return with([&](Database& db) {
+    Transaction tx(db);
+    int changed = 0;
+    for (const auto& [table, column, key] :
+         {std::tuple{"scans", "file_path", "id"}, std::tuple{"station_files", "path", "rowid"}}) {
+      std::vector<std::pair<Id, std::string>> updates;
+      Statement s(db, std::string("SELECT ") + key + ", " + column + " FROM " + table + " WHERE " +
+                          column + " NOT LIKE 'scans/%'");
+      while (s.step()) {
+        updates.emplace_back(s.integer(0),
+                             "scans/" + std::filesystem::path(s.text(1)).filename().string());
+      }
+      for (const auto& [id, path] : updates) {
+        Statement(db,
+                  std::string("UPDATE ") + table + " SET " + column + " = ? WHERE " + key + " = ?")
+            .bind(1, path)
+            .bind(2, id)
+            .run();
+        ++changed;
+      }
+    }
+    tx.commit();
+    return changed;
   });
 }
 

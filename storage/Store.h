@@ -151,7 +151,11 @@ class Store {
   [[nodiscard]] std::optional<StoredResponse> responseForKey(const std::string& key);
   [[nodiscard]] std::optional<ScanRow> scan(Id id);
   [[nodiscard]] std::vector<ScanRow> scansOfSegment(Id segment_id);
-  [[nodiscard]] std::vector<std::string> scanFilePaths();
+  /// Every scan id with a row (the files the start-up sweep keeps).
+  [[nodiscard]] std::vector<Id> scanIds();
+  /// Rewrites stored file paths that are not yet "scans/<name>" (rows written before paths
+  /// were relative to the data dir) to that form; returns how many rows changed.
+  int relativizeFilePaths();
 
   [[nodiscard]] std::vector<TowerRow> towers();
   [[nodiscard]] std::optional<TowerRow> tower(const std::string& name);

@@ -14,9 +14,12 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 #include <cerrno>
+#include <condition_variable>
 #include <csignal>
 #include <iostream>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 namespace towerscan::server {
 namespace {
@@ -36,9 +39,13 @@ extern "C" void onStop(int /*signal*/) {
   stop_requested = 1;
 }
 
-// Whole lines to the events descriptor. Errors are ignored: without a reader the parent is
-// gone, and its death signal ends this process.
+std::mutex emit_mutex;
+
+// Whole lines to the events descriptor, one writer at a time (the heartbeat thread also
+// writes). Errors are ignored: without a reader the parent is gone, and its death signal
+// ends this process.
 void emit(const std::string& line) {
+  const std::lock_guard lock(emit_mutex);
   std::size_t written = 0;
   while (written < line.size()) {
     const ssize_t n = ::write(kJobEventsFd, line.data() + written, line.size() - written);
@@ -47,6 +54,51 @@ void emit(const std::string& line) {
     written += static_cast<std::size_t>(n);
   }
 }
+
+// Sends "beat" every kHeartbeatInterval while a job runs, from a thread of its own, so that
+// the server's watchdog can tell a long stage from a stopped or wedged process.
+class Heartbeat {
+ public:
+  Heartbeat() {
+    // SIGTERM must reach the main thread, where it ends the wait for the next job id: the
+    // thread starts with it blocked.
+    sigset_t term;
+    sigemptyset(&term);
+    sigaddset(&term, SIGTERM);
+    sigset_t before;
+    pthread_sigmask(SIG_BLOCK, &term, &before);
+    thread_ = std::thread([this] {
+      std::unique_lock lock(mutex_);
+      while (!quit_) {
+        if (beating_) emit(heartbeatEvent());
+        wake_.wait_for(lock, kHeartbeatInterval);
+      }
+    });
+    pthread_sigmask(SIG_SETMASK, &before, nullptr);
+  }
+  ~Heartbeat() {
+    {
+      const std::lock_guard lock(mutex_);
+      quit_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  Heartbeat(const Heartbeat&) = delete;
+  Heartbeat& operator=(const Heartbeat&) = delete;
+
+  void beating(bool on) {
+    const std::lock_guard lock(mutex_);
+    beating_ = on;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool beating_ = false;
+  bool quit_ = false;
+  std::thread thread_;
+};
 
 int runJobCommand(const RunJobFlags& flags) {
   if (!tieToParent(static_cast<pid_t>(flags.parent_pid))) return kExitFailure;
@@ -59,19 +111,23 @@ int runJobCommand(const RunJobFlags& flags) {
   try {
     storage::Store store(storage::DataDir(flags.data_dir).databasePath());
     WorkerOptions options;
+    options.data_dir = flags.data_dir;
     options.analysis.threads = flags.threads;
     options.progress_interval_ms = flags.progress_interval_ms;
     options.log = [](const std::string& line) { emit(logEvent(line)); };
     options.stage_finished = [](std::string_view stage, double ms) { emit(stageEvent(stage, ms)); };
+    Heartbeat heartbeat;
     for (std::string line; stop_requested == 0 && std::getline(std::cin, line);) {
       const storage::Id id = std::stoll(line);
       emit(startEvent(id));
+      heartbeat.beating(true);
       const auto job = store.job(id);
       if (job && job->state == storage::JobState::Running) {
         runJob(store, *job, options, [] { return stop_requested == 0; });
       } else {
         emit(logEvent("job " + line + " is not running any more; nothing to do"));
       }
+      heartbeat.beating(false);
       emit(doneEvent(id));
       // An idle analysis process holds no memory of its last scan.
       ::malloc_trim(0);

@@ -2,7 +2,9 @@
 #include "api/Metrics.h"
 #include "server/cli/Commands.h"
 #include "server/service/Config.h"
+#include "server/service/HttpThreads.h"
 #include "server/service/WorkerPool.h"
+#include "storage/DataLock.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
@@ -116,13 +118,50 @@ int serve(const ServeFlags& flags) {
 
   ServiceLog log(config.log_format == "json");
   try {
+    // Nothing in the folder is touched before the lock and the port are ours: a second
+    // server, or one whose port is taken, exits leaving the first one's uploads and jobs as
+    // they were.
+    const storage::DataLock lock(config.data_dir);
+    httplib::Server http;
+    const auto http_threads = static_cast<std::size_t>(config.http_threads);
+    const auto spare_threads = static_cast<std::size_t>(config.http_spare_threads);
+    http.new_task_queue = [http_threads, spare_threads] {
+      return new HttpThreads(http_threads, spare_threads);
+    };
+    http.set_read_timeout(config.timeout_s, 0);
+    http.set_write_timeout(config.timeout_s, 0);
+    // httplib writes headers and body separately; Nagle plus delayed ACKs would add 40 ms.
+    http.set_tcp_nodelay(true);
+    http.set_keep_alive_timeout(5);
+    http.set_keep_alive_max_count(1000);
+    // httplib listens with a backlog of 5: a burst of connections (50 pollers starting at
+    // once) overflows it, and each dropped handshake waits 1 s for the SYN-ACK retransmit.
+    // The socket is captured here and its backlog widened after binding.
+    int listen_fd = -1;
+    http.set_socket_options([&listen_fd](int sock) {
+      int yes = 1;
+      ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+      listen_fd = sock;
+    });
+    const int port = config.port == 0
+                         ? http.bind_to_any_port(config.bind)
+                         : (http.bind_to_port(config.bind, config.port) ? config.port : -1);
+    if (port < 0) {
+      log.error("cannot listen on " + config.bind + ":" + std::to_string(config.port));
+      return kExitFailure;
+    }
+
     const storage::DataDir data(config.data_dir);
     if (const int removed = data.removePartialUploads()) {
       log.warn("removed " + std::to_string(removed) +
                " incomplete upload(s) left by a previous run");
     }
     storage::Store store(data.databasePath());
-    if (const int removed = data.removeOrphanScans(store.scanFilePaths())) {
+    if (const int rewritten = store.relativizeFilePaths()) {
+      log.info("stored " + std::to_string(rewritten) +
+               " scan file path(s) relative to the data folder");
+    }
+    if (const int removed = data.removeOrphanScans(store.scanIds())) {
       log.warn("removed " + std::to_string(removed) + " scan file(s) without a database row");
     }
     if (const int requeued = store.requeueRunningJobs()) {
@@ -143,6 +182,7 @@ int serve(const ServeFlags& flags) {
     // with the HTTP threads, and a crash or an OOM kill fails the job, not the server.
     worker_options.executable = "/proc/self/exe";
     worker_options.data_dir = std::filesystem::absolute(data.root()).string();
+    worker_options.heartbeat_timeout_s = config.job_heartbeat_timeout_s;
     WorkerPool workers(store, worker_options);
 
     api::ApiContext context{store,
@@ -150,8 +190,10 @@ int serve(const ServeFlags& flags) {
                             {},
                             [&workers] { workers.wake(); },
                             [&log](const api::RequestLog& r) { log.request(r); },
-                            [&log](const std::string& line) { log.error(line); }};
+                            [&log](const std::string& line) { log.error(line); },
+                            [&log](const std::string& line) { log.warn(line); }};
     context.metrics = &metrics;
+    context.options.port = port;
     context.options.token = config.token;
     context.options.max_upload_bytes = config.max_upload_bytes;
     context.options.max_concurrent_uploads = config.max_concurrent_uploads;
@@ -159,34 +201,8 @@ int serve(const ServeFlags& flags) {
     context.options.min_upload_bytes_per_s = config.min_upload_bytes_per_s;
     context.options.upload_rate_grace_s = config.upload_rate_grace_s;
     context.options.analysis = worker_options.analysis;
-
-    httplib::Server http;
-    const auto http_threads = static_cast<std::size_t>(config.http_threads);
-    http.new_task_queue = [http_threads] { return new httplib::ThreadPool(http_threads); };
-    http.set_read_timeout(config.timeout_s, 0);
-    http.set_write_timeout(config.timeout_s, 0);
-    // httplib writes headers and body separately; Nagle plus delayed ACKs would add 40 ms.
-    http.set_tcp_nodelay(true);
-    http.set_keep_alive_timeout(5);
-    http.set_keep_alive_max_count(1000);
-    // httplib listens with a backlog of 5: a burst of connections (50 pollers starting at
-    // once) overflows it, and each dropped handshake waits 1 s for the SYN-ACK retransmit.
-    // The socket is captured here and its backlog widened after binding.
-    int listen_fd = -1;
-    http.set_socket_options([&listen_fd](int sock) {
-      int yes = 1;
-      ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
-      listen_fd = sock;
-    });
     api::mountApi(http, context);
 
-    const int port = config.port == 0
-                         ? http.bind_to_any_port(config.bind)
-                         : (http.bind_to_port(config.bind, config.port) ? config.port : -1);
-    if (port < 0) {
-      log.error("cannot listen on " + config.bind + ":" + std::to_string(config.port));
-      return kExitFailure;
-    }
     if (::listen(listen_fd, SOMAXCONN) != 0) {
       log.warn("cannot widen the listen backlog; bursts of new connections may stall");
     }
@@ -250,8 +266,12 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--upload-rate-grace-s", "upload_rate_grace_s",
       "seconds before the upload rate limit applies (default 30)");
   add("--http-threads", "http_threads", "HTTP connection threads (default 64)");
+  add("--http-spare-threads", "http_spare_threads",
+      "threads started when every HTTP thread is busy, ended when idle (default 256)");
   add("--timeout-s", "timeout_s", "socket read/write timeout, seconds (default 30)");
   add("--log-format", "log_format", "text or json (default text)");
+  add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
+      "kill and fail a job whose analysis process is silent this long (default 60)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([command, flags, options, &exit_code] {
     for (const auto& [key, value] : *options) {

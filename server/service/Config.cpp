@@ -62,8 +62,10 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"min_upload_bytes_per_s", "slowest accepted upload after 30 s"},
       {"upload_rate_grace_s", "seconds before the upload rate is checked"},
       {"http_threads", "HTTP connection threads"},
+      {"http_spare_threads", "threads started when every HTTP thread is busy"},
       {"timeout_s", "socket read/write timeout"},
       {"log_format", "text or json"},
+      {"job_heartbeat_timeout_s", "silence after which a job's analysis process is killed"},
   };
   return keys;
 }
@@ -170,7 +172,13 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   }
   if (const auto* v = get("http_threads"))
     config.http_threads = parseInt("http_threads", *v, 2, 4096);
+  if (const auto* v = get("http_spare_threads")) {
+    config.http_spare_threads = parseInt("http_spare_threads", *v, 0, 4096);
+  }
   if (const auto* v = get("timeout_s")) config.timeout_s = parseInt("timeout_s", *v, 1, 3600);
+  if (const auto* v = get("job_heartbeat_timeout_s")) {
+    config.job_heartbeat_timeout_s = parseInt("job_heartbeat_timeout_s", *v, 2, 86400);
+  }
   if (const auto* v = get("log_format")) {
     if (*v != "text" && *v != "json") throw ConfigError("log_format: must be text or json");
     config.log_format = *v;

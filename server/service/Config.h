@@ -39,10 +39,16 @@ struct ServeConfig {
   int upload_rate_grace_s = 30;
   /// HTTP connection threads (each keep-alive client holds one).
   int http_threads = 64;
+  /// More threads started when all http_threads are busy (slow or idle clients), ended
+  /// after 5 s idle; so a few drip-feeding clients cannot take every thread.
+  int http_spare_threads = 256;
   /// Socket read and write timeouts, seconds (a stalled upload ends after this).
   int timeout_s = 30;
   /// "text" or "json".
   std::string log_format = "text";
+  /// A job whose analysis process sends no heartbeat (one a second) for this long is
+  /// killed and failed with that reason, seconds.
+  int job_heartbeat_timeout_s = 60;
 };
 
 /// The keys a config file or TOWERSCAN_* variable may set.

@@ -137,14 +137,21 @@ ChildExit JobRunner::reap() {
 
 std::optional<ChildExit> JobRunner::run(std::int64_t job_id,
                                         const std::function<void(std::string_view line)>& on_line,
-                                        const std::function<bool()>& stop_requested) {
+                                        const std::function<bool()>& stop_requested,
+                                        const RunLimits& limits) {
+  using Clock = std::chrono::steady_clock;
   const std::string start_line = startEvent(job_id);
   const std::string done_line = doneEvent(job_id);
+  const std::string beat_line = heartbeatEvent();
   bool stop_sent = false;
   for (int attempt = 0;; ++attempt) {
     if (pid_ < 0) start();
     const std::string id = std::to_string(job_id) + "\n";
     bool started = false;
+    bool unresponsive = false;
+    bool cancelled = false;
+    auto last_heard = Clock::now();
+    auto next_cancel_check = last_heard + std::chrono::seconds(1);
     if (::send(to_child_, id.data(), id.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(id.size())) {
       std::string pending;
       char chunk[4096];
@@ -153,6 +160,20 @@ std::optional<ChildExit> JobRunner::run(std::int64_t job_id,
           ::kill(pid_, SIGTERM);
           stop_sent = true;
         }
+        const auto now = Clock::now();
+        if (limits.cancel_requested && now >= next_cancel_check) {
+          next_cancel_check = now + std::chrono::seconds(1);
+          if (limits.cancel_requested()) {
+            ::kill(pid_, SIGKILL);
+            cancelled = true;
+            break;
+          }
+        }
+        if (limits.heartbeat_timeout.count() > 0 && now - last_heard > limits.heartbeat_timeout) {
+          ::kill(pid_, SIGKILL);
+          unresponsive = true;
+          break;
+        }
         pollfd ready{from_child_, POLLIN, 0};
         const int n_ready = ::poll(&ready, 1, 100);
         if (n_ready < 0 && errno != EINTR) break;
@@ -160,6 +181,7 @@ std::optional<ChildExit> JobRunner::run(std::int64_t job_id,
         const ssize_t n = ::read(from_child_, chunk, sizeof chunk);
         if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
         if (n <= 0) break;
+        last_heard = Clock::now();
         pending.append(chunk, static_cast<std::size_t>(n));
         for (std::size_t end = pending.find('\n'); end != std::string::npos;
              end = pending.find('\n')) {
@@ -168,20 +190,28 @@ std::optional<ChildExit> JobRunner::run(std::int64_t job_id,
           if (line == done_line) return std::nullopt;
           if (line == start_line) {
             started = true;
-          } else {
+          } else if (line != beat_line) {
             on_line(std::string_view(line).substr(0, line.size() - 1));
           }
         }
       }
       if (!pending.empty()) on_line(pending);
     }
-    const ChildExit exit = reap();
+    ChildExit exit = reap();
+    exit.cancelled = cancelled;
+    exit.unresponsive = unresponsive;
+    if (unresponsive) exit.silent_s = static_cast<int>(limits.heartbeat_timeout.count());
     // A process that had died while idle never saw this job: start another, once.
-    if (started || attempt > 0 || stop_sent) return exit;
+    if (started || attempt > 0 || stop_sent || cancelled || unresponsive) return exit;
   }
 }
 
 std::string describe(const ChildExit& exit) {
+  if (exit.unresponsive) {
+    return "sent no heartbeat for " + std::to_string(exit.silent_s) +
+           " s (stopped or wedged) and was killed";
+  }
+  if (exit.cancelled) return "was killed on the job's cancel request";
   if (!exit.signalled) return "exited with status " + std::to_string(exit.code);
   const char* name = sigabbrev_np(exit.signal);
   std::string note = name != nullptr ? std::string("SIG") + name : std::string();
@@ -203,6 +233,10 @@ std::string startEvent(std::int64_t job_id) {
 
 std::string doneEvent(std::int64_t job_id) {
   return "done " + std::to_string(job_id) + "\n";
+}
+
+std::string heartbeatEvent() {
+  return "beat\n";
 }
 
 std::string logEvent(std::string_view text) {

@@ -35,11 +35,19 @@ std::span<const float> sampleXy(const std::optional<engine::FaceAnalysis>& face)
   return {face->sample_mm.front().data(), 2 * face->sample_mm.size()};
 }
 
-std::vector<engine::StationFile> stationFiles(const std::vector<storage::StationFileRow>& rows) {
+// A row's stored path as a file: relative to the data dir (see DataDir::resolve); a
+// worker without a data dir (tests) takes it as it is.
+std::filesystem::path scanFile(const WorkerOptions& options, const std::string& stored) {
+  if (options.data_dir.empty()) return stored;
+  return storage::DataDir(options.data_dir).resolve(stored);
+}
+
+std::vector<engine::StationFile> stationFiles(const std::vector<storage::StationFileRow>& rows,
+                                              const WorkerOptions& options) {
   std::vector<engine::StationFile> files;
   for (const auto& row : rows) {
     engine::StationFile file;
-    file.path = row.path;
+    file.path = scanFile(options, row.path);
     file.label = row.original_name.value_or("station " + std::to_string(row.index));
     file.format = engine::formatFromExtension("scan." + row.format);
     if (row.transform_json) {
@@ -101,13 +109,13 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
     std::optional<engine::StationsScan> stations;
     engine::ScanData data;
     if (station_rows.empty()) {
-      data = engine::readScan(scan->file_path, read);
+      data = engine::readScan(scanFile(options, scan->file_path), read);
     } else {
       engine::StationsParams params;
       params.units = read.units;
       params.register_icp = scan->register_method == "icp";
       params.icp.threads = options.analysis.threads;
-      stations = engine::readStations(stationFiles(station_rows), params);
+      stations = engine::readStations(stationFiles(station_rows, options), params);
       data = std::move(stations->data);
     }
     if (options.stage_finished) options.stage_finished("read", data.elapsed_ms);
@@ -144,9 +152,10 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       }
       return;
     }
-    std::string reason = scrub(e.what(), scan->file_path, label);
+    std::string reason = scrub(e.what(), scanFile(options, scan->file_path).string(), label);
     for (const auto& row : station_rows) {
-      reason = scrub(reason, row.path, label + " station " + std::to_string(row.index));
+      reason = scrub(reason, scanFile(options, row.path).string(),
+                     label + " station " + std::to_string(row.index));
     }
     store.failJob(job.id, reason);
     if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);
@@ -254,16 +263,26 @@ void WorkerPool::run(const storage::JobRow& job, JobRunner* runner) {
   if (!done) return;
   if (done->state == storage::JobState::Succeeded) {
     afterAnalysis(job.scan_id);
-  } else if (done->state == storage::JobState::Failed) {
+  } else if (done->state == storage::JobState::Failed ||
+             done->state == storage::JobState::Cancelled) {
+    // runCheck fails a check whose scan's last job failed or was cancelled, with the reason.
     for (const auto& check : store_.unfinishedChecks(job.scan_id)) {
-      store_.failCheck(check.id, "scan " + std::to_string(job.scan_id) +
-                                     " could not be analysed: " + done->error.value_or("?"));
+      (void)api::runCheck(store_, check, options_.analysis);
     }
   }
 }
 
 void WorkerPool::runInChild(const storage::JobRow& job, JobRunner& runner) {
   const std::string name = "job " + std::to_string(job.id);
+  RunLimits limits;
+  limits.heartbeat_timeout = std::chrono::seconds(options_.heartbeat_timeout_s);
+  limits.cancel_requested = [this, id = job.id] {
+    try {
+      return store_.cancelRequested(id);
+    } catch (const std::exception&) {
+      return false;  // asked again in a second
+    }
+  };
   std::optional<ChildExit> exit;
   try {
     exit = runner.run(
@@ -275,26 +294,52 @@ void WorkerPool::runInChild(const storage::JobRow& job, JobRunner& runner) {
                 if (options_.stage_finished) options_.stage_finished(stage, ms);
               });
         },
-        [this] { return stopping_.load(); });
+        [this] { return stopping_.load(); }, limits);
   } catch (const std::exception& e) {
-    store_.failJob(job.id, "internal error: the analysis could not be started; see the server log");
+    settle(name, [&] {
+      store_.failJob(job.id,
+                     "internal error: the analysis could not be started; see the server log");
+    });
     log(name + ": " + e.what());
     return;
   }
-  const auto after = store_.job(job.id);
+  std::optional<storage::JobRow> after;
+  settle(name, [&] { after = store_.job(job.id); });
   if (!after || after->state != storage::JobState::Running) return;
   // The job is not at an end state: the process stopped before it installed its handler,
-  // crashed or was killed (the OOM killer sends SIGKILL), or said done without finishing.
+  // crashed, was killed (the OOM killer sends SIGKILL; the watchdog and a cancel too), said
+  // done without finishing, or could not write the end state (a full disk).
+  if (exit && exit->cancelled) {
+    settle(name, [&] { store_.markCancelled(job.id); });
+    log(name + " cancelled (analysis process killed)");
+    return;
+  }
   if (stopping_) {
-    store_.requeueJob(job.id);
+    settle(name, [&] { store_.requeueJob(job.id); });
     log(name + " re-queued at shutdown");
     return;
   }
   const std::string reason =
       exit ? "analysis process " + describe(*exit) + " before finishing the job"
            : std::string("internal error: the analysis process left the job unfinished");
-  store_.failJob(job.id, reason);
+  settle(name, [&] { store_.failJob(job.id, reason); });
   log(name + " failed: " + reason);
+}
+
+void WorkerPool::settle(const std::string& what, const std::function<void()>& write) {
+  for (int attempt = 0;; ++attempt) {
+    try {
+      write();
+      if (attempt > 0)
+        log(what + ": the job's state was written after " + std::to_string(attempt) +
+            " failed attempt(s)");
+      return;
+    } catch (const std::exception& e) {
+      if (attempt == 0) log(what + ": cannot write the job's state (retrying): " + e.what());
+    }
+    std::unique_lock lock(mutex_);
+    if (wake_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_.load(); })) return;
+  }
 }
 
 void WorkerPool::afterAnalysis(storage::Id scan_id) {

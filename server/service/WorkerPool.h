@@ -36,8 +36,12 @@ struct WorkerOptions {
   /// When set, the program run as each job's child process (the server's own binary,
   /// /proc/self/exe); empty runs the job on the worker thread.
   std::string executable;
-  /// The data dir the child opens its database in (with `executable`).
+  /// The data dir the child opens its database in (with `executable`), and where stored
+  /// scan paths resolve (DataDir::resolve); empty takes them as they are.
   std::string data_dir;
+  /// With `executable`: a child silent this long (it beats every second) is killed and
+  /// its job failed, seconds.
+  int heartbeat_timeout_s = 60;
 };
 
 /// Thread-safe: wake() and stop() may be called from any thread.
@@ -59,6 +63,10 @@ class WorkerPool {
   void run(const storage::JobRow& job, JobRunner* runner);
   void runInChild(const storage::JobRow& job, JobRunner& runner);
   void afterAnalysis(storage::Id scan_id);
+  /// Runs `write` until it succeeds (a full disk may refuse it for a while), so that a job
+  /// never stays running with no process behind it; gives up only at shutdown, after which
+  /// the next start re-queues the job.
+  void settle(const std::string& what, const std::function<void()>& write);
   void log(const std::string& line) const;
 
   storage::Store& store_;

@@ -1,6 +1,10 @@
 #include "api/Problem.h"
 
 #include "engine/core/Error.h"
+#include "storage/Database.h"
+#include "storage/ScanFiles.h"
+
+#include <cerrno>
 
 #include <gtest/gtest.h>
 
@@ -13,6 +17,15 @@ TEST(ProblemTest, EngineErrorsMapByKindAndKeepTheirStage) {
   EXPECT_EQ(p.status, 422);
   EXPECT_EQ(p.detail, "io.ply: truncated data");
   EXPECT_EQ(p.toJson()["title"], "Unprocessable Content");
+}
+
+TEST(ProblemTest, AFullDiskIs507WhereverItStrikes) {
+  constexpr int kSqliteFull = 13;  // SQLITE_FULL, as the database reports it
+  EXPECT_EQ(problemFrom(storage::DbError("database or disk is full", kSqliteFull)).status, 507);
+  EXPECT_EQ(problemFrom(storage::FileError("write: No space left on device", ENOSPC)).status, 507);
+  EXPECT_EQ(problemFrom(storage::DbError("disk I/O error", 10)).status, 500);
+  EXPECT_EQ(problemFrom(storage::DbError("database or disk is full", kSqliteFull)).title,
+            "Insufficient Storage");
 }
 
 TEST(ProblemTest, UnknownExceptionsLeakNothing) {

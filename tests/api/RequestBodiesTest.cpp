@@ -81,6 +81,22 @@ TEST(RequestBodiesTest, StationTransformsAreRigidMatricesOrClientErrors) {
   EXPECT_EQ(transformStatusOf("[[1,0,0],[0,1,0],[0,0,1]]"), 422);
   EXPECT_EQ(transformStatusOf("[[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"), 422);
   EXPECT_EQ(transformStatusOf("[[-1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"), 422);
+  // Translations in metres here: 1e308 m overflows to infinity in mm; 2e7 m is 2e10 mm.
+  EXPECT_EQ(transformStatusOf("[[1,0,0,1e308],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"), 422);
+  EXPECT_EQ(transformStatusOf("[[1,0,0,0],[0,1,0,-2e7],[0,0,1,0],[0,0,0,1]]"), 422);
+  EXPECT_EQ(transformStatusOf("[[1,0,0,0],[0,1,0,5e6],[0,0,1,0],[0,0,0,1]]"), 0);  // a UTM northing
+}
+
+TEST(RequestBodiesTest, ARepeatedKeyIsRefused) {
+  try {
+    (void)parseCheckRequest(R"({"upper_scan": 1, "lower_scan": 2, "upper_scan": 3})");
+    ADD_FAILURE() << "accepted";
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_NE(std::string(e.what()).find("\"upper_scan\""), std::string::npos) << e.what();
+  }
+  // The same key in two objects is no repeat.
+  EXPECT_NO_THROW((void)parseJsonBody(R"({"a": {"k": 1}, "b": {"k": 2}})"));
 }
 
 }  // namespace

@@ -62,7 +62,7 @@ TEST(RoutesTest, EveryRouteHasAHandler) {
   testing::TempDir dir;
   storage::DataDir data(dir.path());
   storage::Store store(data.databasePath());
-  ApiContext context{store, data, {}, {}, {}, {}};
+  ApiContext context{store, data, {}, {}, {}, {}, {}};
   httplib::Server server;
   EXPECT_NO_THROW(mountApi(server, context));
 }

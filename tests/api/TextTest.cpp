@@ -30,6 +30,17 @@ TEST(TextTest, NamesAreRequiredBoundedAndPrintable) {
   EXPECT_EQ(nameProblem("tower", std::string("'; DROP TABLE towers; --")), "");
 }
 
+TEST(TextTest, NamesMadeOnlyOfInvisibleCharactersAreRefused) {
+  const std::string none =
+      "tower has no visible character (only spaces, zero-width or direction marks)";
+  EXPECT_EQ(nameProblem("tower", std::string("   ")), none);
+  EXPECT_EQ(nameProblem("tower", std::string("\xE2\x80\x8B")), none);              // U+200B
+  EXPECT_EQ(nameProblem("tower", std::string("\xE2\x80\xAE\xE2\x80\xAC")), none);  // RLO PDF
+  EXPECT_EQ(nameProblem("tower", std::string("\xEF\xBB\xBF \xC2\xA0")), none);     // BOM NBSP
+  EXPECT_EQ(nameProblem("tower", std::string(" T1 ")), "");
+  EXPECT_EQ(nameProblem("tower", std::string("\xE5\xA1\x94")), "");  // 塔
+}
+
 TEST(TextTest, JsonDepthIgnoresBracketsInStrings) {
   EXPECT_EQ(jsonDepth(R"({"a": [1, {"b": "[[[["}]})"), 3);
   EXPECT_EQ(jsonDepth(std::string(1000, '[')), 1000);

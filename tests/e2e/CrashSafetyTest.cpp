@@ -39,11 +39,14 @@ std::string integrityCheck(const std::filesystem::path& db_path) {
   return result;
 }
 
+// The rows' files, resolved as the server does: relative to the data dir.
 std::set<std::string> scanFilesInDatabase(const std::filesystem::path& db_path) {
   storage::Database db(db_path.string());
   storage::Statement s(db, "SELECT file_path FROM scans");
   std::set<std::string> paths;
-  while (s.step()) paths.insert(std::filesystem::path(s.text(0)).lexically_normal().string());
+  while (s.step()) {
+    paths.insert((db_path.parent_path() / s.text(0)).lexically_normal().string());
+  }
   return paths;
 }
 

@@ -210,5 +210,54 @@ TEST_F(JobProcessTest, CancelStopsTheAnalysisProcessAtItsNextBoundary) {
   EXPECT_EQ(server.terminate(), 0) << server.log();
 }
 
+// Waits until the job is running its analysis (past the claim), so that a signal to the
+// child lands inside the job.
+void waitUntilRunning(httplib::Client& client, std::int64_t job) {
+  (void)pollJob(
+      client, job, [](const json& seen) { return seen.value("state", "") == "running"; },
+      std::chrono::seconds(30));
+}
+
+TEST_F(JobProcessTest, AStoppedAnalysisProcessIsKilledByTheWatchdogAndItsJobFails) {
+  ServerProcess server(data, kToken, {"--workers", "1", "--job-heartbeat-timeout-s", "3"});
+  auto client = server.client();
+  const std::int64_t job = uploadScan(client, "A");
+  const auto child = findChild(server.pid(), std::chrono::seconds(30));
+  ASSERT_TRUE(child) << server.log();
+  waitUntilRunning(client, job);
+  ASSERT_EQ(::kill(*child, SIGSTOP), 0);
+  const auto stopped = std::chrono::steady_clock::now();
+  const json failed = waitForJob(client, job, std::chrono::seconds(30));
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - stopped).count();
+  ASSERT_EQ(failed["state"], "failed") << failed.dump() << server.log();
+  EXPECT_NE(failed.value("error", "").find("sent no heartbeat for 3 s"), std::string::npos)
+      << failed.dump();
+  EXPECT_GE(waited, 2.5);
+  EXPECT_TRUE(deadWithin(*child, std::chrono::seconds(5)));
+  // The worker is free again: the next job gets a new analysis process.
+  const json next = waitForJob(client, uploadScan(client, "B"));
+  EXPECT_EQ(next["state"], "succeeded") << next.dump() << server.log();
+}
+
+TEST_F(JobProcessTest, ACancelKillsAnAnalysisProcessThatReachesNoBoundary) {
+  ServerProcess server(data, kToken, {"--workers", "1"});
+  auto client = server.client();
+  const std::int64_t job = uploadScan(client, "A");
+  const auto child = findChild(server.pid(), std::chrono::seconds(30));
+  ASSERT_TRUE(child) << server.log();
+  waitUntilRunning(client, job);
+  // Stopped, it reaches no stage boundary and sends no heartbeat (the watchdog's 60 s are
+  // far off): only the cancel can end it.
+  ASSERT_EQ(::kill(*child, SIGSTOP), 0);
+  auto cancel = client.Delete("/api/v1/jobs/" + std::to_string(job));
+  ASSERT_TRUE(cancel);
+  ASSERT_EQ(cancel->status, 202) << cancel->body;
+  const json ended = waitForJob(client, job, std::chrono::seconds(10));
+  EXPECT_EQ(ended["state"], "cancelled") << ended.dump() << server.log();
+  EXPECT_TRUE(deadWithin(*child, std::chrono::seconds(5)));
+  EXPECT_EQ(server.terminate(), 0) << server.log();
+}
+
 }  // namespace
 }  // namespace towerscan::testing

@@ -50,8 +50,11 @@ ServerProcess::ServerProcess(const std::filesystem::path& data_dir, std::string 
   const std::string stem = "serve-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
   out_ = data_dir.parent_path() / (stem + ".out");
   err_ = data_dir.parent_path() / (stem + ".err");
-  std::vector<std::string> args = {towerscanBinary().string(), "serve", "--port", "0", "--data-dir",
+  std::vector<std::string> args = {towerscanBinary().string(), "serve", "--data-dir",
                                    data_dir.string()};
+  if (std::find(extra_args.begin(), extra_args.end(), "--port") == extra_args.end()) {
+    args.insert(args.end(), {"--port", "0"});
+  }
   if (!token_.empty()) {
     args.push_back("--token");
     args.push_back(token_);

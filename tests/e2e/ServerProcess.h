@@ -14,8 +14,10 @@ namespace towerscan::testing {
 
 class ServerProcess {
  public:
-  /// Starts `towerscan serve --port 0 --data-dir DIR --token TOKEN ARGS…` and waits for its
-  /// "listening on" line. Output goes to DIR/../serve-N.{out,err}.
+  /// Starts `towerscan serve --port 0 --data-dir DIR --token TOKEN ARGS…` (no --port 0 when
+  /// ARGS has a --port) and waits for its "listening on" line; an empty TOKEN passes none.
+  /// Output goes to DIR/../serve-N.{out,err}. Throws std::runtime_error, with the server's
+  /// stderr, when it exits at start.
   ServerProcess(const std::filesystem::path& data_dir, std::string token,
                 std::vector<std::string> extra_args = {});
   /// SIGTERM, then SIGKILL if it has not exited after 20 s.

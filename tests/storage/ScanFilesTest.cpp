@@ -46,12 +46,25 @@ TEST(ScanFilesTest, StartupRemovesPartialUploadsAndOrphans) {
   DataDir data(dir.path());
   testing::writeFile(data.uploadsDir() / "dead.part", "half");
   testing::writeFile(data.scansDir() / "1.ply", "kept");
+  testing::writeFile(data.scansDir() / "1.s2.ply", "kept station");
   testing::writeFile(data.scansDir() / "2.ply", "orphan");
+  testing::writeFile(data.scansDir() / "notes.txt", "not ours");
   EXPECT_EQ(data.removePartialUploads(), 1);
-  EXPECT_EQ(data.removeOrphanScans({(data.scansDir() / "1.ply").string()}), 1);
+  EXPECT_EQ(data.removeOrphanScans({1}), 1);
   EXPECT_TRUE(std::filesystem::exists(data.scansDir() / "1.ply"));
+  EXPECT_TRUE(std::filesystem::exists(data.scansDir() / "1.s2.ply"));
+  EXPECT_TRUE(std::filesystem::exists(data.scansDir() / "notes.txt"));
   EXPECT_FALSE(std::filesystem::exists(data.scansDir() / "2.ply"));
   EXPECT_TRUE(std::filesystem::is_empty(data.uploadsDir()));
+}
+
+TEST(ScanFilesTest, StoredPathsAreRelativeAndResolveInAnyCopyOfTheFolder) {
+  testing::TempDir dir;
+  const DataDir data(dir / "moved");
+  EXPECT_EQ(DataDir::storedScanPath(7, "s2.ply"), "scans/7.s2.ply");
+  EXPECT_EQ(data.resolve("scans/7.ply"), data.scansDir() / "7.ply");
+  // A row written before paths were relative still finds its file in this folder.
+  EXPECT_EQ(data.resolve("./old/place/scans/7.ply"), data.scansDir() / "7.ply");
 }
 
 TEST(ScanFilesTest, HeadKeepsOnlyTheFirstBytes) {

@@ -38,8 +38,8 @@ TEST(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   EXPECT_EQ(rows[1].transform_json, "[[1,0,0,5],[0,1,0,0],[0,0,1,0],[0,0,0,1]]");
   EXPECT_FALSE(rows[0].transform_json.has_value());
   // Restart's orphan sweep keeps every station file.
-  const auto known = store.scanFilePaths();
-  EXPECT_NE(std::find(known.begin(), known.end(), rows[1].path), known.end());
+  const auto known = store.scanIds();
+  EXPECT_NE(std::find(known.begin(), known.end(), scan_id), known.end());
   EXPECT_TRUE(store.job(job_id).has_value());
 }
 

@@ -23,6 +23,13 @@ struct StoreFixture : ::testing::Test {
   }
 };
 
+TEST_F(StoreFixture, OldAbsolutePathsAreRewrittenRelativeToTheDataFolderOnce) {
+  const auto [scan_id, job_id] = addScan("T1", "S13", 13);
+  EXPECT_EQ(store.relativizeFilePaths(), 1);
+  EXPECT_EQ(store.scan(scan_id)->file_path, "scans/" + std::to_string(scan_id) + ".ply");
+  EXPECT_EQ(store.relativizeFilePaths(), 0);
+}
+
 TEST_F(StoreFixture, ScanCreatesTowerSegmentAndQueuedJob) {
   const auto [scan_id, job_id] = addScan("T1", "S13", 13);
   const auto scan = store.scan(scan_id);
