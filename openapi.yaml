@@ -155,10 +155,24 @@ paths:
               schema: {$ref: "#/components/schemas/UploadAccepted"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403":
+          description: Without a token, a Host other than 127.0.0.1, localhost or [::1], or a write from another site's page (Origin, Sec-Fetch-Site).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "408": {$ref: "#/components/responses/Problem"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
-        "422": {$ref: "#/components/responses/Problem"}
+        "422":
+          description: Not a scan, or a content that contradicts `format`; an Idempotency-Key reused with another file (SHA-256) or other parameters.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "501":
+          description: A Transfer-Encoding other than chunked.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Problem"}
         "507": {$ref: "#/components/responses/Problem"}
     put:
@@ -431,12 +445,21 @@ paths:
                   id: {type: integer}
                   state: {const: pending}
                   links: {type: object}
-        "400": {$ref: "#/components/responses/Problem"}
+        "400":
+          description: Not a JSON object of the fields below, or a key given twice.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
+        "415":
+          description: The body is not sent as Content-Type application/json.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "422":
-          description: A scan does not exist, or the faces cannot be the same section (the check is stored as failed; `instance` links it).
+          description: A scan does not exist; the scans are of two towers or of one segment; a scan's job failed or was cancelled; or the faces cannot be the same section (the check is stored as failed; `instance` links it).
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -536,7 +559,7 @@ components:
     IdempotencyKey:
       name: Idempotency-Key
       in: header
-      description: A retried upload with the same key returns the first answer instead of a second scan.
+      description: A retried upload with the same key, file and parameters returns the first answer instead of a second scan; the same key with another file (SHA-256) or other parameters is refused with 422.
       schema: {type: string, maxLength: 200}
 
   responses:
