@@ -116,7 +116,7 @@ TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
   const json a = upload(client, "tower=T%3C%261%3E&segment=S13&order=13&units=mm", p.upper);
   const json b = upload(client, "tower=T%3C%261%3E&segment=S14&order=14&units=mm", p.lower);
   // A third scan whose job is cancelled while queued behind the two: it is never analysed.
-  const json c = upload(client, "tower=T9&segment=X&units=mm", p.lower);
+  const json c = upload(client, "tower=T%3C%261%3E&segment=X&units=mm", p.lower);
   const auto cancel = client.Delete("/api/v1/jobs/" + std::to_string(c["job_id"].get<int>()));
   ASSERT_TRUE(cancel);
   ASSERT_EQ(cancel->status, 200) << cancel->body;
@@ -125,7 +125,7 @@ TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
   TempDir bad;
   const std::string bytes = readFile(p.lower);
   writeFile(bad / "cut.ply", bytes.substr(0, bytes.size() / 3));
-  const json d = upload(client, "tower=T9&segment=Y&units=mm", bad / "cut.ply");
+  const json d = upload(client, "tower=T%3C%261%3E&segment=Y&units=mm", bad / "cut.ply");
   auto doomed = client.Post("/api/v1/assembly-checks",
                             json{{"upper_scan", a["scan_id"]}, {"lower_scan", d["scan_id"]}}.dump(),
                             "application/json");
@@ -133,10 +133,16 @@ TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
   ASSERT_EQ(doomed->status, 202) << doomed->body;
   const std::string doomed_link = json::parse(doomed->body)["links"]["self"];
 
+  // A check on the cancelled scan fails at once, naming the cancel.
+  auto on_cancelled = client.Post(
+      "/api/v1/assembly-checks",
+      json{{"upper_scan", a["scan_id"]}, {"lower_scan", c["scan_id"]}}.dump(), "application/json");
+  expectProblem(on_cancelled, 422);
+  EXPECT_NE(on_cancelled->body.find("cancelled"), std::string::npos) << on_cancelled->body;
   // A check waiting for an analysis has no picture yet; neither has an unanalysed face.
   auto pending = client.Post(
       "/api/v1/assembly-checks",
-      json{{"upper_scan", a["scan_id"]}, {"lower_scan", c["scan_id"]}}.dump(), "application/json");
+      json{{"upper_scan", b["scan_id"]}, {"lower_scan", d["scan_id"]}}.dump(), "application/json");
   ASSERT_TRUE(pending);
   ASSERT_EQ(pending->status, 202) << pending->body;
   const std::string pending_link = json::parse(pending->body)["links"]["self"];

@@ -125,6 +125,38 @@ TEST(JobRunner, TheProcessInheritsNoDescriptorAboveItsEventsPipe) {
   EXPECT_EQ(std::find(lines.begin(), lines.end(), "log " + std::to_string(extra)), lines.end());
 }
 
+TEST(JobRunner, ASilentProcessIsKilledAfterTheHeartbeatTimeout) {
+  JobRunner runner({"/bin/sh", "-c", kLoop + "while :; do sleep 0.1; done; done"});
+  RunLimits limits;
+  limits.heartbeat_timeout = std::chrono::seconds(1);
+  const auto exit = runner.run(
+      1, [](std::string_view) {}, [] { return false; }, limits);
+  ASSERT_TRUE(exit);
+  EXPECT_TRUE(exit->unresponsive);
+  EXPECT_EQ(describe(*exit), "sent no heartbeat for 1 s (stopped or wedged) and was killed");
+}
+
+TEST(JobRunner, HeartbeatsKeepALongJobAliveAndAreNotHandedOn) {
+  ShellRunner shell(kLoop + "for i in 1 2 3 4 5 6; do echo beat >&3; sleep 0.3; done; " + kDone);
+  RunLimits limits;
+  limits.heartbeat_timeout = std::chrono::seconds(1);
+  EXPECT_FALSE(shell.runner.run(
+      1, [&](std::string_view line) { shell.lines.emplace_back(line); }, [] { return false; },
+      limits));
+  EXPECT_TRUE(shell.lines.empty());
+}
+
+TEST(JobRunner, ACancelKillsTheProcess) {
+  JobRunner runner({"/bin/sh", "-c", kLoop + "while :; do echo beat >&3; sleep 0.1; done; done"});
+  RunLimits limits;
+  limits.cancel_requested = [] { return true; };
+  const auto exit = runner.run(
+      1, [](std::string_view) {}, [] { return false; }, limits);
+  ASSERT_TRUE(exit);
+  EXPECT_TRUE(exit->cancelled);
+  EXPECT_EQ(exit->signal, SIGKILL);
+}
+
 TEST(JobRunner, AMissingExecutableThrows) {
   JobRunner runner({"/nonexistent/towerscan"});
   EXPECT_THROW(runner.run(
