@@ -12,6 +12,7 @@
 #include <sys/resource.h>
 #include <atomic>
 #include <csignal>
+#include <fstream>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -210,6 +211,34 @@ TEST_F(CrashSafetyTest, AFullDiskDuringAnUploadAnswers507AndLeavesNothing) {
   ServerProcess server(disk, kToken, {"--min-free-bytes", "0"});
   auto client = server.client();
   expectDiskFullHandled(server, disk, uploadChunked(client, std::size_t{64} << 20));
+}
+
+TEST_F(CrashSafetyTest, AFullDatabaseDiskDuringAnUploadAnswers507AndLeavesNothing) {
+  const auto disk = dir / "disk";
+  SmallDisk small(disk, "4m");
+  if (!small.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
+  ServerProcess server(disk, kToken, {"--min-free-bytes", "0", "--workers", "1"});
+  // Fill the disk, then free one page: the upload's file fits, the database's next write
+  // (SQLITE_FULL) does not.
+  const auto filler = disk / "filler";
+  {
+    std::ofstream out(filler, std::ios::binary);
+    const std::string page(4096, '\0');
+    while (out.write(page.data(), page.size()) && out.flush()) {
+    }
+  }
+  std::filesystem::resize_file(filler, std::filesystem::file_size(filler) - 4096);
+  auto client = server.client();
+  auto res = client.Put("/api/v1/scans?tower=T&segment=S&units=mm", smallScan(1), "text/plain");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 507) << res->body;
+  EXPECT_NE(res->body.find("database"), std::string::npos) << res->body;
+  EXPECT_TRUE(std::filesystem::is_empty(disk / "scans"));
+  EXPECT_NE(server.log().find("[warning] request"), std::string::npos) << server.log();
+  std::filesystem::remove(filler);
+  auto again = client.Put("/api/v1/scans?tower=T&segment=S&units=mm", smallScan(1), "text/plain");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 202) << again->body;
 }
 
 TEST_F(CrashSafetyTest, AFileSizeLimitDuringAnUploadAnswers507AndLeavesNothing) {
