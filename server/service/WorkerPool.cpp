@@ -132,14 +132,15 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
                    {"elapsed_ms", data.elapsed_ms},
                    {"warnings", data.warnings}};
     if (stations) doc["stations"] = api::stationsJson(*stations);
+    // Before the job shows succeeded, so that its stage timings are counted by then.
+    if (options.stage_finished) {
+      for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);
+    }
     // Before the analysis, so that an analysed scan always has its pictures' points.
     store.putFaceSamples(scan->id, sampleXy(analysis.upper), sampleXy(analysis.lower));
     store.completeJob(job.id, scan->id,
                       doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
                       analysis.upper.has_value(), analysis.lower.has_value());
-    if (options.stage_finished) {
-      for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);
-    }
     if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");
   } catch (const engine::Error& e) {
     if (e.kind() == engine::ErrorKind::Cancelled) {

@@ -60,14 +60,20 @@ TEST(MetricsE2eTest, AfterAnUploadAndAFinishedJobMetricsAndJsonLogsShowThem) {
   EXPECT_EQ(missing->status, 404);
 
   // The logger counts a request after its answer went out, and each request here is a new
-  // connection on another server thread: wait until the 404 just answered is counted.
+  // connection on another server thread: wait until the 404 just answered is counted. The
+  // stage timings reach the server over the analysis process's pipe, read by a worker at
+  // nice 10: under load they may land just after the job shows succeeded.
   const std::string not_found_key =
       "towerscan_http_requests_total{method=\"GET\",route=\"other\",status=\"404\"}";
+  const std::string faces_key = "towerscan_stage_duration_seconds_count{stage=\"faces\"}";
   auto res = client.Get("/metrics");
   for (int attempt = 0;; ++attempt) {
     ASSERT_TRUE(res);
     ASSERT_EQ(res->status, 200) << res->body;
-    if (sampleValue(res->body, not_found_key) >= 1.0 || attempt == 50) break;
+    if ((sampleValue(res->body, not_found_key) >= 1.0 && sampleValue(res->body, faces_key) > 0.0) ||
+        attempt == 50) {
+      break;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     res = client.Get("/metrics");
   }
