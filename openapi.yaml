@@ -156,7 +156,7 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403":
-          description: Without a token, a Host other than 127.0.0.1, localhost or [::1], or a write from another site's page (Origin, Sec-Fetch-Site).
+          description: Without a token, a Host other than a loopback address (127.x, [::1]) or localhost, or a write from another site's page (Origin, Sec-Fetch-Site).
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}

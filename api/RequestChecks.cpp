@@ -1,5 +1,8 @@
 #include "api/RequestChecks.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -36,14 +39,19 @@ std::string wholeHeader(const httplib::Request& req, const char* name) {
 std::string loopbackHostProblem(const httplib::Request& req, int port) {
   if (!req.has_header("Host")) return {};
   const std::string host = lower(trim(wholeHeader(req, "Host")));
-  // (Appended, not "literal" + std::string: GCC 12 warns falsely on that.)
-  std::string with_port(1, ':');
-  with_port += std::to_string(port);
-  for (const std::string_view name : {"127.0.0.1", "localhost", "[::1]"}) {
-    if (host == name || (port > 0 && host == std::string(name) + with_port)) return {};
-  }
+  // The name, and the port after it: "[::1]:8080", "127.0.0.1:8080", "localhost".
+  const std::size_t colon = host.rfind(':');
+  const bool has_port = colon != std::string::npos && host.find(']', colon) == std::string::npos;
+  const std::string name = has_port ? host.substr(0, colon) : host;
+  const bool port_ok = !has_port || port <= 0 || host.substr(colon + 1) == std::to_string(port);
+  // An IP literal or localhost: no DNS name an attacker controls (rebinding) can be one.
+  in_addr v4{};
+  const bool loopback_v4 =
+      ::inet_pton(AF_INET, name.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
+  if (port_ok && (name == "localhost" || name == "[::1]" || loopback_v4)) return {};
   std::string problem =
-      "without a token this server answers only Host 127.0.0.1, localhost or [::1]";
+      "without a token this server answers only Host 127.0.0.1 (or another 127.x address), "
+      "localhost or [::1]";
   if (port > 0) problem += " with port " + std::to_string(port);
   problem += "; set a token to serve other names";
   return problem;

@@ -14,8 +14,8 @@ namespace towerscan::api {
 
 /// Without a token the server trusts its loopback clients, so it must not serve a page of
 /// another site that reached it by DNS rebinding: empty when Host is absent (not a
-/// browser) or 127.0.0.1, localhost or [::1], with `port` when it names one; else the
-/// 403 detail.
+/// browser) or a loopback IP literal (127.0.0.0/8, [::1]) or localhost, with `port` when
+/// it names one; else the 403 detail.
 [[nodiscard]] std::string loopbackHostProblem(const httplib::Request& req, int port);
 
 /// Without a token, a write (POST, PUT, DELETE) a browser sends on behalf of another

@@ -87,6 +87,10 @@ TEST_F(HardeningTest, WithoutATokenOtherHostsAndOtherSitesPagesAreRefused) {
   EXPECT_EQ(get("127.0.0.1:" + port), 200);
   EXPECT_EQ(get("localhost:" + port), 200);
   EXPECT_EQ(get("[::1]:" + port), 200);
+  EXPECT_EQ(get("127.0.0.2:" + port), 200);
+  EXPECT_EQ(get("localhost"), 200);
+  EXPECT_EQ(get("127.0.0.1.attacker.example:" + port), 403);
+  EXPECT_EQ(get("[::1]:1"), 403);
   EXPECT_EQ(get("attacker.example:" + port), 403) << "DNS rebinding";
   EXPECT_EQ(get("127.0.0.1:1"), 403);
 
