@@ -25,6 +25,7 @@ const LOWER_SEGMENT = 'S14';
 const work = mkdtempSync(join(tmpdir(), 'towerscan-dashboard-'));
 const failures = [];
 let server;
+let openServer;
 let context;
 
 function check(name, fn) {
@@ -37,13 +38,12 @@ function check(name, fn) {
   }
 }
 
-function startServer() {
+// With `token` null the server has none (the default of `make serve`).
+function startServer(dataDir = join(work, 'var'), token = TOKEN) {
   return new Promise((resolve, reject) => {
-    const child = spawn(
-      binary,
-      ['serve', '--port', '0', '--data-dir', join(work, 'var'), '--token', TOKEN],
-      { stdio: ['ignore', 'pipe', 'pipe'] },
-    );
+    const args = ['serve', '--port', '0', '--data-dir', dataDir];
+    if (token) args.push('--token', token);
+    const child = spawn(binary, args, { stdio: ['ignore', 'pipe', 'pipe'] });
     let out = '';
     let err = '';
     const timer = setTimeout(() => reject(new Error(`no "listening on" line in 20 s: ${err}`)), 20000);
@@ -268,6 +268,26 @@ async function main() {
     assert.deepEqual(unexpected, []);
   });
 
+  // Without a token the server refuses other sites' pages (Origin, Sec-Fetch-Site); the
+  // page's own upload is same-origin and must still pass.
+  openServer = await startServer(join(work, 'open-var'), null);
+  await page.goto(`${openServer.base}/`);
+  await page.fill('#upload input[name=tower]', 'T2');
+  await page.fill('#upload input[name=segment]', 'S1');
+  await page.setInputFiles('#upload input[name=file]', join(work, 'pair', 'lower.ply'));
+  await page.click('#upload button[type=submit]');
+  const openResult = await page.waitForFunction(
+    () => {
+      const text = document.getElementById('upload-result').textContent;
+      return /stored; job \d+ queued|failed/.test(text) && text;
+    },
+    null,
+    { timeout: 30000 },
+  );
+  const openText = await openResult.jsonValue();
+  check('without a token the page\'s own upload is accepted', () =>
+    assert.match(openText, /stored; job \d+ queued/),
+  );
 }
 
 try {
@@ -279,6 +299,7 @@ try {
 } finally {
   if (context) await context.close();
   if (server) server.child.kill('SIGTERM');
+  if (openServer) openServer.child.kill('SIGTERM');
   rmSync(work, { recursive: true, force: true });
 }
 console.log(failures.length ? `${failures.length} check(s) failed` : 'dashboard: all checks passed');
