@@ -87,6 +87,18 @@ struct Ring {
   return 0.5 * twice;
 }
 
+/// Inside or on a counter-clockwise convex polygon; false for an empty one.
+[[nodiscard]] inline bool insideConvex(const std::vector<Eigen::Vector2d>& polygon,
+                                       const Eigen::Vector2d& q) {
+  if (polygon.empty()) return false;
+  for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
+    const Eigen::Vector2d edge = polygon[(i + 1) % n] - polygon[i];
+    const Eigen::Vector2d to_q = q - polygon[i];
+    if (edge.x() * to_q.y() - edge.y() * to_q.x() < 0.0) return false;
+  }
+  return true;
+}
+
 [[nodiscard]] inline double perimeter(const Ring& ring) {
   double length = 0.0;
   const auto& v = ring.vertices_mm;

@@ -242,13 +242,6 @@ std::vector<Eigen::Vector2d> convexHull(std::vector<Eigen::Vector2d> p) {
   return h.size() >= 3 ? h : std::vector<Eigen::Vector2d>{};
 }
 
-bool insideConvex(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& q) {
-  if (hull.empty()) return false;
-  for (std::size_t i = 0; i < hull.size(); ++i)
-    if (cross(hull[i], hull[(i + 1) % hull.size()], q) < 0) return false;
-  return true;
-}
-
 struct Clusters {
   std::vector<std::int32_t> label;  // per working position
   std::vector<std::size_t> size;
