@@ -2,6 +2,8 @@
 
 #include "api/JsonVectors.h"
 
+#include <cmath>
+#include <optional>
 #include <string>
 
 namespace towerscan::api {
@@ -40,7 +42,78 @@ json faceJson(const engine::FaceTruth& face) {
           {"outline_mm", outline},
           {"outline_plan_mm", outline_plan},
           {"length_mm", face.length_mm},
-          {"width_mm", face.width_mm}};
+          {"width_mm", face.width_mm},
+          {"axis", vec(face.axis)},
+          {"perpendicularity_mrad", face.perpendicularity_mrad},
+          {"perpendicularity_mm", face.perpendicularity_mm},
+          {"warp_mm", face.warp_mm},
+          {"steel_area_mm2", face.steel_area_mm2}};
+}
+
+json isometry(const Eigen::Isometry3d& t) {
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) {
+    rows.push_back(
+        json::array({t.matrix()(r, 0), t.matrix()(r, 1), t.matrix()(r, 2), t.matrix()(r, 3)}));
+  }
+  return {{"rotation", matrix(t.linear())},
+          {"translation_mm", vec(Eigen::Vector3d(t.translation()))},
+          {"matrix_4x4", rows}};
+}
+
+json frameJson(const std::optional<engine::SynthFrame>& f) {
+  if (!f) return nullptr;
+  return {{"yaw_deg", f->yaw_deg},
+          {"tilt_deg", f->tilt_deg},
+          {"tilt_azimuth_deg", f->tilt_azimuth_deg},
+          {"offset_mm", vec(f->offset_mm)}};
+}
+
+json seatedJson(const engine::SeatedTruth& t) {
+  json corners = json::array();
+  for (const auto& c : t.corners) {
+    corners.push_back({{"corner", std::string(engine::cornerLabel(c.corner))},
+                       {"lower_corner", std::string(engine::cornerLabel(c.lower_corner))},
+                       {"error_mm", c.error_mm},
+                       {"delta_mm", vec(c.delta_mm)},
+                       {"in_plane_mm", vec(c.in_plane_mm)},
+                       {"in_plane_error_mm", c.in_plane_error_mm},
+                       {"gap_mm", c.gap_mm}});
+  }
+  json cells = json::array();
+  for (const auto& c : t.cells) {
+    cells.push_back(
+        json::array({c.centre_plan_mm.x(), c.centre_plan_mm.y(), c.gap_mm, c.overlap_mm2}));
+  }
+  const Eigen::AngleAxisd turn(t.lower_to_upper.linear());
+  return {
+      {"rule",
+       "faces in contact, resting on the upper hull of h_N + h_N+1 above N+1's "
+       "section centroid; in-plane least-squares fit of the four corners"},
+      {"lower_to_upper", isometry(t.lower_to_upper)},
+      {"rotation_deg", turn.angle() * 180.0 / 3.14159265358979323846},
+      {"corners", corners},
+      {"max_in_plane_error_mm", t.max_in_plane_error_mm},
+      {"fit_turn_deg", t.fit_turn_deg},
+      {"fit_shift_mm", vec(t.fit_shift_mm)},
+      {"centroid_plan_mm", vec(t.centroid_plan_mm)},
+      {"rest_height_mm", t.rest_height_mm},
+      {"rest_slope", vec(t.rest_slope)},
+      {"rocking", t.rocking},
+      {"rest_margin_mm", std::isfinite(t.rest_margin_mm) ? json(t.rest_margin_mm) : json(nullptr)},
+      {"lean_mrad", t.lean_mrad},
+      {"lean_mm_at_top", t.lean_mm_at_top},
+      {"lean_direction_plan", vec(t.lean_direction_plan)},
+      {"gap_map",
+       {{"frame", "upper face plan frame"},
+        {"cell_mm", t.cell_mm},
+        {"columns", json::array({"x_mm", "y_mm", "gap_mm", "overlap_mm2"})},
+        {"cells", cells}}},
+      {"contact_gap_mm", t.contact_gap_mm},
+      {"contact_ratio", t.contact_ratio},
+      {"contact_ratio_cells", t.contact_ratio_cells},
+      {"min_gap_mm", t.min_gap_mm},
+      {"max_gap_mm", t.max_gap_mm}};
 }
 
 json scanJson(const engine::SynthScan& scan, const char* segment, const std::string& ply,
@@ -63,6 +136,8 @@ json scanJson(const engine::SynthScan& scan, const char* segment, const std::str
           {"points", scan.cloud.size()},
           {"points_by_surface", by_surface},
           {"stations", stations},
+          {"design_to_scan", isometry(scan.design_to_scan)},
+          {"lying", scan.lying},
           {"face", faceJson(scan.face)}};
 }
 
@@ -97,7 +172,22 @@ json paramsJson(const engine::SynthParams& p) {
           {"clutter_objects", p.clutter_objects},
           {"upper_deviation_mm", p.upper_deviation_mm},
           {"next_min_error_mm", p.next_min_error_mm},
-          {"next_max_error_mm", p.next_max_error_mm}};
+          {"next_max_error_mm", p.next_max_error_mm},
+          {"face_share", p.face_share},
+          {"mixed_pixel_share", p.mixed_pixel_share},
+          {"upper_frame", frameJson(p.upper_frame)},
+          {"lower_frame", frameJson(p.lower_frame)},
+          {"upper_lying", p.upper_lying},
+          {"lower_lying", p.lower_lying},
+          {"upper_face_tilt_mrad", p.upper_face_tilt_mrad},
+          {"upper_face_tilt_azimuth_deg", p.upper_face_tilt_azimuth_deg},
+          {"lower_face_tilt_mrad", p.lower_face_tilt_mrad},
+          {"lower_face_tilt_azimuth_deg", p.lower_face_tilt_azimuth_deg},
+          {"upper_face_warp_mm", p.upper_face_warp_mm},
+          {"lower_face_warp_mm", p.lower_face_warp_mm},
+          {"twist_deg", p.twist_deg},
+          {"gap_cell_mm", p.gap_cell_mm},
+          {"contact_gap_mm", p.contact_gap_mm}};
 }
 
 }  // namespace
@@ -125,6 +215,9 @@ json synthTruthJson(const engine::SynthPair& pair, const engine::SynthParams& pa
           {"design_to_scan",
            {{"rotation", matrix(pair.design_to_scan.linear())},
             {"translation_mm", vec(Eigen::Vector3d(pair.design_to_scan.translation()))}}},
+          {"separate_frames", pair.separate_frames},
+          {"stack_twist_deg", pair.stack_twist_deg},
+          {"seated", seatedJson(pair.seated)},
           {"parameters", paramsJson(params)},
           {"warnings", pair.warnings},
           {"elapsed_ms", pair.elapsed_ms}};

@@ -1,7 +1,10 @@
 // Accuracy figures for docs/ACCURACY.md: synthetic pairs (engine/synth) analysed by every
 // contour × corner method, each corner against the truth and each corner error against
 // the true error; and C_comp, D_H, C_SI of each contour method against the true outline.
-// Usage: accuracy_bench [POINTS=1000000] [SEED=1] [THREADS=2]
+// Each runs on sparse faces (the station model, ~0.5 % of a scan on the face) and on dense
+// ones (--dense-faces: 30 % on the face, 2 % of those mixed pixels at the rim).
+// Usage: accuracy_bench [POINTS=1000000] [SEED=1] [THREADS=2] [sparse|dense|both=both]
+//                       [all|contours=all]
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/contours/AlphaShape.h"
 #include "engine/contours/RasterContour.h"
@@ -52,7 +55,7 @@ void contourMetrics(const char* scenario, const SynthScan& scan, const AnalysisP
   const char* side = scan.face.side == FaceSide::Upper ? "upper" : "lower";
   const std::optional<EndFace> face = pipelineFace(scan, params);
   if (!face) {
-    std::printf("%-8s %-5s face not found\n", scenario, side);
+    std::printf("%-14s %-5s face not found\n", scenario, side);
     return;
   }
   // The truth is the outer outline: compare the boundary points near it (the inner
@@ -77,14 +80,16 @@ void contourMetrics(const char* scenario, const SynthScan& scan, const AnalysisP
         if (best < 30.0 * 30.0) outer.push_back(p);
       }
       contour.boundary_points_mm = outer;
-      const ContourMetrics m = compareContours(contour, {truth}, {});
+      const ContourMetrics m = compareContours(contour, {truth}, {.epsilon_mm = 1.0});
+      const ContourMetrics m2 = compareContours(contour, {truth}, {.epsilon_mm = 2.0});
       std::printf(
-          "%-8s %-5s %-10s %7zu face pts %6zu outer bnd  C_comp %5.1f %%  D_H %7.2f mm  "
-          "D_H95 %6.2f mm  C_SI %.3f  %7.1f ms\n",
+          "%-14s %-5s %-10s %8zu face pts %6zu outer bnd  C_comp(1) %5.1f %%  C_comp(2) %5.1f %%  "
+          "D_H %7.2f mm  D_H95 %6.2f mm  C_SI %.3f  %7.1f ms\n",
           scenario, side, contourName(method), face->plan_points_mm.size(), outer.size(),
-          m.completeness_pct, m.hausdorff_mm, m.hausdorff_p95_mm, m.similarity, ms);
+          m.completeness_pct, m2.completeness_pct, m.hausdorff_mm, m.hausdorff_p95_mm, m.similarity,
+          ms);
     } catch (const Error& e) {
-      std::printf("%-8s %-5s %-10s ERROR %s\n", scenario, side, contourName(method), e.what());
+      std::printf("%-14s %-5s %-10s ERROR %s\n", scenario, side, contourName(method), e.what());
     }
   }
 }
@@ -97,7 +102,7 @@ void cornerAccuracy(const char* scenario, const SynthPair& pair, AnalysisParams 
       params.contour_method = contour;
       params.corner_method = corners;
       const char* cname = corners == CornerMethod::LineFit ? "linefit" : "extremum";
-      std::printf("%-8s %-10s %-8s ", scenario, contourName(contour), cname);
+      std::printf("%-14s %-10s %-8s ", scenario, contourName(contour), cname);
       try {
         const Stopwatch watch;
         const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
@@ -145,6 +150,12 @@ int main(int argc, char** argv) {
   const std::size_t points = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 1'000'000;
   const std::uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1;
   const int threads = argc > 3 ? std::atoi(argv[3]) : 2;
+  const std::string faces = argc > 4 ? argv[4] : "both";
+  const bool corners = argc > 5 ? std::string(argv[5]) != "contours" : true;
+  if (faces != "sparse" && faces != "dense" && faces != "both") {
+    std::fprintf(stderr, "accuracy_bench: faces must be sparse, dense or both\n");
+    return 2;
+  }
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   std::printf(
       "accuracy_bench: %zu points per scan, seed %llu, %d threads, 1 mm noise, 6 %% outliers\n",
@@ -154,21 +165,35 @@ int main(int argc, char** argv) {
   AnalysisParams params;
   params.threads = threads;
   bool all_pass = true;
-  for (const bool hard : {false, true}) {
-    SynthParams synth;
-    synth.points = points;
-    synth.seed = seed;
-    synth.threads = threads;
-    if (hard) synth = chamferedTurnedTiltedOffset(synth);
-    const char* scenario = hard ? "chamfer" : "sharp";
-    const SynthPair pair = synthesizePair(synth);
-    std::printf("\n%s: true errors", scenario);
-    for (const auto& e : pair.errors)
-      std::printf(" %s %.2f", std::string(cornerLabel(e.corner)).c_str(), e.error_mm);
-    std::printf(" mm\n");
-    cornerAccuracy(scenario, pair, params, all_pass);
-    contourMetrics(scenario, pair.upper, params);
-    contourMetrics(scenario, pair.lower, params);
+  for (const bool dense : {false, true}) {
+    if ((dense && faces == "sparse") || (!dense && faces == "dense")) continue;
+    for (const bool hard : {false, true}) {
+      SynthParams synth;
+      synth.points = points;
+      synth.seed = seed;
+      synth.threads = threads;
+      if (hard) synth = chamferedTurnedTiltedOffset(synth);
+      if (dense) synth = denseFaces(synth);
+      const std::string scenario =
+          std::string(hard ? "chamfer" : "sharp") + (dense ? " dense" : " sparse");
+      const SynthPair pair = synthesizePair(synth);
+      std::printf("\n%s: true errors", scenario.c_str());
+      for (const auto& e : pair.errors)
+        std::printf(" %s %.2f", std::string(cornerLabel(e.corner)).c_str(), e.error_mm);
+      std::printf(
+          " mm; end face %.1f %% / %.1f %% of the scans\n",
+          100.0 *
+              static_cast<double>(
+                  pair.upper.points_by_surface[static_cast<std::size_t>(SynthSurface::EndFace)]) /
+              static_cast<double>(pair.upper.cloud.size()),
+          100.0 *
+              static_cast<double>(
+                  pair.lower.points_by_surface[static_cast<std::size_t>(SynthSurface::EndFace)]) /
+              static_cast<double>(pair.lower.cloud.size()));
+      if (corners) cornerAccuracy(scenario.c_str(), pair, params, all_pass);
+      contourMetrics(scenario.c_str(), pair.upper, params);
+      contourMetrics(scenario.c_str(), pair.lower, params);
+    }
   }
   std::printf("\ndefault pipeline (multiscale + linefit) within %.1f mm everywhere: %s\n",
               kTargetMm, all_pass ? "yes" : "NO");

@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
 namespace towerscan::engine {
@@ -62,7 +63,71 @@ FaceTruth faceTruth(const Segment& g, FaceSide side, const Eigen::Isometry3d& to
   const auto& c = truth.corners_mm;
   truth.length_mm = 0.5 * ((c[1] - c[0]).norm() + (c[2] - c[3]).norm());
   truth.width_mm = 0.5 * ((c[3] - c[0]).norm() + (c[2] - c[1]).norm());
+
+  const Vec3 axis = g.axis().normalized();
+  const Vec3 normal = plane.upNormal();
+  truth.axis = rotation * axis;
+  truth.perpendicularity_mrad = 1e3 * std::atan2(axis.cross(normal).norm(), axis.dot(normal));
+  const Vec3 towards = normal - normal.dot(axis) * axis;
+  if (towards.norm() > 1e-15) {
+    double lo = 1e300;
+    double hi = -1e300;
+    for (const auto& q : outer) {
+      const double at = g.on(plane, q).dot(towards.normalized());
+      lo = std::min(lo, at);
+      hi = std::max(hi, at);
+    }
+    truth.perpendicularity_mm = std::tan(truth.perpendicularity_mrad * 1e-3) * (hi - lo);
+  }
+  for (const auto& q : g.section.steel) {
+    double twice = 0.0;
+    for (std::size_t i = 0; i < 4; ++i) twice += cross2(q[i], q[(i + 1) % 4]);
+    truth.steel_area_mm2 += 0.5 * std::abs(twice);
+  }
   return truth;
+}
+
+/// Turns the end plane's up normal by `mrad` towards the design azimuth.
+void tiltPlane(EndPlane& plane, double mrad, double azimuth_deg) {
+  const double slope = std::tan(mrad * 1e-3);
+  const double azimuth = azimuth_deg * kPi / 180.0;
+  plane.gx -= slope * std::cos(azimuth);
+  plane.gy -= slope * std::sin(azimuth);
+}
+
+/// Turns the whole segment by `deg` about the design z axis.
+void turnSegment(Segment& g, double deg) {
+  const Eigen::Rotation2Dd turn(deg * kPi / 180.0);
+  for (auto& q : g.quad) q = turn * q;
+  g.lean = turn * g.lean;
+  for (EndPlane* plane : {&g.lower, &g.upper}) {
+    const Vec2 slope = turn * Vec2(plane->gx, plane->gy);
+    plane->gx = slope.x();
+    plane->gy = slope.y();
+  }
+}
+
+Eigen::Isometry3d frameTransform(const SynthFrame& f) {
+  const double to_rad = kPi / 180.0;
+  const Eigen::Matrix3d about =
+      Eigen::AngleAxisd(f.tilt_azimuth_deg * to_rad, Vec3::UnitZ()).matrix();
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::AngleAxisd(f.yaw_deg * to_rad, Vec3::UnitZ()).matrix() * about *
+               Eigen::AngleAxisd(f.tilt_deg * to_rad, Vec3::UnitX()).matrix() * about.transpose();
+  t.translation() = f.offset_mm;
+  return t;
+}
+
+bool validFrame(const std::optional<SynthFrame>& f) {
+  return !f || (std::isfinite(f->yaw_deg) && std::isfinite(f->tilt_deg) &&
+                std::isfinite(f->tilt_azimuth_deg) && f->offset_mm.allFinite() &&
+                std::abs(f->tilt_deg) <= 90.0 && f->offset_mm.cwiseAbs().maxCoeff() <= 1e9);
+}
+
+/// Names the corners so that the plan x axis points along +X of the scan (+Y on a tie).
+bool flipsNames(const Eigen::Isometry3d& design_to_scan) {
+  const Vec3 along = design_to_scan.linear() * Vec3::UnitX();
+  return along.x() < -1e-9 || (std::abs(along.x()) <= 1e-9 && along.y() < 0.0);
 }
 
 void validate(const SynthParams& p) {
@@ -116,6 +181,29 @@ void validate(const SynthParams& p) {
           "need 0 <= next_min_error_mm <= next_max_error_mm <= 300");
   require(p.next_max_error_mm > 0.0 || p.next_min_error_mm == 0.0,
           "next_min_error_mm must be 0 when next_max_error_mm is 0");
+  require(p.face_share >= 0.0 && p.face_share <= 0.6, "face_share must be in [0, 0.6]");
+  require(p.face_share + p.outlier_fraction <= 0.9,
+          "face_share + outlier_fraction must leave 10 % of the points for the rest of the scene");
+  require(p.mixed_pixel_share >= 0.0 && p.mixed_pixel_share <= 0.2,
+          "mixed_pixel_share must be in [0, 0.2]");
+  require(p.mixed_pixel_share == 0.0 || p.face_share > 0.0,
+          "mixed_pixel_share needs dense faces (face_share > 0)");
+  require(validFrame(p.upper_frame) && validFrame(p.lower_frame),
+          "upper_frame and lower_frame need finite values, tilt within ±90 and offsets within "
+          "±1e9 mm");
+  for (const double mrad : {p.upper_face_tilt_mrad, p.lower_face_tilt_mrad}) {
+    require(std::isfinite(mrad) && std::abs(mrad) <= 50.0, "face tilts must be within ±50 mrad");
+  }
+  require(
+      std::isfinite(p.upper_face_tilt_azimuth_deg) && std::isfinite(p.lower_face_tilt_azimuth_deg),
+      "face tilt azimuths must be finite");
+  for (const double warp : {p.upper_face_warp_mm, p.lower_face_warp_mm}) {
+    require(std::isfinite(warp) && std::abs(warp) <= 20.0, "face warps must be within ±20 mm");
+  }
+  require(std::isfinite(p.twist_deg) && std::abs(p.twist_deg) <= 5.0,
+          "twist_deg must be within ±5");
+  require(p.gap_cell_mm >= 10.0 && p.gap_cell_mm <= 1000.0, "gap_cell_mm must be in [10, 1000]");
+  require(p.contact_gap_mm >= 0.0 && p.contact_gap_mm <= 50.0, "contact_gap_mm must be in [0, 50]");
   require(p.threads >= 1, "threads must be at least 1");
 }
 
@@ -169,6 +257,30 @@ SynthParams chamferedTurnedTiltedOffset(SynthParams params) {
   return params;
 }
 
+SynthParams denseFaces(SynthParams params) {
+  params.face_share = 0.3;
+  params.mixed_pixel_share = 0.02;
+  return params;
+}
+
+SynthParams ownFrames(SynthParams params, std::uint64_t seed) {
+  Rng rng(mixSeed(seed, 0xf4a));
+  auto draw = [&rng] {
+    SynthFrame f;
+    f.yaw_deg = rng.uniform(0.0, 360.0);
+    f.tilt_deg = rng.uniform(0.0, 2.0);
+    f.tilt_azimuth_deg = rng.uniform(0.0, 360.0);
+    for (int a = 0; a < 2; ++a) {
+      f.offset_mm[a] = (rng.uniform() < 0.5 ? -1.0 : 1.0) * rng.uniform(1e6, 5e6);
+    }
+    f.offset_mm.z() = rng.uniform(-5e4, 5e4);
+    return f;
+  };
+  params.upper_frame = draw();
+  params.lower_frame = draw();
+  return params;
+}
+
 SynthPair synthesizePair(const SynthParams& params) {
   const Stopwatch watch;
   validate(params);
@@ -191,6 +303,9 @@ SynthPair synthesizePair(const SynthParams& params) {
     }
     if (ok) break;
   }
+  tiltPlane(n.upper, params.upper_face_tilt_mrad, params.upper_face_tilt_azimuth_deg);
+  tiltPlane(next.lower, params.lower_face_tilt_mrad, params.lower_face_tilt_azimuth_deg);
+  if (params.twist_deg != 0.0) turnSegment(next, params.twist_deg);
   n.section = buildSection(n.quad, params);
   next.section = buildSection(next.quad, params);
 
@@ -200,32 +315,59 @@ SynthPair synthesizePair(const SynthParams& params) {
                       Eigen::AngleAxisd(params.tilt_deg * to_rad, Vec3::UnitX()))
                          .toRotationMatrix();
   to_scan.translation() = params.offset_mm;
-  pair.design_to_scan = to_scan;
-
-  // Name the corners so that the plan x axis points along +X of the scan (+Y on a tie).
-  const Vec3 along = to_scan.linear() * Vec3::UnitX();
-  const bool flip = along.x() < -1e-9 || (std::abs(along.x()) <= 1e-9 && along.y() < 0.0);
+  // Each scan: its world (the design frame, or turned on its side) to its scan frame.
+  const Eigen::Isometry3d upper_world_to_scan =
+      params.upper_frame ? frameTransform(*params.upper_frame) : to_scan;
+  const Eigen::Isometry3d lower_world_to_scan =
+      params.lower_frame ? frameTransform(*params.lower_frame) : to_scan;
+  pair.separate_frames =
+      params.upper_frame || params.lower_frame || params.upper_lying || params.lower_lying;
 
   Rng scene_rng(mixSeed(params.seed, 0x5ce));
   const Scene upper_scene = buildScene(n, true, params, scene_rng);
   const Scene lower_scene = buildScene(next, false, params, scene_rng);
-  pair.upper = generateScan(upper_scene, params, to_scan, Vec3(0, 0, -0.5 * params.height_mm), 11);
-  pair.lower = generateScan(lower_scene, params, to_scan, Vec3(0, 0, 0.5 * params.height_mm), 12);
-  pair.upper.face = faceTruth(n, FaceSide::Upper, to_scan, flip);
-  pair.lower.face = faceTruth(next, FaceSide::Lower, to_scan, flip);
+  const Eigen::Isometry3d upper_to_scan =
+      params.upper_lying ? upper_world_to_scan * upper_scene.design_to_world : upper_world_to_scan;
+  const Eigen::Isometry3d lower_to_scan =
+      params.lower_lying ? lower_world_to_scan * lower_scene.design_to_world : lower_world_to_scan;
+  const bool flip_upper = flipsNames(upper_to_scan);
+  const bool flip_lower = flipsNames(lower_to_scan);
+  pair.design_to_scan = upper_to_scan;
+
+  pair.upper = generateScan(upper_scene, params, upper_world_to_scan,
+                            upper_scene.design_to_world * Vec3(0, 0, -0.5 * params.height_mm), 11);
+  pair.lower = generateScan(lower_scene, params, lower_world_to_scan,
+                            lower_scene.design_to_world * Vec3(0, 0, 0.5 * params.height_mm), 12);
+  pair.upper.face = faceTruth(n, FaceSide::Upper, upper_to_scan, flip_upper);
+  pair.lower.face = faceTruth(next, FaceSide::Lower, lower_to_scan, flip_lower);
+  pair.upper.face.warp_mm = params.upper_face_warp_mm;
+  pair.lower.face.warp_mm = params.lower_face_warp_mm;
+  pair.upper.design_to_scan = upper_to_scan;
+  pair.lower.design_to_scan = lower_to_scan;
+  pair.upper.lying = params.upper_lying;
+  pair.lower.lying = params.lower_lying;
 
   const FaceFrame& frame = pair.upper.face.frame;
   pair.min_error_mm = 1e300;
   for (std::size_t c = 0; c < 4; ++c) {
     CornerErrorTruth& e = pair.errors[c];
     e.corner = kCornerNames[c];
-    e.delta_mm = pair.lower.face.corners_mm[c] - pair.upper.face.corners_mm[c];
+    if (pair.separate_frames) {
+      // The drawn stack, carried into N's scan frame.
+      const std::size_t k = flip_upper ? (c + 2) % 4 : c;
+      e.delta_mm =
+          upper_to_scan.linear() * (next.on(next.lower, next.quad[k]) - n.on(n.upper, n.quad[k]));
+    } else {
+      e.delta_mm = pair.lower.face.corners_mm[c] - pair.upper.face.corners_mm[c];
+    }
     e.delta_plan_mm = Vec3(e.delta_mm.dot(frame.x_axis), e.delta_mm.dot(frame.y_axis),
                            e.delta_mm.dot(frame.z_axis));
     e.error_mm = e.delta_mm.norm();
     pair.max_error_mm = std::max(pair.max_error_mm, e.error_mm);
     pair.min_error_mm = std::min(pair.min_error_mm, e.error_mm);
   }
+  pair.stack_twist_deg = stackTwistDeg(n, next);
+  pair.seated = seatPair(n, next, params, upper_to_scan, lower_to_scan, flip_upper, flip_lower);
 
   for (const auto* scan : {&pair.upper, &pair.lower}) {
     const std::size_t on_face =

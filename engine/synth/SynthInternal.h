@@ -29,6 +29,9 @@ inline constexpr double kMinRangeMm = 1000.0;
 inline constexpr double kMinIncidence = 0.2;
 inline constexpr double kSegmentTileMm = 250.0;
 inline constexpr double kSceneTileMm = 600.0;
+/// Width of the band inside the rim of an end face's steel where a beam straddles the edge
+/// and returns a mixed pixel, mm (a footprint of a few mm at 5-15 m).
+inline constexpr double kRimBandMm = 2.0;
 /// Visibility of a tile is estimated from this many sample points.
 inline constexpr int kVisibilitySamples = 5;
 
@@ -165,6 +168,15 @@ struct Patch {
   bool contact = false;         ///< hidden where it rests on a support
   double tile_mm = kSegmentTileMm;
   double density = 1.0;  ///< multiplier of the points it receives
+  /// A dense end face (SynthParams::face_share): its points come from a fixed budget.
+  bool dense = false;
+  /// Out-of-plane warp amplitude of an end face, mm (see warpAt).
+  double warp_mm = 0.0;
+  /// A mixed-pixel band on the steel side of a rim: the edge passes through rim_edge, and
+  /// rim_out points out of the steel across it, in the face plane.
+  bool rim = false;
+  Vec3 rim_edge = Vec3::Zero();
+  Vec3 rim_out = Vec3::Zero();
 };
 
 struct Scene {
@@ -178,11 +190,18 @@ struct Scene {
   std::vector<Eigen::Isometry3d> misregistration;
   std::vector<bool> elevated;  ///< per station
   Box outlier_box;
+  /// A lying segment's scene is built in its world frame (SynthParams::upper_lying).
+  bool lying = false;
+  Eigen::Isometry3d design_to_world = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d world_to_design = Eigen::Isometry3d::Identity();
 };
 
 /// Does station `s` see point `p` of `patch`? `candidates` are the occluders worth testing.
 bool sees(const Scene& scene, const Patch& patch, const Vec3& p, const Vec3& s,
           std::uint32_t candidates);
+
+/// Does the line of sight p → s (design frame) leave `patch`'s cell through an open end?
+bool leavesThroughCell(const Scene& scene, const Patch& patch, const Vec3& p, const Vec3& s);
 
 /// The segment and its surroundings in the design frame: N's scan (`upper_scan`) or N+1's.
 Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& rng);
@@ -191,5 +210,18 @@ Scene buildScene(const Segment& g, bool upper_scan, const SynthParams& p, Rng& r
 /// the random streams of the two scans.
 SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Isometry3d& to_scan,
                        const Vec3& origin_design, std::uint64_t salt);
+
+/// Out-of-plane warp at design plan point q of a face of amplitude A (SynthParams docs).
+double warpAt(const Vec2& q, double amplitude_mm, const SynthParams& p);
+
+/// The seated truth of N+1 on N from their exact geometry (SynthSeating.cpp). The
+/// transforms take each segment's design frame to its scan; `flip_*` turn a scan's corner
+/// names by 180° (SegmentSynth.cpp, faceTruth).
+SeatedTruth seatPair(const Segment& n, const Segment& next, const SynthParams& p,
+                     const Eigen::Isometry3d& upper_to_scan, const Eigen::Isometry3d& lower_to_scan,
+                     bool flip_upper, bool flip_lower);
+
+/// Turn of N+1's lower face against N's upper face as drawn, deg.
+double stackTwistDeg(const Segment& n, const Segment& next);
 
 }  // namespace towerscan::engine::synth

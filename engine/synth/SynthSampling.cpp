@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <limits>
 
 namespace towerscan::engine::synth {
 namespace {
@@ -97,6 +98,66 @@ struct Chunk {
   bool outliers = false;
 };
 
+/// 0: the station model; 1: a dense end face; 2: a mixed-pixel rim band.
+int budgetGroup(const Patch& patch) {
+  return patch.rim ? 2 : patch.dense ? 1 : 0;
+}
+
+/// A patch as a target of the rays behind a rim: its plane and its edges.
+struct RayTarget {
+  std::array<Vec3, 4> v{};
+  Vec3 normal = Vec3::UnitZ();
+};
+
+std::vector<RayTarget> rayTargets(const std::vector<Patch>& patches) {
+  std::vector<RayTarget> out;
+  for (const Patch& patch : patches) {
+    if (patch.rim) continue;
+    const Vec3 normal = (patch.v[1] - patch.v[0]).cross(patch.v[3] - patch.v[0]);
+    if (normal.norm() <= 0.0) continue;
+    out.push_back({patch.v, normal.normalized()});
+  }
+  return out;
+}
+
+/// Distance along `dir` from `from` to the first target further than 1 mm, or infinity.
+double firstHit(const std::vector<RayTarget>& targets, const Vec3& from, const Vec3& dir) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const RayTarget& t : targets) {
+    const double along = t.normal.dot(dir);
+    if (std::abs(along) < 1e-12) continue;
+    const double at = t.normal.dot(t.v[0] - from) / along;
+    if (!(at > 1.0 && at < best)) continue;
+    const Vec3 x = from + at * dir;
+    bool inside = true;
+    double side = 0.0;
+    for (std::size_t e = 0; e < 4 && inside; ++e) {
+      const double turn = t.normal.dot((t.v[(e + 1) % 4] - t.v[e]).cross(x - t.v[e]));
+      if (side == 0.0) side = turn;
+      inside = turn * side >= 0.0;
+    }
+    if (inside) best = at;
+  }
+  return best;
+}
+
+/// A beam at q straddling the rim: its range becomes a random blend between the face and
+/// whatever the beam meets just beyond the edge. False (q unchanged) when nothing is there.
+bool mixPixel(const std::vector<RayTarget>& targets, const Patch& rim, const Vec3& station,
+              Rng& rng, Vec3& q) {
+  const double blend = rng.uniform();
+  const Vec3 dir = (q - station).normalized();
+  const Vec3 beyond = q + ((rim.rim_edge - q).dot(rim.rim_out) + 0.5) * rim.rim_out;
+  const double at = firstHit(targets, beyond, dir);
+  if (!std::isfinite(at)) return false;
+  const double face_range = (q - station).norm();
+  // Measured from just beyond the edge, a background right under the rim can come out a
+  // little nearer than the face; a beam's blend never returns in front of its face.
+  const double back_range = std::max(face_range, (beyond + at * dir - station).norm());
+  q = station + (face_range + blend * (back_range - face_range)) * dir;
+  return true;
+}
+
 /// Moves `count` elements from `from` down to `to` (to <= from; the ranges may overlap).
 template <typename T>
 void moveDown(std::vector<T>& v, std::size_t from, std::size_t count, std::size_t to) {
@@ -146,7 +207,12 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
   const auto outliers = static_cast<std::size_t>(std::llround(p.outlier_fraction * total));
   double expected = 0.0;
   std::vector<double> weight(tiles.size() * stations, 0.0);
+  // Dense faces (group 1) and their rims (group 2) get fixed budgets: spread over their tiles
+  // by visible area, and over the stations seeing a tile by the station model's weights.
+  std::vector<double> tile_visible(tiles.size(), 0.0);
+  std::vector<double> tile_weight(tiles.size(), 0.0);
   for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const int group = budgetGroup(scene.patches[tiles[i].patch]);
     for (std::size_t s = 0; s < stations; ++s) {
       const Vec3 view = scene.stations[s] - tiles[i].centre;
       const double r = std::max(view.norm(), kMinRangeMm);
@@ -154,11 +220,25 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
           std::max(scene.patches[tiles[i].patch].normal.dot(view) / view.norm(), kMinIncidence);
       weight[i * stations + s] =
           scene.patches[tiles[i].patch].density * tiles[i].area * incidence / (r * r);
-      expected += weight[i * stations + s] * seen[i * stations + s];
+      if (group == 0) {
+        expected += weight[i * stations + s] * seen[i * stations + s];
+      } else {
+        tile_visible[i] = std::max(tile_visible[i], seen[i * stations + s]);
+        tile_weight[i] += weight[i * stations + s] * seen[i * stations + s];
+      }
     }
   }
+  std::array<double, 3> group_area{};
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    const int group = budgetGroup(scene.patches[tiles[i].patch]);
+    if (group > 0) group_area[static_cast<std::size_t>(group)] += tiles[i].area * tile_visible[i];
+  }
+  const double face_total = group_area[1] > 0.0 ? p.face_share * total : 0.0;
+  std::array<double, 3> budget{};
+  budget[2] = group_area[2] > 0.0 ? p.mixed_pixel_share * face_total : 0.0;
+  budget[1] = face_total - budget[2];
   if (expected <= 0.0) throw Error(kStage, "no station sees the scene", ErrorKind::Internal);
-  const double scale = (total - static_cast<double>(outliers)) / expected;
+  const double scale = (total - static_cast<double>(outliers) - budget[1] - budget[2]) / expected;
 
   Rng count_rng(mixSeed(p.seed, salt, 1));
   std::vector<Job> jobs;
@@ -167,7 +247,11 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
     for (std::size_t s = 0; s < stations; ++s) {
       const std::size_t k = i * stations + s;
       if (seen[k] <= 0.0) continue;
-      const double lambda = weight[k] * scale;
+      const int group = budgetGroup(patch);
+      const auto g = static_cast<std::size_t>(group);
+      const double lambda = group == 0 ? weight[k] * scale
+                                       : budget[g] * tiles[i].area * tile_visible[i] /
+                                             group_area[g] * weight[k] / tile_weight[i];
       double whole = std::floor(lambda);
       if (count_rng.uniform() < lambda - whole) whole += 1.0;
       if (whole <= 0.0) continue;
@@ -201,6 +285,9 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
     slots += chunk.count;
     chunks.push_back(chunk);
   }
+
+  std::vector<RayTarget> targets;
+  if (budget[2] > 0.0) targets = rayTargets(scene.patches);
 
   SynthScan scan;
   Cloud& cloud = scan.cloud;
@@ -247,9 +334,15 @@ SynthScan generateScan(const Scene& scene, const SynthParams& p, const Eigen::Is
         for (std::size_t k = 0; k < job.count; ++k) {
           Vec3 q = tile.sample(rng);
           if (job.test_each && !sees(scene, patch, q, st, job.candidates)) continue;
+          SynthSurface kind = patch.kind;
+          if (patch.warp_mm != 0.0) {
+            const Vec3 design = scene.lying ? Vec3(scene.world_to_design * q) : q;
+            q += warpAt(scene.segment.planOf(design), patch.warp_mm, p) * patch.normal;
+          }
+          if (patch.rim && !mixPixel(targets, patch, st, rng, q)) kind = SynthSurface::EndFace;
           if (p.noise_mm > 0.0) q += (p.noise_mm * rng.normal()) * (q - st).normalized();
           if (p.registration_mm > 0.0) q = scene.misregistration[job.station] * q;
-          emit(q, job.station, patch.kind);
+          emit(q, job.station, kind);
         }
       }
     }

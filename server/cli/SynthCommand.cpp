@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -27,7 +28,25 @@ struct SynthOptions {
   /// Each station as its own PTX file in metres, with a station manifest per scan.
   bool stations_ptx = false;
   int threads = 0;
+  bool dense_faces = false;
+  std::optional<double> face_share;
+  std::optional<double> mixed_pixel_share;
+  std::vector<double> upper_frame;
+  std::vector<double> lower_frame;
+  std::optional<std::uint64_t> own_frames;
+  std::vector<double> upper_face_tilt;
+  std::vector<double> lower_face_tilt;
 };
+
+/// yaw,tilt,dx,dy,dz[,tilt azimuth] (deg, deg, mm, mm, mm, deg).
+engine::SynthFrame frameOf(const std::vector<double>& v) {
+  engine::SynthFrame f;
+  f.yaw_deg = v[0];
+  f.tilt_deg = v[1];
+  f.offset_mm = {v[2], v[3], v[4]};
+  if (v.size() > 5) f.tilt_azimuth_deg = v[5];
+  return f;
+}
 
 void writeTruth(const std::filesystem::path& path, const nlohmann::json& truth) {
   std::ofstream out(path, std::ios::trunc);
@@ -57,6 +76,22 @@ void run(const SynthOptions& options, Progress& progress, Verbosity verbosity) {
     params.offset_mm = {options.offset_mm[0], options.offset_mm[1], options.offset_mm[2]};
   }
   if (options.stations > 0) params.stations = options.stations;
+  if (options.dense_faces) params = engine::denseFaces(params);
+  if (options.face_share) params.face_share = *options.face_share;
+  if (options.mixed_pixel_share) params.mixed_pixel_share = *options.mixed_pixel_share;
+  if (options.own_frames) params = engine::ownFrames(params, *options.own_frames);
+  if (!options.upper_frame.empty()) params.upper_frame = frameOf(options.upper_frame);
+  if (!options.lower_frame.empty()) params.lower_frame = frameOf(options.lower_frame);
+  if (!options.upper_face_tilt.empty()) {
+    params.upper_face_tilt_mrad = options.upper_face_tilt[0];
+    if (options.upper_face_tilt.size() > 1)
+      params.upper_face_tilt_azimuth_deg = options.upper_face_tilt[1];
+  }
+  if (!options.lower_face_tilt.empty()) {
+    params.lower_face_tilt_mrad = options.lower_face_tilt[0];
+    if (options.lower_face_tilt.size() > 1)
+      params.lower_face_tilt_azimuth_deg = options.lower_face_tilt[1];
+  }
   params.threads = options.threads > 0
                        ? options.threads
                        : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -96,6 +131,16 @@ void run(const SynthOptions& options, Progress& progress, Verbosity verbosity) {
       dir.string().c_str(), pair.upper.cloud.size(), pair.lower.cloud.size(),
       options.stations > 0 ? ", upper.ptx and lower.ptx" : "", pair.min_error_mm, pair.max_error_mm,
       pair.elapsed_ms / 1000.0);
+  const auto face = static_cast<std::size_t>(engine::SynthSurface::EndFace);
+  std::printf(
+      "end faces: %.1f %% of upper.ply, %.1f %% of lower.ply; seated: in-plane corner errors up "
+      "to %.2f mm, lean %.3f mrad, contact ratio %.3f at %.1f mm\n",
+      100.0 * static_cast<double>(pair.upper.points_by_surface[face]) /
+          static_cast<double>(std::max<std::size_t>(1, pair.upper.cloud.size())),
+      100.0 * static_cast<double>(pair.lower.points_by_surface[face]) /
+          static_cast<double>(std::max<std::size_t>(1, pair.lower.cloud.size())),
+      pair.seated.max_in_plane_error_mm, pair.seated.lean_mrad, pair.seated.contact_ratio,
+      pair.seated.contact_gap_mm);
   if (verbosity != Verbosity::Quiet) {
     for (const auto& w : pair.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
@@ -137,6 +182,45 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
                     "also write each station as its own PTX in metres (upper_s1.ptx, ...) with "
                     "the manifests upper_stations.json and lower_stations.json");
   command->add_option("--threads", options->threads, "threads (default: all cores)");
+  command->add_flag("--dense-faces", options->dense_faces,
+                    "dense end faces: 30 % of the points on the faces the stations see, 2 % of "
+                    "those mixed pixels at the rim (issue 14)");
+  command->add_option(
+      "--face-share", options->face_share,
+      "share of the points on the end faces (0: station model; --dense-faces: 0.3)");
+  command->add_option("--mixed-pixels", options->mixed_pixel_share,
+                      "share of the face points that are mixed pixels at the rim (--dense-faces: "
+                      "0.02)");
+  command
+      ->add_option("--upper-frame", options->upper_frame,
+                   "N's scan in a frame of its own: yaw,tilt,dx,dy,dz[,tilt azimuth] (deg, mm)")
+      ->delimiter(',')
+      ->expected(5, 6);
+  command
+      ->add_option("--lower-frame", options->lower_frame,
+                   "N+1's scan in a frame of its own: yaw,tilt,dx,dy,dz[,tilt azimuth]")
+      ->delimiter(',')
+      ->expected(5, 6);
+  command->add_option("--own-frames", options->own_frames,
+                      "draw both scans' frames from this seed: any yaw, 0-2 deg tilt, km offsets");
+  command->add_flag("--upper-lying", p.upper_lying,
+                    "segment N lies on its side (axis horizontal) on supports");
+  command->add_flag("--lower-lying", p.lower_lying, "segment N+1 lies on its side");
+  command
+      ->add_option("--upper-face-tilt", options->upper_face_tilt,
+                   "perpendicularity error of N's upper face: mrad[,azimuth deg]")
+      ->delimiter(',')
+      ->expected(1, 2);
+  command
+      ->add_option("--lower-face-tilt", options->lower_face_tilt,
+                   "perpendicularity error of N+1's lower face: mrad[,azimuth deg]")
+      ->delimiter(',')
+      ->expected(1, 2);
+  command->add_option("--upper-warp-mm", p.upper_face_warp_mm,
+                      "propeller warp of N's upper face, corners +-A off its plane");
+  command->add_option("--lower-warp-mm", p.lower_face_warp_mm, "warp of N+1's lower face");
+  command->add_option("--twist-deg", p.twist_deg,
+                      "turn of N+1's lower face against N's upper face about the axis");
   command->footer(
       "upper.ply is segment N, whose upper face is checked: the first argument of `towerscan "
       "check`; lower.ply is segment N+1, the second. See docs/SYNTH.md.");
