@@ -84,10 +84,10 @@ void contourMetrics(const char* scenario, const SynthScan& scan, const AnalysisP
       const ContourMetrics m2 = compareContours(contour, {truth}, {.epsilon_mm = 2.0});
       std::printf(
           "%-14s %-5s %-10s %8zu face pts %6zu outer bnd  C_comp(1) %5.1f %%  C_comp(2) %5.1f %%  "
-          "D_H %7.2f mm  D_H95 %6.2f mm  C_SI %.3f  %7.1f ms\n",
+          "D_H %7.2f mm  D_H95 %6.2f mm (out %5.2f, cover %6.2f)  C_SI %.3f  %7.1f ms\n",
           scenario, side, contourName(method), face->plan_points_mm.size(), outer.size(),
-          m.completeness_pct, m2.completeness_pct, m.hausdorff_mm, m.hausdorff_p95_mm, m.similarity,
-          ms);
+          m.completeness_pct, m2.completeness_pct, m.hausdorff_mm, m.hausdorff_p95_mm,
+          m.p95_extracted_to_reference_mm, m.p95_reference_to_extracted_mm, m.similarity, ms);
     } catch (const Error& e) {
       std::printf("%-14s %-5s %-10s ERROR %s\n", scenario, side, contourName(method), e.what());
     }

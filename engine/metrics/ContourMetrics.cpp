@@ -113,8 +113,9 @@ ContourMetrics fromDistances(const std::vector<double>& extracted_to_reference,
       *std::max_element(reference_to_extracted.begin(), reference_to_extracted.end());
   m.hausdorff_mm =
       std::max(m.hausdorff_extracted_to_reference_mm, m.hausdorff_reference_to_extracted_mm);
-  m.hausdorff_p95_mm =
-      std::max(percentile95(extracted_to_reference), percentile95(reference_to_extracted));
+  m.p95_extracted_to_reference_mm = percentile95(extracted_to_reference);
+  m.p95_reference_to_extracted_mm = percentile95(reference_to_extracted);
+  m.hausdorff_p95_mm = std::max(m.p95_extracted_to_reference_mm, m.p95_reference_to_extracted_mm);
   m.overlap_ratio =
       (within(extracted_to_reference) + covered) /
       static_cast<double>(extracted_to_reference.size() + reference_to_extracted.size());

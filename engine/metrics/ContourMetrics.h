@@ -32,6 +32,10 @@ struct ContourMetrics {
   double hausdorff_mm = 0.0;
   /// The larger of the two directions' 95th-percentile distances, mm.
   double hausdorff_p95_mm = 0.0;
+  /// Each direction's 95th percentile: how far the extraction strays (extracted points from
+  /// the reference) and how well it covers (reference samples from the extracted points), mm.
+  double p95_extracted_to_reference_mm = 0.0;
+  double p95_reference_to_extracted_mm = 0.0;
   /// Overlap ratio R of eq. 23: share of both sets within ε of the other, in [0, 1].
   double overlap_ratio = 0.0;
   /// D of eq. 23: mean of the two directions' mean distances, mm.

@@ -56,6 +56,9 @@ TEST(ContourMetricsTest, PointSetsMatchHandComputedFigures) {
   EXPECT_DOUBLE_EQ(m.hausdorff_reference_to_extracted_mm, 10.0);
   EXPECT_DOUBLE_EQ(m.hausdorff_mm, 10.0);
   EXPECT_DOUBLE_EQ(m.hausdorff_p95_mm, 10.0);
+  // 95th percentiles by rank ⌈0.95 n⌉: a→b the larger of {0, 1}, b→a the largest of three.
+  EXPECT_DOUBLE_EQ(m.p95_extracted_to_reference_mm, 1.0);
+  EXPECT_DOUBLE_EQ(m.p95_reference_to_extracted_mm, 10.0);
   EXPECT_NEAR(m.completeness_pct, 200.0 / 3.0, 1e-9);
   EXPECT_DOUBLE_EQ(m.overlap_ratio, 4.0 / 5.0);
   const double d = 0.5 * (0.5 + 11.0 / 3.0);
