@@ -22,7 +22,9 @@ build: configure
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
 
-serve: build
+# Serving needs only the towerscan binary, not the tests and benches `build` makes.
+serve: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS) --target towerscan
 	$(BUILD_DIR)/towerscan serve --data-dir $(DATA_DIR)
 
 bench: build

@@ -74,6 +74,18 @@ if [ -n "$link_binary" ]; then
   refuses "a runtime list without a linked library" bash "$mutant/check-dockerfile-packages.sh" "$link_binary"
 fi
 
+# --- Makefile: `make serve` builds the server binary only, not the tests and benches -------
+serve_builds() { make -s -n -C "$1" serve BUILD_DIR="$work/b" | grep -E '^cmake --build ' || true; }
+builds_only_towerscan() {
+  local lines
+  lines=$(serve_builds "$1")
+  [ -n "$lines" ] && ! grep -vqE -- '--target towerscan$' <<<"$lines"
+}
+if builds_only_towerscan "$root"; then ok "make serve builds only --target towerscan"; else fail "make serve builds more than towerscan: $(serve_builds "$root")"; fi
+mkdir -p "$work/make"
+sed 's/^serve: configure$/serve: build/' "$root/Makefile" >"$work/make/Makefile"
+refuses "a make serve that builds every target" builds_only_towerscan "$work/make"
+
 # --- settings: the example config documents every key, and nothing else ------------------
 if [ -n "$binary" ]; then
   mapfile -t keys < <("$binary" serve --help | grep -oE '^  --[a-z-]+' | sed 's/^  --//; s/-/_/g' | grep -vxE 'help|config')
