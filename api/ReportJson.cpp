@@ -192,8 +192,17 @@ json checkReportJson(const ScanSummary& upper_scan, const engine::FaceAnalysis& 
   json warnings = report.warnings;
   addWarnings(warnings, "upper: ", upper_of_n.warnings);
   addWarnings(warnings, "lower: ", lower_of_next.warnings);
-  addWarnings(warnings, "upper_scan: ", upper_scan.warnings);
-  addWarnings(warnings, "lower_scan: ", lower_scan.warnings);
+  // Segment N's scan need not show its lower face, nor N+1's its upper one: the check uses
+  // neither, so their absence is no warning here.
+  const auto unused = [](const std::vector<std::string>& all, std::string_view absent) {
+    std::vector<std::string> kept;
+    for (const auto& w : all) {
+      if (!w.starts_with(absent)) kept.push_back(w);
+    }
+    return kept;
+  };
+  addWarnings(warnings, "upper_scan: ", unused(upper_scan.warnings, "no lower end face"));
+  addWarnings(warnings, "lower_scan: ", unused(lower_scan.warnings, "no upper end face"));
   return {{"upper", upper},
           {"lower", lower},
           {"pairs", pairs},

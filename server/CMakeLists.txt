@@ -8,5 +8,6 @@ towerscan_warnings(towerscan_server)
 
 add_executable(towerscan main.cpp)
 target_link_libraries(towerscan PRIVATE towerscan_server)
+target_compile_definitions(towerscan PRIVATE TOWERSCAN_VERSION="${PROJECT_VERSION}")
 set_target_properties(towerscan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 towerscan_warnings(towerscan)

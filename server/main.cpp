@@ -7,6 +7,7 @@ int main(int argc, char** argv) {
   using namespace towerscan::server;
   CLI::App app{"towerscan: virtual pre-assembly of steel bridge-tower segments from laser scans",
                "towerscan"};
+  app.set_version_flag("--version", std::string("towerscan ") + TOWERSCAN_VERSION);
   app.require_subcommand(1);
   addGlobalOptions(app);
   int exit_code = kExitOk;

@@ -74,7 +74,7 @@ void warnIfSplit(const AlphaBoundary& boundary, double alpha_mm,
       boundary.rings.begin(), boundary.rings.end(), [](const Ring& r) { return r.is_outer; }));
   if (outers > 1) {
     warnings.push_back(std::to_string(outers) + " separate outer boundaries at alpha " +
-                       formatMm(alpha_mm) +
+                       formatMm(std::round(alpha_mm * 10.0) / 10.0) +
                        " mm: gaps split the face or stray points lie beside it");
   }
 }
@@ -85,7 +85,8 @@ void warnIfSparse(const AlphaBoundary& boundary, double alpha_mm, std::size_t po
                           static_cast<double>(std::max<std::size_t>(points, 1));
   if (isolated > 0.05) {
     warnings.push_back(formatMm(std::round(isolated * 1000.0) / 10.0) +
-                       " % of the points lie in no triangle at alpha " + formatMm(alpha_mm) +
+                       " % of the points lie in no triangle at alpha " +
+                       formatMm(std::round(alpha_mm * 10.0) / 10.0) +
                        " mm: alpha is small for the point spacing");
   }
 }

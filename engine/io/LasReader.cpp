@@ -101,7 +101,7 @@ ScanData readLas(const std::filesystem::path& path, const ReadParams& params) {
                                    ", but only " + std::to_string(left) + " bytes follow");
   }
 
-  io_detail::CloudBuilder builder(params.units, &params.progress);
+  io_detail::CloudBuilder builder(params.units.value_or(Units::Millimetres), &params.progress);
   const auto rawPoint = [&](std::size_t i) {
     std::array<std::int32_t, 3> raw{};
     std::memcpy(raw.data(), data.data() + point_offset + i * record_bytes, sizeof raw);

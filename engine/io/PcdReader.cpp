@@ -210,7 +210,7 @@ void readAsciiBody(const std::filesystem::path& path, std::string_view file,
 ScanData readPcd(const std::filesystem::path& path, const ReadParams& params) {
   const Stopwatch stopwatch;
   PcdLayout layout;
-  io_detail::CloudBuilder builder(params.units);
+  io_detail::CloudBuilder builder(params.units.value_or(Units::Millimetres));
   {
     io_detail::MappedFile file(path, "io.pcd");
     layout = parseLayout(path, file.view());

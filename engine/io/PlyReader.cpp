@@ -448,7 +448,7 @@ ScanData readPly(const std::filesystem::path& path, const ReadParams& params) {
   const std::size_t declared = header.elements[vertex_index].count;
   if (declared == 0) throw io_detail::readError(path, kPly, "the header declares 0 vertices");
 
-  CloudBuilder builder(params.units, &params.progress);
+  CloudBuilder builder(params.units.value_or(Units::Millimetres), &params.progress);
   std::vector<std::string> warnings;
   constexpr bool kLittleHost = std::endian::native == std::endian::little;
   switch (header.encoding) {

@@ -80,7 +80,8 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
   const Stopwatch stopwatch;
   io_detail::MappedFile file(path, "io.ptx");
   const std::string_view text = file.view();
-  io_detail::CloudBuilder builder(params.units, &params.progress);
+  const Units units = params.units.value_or(defaultUnits(ScanFormat::Ptx));
+  io_detail::CloudBuilder builder(units, &params.progress);
   const std::size_t lines = file.countLines();
   builder.reserve(lines);
   PtxParser parser(path, text);
@@ -117,7 +118,7 @@ ScanData readPtx(const std::filesystem::path& path, const ReadParams& params) {
     const Eigen::Matrix3d rotation = m.topLeftCorner<3, 3>().transpose();
     const Eigen::Vector3d translation = m.row(3).head<3>().transpose();
     // The points are in the scanner's own frame, so the scanner stands at the translation.
-    origins.push_back(translation * unitScaleMm(params.units));
+    origins.push_back(translation * unitScaleMm(units));
 
     // Each point takes at least "0 0 0\n": refuse grids the rest of the file cannot hold.
     const std::size_t left = text.size() - cursor.offset();

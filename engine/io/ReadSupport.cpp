@@ -61,6 +61,7 @@ ScanData CloudBuilder::finish(const std::filesystem::path& path, ScanFormat form
   }
   ScanData data;
   data.format = format;
+  data.units = units_;
   data.header_points = header_points;
   data.dropped_nonfinite = dropped_;
   if (dropped_ > 0) {

@@ -32,7 +32,9 @@ class CloudBuilder {
  public:
   /// `progress` (may be null) hears of every kProgressStride points added.
   explicit CloudBuilder(Units units, const ProgressFn* progress = nullptr)
-      : scale_mm_(unitScaleMm(units)), progress_(progress && *progress ? progress : nullptr) {}
+      : units_(units),
+        scale_mm_(unitScaleMm(units)),
+        progress_(progress && *progress ? progress : nullptr) {}
   static constexpr std::size_t kProgressStride = std::size_t{1} << 18;
 
   /// Uses the centre of these bounds (file units) as origin, when finite.
@@ -73,6 +75,7 @@ class CloudBuilder {
   /// Calls progress_ with the share of the reserved points; throws when it cancels.
   void reportProgress() const;
 
+  Units units_;
   double scale_mm_;
   bool has_origin_ = false;
   std::size_t dropped_ = 0;

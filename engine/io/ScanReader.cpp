@@ -147,9 +147,14 @@ std::optional<ScanFormat> formatFromExtension(const std::filesystem::path& path)
 }
 
 ScanFormat sniffFormat(const std::filesystem::path& path) {
+  if (std::filesystem::is_directory(path)) {
+    throw Error("io", path.string() + ": is a directory, not a scan file");
+  }
   std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path)) {
-    throw Error("io", path.string() + ": cannot open the file",
+  if (!in) {
+    throw Error("io",
+                path.string() +
+                    (std::filesystem::exists(path) ? ": cannot open the file" : ": no such file"),
                 std::filesystem::exists(path) ? ErrorKind::InvalidInput : ErrorKind::NotFound);
   }
   std::string head(std::size_t{1} << 16, '\0');
@@ -188,6 +193,11 @@ ScanFormat sniffFormat(const std::filesystem::path& path) {
                         io_detail::excerpt(view, 24) + "\")");
 }
 
+Units defaultUnits(ScanFormat format) {
+  return format == ScanFormat::Ptx || format == ScanFormat::E57 ? Units::Metres
+                                                                : Units::Millimetres;
+}
+
 ScanData readScan(const std::filesystem::path& path, const ReadParams& params) {
   const Stopwatch stopwatch;
   const ScanFormat sniffed = sniffFormat(path);
@@ -205,29 +215,37 @@ ScanData readScan(const std::filesystem::path& path, const ReadParams& params) {
     }
   }
 
+  ReadParams resolved = params;
+  resolved.units =
+      format == ScanFormat::E57 ? Units::Metres : params.units.value_or(defaultUnits(format));
   ScanData data;
   switch (format) {
     case ScanFormat::Ply:
-      data = readPly(path, params);
+      data = readPly(path, resolved);
       break;
     case ScanFormat::Pcd:
-      data = readPcd(path, params);
+      data = readPcd(path, resolved);
       break;
     case ScanFormat::Xyz:
     case ScanFormat::Pts:
     case ScanFormat::Csv:
-      data = readText(path, params, format);
+      data = readText(path, resolved, format);
       break;
     case ScanFormat::Ptx:
-      data = readPtx(path, params);
+      data = readPtx(path, resolved);
       break;
     case ScanFormat::Las:
     case ScanFormat::Laz:
-      data = readLas(path, params);
+      data = readLas(path, resolved);
       break;
     case ScanFormat::E57:
-      data = readE57(path, params);
+      data = readE57(path, resolved);
       break;
+  }
+  if (format == ScanFormat::E57 && params.units == Units::Millimetres) {
+    data.warnings.emplace_back(
+        "E57 coordinates are metres by the standard: read as metres, not "
+        "as the millimetres asked for");
   }
   data.elapsed_ms = stopwatch.elapsedMs();
   return data;

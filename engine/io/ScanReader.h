@@ -26,9 +26,14 @@ enum class ScanFormat { Ply, Pcd, Xyz, Pts, Csv, Ptx, Las, Laz, E57 };
 /// or content that is none of the formats.
 [[nodiscard]] ScanFormat sniffFormat(const std::filesystem::path& path);
 
+/// The units a format's coordinates are in when the caller names none: metres for PTX and
+/// E57 (their formats say so), millimetres for the others.
+[[nodiscard]] Units defaultUnits(ScanFormat format);
+
 struct ReadParams {
-  /// Units of the numbers in the file; the cloud is always millimetres.
-  Units units = Units::Millimetres;
+  /// Units of the numbers in the file, or nullopt for defaultUnits(format); the cloud is
+  /// always millimetres. E57 is metres whatever is asked (E57Reader.h).
+  std::optional<Units> units = std::nullopt;
   /// Forced format (e.g. an upload's ?format=) instead of the extension; still confirmed by
   /// sniffing.
   std::optional<ScanFormat> format = std::nullopt;
@@ -47,6 +52,8 @@ struct ScanData {
   /// Points dropped because a coordinate was NaN or Inf.
   std::size_t dropped_nonfinite = 0;
   std::size_t stations = 1;
+  /// The units the file's numbers were read in (ReadParams::units or the format's default).
+  Units units = Units::Millimetres;
   /// Where each station's scanner stood, one per station, mm, in the frame the points are
   /// read into (after the file's own poses; absolute, not relative to cloud.origin_mm).
   /// Empty when the format carries none (PLY, PCD, XYZ/PTS/CSV, LAS).

@@ -27,7 +27,7 @@ ScanData readText(const std::filesystem::path& path, const ReadParams& params, S
   std::string_view text = file.view();
   if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
 
-  io_detail::CloudBuilder builder(params.units, &params.progress);
+  io_detail::CloudBuilder builder(params.units.value_or(Units::Millimetres), &params.progress);
   builder.reserve(file.countLines());
   TextCursor cursor(text.data(), text.data() + text.size());
   std::optional<std::uint64_t> declared;  // PTS count line

@@ -110,13 +110,15 @@ ContourResult contourOf(const EndFace& face, const EndFacesResult& faces,
   if (!(scale > 1.0)) return contour;
   ContourResult wider = alphaContour(face, params, scale);
   if (wider.outer_length_mm <= contour.outer_length_mm) return contour;
-  wider.warnings.insert(wider.warnings.begin(),
-                        "face points lie " +
-                            std::to_string(static_cast<int>(std::lround(spacing))) +
-                            " mm apart, too sparse for the alpha radii: its outer ring was " +
-                            std::to_string(static_cast<int>(std::lround(contour.outer_length_mm))) +
-                            " mm long; contour redone with the radii " +
-                            std::to_string(static_cast<int>(std::lround(scale))) + "× as large");
+  // The wider radii's own warnings (points in no triangle, split rings) restate the
+  // sparseness: the one warning says it, and what to do about it.
+  wider.warnings = {"face points lie " + std::to_string(static_cast<int>(std::lround(spacing))) +
+                    " mm apart, too sparse for the contour radii (made for 2-5 mm): its outer "
+                    "ring was " +
+                    std::to_string(static_cast<int>(std::lround(contour.outer_length_mm))) +
+                    " mm long, so the contour was redone with radii " +
+                    std::to_string(static_cast<int>(std::lround(scale))) +
+                    "× as large; scan the end face denser for a sharper outline"};
   return wider;
 }
 

@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -34,6 +35,12 @@
 
 namespace towerscan::engine {
 namespace {
+
+std::string twoDecimals(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f", value);
+  return text;
+}
 
 constexpr const char* kStage = "faces";
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -613,7 +620,7 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
       result.warnings.push_back(std::string("no ") + name + " end face: the plane near the " +
                                 (s == 0 ? "top" : "bottom") + " holds " +
                                 std::to_string(on_face.size()) + " points, " +
-                                std::to_string(contrast) + "× those just inside");
+                                twoDecimals(contrast) + "× those just inside");
       continue;
     }
 

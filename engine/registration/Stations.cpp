@@ -88,19 +88,20 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
   for (std::size_t f = 0; f < files.size(); ++f) {
     const StationFile& file = files[f];
     const std::string label = file.label.empty() ? file.path.string() : file.label;
-    Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
-    if (file.transform) {
-      transform = rigidTransform(*file.transform, unitScaleMm(params.units),
-                                 "station file " + std::to_string(f + 1) + " (" + label + ")");
-    }
     read.format = file.format;
     ScanData data = readScan(file.path, read);
+    Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
+    if (file.transform) {
+      transform = rigidTransform(*file.transform, unitScaleMm(params.units.value_or(data.units)),
+                                 "station file " + std::to_string(f + 1) + " (" + label + ")");
+    }
     const std::size_t file_stations = std::max<std::size_t>(data.stations, 1);
     if (station_base + file_stations > std::numeric_limits<std::uint16_t>::max()) {
       throw Error(kStage, "more than 65535 stations in one scan");
     }
     if (f == 0) {
       out.data.format = data.format;
+      out.data.units = data.units;
       merged.origin_mm = transform * data.cloud.origin_mm;
     }
     const Cloud& c = data.cloud;

@@ -32,14 +32,16 @@ struct StationFile {
   std::string label;
   /// Forced format, as ReadParams::format.
   std::optional<ScanFormat> format;
-  /// Station file to scan frame, p_scan = M · p_file, translation in the file's units.
+  /// Station file to scan frame, p_scan = M · p_file, translation in the scan's units
+  /// (StationsParams::units, else the file's own).
   /// Applied after the poses a PTX or E57 file carries itself; none means identity.
   std::optional<Eigen::Matrix4d> transform;
 };
 
 struct StationsParams {
-  /// Units of every station file; one scan has one unit.
-  Units units = Units::Millimetres;
+  /// Units of every station file (one scan has one unit), or nullopt for each file's format
+  /// default (ReadParams::units).
+  std::optional<Units> units = std::nullopt;
   /// Refine the stations by ICP after merging.
   bool register_icp = false;
   IcpParams icp;

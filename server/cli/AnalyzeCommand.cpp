@@ -3,6 +3,7 @@
 #include "server/cli/Commands.h"
 #include "server/cli/PipelineOptions.h"
 #include "server/cli/SvgOutput.h"
+#include "server/cli/Validators.h"
 
 #include <cstdio>
 #include <iostream>
@@ -46,14 +47,15 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
                    "segment scan (PLY, PCD, XYZ, PTS, CSV, PTX, LAS, E57); several files are the "
                    "stations of one scan, or give one station manifest (.json, docs/API.md)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(scanFile());
   addPipelineOptions(*command, *options);
   command
       ->add_option("--svg", *svg,
                    "also draw each end face found (SVG, as GET "
                    "/api/v1/scans/{id}/faces/{face}/plot.svg draws it), to FILE with the face "
                    "inserted: faces.svg gives faces-upper.svg and faces-lower.svg")
-      ->type_name("FILE");
+      ->check(svgFileName())
+      ->type_name("FILE.svg");
   command->callback([scans, options, svg, &app, &exit_code] {
     try {
       const engine::AnalysisParams params = analysisParams(*options);
@@ -94,7 +96,7 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
       exit_code = kExitOk;
     } catch (const engine::Error& e) {
       std::cerr << "towerscan analyze: " << e.what() << "\n";
-      exit_code = kExitFailure;
+      exit_code = exitCodeFor(e);
     }
   });
 }

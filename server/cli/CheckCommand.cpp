@@ -4,6 +4,7 @@
 #include "server/cli/Commands.h"
 #include "server/cli/PipelineOptions.h"
 #include "server/cli/SvgOutput.h"
+#include "server/cli/Validators.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -26,14 +27,32 @@ struct CheckOptions {
   PipelineOptions pipeline;
 };
 
-const engine::FaceAnalysis& requireFace(const std::optional<engine::FaceAnalysis>& face,
-                                        const std::string& scan, const char* which) {
-  if (!face) {
-    throw engine::Error("faces", scan + " has no " + which + " end face",
-                        engine::ErrorKind::NotFound);
+/// The face a check needs; a scan that has only the other one was most likely given in the
+/// other place, and the message says so.
+const engine::FaceAnalysis& requireFace(const engine::ScanAnalysis& analysis,
+                                        const std::string& scan, engine::FaceSide side) {
+  const bool upper = side == engine::FaceSide::Upper;
+  const auto& face = upper ? analysis.upper : analysis.lower;
+  if (face) return *face;
+  const auto& other = upper ? analysis.lower : analysis.upper;
+  std::string message = scan + " has no " + (upper ? "upper" : "lower") + " end face";
+  if (other) {
+    message += upper ? " (only a lower one): is it segment N+1? swap the two scans"
+                     : " (only an upper one): is it segment N? swap the two scans";
   }
-  return *face;
+  throw engine::Error("faces", message, engine::ErrorKind::NotFound);
 }
+
+/// Shows both scans as required, and the station-file form, instead of CLI11's
+/// "UPPER_SCAN... [LOWER_SCAN...]" (LOWER_SCAN is optional to CLI11 only because the files
+/// before "--" are sorted out by hand).
+class CheckUsage : public CLI::Formatter {
+ public:
+  std::string make_usage(const CLI::App* /*app*/, std::string name) const override {
+    return "Usage: " + name + " [OPTIONS] UPPER_SCAN LOWER_SCAN\n   or: " + name +
+           " [OPTIONS] UPPER_FILE... -- LOWER_FILE...\n\n";
+  }
+};
 
 void printReport(const nlohmann::json& doc) {
   std::printf("upper face of N   (%s): %s\n", doc["upper"]["scan"].get<std::string>().c_str(),
@@ -94,18 +113,20 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       ->required()
       ->check(CLI::Validator(before_separator, "", "before --"));
   command->add_option("LOWER_SCAN", options->lower_files,
-                      "scan of segment N+1 (its lower face), the same way");
+                      "required: scan of segment N+1 (its lower face), the same way");
+  command->formatter(std::make_shared<CheckUsage>());
   command->validate_positionals();
   command->allow_extras();
   command->add_option("--tolerance-mm", options->tolerance_mm, "largest allowed corner error")
-      ->check(CLI::NonNegativeNumber)
+      ->check(atLeast(0, "mm"))
       ->capture_default_str();
   addPipelineOptions(*command, options->pipeline);
   command
       ->add_option("--svg", options->svg,
                    "also write the check's picture to FILE (SVG, as GET "
                    "/api/v1/assembly-checks/{id}/plot.svg draws it)")
-      ->type_name("FILE");
+      ->check(svgFileName())
+      ->type_name("FILE.svg");
   command->footer(
       "Several station files per scan: towerscan check a1.ptx a2.ptx -- b1.e57 b2.e57 (the "
       "upper scan's stations, --, the lower scan's; options before the --). Exit status: 0 within "
@@ -126,7 +147,7 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
     // the lower list.
     for (const auto* files : {&options->upper_files, &options->lower_files}) {
       for (const auto& file : *files) {
-        const std::string problem = CLI::ExistingFile(std::string(file));
+        const std::string problem = scanFileProblem(file);
         if (!problem.empty()) {
           throw CLI::ValidationError(files == &options->upper_files ? "UPPER_SCAN" : "LOWER_SCAN",
                                      problem);
@@ -151,9 +172,9 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       const engine::ScanAnalysis& lower = lower_read.analysis;
       progress.finish();
       const engine::FaceAnalysis& upper_face =
-          requireFace(upper.upper, options->upper_scan, "upper");
+          requireFace(upper, options->upper_scan, engine::FaceSide::Upper);
       const engine::FaceAnalysis& lower_face =
-          requireFace(lower.lower, options->lower_scan, "lower");
+          requireFace(lower, options->lower_scan, engine::FaceSide::Lower);
       engine::AssemblyParams assembly;
       assembly.tolerance_mm = options->tolerance_mm;
       const engine::AssemblyReport report = engine::checkAssembly(upper_face, lower_face, assembly);
@@ -171,7 +192,7 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       exit_code = report.within_tolerance ? kExitOk : kExitOutOfTolerance;
     } catch (const engine::Error& e) {
       std::cerr << "towerscan check: " << e.what() << "\n";
-      exit_code = kExitFailure;
+      exit_code = exitCodeFor(e);
     }
   });
 }

@@ -1,8 +1,11 @@
 #include "api/ScanInfoJson.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
+#include "engine/io/UnitsCheck.h"
 #include "server/cli/Commands.h"
+#include "server/cli/PipelineOptions.h"
 #include "server/cli/Progress.h"
+#include "server/cli/Validators.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -17,7 +20,8 @@ constexpr std::uintmax_t kBigScanBytes = std::uintmax_t{32} << 20;
 
 struct InfoOptions {
   std::string scan;
-  std::string units = "mm";
+  /// Empty: the format's own units.
+  std::string units;
   bool json = false;
 };
 
@@ -27,13 +31,18 @@ std::string formatVector(const Eigen::Vector3d& v) {
   return text;
 }
 
-void printText(const InfoOptions& options, const engine::ScanData& data) {
+/// `units_problem` (if any) comes first, before the sizes it makes wrong.
+void printText(const InfoOptions& options, const engine::ScanData& data,
+               const std::string& units_problem) {
   const engine::Bounds bounds = engine::boundsOf(data.cloud);
+  if (!units_problem.empty()) std::cout << "warning:   " << units_problem << "\n";
   std::cout << "file:      " << options.scan << "\n"
             << "format:    " << engine::formatName(data.format) << "\n"
             << "points:    " << data.cloud.size() << " finite (header: " << data.header_points
             << ", dropped NaN/Inf: " << data.dropped_nonfinite << ")\n"
             << "stations:  " << data.stations << "\n"
+            << "units:     " << engine::unitsName(data.units)
+            << (options.units.empty() ? " (the format's default; --units to change)" : "") << "\n"
             << "bbox min:  " << formatVector(bounds.min_mm) << " mm\n"
             << "bbox max:  " << formatVector(bounds.max_mm) << " mm\n"
             << "extent:    " << formatVector(bounds.extent_mm()) << " mm\n"
@@ -53,15 +62,17 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
       "info",
       "Read a scan (PLY, PCD, XYZ/PTS/CSV, PTX, LAS, E57) and print its format, points, "
       "bounding box in mm, stations (with their scanner positions, PTX and E57) and warnings");
-  command->add_option("SCAN", options->scan, "The scan file")->required();
-  command->add_option("--units", options->units, "Units of the file's coordinates")
-      ->check(CLI::IsMember({"mm", "m"}))
-      ->capture_default_str();
+  command->add_option("SCAN", options->scan, "The scan file")->required()->check(scanFile());
+  command
+      ->add_option("--units", options->units,
+                   "Units of the file's coordinates, mm or m (default: m for PTX and E57, as "
+                   "their formats say; mm for the others)")
+      ->check(CLI::IsMember({"mm", "m"}));
   command->add_flag("--json", options->json, "Print one JSON object");
   command->callback([options, &app, &exit_code] {
     try {
       engine::ReadParams params;
-      params.units = *engine::parseUnits(options->units);
+      params.units = engine::parseUnits(options->units);
       // A small file is read in a blink: its progress would only be noise.
       std::error_code size_error;
       const bool big = std::filesystem::file_size(options->scan, size_error) >= kBigScanBytes;
@@ -71,8 +82,12 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
       progress.update("read", 0.0);
       const engine::ScanData data = engine::readScan(options->scan, params);
       progress.finish();
+      const std::string units_problem = unitsProblem(data);
       if (options->json) {
         nlohmann::json json = api::scanInfoJson(data);
+        json["units"] = engine::unitsName(data.units);
+        if (!units_problem.empty())
+          json["warnings"].insert(json["warnings"].begin(), units_problem);
         // Scanner positions, mm, in the frame of the points; empty when the format has none.
         json["station_origins_mm"] = nlohmann::json::array();
         for (const auto& o : data.station_origins_mm) {
@@ -80,12 +95,12 @@ void registerInfoCommand(CLI::App& app, int& exit_code) {
         }
         std::cout << json.dump() << "\n";
       } else {
-        printText(*options, data);
+        printText(*options, data, units_problem);
       }
       exit_code = kExitOk;
     } catch (const std::exception& e) {
       std::cerr << "towerscan info: " << e.what() << "\n";
-      exit_code = kExitFailure;
+      exit_code = exitCodeFor(e);
     }
   });
 }

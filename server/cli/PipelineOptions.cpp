@@ -4,17 +4,20 @@
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 #include "engine/io/Units.h"
+#include "engine/io/UnitsCheck.h"
 #include "engine/registration/Stations.h"
+#include "server/cli/Validators.h"
 
 #include <thread>
 
 namespace towerscan::server {
 
 void addPipelineOptions(CLI::App& command, PipelineOptions& options) {
-  command.add_option("--units", options.units, "units of the scan files' coordinates")
-      ->check(CLI::IsMember({"mm", "m"}))
-      ->each([&options](const std::string&) { options.units_given = true; })
-      ->capture_default_str();
+  command
+      .add_option("--units", options.units,
+                  "units of the scan files' coordinates, mm or m (default: m for PTX and E57, "
+                  "as their formats say; mm for the others)")
+      ->check(CLI::IsMember({"mm", "m"}));
   command.add_option("--method", options.method, "contour method")
       ->check(CLI::IsMember({"multiscale", "alpha", "raster"}))
       ->capture_default_str();
@@ -22,7 +25,7 @@ void addPipelineOptions(CLI::App& command, PipelineOptions& options) {
       ->check(CLI::IsMember({"linefit", "extremum"}))
       ->capture_default_str();
   command.add_option("--threads", options.threads, "threads for the engine (0 = all)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(atLeast(0, ""))
       ->capture_default_str();
   command.add_flag("--json", options.json, "print the JSON report");
   command
@@ -45,6 +48,22 @@ engine::AnalysisParams analysisParams(const PipelineOptions& options) {
   return params;
 }
 
+std::string unitsProblem(const engine::ScanData& data) {
+  const auto doubt = engine::doubtUnits(engine::boundsOf(data.cloud).extent_mm(), data.units);
+  if (!doubt) return "";
+  if (!doubt->likely) return doubt->message;
+  return doubt->message + "; if so, give --units " + engine::unitsName(*doubt->likely);
+}
+
+namespace {
+
+void requirePlausibleSize(const engine::ScanData& data, const std::string& scan) {
+  const std::string problem = unitsProblem(data);
+  if (!problem.empty()) throw engine::Error("units", scan + ": " + problem);
+}
+
+}  // namespace
+
 engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
                                     const PipelineOptions& options,
                                     const engine::AnalysisParams& params, Progress& progress,
@@ -54,9 +73,10 @@ engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
   const std::string prefix = label.empty() ? "" : label + ": ";
   progress.part(label, from, read_end)("read", 0.0);
   engine::ReadParams read;
-  read.units = *engine::parseUnits(options.units);
+  read.units = engine::parseUnits(options.units);
   read.progress = progress.part(label, from, read_end);
   engine::ScanData data = engine::readScan(scan, read);
+  requirePlausibleSize(data, scan.string());
   progress.note(prefix + "read " + std::to_string(data.cloud.size()) + " points (" +
                 std::string(engine::formatName(data.format)) + ")");
   for (const auto& w : data.warnings) progress.note(prefix + "warning: " + w);
@@ -81,8 +101,8 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
     return {readAndAnalyze(list.files[0].path, options, params, progress, label, from, to),
             nullptr};
   }
-  const engine::Units units = *engine::parseUnits(options.units);
-  if (list.units && options.units_given && *list.units != units) {
+  const std::optional<engine::Units> units = engine::parseUnits(options.units);
+  if (list.units && units && *list.units != *units) {
     throw engine::Error("stations", "mixed units: --units " + options.units +
                                         " but the manifest says " +
                                         (*list.units == engine::Units::Metres ? "m" : "mm"));
@@ -91,10 +111,13 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
   const std::string prefix = label.empty() ? "" : label + ": ";
   progress.part(label, from, read_end)("read", 0.0);
   engine::StationsParams read;
-  read.units = list.units.value_or(units);
+  read.units = list.units ? list.units : units;
   read.register_icp = icp;
   read.icp.threads = params.threads;
   const engine::StationsScan scan = engine::readStations(list.files, read);
+  std::string scan_name = scans[0];
+  for (std::size_t i = 1; i < scans.size(); ++i) scan_name += " + " + scans[i];
+  requirePlausibleSize(scan.data, scan_name);
   progress.note(prefix + "read " + std::to_string(scan.data.cloud.size()) + " points from " +
                 std::to_string(scan.stations.size()) + " stations in " +
                 std::to_string(list.files.size()) + " files");

@@ -1,6 +1,7 @@
 #pragma once
 /// Options and helpers shared by the `analyze` and `check` subcommands.
 
+#include "engine/io/ScanReader.h"
 #include "engine/pipeline/Analyze.h"
 #include "server/cli/Progress.h"
 
@@ -14,7 +15,9 @@
 namespace towerscan::server {
 
 struct PipelineOptions {
-  std::string units = "mm";
+  /// "mm", "m", or empty for each format's own (engine::defaultUnits); a manifest naming
+  /// other units than a given --units is an error.
+  std::string units;
   std::string method = "multiscale";
   std::string corners = "linefit";
   /// 0 means every hardware thread.
@@ -22,14 +25,16 @@ struct PipelineOptions {
   bool json = false;
   /// Station refinement: "none" or "icp".
   std::string register_method = "none";
-  /// --units was given (a manifest naming other units is then an error).
-  bool units_given = false;
 };
 
 /// Adds --units, --method, --corners, --threads, --json and --register to `command`.
 void addPipelineOptions(CLI::App& command, PipelineOptions& options);
 
 [[nodiscard]] engine::AnalysisParams analysisParams(const PipelineOptions& options);
+
+/// The --units fix for a scan whose size cannot be a tower segment in the units it was read
+/// in (engine::doubtUnits), or "" when its size is plausible.
+[[nodiscard]] std::string unitsProblem(const engine::ScanData& data);
 
 /// Reads and analyses one scan as the part [from, to] of the command's work in `progress`,
 /// its stages named "`label`: stage" (just "stage" for an empty label). Read warnings are

@@ -5,6 +5,7 @@
 #include "engine/synth/SegmentSynth.h"
 #include "server/cli/Commands.h"
 #include "server/cli/Progress.h"
+#include "server/cli/Validators.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -111,6 +112,7 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
   command->add_option("OUTDIR", options->outdir, "folder for upper.ply, lower.ply, truth.json")
       ->required();
   command->add_option("--points", p.points, "points per scan, approximately")
+      ->check(atLeast(1, ""))
       ->capture_default_str();
   command->add_option("--seed", p.seed, "random seed")->capture_default_str();
   command->add_option("--chamfer-mm", p.chamfer_mm, "45-degree chamfer of the outer corners")
@@ -120,8 +122,11 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   command->add_option("--offset-mm", options->offset_mm, "X Y Z shift of everything, mm")
       ->expected(3);
-  command->add_option("--noise-mm", p.noise_mm, "range noise, 1 sigma")->capture_default_str();
+  command->add_option("--noise-mm", p.noise_mm, "range noise, 1 sigma")
+      ->check(atLeast(0, "mm"))
+      ->capture_default_str();
   command->add_option("--outliers", p.outlier_fraction, "share of uniform outliers")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   command
       ->add_option("--registration-mm", p.registration_mm,
@@ -136,7 +141,8 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
   command->add_flag("--stations-ptx", options->stations_ptx,
                     "also write each station as its own PTX in metres (upper_s1.ptx, ...) with "
                     "the manifests upper_stations.json and lower_stations.json");
-  command->add_option("--threads", options->threads, "threads (default: all cores)");
+  command->add_option("--threads", options->threads, "threads (default: all cores)")
+      ->check(atLeast(0, ""));
   command->footer(
       "upper.ply is segment N, whose upper face is checked: the first argument of `towerscan "
       "check`; lower.ply is segment N+1, the second. See docs/SYNTH.md.");

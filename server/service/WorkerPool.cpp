@@ -6,6 +6,7 @@
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
+#include "engine/io/UnitsCheck.h"
 #include "engine/registration/Stations.h"
 
 #include <sys/resource.h>
@@ -111,6 +112,14 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       data = std::move(stations->data);
     }
     if (options.stage_finished) options.stage_finished("read", data.elapsed_ms);
+    // Before the analysis, whose failure on a scan 1000 times too small would say nothing.
+    const auto doubt = engine::doubtUnits(engine::boundsOf(data.cloud).extent_mm(), data.units);
+    if (doubt) {
+      throw engine::Error("units", doubt->likely
+                                       ? doubt->message + "; if so, upload it again with units=" +
+                                             engine::unitsName(*doubt->likely)
+                                       : doubt->message);
+    }
     if (!boundary("analyse", 0.05)) {
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
     }

@@ -1,4 +1,5 @@
 #include "engine/io/PlyWriter.h"
+#include "engine/io/XyzWriter.h"
 #include "engine/synth/SegmentSynth.h"
 #include "tests/support/TestSupport.h"
 
@@ -8,6 +9,8 @@
 #include <sys/wait.h>
 #include <array>
 #include <cstdio>
+#include <regex>
+#include <sstream>
 #include <string>
 
 namespace towerscan::server {
@@ -78,6 +81,56 @@ TEST(CheckCommand, BadInputFailsWithOneAndUsageWithTwo) {
       testing::runTowerscan("analyze " + (dir / "tiny.xyz").string() + " --method nope").exit_code,
       2);
   EXPECT_EQ(testing::runTowerscan("analyze " + (dir / "missing.ply").string()).exit_code, 2);
+}
+
+// README's first try (a synth pair, then check): each warning is one a user can act on, and
+// its numbers are rounded. Each scan sees only the face at the joint, which is no warning.
+TEST(CheckCommand, TheDemoPairPrintsOnlyActionableWarnings) {
+  testing::TempDir dir;
+  const std::string pair = (dir / "pair").string();
+  ASSERT_EQ(testing::runTowerscan("synth " + pair + " --points 1000000 --seed 1 -q").exit_code, 0);
+  const testing::CommandRun run =
+      testing::runTowerscan("check " + pair + "/upper.ply " + pair + "/lower.ply --threads 2 -q");
+  ASSERT_EQ(run.exit_code, 3) << run.out;
+  std::vector<std::string> warnings;
+  std::istringstream lines(run.out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.starts_with("warning: ")) warnings.push_back(line);
+  }
+  EXPECT_LE(warnings.size(), 2U) << run.out;
+  const std::regex long_decimal("[0-9]+\\.[0-9]{3,}");
+  for (const auto& w : warnings) {
+    EXPECT_EQ(w.find("end face:"), std::string::npos) << w;
+    EXPECT_EQ(w.find("in no triangle"), std::string::npos) << w;
+    EXPECT_FALSE(std::regex_search(w, long_decimal)) << w;
+    EXPECT_NE(w.find("scan the end face denser"), std::string::npos) << w;
+  }
+}
+
+// A pair written in metres but read as mm (the default for XYZ): both commands fail first on
+// the units, naming the fix, not in a stage the tiny numbers upset.
+TEST(CheckCommand, MetreFilesReadAsMillimetresFailOnTheUnits) {
+  testing::TempDir dir;
+  const engine::SynthPair pair = writePair(dir);
+  engine::writeXyz(dir / "upper.xyz", pair.upper.cloud,
+                   {.units = engine::Units::Metres, .decimals = 6});
+  engine::writeXyz(dir / "lower.xyz", pair.lower.cloud,
+                   {.units = engine::Units::Metres, .decimals = 6});
+  const std::string upper = (dir / "upper.xyz").string();
+  const std::string lower = (dir / "lower.xyz").string();
+  for (const std::string& args : {"analyze " + upper, "check " + upper + " " + lower}) {
+    const testing::CommandRun run = testing::runTowerscan(args + " --threads 2", "&1");
+    EXPECT_EQ(run.exit_code, 1) << run.out;
+    EXPECT_NE(run.out.find(": units: " + upper + ": read as millimetres, the scan is "),
+              std::string::npos)
+        << run.out;
+    EXPECT_NE(run.out.find("its numbers look like metres"), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("if so, give --units m"), std::string::npos) << run.out;
+    EXPECT_EQ(run.out.find("denoise"), std::string::npos) << run.out;
+  }
+  const testing::CommandRun metres =
+      testing::runTowerscan("analyze " + upper + " --units m --threads 2", "&1");
+  EXPECT_EQ(metres.exit_code, 0) << metres.out;
 }
 
 }  // namespace

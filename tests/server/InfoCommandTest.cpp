@@ -58,13 +58,47 @@ TEST(InfoCommand, OrganisedPcdWarnsAboutNanPoints) {
       info((testing::realDataDir() / "pcl_office1.pcd").string() + " --json");
   ASSERT_EQ(run.exit_code, 0);
   const auto json = nlohmann::json::parse(run.out);
-  // Its VIEWPOINT (a half turn about x) draws a second warning: the points are kept as stored.
+  // mm by default: the office spans metres, so its numbers are 1000 times too small and the
+  // first warning says so. Its VIEWPOINT (a half turn about x) draws the last one: the points
+  // are kept as stored.
   const auto& warnings = json.at("warnings");
-  ASSERT_EQ(warnings.size(), 2U);
-  EXPECT_NE(warnings[0].get<std::string>().find("dropped 52744 of 307200"), std::string::npos);
-  EXPECT_NE(warnings[1].get<std::string>().find("VIEWPOINT"), std::string::npos);
-  // mm by default: the office spans metres, so the bounds are thousands of units.
+  ASSERT_EQ(warnings.size(), 3U);
+  EXPECT_NE(warnings[0].get<std::string>().find("give --units m"), std::string::npos) << warnings;
+  EXPECT_NE(warnings[1].get<std::string>().find("dropped 52744 of 307200"), std::string::npos);
+  EXPECT_NE(warnings[2].get<std::string>().find("VIEWPOINT"), std::string::npos);
+  EXPECT_EQ(json.at("units"), "mm");
   EXPECT_NEAR(json["bbox_mm"]["max"][2].get<double>(), 5.3640, 1e-3);
+  const testing::CommandRun metres =
+      info((testing::realDataDir() / "pcl_office1.pcd").string() + " --units m --json");
+  ASSERT_EQ(metres.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(metres.out).at("warnings").size(), 2U) << metres.out;
+}
+
+// A metre file read as mm: the text output warns first, naming the likely unit and the fix.
+TEST(InfoCommand, WarnsFirstAboutAnImplausibleSize) {
+  const testing::CommandRun run = info((testing::realDataDir() / "pdal_sample_c.las").string());
+  ASSERT_EQ(run.exit_code, 0);
+  EXPECT_EQ(run.out.rfind("warning:   read as millimetres, the scan is 83.4 mm across at most, "
+                          "too small for a tower segment (200 mm to 1 km): its numbers look like "
+                          "metres (83.4 m); if so, give --units m\n",
+                          0),
+            0U)
+      << run.out;
+  EXPECT_NE(run.out.find("units:     mm (the format's default"), std::string::npos) << run.out;
+  const testing::CommandRun metres =
+      info((testing::realDataDir() / "pdal_sample_c.las").string() + " --units m");
+  EXPECT_EQ(metres.out.find("warning:"), std::string::npos) << metres.out;
+}
+
+// PTX is metres by its format: info prints its extent in mm of metres, not of the numbers.
+TEST(InfoCommand, ReadsPtxAsMetres) {
+  const testing::CommandRun run =
+      info((testing::realDataDir() / "pdal_1.2-with-color_FORMAT-ONLY.ptx").string() + " --json");
+  ASSERT_EQ(run.exit_code, 0);
+  const auto doc = nlohmann::json::parse(run.out);
+  EXPECT_EQ(doc.at("units"), "m");
+  const double x = doc["bbox_mm"]["max"][0].get<double>() - doc["bbox_mm"]["min"][0].get<double>();
+  EXPECT_GT(x, 1000.0) << run.out;
 }
 
 TEST(InfoCommand, TextOutputNamesFormatAndPoints) {
@@ -109,7 +143,7 @@ TEST(InfoCommand, BadFilesAndUsage) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_EQ(testing::readFile(err).rfind("towerscan info: io.ply: ", 0), 0U)
       << testing::readFile(err);
-  EXPECT_EQ(info((dir / "missing.las").string()).exit_code, 1);
+  EXPECT_EQ(info((dir / "missing.las").string()).exit_code, 2);
   EXPECT_EQ(info((dir / "bad.ply").string() + " --units km").exit_code, 2);
   EXPECT_EQ(info("").exit_code, 2);
 }

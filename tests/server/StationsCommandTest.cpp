@@ -107,12 +107,13 @@ TEST(StationsCommand, BadStationInputIsAClearError) {
     return (dir / name).string();
   };
   const std::string ptx = at("upper_s1.ptx");
-  const auto failure = [](const std::string& args) {
+  const auto failure = [](const std::string& args, int status = 1) {
     const auto run = runTowerscan("analyze " + args, "&1");
-    EXPECT_EQ(run.exit_code, 1) << run.out;
+    EXPECT_EQ(run.exit_code, status) << run.out;
     return run.out;
   };
-  EXPECT_NE(failure(write("missing.json", {{"stations", {{{"file", "nowhere.ptx"}}}}}))
+  // A missing file is status 2 in every command, named on the command line or in a manifest.
+  EXPECT_NE(failure(write("missing.json", {{"stations", {{{"file", "nowhere.ptx"}}}}}), 2)
                 .find("nowhere.ptx does not exist"),
             std::string::npos);
   EXPECT_NE(failure(write("mixed.json",

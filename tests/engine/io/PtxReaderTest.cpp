@@ -51,9 +51,26 @@ TEST(PtxReader, StationOriginsAreTheTransformTranslationsInMillimetres) {
   EXPECT_EQ(metres.station_origins_mm[0], Eigen::Vector3d::Zero());
   EXPECT_LT((metres.station_origins_mm[1] - Eigen::Vector3d(10000.0, 20000.0, 1000.0)).norm(),
             1e-9);
-  const ScanData mm = readPtx(dir / "two.ptx");
+  const ScanData mm = readPtx(dir / "two.ptx", {.units = Units::Millimetres});
   ASSERT_EQ(mm.station_origins_mm.size(), 2U);
   EXPECT_LT((mm.station_origins_mm[1] - Eigen::Vector3d(10.0, 20.0, 1.0)).norm(), 1e-12);
+  EXPECT_EQ(mm.units, Units::Millimetres);
+}
+
+// PTX is metres by its format: without units asked for, the numbers are read as metres.
+TEST(PtxReader, MetresUnlessToldOtherwise) {
+  testing::TempDir dir;
+  testing::writeFile(dir / "two.ptx", kTwoStations);
+  for (const ScanData& data : {readPtx(dir / "two.ptx"), readScan(dir / "two.ptx")}) {
+    EXPECT_EQ(data.units, Units::Metres);
+    ASSERT_EQ(data.station_origins_mm.size(), 2U);
+    EXPECT_LT((data.station_origins_mm[1] - Eigen::Vector3d(10000.0, 20000.0, 1000.0)).norm(),
+              1e-9);
+    EXPECT_LT((data.cloud.world(0) - Eigen::Vector3d(1000.0, 2000.0, 3000.0)).norm(), 1e-3);
+  }
+  const ScanData asked = readScan(dir / "two.ptx", {.units = Units::Millimetres});
+  EXPECT_EQ(asked.units, Units::Millimetres);
+  EXPECT_LT((asked.cloud.world(0) - Eigen::Vector3d(1.0, 2.0, 3.0)).norm(), 1e-4);
 }
 
 TEST(PtxReader, OneStationHasNoStationIndex) {
@@ -63,7 +80,7 @@ TEST(PtxReader, OneStationHasNoStationIndex) {
   EXPECT_EQ(data.stations, 1U);
   EXPECT_EQ(data.cloud.size(), 3U);
   EXPECT_TRUE(data.cloud.station.empty());
-  EXPECT_NEAR(data.cloud.world(0).z(), 3.0, 1e-6);  // millimetres by default
+  EXPECT_NEAR(data.cloud.world(0).z(), 3000.0, 1e-3);  // metres by default, as PTX is
 }
 
 TEST(PtxReader, RoundTripThroughTheWriter) {

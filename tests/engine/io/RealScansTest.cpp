@@ -82,7 +82,9 @@ TEST(RealScans, LasExtentMatchesSources) {
 }
 
 TEST(RealScans, PtxFirstPointAndIdentityTransform) {
-  const ScanData data = readScan(testing::realDataDir() / "pdal_1.2-with-color_FORMAT-ONLY.ptx");
+  // The file's numbers, taken as mm here (PTX's own default is metres).
+  const ScanData data = readScan(testing::realDataDir() / "pdal_1.2-with-color_FORMAT-ONLY.ptx",
+                                 {.units = Units::Millimetres});
   ASSERT_FALSE(data.cloud.empty());
   EXPECT_LT((data.cloud.world(0) - Eigen::Vector3d(637012.24, 849028.31, 431.66)).norm(), 1e-3);
 }

@@ -40,6 +40,23 @@ TEST(Units, ParsedFromMmOrM) {
   EXPECT_EQ(unitScaleMm(Units::Metres), 1000.0);
 }
 
+TEST(Units, DefaultsAreMetresForPtxAndE57Only) {
+  EXPECT_EQ(defaultUnits(ScanFormat::Ptx), Units::Metres);
+  EXPECT_EQ(defaultUnits(ScanFormat::E57), Units::Metres);
+  for (const ScanFormat f : {ScanFormat::Ply, ScanFormat::Pcd, ScanFormat::Xyz, ScanFormat::Pts,
+                             ScanFormat::Csv, ScanFormat::Las}) {
+    EXPECT_EQ(defaultUnits(f), Units::Millimetres) << formatName(f);
+  }
+  testing::TempDir dir;
+  testing::writeFile(dir / "one.ply", kPly);
+  const ScanData ply = readScan(dir / "one.ply");
+  EXPECT_EQ(ply.units, Units::Millimetres);
+  EXPECT_LT((ply.cloud.world(0) - Eigen::Vector3d(1.0, 2.0, 3.0)).norm(), 1e-4);
+  const ScanData metres = readScan(dir / "one.ply", {.units = Units::Metres});
+  EXPECT_EQ(metres.units, Units::Metres);
+  EXPECT_LT((metres.cloud.world(0) - Eigen::Vector3d(1000.0, 2000.0, 3000.0)).norm(), 1e-3);
+}
+
 TEST(ScanFormat, SniffedFromContent) {
   testing::TempDir dir;
   const std::vector<std::pair<std::string, ScanFormat>> cases = {

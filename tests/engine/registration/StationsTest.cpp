@@ -108,7 +108,7 @@ TEST(ReadStations, ScannerPositionsFollowTheFileTransform) {
   lift(2, 3) = 300.0;
   const StationsScan with_ply = readStations(
       {{dir / "a.ptx", "a.ptx", std::nullopt, lift}, {dir / "b.ply", "b.ply", std::nullopt, {}}},
-      {});
+      {.units = Units::Millimetres});
   ASSERT_EQ(with_ply.stations.size(), 2U);
   ASSERT_TRUE(with_ply.stations[0].origin_mm.has_value());
   EXPECT_LT((*with_ply.stations[0].origin_mm - Eigen::Vector3d(5000, 0, 300)).norm(), 1e-9);
@@ -116,7 +116,8 @@ TEST(ReadStations, ScannerPositionsFollowTheFileTransform) {
   // One station without a position: the scan has none (ICP would get no viewpoints).
   EXPECT_TRUE(with_ply.data.station_origins_mm.empty());
 
-  const StationsScan alone = readStations({{dir / "a.ptx", "a.ptx", std::nullopt, lift}}, {});
+  const StationsScan alone =
+      readStations({{dir / "a.ptx", "a.ptx", std::nullopt, lift}}, {.units = Units::Millimetres});
   ASSERT_EQ(alone.data.station_origins_mm.size(), 1U);
   EXPECT_LT((alone.data.station_origins_mm[0] - Eigen::Vector3d(5000, 0, 300)).norm(), 1e-9);
 }

@@ -42,6 +42,25 @@ TEST_F(WorkerFixture, AnUnreadableScanFailsWithAReasonNamingTheScanNotThePath) {
   EXPECT_FALSE(store.analysis(job.scan_id));
 }
 
+// A metre file declared as mm: the job fails on the units, before any stage of the analysis.
+TEST_F(WorkerFixture, AScanTooSmallForItsUnitsFailsNamingTheFix) {
+  std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 400\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n";
+  for (int i = 0; i < 400; ++i) {
+    ply += std::to_string(12.6 * (i % 20) / 19.0) + " " + std::to_string(8.4 * (i / 20) / 19.0) +
+           " 6\n";
+  }
+  const auto job = queueScan(ply);
+  runJob(store, job, options, [] { return true; });
+  const auto done = store.job(job.id);
+  EXPECT_EQ(done->state, storage::JobState::Failed);
+  ASSERT_TRUE(done->error);
+  EXPECT_EQ(done->error->rfind("units: read as millimetres, the scan is 12.6 mm across", 0), 0U)
+      << *done->error;
+  EXPECT_NE(done->error->find("upload it again with units=m"), std::string::npos) << *done->error;
+}
+
 TEST_F(WorkerFixture, ShutdownPutsTheJobBackInTheQueue) {
   const auto job = queueScan("ply\n");
   runJob(store, job, options, [] { return false; });
