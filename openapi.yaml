@@ -180,6 +180,32 @@ paths:
               schema: {$ref: "#/components/schemas/Scan"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
+    delete:
+      summary: Delete a scan with its jobs, analysis, face samples, station files, checks and files
+      description: |
+        Every check that uses the scan goes too. Refused while one of the scan's jobs is
+        running: cancel it first (DELETE /api/v1/jobs/{id}) and wait until it is cancelled.
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: Deleted; what went with it.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [deleted_scan, jobs, assembly_checks, files]
+                properties:
+                  deleted_scan: {type: integer}
+                  jobs: {type: integer}
+                  assembly_checks: {type: integer}
+                  files: {type: integer, description: "files removed from the data dir"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409":
+          description: One of its jobs is running (the detail names it).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
 
   /api/v1/scans/{id}/analysis:
     get:
@@ -407,6 +433,7 @@ paths:
             schema:
               type: object
               required: [upper_scan, lower_scan]
+              additionalProperties: false
               properties:
                 upper_scan: {type: integer, description: "scan of segment N"}
                 lower_scan: {type: integer, description: "scan of segment N+1"}
@@ -431,7 +458,11 @@ paths:
                   id: {type: integer}
                   state: {const: pending}
                   links: {type: object}
-        "400": {$ref: "#/components/responses/Problem"}
+        "400":
+          description: A malformed body, or a key it does not take (the detail names it).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
@@ -666,6 +697,25 @@ components:
               area_mm2: {type: number}
               length_mm: {type: number}
               vertices_mm: {type: array, items: {type: array, items: {type: number}}}
+    CheckKind:
+      type: string
+      enum: [automatic, manual]
+      description: automatic (made when neighbouring segments were analysed) or manual (POST).
+    CheckCurrent:
+      type: boolean
+      description: Each of the check's scans is still the newest of its segment; a re-scan supersedes it.
+    CheckSegments:
+      type: object
+      description: Tower, segment name and order of each scan (a deleted one is left out).
+      properties:
+        upper: {$ref: "#/components/schemas/SegmentRef"}
+        lower: {$ref: "#/components/schemas/SegmentRef"}
+    SegmentRef:
+      type: object
+      properties:
+        tower: {type: string}
+        segment: {type: string}
+        order: {type: [integer, "null"]}
     CheckSummary:
       type: object
       properties:
@@ -675,6 +725,9 @@ components:
         lower_scan: {type: integer}
         tolerance_mm: {type: number}
         automatic: {type: boolean}
+        kind: {$ref: "#/components/schemas/CheckKind"}
+        current: {$ref: "#/components/schemas/CheckCurrent"}
+        segments: {$ref: "#/components/schemas/CheckSegments"}
         max_error_mm: {type: number}
         within_tolerance: {type: boolean}
         error: {type: string}
@@ -693,7 +746,9 @@ components:
         upper_scan: {type: integer}
         lower_scan: {type: integer}
         automatic: {type: boolean}
-        segments: {type: object}
+        kind: {$ref: "#/components/schemas/CheckKind"}
+        current: {$ref: "#/components/schemas/CheckCurrent"}
+        segments: {$ref: "#/components/schemas/CheckSegments"}
         created_at: {type: string}
         finished_at: {type: [string, "null"]}
         error: {type: string}

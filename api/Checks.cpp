@@ -16,6 +16,18 @@ std::optional<json> storedAnalysis(storage::Store& store, storage::Id scan_id) {
   return json::parse(*text);
 }
 
+// "scan 2 (T1 / S13)": the id the API knows it by and the names a user gave it.
+std::string scanName(storage::Store& store, storage::Id id) {
+  const auto scan = store.scan(id);
+  const std::string name = "scan " + std::to_string(id);
+  return scan ? name + " (" + scan->tower + " / " + scan->segment + ")" : name;
+}
+
+std::string swapHint(bool upper_missing) {
+  return upper_missing ? " (only a lower one): is it segment N+1? swap the two scans"
+                       : " (only an upper one): is it segment N? swap the two scans";
+}
+
 }  // namespace
 
 std::string scanLink(storage::Id id) {
@@ -34,6 +46,15 @@ json segmentRef(const storage::ScanRow& scan) {
           {"order", scan.order ? json(*scan.order) : json(nullptr)}};
 }
 
+json checkSegments(storage::Store& store, const storage::CheckRow& check) {
+  json segments = json::object();
+  for (const auto& [side, id] :
+       {std::pair{"upper", check.upper_scan}, std::pair{"lower", check.lower_scan}}) {
+    if (const auto scan = store.scan(id)) segments[side] = segmentRef(*scan);
+  }
+  return segments;
+}
+
 storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
                            const engine::AnalysisParams& params) {
   const auto upper = storedAnalysis(store, check.upper_scan);
@@ -42,12 +63,12 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
   try {
     // Segment N contributes its upper face, segment N+1 its lower face.
     if (upper->at("upper").is_null()) {
-      throw engine::Error("assembly",
-                          "scan " + std::to_string(check.upper_scan) + " has no upper end face");
+      throw engine::Error("assembly", scanName(store, check.upper_scan) + " has no upper end face" +
+                                          (upper->at("lower").is_null() ? "" : swapHint(true)));
     }
     if (lower->at("lower").is_null()) {
-      throw engine::Error("assembly",
-                          "scan " + std::to_string(check.lower_scan) + " has no lower end face");
+      throw engine::Error("assembly", scanName(store, check.lower_scan) + " has no lower end face" +
+                                          (lower->at("upper").is_null() ? "" : swapHint(false)));
     }
     const engine::FaceAnalysis upper_face = faceFromJson(upper->at("upper"));
     const engine::FaceAnalysis lower_face = faceFromJson(lower->at("lower"));
@@ -76,15 +97,12 @@ json checkJson(storage::Store& store, const storage::CheckRow& check) {
   doc["lower_scan"] = check.lower_scan;
   if (!doc.contains("tolerance_mm")) doc["tolerance_mm"] = check.tolerance_mm;
   doc["automatic"] = check.automatic;
+  doc["kind"] = check.automatic ? "automatic" : "manual";
+  doc["current"] = check.current;
   doc["created_at"] = check.created_at;
   doc["finished_at"] = check.finished_at ? json(*check.finished_at) : json(nullptr);
   if (check.error) doc["error"] = *check.error;
-  json segments = json::object();
-  for (const auto& [side, id] :
-       {std::pair{"upper", check.upper_scan}, std::pair{"lower", check.lower_scan}}) {
-    if (const auto scan = store.scan(id)) segments[side] = segmentRef(*scan);
-  }
-  doc["segments"] = segments;
+  doc["segments"] = checkSegments(store, check);
   if (check.state == "pending") {
     json waiting = json::array();
     for (const storage::Id id : {check.upper_scan, check.lower_scan}) {

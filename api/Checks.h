@@ -26,5 +26,7 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
 
 /// A scan's tower, segment and order, as reports name them.
 [[nodiscard]] nlohmann::json segmentRef(const storage::ScanRow& scan);
+/// {"upper": segmentRef, "lower": segmentRef} of the check's two scans (a deleted one left out).
+[[nodiscard]] nlohmann::json checkSegments(storage::Store& store, const storage::CheckRow& check);
 
 }  // namespace towerscan::api

@@ -10,6 +10,7 @@
 #include "api/ReportJson.h"
 #include "api/RequestBodies.h"
 #include "api/Routes.h"
+#include "api/ScanRoutes.h"
 #include "api/Text.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
@@ -674,6 +675,9 @@ void listTowerChecks(const httplib::Request& req, httplib::Response& res, ApiCon
                     {"lower_scan", check.lower_scan},
                     {"tolerance_mm", check.tolerance_mm},
                     {"automatic", check.automatic},
+                    {"kind", check.automatic ? "automatic" : "manual"},
+                    {"current", check.current},
+                    {"segments", checkSegments(ctx.store, check)},
                     {"created_at", check.created_at},
                     {"links", {{"self", checkLink(check.id)}}}};
     if (check.report_json) {
@@ -716,6 +720,9 @@ std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>>
     json doc = scanSummary(store, scan);
     doc["analysed"] = store.analysis(scan.id).has_value();
     sendJson(res, 200, doc);
+  };
+  h[{Method::Delete, "/api/v1/scans/{id}"}].first = [&ctx](const auto& req, auto& res) {
+    deleteScan(req, res, ctx.store, ctx.log_error);
   };
   h[{Method::Get, "/api/v1/scans/{id}/analysis"}].first = [&store](const auto& req, auto& res) {
     const Id id = idParam(req);

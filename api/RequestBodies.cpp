@@ -6,6 +6,7 @@
 #include "engine/core/Error.h"
 #include "engine/registration/Stations.h"
 
+#include <algorithm>
 #include <string>
 
 namespace towerscan::api {
@@ -37,9 +38,20 @@ json parseJsonBody(std::string_view text) {
   }
 }
 
+void refuseUnknownKeys(const json& body, std::initializer_list<std::string_view> known) {
+  for (const auto& [key, value] : body.items()) {
+    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+    std::string names;
+    for (const std::string_view k : known) names += (names.empty() ? "" : ", ") + std::string(k);
+    throw ApiError(
+        400, "unknown key \"" + key.substr(0, 64) + "\" in the body (it takes " + names + ")");
+  }
+}
+
 CheckRequest parseCheckRequest(std::string_view text) {
   const json body = parseJsonBody(text);
   if (!body.is_object()) throw ApiError(400, "the body must be a JSON object");
+  refuseUnknownKeys(body, {"upper_scan", "lower_scan", "tolerance_mm"});
   CheckRequest request;
   request.upper_scan = scanIdField(body, "upper_scan");
   request.lower_scan = scanIdField(body, "lower_scan");

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -23,8 +24,12 @@ struct CheckRequest {
   double tolerance_mm = 10.0;
 };
 
+/// 400 naming the first key of `body` (an object) that is not in `known`: a misspelt
+/// option must not be taken silently as its default.
+void refuseUnknownKeys(const nlohmann::json& body, std::initializer_list<std::string_view> known);
+
 /// 400 unless the body is an object with positive integer upper_scan and lower_scan and,
-/// optionally, a tolerance_mm in (0, 1e6); 422 when both name the same scan.
+/// optionally, a tolerance_mm in (0, 1e6), and nothing else; 422 when both name the same scan.
 [[nodiscard]] CheckRequest parseCheckRequest(std::string_view text);
 
 /// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,

@@ -16,6 +16,7 @@ constexpr std::array kRoutes = {
     Route{Method::Post, "/api/v1/scans"},
     Route{Method::Put, "/api/v1/scans"},
     Route{Method::Get, "/api/v1/scans/{id}"},
+    Route{Method::Delete, "/api/v1/scans/{id}"},
     Route{Method::Get, "/api/v1/scans/{id}/analysis"},
     Route{Method::Get, "/api/v1/scans/{id}/faces/{face}/contour"},
     Route{Method::Get, "/api/v1/scans/{id}/faces/{face}/plot.svg"},

@@ -55,9 +55,15 @@ JobRow readJob(const Statement& s) {
   return r;
 }
 
+// A check is current while each of its scans is the newest of its segment.
 const std::string kCheckColumns =
     "c.id, c.upper_scan, c.lower_scan, c.tolerance_mm, c.state, c.error, c.report_json, "
-    "c.automatic, c.created_at, c.finished_at FROM assembly_checks c ";
+    "c.automatic, c.created_at, c.finished_at, "
+    "(SELECT MAX(x.id) FROM scans x JOIN scans u ON u.segment_id = x.segment_id "
+    " WHERE u.id = c.upper_scan) = c.upper_scan AND "
+    "(SELECT MAX(x.id) FROM scans x JOIN scans l ON l.segment_id = x.segment_id "
+    " WHERE l.id = c.lower_scan) = c.lower_scan "
+    "FROM assembly_checks c ";
 
 CheckRow readCheck(const Statement& s) {
   CheckRow r;
@@ -71,6 +77,7 @@ CheckRow readCheck(const Statement& s) {
   r.automatic = s.integer(7) != 0;
   r.created_at = s.text(8);
   r.finished_at = s.optionalText(9);
+  r.current = s.integer(10) != 0;
   return r;
 }
 
@@ -532,15 +539,23 @@ std::optional<std::vector<float>> Store::faceSample(Id scan_id, const std::strin
 
 std::vector<std::pair<Id, Id>> Store::adjacentPairs(Id scan_id) {
   return with([&](Database& db) {
-    // For each neighbour segment (order ± 1, same tower), its newest analysed scan.
+    // For each neighbour segment (the next order below and above among the tower's segments
+    // with a scan: orders 10, 20, 30 pair as well as 13, 14), its newest analysed scan.
+    const std::string scanned =
+        "m.tower_id = g.tower_id AND EXISTS (SELECT 1 FROM scans y WHERE y.segment_id = m.id)";
     Statement s(db,
                 "SELECT n.\"order\" - g.\"order\", "
                 "(SELECT MAX(a.scan_id) FROM face_analyses a JOIN scans x ON x.id = a.scan_id "
                 " WHERE x.segment_id = n.id) "
                 "FROM scans s JOIN segments g ON g.id = s.segment_id "
-                "JOIN segments n ON n.tower_id = g.tower_id "
-                "AND (n.\"order\" = g.\"order\" - 1 OR n.\"order\" = g.\"order\" + 1) "
-                "WHERE s.id = ? ORDER BY n.\"order\"");
+                "JOIN segments n ON n.tower_id = g.tower_id AND ("
+                "n.\"order\" = (SELECT MAX(m.\"order\") FROM segments m WHERE " +
+                    scanned +
+                    " AND m.\"order\" < g.\"order\") OR "
+                    "n.\"order\" = (SELECT MIN(m.\"order\") FROM segments m WHERE " +
+                    scanned +
+                    " AND m.\"order\" > g.\"order\")) "
+                    "WHERE s.id = ? ORDER BY n.\"order\"");
     s.bind(1, scan_id);
     std::vector<std::pair<Id, Id>> pairs;
     while (s.step()) {

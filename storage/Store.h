@@ -81,6 +81,19 @@ struct CheckRow {
   bool automatic = false;
   std::string created_at;
   std::optional<std::string> finished_at;
+  /// Both scans are still the newest of their segments (a re-scan supersedes the check).
+  bool current = true;
+};
+
+/// What deleteScan did.
+struct ScanDeletion {
+  enum class Outcome { Done, NotFound, JobRunning } outcome = Outcome::Done;
+  /// The running job that refused the deletion.
+  Id running_job = 0;
+  std::int64_t jobs = 0;
+  std::int64_t checks = 0;
+  /// The scan's files (its own and its station files) to remove once the rows are gone.
+  std::vector<std::string> files;
 };
 
 /// One station file of a multi-station scan.
@@ -152,6 +165,11 @@ class Store {
   [[nodiscard]] std::optional<ScanRow> scan(Id id);
   [[nodiscard]] std::vector<ScanRow> scansOfSegment(Id segment_id);
   [[nodiscard]] std::vector<std::string> scanFilePaths();
+  /// Deletes the scan with its jobs, analysis, face samples, station files' rows and every
+  /// check that uses it, in one transaction; refused while one of its jobs runs (cancel it
+  /// first). The files are the caller's to remove (ScanDeletion::files); a crash before that
+  /// leaves orphans that the start-up sweep removes.
+  [[nodiscard]] ScanDeletion deleteScan(Id scan_id);
 
   [[nodiscard]] std::vector<TowerRow> towers();
   [[nodiscard]] std::optional<TowerRow> tower(const std::string& name);

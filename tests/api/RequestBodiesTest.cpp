@@ -46,6 +46,19 @@ TEST(RequestBodiesTest, BadCheckBodiesAreClientErrors) {
   EXPECT_EQ(statusOf(R"({"upper_scan": 3, "lower_scan": 3})"), 422);
 }
 
+// {"tolerance": 20} was once taken silently as the default 10 mm.
+TEST(RequestBodiesTest, AnUnknownKeyIsRefusedByName) {
+  try {
+    (void)parseCheckRequest(R"({"upper_scan": 1, "lower_scan": 2, "tolerance": 20})");
+    FAIL() << "accepted";
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_EQ(std::string(e.what()),
+              "unknown key \"tolerance\" in the body (it takes upper_scan, lower_scan, "
+              "tolerance_mm)");
+  }
+}
+
 TEST(RequestBodiesTest, DeepNestingIsRefusedBeforeParsing) {
   EXPECT_NO_THROW((void)parseJsonBody(std::string(16, '[') + std::string(16, ']')));
   try {
