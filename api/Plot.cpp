@@ -156,6 +156,24 @@ void scaleBar(SvgWriter& svg, double x, double y, double px_per_mm) {
   svg.close();
 }
 
+// The plan frame's axes as drawn (x to the right, y up), their common origin at (x, y), so
+// that no one reads the picture along the scan file's axes.
+void axisArrows(SvgWriter& svg, double x, double y) {
+  constexpr double kLength = 44.0;
+  svg.open("g", {{"id", "axes"}, {"fill", kInk}});
+  svg.element("path", {{"d", concat("M", fixed(x + kLength, 1), " ", fixed(y, 1), "H", fixed(x, 1),
+                                    "V", fixed(y - kLength, 1))},
+                       {"fill", "none"},
+                       {"stroke", kInk},
+                       {"stroke-width", "1.6"}});
+  svg.element("path",
+              {{"d", concat("M", fixed(x + kLength + 8.0, 1), " ", fixed(y, 1), "l-9 -4.5v9zM",
+                            fixed(x, 1), " ", fixed(y - kLength - 8.0, 1), "l-4.5 9h9z")}});
+  svg.text(x + kLength + 12.0, y + 4.0, "x (longer side)", {{"id", "axis-x"}});
+  svg.text(x + 8.0, y - kLength - 2.0, "y", {{"id", "axis-y"}});
+  svg.close();
+}
+
 // Text lines above a top corner or below a bottom one, running inwards, so that they
 // stay within the section's width.
 struct LabelLine {
@@ -447,6 +465,7 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
                concat("beyond the tolerance of ", mm(tolerance), ": red, bold, marked ✗"));
     svg.close();
     scaleBar(svg, kWidth - kMargin - 260.0, kFooterTop + 30.0, view.scale());
+    axisArrows(svg, kWidth - kMargin - 420.0, kFooterTop + 80.0);
     return svg.finish();
   } catch (const json::exception& e) {
     throw engine::Error("plot", std::string("not an assembly-check report: ") + e.what());
@@ -571,6 +590,7 @@ std::string facePlotSvg(const json& face_doc, std::span<const float> sample_xy_m
     svg.text(lx + 44.0, kFooterTop + 74.0, "■ outer section corners, plan mm ± 1-sigma");
     svg.close();
     scaleBar(svg, kWidth - kMargin - 260.0, kFooterTop + 30.0, view.scale());
+    axisArrows(svg, kWidth - kMargin - 420.0, kFooterTop + 80.0);
     return svg.finish();
   } catch (const json::exception& e) {
     throw engine::Error("plot", std::string("not a stored face: ") + e.what());

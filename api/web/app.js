@@ -13,8 +13,17 @@ const view = {
   timer: 0,
   generation: 0, // bumps on token change and navigation: stale answers are dropped
   reports: new Map(), // check id -> finished report (a succeeded check does not change)
-  pictures: new Map(), // check id, or "scan/face", -> {url} or {error}
+  pictures: new Map(), // check id, or "scan/face", -> {url}, {missing: face} or {error}
+  reportUrls: new Map(), // check id -> blob: URL of its report, for the download link
 };
+
+function reportUrl(id, report) {
+  if (!view.reportUrls.has(id)) {
+    const blob = new Blob([JSON.stringify(report, null, 2)], { type: 'application/json' });
+    view.reportUrls.set(id, URL.createObjectURL(blob));
+  }
+  return view.reportUrls.get(id);
+}
 
 class HttpError extends Error {
   constructor(status, detail) {
@@ -72,6 +81,29 @@ function el(tag, attrs = {}, ...children) {
 
 function mm(value) {
   return typeof value === 'number' ? value.toFixed(2) : '–';
+}
+
+// Every time the page shows, in the browser's time zone, one format: 2026-12-18 03:04:05.
+function localTime(value) {
+  const date = value instanceof Date ? value : new Date(value);
+  if (Number.isNaN(date.getTime())) return value ? String(value) : '–';
+  const two = (n) => String(n).padStart(2, '0');
+  return (
+    `${date.getFullYear()}-${two(date.getMonth() + 1)}-${two(date.getDate())} ` +
+    `${two(date.getHours())}:${two(date.getMinutes())}:${two(date.getSeconds())}`
+  );
+}
+
+async function send(method, path, body) {
+  const headers = { ...authHeaders() };
+  if (body !== undefined) headers['Content-Type'] = 'application/json';
+  const res = await fetch(path, {
+    method,
+    headers,
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  if (!res.ok) throw await httpError(res);
+  return res.json();
 }
 
 function stateBadge(state) {
@@ -151,11 +183,46 @@ function renderSegments(segments) {
               : '',
             job && job.error ? el('span', { class: 'error-text' }, ` ${job.error}`) : null,
           ),
+          el('td', { class: 'actions' }, ...(scan ? scanActions(scan) : [])),
         ),
       );
     }
   }
   document.querySelector('#segments tbody').replaceChildren(...rows);
+}
+
+// A failed or cancelled scan can be analysed again, or deleted with its checks.
+function scanActions(scan) {
+  if (scan.state !== 'failed' && scan.state !== 'cancelled') return [];
+  const act = (what, fn) => async () => {
+    try {
+      await fn();
+      setStatus(`${what} scan ${scan.id}.`);
+    } catch (e) {
+      setStatus(e.message, true);
+    }
+    refresh();
+  };
+  return [
+    scan.job
+      ? el('button', { type: 'button', class: 'retry', onclick: act('Queued again', () => send('POST', `/api/v1/jobs/${scan.job.id}/retry`)) }, 'Retry')
+      : null,
+    el(
+      'button',
+      {
+        type: 'button',
+        class: 'delete',
+        onclick: act('Deleted', async () => {
+          if (!window.confirm(`Delete scan ${scan.id} (${scan.segment}) with its jobs, checks and file?`)) {
+            throw new Error('Nothing deleted.');
+          }
+          if (view.scan === scan.id) view.scan = null;
+          return send('DELETE', `/api/v1/scans/${scan.id}`);
+        }),
+      },
+      'Delete',
+    ),
+  ];
 }
 
 function renderScan(scan) {
@@ -173,7 +240,7 @@ function renderScan(scan) {
     ['units', scan.units],
     ['size', `${scan.size_bytes.toLocaleString('en')} bytes`],
     ['sha256', scan.sha256],
-    ['uploaded', scan.created_at],
+    ['uploaded', localTime(scan.created_at)],
   ];
   document
     .getElementById('scan-fields')
@@ -186,7 +253,7 @@ function renderScan(scan) {
         'figure',
         { dataset: { face } },
         pictureOf(`${scan.id}/${face}`, `${face} end face of scan ${scan.id}: points, contours, corners`),
-        el('figcaption', {}, `${face} end face`),
+        el('figcaption', {}, `${face} end face, plan view in the face's own frame (x along the longer side, y across), mm`),
       ),
     ),
   );
@@ -225,34 +292,63 @@ async function loadPicture(key, path, generation) {
     view.pictures.set(key, { url: URL.createObjectURL(blob) });
   } catch (e) {
     if (generation !== view.generation) return;
-    view.pictures.set(key, { error: e.message });
+    // A scan of one end of a segment has no face at the other: a fact, not a failure.
+    const face = /^\d+\/(upper|lower)$/.exec(key);
+    if (face && e.status === 404) view.pictures.set(key, { missing: face[1] });
+    else view.pictures.set(key, { error: e.message });
   }
 }
 
-function pictureOf(key, alt) {
+// Shown at its own size (1100 px wide) in a box that scrolls on a narrow screen.
+function pictureOf(key, alt, name) {
   const picture = view.pictures.get(key);
   if (!picture) return el('p', { class: 'note' }, 'Loading the picture…');
-  if (picture.url) return el('img', { src: picture.url, alt });
+  if (picture.missing) {
+    return el(
+      'p',
+      { class: 'notice face-missing' },
+      `This scan has no ${picture.missing} end face: expected when only the other end was scanned.`,
+    );
+  }
+  if (picture.url) {
+    return el(
+      'div',
+      { class: 'picture' },
+      el('div', { class: 'scroll' }, el('img', { src: picture.url, alt })),
+      el('a', { href: picture.url, download: `${name || key.replace('/', '-')}.svg`, class: 'svg-link' }, 'Download the SVG'),
+    );
+  }
   return el('p', { class: 'note picture-unavailable' }, `Picture unavailable (${picture.error}).`);
 }
 
 function segmentLabel(ref, scanId) {
-  return ref ? `${ref.segment} (scan ${scanId})` : `scan ${scanId}`;
+  return ref ? `${ref.segment} (scan ${scanId})` : `scan ${scanId} (deleted)`;
+}
+
+function dot(a, b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
 function renderCheck(summary) {
   const report = view.reports.get(summary.id);
-  const segments = (report && report.segments) || {};
+  const segments = summary.segments || (report && report.segments) || {};
   const title = el(
     'h4',
     {},
-    `Check ${summary.id}: ${segmentLabel(segments.upper, summary.upper_scan)} ↔ ${segmentLabel(
+    `Check ${summary.id}: ${segmentLabel(segments.upper, summary.upper_scan)} / ${segmentLabel(
       segments.lower,
       summary.lower_scan,
     )} `,
     stateBadge(summary.state),
+    ' ',
+    el('span', { class: 'kind' }, summary.kind || (summary.automatic ? 'automatic' : 'manual')),
+    summary.current === false ? el('span', { class: 'superseded' }, ' superseded by a re-scan') : null,
   );
-  const card = el('article', { class: 'check', dataset: { check: summary.id } }, title);
+  const card = el(
+    'article',
+    { class: `check${summary.current === false ? ' old' : ''}`, id: `check-${summary.id}`, dataset: { check: summary.id } },
+    title,
+  );
   if (summary.state !== 'succeeded' || !report) {
     card.append(
       el(
@@ -273,11 +369,17 @@ function renderCheck(summary) {
       el('strong', { class: 'max-error' }, `${mm(report.max_error_mm)} mm`),
       ', tolerance ',
       el('span', { class: 'tolerance' }, `${mm(report.tolerance_mm)} mm`),
-      `, ${report.created_at || ''}`,
+      ', checked ',
+      el('time', { datetime: report.finished_at || report.created_at || '' }, localTime(report.finished_at || report.created_at)),
     ),
   );
+  // The step along the sides of N's upper face, as the picture draws it; dx, dy, dz are the
+  // same step along the axes of N's scan file.
+  const frame = report.upper && report.upper.frame;
   const rows = report.pairs.map((p) => {
     const beyond = p.error_mm > report.tolerance_mm;
+    const d = [p.dx_mm, p.dy_mm, p.dz_mm];
+    const along = (axis) => (frame && frame[axis] ? mm(dot(d, frame[axis])) : '–');
     return el(
       'tr',
       { class: beyond ? 'beyond' : null, dataset: { corner: p.corner } },
@@ -287,30 +389,128 @@ function renderCheck(summary) {
       el('td', { class: 'num' }, mm(p.dy_mm)),
       el('td', { class: 'num' }, mm(p.dz_mm)),
       el('td', {}, beyond ? 'beyond tolerance' : 'ok'),
+      el('td', { class: 'num section' }, along('x_axis')),
+      el('td', { class: 'num section' }, along('y_axis')),
+      el('td', { class: 'num section' }, along('z_axis')),
     );
   });
   const table = el(
     'table',
     { class: 'corners' },
     el(
+      'caption',
+      {},
+      'Each corner of N+1 minus the same corner of N, mm. dx, dy, dz: along the x, y, z axes of segment N\'s scan file. ' +
+        'Along x side, along y side, normal: the same step along the sides of N\'s upper face (x the longer side), as the picture draws it.',
+    ),
+    el(
       'thead',
       {},
       el(
         'tr',
         {},
-        ...['corner', 'error_mm', 'dx_mm', 'dy_mm', 'dz_mm', ''].map((h) => el('th', {}, h)),
+        ...['corner', 'error_mm', 'dx_mm', 'dy_mm', 'dz_mm', '', 'along x side', 'along y side', 'normal'].map((h) =>
+          el('th', {}, h),
+        ),
       ),
     ),
     el('tbody', {}, ...rows),
   );
-  const figure = pictureOf(summary.id, `Plan of check ${summary.id}: outlines, corners and error vectors`);
-  card.append(el('div', { class: 'check-body' }, table, figure));
+  const figure = el(
+    'figure',
+    { class: 'check-picture' },
+    pictureOf(summary.id, `Plan of check ${summary.id}: outlines, corners and error vectors`, `check-${summary.id}`),
+    el('figcaption', {}, 'Plan view from above in the frame of segment N\'s upper face: x along its longer side, y across, mm.'),
+  );
+  const download = el(
+    'a',
+    {
+      class: 'report-link',
+      href: reportUrl(summary.id, report),
+      download: `check-${summary.id}.json`,
+    },
+    'Download the report (JSON)',
+  );
+  card.append(el('div', { class: 'scroll' }, table), download, figure, toleranceForm(summary, report));
   if (report.warnings && report.warnings.length) {
     card.append(
       el('details', {}, el('summary', {}, `${report.warnings.length} warnings`), el('ul', {}, ...report.warnings.map((w) => el('li', {}, w)))),
     );
   }
   return card;
+}
+
+// The same two scans again at another tolerance: a new, manual check.
+function toleranceForm(summary, report) {
+  const input = el('input', {
+    type: 'number',
+    name: 'tolerance_mm',
+    min: '0.01',
+    step: 'any',
+    required: true,
+    value: String(report.tolerance_mm),
+    'aria-label': 'tolerance in mm',
+  });
+  const form = el(
+    'form',
+    {
+      class: 'tolerance-form',
+      onsubmit: async (event) => {
+        event.preventDefault();
+        try {
+          const made = await send('POST', '/api/v1/assembly-checks', {
+            upper_scan: summary.upper_scan,
+            lower_scan: summary.lower_scan,
+            tolerance_mm: Number(input.value),
+          });
+          setStatus(`Check ${made.id} made at ${mm(Number(input.value))} mm.`);
+        } catch (e) {
+          setStatus(e.message, true);
+        }
+        refresh();
+      },
+    },
+    el('label', {}, 'Check again with a tolerance of ', input, ' mm '),
+    el('button', { type: 'submit' }, 'Check'),
+  );
+  return form;
+}
+
+// One row per joint (pair of segments) with its newest current check.
+function renderJoints(checks) {
+  const joints = new Map();
+  for (const c of checks) {
+    if (c.current === false || !c.segments || !c.segments.upper || !c.segments.lower) continue;
+    const key = `${c.segments.upper.segment}\u0000${c.segments.lower.segment}`;
+    const known = joints.get(key);
+    if (!known || known.id < c.id) joints.set(key, c);
+  }
+  const order = (c) => c.segments.upper.order ?? Number.MAX_SAFE_INTEGER;
+  const rows = [...joints.values()]
+    .sort((a, b) => order(a) - order(b) || a.id - b.id)
+    .map((c) => {
+      const verdict =
+        c.state === 'succeeded'
+          ? el('span', { class: `verdict ${c.within_tolerance ? 'pass' : 'fail'}` }, c.within_tolerance ? 'PASS' : 'FAIL')
+          : stateBadge(c.state);
+      return el(
+        'tr',
+        { dataset: { check: c.id } },
+        el('td', {}, `${c.segments.upper.segment} / ${c.segments.lower.segment}`),
+        el('td', { class: 'joint-verdict' }, verdict),
+        el('td', { class: 'num' }, c.state === 'succeeded' ? `${mm(c.max_error_mm)} mm` : '–'),
+        el('td', { class: 'num' }, `${mm(c.tolerance_mm)} mm`),
+        el('td', {}, el('a', { href: `#check-${c.id}`, onclick: (e) => jumpTo(e, c.id) }, `check ${c.id}`)),
+      );
+    });
+  document.querySelector('#joints tbody').replaceChildren(...rows);
+  document.getElementById('no-joints').hidden = rows.length > 0;
+}
+
+function jumpTo(event, id) {
+  event.preventDefault(); // the hash names the tower
+  const card = document.querySelector(`article.check[data-check="${id}"]`);
+  if (card) card.scrollIntoView();
 }
 
 async function loadChecks(checks, generation) {
@@ -343,8 +543,11 @@ async function refreshTower(name, generation) {
   document.getElementById('tower').hidden = false;
   document.getElementById('tower-title').textContent = `Tower ${segments.tower}`;
   renderSegments(segments.segments);
-  document.getElementById('no-checks').hidden = checks.assembly_checks.length > 0;
-  document.getElementById('checks').replaceChildren(...checks.assembly_checks.map(renderCheck));
+  renderJoints(checks.assembly_checks);
+  const all = document.getElementById('show-superseded').checked;
+  const shown = checks.assembly_checks.filter((c) => all || c.current !== false);
+  document.getElementById('no-checks').hidden = shown.length > 0;
+  document.getElementById('checks').replaceChildren(...shown.map(renderCheck));
   const busyScan = segments.segments.some((s) => s.scans.some((scan) => ACTIVE.has(scan.state)));
   const busyCheck = checks.assembly_checks.some((c) => ACTIVE.has(c.state));
   return busyScan || busyCheck;
@@ -364,7 +567,7 @@ async function refresh() {
     if (view.tower !== null) busy = await refreshTower(view.tower, generation);
     if (view.scan !== null) await refreshScan(view.scan, generation);
     if (generation !== view.generation) return;
-    setStatus(`Updated ${new Date().toLocaleTimeString()}${busy ? ' (jobs running)' : ''}`);
+    setStatus(`Updated ${localTime(new Date())}${busy ? ' (jobs running)' : ''}`);
   } catch (e) {
     if (generation !== view.generation) return;
     setStatus(e.status === 401 ? `${e.message}. Enter the token above.` : e.message, true);
@@ -379,10 +582,33 @@ function restart() {
   for (const picture of view.pictures.values()) if (picture.url) URL.revokeObjectURL(picture.url);
   view.pictures.clear();
   view.reports.clear();
+  for (const url of view.reportUrls.values()) URL.revokeObjectURL(url);
+  view.reportUrls.clear();
   refresh();
 }
 
 // --- Upload ---------------------------------------------------------------------------------
+
+// PTX and E57 coordinates are metres by their formats; the others carry no unit.
+const METRE_FORMATS = { ptx: 'PTX', e57: 'E57' };
+
+function unitsFromFile() {
+  const form = document.getElementById('upload');
+  const file = form.elements.file.files[0];
+  const select = form.elements.units;
+  const note = document.getElementById('units-note');
+  const format = file ? METRE_FORMATS[file.name.split('.').pop().toLowerCase()] : undefined;
+  if (format) {
+    select.value = 'm';
+    note.textContent = `m: ${format} coordinates are metres by the format.`;
+  } else if (file) {
+    if (select.dataset.detected) select.value = '';
+    note.textContent = 'This format carries no unit: choose the one the scanner software wrote.';
+  } else {
+    note.textContent = '';
+  }
+  select.dataset.detected = format ? 'yes' : '';
+}
 
 function upload(event) {
   event.preventDefault();
@@ -443,6 +669,8 @@ function start() {
     restart();
   });
   document.getElementById('upload').addEventListener('submit', upload);
+  document.getElementById('show-superseded').addEventListener('change', () => refresh());
+  document.getElementById('upload').elements.file.addEventListener('change', unitsFromFile);
   document.getElementById('scan-close').addEventListener('click', () => {
     view.scan = null;
     document.getElementById('scan').hidden = true;

@@ -125,6 +125,9 @@ TEST(PlotTest, CheckPictureLabelsCornersErrorsAndMarksOnlyTheOneBeyondTolerance)
   EXPECT_NE(svg.find("id=\"outline-upper\""), std::string::npos);
   EXPECT_NE(svg.find("id=\"outline-lower\""), std::string::npos);
   EXPECT_NE(svg.find("stroke-dasharray=\"7 4\""), std::string::npos);  // N+1 dashed
+  // The plan frame's axes are drawn, x named as the longer side.
+  EXPECT_EQ(elementText(svg, "axis-x"), "x (longer side)");
+  EXPECT_EQ(elementText(svg, "axis-y"), "y");
 }
 
 TEST(PlotTest, CheckTitleBlockNamesTowerSegmentsDateAndToleranceEscaped) {
@@ -204,6 +207,7 @@ TEST(PlotTest, FacePictureDrawsSampledPointsRingsAndLabelledCorners) {
   EXPECT_NE(openTag(svg, "rings-inner").find(" d=\"M"), std::string::npos);
   EXPECT_NE(openTag(svg, "rings-outer").find(" d=\"M"), std::string::npos);
   EXPECT_NE(svg.find("id=\"scale-bar\""), std::string::npos);
+  EXPECT_EQ(elementText(svg, "axis-x"), "x (longer side)");
 }
 
 TEST(PlotTest, FacePictureWithoutStoredPointsSaysSo) {

@@ -153,7 +153,20 @@ async function main() {
   await page.fill('#upload input[name=tower]', TOWER);
   await page.fill('#upload input[name=segment]', LOWER_SEGMENT);
   await page.fill('#upload input[name=order]', '14');
+  // The units: metres detected for a PTX file (and said so), no default for a PLY one.
+  await page.setInputFiles('#upload input[name=file]', { name: 'station.ptx', mimeType: 'text/plain', buffer: Buffer.from('') });
+  const ptxUnits = await page.inputValue('#upload select[name=units]');
+  const ptxNote = await page.textContent('#units-note');
   await page.setInputFiles('#upload input[name=file]', join(work, 'pair', 'lower.ply'));
+  const plyUnits = await page.inputValue('#upload select[name=units]');
+  const refusedBlank = await page.$eval('#upload', (form) => !form.checkValidity());
+  check('the units: m detected and shown for PTX; none by default for PLY, which the form refuses', () => {
+    assert.equal(ptxUnits, 'm');
+    assert.match(ptxNote, /PTX coordinates are metres/);
+    assert.equal(plyUnits, '');
+    assert.ok(refusedBlank);
+  });
+  await page.selectOption('#upload select[name=units]', 'mm');
   await page.click('#upload button[type=submit]');
   await page.waitForFunction(
     () => /stored; job \d+ queued/.test(document.getElementById('upload-result').textContent),
@@ -221,6 +234,54 @@ async function main() {
 
   const src = await shownPicture(page, `${card} img`);
   check('the picture is shown from a blob: URL', () => assert.match(src, /^blob:/));
+  const size = await page.$eval(`${card} img`, (img) => ({ shown: img.width, natural: img.naturalWidth }));
+  check('the picture is shown at its full size', () => {
+    assert.ok(size.natural >= 1000, JSON.stringify(size));
+    assert.equal(size.shown, size.natural);
+  });
+  const links = await page.$$eval(`${card} a[download]`, (as) => as.map((a) => ({ name: a.download, href: a.href })));
+  check('the check links its SVG and its report for download', () => {
+    assert.ok(links.some((l) => l.name === `check-${summary.id}.svg` && l.href.startsWith('blob:')), JSON.stringify(links));
+    assert.ok(links.some((l) => l.name === `check-${summary.id}.json` && l.href.startsWith('blob:')), JSON.stringify(links));
+  });
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click(`${card} a[download$=".json"]`)]);
+  const downloaded = JSON.parse(readFileSync(await download.path(), 'utf8'));
+  check('the report download is the check\'s report', () => assert.deepEqual(downloaded.pairs, report.pairs));
+  const titleText = await page.textContent(`${card} h4`);
+  check('the check names its segments and its kind', () => {
+    assert.ok(titleText.includes(UPPER_SEGMENT) && titleText.includes(LOWER_SEGMENT), titleText);
+    assert.match(titleText, /automatic/);
+  });
+  const joint = await page.$$eval('#joints tbody tr', (trs) => trs.map((tr) => [...tr.cells].map((td) => td.textContent)));
+  check('the tower overview has one joint with the check\'s verdict', () => {
+    assert.equal(joint.length, 1, JSON.stringify(joint));
+    assert.equal(joint[0][0], `${UPPER_SEGMENT} / ${LOWER_SEGMENT}`);
+    assert.equal(joint[0][1], report.within_tolerance ? 'PASS' : 'FAIL');
+    assert.equal(joint[0][2], `${report.max_error_mm.toFixed(2)} mm`);
+  });
+  // The step along the face's sides is the same length as dx, dy, dz.
+  const sides = await page.$$eval(`${card} table.corners tbody tr`, (trs) =>
+    trs.map((tr) => [6, 7, 8].map((i) => Number(tr.cells[i].textContent))),
+  );
+  check('the corner table gives the step along the section\'s sides too, and states its frames', () => {
+    for (const [i, pair] of report.pairs.entries()) {
+      const length = Math.hypot(...sides[i]);
+      const full = Math.hypot(pair.dx_mm, pair.dy_mm, pair.dz_mm);
+      assert.ok(Math.abs(length - full) < 0.02, `${length} vs ${full}`);
+    }
+  });
+  const caption = await page.textContent(`${card} table.corners caption`);
+  const figcaption = await page.textContent(`${card} figcaption`);
+  check('the table and the picture name their frames', () => {
+    assert.match(caption, /axes of segment N's scan file/);
+    assert.match(figcaption, /frame of segment N's upper face/);
+  });
+  const when = await page.textContent(`${card} time`);
+  const status = await page.textContent('#status');
+  check('times are local, in one format', () => {
+    assert.match(when, /^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d$/);
+    assert.match(status, /Updated \d{4}-\d\d-\d\d \d\d:\d\d:\d\d/);
+  });
 
   const names = await page.$$eval('#segments tbody tr td:first-child', (tds) => tds.map((td) => td.textContent));
   const injected = await page.$$('#injected');
@@ -241,20 +302,93 @@ async function main() {
       const faceSrc = await shownPicture(page, `${figure} img`);
       check(`scan 1's ${face} face picture is shown from a blob: URL`, () => assert.match(faceSrc, /^blob:/));
     } else {
-      await page.waitForSelector(`${figure} .picture-unavailable`, { timeout: 15000 });
-      const note = await page.textContent(`${figure} .picture-unavailable`);
-      check(`scan 1's ${face} face: "picture unavailable" for HTTP ${status}`, () =>
-        assert.match(note, new RegExp(`HTTP ${status}`)),
-      );
+      await page.waitForSelector(`${figure} .face-missing`, { timeout: 15000 });
+      const note = await page.textContent(`${figure} .face-missing`);
+      check(`scan 1's ${face} face: a notice that it has none, not an error (HTTP ${status})`, () => {
+        assert.equal(status, 404);
+        assert.match(note, new RegExp(`no ${face} end face`));
+        assert.doesNotMatch(note, /HTTP/);
+      });
     }
   }
 
-  const shot = process.env.DASHBOARD_SCREENSHOT; // a full-page PNG to look at
-  if (shot) await page.screenshot({ path: shot, fullPage: true });
+  // Another tolerance: a new manual check of the same scans.
+  await page.fill(`${card} .tolerance-form input`, '100');
+  await page.click(`${card} .tolerance-form button`);
+  const manual = await waitFor(
+    'the manual check',
+    async () => {
+      const doc = await (await api(`/api/v1/towers/${TOWER}/assembly-checks`)).json();
+      return doc.assembly_checks.find((c) => c.kind === 'manual' && c.state === 'succeeded');
+    },
+    30000,
+  );
+  check('the tolerance entered makes a manual check at that tolerance', () => {
+    assert.equal(manual.tolerance_mm, 100);
+    assert.equal(manual.within_tolerance, true);
+  });
+  await page.waitForSelector(`article.check[data-check="${manual.id}"] .verdict.pass`, { timeout: 15000 });
 
-  // A reload keeps the token (sessionStorage) and shows the table again.
+  // A re-scan of N+1 supersedes both checks: only the new one is shown until asked.
+  const rescan = await api(`/api/v1/scans?${query(LOWER_SEGMENT, 14)}`, {
+    method: 'PUT',
+    body: readFileSync(join(work, 'pair', 'lower.ply')),
+  });
+  const rescanned = await rescan.json();
+  const fresh = await waitFor(
+    'the re-scan\'s check',
+    async () => {
+      const doc = await (await api(`/api/v1/towers/${TOWER}/assembly-checks`)).json();
+      return doc.assembly_checks.find((c) => c.lower_scan === rescanned.scan_id && c.state === 'succeeded');
+    },
+    60000,
+  );
+  await page.waitForSelector(`article.check[data-check="${fresh.id}"] .verdict`, { timeout: 15000 });
+  const shownByDefault = await page.$$eval('article.check', (cards) => cards.map((c) => Number(c.dataset.check)));
+  const joints = await page.$$eval('#joints tbody tr', (trs) => trs.map((tr) => Number(tr.dataset.check)));
+  check('only current checks by default; the joint shows the re-scan\'s check', () => {
+    assert.deepEqual(shownByDefault, [fresh.id]);
+    assert.deepEqual(joints, [fresh.id]);
+  });
+  await page.check('#show-superseded');
+  await page.waitForSelector(`article.check[data-check="${summary.id}"] .superseded`, { timeout: 15000 });
+  const all = await page.$$eval('article.check', (cards) => cards.length);
+  check('superseded checks on request, marked so', () => assert.equal(all, 3));
+  await page.uncheck('#show-superseded');
+
+  // A failed scan (metres uploaded as mm) gets Retry and Delete.
+  let ply = 'ply\nformat ascii 1.0\nelement vertex 400\nproperty float x\nproperty float y\nproperty float z\nend_header\n';
+  for (let i = 0; i < 400; i += 1) ply += `${(12.6 * (i % 20)) / 19} ${(8.4 * Math.floor(i / 20)) / 19} 6\n`;
+  const bad = await (await api(`/api/v1/scans?${query('S15', 15)}`, { method: 'PUT', body: ply })).json();
+  await waitFor('the failed job', async () => (await (await api(`/api/v1/jobs/${bad.job_id}`)).json()).state === 'failed', 30000);
+  const badRow = `#segments tbody tr[data-scan="${bad.scan_id}"]`;
+  await page.waitForSelector(`${badRow} button.delete`, { timeout: 15000 });
+  const badText = await page.textContent(badRow);
+  check('a failed scan shows its reason and Retry and Delete buttons', () => {
+    assert.match(badText, /units=m/);
+    assert.match(badText, /Retry/);
+  });
+  page.once('dialog', (dialog) => dialog.accept());
+  await page.click(`${badRow} button.delete`);
+  await page.waitForSelector(badRow, { state: 'detached', timeout: 15000 });
+  const gone = await api(`/api/v1/scans/${bad.scan_id}`);
+  check('Delete removes the failed scan', () => assert.equal(gone.status, 404));
+
+  // Wide and narrow windows: nothing pushes the page sideways.
+  const shots = process.env.DASHBOARD_SCREENSHOT_DIR || work;
+  for (const width of [1400, 800, 768]) {
+    await page.setViewportSize({ width, height: 1000 });
+    await page.waitForTimeout(200);
+    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+    await page.screenshot({ path: join(shots, `dashboard-${width}.png`), fullPage: true });
+    check(`no horizontal overflow at ${width} px`, () => assert.ok(overflow <= 0, `${overflow} px too wide`));
+  }
+  await page.setViewportSize({ width: 1400, height: 1000 });
+
+  // A reload keeps the token (sessionStorage) and shows the current check's table again.
   await page.reload();
-  await page.waitForFunction((sel) => document.querySelectorAll(sel).length === 4, rowSelector, {
+  const freshRows = `article.check[data-check="${fresh.id}"] table.corners tbody tr`;
+  await page.waitForFunction((sel) => document.querySelectorAll(sel).length === 4, freshRows, {
     timeout: 15000,
   });
   const kept = await page.inputValue('#token');
