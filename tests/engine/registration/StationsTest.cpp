@@ -19,6 +19,13 @@ namespace {
 
 using testing::TempDir;
 
+// The files' numbers as mm, whatever their formats' own units (PTX: metres).
+StationsParams millimetres() {
+  StationsParams params;
+  params.units = Units::Millimetres;
+  return params;
+}
+
 TEST(RigidTransform, AcceptsARotationAndScalesTheTranslation) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   m.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -108,7 +115,7 @@ TEST(ReadStations, ScannerPositionsFollowTheFileTransform) {
   lift(2, 3) = 300.0;
   const StationsScan with_ply = readStations(
       {{dir / "a.ptx", "a.ptx", std::nullopt, lift}, {dir / "b.ply", "b.ply", std::nullopt, {}}},
-      {.units = Units::Millimetres});
+      millimetres());
   ASSERT_EQ(with_ply.stations.size(), 2U);
   ASSERT_TRUE(with_ply.stations[0].origin_mm.has_value());
   EXPECT_LT((*with_ply.stations[0].origin_mm - Eigen::Vector3d(5000, 0, 300)).norm(), 1e-9);
@@ -117,7 +124,7 @@ TEST(ReadStations, ScannerPositionsFollowTheFileTransform) {
   EXPECT_TRUE(with_ply.data.station_origins_mm.empty());
 
   const StationsScan alone =
-      readStations({{dir / "a.ptx", "a.ptx", std::nullopt, lift}}, {.units = Units::Millimetres});
+      readStations({{dir / "a.ptx", "a.ptx", std::nullopt, lift}}, millimetres());
   ASSERT_EQ(alone.data.station_origins_mm.size(), 1U);
   EXPECT_LT((alone.data.station_origins_mm[0] - Eigen::Vector3d(5000, 0, 300)).norm(), 1e-9);
 }
