@@ -10,7 +10,7 @@
 namespace towerscan::api {
 
 void deleteScan(const httplib::Request& req, httplib::Response& res, storage::Store& store,
-                const std::function<void(const std::string&)>& log) {
+                const storage::DataDir& data, const std::function<void(const std::string&)>& log) {
   const storage::Id id = idParam(req);
   const storage::ScanDeletion deletion = store.deleteScan(id);
   switch (deletion.outcome) {
@@ -26,7 +26,7 @@ void deleteScan(const httplib::Request& req, httplib::Response& res, storage::St
   std::int64_t removed = 0;
   for (const std::string& file : deletion.files) {
     std::error_code error;
-    if (std::filesystem::remove(file, error)) {
+    if (std::filesystem::remove(data.resolve(file), error)) {
       ++removed;
     } else if (error && log) {
       log("scan " + std::to_string(id) + ": cannot remove a file: " + error.message());
