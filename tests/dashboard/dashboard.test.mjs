@@ -409,6 +409,7 @@ async function main() {
   await page.fill('#upload input[name=tower]', 'T2');
   await page.fill('#upload input[name=segment]', 'S1');
   await page.setInputFiles('#upload input[name=file]', join(work, 'pair', 'lower.ply'));
+  await page.selectOption('#upload select[name=units]', 'mm'); // a PLY has no unit of its own
   await page.click('#upload button[type=submit]');
   const openResult = await page.waitForFunction(
     () => {
