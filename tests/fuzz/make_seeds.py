@@ -132,8 +132,8 @@ def las():
 def bodies():
     put("check_body", "minimal.json", '{"upper_scan": 1, "lower_scan": 2}')
     put("check_body", "tolerance.json", '{"upper_scan": 13, "lower_scan": 14, "tolerance_mm": 7.5}')
-    put("check_body", "nested.json",
-        '{"upper_scan":1,"lower_scan":2,"note":{"a":[1,2,{"b":null}],"c":"\\u00e9"},"tolerance_mm":1e1}')
+    # An unknown key is refused (issue 15), so the valid seed exercises escapes and order instead.
+    put("check_body", "escaped.json", '{"tolerance_mm":1e1,"lower_scan":2,"upper\\u005fscan":1}')
     put("station_transform", "identity.json", "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]")
     put("station_transform", "rotated_flat.json", "[0,-1,0,1500.5, 1,0,0,-20, 0,0,1,3.25, 0,0,0,1]")
 
