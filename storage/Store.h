@@ -81,6 +81,20 @@ struct CheckRow {
   bool automatic = false;
   std::string created_at;
   std::optional<std::string> finished_at;
+  /// Both scans are still the newest of their segments (a re-scan supersedes the check).
+  bool current = true;
+};
+
+/// What deleteScan did.
+struct ScanDeletion {
+  enum class Outcome { Done, NotFound, JobRunning } outcome = Outcome::Done;
+  /// The running job that refused the deletion.
+  Id running_job = 0;
+  std::int64_t jobs = 0;
+  std::int64_t checks = 0;
+  /// The scan's files (its own and its station files, as stored: DataDir::resolve gives the
+  /// path) to remove once the rows are gone.
+  std::vector<std::string> files;
 };
 
 /// One station file of a multi-station scan.
@@ -151,6 +165,11 @@ class Store {
   [[nodiscard]] std::optional<StoredResponse> responseForKey(const std::string& key);
   [[nodiscard]] std::optional<ScanRow> scan(Id id);
   [[nodiscard]] std::vector<ScanRow> scansOfSegment(Id segment_id);
+  /// Deletes the scan with its jobs, analysis, face samples, station files' rows and every
+  /// check that uses it, in one transaction; refused while one of its jobs runs (cancel it
+  /// first). The files are the caller's to remove (ScanDeletion::files); a crash before that
+  /// leaves orphans that the start-up sweep removes.
+  [[nodiscard]] ScanDeletion deleteScan(Id scan_id);
   /// Every scan id with a row (the files the start-up sweep keeps).
   [[nodiscard]] std::vector<Id> scanIds();
   /// Rewrites stored file paths that are not yet "scans/<name>" (rows written before paths
