@@ -21,6 +21,42 @@ std::string plyHeader(const std::filesystem::path& path) {
   return bytes.substr(0, bytes.find("end_header"));
 }
 
+TEST(SynthCommand, SiteLikeOptionsReachTheTruth) {
+  testing::TempDir dir;
+  const auto out = dir / "site";
+  const testing::CommandRun run = runTowerscan(
+      "synth " + out.string() +
+      " --points 30000 --seed 4 --dense-faces --upper-frame 147,0.8,3.3e6,-1.2e6,2e4 "
+      "--lower-frame 33,1.5,52000,18000,6000,40 --lower-lying --upper-face-tilt 0.5,90 "
+      "--lower-warp-mm 0.4 --twist-deg 0.1 --threads 2");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const auto truth = nlohmann::json::parse(testing::readFile(out / "truth.json"));
+  const auto& params = truth.at("parameters");
+  EXPECT_EQ(params.at("face_share"), 0.3);
+  EXPECT_EQ(params.at("upper_frame").at("yaw_deg"), 147.0);
+  EXPECT_EQ(params.at("lower_frame").at("tilt_azimuth_deg"), 40.0);
+  EXPECT_TRUE(truth.at("lower").at("lying").get<bool>());
+  EXPECT_TRUE(truth.at("separate_frames").get<bool>());
+  EXPECT_EQ(truth.at("upper").at("design_to_scan").at("translation_mm").at(0), 3.3e6);
+  EXPECT_GT(truth.at("upper").at("face").at("perpendicularity_mrad").get<double>(), 0.2);
+  EXPECT_EQ(params.at("twist_deg"), 0.1);
+  EXPECT_TRUE(truth.at("stack_twist_deg").is_number());
+  const auto& seated = truth.at("seated");
+  EXPECT_EQ(seated.at("corners").size(), 4U);
+  EXPECT_EQ(seated.at("lower_to_upper").at("matrix_4x4").size(), 4U);
+  // 100 mm cells along the plate ring (~840), the chamber walls and the ribs.
+  EXPECT_GT(seated.at("gap_map").at("cells").size(), 800U);
+  EXPECT_GE(seated.at("contact_ratio").get<double>(), 0.0);
+  EXPECT_LE(seated.at("contact_ratio").get<double>(), 1.0);
+  const auto share = truth.at("upper").at("points_by_surface").at("end_face").get<double>() /
+                     truth.at("upper").at("points").get<double>();
+  EXPECT_GT(share, 0.2);
+  // A malformed frame is a usage error naming the option.
+  const testing::CommandRun bad =
+      runTowerscan("synth " + (dir / "bad").string() + " --points 20000 --upper-frame 1,2,3");
+  EXPECT_NE(bad.exit_code, 0);
+}
+
 TEST(SynthCommand, WritesScansPtxAndAParseableTruth) {
   testing::TempDir dir;
   const auto out = dir / "pair";
