@@ -102,6 +102,20 @@ TEST(DenseFaces, MixedPixelsLieBehindTheRimOnTheirLineOfSight) {
   }
 }
 
+TEST(DenseFaces, SiteLikeScansDoNotDependOnTheThreadCount) {
+  SynthParams p = ownFrames(denseParams(), 2);
+  p.upper_lying = true;
+  p.lower_face_warp_mm = 0.5;
+  p.threads = 1;
+  const SynthPair one = synthesizePair(p);
+  p.threads = 3;
+  const SynthPair three = synthesizePair(p);
+  EXPECT_TRUE(one.upper.cloud.points == three.upper.cloud.points);
+  EXPECT_TRUE(one.lower.cloud.points == three.lower.cloud.points);
+  EXPECT_TRUE(one.lower.labels == three.lower.labels);
+  EXPECT_GT(count(one.upper, SynthSurface::MixedPixel), 0U);
+}
+
 TEST(DenseFaces, InvalidSharesAreRefused) {
   SynthParams p = denseParams(20'000);
   p.face_share = 0.7;
