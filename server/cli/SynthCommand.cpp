@@ -191,12 +191,15 @@ void registerSynthCommand(CLI::App& app, int& exit_code) {
   command->add_flag("--dense-faces", options->dense_faces,
                     "dense end faces: 30 % of the points on the faces the stations see, 2 % of "
                     "those mixed pixels at the rim (issue 14)");
-  command->add_option(
-      "--face-share", options->face_share,
-      "share of the points on the end faces (0: station model; --dense-faces: 0.3)");
-  command->add_option("--mixed-pixels", options->mixed_pixel_share,
-                      "share of the face points that are mixed pixels at the rim (--dense-faces: "
-                      "0.02)");
+  command
+      ->add_option("--face-share", options->face_share,
+                   "share of the points on the end faces (0: station model; --dense-faces: 0.3)")
+      ->check(CLI::Range(0.0, 0.6));
+  command
+      ->add_option("--mixed-pixels", options->mixed_pixel_share,
+                   "share of the face points that are mixed pixels at the rim (--dense-faces: "
+                   "0.02)")
+      ->check(CLI::Range(0.0, 0.2));
   command
       ->add_option("--upper-frame", options->upper_frame,
                    "N's scan in a frame of its own: yaw,tilt,dx,dy,dz[,tilt azimuth] (deg, mm)")
