@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string_view>
 
 namespace towerscan::engine {
@@ -262,6 +263,22 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
   stages.record("faces", faces_watch, work->size(), face_points, faces.points_used);
   analysis.axis = faces.axis;
   analysis.warnings.insert(analysis.warnings.end(), faces.warnings.begin(), faces.warnings.end());
+  // Refused rather than reported: on a synthetic lying scan (synth --upper-lying) the face
+  // is on the true end plane but its corners come out 25-85 mm inside the true ones. The
+  // walls seen through its open end are inner plate surfaces taken for outer walls, and
+  // without outer walls the face boundary, which fills the plate ring, sets the sides.
+  if (faces.lying) {
+    const double from_vertical_deg =
+        std::acos(std::min(1.0, std::abs(faces.axis.z()))) * 180.0 / std::numbers::pi;
+    throw Error("faces",
+                "the segment lies on its side (axis " +
+                    std::to_string(static_cast<int>(std::lround(from_vertical_deg))) +
+                    "° from vertical): the corners of a lying segment are not yet trusted "
+                    "(with its outer walls out of view, the inner plates seen through the open "
+                    "end and the face's plate ring set the sides, 25-85 mm inside the true "
+                    "corners on synthetic scans); scan it standing",
+                ErrorKind::Unsupported);
+  }
 
   std::optional<Error> first_error;
   double fraction = 0.5;

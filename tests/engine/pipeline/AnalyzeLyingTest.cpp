@@ -1,68 +1,62 @@
-// A segment lying on its side (issue 13): the axis is found horizontal, the end faces are
-// its extremes along it, and which one is upper follows the up hint, else a stated default.
+// A segment lying on its side (issue 13): its axis and end faces are found (EndFacesTest),
+// but its corners are not yet trusted, so the analysis refuses it with the reason rather
+// than report corners 25-85 mm off (docs/METHODS.md, docs/PERFORMANCE.md).
+#include "engine/core/Error.h"
 #include "engine/pipeline/Analyze.h"
 #include "engine/synth/SegmentSynth.h"
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <cmath>
-#include <numbers>
+#include <string>
 
 namespace towerscan::engine {
 namespace {
 
-SynthPair lyingPair() {
+SynthPair pairOf(bool upper_lying, bool dense_faces) {
   SynthParams sp;
-  sp.points = 400'000;
+  sp.points = 300'000;
   sp.seed = 6;
-  sp.upper_lying = true;
+  sp.upper_lying = upper_lying;
   sp.threads = 2;
-  return synthesizePair(sp);
+  return synthesizePair(dense_faces ? denseFaces(sp) : sp);
 }
 
-double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 /
-         std::numbers::pi;
-}
-
-bool saysLying(const ScanAnalysis& a) {
-  return std::any_of(a.warnings.begin(), a.warnings.end(), [](const std::string& w) {
-    return w.find("lies on its side") != std::string::npos;
-  });
-}
-
-TEST(AnalyzeLying, TheUpHintNamesTheUpperFaceOnTheTrueEndPlane) {
-  const SynthPair pair = lyingPair();
-  ASSERT_TRUE(pair.upper.lying);
-  AnalysisParams params;
-  params.threads = 2;
-  params.up_hint = pair.upper.face.axis;
-  const ScanAnalysis a = analyzeScan(pair.upper.cloud, params);
-  EXPECT_LT(angleDeg(a.axis, pair.upper.face.axis), 0.1);
-  EXPECT_LT(std::abs(a.axis.z()), 0.01);  // horizontal
-  EXPECT_TRUE(saysLying(a));
-  ASSERT_TRUE(a.upper.has_value());
-  // The face found is the true end plane. Not yet: its corners in the plane (85 mm off
-  // on seed 6, see docs/PERFORMANCE.md), so only their height is asserted here.
-  for (std::size_t c = 0; c < 4; ++c) {
-    const Eigen::Vector3d d = a.upper->corners[c].position_mm - pair.upper.face.corners_mm[c];
-    EXPECT_LT(std::abs(d.dot(a.axis)), 0.5) << cornerLabel(kCornerNames[c]);
+void expectRefusedAsLying(const Cloud& cloud, const AnalysisParams& params) {
+  try {
+    (void)analyzeScan(cloud, params);
+    ADD_FAILURE() << "a lying segment was analysed, its corners untrusted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.stage(), "faces");
+    EXPECT_EQ(e.kind(), ErrorKind::Unsupported);
+    EXPECT_NE(e.message().find("lies on its side (axis 90° from vertical)"), std::string::npos)
+        << e.message();
+    EXPECT_NE(e.message().find("not yet trusted"), std::string::npos) << e.message();
   }
 }
 
-TEST(AnalyzeLying, WithoutAHintTheDefaultSenseIsUsedAndSaid) {
-  const SynthPair pair = lyingPair();
+TEST(AnalyzeLying, ALyingSegmentIsRefusedWithTheReasonWithOrWithoutAnUpHint) {
+  for (const bool dense : {false, true}) {
+    const SynthPair pair = pairOf(true, dense);
+    ASSERT_TRUE(pair.upper.lying);
+    AnalysisParams params;
+    params.threads = 2;
+    expectRefusedAsLying(pair.upper.cloud, params);
+    params.up_hint = pair.upper.face.axis;
+    expectRefusedAsLying(pair.upper.cloud, params);
+  }
+}
+
+TEST(AnalyzeLying, TheSameSegmentStandingIsAnalysed) {
+  const SynthPair pair = pairOf(false, false);
   AnalysisParams params;
   params.threads = 2;
   const ScanAnalysis a = analyzeScan(pair.upper.cloud, params);
-  EXPECT_TRUE(saysLying(a));
-  // The truth's up points along −Y; the default sense is +Y, so the true upper face is ours
-  // lower.
-  EXPECT_LT(angleDeg(a.axis, -pair.upper.face.axis), 0.1);
-  ASSERT_TRUE(a.lower.has_value());
-  for (const auto& truth : pair.upper.face.corners_mm)
-    EXPECT_LT(std::abs(a.lower->plane.signedDistance(truth)), 0.5);
+  ASSERT_TRUE(a.upper.has_value());
+  for (const CornerName c : kCornerNames) {
+    const auto i = static_cast<std::size_t>(c);
+    EXPECT_LT((a.upper->corners[i].position_mm - pair.upper.face.corners_mm[i]).norm(), 2.0)
+        << cornerLabel(c);
+  }
 }
 
 }  // namespace
