@@ -22,6 +22,8 @@ function(towerscan_test_suite name folder)
 endfunction()
 
 towerscan_test_suite(engine_tests engine towerscan_engine)
+# Counting operator new/delete for the memory tests (tests/engine/pipeline/AnalyzeMemoryTest).
+target_sources(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/HeapCounter.cpp)
 towerscan_test_suite(storage_tests storage towerscan_storage)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)

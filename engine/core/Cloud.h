@@ -50,4 +50,8 @@ struct Bounds {
 /// A new cloud holding the points at `indices`, sharing the origin (and stations, if any).
 [[nodiscard]] Cloud selectPoints(const Cloud& cloud, const std::vector<std::uint32_t>& indices);
 
+/// Returns the resident pages of the cloud's unused capacity (after points were removed in
+/// place) to the system without moving the points, as shrink_to_fit would by copying them.
+void releaseSpareCapacity(Cloud& cloud);
+
 }  // namespace towerscan::engine

@@ -181,10 +181,10 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   return out;
 }
 
-}  // namespace
-
-ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
-                         const ProgressFn& progress) {
+// `owned` is the input itself when the caller gave it up: the denoised points are then kept
+// in place rather than copied, which saves 12 bytes a point at the peak.
+ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& params,
+                     const ProgressFn& progress) {
   ScanAnalysis analysis;
   Stages stages(progress, analysis);
   analysis.input_points = cloud.size();
@@ -210,9 +210,10 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
         voxel_params.min_typical_share = params.denoise_min_typical_share;
       }
     }
+    const std::size_t input_points = cloud.size();
     const VoxelResult voxels = voxelDownsample(cloud, voxel_params);
     analysis.denoise_leaf_mm = voxel_params.leaf_mm;
-    stages.record("preprocess.voxel", watch, cloud.size(), voxels.cloud.size());
+    stages.record("preprocess.voxel", watch, input_points, voxels.cloud.size());
     const StageClock denoise_watch;
     DenoiseParams denoise_params;
     denoise_params.seed = params.seed;
@@ -220,18 +221,23 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
     const DenoiseResult denoised = denoise(voxels.cloud, denoise_params);
     stages.record("preprocess.denoise", denoise_watch, voxels.cloud.size(), denoised.kept.size());
     const StageClock map_watch;
-    kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, params.threads));
-    stages.record("preprocess.map", map_watch, voxels.cloud.size(), kept_cloud.size());
-    work = &kept_cloud;
+    if (owned != nullptr) {
+      keepInputPoints(voxels, denoised.kept, *owned);
+      work = owned;
+    } else {
+      kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, params.threads));
+      work = &kept_cloud;
+    }
+    stages.record("preprocess.map", map_watch, voxels.cloud.size(), work->size());
     analysis.warnings.insert(analysis.warnings.end(), voxels.warnings.begin(),
                              voxels.warnings.end());
     analysis.warnings.insert(analysis.warnings.end(), denoised.warnings.begin(),
                              denoised.warnings.end());
-    stages.record("preprocess", watch, cloud.size(), kept_cloud.size());
+    stages.record("preprocess", watch, input_points, work->size());
   }
   analysis.kept_points = work->size();
   analysis.removed_fraction =
-      1.0 - static_cast<double>(work->size()) / static_cast<double>(cloud.size());
+      1.0 - static_cast<double>(work->size()) / static_cast<double>(analysis.input_points);
 
   stages.begin("faces", 0.1);
   const StageClock faces_watch;
@@ -269,6 +275,17 @@ ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
   }
   stages.begin("done", 1.0);
   return analysis;
+}
+
+}  // namespace
+
+ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
+                         const ProgressFn& progress) {
+  return analyze(cloud, nullptr, params, progress);
+}
+
+ScanAnalysis analyzeScan(Cloud&& cloud, const AnalysisParams& params, const ProgressFn& progress) {
+  return analyze(cloud, &cloud, params, progress);
 }
 
 }  // namespace towerscan::engine

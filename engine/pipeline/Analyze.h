@@ -107,5 +107,10 @@ struct ScanAnalysis {
 /// (a missing one of the two is a warning), or when `progress` asks to cancel.
 [[nodiscard]] ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
                                        const ProgressFn& progress = {});
+/// The same, consuming the cloud: the points denoising removes are dropped from it in place
+/// (no copy of the kept points), and it is left holding the kept points. For callers that
+/// read a scan only to analyse it.
+[[nodiscard]] ScanAnalysis analyzeScan(Cloud&& cloud, const AnalysisParams& params,
+                                       const ProgressFn& progress = {});
 
 }  // namespace towerscan::engine

@@ -5,7 +5,6 @@
 
 #include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
-#include "engine/preprocess/RadixSort.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
 
@@ -14,6 +13,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -42,9 +42,6 @@ struct Grid {
     nx = static_cast<std::int64_t>(cells.x());
     ny = static_cast<std::int64_t>(cells.y());
     nz = static_cast<std::int64_t>(cells.z());
-  }
-  [[nodiscard]] std::uint64_t maxKey() const {
-    return static_cast<std::uint64_t>(nx * ny * nz - 1);
   }
   [[nodiscard]] std::uint64_t key(const LocalPoint& p) const {
     auto cell = [&](int axis, std::int64_t n) {
@@ -95,54 +92,160 @@ void checkLeaf(double leaf_mm, const char* name) {
     throw Error(kStage, std::string(name) + " must be positive, got " + std::to_string(leaf_mm));
 }
 
-// Centroids of the runs of equal keys in sorted `pairs`, appended to `out`.
-// Voxels with fewer than min_points points are dropped; their points map to kNoVoxel.
-void appendCentroids(const Cloud& cloud, const std::vector<KeyIndex>& pairs, int threads,
-                     bool record, std::uint32_t min_points, VoxelResult& out) {
-  std::vector<std::size_t> starts;
-  for (std::size_t i = 0, end = 0; i < pairs.size(); i = end) {
-    while (end < pairs.size() && pairs[end].key == pairs[i].key) ++end;
-    if (end - i >= min_points) {
-      starts.push_back(i);
-      starts.push_back(end);
-    } else {
-      out.dropped_points += end - i;
+// Open-addressing map from a voxel key to a dense id in first-seen order, with each id's
+// point count. Debian's Boost (1.74) has no flat hash map yet (unordered_flat_map is 1.81),
+// and std::unordered_map would allocate a node per voxel.
+class KeyTable {
+ public:
+  static constexpr std::uint64_t kEmpty = std::numeric_limits<std::uint64_t>::max();
+
+  KeyTable() { rehash(std::size_t{1} << 10); }
+  std::uint32_t idOf(std::uint64_t key) {
+    for (std::size_t slot = home(key);; slot = (slot + 1) & mask_) {
+      Slot& s = slots_[slot];
+      if (s.key == key) {
+        ++counts_[s.id];
+        return s.id;
+      }
+      if (s.key != kEmpty) continue;
+      if (2 * (keys_.size() + 1) > slots_.size()) {
+        rehash(2 * slots_.size());
+        return idOf(key);
+      }
+      s = {key, static_cast<std::uint32_t>(keys_.size())};
+      keys_.push_back(key);
+      counts_.push_back(1);
+      return s.id;
     }
   }
-  const std::size_t first = out.cloud.points.size();
-  const std::size_t voxels = starts.size() / 2;
-  out.cloud.points.resize(first + voxels);
-  out.counts.resize(first + voxels);
-  const auto nv = static_cast<std::ptrdiff_t>(voxels);
-#pragma omp parallel for num_threads(threadsFor(pairs.size(), kParallelMinCheap, threads)) \
-    schedule(static)
-  for (std::ptrdiff_t v = 0; v < nv; ++v) {
-    const std::size_t begin = starts[2 * v], end = starts[2 * v + 1];
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (std::size_t i = begin; i < end; ++i) sum += cloud.points[pairs[i].index].cast<double>();
-    const std::size_t slot = first + static_cast<std::size_t>(v);
-    out.cloud.points[slot] = (sum / static_cast<double>(end - begin)).cast<float>();
-    out.counts[slot] = static_cast<std::uint32_t>(end - begin);
-    if (record)
-      for (std::size_t i = begin; i < end; ++i)
-        out.point_voxel[pairs[i].index] = static_cast<std::uint32_t>(slot);
+  [[nodiscard]] const std::vector<std::uint64_t>& keys() const { return keys_; }
+  [[nodiscard]] const std::vector<std::uint32_t>& counts() const { return counts_; }
+
+ private:
+  struct Slot {
+    std::uint64_t key = kEmpty;
+    std::uint32_t id = 0;
+  };
+  [[nodiscard]] std::size_t home(std::uint64_t key) const {
+    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> shift_);  // Fibonacci
   }
+  void rehash(std::size_t size) {
+    slots_.assign(size, Slot{});
+    mask_ = size - 1;
+    shift_ = 64 - std::countr_zero(size);
+    for (std::size_t id = 0; id < keys_.size(); ++id) {
+      std::size_t slot = home(keys_[id]);
+      while (slots_[slot].key != kEmpty) slot = (slot + 1) & mask_;
+      slots_[slot] = {keys_[id], static_cast<std::uint32_t>(id)};
+    }
+  }
+  std::vector<Slot> slots_;
+  std::size_t mask_ = 0;
+  int shift_ = 64;
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint32_t> counts_;
+};
+
+// Points of the voxel that holds the median point.
+double typicalCount(std::vector<std::uint32_t> counts, std::size_t points) {
+  std::sort(counts.begin(), counts.end());
+  std::size_t seen = 0;
+  for (const auto c : counts) {
+    seen += c;
+    if (2 * seen >= points) return c;
+  }
+  return counts.empty() ? 0.0 : counts.back();
 }
 
-// Points of the voxel that holds the median point (sorted pairs).
-double typicalCount(const std::vector<KeyIndex>& pairs) {
-  std::vector<std::uint32_t> runs;
-  for (std::size_t i = 0, end = 0; i < pairs.size(); i = end) {
-    while (end < pairs.size() && pairs[end].key == pairs[i].key) ++end;
-    runs.push_back(static_cast<std::uint32_t>(end - i));
+struct VoxelRule {
+  std::uint32_t min_points = 1;
+  double min_typical_share = 0.0;
+  bool record = true;
+  int threads = 1;
+};
+
+// Groups the points by key(i) into voxels numbered in key order and fills `out` with
+// their centroids and counts; voxels under the rule's counts are dropped (their points map
+// to kNoVoxel). Memory beyond the cloud: 4 bytes a point (the point → voxel map) and the
+// per-thread key tables, instead of sorting (key, index) pairs and a buffer of as many.
+// Each centroid sums its points in index order, so the output does not depend on threads.
+template <typename KeyOf>
+void groupIntoVoxels(const Cloud& cloud, const KeyOf& key, const VoxelRule& rule,
+                     VoxelResult& out) {
+  const std::size_t n = cloud.size();
+  const int chunks = threadsFor(n, kParallelMinCheap, rule.threads);
+  std::vector<std::uint32_t> voxel(n);
+  std::vector<KeyTable> tables(static_cast<std::size_t>(chunks));
+#pragma omp parallel for num_threads(chunks) schedule(static, 1)
+  for (int c = 0; c < chunks; ++c) {
+    KeyTable& table = tables[static_cast<std::size_t>(c)];
+    const std::size_t begin = n * static_cast<std::size_t>(c) / static_cast<std::size_t>(chunks);
+    const std::size_t end = n * static_cast<std::size_t>(c + 1) / static_cast<std::size_t>(chunks);
+    for (std::size_t i = begin; i < end; ++i) voxel[i] = table.idOf(key(i));
   }
-  std::sort(runs.begin(), runs.end());
-  std::size_t seen = 0;
-  for (const auto r : runs) {
-    seen += r;
-    if (2 * seen >= pairs.size()) return r;
+
+  // Every key once, in key order; each table's ids renumbered into it.
+  std::vector<std::uint64_t> keys;
+  for (const auto& t : tables) keys.insert(keys.end(), t.keys().begin(), t.keys().end());
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<std::uint32_t> counts(keys.size(), 0);
+  std::vector<std::vector<std::uint32_t>> global(tables.size());
+  for (std::size_t c = 0; c < tables.size(); ++c) {
+    const auto& t = tables[c];
+    global[c].resize(t.keys().size());
+    for (std::size_t id = 0; id < t.keys().size(); ++id) {
+      const auto g = static_cast<std::uint32_t>(
+          std::lower_bound(keys.begin(), keys.end(), t.keys()[id]) - keys.begin());
+      global[c][id] = g;
+      counts[g] += t.counts()[id];
+    }
   }
-  return runs.empty() ? 0.0 : runs.back();
+  tables.clear();
+  tables.shrink_to_fit();
+
+  std::uint32_t least = rule.min_points;
+  if (rule.min_typical_share > 0.0)
+    least = std::max(least, static_cast<std::uint32_t>(
+                                std::ceil(rule.min_typical_share * typicalCount(counts, n))));
+  std::vector<std::uint32_t> kept_id(keys.size(), kNoVoxel);
+  std::uint32_t kept = 0;
+  for (std::size_t g = 0; g < keys.size(); ++g) {
+    if (counts[g] >= least) {
+      out.counts.push_back(counts[g]);
+      kept_id[g] = kept++;
+    } else {
+      out.dropped_points += counts[g];
+    }
+  }
+  for (auto& ids : global)
+    for (auto& id : ids) id = kept_id[id];
+#pragma omp parallel for num_threads(chunks) schedule(static, 1)
+  for (int c = 0; c < chunks; ++c) {
+    const auto& ids = global[static_cast<std::size_t>(c)];
+    const std::size_t begin = n * static_cast<std::size_t>(c) / static_cast<std::size_t>(chunks);
+    const std::size_t end = n * static_cast<std::size_t>(c + 1) / static_cast<std::size_t>(chunks);
+    for (std::size_t i = begin; i < end; ++i) voxel[i] = ids[voxel[i]];
+  }
+
+  // Each thread sums a range of voxels over all points, so every sum runs in index order.
+  std::vector<Eigen::Vector3d> sums(kept, Eigen::Vector3d::Zero());
+#pragma omp parallel for num_threads(chunks) schedule(static, 1)
+  for (int c = 0; c < chunks; ++c) {
+    const std::uint32_t lo = static_cast<std::uint32_t>(
+        std::uint64_t{kept} * static_cast<std::uint64_t>(c) / static_cast<std::uint64_t>(chunks));
+    const std::uint32_t hi =
+        static_cast<std::uint32_t>(std::uint64_t{kept} * static_cast<std::uint64_t>(c + 1) /
+                                   static_cast<std::uint64_t>(chunks));
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t v = voxel[i];
+      if (v >= lo && v < hi) sums[v] += cloud.points[i].cast<double>();
+    }
+  }
+  out.cloud.points.resize(kept);
+  for (std::uint32_t v = 0; v < kept; ++v)
+    out.cloud.points[v] = (sums[v] / static_cast<double>(out.counts[v])).cast<float>();
+  if (rule.record) out.point_voxel = std::move(voxel);
 }
 
 // Spreads the low 21 bits of v to every third bit (Morton interleaving).
@@ -173,23 +276,14 @@ VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params) {
   const auto [lo, hi] = checkedBounds(cloud, threads);
   const Grid grid(lo, hi, params.leaf_mm);
 
-  std::vector<KeyIndex> pairs(cloud.size());
-  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
-#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, threads)) \
-    schedule(static)
-  for (std::ptrdiff_t i = 0; i < n; ++i)
-    pairs[i] = {grid.key(cloud.points[i]), static_cast<std::uint32_t>(i)};
-  radixSortByKey(pairs, grid.maxKey(), threads);
-
   VoxelResult out;
   out.cloud.origin_mm = cloud.origin_mm;
-  if (params.record_point_voxel) out.point_voxel.assign(cloud.size(), kNoVoxel);
-  auto min_points = static_cast<std::uint32_t>(std::max(1, params.min_points));
-  if (params.min_typical_share > 0.0)
-    min_points = std::max(
-        min_points,
-        static_cast<std::uint32_t>(std::ceil(params.min_typical_share * typicalCount(pairs))));
-  appendCentroids(cloud, pairs, threads, params.record_point_voxel, min_points, out);
+  const VoxelRule rule{.min_points = static_cast<std::uint32_t>(std::max(1, params.min_points)),
+                       .min_typical_share = params.min_typical_share,
+                       .record = params.record_point_voxel,
+                       .threads = threads};
+  groupIntoVoxels(
+      cloud, [&](std::size_t i) { return grid.key(cloud.points[i]); }, rule, out);
   if (out.cloud.empty())
     throw Error(kStage,
                 "no voxel holds min_points = " + std::to_string(params.min_points) + " points");
@@ -247,20 +341,15 @@ VoxelResult adaptiveVoxelDownsample(const Cloud& cloud, const AdaptiveVoxelParam
   const auto [lo, hi] = checkedBounds(cloud, threads);
   const Grid fine(lo, hi, params.fine_leaf_mm);
   constexpr std::uint64_t kFineBit = std::uint64_t{1} << 63;
-  std::vector<KeyIndex> pairs(cloud.size());
-  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const std::uint32_t v = coarse.point_voxel[i];
-    const std::uint64_t key = refine[v] ? kFineBit | fine.key(cloud.points[i]) : v;
-    pairs[i] = {key, static_cast<std::uint32_t>(i)};
-  }
-  radixSortByKey(pairs, kFineBit | fine.maxKey(), threads);
-
   VoxelResult out;
   out.cloud.origin_mm = cloud.origin_mm;
-  if (params.record_point_voxel) out.point_voxel.assign(cloud.size(), kNoVoxel);
-  appendCentroids(cloud, pairs, threads, params.record_point_voxel, 1, out);
+  groupIntoVoxels(
+      cloud,
+      [&](std::size_t i) {
+        const std::uint32_t v = coarse.point_voxel[i];
+        return refine[v] ? kFineBit | fine.key(cloud.points[i]) : std::uint64_t{v};
+      },
+      {.record = params.record_point_voxel, .threads = threads}, out);
   out.refined_voxels = static_cast<std::size_t>(std::count(refine.begin(), refine.end(), 1));
   out.warnings = coarse.warnings;
   finish(cloud, clock, out);
@@ -324,8 +413,10 @@ LeafChoice leafForVoxelBudget(const Cloud& cloud, const LeafBudgetParams& params
   return out;
 }
 
-std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
-                                         std::span<const std::uint32_t> kept_voxels, int threads) {
+namespace {
+
+std::vector<std::uint8_t> keptVoxelMask(const VoxelResult& result,
+                                        std::span<const std::uint32_t> kept_voxels) {
   if (result.point_voxel.size() != result.input_points)
     throw Error(kStage, "point voxels were not recorded (record_point_voxel = false)");
   std::vector<std::uint8_t> keep(result.cloud.size(), 0);
@@ -333,6 +424,14 @@ std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
     if (v >= keep.size()) throw Error(kStage, "voxel index out of range");
     keep[v] = 1;
   }
+  return keep;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
+                                         std::span<const std::uint32_t> kept_voxels, int threads) {
+  const std::vector<std::uint8_t> keep = keptVoxelMask(result, kept_voxels);
   // Two passes (count, then fill) over per-thread chunks keep the output ascending.
   const std::size_t n = result.point_voxel.size();
   const int nt = threadsFor(n, kParallelMinCheap, threads);
@@ -359,6 +458,27 @@ std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
         out[at++] = static_cast<std::uint32_t>(i);
   }
   return out;
+}
+
+void keepInputPoints(const VoxelResult& result, std::span<const std::uint32_t> kept_voxels,
+                     Cloud& cloud) {
+  const std::vector<std::uint8_t> keep = keptVoxelMask(result, kept_voxels);
+  if (cloud.size() != result.input_points)
+    throw Error(kStage, "the cloud has " + std::to_string(cloud.size()) +
+                            " points, the voxel result was made from " +
+                            std::to_string(result.input_points));
+  const bool stations = !cloud.station.empty();
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const std::uint32_t v = result.point_voxel[i];
+    if (v == kNoVoxel || !keep[v]) continue;
+    cloud.points[at] = cloud.points[i];
+    if (stations) cloud.station[at] = cloud.station[i];
+    ++at;
+  }
+  cloud.points.resize(at);
+  if (stations) cloud.station.resize(at);
+  releaseSpareCapacity(cloud);
 }
 
 }  // namespace towerscan::engine

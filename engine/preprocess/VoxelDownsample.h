@@ -54,10 +54,11 @@ struct VoxelResult {
 };
 
 /// Centroid per voxel of `leaf_mm`, the grid anchored at the cloud's minimum corner.
-/// Keys are sorted by a parallel, stable radix sort, so
-/// the result is deterministic. Throws Error("preprocess.voxel") on an empty cloud, a
-/// non-positive leaf, non-finite coordinates, a grid beyond 2^62 voxels, or when no voxel
-/// holds min_points.
+/// Keys are hashed per thread and the voxels numbered in key order; each centroid sums its
+/// points in input order, so the result is the same for any thread count. Memory beyond
+/// the cloud: 4 bytes a point and about 100 bytes a voxel. Throws Error("preprocess.voxel") on an
+/// empty cloud, a non-positive leaf, non-finite coordinates, a grid beyond 2^62 voxels, or when no
+/// voxel holds min_points.
 [[nodiscard]] VoxelResult voxelDownsample(const Cloud& cloud, const VoxelParams& params);
 
 struct AdaptiveVoxelParams {
@@ -119,5 +120,13 @@ struct LeafChoice {
 [[nodiscard]] std::vector<std::uint32_t> expandToInput(const VoxelResult& result,
                                                        std::span<const std::uint32_t> kept_voxels,
                                                        int threads = 1);
+
+/// The in-place form of selectPoints(cloud, expandToInput(result, kept_voxels)): keeps the
+/// points of `cloud` (the input `result` was made from) whose voxel is in `kept_voxels`, in
+/// their order, without a second cloud; the freed capacity's pages are released. Throws
+/// Error("preprocess.voxel") as expandToInput does, and when the cloud's size is not
+/// result.input_points.
+void keepInputPoints(const VoxelResult& result, std::span<const std::uint32_t> kept_voxels,
+                     Cloud& cloud);
 
 }  // namespace towerscan::engine

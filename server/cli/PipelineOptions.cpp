@@ -7,6 +7,7 @@
 #include "engine/registration/Stations.h"
 
 #include <thread>
+#include <utility>
 
 namespace towerscan::server {
 
@@ -61,7 +62,7 @@ engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
                 std::string(engine::formatName(data.format)) + ")");
   for (const auto& w : data.warnings) progress.note(prefix + "warning: " + w);
   engine::ScanAnalysis analysis =
-      engine::analyzeScan(data.cloud, params, progress.part(label, read_end, to));
+      engine::analyzeScan(std::move(data.cloud), params, progress.part(label, read_end, to));
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   for (const auto* face : {&analysis.upper, &analysis.lower}) {
     if (!face->has_value()) continue;
@@ -94,13 +95,13 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
   read.units = list.units.value_or(units);
   read.register_icp = icp;
   read.icp.threads = params.threads;
-  const engine::StationsScan scan = engine::readStations(list.files, read);
+  engine::StationsScan scan = engine::readStations(list.files, read);
   progress.note(prefix + "read " + std::to_string(scan.data.cloud.size()) + " points from " +
                 std::to_string(scan.stations.size()) + " stations in " +
                 std::to_string(list.files.size()) + " files");
   for (const auto& w : scan.data.warnings) progress.note(prefix + "warning: " + w);
   engine::ScanAnalysis analysis =
-      engine::analyzeScan(scan.data.cloud, params, progress.part(label, read_end, to));
+      engine::analyzeScan(std::move(scan.data.cloud), params, progress.part(label, read_end, to));
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   analysis.warnings.insert(analysis.warnings.begin(), scan.data.warnings.begin(),
                            scan.data.warnings.end());

@@ -115,7 +115,7 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
     }
     const engine::ScanAnalysis analysis =
-        engine::analyzeScan(data.cloud, options.analysis, boundary);
+        engine::analyzeScan(std::move(data.cloud), options.analysis, boundary);
     nlohmann::json doc = api::analysisJson(analysis, options.analysis);
     doc["read"] = {{"format", engine::formatName(data.format)},
                    {"header_points", data.header_points},
