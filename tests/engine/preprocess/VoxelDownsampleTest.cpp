@@ -53,6 +53,21 @@ TEST(VoxelDownsampleTest, ExpandMapsKeptVoxelsBackToInputPoints) {
   EXPECT_THROW((void)expandToInput(unrecorded, kept), Error);
 }
 
+TEST(VoxelDownsampleTest, KeepingInPlaceMatchesExpandAndSelect) {
+  Cloud c = threeVoxels();
+  c.station = {0, 1, 2, 3, 4, 5};
+  const VoxelResult r = voxelDownsample(c, {.leaf_mm = 10.0});
+  const std::vector<std::uint32_t> kept = {2, 0};
+  const Cloud copy = selectPoints(c, expandToInput(r, kept));
+  keepInputPoints(r, kept, c);
+  EXPECT_EQ(c.points, copy.points);
+  EXPECT_EQ(c.station, (std::vector<std::uint16_t>{0, 1, 2, 5}));
+  EXPECT_EQ(c.origin_mm, copy.origin_mm);
+  Cloud shorter = threeVoxels();
+  shorter.points.pop_back();
+  EXPECT_THROW(keepInputPoints(r, kept, shorter), Error);
+}
+
 TEST(VoxelDownsampleTest, SparseVoxelsAreDroppedAndMapToNoVoxel) {
   const Cloud c = threeVoxels();
   const VoxelResult r = voxelDownsample(c, {.leaf_mm = 10.0, .min_points = 2});
