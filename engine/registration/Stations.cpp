@@ -11,6 +11,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace towerscan::engine {
@@ -84,6 +85,7 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
   ReadParams read;
   read.units = params.units;
   Cloud& merged = out.data.cloud;
+  std::vector<Cloud> parts;
   std::size_t station_base = 0;
   for (std::size_t f = 0; f < files.size(); ++f) {
     const StationFile& file = files[f];
@@ -103,16 +105,18 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
       out.data.format = data.format;
       merged.origin_mm = transform * data.cloud.origin_mm;
     }
-    const Cloud& c = data.cloud;
+    // Moved into the merged frame in place; the parts are joined once all are read, so the
+    // merged cloud is allocated once instead of growing (and copying) file by file.
+    Cloud& c = parts.emplace_back(std::move(data.cloud));
     const Eigen::Matrix3f r = transform.linear().cast<float>();
     const Eigen::Vector3f shift = (transform * c.origin_mm - merged.origin_mm).cast<float>();
     std::vector<std::size_t> per_station(file_stations, 0);
-    merged.points.reserve(merged.size() + c.size());
+    c.station.resize(c.size(), 0);
     for (std::size_t i = 0; i < c.size(); ++i) {
-      merged.points.push_back(r * c.points[i] + shift);
-      const std::size_t s = c.station.empty() ? 0 : c.station[i];
+      c.points[i] = r * c.points[i] + shift;
+      const std::size_t s = c.station[i];
       ++per_station[s];
-      merged.station.push_back(static_cast<std::uint16_t>(station_base + s));
+      c.station[i] = static_cast<std::uint16_t>(station_base + s);
     }
     for (std::size_t s = 0; s < file_stations; ++s) {
       StationReport report;
@@ -135,7 +139,17 @@ StationsScan readStations(const std::vector<StationFile>& files, const StationsP
     }
   }
   out.data.stations = station_base;
-  if (station_base == 1) merged.station.clear();
+  std::size_t total = 0;
+  for (const auto& part : parts) total += part.size();
+  merged.points.reserve(total);
+  if (station_base > 1) merged.station.reserve(total);
+  for (auto& part : parts) {
+    merged.points.insert(merged.points.end(), part.points.begin(), part.points.end());
+    if (station_base > 1)
+      merged.station.insert(merged.station.end(), part.station.begin(), part.station.end());
+    part = Cloud{};
+  }
+  parts.clear();
 
   if (params.register_icp) {
     IcpParams icp_params = params.icp;
