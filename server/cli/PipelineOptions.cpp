@@ -9,6 +9,7 @@
 #include "server/cli/Validators.h"
 
 #include <thread>
+#include <utility>
 
 namespace towerscan::server {
 
@@ -81,7 +82,7 @@ engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
                 std::string(engine::formatName(data.format)) + ")");
   for (const auto& w : data.warnings) progress.note(prefix + "warning: " + w);
   engine::ScanAnalysis analysis =
-      engine::analyzeScan(data.cloud, params, progress.part(label, read_end, to));
+      engine::analyzeScan(std::move(data.cloud), params, progress.part(label, read_end, to));
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   for (const auto* face : {&analysis.upper, &analysis.lower}) {
     if (!face->has_value()) continue;
@@ -114,7 +115,7 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
   read.units = list.units ? list.units : units;
   read.register_icp = icp;
   read.icp.threads = params.threads;
-  const engine::StationsScan scan = engine::readStations(list.files, read);
+  engine::StationsScan scan = engine::readStations(list.files, read);
   std::string scan_name = scans[0];
   for (std::size_t i = 1; i < scans.size(); ++i) scan_name += " + " + scans[i];
   requirePlausibleSize(scan.data, scan_name);
@@ -123,7 +124,7 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
                 std::to_string(list.files.size()) + " files");
   for (const auto& w : scan.data.warnings) progress.note(prefix + "warning: " + w);
   engine::ScanAnalysis analysis =
-      engine::analyzeScan(scan.data.cloud, params, progress.part(label, read_end, to));
+      engine::analyzeScan(std::move(scan.data.cloud), params, progress.part(label, read_end, to));
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   analysis.warnings.insert(analysis.warnings.begin(), scan.data.warnings.begin(),
                            scan.data.warnings.end());
