@@ -23,6 +23,13 @@ namespace {
 
 using namespace towerscan::engine;
 
+/// Synthetic pairs are generated stacked, in one frame: compared as they lie.
+const AssemblyParams kSite = [] {
+  AssemblyParams p;
+  p.mode = PlacementMode::Site;
+  return p;
+}();
+
 constexpr double kTargetMm = 1.0;
 
 const char* contourName(ContourMethod m) {
@@ -108,7 +115,7 @@ void cornerAccuracy(const char* scenario, const SynthPair& pair, AnalysisParams 
           if (corners == CornerMethod::LineFit) all_pass = false;
           continue;
         }
-        const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {});
+        const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, kSite);
         double worst_corner = 0.0;
         double worst_error = 0.0;
         std::string line;

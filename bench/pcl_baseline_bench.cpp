@@ -34,6 +34,13 @@
 namespace {
 
 using namespace towerscan::engine;
+
+/// Synthetic pairs are generated stacked, in one frame: compared as they lie.
+const AssemblyParams kSite = [] {
+  AssemblyParams p;
+  p.mode = PlacementMode::Site;
+  return p;
+}();
 using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
 
 struct Timed {
@@ -206,7 +213,7 @@ int main(int argc, char** argv) {
     const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
     const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
     if (!upper.upper || !lower.lower) throw Error("bench", "a face is missing");
-    const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {});
+    const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, kSite);
     const double ours_ms = watch.elapsedMs();
     double worst_error = 0.0;
     for (std::size_t c = 0; c < 4; ++c) {

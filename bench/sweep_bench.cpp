@@ -21,6 +21,13 @@ namespace {
 
 using namespace towerscan::engine;
 
+/// Synthetic pairs are generated stacked, in one frame: compared as they lie.
+const AssemblyParams kSite = [] {
+  AssemblyParams p;
+  p.mode = PlacementMode::Site;
+  return p;
+}();
+
 double processCpuMs() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
@@ -70,7 +77,7 @@ int main(int argc, char** argv) {
         ++failures;
         continue;
       }
-      const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {});
+      const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, kSite);
       double corner = 0.0, dev = 0.0;
       for (std::size_t c = 0; c < 4; ++c) {
         corner = std::max(

@@ -135,6 +135,10 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
     for (std::size_t i = 0; i < n; i += std::max<std::size_t>(stride, 1))
       out.sample_mm.push_back(face.plan_points_mm[i].cast<float>());
   }
+  std::vector<double> heights(face.indices.size());
+  for (std::size_t i = 0; i < face.indices.size(); ++i)
+    heights[i] = face.plane.signedDistance(cloud.world(face.indices[i]));
+  out.height_grid = buildHeightGrid(face.plan_points_mm, heights, params.height_grid_cell_mm);
 
   stages.begin("contours", fraction);
   const StageClock contour_watch;

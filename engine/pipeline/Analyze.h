@@ -4,6 +4,7 @@
 
 #include "engine/core/Cloud.h"
 #include "engine/core/Geometry.h"
+#include "engine/core/HeightGrid.h"
 #include "engine/core/Progress.h"
 #include "engine/corners/ExtremumCorners.h"
 #include "engine/corners/LineFitCorners.h"
@@ -53,6 +54,9 @@ struct AnalysisParams {
   int threads = 1;
   /// Face points kept per face for pictures (FaceAnalysis::sample_mm), evenly spread.
   std::size_t face_sample_points = 20000;
+  /// Cell of each face's height grid (FaceAnalysis::height_grid), mm: the flatness, the
+  /// seating contact and the gap map are figured per cell of this size.
+  double height_grid_cell_mm = 100.0;
 };
 
 /// Time spent in one stage and the points it took and gave.
@@ -89,6 +93,9 @@ struct FaceAnalysis {
   /// At most AnalysisParams::face_sample_points of the face's points, plan frame, mm; for
   /// pictures only (float is ample at their scale), so no report carries them.
   std::vector<Eigen::Vector2f> sample_mm;
+  /// Heights of ALL the face's points above `plane` (along its normal), per cell of the plan
+  /// frame (AnalysisParams::height_grid_cell_mm); only occupied cells.
+  HeightGrid height_grid;
 };
 
 struct ScanAnalysis {

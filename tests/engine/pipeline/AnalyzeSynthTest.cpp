@@ -38,7 +38,10 @@ void expectPairMatchesTruth(const SynthParams& synth) {
   EXPECT_NEAR(upper.upper->length_mm, pair.upper.face.length_mm, kBoundMm);
   EXPECT_NEAR(upper.upper->width_mm, pair.upper.face.width_mm, kBoundMm);
 
-  const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {});
+  // The synthetic pair is generated stacked, in one frame: site mode compares as it lies.
+  AssemblyParams site;
+  site.mode = PlacementMode::Site;
+  const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, site);
   for (const CornerName c : kCornerNames) {
     const auto i = static_cast<std::size_t>(c);
     EXPECT_NEAR(report.pairs[i].error_mm, pair.errors[i].error_mm, kBoundMm) << cornerLabel(c);

@@ -1,0 +1,91 @@
+#pragma once
+/// The geometry of the joint once N+1 is placed on N: each face's flatness and
+/// perpendicularity, the wedge between the faces, the gap map and the contact ratio.
+
+#include "engine/assembly/Seating.h"
+#include "engine/pipeline/Analyze.h"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace towerscan::engine {
+
+struct JointParams {
+  /// A cell is in contact when its gap is at most this, mm; a cell whose gap is less
+  /// certain than a third of it gets no verdict.
+  double contact_gap_mm = 0.5;
+  /// Cells with fewer points (in either face) count for neither the contact nor flatness.
+  std::size_t min_cell_points = 3;
+};
+
+/// One face on its own, from its height grid and plane.
+struct FaceQuality {
+  /// Cells with at least min_cell_points points.
+  std::size_t cells = 0;
+  /// RMS and 1st-to-99th-percentile span of the cell means about their least-squares plane.
+  double flatness_rms_mm = 0.0;
+  double flatness_peak_to_valley_mm = 0.0;
+  /// Median and largest 1-sigma uncertainty of a cell mean (std/√n), mm.
+  double median_cell_uncertainty_mm = 0.0;
+  double max_cell_uncertainty_mm = 0.0;
+  /// Angle of the face plane's normal from the segment's own axis, mrad, and the height
+  /// that makes across the section in the direction of the tilt, mm.
+  double perpendicularity_mrad = 0.0;
+  double perpendicularity_mm = 0.0;
+};
+
+/// A cell of N's grid where both faces have steel, after placement.
+struct GapCell {
+  std::int32_t ix = 0;  ///< N's upper-face grid cell
+  std::int32_t iy = 0;
+  /// Where the gap is figured: the centroid of N's points in the cell, N's plan frame.
+  Eigen::Vector2d plan_mm = Eigen::Vector2d::Zero();
+  /// N+1's steel above N's steel along N's face normal, mm (negative: overlap, site mode).
+  double gap_mm = 0.0;
+  double uncertainty_mm = 0.0;  ///< 1-sigma, from both cells' means
+  bool has_verdict = false;     ///< uncertainty ≤ contact_gap_mm / 3, enough points in both
+  bool in_contact = false;      ///< has_verdict and gap_mm ≤ contact_gap_mm
+};
+
+struct JointGeometry {
+  FaceQuality upper;  ///< N's upper face
+  FaceQuality lower;  ///< N+1's lower face
+  /// Angle between the two face planes after placement, mrad.
+  double wedge_mrad = 0.0;
+  double contact_gap_mm = 0.0;
+  std::vector<GapCell> gap_map;
+  std::size_t cells_with_verdict = 0;
+  std::size_t cells_without_verdict = 0;
+  std::size_t cells_in_contact = 0;
+  /// cells_in_contact / cells_with_verdict (0 when no cell has a verdict).
+  double contact_ratio = 0.0;
+  double min_gap_mm = 0.0;
+  double max_gap_mm = 0.0;
+};
+
+/// The combined height field d = h_N − h_N+1 at each cell of N's grid that N+1 covers under
+/// `next_to_base` (N+1's seat coordinates to N's): where N+1's lower plane must lie to touch.
+struct CombinedCell {
+  std::size_t base_cell = 0;                          ///< index into N's grid cells
+  Eigen::Vector2d seat_mm = Eigen::Vector2d::Zero();  ///< N's seat coordinates
+  double d_mm = 0.0;
+  double uncertainty_mm = 0.0;
+  bool enough_points = false;
+};
+[[nodiscard]] std::vector<CombinedCell> combinedField(
+    const FaceAnalysis& base, const SeatFrame& base_seat, const FaceAnalysis& next,
+    const SeatFrame& next_seat, const Eigen::Isometry3d& next_to_base, std::size_t min_cell_points);
+
+[[nodiscard]] FaceQuality faceQuality(const FaceAnalysis& face, std::size_t min_cell_points);
+
+/// The joint after placement `next_to_base` (N+1's seat coordinates to N's).
+[[nodiscard]] JointGeometry jointGeometry(const FaceAnalysis& base, const SeatFrame& base_seat,
+                                          const FaceAnalysis& next, const SeatFrame& next_seat,
+                                          const Eigen::Isometry3d& next_to_base,
+                                          const JointParams& params);
+
+}  // namespace towerscan::engine

@@ -1,0 +1,107 @@
+// Randomised: a synthetic pair whose lower scan is moved into a frame of its own (any yaw,
+// up to 2° of tilt, kilometres away), analysed and seated; the seated in-plane corner errors
+// against a brute-force reference from the synthetic truth corners.
+#include "engine/assembly/AssemblyCheck.h"
+#include "engine/pipeline/Analyze.h"
+#include "engine/synth/SegmentSynth.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace towerscan::engine {
+namespace {
+
+/// The test bound (300k points); bench/seating_bench shows the figures at 1M points.
+constexpr double kBoundMm = 2.0;
+
+Cloud moved(const Cloud& cloud, const Eigen::Isometry3d& motion) {
+  Cloud out;
+  out.origin_mm = motion * cloud.origin_mm;
+  out.station = cloud.station;
+  const Eigen::Matrix3f r = motion.linear().cast<float>();
+  out.points.reserve(cloud.size());
+  for (const auto& p : cloud.points) out.points.push_back(r * p);
+  return out;
+}
+
+/// Residuals of N+1's truth corners after the 2-D least-squares fit onto N's in N's face
+/// plane, the turn by exhaustive search; along N's plan x and y.
+std::array<Eigen::Vector2d, 4> truthResiduals(const SynthPair& pair) {
+  const FaceFrame& f = pair.upper.face.frame;
+  std::array<Eigen::Vector2d, 4> base;
+  std::array<Eigen::Vector2d, 4> next;
+  for (std::size_t j = 0; j < 4; ++j) {
+    base[j] = f.toPlan(pair.upper.face.corners_mm[j]);
+    next[j] = f.toPlan(pair.lower.face.corners_mm[j]);
+  }
+  double best = std::numeric_limits<double>::infinity();
+  std::array<Eigen::Vector2d, 4> out{};
+  for (int k = -50000; k <= 50000; ++k) {
+    const Eigen::Matrix2d r = Eigen::Rotation2Dd(2e-7 * k).toRotationMatrix();
+    Eigen::Vector2d t = Eigen::Vector2d::Zero();
+    for (std::size_t j = 0; j < 4; ++j) t += 0.25 * (base[j] - r * next[j]);
+    double s = 0.0;
+    std::array<Eigen::Vector2d, 4> res{};
+    for (std::size_t j = 0; j < 4; ++j) {
+      res[j] = r * next[j] + t - base[j];
+      s += res[j].squaredNorm();
+    }
+    if (s < best) {
+      best = s;
+      out = res;
+    }
+  }
+  return out;
+}
+
+TEST(SeatingSynth, SeatedInPlaneErrorsMatchTruthAtEveryTurn) {
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 6;
+  const SynthPair pair = synthesizePair(synth);
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+  ASSERT_TRUE(upper.upper.has_value());
+  const auto expected = truthResiduals(pair);
+  const Eigen::Vector3d design_x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
+
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> yaw(-20.0, 20.0);
+  std::uniform_real_distribution<double> tilt(0.0, 2.0);
+  std::uniform_real_distribution<double> km(-5e6, 5e6);
+  for (const double turn : {0.0, 90.0, 180.0, 270.0}) {
+    Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+    motion.rotate(Eigen::AngleAxisd((turn + yaw(rng)) * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    motion.rotate(
+        Eigen::AngleAxisd(tilt(rng) * M_PI / 180.0, Eigen::Vector3d(1.0, 0.3, 0.0).normalized()));
+    motion.pretranslate(Eigen::Vector3d(km(rng), km(rng), 0.01 * km(rng)));
+    const ScanAnalysis lower = analyzeScan(moved(pair.lower.cloud, motion), params);
+    ASSERT_TRUE(lower.lower.has_value()) << turn;
+
+    AssemblyContext hints;
+    hints.upper_design_x = design_x;
+    hints.lower_design_x = Eigen::Vector3d(motion.linear() * design_x);
+    const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {}, hints);
+    for (const CornerName c : kCornerNames) {
+      const auto j = static_cast<std::size_t>(c);
+      const auto& p = report.pairs[j];
+      // The right corner of N+1 was set on N's corner j.
+      const Eigen::Vector3d back =
+          motion.inverse() *
+          lower.lower->corners[static_cast<std::size_t>(p.lower_corner)].position_mm;
+      EXPECT_LT((back - pair.lower.face.corners_mm[j]).norm(), kBoundMm)
+          << turn << " " << cornerLabel(c);
+      EXPECT_NEAR(p.in_plane_mm, expected[j].norm(), kBoundMm) << turn << " " << cornerLabel(c);
+      EXPECT_LT((p.in_plane_xy_mm - expected[j]).norm(), kBoundMm) << turn << " " << cornerLabel(c);
+      EXPECT_LT(std::abs(p.gap_mm), kBoundMm) << turn << " " << cornerLabel(c);
+    }
+    EXPECT_GT(report.joint.gap_map.size(), 100U) << turn;
+  }
+}
+
+}  // namespace
+}  // namespace towerscan::engine
