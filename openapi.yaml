@@ -127,6 +127,7 @@ paths:
         - {$ref: "#/components/parameters/Order"}
         - {$ref: "#/components/parameters/Format"}
         - {$ref: "#/components/parameters/Register"}
+        - {$ref: "#/components/parameters/DesignX"}
         - {$ref: "#/components/parameters/IdempotencyKey"}
       requestBody: &uploadBody
         required: true
@@ -411,6 +412,17 @@ paths:
                 upper_scan: {type: integer, description: "scan of segment N"}
                 lower_scan: {type: integer, description: "scan of segment N+1"}
                 tolerance_mm: {type: number, exclusiveMinimum: 0, default: 10}
+                mode:
+                  type: string
+                  enum: [seated, site]
+                  default: seated
+                  description: "seated: N+1's lower face set on N's upper face (scans in any frames); site: compared as the files lie (one common frame)."
+                rule:
+                  type: string
+                  enum: [least_squares_corners, centroid_long_sides, minimax_corners]
+                  default: least_squares_corners
+                  description: The crew's in-plane rule when seated.
+                contact_gap_mm: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 100, default: 0.5, description: "A gap-map cell is in contact at most this gap."}
       responses:
         "201":
           description: Both analyses were done; the report, computed at once.
@@ -533,6 +545,14 @@ components:
       in: query
       description: Refine the stations of a multi-station scan by point-to-plane ICP before the analysis.
       schema: {type: string, enum: [none, icp], default: none}
+    DesignX:
+      name: design_x
+      in: query
+      description: >-
+        The orientation hint: the segment's design x direction in this scan's frame, as
+        `x,y,z` (three numbers, not all zero). A seated check uses it to pair the corners when
+        the section's geometry cannot tell the candidate turns apart (docs/REPORT.md, "placement").
+      schema: {type: string, pattern: "^[^,]+,[^,]+,[^,]+$", example: "0.84,-0.54,0"}
     IdempotencyKey:
       name: Idempotency-Key
       in: header
@@ -642,6 +662,13 @@ components:
         corner_method: {type: string}
         corners: {$ref: "#/components/schemas/Corners"}
         warnings: {type: array, items: {type: string}}
+        height_grid:
+          description: "Analysis only: the face's height field, per occupied cell of `cell_mm` in the plan frame (docs/REPORT.md)."
+          type: object
+          properties:
+            cell_mm: {type: number}
+            columns: {type: array, items: {type: string}, description: "ix, iy, count, mean_mm, std_mm, x_mm, y_mm"}
+            cells: {type: array, items: {type: array, items: {type: number}, minItems: 7, maxItems: 7}}
     Corners:
       type: object
       description: Scan frame, mm.
@@ -666,6 +693,73 @@ components:
               area_mm2: {type: number}
               length_mm: {type: number}
               vertices_mm: {type: array, items: {type: array, items: {type: number}}}
+    Placement:
+      type: object
+      description: How N+1 was carried into N's frame (docs/REPORT.md, "placement").
+      required: [mode, rule, transform_4x4, rotation_deg, translation_mm, lean_mrad, lean_mm_at_top, twist_deg, orientation]
+      properties:
+        mode: {type: string, enum: [seated, site]}
+        rule: {type: [string, "null"], enum: [least_squares_corners, centroid_long_sides, minimax_corners, null]}
+        transform_4x4:
+          description: "Row-major; p_N = T · p_N+1, N+1's scan frame to N's scan frame, mm. Identity in site mode."
+          type: array
+          items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}
+          minItems: 4
+          maxItems: 4
+        rotation_deg: {type: number}
+        translation_mm: {type: array, items: {type: number}}
+        lean_mrad: {type: number}
+        lean_mm_at_top: {type: number}
+        lean_height_mm: {type: number}
+        lean_height_measured: {type: boolean}
+        twist_deg: {type: number}
+        orientation:
+          type: object
+          required: [chosen_deg, margin, ambiguous]
+          properties:
+            chosen_deg: {type: number, enum: [0, 90, 180, 270]}
+            margin: {type: [number, "null"]}
+            ambiguous: {type: boolean}
+            hint_used: {type: boolean}
+            candidates:
+              type: array
+              items:
+                type: object
+                properties:
+                  turn_deg: {type: number}
+                  score: {type: number}
+                  score_sigma: {type: number}
+                  corner_rms_mm: {type: number}
+    FaceQuality:
+      type: object
+      properties:
+        cells: {type: integer}
+        flatness_rms_mm: {type: number}
+        flatness_peak_to_valley_mm: {type: number}
+        median_cell_uncertainty_mm: {type: [number, "null"]}
+        max_cell_uncertainty_mm: {type: [number, "null"]}
+        perpendicularity_mrad: {type: number}
+        perpendicularity_mm: {type: number}
+    Joint:
+      type: object
+      description: The joint after placement (docs/REPORT.md, "joint").
+      properties:
+        upper: {$ref: "#/components/schemas/FaceQuality"}
+        lower: {$ref: "#/components/schemas/FaceQuality"}
+        wedge_mrad: {type: number}
+        contact_gap_mm: {type: number}
+        contact_ratio: {type: [number, "null"]}
+        cells_in_contact: {type: integer}
+        cells_with_verdict: {type: integer}
+        cells_without_verdict: {type: integer}
+        min_gap_mm: {type: [number, "null"]}
+        max_gap_mm: {type: [number, "null"]}
+        gap_map:
+          type: object
+          properties:
+            cell_mm: {type: number}
+            columns: {type: array, items: {type: string}, description: "ix, iy, x_mm, y_mm, gap_mm, uncertainty_mm, contact"}
+            cells: {type: array, items: {type: array, minItems: 7, maxItems: 7}, description: "contact is true, false, or null (no verdict)"}
     CheckSummary:
       type: object
       properties:
@@ -684,8 +778,8 @@ components:
       type: object
       description: |
         When succeeded: exactly the report of `towerscan check --json` (upper, lower, pairs,
-        max_error_mm, min_error_mm, tolerance_mm, within_tolerance, best_fit, method,
-        timings_ms, warnings), plus the fields below.
+        max_error_mm, min_error_mm, tolerance_mm, within_tolerance, best_fit, placement,
+        joint, method, timings_ms, warnings), plus the fields below.
       required: [id, state, upper_scan, lower_scan, created_at]
       properties:
         id: {type: integer}
@@ -713,11 +807,18 @@ components:
           items:
             type: object
             properties:
-              corner: {type: string}
+              corner: {type: string, description: "N's corner name"}
+              lower_corner: {type: string, description: "N+1's own name of the corner set on it"}
               error_mm: {type: number}
               dx_mm: {type: number}
               dy_mm: {type: number}
               dz_mm: {type: number}
+              in_plane_mm: {type: number, description: "the step between the outer plates in N's face plane"}
+              in_plane_x_mm: {type: number, description: "its part along N's plan x (the long side)"}
+              in_plane_y_mm: {type: number, description: "its part along N's plan y"}
+              gap_mm: {type: number, description: "along N's face normal, N+1's corner above N's"}
+        placement: {$ref: "#/components/schemas/Placement"}
+        joint: {$ref: "#/components/schemas/Joint"}
         max_error_mm: {type: number}
         min_error_mm: {type: number}
         tolerance_mm: {type: number}

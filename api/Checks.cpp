@@ -4,6 +4,8 @@
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
 
+#include <sstream>
+
 namespace towerscan::api {
 namespace {
 
@@ -16,7 +18,45 @@ std::optional<json> storedAnalysis(storage::Store& store, storage::Id scan_id) {
   return json::parse(*text);
 }
 
+// The scan's stored design x hint ("x,y,z"), if any.
+std::optional<Eigen::Vector3d> designX(storage::Store& store, storage::Id scan_id) {
+  const auto scan = store.scan(scan_id);
+  if (!scan || !scan->design_x) return std::nullopt;
+  return parseDesignX(*scan->design_x);
+}
+
+// The face's picture sample: the correspondence matches it (walls and ribs).
+void loadSample(storage::Store& store, storage::Id scan_id, const char* side,
+                engine::FaceAnalysis& face) {
+  const auto xy = store.faceSample(scan_id, side);
+  if (!xy) return;
+  for (std::size_t i = 0; i + 1 < xy->size(); i += 2)
+    face.sample_mm.emplace_back((*xy)[i], (*xy)[i + 1]);
+}
+
 }  // namespace
+
+std::optional<Eigen::Vector3d> parseDesignX(const std::string& text) {
+  Eigen::Vector3d v;
+  char c1 = 0;
+  char c2 = 0;
+  std::istringstream in(text);
+  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' || !in.eof() ||
+      !v.allFinite() || !(v.norm() > 0.0))
+    return std::nullopt;
+  return v;
+}
+
+engine::AssemblyParams assemblyParams(const storage::CheckRow& check) {
+  engine::AssemblyParams params;
+  params.tolerance_mm = check.tolerance_mm;
+  params.mode = check.mode == "site" ? engine::PlacementMode::Site : engine::PlacementMode::Seated;
+  params.rule = check.rule == "minimax_corners"       ? engine::SeatingRule::MinimaxCorners
+                : check.rule == "centroid_long_sides" ? engine::SeatingRule::CentroidLongSides
+                                                      : engine::SeatingRule::LeastSquaresCorners;
+  params.joint.contact_gap_mm = check.contact_gap_mm;
+  return params;
+}
 
 std::string scanLink(storage::Id id) {
   return "/api/v1/scans/" + std::to_string(id);
@@ -49,11 +89,21 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
       throw engine::Error("assembly",
                           "scan " + std::to_string(check.lower_scan) + " has no lower end face");
     }
-    const engine::FaceAnalysis upper_face = faceFromJson(upper->at("upper"));
-    const engine::FaceAnalysis lower_face = faceFromJson(lower->at("lower"));
-    engine::AssemblyParams assembly;
-    assembly.tolerance_mm = check.tolerance_mm;
-    const engine::AssemblyReport report = engine::checkAssembly(upper_face, lower_face, assembly);
+    engine::FaceAnalysis upper_face = faceFromJson(upper->at("upper"));
+    engine::FaceAnalysis lower_face = faceFromJson(lower->at("lower"));
+    loadSample(store, check.upper_scan, "upper", upper_face);
+    loadSample(store, check.lower_scan, "lower", lower_face);
+    engine::AssemblyContext context;
+    context.upper_design_x = designX(store, check.upper_scan);
+    context.lower_design_x = designX(store, check.lower_scan);
+    if (!lower->at("upper").is_null()) {
+      // N+1's height from its own two faces, for the lean at its top.
+      const engine::FaceAnalysis top = faceFromJson(lower->at("upper"));
+      context.next_height_mm =
+          (top.frame.origin_mm - lower_face.frame.origin_mm).dot(lower_face.frame.z_axis);
+    }
+    const engine::AssemblyReport report =
+        engine::checkAssembly(upper_face, lower_face, assemblyParams(check), context);
     // "scan" is the scan id here, where the CLI has the file path.
     const json doc = checkReportJson(
         scanSummaryFromJson(std::to_string(check.upper_scan), *upper), upper_face,

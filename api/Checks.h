@@ -2,12 +2,19 @@
 /// Assembly checks between stored analyses, shared by the HTTP handlers (computed at
 /// once when both analyses exist) and the worker pool (when the second one lands).
 
+#include "engine/assembly/AssemblyCheck.h"
 #include "engine/pipeline/Analyze.h"
 #include "storage/Store.h"
 
 #include <nlohmann/json.hpp>
 
 namespace towerscan::api {
+
+/// The check's placement settings and tolerance as engine parameters.
+[[nodiscard]] engine::AssemblyParams assemblyParams(const storage::CheckRow& check);
+
+/// A stored design x hint, "x,y,z"; nullopt when it is not three finite numbers, not all 0.
+[[nodiscard]] std::optional<Eigen::Vector3d> parseDesignX(const std::string& text);
 
 /// Computes check `id` from the two stored analyses when both exist and stores the
 /// report (or the reason it failed). Returns the updated row; a check still waiting for

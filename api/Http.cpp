@@ -300,6 +300,13 @@ std::vector<storage::StationFileRow> checkStations(
 void handleUpload(const httplib::Request& req, httplib::Response& res,
                   const httplib::ContentReader& reader, ApiContext& ctx) {
   UploadRequest up = preflightUpload(req, ctx);
+  if (const auto design_x = param(req, "design_x")) {
+    if (!parseDesignX(*design_x))
+      fail(400,
+           "design_x must be three numbers x,y,z (not all zero): the segment's design x "
+           "direction in the scan frame");
+    up.scan.design_x = *design_x;
+  }
   if (const auto method = param(req, "register")) {
     if (*method != "none" && *method != "icp") fail(400, "register must be none or icp");
     up.scan.register_method = *method;
@@ -545,7 +552,8 @@ void createCheck(const httplib::Request&, httplib::Response& res,
   for (const Id id : {upper, lower}) {
     if (!ctx.store.scan(id)) fail(422, "scan " + std::to_string(id) + " does not exist");
   }
-  const Id id = ctx.store.createCheck(upper, lower, tolerance, false);
+  const Id id = ctx.store.createCheck(upper, lower, tolerance, false,
+                                      {request.mode, request.rule, request.contact_gap_mm});
   const storage::CheckRow check = runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
   res.set_header("Location", checkLink(id));
   if (check.state == "failed") {

@@ -4,6 +4,8 @@
 
 #include "engine/core/Error.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <string_view>
 #include <utility>
@@ -45,7 +47,126 @@ json methodJson(const engine::AnalysisParams& params) {
         {"side_tolerance_mm", params.line_fit.side_tolerance_mm},
         {"corner_margin_mm", params.line_fit.corner_margin_mm}}},
       {"extremum_gamma", params.extremum.gamma},
+      {"height_grid_cell_mm", params.height_grid_cell_mm},
       {"seed", params.seed}};
+}
+
+// Compact rows: a dense face holds thousands of cells.
+json heightGridJson(const engine::HeightGrid& grid) {
+  json cells = json::array();
+  for (const auto& c : grid.cells) {
+    cells.push_back(
+        {c.ix, c.iy, c.count, c.mean_mm, c.std_mm, c.centroid_mm.x(), c.centroid_mm.y()});
+  }
+  return {{"cell_mm", grid.cell_mm},
+          {"columns", {"ix", "iy", "count", "mean_mm", "std_mm", "x_mm", "y_mm"}},
+          {"cells", cells}};
+}
+
+engine::HeightGrid heightGridFromJson(const json& doc) {
+  engine::HeightGrid grid;
+  grid.cell_mm = doc.at("cell_mm").get<double>();
+  for (const json& row : doc.at("cells")) {
+    if (!row.is_array() || row.size() != 7)
+      throw engine::Error("report", "a height cell has 7 numbers");
+    engine::HeightCell c;
+    c.ix = row[0].get<std::int32_t>();
+    c.iy = row[1].get<std::int32_t>();
+    c.count = row[2].get<std::uint32_t>();
+    c.mean_mm = row[3].get<double>();
+    c.std_mm = row[4].get<double>();
+    c.centroid_mm = {row[5].get<double>(), row[6].get<double>()};
+    grid.cells.push_back(c);
+  }
+  const auto before = [](const engine::HeightCell& a, const engine::HeightCell& b) {
+    return a.iy < b.iy || (a.iy == b.iy && a.ix < b.ix);
+  };
+  if (!std::is_sorted(grid.cells.begin(), grid.cells.end(), before))
+    throw engine::Error("report", "height cells must be sorted by (iy, ix)");
+  return grid;
+}
+
+json finite(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+std::string_view modeName(engine::PlacementMode m) {
+  return m == engine::PlacementMode::Seated ? "seated" : "site";
+}
+
+std::string_view ruleName(engine::SeatingRule r) {
+  switch (r) {
+    case engine::SeatingRule::LeastSquaresCorners:
+      return "least_squares_corners";
+    case engine::SeatingRule::CentroidLongSides:
+      return "centroid_long_sides";
+    case engine::SeatingRule::MinimaxCorners:
+      return "minimax_corners";
+  }
+  return "?";
+}
+
+json placementJson(const engine::Placement& p) {
+  json matrix = json::array();
+  for (Eigen::Index r = 0; r < 4; ++r) {
+    matrix.push_back({p.transform(r, 0), p.transform(r, 1), p.transform(r, 2), p.transform(r, 3)});
+  }
+  json candidates = json::array();
+  for (const auto& c : p.orientation.candidates) {
+    candidates.push_back({{"turn_deg", c.turn_deg},
+                          {"score", c.score},
+                          {"score_sigma", c.score_sigma},
+                          {"corner_rms_mm", c.corner_rms_mm}});
+  }
+  return {
+      {"mode", modeName(p.mode)},
+      {"rule", p.mode == engine::PlacementMode::Seated ? json(ruleName(p.rule)) : json(nullptr)},
+      {"transform_4x4", matrix},
+      {"rotation_deg", p.rotation_deg},
+      {"translation_mm", vec(p.translation_mm)},
+      {"lean_mrad", p.lean_mrad},
+      {"lean_mm_at_top", p.lean_mm_at_top},
+      {"lean_height_mm", p.lean_height_mm},
+      {"lean_height_measured", p.lean_height_measured},
+      {"twist_deg", p.twist_deg},
+      {"orientation",
+       {{"chosen_deg", p.orientation.chosen_deg},
+        {"margin", finite(p.orientation.margin)},
+        {"ambiguous", p.orientation.ambiguous},
+        {"hint_used", p.orientation.hint_used},
+        {"candidates", candidates}}}};
+}
+
+json faceQualityJson(const engine::FaceQuality& q) {
+  return {{"cells", q.cells},
+          {"flatness_rms_mm", q.flatness_rms_mm},
+          {"flatness_peak_to_valley_mm", q.flatness_peak_to_valley_mm},
+          {"median_cell_uncertainty_mm", finite(q.median_cell_uncertainty_mm)},
+          {"max_cell_uncertainty_mm", finite(q.max_cell_uncertainty_mm)},
+          {"perpendicularity_mrad", q.perpendicularity_mrad},
+          {"perpendicularity_mm", q.perpendicularity_mm}};
+}
+
+json jointJson(const engine::JointGeometry& j, double cell_mm) {
+  json cells = json::array();
+  for (const auto& g : j.gap_map) {
+    cells.push_back({g.ix, g.iy, g.plan_mm.x(), g.plan_mm.y(), g.gap_mm, finite(g.uncertainty_mm),
+                     g.has_verdict ? json(g.in_contact) : json(nullptr)});
+  }
+  return {{"upper", faceQualityJson(j.upper)},
+          {"lower", faceQualityJson(j.lower)},
+          {"wedge_mrad", j.wedge_mrad},
+          {"contact_gap_mm", j.contact_gap_mm},
+          {"contact_ratio", j.cells_with_verdict > 0 ? json(j.contact_ratio) : json(nullptr)},
+          {"cells_in_contact", j.cells_in_contact},
+          {"cells_with_verdict", j.cells_with_verdict},
+          {"cells_without_verdict", j.cells_without_verdict},
+          {"min_gap_mm", j.gap_map.empty() ? json(nullptr) : json(j.min_gap_mm)},
+          {"max_gap_mm", j.gap_map.empty() ? json(nullptr) : json(j.max_gap_mm)},
+          {"gap_map",
+           {{"cell_mm", cell_mm},
+            {"columns", {"ix", "iy", "x_mm", "y_mm", "gap_mm", "uncertainty_mm", "contact"}},
+            {"cells", cells}}}};
 }
 
 json faceJson(const engine::FaceAnalysis& face, bool with_rings) {
@@ -80,7 +201,10 @@ json faceJson(const engine::FaceAnalysis& face, bool with_rings) {
               {"corners", corners},
               {"corner_details", details},
               {"warnings", face.warnings}};
-  if (with_rings) doc["contour"]["ring_vertices_mm"] = contourJson(face)["rings"];
+  if (with_rings) {
+    doc["contour"]["ring_vertices_mm"] = contourJson(face)["rings"];
+    doc["height_grid"] = heightGridJson(face.height_grid);
+  }
   return doc;
 }
 
@@ -172,10 +296,15 @@ json checkReportJson(const ScanSummary& upper_scan, const engine::FaceAnalysis& 
     const auto& pair = report.pairs[c];
     const std::string label(engine::cornerLabel(pair.corner));
     pairs.push_back({{"corner", label},
+                     {"lower_corner", engine::cornerLabel(pair.lower_corner)},
                      {"error_mm", pair.error_mm},
                      {"dx_mm", pair.delta_mm.x()},
                      {"dy_mm", pair.delta_mm.y()},
-                     {"dz_mm", pair.delta_mm.z()}});
+                     {"dz_mm", pair.delta_mm.z()},
+                     {"in_plane_mm", pair.in_plane_mm},
+                     {"in_plane_x_mm", pair.in_plane_xy_mm.x()},
+                     {"in_plane_y_mm", pair.in_plane_xy_mm.y()},
+                     {"gap_mm", pair.gap_mm}});
     residuals[label] = report.best_fit.residuals_mm[c];
   }
   json method = methodJson(params);
@@ -206,6 +335,8 @@ json checkReportJson(const ScanSummary& upper_scan, const engine::FaceAnalysis& 
             {"rms_mm", report.best_fit.rms_mm},
             {"rotation_deg", report.best_fit.rotation_deg},
             {"translation_mm", vec(report.best_fit.translation_mm)}}},
+          {"placement", placementJson(report.placement)},
+          {"joint", jointJson(report.joint, upper_of_n.height_grid.cell_mm)},
           {"method", method},
           {"timings_ms", timings},
           {"warnings", warnings}};
@@ -254,6 +385,8 @@ engine::FaceAnalysis faceFromJson(const json& face) {
       c.uncertainty_mm = details.at(label).at("uncertainty_mm").get<double>();
     }
     out.warnings = face.at("warnings").get<std::vector<std::string>>();
+    // Analyses stored before the grids were kept have none; the check then says so.
+    if (face.contains("height_grid")) out.height_grid = heightGridFromJson(face.at("height_grid"));
     return out;
   } catch (const json::exception& e) {
     throw engine::Error("report", std::string("not a stored face: ") + e.what());

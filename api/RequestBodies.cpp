@@ -51,6 +51,27 @@ CheckRequest parseCheckRequest(std::string_view text) {
       throw ApiError(400, "tolerance_mm must be above 0");
     }
   }
+  if (body.contains("mode")) {
+    const json& v = body.at("mode");
+    if (!v.is_string() || (v != "seated" && v != "site"))
+      throw ApiError(400, "mode must be \"seated\" or \"site\"");
+    request.mode = v.get<std::string>();
+  }
+  if (body.contains("rule")) {
+    const json& v = body.at("rule");
+    if (!v.is_string() ||
+        (v != "least_squares_corners" && v != "centroid_long_sides" && v != "minimax_corners"))
+      throw ApiError(400,
+                     "rule must be least_squares_corners, centroid_long_sides or minimax_corners");
+    request.rule = v.get<std::string>();
+  }
+  if (body.contains("contact_gap_mm")) {
+    const json& v = body.at("contact_gap_mm");
+    if (!v.is_number()) throw ApiError(400, "contact_gap_mm must be a number");
+    request.contact_gap_mm = v.get<double>();
+    if (!(request.contact_gap_mm > 0.0 && request.contact_gap_mm < 100.0))
+      throw ApiError(400, "contact_gap_mm must be above 0 and below 100");
+  }
   if (request.upper_scan == request.lower_scan) {
     throw ApiError(422, "upper_scan and lower_scan are the same scan");
   }

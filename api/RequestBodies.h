@@ -21,10 +21,17 @@ struct CheckRequest {
   std::int64_t lower_scan = 0;
   /// Corner tolerance, mm; 10 when the body has none.
   double tolerance_mm = 10.0;
+  /// "seated" (default) or "site".
+  std::string mode = "seated";
+  /// "least_squares_corners" (default), "centroid_long_sides" or "minimax_corners".
+  std::string rule = "least_squares_corners";
+  /// Contact threshold of the gap map, mm; 0.5 when the body has none.
+  double contact_gap_mm = 0.5;
 };
 
 /// 400 unless the body is an object with positive integer upper_scan and lower_scan and,
-/// optionally, a tolerance_mm in (0, 1e6); 422 when both name the same scan.
+/// optionally, a tolerance_mm in (0, 1e6), a mode, a rule and a contact_gap_mm in (0, 100);
+/// 422 when both name the same scan.
 [[nodiscard]] CheckRequest parseCheckRequest(std::string_view text);
 
 /// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,

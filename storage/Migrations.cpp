@@ -100,7 +100,19 @@ CREATE TABLE station_files (
 ALTER TABLE scans ADD COLUMN register_method TEXT NOT NULL DEFAULT 'none';
 )sql";
 
-constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3}};
+// Seating (issue 13): each scan's orientation hint (its design x direction in its own frame,
+// "x,y,z"), and how each check places N+1 on N.
+constexpr std::string_view kV4 = R"sql(
+ALTER TABLE scans ADD COLUMN design_x TEXT;
+ALTER TABLE assembly_checks ADD COLUMN mode TEXT NOT NULL DEFAULT 'seated'
+  CHECK (mode IN ('seated','site'));
+ALTER TABLE assembly_checks ADD COLUMN rule TEXT NOT NULL DEFAULT 'least_squares_corners'
+  CHECK (rule IN ('least_squares_corners','centroid_long_sides','minimax_corners'));
+ALTER TABLE assembly_checks ADD COLUMN contact_gap_mm REAL NOT NULL DEFAULT 0.5;
+)sql";
+
+constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
+                                    Migration{4, kV4}};
 
 }  // namespace
 

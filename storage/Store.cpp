@@ -13,8 +13,9 @@ constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "s
 
 const std::string kScanColumns =
     "s.id, s.segment_id, t.name, g.name, g.\"order\", s.units, s.format, s.file_path, "
-    "s.original_name, s.size_bytes, s.sha256, s.created_at, s.register_method "
-    "FROM scans s JOIN segments g ON g.id = s.segment_id JOIN towers t ON t.id = g.tower_id ";
+    "s.original_name, s.size_bytes, s.sha256, s.created_at, s.register_method, "
+    "s.design_x FROM scans s JOIN segments g ON g.id = s.segment_id JOIN towers t ON t.id = "
+    "g.tower_id ";
 
 ScanRow readScan(const Statement& s) {
   ScanRow r;
@@ -31,6 +32,7 @@ ScanRow readScan(const Statement& s) {
   r.sha256 = s.text(10);
   r.register_method = s.text(12);
   r.created_at = s.text(11);
+  r.design_x = s.optionalText(13);
   return r;
 }
 
@@ -57,7 +59,8 @@ JobRow readJob(const Statement& s) {
 
 const std::string kCheckColumns =
     "c.id, c.upper_scan, c.lower_scan, c.tolerance_mm, c.state, c.error, c.report_json, "
-    "c.automatic, c.created_at, c.finished_at FROM assembly_checks c ";
+    "c.automatic, c.created_at, c.finished_at, c.mode, c.rule, c.contact_gap_mm "
+    "FROM assembly_checks c ";
 
 CheckRow readCheck(const Statement& s) {
   CheckRow r;
@@ -71,6 +74,9 @@ CheckRow readCheck(const Statement& s) {
   r.automatic = s.integer(7) != 0;
   r.created_at = s.text(8);
   r.finished_at = s.optionalText(9);
+  r.mode = s.text(10);
+  r.rule = s.text(11);
+  r.contact_gap_mm = s.real(12);
   return r;
 }
 
@@ -150,8 +156,8 @@ std::pair<Id, Id> Store::createScan(
     const Id segment_id = upsertSegment(db, tower_id, scan.segment, scan.order);
     Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
                               "original_name, size_bytes, sha256, idempotency_key, "
-                              "register_method, created_at) "
-                              "VALUES (?, ?, ?, '', ?, ?, ?, ?, ?, ") +
+                              "register_method, design_x, created_at) "
+                              "VALUES (?, ?, ?, '', ?, ?, ?, ?, ?, ?, ") +
                       kNow + ")")
         .bind(1, segment_id)
         .bind(2, scan.units)
@@ -161,6 +167,7 @@ std::pair<Id, Id> Store::createScan(
         .bind(6, scan.sha256)
         .bind(7, scan.idempotency_key)
         .bind(8, scan.register_method)
+        .bind(9, scan.design_x)
         .run();
     const Id scan_id = db.lastInsertId();
     Statement(db, std::string("INSERT INTO jobs (scan_id, state, created_at, updated_at) "
@@ -556,16 +563,20 @@ std::vector<std::pair<Id, Id>> Store::adjacentPairs(Id scan_id) {
   });
 }
 
-Id Store::createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic) {
+Id Store::createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic,
+                      const CheckSettings& settings) {
   return with([&](Database& db) {
     Statement(db, std::string("INSERT INTO assembly_checks (upper_scan, lower_scan, "
-                              "tolerance_mm, state, automatic, created_at) VALUES (?, ?, ?, "
-                              "'pending', ?, ") +
+                              "tolerance_mm, state, automatic, mode, rule, contact_gap_mm, "
+                              "created_at) VALUES (?, ?, ?, 'pending', ?, ?, ?, ?, ") +
                       kNow + ")")
         .bind(1, upper_scan)
         .bind(2, lower_scan)
         .bind(3, tolerance_mm)
         .bind(4, automatic ? 1 : 0)
+        .bind(5, settings.mode)
+        .bind(6, settings.rule)
+        .bind(7, settings.contact_gap_mm)
         .run();
     return db.lastInsertId();
   });

@@ -53,6 +53,8 @@ struct ScanRow {
   std::string sha256;
   std::string created_at;
   std::string register_method = "none";
+  /// The orientation hint: the segment's design x direction in the scan frame, "x,y,z".
+  std::optional<std::string> design_x = std::nullopt;
 };
 
 struct JobRow {
@@ -75,6 +77,10 @@ struct CheckRow {
   Id upper_scan = 0;
   Id lower_scan = 0;
   double tolerance_mm = 0.0;
+  /// How N+1 is placed on N: "seated" or "site"; the in-plane rule; the contact gap, mm.
+  std::string mode = "seated";
+  std::string rule = "least_squares_corners";
+  double contact_gap_mm = 0.5;
   std::string state;  ///< pending, succeeded, failed
   std::optional<std::string> error;
   std::optional<std::string> report_json;
@@ -108,6 +114,15 @@ struct NewScan {
   std::optional<std::string> idempotency_key;
   /// Station refinement the worker runs: "none" or "icp".
   std::string register_method = "none";
+  /// The orientation hint, "x,y,z" (ScanRow::design_x).
+  std::optional<std::string> design_x = std::nullopt;
+};
+
+/// How a check places N+1 on N (CheckRow's mode, rule, contact_gap_mm).
+struct CheckSettings {
+  std::string mode = "seated";
+  std::string rule = "least_squares_corners";
+  double contact_gap_mm = 0.5;
 };
 
 /// The answer first given to an upload, replayed for a retried Idempotency-Key.
@@ -192,7 +207,8 @@ class Store {
   [[nodiscard]] std::vector<std::pair<Id, Id>> adjacentPairs(Id scan_id);
 
   // Assembly checks.
-  Id createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic);
+  Id createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic,
+                 const CheckSettings& settings = {});
   [[nodiscard]] bool checkExists(Id upper_scan, Id lower_scan);
   [[nodiscard]] std::optional<CheckRow> check(Id id);
   [[nodiscard]] std::vector<CheckRow> checksOfTower(Id tower_id);

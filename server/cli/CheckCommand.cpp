@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,11 @@ struct CheckOptions {
   std::vector<std::string> upper_files;
   std::vector<std::string> lower_files;
   double tolerance_mm = 10.0;
+  std::string mode = "seated";
+  std::string rule = "least-squares";
+  double gap_mm = 0.5;
+  std::string upper_design_x;
+  std::string lower_design_x;
   std::string svg;
   PipelineOptions pipeline;
 };
@@ -35,19 +42,55 @@ const engine::FaceAnalysis& requireFace(const std::optional<engine::FaceAnalysis
   return *face;
 }
 
+// "X,Y,Z" as a vector; empty gives none.
+std::optional<Eigen::Vector3d> parseDirection(const std::string& text, const char* option) {
+  if (text.empty()) return std::nullopt;
+  Eigen::Vector3d v;
+  char c1 = 0;
+  char c2 = 0;
+  std::istringstream in(text);
+  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' || !in.eof() ||
+      !v.allFinite() || !(v.norm() > 0.0)) {
+    throw CLI::ValidationError(option,
+                               "expected X,Y,Z (three numbers, not all zero), got '" + text + "'");
+  }
+  return v;
+}
+
 void printReport(const nlohmann::json& doc) {
   std::printf("upper face of N   (%s): %s\n", doc["upper"]["scan"].get<std::string>().c_str(),
               doc["upper"]["corner_method"].get<std::string>().c_str());
   std::printf("lower face of N+1 (%s): %s\n", doc["lower"]["scan"].get<std::string>().c_str(),
               doc["lower"]["corner_method"].get<std::string>().c_str());
-  std::printf("%-12s %10s %9s %9s %9s %12s\n", "corner", "error_mm", "dx_mm", "dy_mm", "dz_mm",
-              "residual_mm");
+  const auto& placement = doc["placement"];
+  const auto& orientation = placement["orientation"];
+  std::printf("placement: %s%s%s, turn %.0f deg (%s%s)\n",
+              placement["mode"].get<std::string>().c_str(), placement["rule"].is_null() ? "" : ", ",
+              placement["rule"].is_null() ? "" : placement["rule"].get<std::string>().c_str(),
+              orientation["chosen_deg"].get<double>(),
+              orientation["ambiguous"].get<bool>() ? "ambiguous" : "clear",
+              orientation["hint_used"].get<bool>() ? ", by the design x hints" : "");
+  std::printf("%-12s %10s %9s %9s %9s %12s %12s %9s\n", "corner", "error_mm", "dx_mm", "dy_mm",
+              "dz_mm", "in_plane_mm", "residual_mm", "gap_mm");
   for (const auto& pair : doc["pairs"]) {
     const std::string corner = pair["corner"].get<std::string>();
-    std::printf("%-12s %10.2f %9.2f %9.2f %9.2f %12.2f\n", corner.c_str(),
-                pair["error_mm"].get<double>(), pair["dx_mm"].get<double>(),
-                pair["dy_mm"].get<double>(), pair["dz_mm"].get<double>(),
-                doc["best_fit"]["residuals_mm"][corner].get<double>());
+    std::printf(
+        "%-12s %10.2f %9.2f %9.2f %9.2f %12.2f %12.2f %9.2f\n", corner.c_str(),
+        pair["error_mm"].get<double>(), pair["dx_mm"].get<double>(), pair["dy_mm"].get<double>(),
+        pair["dz_mm"].get<double>(), pair["in_plane_mm"].get<double>(),
+        doc["best_fit"]["residuals_mm"][corner].get<double>(), pair["gap_mm"].get<double>());
+  }
+  std::printf("lean %.3f mrad (%.2f mm at N+1's top, %.0f mm up), twist %.4f deg\n",
+              placement["lean_mrad"].get<double>(), placement["lean_mm_at_top"].get<double>(),
+              placement["lean_height_mm"].get<double>(), placement["twist_deg"].get<double>());
+  const auto& joint = doc["joint"];
+  if (!joint["contact_ratio"].is_null()) {
+    std::printf(
+        "contact at gap <= %.2f mm: %.1f %% of %zu cells (%zu without a verdict), wedge %.3f "
+        "mrad\n",
+        joint["contact_gap_mm"].get<double>(), 100.0 * joint["contact_ratio"].get<double>(),
+        joint["cells_with_verdict"].get<std::size_t>(),
+        joint["cells_without_verdict"].get<std::size_t>(), joint["wedge_mrad"].get<double>());
   }
   const auto& t = doc["best_fit"]["translation_mm"];
   std::printf("max %.2f mm, min %.2f mm, tolerance %.2f mm: %s\n",
@@ -100,6 +143,27 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
   command->add_option("--tolerance-mm", options->tolerance_mm, "largest allowed corner error")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  command
+      ->add_option("--mode", options->mode,
+                   "seated: set N+1's lower face on N's upper face (the scans may be in any "
+                   "frames); site: compare as the files lie (one common frame)")
+      ->check(CLI::IsMember({"seated", "site"}))
+      ->capture_default_str();
+  command->add_option("--rule", options->rule, "the crew's in-plane rule when seated")
+      ->check(CLI::IsMember({"least-squares", "centroid-long-sides", "minimax"}))
+      ->capture_default_str();
+  command->add_option("--gap-mm", options->gap_mm, "a gap-map cell is in contact at most this gap")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command
+      ->add_option("--upper-design-x", options->upper_design_x,
+                   "segment N's design x direction in its scan frame, X,Y,Z: decides the "
+                   "corner correspondence when the geometry cannot")
+      ->type_name("X,Y,Z");
+  command
+      ->add_option("--lower-design-x", options->lower_design_x,
+                   "segment N+1's design x direction in its scan frame, X,Y,Z")
+      ->type_name("X,Y,Z");
   addPipelineOptions(*command, options->pipeline);
   command
       ->add_option("--svg", options->svg,
@@ -138,6 +202,18 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       for (std::size_t i = 1; i < files.size(); ++i) out += " + " + files[i];
       return out;
     };
+    engine::AssemblyParams assembly;
+    assembly.tolerance_mm = options->tolerance_mm;
+    assembly.mode =
+        options->mode == "site" ? engine::PlacementMode::Site : engine::PlacementMode::Seated;
+    assembly.rule = options->rule == "minimax" ? engine::SeatingRule::MinimaxCorners
+                    : options->rule == "centroid-long-sides"
+                        ? engine::SeatingRule::CentroidLongSides
+                        : engine::SeatingRule::LeastSquaresCorners;
+    assembly.joint.contact_gap_mm = options->gap_mm;
+    engine::AssemblyContext context;
+    context.upper_design_x = parseDirection(options->upper_design_x, "--upper-design-x");
+    context.lower_design_x = parseDirection(options->lower_design_x, "--lower-design-x");
     options->upper_scan = join(options->upper_files);
     options->lower_scan = join(options->lower_files);
     try {
@@ -154,9 +230,9 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
           requireFace(upper.upper, options->upper_scan, "upper");
       const engine::FaceAnalysis& lower_face =
           requireFace(lower.lower, options->lower_scan, "lower");
-      engine::AssemblyParams assembly;
-      assembly.tolerance_mm = options->tolerance_mm;
-      const engine::AssemblyReport report = engine::checkAssembly(upper_face, lower_face, assembly);
+      context.next_height_mm = engine::segmentHeightMm(lower);
+      const engine::AssemblyReport report =
+          engine::checkAssembly(upper_face, lower_face, assembly, context);
       nlohmann::json doc = api::checkReportJson(
           api::scanSummary(options->upper_scan, upper), upper_face,
           api::scanSummary(options->lower_scan, lower), lower_face, report, params);

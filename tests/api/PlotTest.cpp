@@ -59,7 +59,10 @@ struct Check {
 Check makeCheck(const std::array<Eigen::Vector3d, 4>& moves) {
   const engine::FaceAnalysis upper = section(engine::FaceSide::Upper, kNoMoves);
   const engine::FaceAnalysis lower = section(engine::FaceSide::Lower, moves);
-  const engine::AssemblyReport report = engine::checkAssembly(upper, lower, {});
+  // Both faces in one frame, the corner moves as they lie: site mode.
+  engine::AssemblyParams site;
+  site.mode = engine::PlacementMode::Site;
+  const engine::AssemblyReport report = engine::checkAssembly(upper, lower, site);
   const engine::AnalysisParams params;
   Check check;
   ScanSummary upper_scan;

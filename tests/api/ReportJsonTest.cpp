@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace towerscan::api {
 namespace {
 
@@ -31,6 +33,17 @@ engine::FaceAnalysis sampleFace(engine::FaceSide side, double shift_mm) {
     face.corners[c].uncertainty_mm = 0.1 * double(c + 1);
   }
   face.warnings = {"a warning"};
+  // A height grid along the plate ring (every 20 mm, a gentle wave of heights).
+  std::vector<Eigen::Vector2d> plan;
+  std::vector<double> heights;
+  for (double t = 0.0; t < 42000.0; t += 20.0) {
+    const double u = std::fmod(t, 21000.0);
+    const double sign = t < 21000.0 ? -1.0 : 1.0;
+    plan.push_back(u < 12600.0 ? Eigen::Vector2d(sign * (u - 6300.0), sign * 4170.0)
+                               : Eigen::Vector2d(-sign * 6270.0, sign * (u - 12600.0 - 4200.0)));
+    heights.push_back(0.2 * std::sin(t / 700.0) + shift_mm * 0.01);
+  }
+  face.height_grid = engine::buildHeightGrid(plan, heights, 100.0);
   return face;
 }
 
@@ -68,13 +81,32 @@ TEST(ReportJson, FaceRoundTripsThroughAnalysisJson) {
     EXPECT_DOUBLE_EQ(back.corners[c].uncertainty_mm, face.corners[c].uncertainty_mm);
   }
   EXPECT_EQ(back.warnings, face.warnings);
+  ASSERT_EQ(back.height_grid.cells.size(), face.height_grid.cells.size());
+  EXPECT_DOUBLE_EQ(back.height_grid.cell_mm, 100.0);
+  for (std::size_t i = 0; i < face.height_grid.cells.size(); ++i) {
+    const auto& a = back.height_grid.cells[i];
+    const auto& b = face.height_grid.cells[i];
+    EXPECT_EQ(a.ix, b.ix);
+    EXPECT_EQ(a.iy, b.iy);
+    EXPECT_EQ(a.count, b.count);
+    EXPECT_DOUBLE_EQ(a.mean_mm, b.mean_mm);
+    EXPECT_DOUBLE_EQ(a.std_mm, b.std_mm);
+    EXPECT_EQ(a.centroid_mm, b.centroid_mm);
+  }
+  // A stored grid out of order is refused, not used.
+  nlohmann::json broken = doc["upper"];
+  std::swap(broken["height_grid"]["cells"][0], broken["height_grid"]["cells"][1]);
+  EXPECT_THROW((void)faceFromJson(broken), engine::Error);
 }
 
 TEST(ReportJson, CheckReportJsonHasTheIssueShape) {
   const engine::FaceAnalysis upper = sampleFace(engine::FaceSide::Upper, 0.0);
   engine::FaceAnalysis lower = sampleFace(engine::FaceSide::Lower, 0.0);
   lower.corners[0].position_mm += Eigen::Vector3d(30.0, 40.0, 0.0);
-  const engine::AssemblyReport report = engine::checkAssembly(upper, lower, {});
+  // One frame for both faces: compared as they lie.
+  engine::AssemblyParams site;
+  site.mode = engine::PlacementMode::Site;
+  const engine::AssemblyReport report = engine::checkAssembly(upper, lower, site);
   const ScanSummary n{"n.ply", {{"faces", 3.5, 100, 90}}, {"few outer walls"}};
   const nlohmann::json doc = checkReportJson(n, upper, {"n1.ply", {}, {}}, lower, report, {});
   EXPECT_EQ(doc["upper"]["scan"], "n.ply");
@@ -93,14 +125,40 @@ TEST(ReportJson, CheckReportJsonHasTheIssueShape) {
   EXPECT_TRUE(doc["best_fit"]["residuals_mm"].contains("top_right"));
   EXPECT_EQ(doc["best_fit"]["translation_mm"].size(), 3U);
   EXPECT_TRUE(doc["best_fit"]["rotation_deg"].is_number());
+  EXPECT_EQ(doc["pairs"][0]["lower_corner"], "bottom_left");
+  EXPECT_NEAR(std::hypot(doc["pairs"][0]["in_plane_mm"].get<double>(),
+                         doc["pairs"][0]["gap_mm"].get<double>()),
+              50.0, 1e-9);
+  EXPECT_NEAR(doc["pairs"][0]["in_plane_x_mm"].get<double>(), report.pairs[0].in_plane_xy_mm.x(),
+              1e-12);
+  const auto& placement = doc["placement"];
+  EXPECT_EQ(placement["mode"], "site");
+  ASSERT_EQ(placement["transform_4x4"].size(), 4U);
+  EXPECT_DOUBLE_EQ(placement["transform_4x4"][3][3].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(placement["transform_4x4"][0][0].get<double>(), 1.0);
+  for (const char* key : {"rotation_deg", "lean_mrad", "lean_mm_at_top", "twist_deg"})
+    EXPECT_TRUE(placement[key].is_number()) << key;
+  EXPECT_TRUE(placement["orientation"]["margin"].is_null());
+  EXPECT_FALSE(placement["orientation"]["ambiguous"].get<bool>());
+  const auto& joint = doc["joint"];
+  EXPECT_DOUBLE_EQ(joint["contact_gap_mm"].get<double>(), 0.5);
+  EXPECT_EQ(joint["gap_map"]["columns"].size(), 7U);
+  EXPECT_FALSE(joint["gap_map"]["cells"].empty());
+  EXPECT_TRUE(joint["upper"]["perpendicularity_mrad"].is_number());
+  // The sample plane leans 0.01 against the frame z (the axis).
+  EXPECT_NEAR(joint["upper"]["perpendicularity_mrad"].get<double>(), std::atan(0.01) * 1e3, 1e-9);
   EXPECT_EQ(doc["method"]["corners"], "linefit");
   EXPECT_DOUBLE_EQ(doc["method"]["line_fit"]["band_far_mm"].get<double>(), 300.0);
   EXPECT_TRUE(doc["timings_ms"].contains("assembly"));
   EXPECT_DOUBLE_EQ(doc["timings_ms"]["upper_scan.faces"].get<double>(), 3.5);
-  ASSERT_EQ(doc["warnings"].size(), 3U);
-  EXPECT_EQ(doc["warnings"][0], "upper: a warning");
-  EXPECT_EQ(doc["warnings"][1], "lower: a warning");
-  EXPECT_EQ(doc["warnings"][2], "upper_scan: few outer walls");
+  // The check's own warnings come first, then the faces', then the scans'.
+  const std::size_t own = report.warnings.size();
+  ASSERT_EQ(doc["warnings"].size(), own + 3U);
+  for (std::size_t i = 0; i < own; ++i)
+    EXPECT_EQ(doc["warnings"][i].get<std::string>().rfind("assembly: ", 0), 0U);
+  EXPECT_EQ(doc["warnings"][own], "upper: a warning");
+  EXPECT_EQ(doc["warnings"][own + 1], "lower: a warning");
+  EXPECT_EQ(doc["warnings"][own + 2], "upper_scan: few outer walls");
 }
 
 engine::ScanAnalysis sampleAnalysis(double shift_mm) {
@@ -162,7 +220,13 @@ TEST(ReportJson, CheckFromStoredAnalysesEqualsTheLiveOne) {
                                              "upper_scan: heavy denoising",
                                              "lower_scan: dropped 7 non-finite points",
                                              "lower_scan: heavy denoising"};
-  EXPECT_EQ(warnings, expected);
+  std::vector<std::string> others;
+  for (const auto& w : warnings)
+    if (w.rfind("assembly: ", 0) != 0) others.push_back(w);
+  EXPECT_EQ(others, expected);
+  // Seated from the stored grids as from the live ones: the same gap map.
+  EXPECT_EQ(live["placement"]["mode"], "seated");
+  EXPECT_FALSE(live["joint"]["gap_map"]["cells"].empty());
 }
 
 TEST(ReportJson, StoredAnalysisWithoutItsWarningsIsAReportError) {

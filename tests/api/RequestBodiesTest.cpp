@@ -46,6 +46,22 @@ TEST(RequestBodiesTest, BadCheckBodiesAreClientErrors) {
   EXPECT_EQ(statusOf(R"({"upper_scan": 3, "lower_scan": 3})"), 422);
 }
 
+TEST(RequestBodiesTest, CheckRequestTakesThePlacement) {
+  const CheckRequest plain = parseCheckRequest(R"({"upper_scan": 1, "lower_scan": 2})");
+  EXPECT_EQ(plain.mode, "seated");
+  EXPECT_EQ(plain.rule, "least_squares_corners");
+  EXPECT_DOUBLE_EQ(plain.contact_gap_mm, 0.5);
+  const CheckRequest r = parseCheckRequest(
+      R"({"upper_scan": 1, "lower_scan": 2, "mode": "site", "rule": "minimax_corners", "contact_gap_mm": 0.25})");
+  EXPECT_EQ(r.mode, "site");
+  EXPECT_EQ(r.rule, "minimax_corners");
+  EXPECT_DOUBLE_EQ(r.contact_gap_mm, 0.25);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "mode": "stacked"})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "rule": 3})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "contact_gap_mm": 0})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "contact_gap_mm": "0.5"})"), 400);
+}
+
 TEST(RequestBodiesTest, DeepNestingIsRefusedBeforeParsing) {
   EXPECT_NO_THROW((void)parseJsonBody(std::string(16, '[') + std::string(16, ']')));
   try {

@@ -3,6 +3,8 @@
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -32,9 +34,10 @@ engine::SynthPair writePair(const testing::TempDir& dir) {
 TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
   testing::TempDir dir;
   const engine::SynthPair pair = writePair(dir);
+  // The synthetic pair is generated stacked, in one frame: site mode compares it as it lies.
   const testing::CommandRun run =
       testing::runTowerscan("check " + (dir / "upper.ply").string() + " " +
-                            (dir / "lower.ply").string() + " --threads 2 --json");
+                            (dir / "lower.ply").string() + " --threads 2 --mode site --json");
   ASSERT_EQ(run.exit_code, 3) << run.out;
   const auto doc = nlohmann::json::parse(run.out);
   ASSERT_EQ(doc.at("pairs").size(), 4U);
@@ -52,6 +55,36 @@ TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
   EXPECT_TRUE(doc.at("best_fit").at("residuals_mm").contains("top_left"));
   EXPECT_TRUE(doc.at("timings_ms").contains("upper_scan.faces"));
   EXPECT_EQ(doc["upper"]["scan"], (dir / "upper.ply").string());
+  EXPECT_EQ(doc["placement"]["mode"], "site");
+  EXPECT_TRUE(doc["placement"]["rule"].is_null());
+}
+
+TEST(CheckCommand, SeatsByDefaultAndTakesTheRuleGapAndHints) {
+  testing::TempDir dir;
+  const engine::SynthPair pair = writePair(dir);
+  const Eigen::Vector3d x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
+  const std::string hint =
+      std::to_string(x.x()) + "," + std::to_string(x.y()) + "," + std::to_string(x.z());
+  const testing::CommandRun run = testing::runTowerscan(
+      "check " + (dir / "upper.ply").string() + " " + (dir / "lower.ply").string() +
+      " --threads 2 --json --rule minimax --gap-mm 0.8 --upper-design-x " + hint +
+      " --lower-design-x " + hint);
+  ASSERT_NE(run.exit_code, 1) << run.out;
+  const auto doc = nlohmann::json::parse(run.out);
+  EXPECT_EQ(doc["placement"]["mode"], "seated");
+  EXPECT_EQ(doc["placement"]["rule"], "minimax_corners");
+  EXPECT_EQ(doc["joint"]["contact_gap_mm"].get<double>(), 0.8);
+  EXPECT_EQ(doc["placement"]["orientation"]["chosen_deg"].get<double>(), 0.0);
+  // Each error is the norm of its in-plane step and its gap.
+  for (const auto& p : doc["pairs"]) {
+    const double in_plane = p["in_plane_mm"].get<double>();
+    const double gap = p["gap_mm"].get<double>();
+    EXPECT_NEAR(p["error_mm"].get<double>(), std::hypot(in_plane, gap), 1e-6);
+  }
+  const testing::CommandRun bad =
+      testing::runTowerscan("check " + (dir / "upper.ply").string() + " " +
+                            (dir / "lower.ply").string() + " --upper-design-x 1,2");
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
 }
 
 TEST(CheckCommand, WithinALargeToleranceExitsZero) {

@@ -153,5 +153,28 @@ TEST_F(StoreFixture, ChecksMoveFromPendingToReport) {
   EXPECT_TRUE(store.ping());
 }
 
+TEST_F(StoreFixture, ScansKeepTheirDesignXAndChecksTheirPlacement) {
+  NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "00", std::nullopt};
+  scan.design_x = "0.8,-0.6,0";
+  const auto [hinted, job] = store.createScan(
+      scan, [&](Id id) { return (dir / (std::to_string(id) + ".ply")).string(); },
+      [](Id, Id) {
+        return std::pair{202, std::string("{}")};
+      });
+  (void)job;
+  EXPECT_EQ(store.scan(hinted)->design_x, "0.8,-0.6,0");
+  const Id plain = addScan("T1", "S14", 14).first;
+  EXPECT_FALSE(store.scan(plain)->design_x.has_value());
+
+  const Id seated = store.createCheck(hinted, plain, 10.0, true);
+  EXPECT_EQ(store.check(seated)->mode, "seated");
+  EXPECT_EQ(store.check(seated)->rule, "least_squares_corners");
+  EXPECT_DOUBLE_EQ(store.check(seated)->contact_gap_mm, 0.5);
+  const Id site = store.createCheck(hinted, plain, 10.0, false, {"site", "minimax_corners", 0.3});
+  EXPECT_EQ(store.check(site)->mode, "site");
+  EXPECT_EQ(store.check(site)->rule, "minimax_corners");
+  EXPECT_DOUBLE_EQ(store.check(site)->contact_gap_mm, 0.3);
+}
+
 }  // namespace
 }  // namespace towerscan::storage
