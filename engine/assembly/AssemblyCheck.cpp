@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 namespace towerscan::engine {
 namespace {
@@ -150,15 +151,33 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
           "assembly: a face has no height grid (an analysis from before grids were kept): N+1 "
           "is set plane on plane, with no contact or gap map");
     } else {
-      std::vector<Eigen::Vector3d> field;
+      // Only cells known to better than a third of the contact gap carry N+1: the hull of
+      // noisy means rests on their noise peaks, lifting N+1 by a few sigma.
+      std::vector<Eigen::Vector3d> certain;
+      std::vector<Eigen::Vector3d> usable;
       for (const CombinedCell& c : combinedField(upper_of_n, base_seat, lower_of_next, next_seat,
                                                  next_to_base, params.joint.min_cell_points)) {
-        if (c.enough_points) field.emplace_back(c.seat_mm.x(), c.seat_mm.y(), c.d_mm);
+        if (!c.enough_points) continue;
+        usable.emplace_back(c.seat_mm.x(), c.seat_mm.y(), c.d_mm);
+        if (c.uncertainty_mm <= params.joint.contact_gap_mm / 3.0) certain.push_back(usable.back());
       }
       // N+1's weight acts through its section's centre: its placed corners' centroid.
       Eigen::Vector2d centre = Eigen::Vector2d::Zero();
       for (const auto& p : renamed) centre += 0.25 * in_plane.apply(p);
-      const SupportFacet facet = supportFacet(field, centre);
+      std::optional<SupportFacet> on_certain;
+      if (certain.size() >= 3) {
+        try {
+          on_certain = supportFacet(certain, centre);
+        } catch (const Error&) {
+          on_certain.reset();  // the certain cells do not surround the centre
+        }
+      }
+      if (!on_certain) {
+        report.warnings.push_back(
+            "assembly: too few gap cells are known to a third of the contact gap around N+1's "
+            "centre; N+1 rests on less certain cells, and its lift carries their noise");
+      }
+      const SupportFacet facet = on_certain ? *on_certain : supportFacet(usable, centre);
       const Eigen::Vector3d normal =
           Eigen::Vector3d(-facet.slope.x(), -facet.slope.y(), 1.0).normalized();
       Eigen::Isometry3d rest = Eigen::Isometry3d::Identity();

@@ -1,0 +1,161 @@
+// Seating figures for docs/ACCURACY.md ("Seating"): synthetic pairs (engine/synth), N+1's
+// scan moved into a frame of its own (a turn of 0/90/180/270° plus up to ±20°, up to 2° of
+// tilt, kilometres away), both scans analysed, N+1 seated on N. Against the truth: the seated
+// in-plane corner errors (the 2-D least-squares fit of the truth corners, turn found by
+// exhaustive search) and the corner correspondence (with the design x hints and without);
+// the lean, each face's perpendicularity, the contact and flatness as measured (their truths
+// come with the synthetic generator's seated truth); and the cost of seating against the two
+// analyses.
+// Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2]
+#include "engine/assembly/AssemblyCheck.h"
+#include "engine/core/Stopwatch.h"
+#include "engine/pipeline/Analyze.h"
+#include "engine/synth/SegmentSynth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <string>
+
+namespace {
+
+using namespace towerscan::engine;
+
+Cloud moved(const Cloud& cloud, const Eigen::Isometry3d& motion) {
+  Cloud out;
+  out.origin_mm = motion * cloud.origin_mm;
+  out.station = cloud.station;
+  const Eigen::Matrix3f r = motion.linear().cast<float>();
+  out.points.reserve(cloud.size());
+  for (const auto& p : cloud.points) out.points.push_back(r * p);
+  return out;
+}
+
+std::array<Eigen::Vector2d, 4> truthResiduals(const SynthPair& pair) {
+  const FaceFrame& f = pair.upper.face.frame;
+  std::array<Eigen::Vector2d, 4> base;
+  std::array<Eigen::Vector2d, 4> next;
+  for (std::size_t j = 0; j < 4; ++j) {
+    base[j] = f.toPlan(pair.upper.face.corners_mm[j]);
+    next[j] = f.toPlan(pair.lower.face.corners_mm[j]);
+  }
+  double best = std::numeric_limits<double>::infinity();
+  std::array<Eigen::Vector2d, 4> out{};
+  for (int k = -100000; k <= 100000; ++k) {
+    const Eigen::Matrix2d r = Eigen::Rotation2Dd(1e-7 * k).toRotationMatrix();
+    Eigen::Vector2d t = Eigen::Vector2d::Zero();
+    for (std::size_t j = 0; j < 4; ++j) t += 0.25 * (base[j] - r * next[j]);
+    double s = 0.0;
+    std::array<Eigen::Vector2d, 4> res{};
+    for (std::size_t j = 0; j < 4; ++j) {
+      res[j] = r * next[j] + t - base[j];
+      s += res[j].squaredNorm();
+    }
+    if (s < best) {
+      best = s;
+      out = res;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::size_t points = argc > 1 ? std::stoul(argv[1]) : 1'000'000;
+  const std::uint64_t seed = argc > 2 ? std::stoull(argv[2]) : 1;
+  const int threads = argc > 3 ? std::stoi(argv[3]) : 2;
+  AnalysisParams params;
+  params.threads = threads;
+  std::printf("seating_bench: %zu points per scan, seed %llu, %d threads\n", points,
+              static_cast<unsigned long long>(seed), threads);
+  std::printf("%-9s %5s %9s %9s %7s %7s %9s %9s %9s %8s %8s\n", "scenario", "turn", "dinpl_mm",
+              "gap_mm", "hinted", "blind", "lean_mrad", "perp_N", "perp_N1", "seat_ms", "share");
+  double worst_in_plane = 0.0;
+  double worst_share = 0.0;
+  bool all_right = true;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> yaw(-20.0, 20.0);
+  std::uniform_real_distribution<double> tilt(0.0, 2.0);
+  std::uniform_real_distribution<double> km(-5e6, 5e6);
+  for (const bool chamfered : {false, true}) {
+    SynthParams synth;
+    synth.points = points;
+    synth.seed = seed;
+    if (chamfered) synth = chamferedTurnedTiltedOffset(synth);
+    const SynthPair pair = synthesizePair(synth);
+    const Stopwatch upper_watch;
+    const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+    const double upper_ms = upper_watch.elapsedMs();
+    if (!upper.upper) {
+      std::printf("%s: N's upper face not found\n", chamfered ? "chamfer" : "sharp");
+      return 1;
+    }
+    const auto expected = truthResiduals(pair);
+    const Eigen::Vector3d design_x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
+    for (const double turn : {0.0, 90.0, 180.0, 270.0}) {
+      Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+      motion.rotate(Eigen::AngleAxisd((turn + yaw(rng)) * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+      motion.rotate(
+          Eigen::AngleAxisd(tilt(rng) * M_PI / 180.0, Eigen::Vector3d(1.0, 0.3, 0.0).normalized()));
+      motion.pretranslate(Eigen::Vector3d(km(rng), km(rng), 0.01 * km(rng)));
+      const Stopwatch lower_watch;
+      const ScanAnalysis lower = analyzeScan(moved(pair.lower.cloud, motion), params);
+      const double lower_ms = lower_watch.elapsedMs();
+      if (!lower.lower) {
+        std::printf("turn %.0f: N+1's lower face not found\n", turn);
+        return 1;
+      }
+      AssemblyContext hints;
+      hints.upper_design_x = design_x;
+      hints.lower_design_x = Eigen::Vector3d(motion.linear() * design_x);
+      const Stopwatch seat_watch;
+      const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {}, hints);
+      const double seat_ms = seat_watch.elapsedMs();
+      const AssemblyReport blind = checkAssembly(*upper.upper, *lower.lower, {});
+      double d_in_plane = 0.0;
+      double d_gap = 0.0;
+      bool right = true;
+      bool blind_right = true;
+      for (std::size_t j = 0; j < 4; ++j) {
+        const auto& p = report.pairs[j];
+        d_in_plane = std::max(d_in_plane, (p.in_plane_xy_mm - expected[j]).norm());
+        d_gap = std::max(d_gap, std::abs(p.gap_mm));
+        const auto corner_back = [&](const CornerPair& q) {
+          return motion.inverse() *
+                 lower.lower->corners[static_cast<std::size_t>(q.lower_corner)].position_mm;
+        };
+        right = right && (corner_back(p) - pair.lower.face.corners_mm[j]).norm() < 100.0;
+        blind_right = blind_right &&
+                      (corner_back(blind.pairs[j]) - pair.lower.face.corners_mm[j]).norm() < 100.0;
+      }
+      all_right = all_right && right;
+      const double lean = report.placement.lean_mrad;
+      const double share = seat_ms / (upper_ms + lower_ms + seat_ms);
+      worst_in_plane = std::max(worst_in_plane, d_in_plane);
+      worst_share = std::max(worst_share, share);
+      const char* blind_text = blind.placement.orientation.ambiguous ? "ambig"
+                               : blind_right                         ? "right"
+                                                                     : "WRONG";
+      std::printf("%-9s %5.0f %9.3f %9.3f %7s %7s %9.4f %9.4f %9.4f %8.1f %7.2f%%\n",
+                  chamfered ? "chamfer" : "sharp", turn, d_in_plane, d_gap,
+                  right ? "right" : "WRONG", blind_text, lean,
+                  report.joint.upper.perpendicularity_mrad,
+                  report.joint.lower.perpendicularity_mrad, seat_ms, 100.0 * share);
+      std::printf(
+          "          contact %.3f of %zu cells (%zu without verdict), wedge %.4f mrad, "
+          "flatness N %.3f mm rms, N+1 %.3f mm rms\n",
+          report.joint.contact_ratio, report.joint.cells_with_verdict,
+          report.joint.cells_without_verdict, report.joint.wedge_mrad,
+          report.joint.upper.flatness_rms_mm, report.joint.lower.flatness_rms_mm);
+    }
+  }
+  std::printf(
+      "worst: in-plane %.3f mm from truth (target 0.5), seating %.2f%% of a check (target 10%%), "
+      "correspondence with hints %s\n",
+      worst_in_plane, 100.0 * worst_share, all_right ? "right on every pair" : "WRONG");
+  return 0;
+}
