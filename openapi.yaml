@@ -156,10 +156,24 @@ paths:
               schema: {$ref: "#/components/schemas/UploadAccepted"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403":
+          description: Without a token, a Host other than a loopback address (127.x, [::1]) or localhost, or a write from another site's page (Origin, Sec-Fetch-Site).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "408": {$ref: "#/components/responses/Problem"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
-        "422": {$ref: "#/components/responses/Problem"}
+        "422":
+          description: Not a scan, or a content that contradicts `format`; an Idempotency-Key reused with another file (SHA-256) or other parameters.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "501":
+          description: A Transfer-Encoding other than chunked.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Problem"}
         "507": {$ref: "#/components/responses/Problem"}
     put:
@@ -181,6 +195,32 @@ paths:
               schema: {$ref: "#/components/schemas/Scan"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
+    delete:
+      summary: Delete a scan with its jobs, analysis, face samples, station files, checks and files
+      description: |
+        Every check that uses the scan goes too. Refused while one of the scan's jobs is
+        running: cancel it first (DELETE /api/v1/jobs/{id}) and wait until it is cancelled.
+      parameters: [{$ref: "#/components/parameters/Id"}]
+      responses:
+        "200":
+          description: Deleted; what went with it.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [deleted_scan, jobs, assembly_checks, files]
+                properties:
+                  deleted_scan: {type: integer}
+                  jobs: {type: integer}
+                  assembly_checks: {type: integer}
+                  files: {type: integer, description: "files removed from the data dir"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409":
+          description: One of its jobs is running (the detail names it).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
 
   /api/v1/scans/{id}/analysis:
     get:
@@ -408,6 +448,7 @@ paths:
             schema:
               type: object
               required: [upper_scan, lower_scan]
+              additionalProperties: false
               properties:
                 upper_scan: {type: integer, description: "scan of segment N"}
                 lower_scan: {type: integer, description: "scan of segment N+1"}
@@ -443,12 +484,21 @@ paths:
                   id: {type: integer}
                   state: {const: pending}
                   links: {type: object}
-        "400": {$ref: "#/components/responses/Problem"}
+        "400":
+          description: Not a JSON object of the fields below, a key given twice, or a key it does not take (the detail names it).
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
+        "415":
+          description: The body is not sent as Content-Type application/json.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "422":
-          description: A scan does not exist, or the faces cannot be the same section (the check is stored as failed; `instance` links it).
+          description: A scan does not exist; the scans are of two towers or of one segment; a scan's job failed or was cancelled; or the faces cannot be the same section (the check is stored as failed; `instance` links it).
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -556,7 +606,7 @@ components:
     IdempotencyKey:
       name: Idempotency-Key
       in: header
-      description: A retried upload with the same key returns the first answer instead of a second scan.
+      description: A retried upload with the same key, file and parameters returns the first answer instead of a second scan; the same key with another file (SHA-256) or other parameters is refused with 422.
       schema: {type: string, maxLength: 200}
 
   responses:
@@ -760,6 +810,25 @@ components:
             cell_mm: {type: number}
             columns: {type: array, items: {type: string}, description: "ix, iy, x_mm, y_mm, gap_mm, uncertainty_mm, contact"}
             cells: {type: array, items: {type: array, minItems: 7, maxItems: 7}, description: "contact is true, false, or null (no verdict)"}
+    CheckKind:
+      type: string
+      enum: [automatic, manual]
+      description: automatic (made when neighbouring segments were analysed) or manual (POST).
+    CheckCurrent:
+      type: boolean
+      description: Each of the check's scans is still the newest of its segment; a re-scan supersedes it.
+    CheckSegments:
+      type: object
+      description: Tower, segment name and order of each scan (a deleted one is left out).
+      properties:
+        upper: {$ref: "#/components/schemas/SegmentRef"}
+        lower: {$ref: "#/components/schemas/SegmentRef"}
+    SegmentRef:
+      type: object
+      properties:
+        tower: {type: string}
+        segment: {type: string}
+        order: {type: [integer, "null"]}
     CheckSummary:
       type: object
       properties:
@@ -769,6 +838,9 @@ components:
         lower_scan: {type: integer}
         tolerance_mm: {type: number}
         automatic: {type: boolean}
+        kind: {$ref: "#/components/schemas/CheckKind"}
+        current: {$ref: "#/components/schemas/CheckCurrent"}
+        segments: {$ref: "#/components/schemas/CheckSegments"}
         max_error_mm: {type: number}
         within_tolerance: {type: boolean}
         error: {type: string}
@@ -787,7 +859,9 @@ components:
         upper_scan: {type: integer}
         lower_scan: {type: integer}
         automatic: {type: boolean}
-        segments: {type: object}
+        kind: {$ref: "#/components/schemas/CheckKind"}
+        current: {$ref: "#/components/schemas/CheckCurrent"}
+        segments: {$ref: "#/components/schemas/CheckSegments"}
         created_at: {type: string}
         finished_at: {type: [string, "null"]}
         error: {type: string}

@@ -34,6 +34,18 @@ void loadSample(storage::Store& store, storage::Id scan_id, const char* side,
     face.sample_mm.emplace_back((*xy)[i], (*xy)[i + 1]);
 }
 
+// "scan 2 (T1 / S13)": the id the API knows it by and the names a user gave it.
+std::string scanName(storage::Store& store, storage::Id id) {
+  const auto scan = store.scan(id);
+  const std::string name = "scan " + std::to_string(id);
+  return scan ? name + " (" + scan->tower + " / " + scan->segment + ")" : name;
+}
+
+std::string swapHint(bool upper_missing) {
+  return upper_missing ? " (only a lower one): is it segment N+1? swap the two scans"
+                       : " (only an upper one): is it segment N? swap the two scans";
+}
+
 }  // namespace
 
 std::optional<Eigen::Vector3d> parseDesignX(const std::string& text) {
@@ -74,20 +86,45 @@ json segmentRef(const storage::ScanRow& scan) {
           {"order", scan.order ? json(*scan.order) : json(nullptr)}};
 }
 
+json checkSegments(storage::Store& store, const storage::CheckRow& check) {
+  json segments = json::object();
+  for (const auto& [side, id] :
+       {std::pair{"upper", check.upper_scan}, std::pair{"lower", check.lower_scan}}) {
+    if (const auto scan = store.scan(id)) segments[side] = segmentRef(*scan);
+  }
+  return segments;
+}
+
 storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
                            const engine::AnalysisParams& params) {
   const auto upper = storedAnalysis(store, check.upper_scan);
   const auto lower = storedAnalysis(store, check.lower_scan);
-  if (!upper || !lower) return check;
+  if (!upper || !lower) {
+    // A scan whose last job failed or was cancelled gets no analysis until a retry (which
+    // runs the check again): fail the check now rather than leave it pending for ever.
+    for (const auto& [id, analysis] : {std::pair{check.upper_scan, upper.has_value()},
+                                       std::pair{check.lower_scan, lower.has_value()}}) {
+      const auto job = analysis ? std::nullopt : store.latestJobOfScan(id);
+      if (job &&
+          (job->state == storage::JobState::Failed || job->state == storage::JobState::Cancelled)) {
+        store.failCheck(check.id, "scan " + std::to_string(id) + " could not be analysed: job " +
+                                      std::to_string(job->id) + " is " +
+                                      std::string(storage::jobStateName(job->state)) +
+                                      (job->error ? ": " + *job->error : std::string()));
+        return store.check(check.id).value_or(check);
+      }
+    }
+    return check;
+  }
   try {
     // Segment N contributes its upper face, segment N+1 its lower face.
     if (upper->at("upper").is_null()) {
-      throw engine::Error("assembly",
-                          "scan " + std::to_string(check.upper_scan) + " has no upper end face");
+      throw engine::Error("assembly", scanName(store, check.upper_scan) + " has no upper end face" +
+                                          (upper->at("lower").is_null() ? "" : swapHint(true)));
     }
     if (lower->at("lower").is_null()) {
-      throw engine::Error("assembly",
-                          "scan " + std::to_string(check.lower_scan) + " has no lower end face");
+      throw engine::Error("assembly", scanName(store, check.lower_scan) + " has no lower end face" +
+                                          (lower->at("upper").is_null() ? "" : swapHint(false)));
     }
     engine::FaceAnalysis upper_face = faceFromJson(upper->at("upper"));
     engine::FaceAnalysis lower_face = faceFromJson(lower->at("lower"));
@@ -126,15 +163,12 @@ json checkJson(storage::Store& store, const storage::CheckRow& check) {
   doc["lower_scan"] = check.lower_scan;
   if (!doc.contains("tolerance_mm")) doc["tolerance_mm"] = check.tolerance_mm;
   doc["automatic"] = check.automatic;
+  doc["kind"] = check.automatic ? "automatic" : "manual";
+  doc["current"] = check.current;
   doc["created_at"] = check.created_at;
   doc["finished_at"] = check.finished_at ? json(*check.finished_at) : json(nullptr);
   if (check.error) doc["error"] = *check.error;
-  json segments = json::object();
-  for (const auto& [side, id] :
-       {std::pair{"upper", check.upper_scan}, std::pair{"lower", check.lower_scan}}) {
-    if (const auto scan = store.scan(id)) segments[side] = segmentRef(*scan);
-  }
-  doc["segments"] = segments;
+  doc["segments"] = checkSegments(store, check);
   if (check.state == "pending") {
     json waiting = json::array();
     for (const storage::Id id : {check.upper_scan, check.lower_scan}) {

@@ -6,13 +6,15 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
 namespace towerscan::api {
 
-/// The document of a non-empty JSON body. 400 for an empty body, nesting deeper than 16
-/// or invalid JSON. The size limit is the reader's (the handler counts bytes as they come).
+/// The document of a non-empty JSON body. 400 for an empty body, nesting deeper than 16,
+/// a key repeated in one object or invalid JSON. The size limit is the reader's (the handler counts
+/// bytes as they come).
 [[nodiscard]] nlohmann::json parseJsonBody(std::string_view text);
 
 /// POST /api/v1/assembly-checks.
@@ -29,14 +31,24 @@ struct CheckRequest {
   double contact_gap_mm = 0.5;
 };
 
+/// 400 naming the first key of `body` (an object) that is not in `known`: a misspelt
+/// option must not be taken silently as its default.
+void refuseUnknownKeys(const nlohmann::json& body, std::initializer_list<std::string_view> known);
+
 /// 400 unless the body is an object with positive integer upper_scan and lower_scan and,
-/// optionally, a tolerance_mm in (0, 1e6), a mode, a rule and a contact_gap_mm in (0, 100);
-/// 422 when both name the same scan.
+/// optionally, a tolerance_mm in (0, 1e6), a mode, a rule and a contact_gap_mm in (0, 100),
+/// and nothing else; 422 when both name the same scan.
 [[nodiscard]] CheckRequest parseCheckRequest(std::string_view text);
 
 /// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,
 /// translation in the scan's units (`mm_per_unit` converts). 400 naming `what` when it is not
-/// JSON; 422 unless it is 4 rows of 4 numbers (or 16 numbers) forming a rigid matrix.
+/// JSON; 422 unless it is 4 rows of 4 numbers (or 16 numbers) forming a rigid matrix whose
+/// translation is within kMaxTranslationMm on each axis.
+/// The largest station translation accepted, mm per axis: 1e10 mm (10 000 km) is the
+/// largest UTM northing, so any georeferenced frame fits, while 1e308 (which overflows once
+/// converted from metres) is refused at upload instead of failing the analysis later.
+inline constexpr double kMaxTranslationMm = 1e10;
+
 [[nodiscard]] Eigen::Matrix4d parseStationTransform(std::string_view text, const std::string& what,
                                                     double mm_per_unit);
 

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cstring>
+#include <tuple>
 
 namespace towerscan::storage {
 namespace {
@@ -57,9 +58,14 @@ JobRow readJob(const Statement& s) {
   return r;
 }
 
+// A check is current while each of its scans is the newest of its segment.
 const std::string kCheckColumns =
     "c.id, c.upper_scan, c.lower_scan, c.tolerance_mm, c.state, c.error, c.report_json, "
-    "c.automatic, c.created_at, c.finished_at, c.mode, c.rule, c.contact_gap_mm "
+    "c.automatic, c.created_at, c.finished_at, "
+    "(SELECT MAX(x.id) FROM scans x JOIN scans u ON u.segment_id = x.segment_id "
+    " WHERE u.id = c.upper_scan) = c.upper_scan AND "
+    "(SELECT MAX(x.id) FROM scans x JOIN scans l ON l.segment_id = x.segment_id "
+    " WHERE l.id = c.lower_scan) = c.lower_scan, c.mode, c.rule, c.contact_gap_mm "
     "FROM assembly_checks c ";
 
 CheckRow readCheck(const Statement& s) {
@@ -74,9 +80,10 @@ CheckRow readCheck(const Statement& s) {
   r.automatic = s.integer(7) != 0;
   r.created_at = s.text(8);
   r.finished_at = s.optionalText(9);
-  r.mode = s.text(10);
-  r.rule = s.text(11);
-  r.contact_gap_mm = s.real(12);
+  r.current = s.integer(10) != 0;
+  r.mode = s.text(11);
+  r.rule = s.text(12);
+  r.contact_gap_mm = s.real(13);
   return r;
 }
 
@@ -259,12 +266,39 @@ std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
   });
 }
 
-std::vector<std::string> Store::scanFilePaths() {
+std::vector<Id> Store::scanIds() {
   return with([&](Database& db) {
-    Statement s(db, "SELECT file_path FROM scans UNION SELECT path FROM station_files");
-    std::vector<std::string> paths;
-    while (s.step()) paths.push_back(s.text(0));
-    return paths;
+    Statement s(db, "SELECT id FROM scans");
+    std::vector<Id> ids;
+    while (s.step()) ids.push_back(s.integer(0));
+    return ids;
+  });
+}
+
+int Store::relativizeFilePaths() {
+  return with([&](Database& db) {
+    Transaction tx(db);
+    int changed = 0;
+    for (const auto& [table, column, key] :
+         {std::tuple{"scans", "file_path", "id"}, std::tuple{"station_files", "path", "rowid"}}) {
+      std::vector<std::pair<Id, std::string>> updates;
+      Statement s(db, std::string("SELECT ") + key + ", " + column + " FROM " + table + " WHERE " +
+                          column + " NOT LIKE 'scans/%'");
+      while (s.step()) {
+        updates.emplace_back(s.integer(0),
+                             "scans/" + std::filesystem::path(s.text(1)).filename().string());
+      }
+      for (const auto& [id, path] : updates) {
+        Statement(db,
+                  std::string("UPDATE ") + table + " SET " + column + " = ? WHERE " + key + " = ?")
+            .bind(1, path)
+            .bind(2, id)
+            .run();
+        ++changed;
+      }
+    }
+    tx.commit();
+    return changed;
   });
 }
 
@@ -539,15 +573,23 @@ std::optional<std::vector<float>> Store::faceSample(Id scan_id, const std::strin
 
 std::vector<std::pair<Id, Id>> Store::adjacentPairs(Id scan_id) {
   return with([&](Database& db) {
-    // For each neighbour segment (order ± 1, same tower), its newest analysed scan.
+    // For each neighbour segment (the next order below and above among the tower's segments
+    // with a scan: orders 10, 20, 30 pair as well as 13, 14), its newest analysed scan.
+    const std::string scanned =
+        "m.tower_id = g.tower_id AND EXISTS (SELECT 1 FROM scans y WHERE y.segment_id = m.id)";
     Statement s(db,
                 "SELECT n.\"order\" - g.\"order\", "
                 "(SELECT MAX(a.scan_id) FROM face_analyses a JOIN scans x ON x.id = a.scan_id "
                 " WHERE x.segment_id = n.id) "
                 "FROM scans s JOIN segments g ON g.id = s.segment_id "
-                "JOIN segments n ON n.tower_id = g.tower_id "
-                "AND (n.\"order\" = g.\"order\" - 1 OR n.\"order\" = g.\"order\" + 1) "
-                "WHERE s.id = ? ORDER BY n.\"order\"");
+                "JOIN segments n ON n.tower_id = g.tower_id AND ("
+                "n.\"order\" = (SELECT MAX(m.\"order\") FROM segments m WHERE " +
+                    scanned +
+                    " AND m.\"order\" < g.\"order\") OR "
+                    "n.\"order\" = (SELECT MIN(m.\"order\") FROM segments m WHERE " +
+                    scanned +
+                    " AND m.\"order\" > g.\"order\")) "
+                    "WHERE s.id = ? ORDER BY n.\"order\"");
     s.bind(1, scan_id);
     std::vector<std::pair<Id, Id>> pairs;
     while (s.step()) {
