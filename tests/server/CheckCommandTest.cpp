@@ -122,13 +122,18 @@ TEST(CheckCommand, TheDemoPairPrintsOnlyActionableWarnings) {
   testing::TempDir dir;
   const std::string pair = (dir / "pair").string();
   ASSERT_EQ(testing::runTowerscan("synth " + pair + " --points 1000000 --seed 1 -q").exit_code, 0);
-  const testing::CommandRun run =
-      testing::runTowerscan("check " + pair + "/upper.ply " + pair + "/lower.ply --threads 2 -q");
+  // The synthetic pair is generated stacked, in one frame: site mode compares it as it lies
+  // (seated, the check adds its own warnings: an ambiguous turn without hints, and more).
+  const testing::CommandRun run = testing::runTowerscan("check " + pair + "/upper.ply " + pair +
+                                                        "/lower.ply --threads 2 --mode site -q");
   ASSERT_EQ(run.exit_code, 3) << run.out;
   std::vector<std::string> warnings;
   std::istringstream lines(run.out);
   for (std::string line; std::getline(lines, line);) {
-    if (line.starts_with("warning: ")) warnings.push_back(line);
+    // The check's own (assembly: the nominal height of the lean, gap cells without a
+    // verdict) are about the joint, not the scans; these are the scans' and faces'.
+    if (line.starts_with("warning: ") && !line.starts_with("warning: assembly: "))
+      warnings.push_back(line);
   }
   EXPECT_LE(warnings.size(), 2U) << run.out;
   const std::regex long_decimal("[0-9]+\\.[0-9]{3,}");
