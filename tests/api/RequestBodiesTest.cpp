@@ -46,6 +46,22 @@ TEST(RequestBodiesTest, BadCheckBodiesAreClientErrors) {
   EXPECT_EQ(statusOf(R"({"upper_scan": 3, "lower_scan": 3})"), 422);
 }
 
+TEST(RequestBodiesTest, CheckRequestTakesThePlacement) {
+  const CheckRequest plain = parseCheckRequest(R"({"upper_scan": 1, "lower_scan": 2})");
+  EXPECT_EQ(plain.mode, "seated");
+  EXPECT_EQ(plain.rule, "least_squares_corners");
+  EXPECT_DOUBLE_EQ(plain.contact_gap_mm, 0.5);
+  const CheckRequest r = parseCheckRequest(
+      R"({"upper_scan": 1, "lower_scan": 2, "mode": "site", "rule": "minimax_corners", "contact_gap_mm": 0.25})");
+  EXPECT_EQ(r.mode, "site");
+  EXPECT_EQ(r.rule, "minimax_corners");
+  EXPECT_DOUBLE_EQ(r.contact_gap_mm, 0.25);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "mode": "stacked"})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "rule": 3})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "contact_gap_mm": 0})"), 400);
+  EXPECT_EQ(statusOf(R"({"upper_scan": 1, "lower_scan": 2, "contact_gap_mm": "0.5"})"), 400);
+}
+
 // {"tolerance": 20} was once taken silently as the default 10 mm.
 TEST(RequestBodiesTest, AnUnknownKeyIsRefusedByName) {
   try {
@@ -55,7 +71,7 @@ TEST(RequestBodiesTest, AnUnknownKeyIsRefusedByName) {
     EXPECT_EQ(e.status(), 400);
     EXPECT_EQ(std::string(e.what()),
               "unknown key \"tolerance\" in the body (it takes upper_scan, lower_scan, "
-              "tolerance_mm)");
+              "tolerance_mm, mode, rule, contact_gap_mm)");
   }
 }
 

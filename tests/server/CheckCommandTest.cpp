@@ -4,6 +4,8 @@
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -35,9 +37,10 @@ engine::SynthPair writePair(const testing::TempDir& dir) {
 TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
   testing::TempDir dir;
   const engine::SynthPair pair = writePair(dir);
+  // The synthetic pair is generated stacked, in one frame: site mode compares it as it lies.
   const testing::CommandRun run =
       testing::runTowerscan("check " + (dir / "upper.ply").string() + " " +
-                            (dir / "lower.ply").string() + " --threads 2 --json");
+                            (dir / "lower.ply").string() + " --threads 2 --mode site --json");
   ASSERT_EQ(run.exit_code, 3) << run.out;
   const auto doc = nlohmann::json::parse(run.out);
   ASSERT_EQ(doc.at("pairs").size(), 4U);
@@ -55,6 +58,36 @@ TEST(CheckCommand, JsonReportMatchesTruthAndExitsThreeOutOfTolerance) {
   EXPECT_TRUE(doc.at("best_fit").at("residuals_mm").contains("top_left"));
   EXPECT_TRUE(doc.at("timings_ms").contains("upper_scan.faces"));
   EXPECT_EQ(doc["upper"]["scan"], (dir / "upper.ply").string());
+  EXPECT_EQ(doc["placement"]["mode"], "site");
+  EXPECT_TRUE(doc["placement"]["rule"].is_null());
+}
+
+TEST(CheckCommand, SeatsByDefaultAndTakesTheRuleGapAndHints) {
+  testing::TempDir dir;
+  const engine::SynthPair pair = writePair(dir);
+  const Eigen::Vector3d x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
+  const std::string hint =
+      std::to_string(x.x()) + "," + std::to_string(x.y()) + "," + std::to_string(x.z());
+  const testing::CommandRun run = testing::runTowerscan(
+      "check " + (dir / "upper.ply").string() + " " + (dir / "lower.ply").string() +
+      " --threads 2 --json --rule minimax --gap-mm 0.8 --upper-design-x " + hint +
+      " --lower-design-x " + hint);
+  ASSERT_NE(run.exit_code, 1) << run.out;
+  const auto doc = nlohmann::json::parse(run.out);
+  EXPECT_EQ(doc["placement"]["mode"], "seated");
+  EXPECT_EQ(doc["placement"]["rule"], "minimax_corners");
+  EXPECT_EQ(doc["joint"]["contact_gap_mm"].get<double>(), 0.8);
+  EXPECT_EQ(doc["placement"]["orientation"]["chosen_deg"].get<double>(), 0.0);
+  // Each error is the norm of its in-plane step and its gap.
+  for (const auto& p : doc["pairs"]) {
+    const double in_plane = p["in_plane_mm"].get<double>();
+    const double gap = p["gap_mm"].get<double>();
+    EXPECT_NEAR(p["error_mm"].get<double>(), std::hypot(in_plane, gap), 1e-6);
+  }
+  const testing::CommandRun bad =
+      testing::runTowerscan("check " + (dir / "upper.ply").string() + " " +
+                            (dir / "lower.ply").string() + " --upper-design-x 1,2");
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
 }
 
 TEST(CheckCommand, WithinALargeToleranceExitsZero) {
@@ -89,13 +122,18 @@ TEST(CheckCommand, TheDemoPairPrintsOnlyActionableWarnings) {
   testing::TempDir dir;
   const std::string pair = (dir / "pair").string();
   ASSERT_EQ(testing::runTowerscan("synth " + pair + " --points 1000000 --seed 1 -q").exit_code, 0);
-  const testing::CommandRun run =
-      testing::runTowerscan("check " + pair + "/upper.ply " + pair + "/lower.ply --threads 2 -q");
+  // The synthetic pair is generated stacked, in one frame: site mode compares it as it lies
+  // (seated, the check adds its own warnings: an ambiguous turn without hints, and more).
+  const testing::CommandRun run = testing::runTowerscan("check " + pair + "/upper.ply " + pair +
+                                                        "/lower.ply --threads 2 --mode site -q");
   ASSERT_EQ(run.exit_code, 3) << run.out;
   std::vector<std::string> warnings;
   std::istringstream lines(run.out);
   for (std::string line; std::getline(lines, line);) {
-    if (line.starts_with("warning: ")) warnings.push_back(line);
+    // The check's own (assembly: the nominal height of the lean, gap cells without a
+    // verdict) are about the joint, not the scans; these are the scans' and faces'.
+    if (line.starts_with("warning: ") && !line.starts_with("warning: assembly: "))
+      warnings.push_back(line);
   }
   EXPECT_LE(warnings.size(), 2U) << run.out;
   const std::regex long_decimal("[0-9]+\\.[0-9]{3,}");
