@@ -120,6 +120,11 @@ TEST(AnalyzeMemory, PerPointBuffersStaySmall) {
   // The cloud and the faces' per-point heights and flags, and the face's own points:
   // 64-bit indices, double heights or a copy of the cloud exceed it.
   EXPECT_LT(slope("faces"), 32.0) << describe(small, large);
+  // Issue 14's whole budget: 48 bytes a point at every stage's peak, the cloud included
+  // (N_max >= 400M in 24 GiB); the contour's triangulation of every face point took 69.
+  for (const auto& [stage, bytes] : large.stage_bytes)
+    EXPECT_LT(static_cast<double>(bytes) / static_cast<double>(large.points), 48.0)
+        << stage << ": " << describe(small, large);
 }
 
 TEST(AnalyzeMemory, ConsumingTheCloudGivesTheSameReport) {
