@@ -5,8 +5,10 @@
 // exhaustive search) and the corner correspondence (with the design x hints and without);
 // the lean, each face's perpendicularity, the contact and flatness as measured (their truths
 // come with the synthetic generator's seated truth); and the cost of seating against the two
-// analyses.
-// Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2]
+// analyses. Then the truth cases (SynthPair::seated): both scans in frames of their own
+// (ownFrames), a 0.5 mrad tilt injected on N's upper face, with a warp and a twist, and one
+// pair with dense faces; lean, perpendicularity, gap-map cells and contact ratio against truth.
+// Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2] [DENSE_POINTS=4000000]
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/pipeline/Analyze.h"
@@ -19,6 +21,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -62,12 +65,160 @@ std::array<Eigen::Vector2d, 4> truthResiduals(const SynthPair& pair) {
   return out;
 }
 
+/// Least-squares quadratic (1, x, y, xy, x², y²) through the truth cells' gaps, N's truth plan
+/// frame: the gap field of planes, warps (bilinear) and a small twist is such a quadratic, so
+/// it reads the truth at any point; the rms of the fit over the cells shows that it does.
+struct GapField {
+  Eigen::Matrix<double, 6, 1> c = Eigen::Matrix<double, 6, 1>::Zero();
+  double fit_rms_mm = 0.0;
+  static Eigen::Matrix<double, 6, 1> row(const Eigen::Vector2d& p) {
+    const double x = p.x() * 1e-3;
+    const double y = p.y() * 1e-3;
+    return (Eigen::Matrix<double, 6, 1>() << 1.0, x, y, x * y, x * x, y * y).finished();
+  }
+  [[nodiscard]] double at(const Eigen::Vector2d& p) const { return c.dot(row(p)); }
+};
+
+GapField fitGapField(const SeatedTruth& truth) {
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  for (const auto& cell : truth.cells) {
+    const auto r = GapField::row(cell.centre_plan_mm);
+    a += cell.overlap_mm2 * r * r.transpose();
+    b += cell.overlap_mm2 * r * cell.gap_mm;
+  }
+  GapField field;
+  field.c = a.ldlt().solve(b);
+  double ss = 0.0;
+  for (const auto& cell : truth.cells)
+    ss += std::pow(field.at(cell.centre_plan_mm) - cell.gap_mm, 2);
+  field.fit_rms_mm =
+      std::sqrt(ss / static_cast<double>(std::max<std::size_t>(1, truth.cells.size())));
+  return field;
+}
+
+struct TruthCase {
+  const char* name;
+  SynthParams synth;
+};
+
+/// One truth case; returns false when a figure misses its target.
+bool truthCase(const TruthCase& c, const AnalysisParams& params) {
+  const SynthPair pair = synthesizePair(c.synth);
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  if (!upper.upper || !lower.lower) {
+    std::printf("%s: a face was not found\n", c.name);
+    return false;
+  }
+  AssemblyContext hints;
+  hints.upper_design_x =
+      Eigen::Vector3d(pair.upper.design_to_scan.linear() * Eigen::Vector3d::UnitX());
+  hints.lower_design_x =
+      Eigen::Vector3d(pair.lower.design_to_scan.linear() * Eigen::Vector3d::UnitX());
+  hints.next_height_mm = segmentHeightMm(lower);
+  const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {}, hints);
+  const SeatedTruth& truth = pair.seated;
+
+  double in_plane = 0.0;
+  for (std::size_t j = 0; j < 4; ++j) {
+    in_plane =
+        std::max(in_plane, (report.pairs[j].in_plane_xy_mm - truth.corners[j].in_plane_mm).norm());
+  }
+  const double lean = std::abs(report.placement.lean_mrad - truth.lean_mrad);
+  const double lean_top = std::abs(report.placement.lean_mm_at_top - truth.lean_mm_at_top);
+  const double perp_n =
+      std::abs(report.joint.upper.perpendicularity_mrad - pair.upper.face.perpendicularity_mrad);
+  const double perp_n1 =
+      std::abs(report.joint.lower.perpendicularity_mrad - pair.lower.face.perpendicularity_mrad);
+
+  // Gap cells with a verdict against the truth field at the same plan point.
+  const GapField field = fitGapField(truth);
+  const FaceFrame& engine_plan = upper.upper->frame;
+  const FaceFrame& truth_plan = pair.upper.face.frame;
+  std::vector<double> cell_errors;
+  std::size_t truth_contact_at_cells = 0;
+  for (const auto& cell : report.joint.gap_map) {
+    if (!cell.has_verdict) continue;
+    const double expected = field.at(truth_plan.toPlan(engine_plan.toScan(cell.plan_mm)));
+    cell_errors.push_back(std::abs(cell.gap_mm - expected));
+    if (expected <= truth.contact_gap_mm) ++truth_contact_at_cells;
+  }
+  std::sort(cell_errors.begin(), cell_errors.end());
+  const auto quantile = [&](double q) {
+    return cell_errors.empty() ? 0.0
+                               : cell_errors[static_cast<std::size_t>(
+                                     q * static_cast<double>(cell_errors.size() - 1))];
+  };
+  const double contact_points =
+      100.0 * std::abs(report.joint.contact_ratio - truth.contact_ratio_cells);
+  const bool ok = in_plane <= 0.5 && lean <= 0.05 && perp_n <= 0.05 && quantile(0.95) <= 0.1 &&
+                  contact_points <= 2.0;
+  std::printf(
+      "%-12s %9.3f %6.4f/%6.4f %7.4f %6.4f/%6.4f %7.4f %6.4f/%6.4f %7.4f %6.3f/%6.3f %5zu/%-5zu "
+      "%6.3f %6.3f %6.3f %6.3f/%6.3f/%6.3f %6.2f %s\n",
+      c.name, in_plane, report.placement.lean_mrad, truth.lean_mrad, lean,
+      report.joint.upper.perpendicularity_mrad, pair.upper.face.perpendicularity_mrad, perp_n,
+      report.joint.lower.perpendicularity_mrad, pair.lower.face.perpendicularity_mrad, perp_n1,
+      report.placement.lean_mm_at_top, truth.lean_mm_at_top, cell_errors.size(),
+      report.joint.gap_map.size(), quantile(0.5), quantile(0.95), quantile(1.0),
+      report.joint.contact_ratio, truth.contact_ratio_cells,
+      cell_errors.empty()
+          ? 0.0
+          : static_cast<double>(truth_contact_at_cells) / static_cast<double>(cell_errors.size()),
+      contact_points, ok ? "met" : "MISSED");
+  std::printf(
+      "             lean at top |d| %.3f mm (height %.0f mm); truth gap field fit rms %.4f mm over "
+      "%zu cells; "
+      "truth gaps %.3f..%.3f mm\n",
+      lean_top, report.placement.lean_height_mm, field.fit_rms_mm, truth.cells.size(),
+      truth.min_gap_mm, truth.max_gap_mm);
+  return ok;
+}
+
+void truthCases(std::size_t points, std::size_t dense_points, std::uint64_t seed,
+                const AnalysisParams& params) {
+  SynthParams base;
+  base.points = points;
+  base.seed = seed;
+  base.threads = params.threads;
+  base = ownFrames(base, seed);
+  base.upper_face_tilt_mrad = 0.5;
+  base.upper_face_tilt_azimuth_deg = 30.0;
+  SynthParams warp = base;
+  warp.upper_face_warp_mm = 0.4;
+  warp.lower_face_warp_mm = -0.3;
+  SynthParams twist = base;
+  twist.twist_deg = 0.3;
+  SynthParams dense = denseFaces(base);
+  dense.points = dense_points;
+  SynthParams dense_warp = denseFaces(warp);
+  dense_warp.points = dense_points;
+  std::printf(
+      "\ntruth (SynthPair::seated), own frames, N's upper face tilted 0.5 mrad; |d| against "
+      "targets: in-plane 0.5 mm, lean 0.05 mrad, perpendicularity 0.05 mrad, gap cells 0.1 mm "
+      "(95th percentile of cells with a verdict), contact ratio 2 points\n");
+  std::printf("%-12s %9s %13s %7s %13s %7s %13s %7s %13s %11s %6s %6s %6s %20s %6s\n", "case",
+              "dinpl_mm", "lean got/tru", "|d|", "perpN got/tru", "|d|", "perpN1 g/tru", "|d|",
+              "lean_top g/t", "verdict/all", "gap50", "gap95", "gapmax", "contact got/tru/@cel",
+              "dpts");
+  bool all = true;
+  for (const TruthCase& c :
+       {TruthCase{"tilt 1M", base}, TruthCase{"warp 1M", warp}, TruthCase{"twist 1M", twist},
+        TruthCase{"dense tilt", dense}, TruthCase{"dense warp", dense_warp}}) {
+    all = truthCase(c, params) && all;
+  }
+  std::printf("truth cases: %s\n",
+              all ? "every figure within its target" : "a figure MISSED its target");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::size_t points = argc > 1 ? std::stoul(argv[1]) : 1'000'000;
   const std::uint64_t seed = argc > 2 ? std::stoull(argv[2]) : 1;
   const int threads = argc > 3 ? std::stoi(argv[3]) : 2;
+  const std::size_t dense_points = argc > 4 ? std::stoul(argv[4]) : 4'000'000;
   AnalysisParams params;
   params.threads = threads;
   std::printf("seating_bench: %zu points per scan, seed %llu, %d threads\n", points,
@@ -157,5 +308,6 @@ int main(int argc, char** argv) {
       "worst: in-plane %.3f mm from truth (target 0.5), seating %.2f%% of a check (target 10%%), "
       "correspondence with hints %s\n",
       worst_in_plane, 100.0 * worst_share, all_right ? "right on every pair" : "WRONG");
+  truthCases(points, dense_points, seed, params);
   return 0;
 }

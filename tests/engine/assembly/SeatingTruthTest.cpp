@@ -1,0 +1,53 @@
+// A small synthetic pair, each scan in a frame of its own, N's upper face tilted 0.5 mrad:
+// the check's lean and perpendicularity against the generator's seated truth (SynthPair::seated,
+// FaceTruth::perpendicularity_mrad). Loose bounds for 250k points; bench/seating_bench shows
+// the figures at 1M points and on dense faces.
+#include "engine/assembly/AssemblyCheck.h"
+#include "engine/pipeline/Analyze.h"
+#include "engine/synth/SegmentSynth.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace towerscan::engine {
+namespace {
+
+constexpr double kBoundMrad = 0.3;
+
+TEST(SeatingTruth, LeanAndPerpendicularityMatchTheSynthTruth) {
+  SynthParams synth;
+  synth.points = 250'000;
+  synth.seed = 3;
+  synth = ownFrames(synth, 3);
+  synth.upper_face_tilt_mrad = 0.5;
+  synth.upper_face_tilt_azimuth_deg = 30.0;
+  const SynthPair pair = synthesizePair(synth);
+  // The injected tilt is the truth's perpendicularity (the drawn deviations add to it).
+  ASSERT_GT(pair.upper.face.perpendicularity_mrad, 0.3);
+
+  AnalysisParams params;
+  params.threads = 2;
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  ASSERT_TRUE(upper.upper.has_value());
+  ASSERT_TRUE(lower.lower.has_value());
+  AssemblyContext hints;
+  hints.upper_design_x =
+      Eigen::Vector3d(pair.upper.design_to_scan.linear() * Eigen::Vector3d::UnitX());
+  hints.lower_design_x =
+      Eigen::Vector3d(pair.lower.design_to_scan.linear() * Eigen::Vector3d::UnitX());
+  hints.next_height_mm = segmentHeightMm(lower);
+  const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {}, hints);
+
+  EXPECT_NEAR(report.placement.lean_mrad, pair.seated.lean_mrad, kBoundMrad);
+  EXPECT_NEAR(report.placement.lean_mm_at_top, pair.seated.lean_mm_at_top,
+              kBoundMrad * 1e-3 * 6000.0);
+  EXPECT_NEAR(report.joint.upper.perpendicularity_mrad, pair.upper.face.perpendicularity_mrad,
+              kBoundMrad);
+  EXPECT_NEAR(report.joint.lower.perpendicularity_mrad, pair.lower.face.perpendicularity_mrad,
+              kBoundMrad);
+}
+
+}  // namespace
+}  // namespace towerscan::engine
