@@ -8,8 +8,9 @@
 // analyses. Then the truth cases (SynthPair::seated): both scans in frames of their own
 // (ownFrames), a 0.5 mrad tilt injected on N's upper face, with a warp and a twist, and one
 // pair with dense faces; lean, perpendicularity, gap-map cells and contact ratio against truth.
-// Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2] [DENSE_POINTS=4000000]
+// Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2] [DENSE_POINTS=4000000] [truth-only]
 #include "engine/assembly/AssemblyCheck.h"
+#include "engine/core/Error.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/pipeline/Analyze.h"
 #include "engine/synth/SegmentSynth.h"
@@ -206,7 +207,12 @@ void truthCases(std::size_t points, std::size_t dense_points, std::uint64_t seed
   for (const TruthCase& c :
        {TruthCase{"tilt 1M", base}, TruthCase{"warp 1M", warp}, TruthCase{"twist 1M", twist},
         TruthCase{"dense tilt", dense}, TruthCase{"dense warp", dense_warp}}) {
-    all = truthCase(c, params) && all;
+    try {
+      all = truthCase(c, params) && all;
+    } catch (const Error& e) {
+      std::printf("%-12s refused: %s\n", c.name, e.what());
+      all = false;
+    }
   }
   std::printf("truth cases: %s\n",
               all ? "every figure within its target" : "a figure MISSED its target");
@@ -219,8 +225,14 @@ int main(int argc, char** argv) {
   const std::uint64_t seed = argc > 2 ? std::stoull(argv[2]) : 1;
   const int threads = argc > 3 ? std::stoi(argv[3]) : 2;
   const std::size_t dense_points = argc > 4 ? std::stoul(argv[4]) : 4'000'000;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+
   AnalysisParams params;
   params.threads = threads;
+  if (argc > 5 && std::string(argv[5]) == "truth-only") {
+    truthCases(points, dense_points, seed, params);
+    return 0;
+  }
   std::printf("seating_bench: %zu points per scan, seed %llu, %d threads\n", points,
               static_cast<unsigned long long>(seed), threads);
   std::printf("%-9s %5s %9s %9s %7s %7s %9s %9s %9s %8s %8s\n", "scenario", "turn", "dinpl_mm",
