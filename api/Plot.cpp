@@ -1,5 +1,6 @@
 #include "api/Plot.h"
 
+#include "api/PlotGapMap.h"
 #include "api/ReportJson.h"
 #include "api/Svg.h"
 #include "engine/core/Error.h"
@@ -33,6 +34,10 @@ constexpr double kPlotBottom = 730.0;
 constexpr double kLabelSide = 40.0;
 constexpr double kLabelRoom = 56.0;
 constexpr double kFooterTop = 756.0;
+// A seated check's title block has two more lines (placement, lean), and the picture a band
+// below the legend for the gap map's colour scale.
+constexpr double kSeatedTitleExtra = 44.0;
+constexpr double kGapScaleBand = 70.0;
 
 constexpr const char* kInk = "#222222";
 constexpr const char* kMuted = "#5f6368";
@@ -109,25 +114,44 @@ std::string ringsPath(const std::vector<engine::Ring>& rings, const PlanView& vi
   return d;
 }
 
-// Rings of `face` (its own plan frame) in the plan frame `to`; the quadrilateral of its
-// corners when it has none.
-std::vector<engine::Ring> outlineIn(const engine::FaceAnalysis& face, const engine::FaceFrame& to) {
+// Rings of `face` (its own plan frame), carried by `placement` (its scan frame to the scan
+// frame of `to`), in the plan frame `to`; the quadrilateral of its corners when it has none.
+std::vector<engine::Ring> outlineIn(const engine::FaceAnalysis& face, const engine::FaceFrame& to,
+                                    const Eigen::Matrix4d& placement) {
+  const auto place = [&](const Eigen::Vector3d& p) {
+    return to.toPlan(placement.topLeftCorner<3, 3>() * p + placement.topRightCorner<3, 1>());
+  };
   std::vector<engine::Ring> out;
   for (const auto& ring : face.rings) {
     engine::Ring moved;
     moved.is_outer = ring.is_outer;
-    for (const auto& v : ring.vertices_mm)
-      moved.vertices_mm.push_back(to.toPlan(face.frame.toScan(v)));
+    for (const auto& v : ring.vertices_mm) moved.vertices_mm.push_back(place(face.frame.toScan(v)));
     out.push_back(std::move(moved));
   }
   if (out.empty()) {
     engine::Ring quad;
     for (const auto name : engine::kCornerNames)
-      quad.vertices_mm.push_back(
-          to.toPlan(face.corners[static_cast<std::size_t>(name)].position_mm));
+      quad.vertices_mm.push_back(place(face.corners[static_cast<std::size_t>(name)].position_mm));
     out.push_back(std::move(quad));
   }
   return out;
+}
+
+// The placement of a seated check (N+1's scan frame to N's); identity in site mode, whose
+// scans share a frame.
+Eigen::Matrix4d placementTransform(const json& placement) {
+  Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+  const json& rows = placement.at("transform_4x4");
+  if (!rows.is_array() || rows.size() != 4)
+    throw engine::Error("plot", "transform_4x4 must be 4 rows of 4");
+  for (Eigen::Index r = 0; r < 4; ++r) {
+    const json& row = rows.at(static_cast<std::size_t>(r));
+    if (!row.is_array() || row.size() != 4)
+      throw engine::Error("plot", "transform_4x4 must be 4 rows of 4");
+    for (Eigen::Index c = 0; c < 4; ++c)
+      t(r, c) = row.at(static_cast<std::size_t>(c)).get<double>();
+  }
+  return t;
 }
 
 // A scale bar in metres of at most 220 px, its left end at (x, y).
@@ -219,11 +243,11 @@ void legendLine(SvgWriter& svg, double x, double y, const SvgAttributes& style,
   svg.text(x + 44.0, y, label);
 }
 
-void titleFrame(SvgWriter& svg) {
+void titleFrame(SvgWriter& svg, double height = kTitleHeight) {
   svg.element("rect", {{"x", fixed(kMargin, 1)},
                        {"y", fixed(kMargin, 1)},
                        {"width", fixed(kWidth - 2.0 * kMargin, 1)},
-                       {"height", fixed(kTitleHeight, 1)},
+                       {"height", fixed(height, 1)},
                        {"fill", "#f6f7f9"},
                        {"stroke", kInk}});
 }
@@ -257,6 +281,42 @@ std::string checkTower(const json& check) {
   return {};
 }
 
+// The seated check's placement and joint, below the fit line: how N+1 was set, its lean and
+// twist, and the predicted contact at g.
+void seatedTitleLines(SvgWriter& svg, const json& placement, const json& joint) {
+  const json& orientation = placement.at("orientation");
+  const bool ambiguous = orientation.at("ambiguous").get<bool>();
+  const json& margin = orientation.at("margin");
+  std::string turn =
+      concat("N+1 turned ", fixed(orientation.at("chosen_deg").get<double>(), 0), "° against N");
+  if (ambiguous)
+    turn += orientation.at("hint_used").get<bool>()
+                ? " (AMBIGUOUS within the noise: the orientation hint chose)"
+                : " (AMBIGUOUS within the noise)";
+  else if (margin.is_number())
+    turn += concat(" (clear by ", fixed(margin.get<double>(), 1), " σ)");
+  svg.text(kMargin + 12.0, kMargin + 118.0,
+           concat("placement: seated, rule ", text(placement, "rule"), " · ", turn),
+           {{"id", "title-placement"}, {"fill", ambiguous ? kBad : kInk}});
+  svg.text(kMargin + 12.0, kMargin + 140.0,
+           concat("lean ", fixed(placement.at("lean_mrad").get<double>(), 3), " mrad (",
+                  mm(placement.at("lean_mm_at_top").get<double>()), " at N+1's top, ",
+                  fixed(placement.at("lean_height_mm").get<double>(), 0),
+                  placement.at("lean_height_measured").get<bool>() ? " mm up" : " mm up, nominal",
+                  ") · twist ", fixed(placement.at("twist_deg").get<double>(), 4), "°"),
+           {{"id", "title-lean"}, {"fill", kInk}});
+  const double g = joint.at("contact_gap_mm").get<double>();
+  const json& ratio = joint.at("contact_ratio");
+  svg.text(
+      kWidth - kMargin - 14.0, kMargin + 140.0,
+      ratio.is_number()
+          ? concat("contact at gap ≤ ", mm(g), ": ", fixed(100.0 * ratio.get<double>(), 1),
+                   " % of ", std::to_string(joint.at("cells_with_verdict").get<long long>()),
+                   " cells")
+          : concat("contact at gap ≤ ", mm(g), ": no cell has a verdict"),
+      {{"id", "contact-ratio"}, {"text-anchor", "end"}, {"font-weight", "bold"}, {"fill", kInk}});
+}
+
 }  // namespace
 
 double errorExaggeration(double max_plan_error_mm, double section_mm) {
@@ -278,11 +338,21 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
     const engine::FaceFrame& frame = upper.frame;
     const double tolerance = check.at("tolerance_mm").get<double>();
     const bool within = check.at("within_tolerance").get<bool>();
+    // Reports from before seating have no placement: their scans share a frame, as in site.
+    const bool seated = check.contains("placement") &&
+                        check.at("placement").at("mode").get<std::string>() == "seated";
+    const Eigen::Matrix4d placement =
+        seated ? placementTransform(check.at("placement")) : Eigen::Matrix4d::Identity();
+    const double extra = seated ? kSeatedTitleExtra : 0.0;
+    const double plot_top = kPlotTop + extra;
+    const double plot_bottom = kPlotBottom + extra;
+    const double footer_top = kFooterTop + extra;
 
     const std::vector<engine::Ring> upper_rings =
-        outlineIn(upper_face.is_null() ? upper : faceFromJson(upper_face), frame);
+        outlineIn(upper_face.is_null() ? upper : faceFromJson(upper_face), frame,
+                  Eigen::Matrix4d::Identity());
     const std::vector<engine::Ring> lower_rings =
-        outlineIn(lower_face.is_null() ? lower : faceFromJson(lower_face), frame);
+        outlineIn(lower_face.is_null() ? lower : faceFromJson(lower_face), frame, placement);
 
     struct CornerDrawing {
       std::string label;
@@ -290,6 +360,8 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
       Vector2d lower_mm;
       Vector2d delta_mm;  ///< plan part of the error
       double error_mm = 0.0;
+      double in_plane_mm = 0.0;
+      double gap_mm = 0.0;
       bool bad = false;
     };
     std::array<CornerDrawing, 4> corners;
@@ -306,7 +378,13 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
       auto& d = corners[c];
       d.label = label;
       d.upper_mm = frame.toPlan(upper.corners[c].position_mm);
-      d.lower_mm = frame.toPlan(lower.corners[c].position_mm);
+      // Seated: N+1's corner as placed, which the pair's delta reaches from N's.
+      d.lower_mm = seated ? frame.toPlan(upper.corners[c].position_mm + delta)
+                          : frame.toPlan(lower.corners[c].position_mm);
+      if (seated) {
+        d.in_plane_mm = pair.at("in_plane_mm").get<double>();
+        d.gap_mm = pair.at("gap_mm").get<double>();
+      }
       d.delta_mm = {delta.dot(frame.x_axis), delta.dot(frame.y_axis)};
       d.error_mm = pair.at("error_mm").get<double>();
       d.bad = d.error_mm > tolerance;
@@ -330,8 +408,8 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
       box.add(d.upper_mm);
       box.add(d.upper_mm + factor * d.delta_mm);
     }
-    const PlanView view(box, kMargin + kLabelSide, kPlotTop + kLabelRoom,
-                        kWidth - kMargin - kLabelSide, kPlotBottom - kLabelRoom);
+    const PlanView view(box, kMargin + kLabelSide, plot_top + kLabelRoom,
+                        kWidth - kMargin - kLabelSide, plot_bottom - kLabelRoom);
 
     const std::string id = check.contains("id") ? check.at("id").dump() : std::string();
     const std::string tower = checkTower(check);
@@ -339,14 +417,16 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
     const std::string lower_name = segmentName(check, "lower");
     const std::string heading = concat("Assembly check", id.empty() ? "" : " ", id,
                                        tower.empty() ? "" : " · tower ", tower);
-    SvgWriter svg(kWidth, kHeight, concat(heading, ": ", upper_name, " / ", lower_name));
+    SvgWriter svg(kWidth, kHeight + extra + (seated ? kGapScaleBand : 0.0),
+                  concat(heading, ": ", upper_name, " / ", lower_name));
     svg.open("defs");
     arrowMarker(svg, "arrow", kInk);
     arrowMarker(svg, "arrow-bad", kBad);
+    if (seated) gapMapDefs(svg);
     svg.close();
 
     // Title block.
-    titleFrame(svg);
+    titleFrame(svg, kTitleHeight + extra);
     svg.open("g", {{"id", "title-block"}});
     svg.text(kMargin + 12.0, kMargin + 26.0, heading,
              {{"id", "title"}, {"font-size", "20"}, {"font-weight", "bold"}, {"fill", kInk}});
@@ -366,9 +446,12 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
                     fixed(fit.at("rotation_deg").get<double>(), 4), "°, corner residuals rms ",
                     mm(fit.at("rms_mm").get<double>())),
              {{"id", "title-fit"}, {"fill", kInk}});
-    svg.text(kMargin + 12.0, kMargin + 118.0,
-             "Plan view from above in the frame of segment N's upper face (x along the longer "
-             "side, y across); N+1 projected onto it.",
+    if (seated) seatedTitleLines(svg, check.at("placement"), check.at("joint"));
+    svg.text(kMargin + 12.0, kMargin + 118.0 + extra,
+             seated ? "Plan view from above in the frame of segment N's upper face (x along the "
+                      "longer side, y across); N+1 as seated on it."
+                    : "Plan view from above in the frame of segment N's upper face (x along the "
+                      "longer side, y across); N+1 projected onto it.",
              {{"id", "frame"}, {"font-size", "12"}, {"fill", kMuted}});
     svg.text(kWidth - kMargin - 14.0, kMargin + 30.0,
              within ? "PASS: within tolerance" : "FAIL: out of tolerance ✗",
@@ -378,7 +461,7 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
               {"font-weight", "bold"},
               {"fill", within ? kGood : kBad}});
     svg.text(
-        kWidth - kMargin - 14.0, kMargin + 118.0,
+        kWidth - kMargin - 14.0, kMargin + 118.0 + extra,
         concat("error vectors × ", fixed(factor, 0), " (outlines true to scale)"),
         {{"id", "exaggeration"}, {"text-anchor", "end"}, {"font-weight", "bold"}, {"fill", kInk}});
     svg.close();
@@ -392,6 +475,8 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
                  {"stroke", kUpper},
                  {"stroke-width", "1.6"}});
     svg.close();
+    if (seated)
+      gapMapCells(svg, check.at("joint"), [&](const Vector2d& plan) { return view.px(plan); });
     svg.open("g", {{"id", "outline-lower"}});
     svg.element("path",
                 {{"d", ringsPath(lower_rings, view, true) + ringsPath(lower_rings, view, false)},
@@ -442,30 +527,35 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
           d.bad ? concat("✗ ", mm(d.error_mm), " (over ", mm(tolerance), ")") : mm(d.error_mm);
       SvgAttributes error_style = {{"id", "error-" + d.label}, {"fill", d.bad ? kBad : kInk}};
       if (d.bad) error_style.emplace_back("font-weight", "bold");
-      cornerLabel(
-          svg, at, view.centrePx(),
-          {{d.label, {{"id", "corner-" + d.label}, {"fill", kMuted}}}, {error_text, error_style}});
+      std::vector<LabelLine> lines = {{d.label, {{"id", "corner-" + d.label}, {"fill", kMuted}}},
+                                      {error_text, error_style}};
+      if (seated)
+        lines.push_back({concat("in-plane ", mm(d.in_plane_mm), " · gap ", mm(d.gap_mm)),
+                         {{"id", "seated-" + d.label}, {"fill", kInk}}});
+      cornerLabel(svg, at, view.centrePx(), lines);
     }
     svg.close();
 
     // Legend and scale bar.
     svg.open("g", {{"id", "legend"}});
     const double lx = kMargin + 10.0;
-    legendLine(svg, lx, kFooterTop + 14.0, {{"stroke", kUpper}, {"stroke-width", "2"}},
+    legendLine(svg, lx, footer_top + 14.0, {{"stroke", kUpper}, {"stroke-width", "2"}},
                "segment N, upper face outline (● corners)");
-    legendLine(svg, lx, kFooterTop + 34.0,
+    legendLine(svg, lx, footer_top + 34.0,
                {{"stroke", kLower}, {"stroke-width", "2"}, {"stroke-dasharray", "7 4"}},
-               "segment N+1, lower face outline (□ corners)");
-    legendLine(svg, lx, kFooterTop + 54.0,
+               seated ? "segment N+1, lower face outline as seated (□ corners)"
+                      : "segment N+1, lower face outline (□ corners)");
+    legendLine(svg, lx, footer_top + 54.0,
                {{"stroke", kInk}, {"stroke-width", "1.6"}, {"marker-end", "url(#arrow)"}},
                concat("error vector N → N+1 in plan, × ", fixed(factor, 0),
                       "; the numbers are the full 3-D error"));
-    legendLine(svg, lx, kFooterTop + 74.0,
+    legendLine(svg, lx, footer_top + 74.0,
                {{"stroke", kBad}, {"stroke-width", "2.6"}, {"marker-end", "url(#arrow-bad)"}},
                concat("beyond the tolerance of ", mm(tolerance), ": red, bold, marked ✗"));
     svg.close();
-    scaleBar(svg, kWidth - kMargin - 260.0, kFooterTop + 30.0, view.scale());
-    axisArrows(svg, kWidth - kMargin - 420.0, kFooterTop + 80.0);
+    scaleBar(svg, kWidth - kMargin - 260.0, footer_top + 30.0, view.scale());
+    axisArrows(svg, kWidth - kMargin - 420.0, footer_top + 80.0);
+    if (seated) gapMapScale(svg, check.at("joint"), kMargin + 34.0, kHeight + extra + 14.0, 320.0);
     return svg.finish();
   } catch (const json::exception& e) {
     throw engine::Error("plot", std::string("not an assembly-check report: ") + e.what());

@@ -329,6 +329,52 @@ function dot(a, b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
+// How N+1 was set on N (report.placement) and the contact it makes (report.joint).
+function placementOf(placement, joint) {
+  const seated = placement.mode === 'seated';
+  const o = placement.orientation || {};
+  const field = (cls, text) => el('span', { class: cls }, text);
+  const parts = [
+    'Placement: ',
+    field('mode', placement.mode),
+    seated ? ', rule ' : '',
+    seated ? field('rule', placement.rule) : '',
+    ', lean ',
+    field('lean', `${placement.lean_mrad.toFixed(3)} mrad`),
+    ' (',
+    field('lean-top', `${mm(placement.lean_mm_at_top)} mm`),
+    ' at N+1\'s top), twist ',
+    field('twist', `${placement.twist_deg.toFixed(4)}°`),
+    ', N+1 turned ',
+    field('orientation', `${Number(o.chosen_deg).toFixed(0)}°`),
+    ' ',
+    field(
+      `ambiguous${o.ambiguous ? ' yes' : ''}`,
+      o.ambiguous
+        ? `ambiguous within the noise${o.hint_used ? ': the orientation hint chose' : ''}`
+        : seated
+          ? 'unambiguous'
+          : 'as the files lie',
+    ),
+  ];
+  if (joint) {
+    const g = `${mm(joint.contact_gap_mm)} mm`;
+    parts.push(
+      '. Contact at gap ≤ ',
+      g,
+      ': ',
+      field(
+        'contact-ratio',
+        joint.contact_ratio === null || joint.contact_ratio === undefined
+          ? 'no cell has a verdict'
+          : `${(100 * joint.contact_ratio).toFixed(1)} %`,
+      ),
+      ` of ${joint.cells_with_verdict} cells with a verdict (${joint.cells_without_verdict} without).`,
+    );
+  }
+  return el('p', { class: 'placement' }, ...parts.filter((p) => p !== ''));
+}
+
 function renderCheck(summary) {
   const report = view.reports.get(summary.id);
   const segments = summary.segments || (report && report.segments) || {};
@@ -373,6 +419,8 @@ function renderCheck(summary) {
       el('time', { datetime: report.finished_at || report.created_at || '' }, localTime(report.finished_at || report.created_at)),
     ),
   );
+  const placement = report.placement;
+  if (placement) card.append(placementOf(placement, report.joint));
   // The step along the sides of N's upper face, as the picture draws it; dx, dy, dz are the
   // same step along the axes of N's scan file.
   const frame = report.upper && report.upper.frame;
@@ -392,6 +440,8 @@ function renderCheck(summary) {
       el('td', { class: 'num section' }, along('x_axis')),
       el('td', { class: 'num section' }, along('y_axis')),
       el('td', { class: 'num section' }, along('z_axis')),
+      el('td', { class: 'num in-plane' }, p.in_plane_mm === undefined ? '–' : mm(p.in_plane_mm)),
+      el('td', { class: 'num gap' }, p.gap_mm === undefined ? '–' : mm(p.gap_mm)),
     );
   });
   const table = el(
@@ -401,7 +451,9 @@ function renderCheck(summary) {
       'caption',
       {},
       'Each corner of N+1 minus the same corner of N, mm. dx, dy, dz: along the x, y, z axes of segment N\'s scan file. ' +
-        'Along x side, along y side, normal: the same step along the sides of N\'s upper face (x the longer side), as the picture draws it.',
+        'Along x side, along y side, normal: the same step along the sides of N\'s upper face (x the longer side), as the picture draws it. ' +
+        'In-plane: the step in N\'s face plane; gap: N+1\'s corner above N\'s along the face normal' +
+        (placement && placement.mode === 'seated' ? ', after seating N+1 on N.' : ', as the two scans lie.'),
     ),
     el(
       'thead',
@@ -409,7 +461,7 @@ function renderCheck(summary) {
       el(
         'tr',
         {},
-        ...['corner', 'error_mm', 'dx_mm', 'dy_mm', 'dz_mm', '', 'along x side', 'along y side', 'normal'].map((h) =>
+        ...['corner', 'error_mm', 'dx_mm', 'dy_mm', 'dz_mm', '', 'along x side', 'along y side', 'normal', 'in_plane_mm', 'gap_mm'].map((h) =>
           el('th', {}, h),
         ),
       ),

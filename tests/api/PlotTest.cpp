@@ -172,6 +172,105 @@ TEST(PlotTest, CheckWithinToleranceHasNoMarkedCornerAndTheCliFieldsSuffice) {
   EXPECT_EQ(elementText(svg, "exaggeration"), "error vectors × 200 (outlines true to scale)");
 }
 
+// The site check of kOneOut as if seated: a placement with a lean and a turn, and a gap map
+// along N's bottom plate, 0.0 to 1.9 mm across x, the cells of every fifth column too
+// uncertain for a verdict.
+json seatedReport(const Check& check) {
+  json report = check.report;
+  json& placement = report["placement"];
+  placement["mode"] = "seated";
+  placement["rule"] = "least_squares_corners";
+  placement["lean_mrad"] = 0.125;
+  placement["lean_mm_at_top"] = 0.75;
+  placement["lean_height_mm"] = 6000.0;
+  placement["lean_height_measured"] = true;
+  placement["twist_deg"] = 0.0125;
+  placement["orientation"]["chosen_deg"] = 180.0;
+  placement["orientation"]["margin"] = nullptr;
+  placement["orientation"]["ambiguous"] = true;
+  placement["orientation"]["hint_used"] = true;
+  json cells = json::array();
+  std::size_t with_verdict = 0;
+  std::size_t in_contact = 0;
+  for (int ix = 0; ix < 20; ++ix) {
+    for (int iy = 0; iy < 3; ++iy) {
+      const double gap = 0.1 * ix;
+      const bool verdict = ix % 5 != 4;
+      with_verdict += verdict ? 1 : 0;
+      in_contact += verdict && gap <= 0.5 ? 1 : 0;
+      cells.push_back({ix, iy, 100.0 * ix + 50.0, 100.0 * iy + 50.0, gap, verdict ? 0.05 : 0.4,
+                       verdict ? json(gap <= 0.5) : json(nullptr)});
+    }
+  }
+  json& joint = report["joint"];
+  joint["contact_gap_mm"] = 0.5;
+  joint["gap_map"] = {{"cell_mm", 100.0}, {"cells", cells}};
+  joint["cells_with_verdict"] = with_verdict;
+  joint["cells_in_contact"] = in_contact;
+  joint["contact_ratio"] = static_cast<double>(in_contact) / static_cast<double>(with_verdict);
+  return report;
+}
+
+TEST(PlotTest, SeatedCheckDrawsTheGapMapItsScaleTheSeatedErrorsAndTheLean) {
+  const Check check = makeCheck(kOneOut);
+  const json report = seatedReport(check);
+  const std::string svg = checkPlotSvg(report, check.upper_face, check.lower_face);
+  EXPECT_TRUE(wellFormedXml(svg));
+
+  // 48 cells with a verdict over 8 colour steps of 0.2375 mm from 0 to 1.9 mm; the 12 cells
+  // of columns 4, 9, 14 and 19 hatched.
+  ASSERT_NE(svg.find("id=\"gap-map\""), std::string::npos);
+  std::size_t coloured = 0;
+  for (int step = 0; step < 8; ++step) {
+    const std::string tag = openTag(svg, "gap-step-" + std::to_string(step));
+    if (tag.empty()) continue;
+    const std::size_t at = tag.find("data-cells=\"");
+    ASSERT_NE(at, std::string::npos) << tag;
+    coloured += std::stoul(tag.substr(at + 12));
+  }
+  EXPECT_EQ(coloured, 48U);
+  const std::string first = openTag(svg, "gap-step-0");
+  EXPECT_NE(first.find("data-min-mm=\"0.000\""), std::string::npos) << first;
+  EXPECT_NE(first.find("data-max-mm=\"0.237\""), std::string::npos) << first;
+  const std::string hatched = openTag(svg, "gap-no-verdict");
+  EXPECT_NE(hatched.find("url(#gap-hatch)"), std::string::npos) << hatched;
+  EXPECT_NE(hatched.find("data-cells=\"12\""), std::string::npos) << hatched;
+  EXPECT_NE(svg.find("id=\"gap-hatch\""), std::string::npos);
+
+  // The scale reads in mm from the map's least to its largest gap, g marked on it.
+  ASSERT_NE(svg.find("id=\"gap-scale\""), std::string::npos);
+  EXPECT_EQ(elementText(svg, "gap-scale-tick-0"), "0.00");
+  EXPECT_EQ(elementText(svg, "gap-scale-tick-4"), "0.95");
+  EXPECT_EQ(elementText(svg, "gap-scale-tick-8"), "1.90");
+  EXPECT_NE(svg.find("id=\"gap-scale-g\""), std::string::npos);
+  EXPECT_NE(elementText(svg, "gap-scale-no-verdict").find("no contact verdict"), std::string::npos);
+  // Columns 0-3 and 5 of 16 verdict columns are in contact: 15 of 48 cells.
+  EXPECT_EQ(elementText(svg, "contact-ratio"), "contact at gap ≤ 0.50 mm: 31.2 % of 48 cells");
+
+  EXPECT_EQ(elementText(svg, "title-lean"),
+            "lean 0.125 mrad (0.75 mm at N+1&apos;s top, 6000 mm up) · twist 0.0125°");
+  const std::string placed = elementText(svg, "title-placement");
+  EXPECT_NE(placed.find("seated, rule least_squares_corners"), std::string::npos) << placed;
+  EXPECT_NE(placed.find("180°"), std::string::npos) << placed;
+  EXPECT_NE(placed.find("AMBIGUOUS"), std::string::npos) << placed;
+  for (const json& pair : report["pairs"]) {
+    const std::string corner = pair["corner"].get<std::string>();
+    EXPECT_EQ(elementText(svg, "seated-" + corner),
+              "in-plane " + fixed(pair["in_plane_mm"].get<double>(), 2) + " mm · gap " +
+                  fixed(pair["gap_mm"].get<double>(), 2) + " mm");
+  }
+}
+
+TEST(PlotTest, SiteCheckHasNoGapMapScaleOrLean) {
+  const Check check = makeCheck(kOneOut);
+  ASSERT_EQ(check.report["placement"]["mode"], "site");
+  const std::string svg = checkPlotSvg(check.report, check.upper_face, check.lower_face);
+  for (const char* id : {"gap-map", "gap-scale", "gap-hatch", "title-lean", "title-placement",
+                         "contact-ratio", "seated-top_right"})
+    EXPECT_EQ(svg.find(std::string("id=\"") + id + "\""), std::string::npos) << id;
+  EXPECT_NE(elementText(svg, "frame").find("N+1 projected onto it"), std::string::npos);
+}
+
 TEST(PlotTest, CheckPictureRefusesAnotherDocument) {
   EXPECT_THROW((void)checkPlotSvg(json{{"state", "pending"}}, nullptr, nullptr), engine::Error);
   Check check = makeCheck(kOneOut);

@@ -232,6 +232,45 @@ async function main() {
     assert.equal(tolerance, `${report.tolerance_mm.toFixed(2)} mm`);
   });
 
+  // The placement of N+1 on N and the predicted contact, as the report gives them.
+  const shownPlacement = await page.$eval(`${card} p.placement`, (p) => {
+    const text = (cls) => (p.querySelector(`.${cls}`) ? p.querySelector(`.${cls}`).textContent : null);
+    return {
+      mode: text('mode'),
+      rule: text('rule'),
+      lean: text('lean'),
+      leanTop: text('lean-top'),
+      twist: text('twist'),
+      orientation: text('orientation'),
+      ambiguous: p.querySelector('.ambiguous').classList.contains('yes'),
+      ambiguousText: text('ambiguous'),
+      contact: text('contact-ratio'),
+    };
+  });
+  check('the placement: mode, rule, lean, twist, orientation and ambiguity as in the report', () => {
+    const pl = report.placement;
+    assert.equal(shownPlacement.mode, pl.mode);
+    assert.equal(shownPlacement.rule, pl.mode === 'seated' ? pl.rule : null);
+    assert.equal(shownPlacement.lean, `${pl.lean_mrad.toFixed(3)} mrad`);
+    assert.equal(shownPlacement.leanTop, `${pl.lean_mm_at_top.toFixed(2)} mm`);
+    assert.equal(shownPlacement.twist, `${pl.twist_deg.toFixed(4)}°`);
+    assert.equal(shownPlacement.orientation, `${pl.orientation.chosen_deg.toFixed(0)}°`);
+    assert.equal(shownPlacement.ambiguous, pl.orientation.ambiguous);
+    assert.match(shownPlacement.ambiguousText, pl.orientation.ambiguous ? /^ambiguous/ : /^(unambiguous|as the files lie)$/);
+  });
+  check('the contact ratio at g as in the report', () => {
+    const ratio = report.joint.contact_ratio;
+    assert.equal(shownPlacement.contact, ratio === null ? 'no cell has a verdict' : `${(100 * ratio).toFixed(1)} %`);
+  });
+  const seatedColumns = await page.$$eval(`${card} table.corners tbody tr`, (trs) =>
+    trs.map((tr) => [9, 10].map((i) => tr.cells[i].textContent)),
+  );
+  check('the corner table gives each corner\'s in-plane step and gap as in the report', () => {
+    for (const [i, pair] of report.pairs.entries()) {
+      assert.deepEqual(seatedColumns[i], [pair.in_plane_mm.toFixed(2), pair.gap_mm.toFixed(2)]);
+    }
+  });
+
   const src = await shownPicture(page, `${card} img`);
   check('the picture is shown from a blob: URL', () => assert.match(src, /^blob:/));
   const size = await page.$eval(`${card} img`, (img) => ({ shown: img.width, natural: img.naturalWidth }));
