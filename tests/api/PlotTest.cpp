@@ -217,7 +217,7 @@ TEST(PlotTest, SeatedCheckDrawsTheGapMapItsScaleTheSeatedErrorsAndTheLean) {
   const std::string svg = checkPlotSvg(report, check.upper_face, check.lower_face);
   EXPECT_TRUE(wellFormedXml(svg));
 
-  // 48 cells with a verdict over 8 colour steps of 0.2375 mm from 0 to 1.9 mm; the 12 cells
+  // 48 cells with a verdict over 8 even colour steps from 0 to 1.9 mm; the 12 cells
   // of columns 4, 9, 14 and 19 hatched.
   ASSERT_NE(svg.find("id=\"gap-map\""), std::string::npos);
   std::size_t coloured = 0;
@@ -231,7 +231,8 @@ TEST(PlotTest, SeatedCheckDrawsTheGapMapItsScaleTheSeatedErrorsAndTheLean) {
   EXPECT_EQ(coloured, 48U);
   const std::string first = openTag(svg, "gap-step-0");
   EXPECT_NE(first.find("data-min-mm=\"0.000\""), std::string::npos) << first;
-  EXPECT_NE(first.find("data-max-mm=\"0.237\""), std::string::npos) << first;
+  EXPECT_NE(first.find("data-max-mm=\"" + fixed(0.1 * 19 / 8, 3) + "\""), std::string::npos)
+      << first;
   const std::string hatched = openTag(svg, "gap-no-verdict");
   EXPECT_NE(hatched.find("url(#gap-hatch)"), std::string::npos) << hatched;
   EXPECT_NE(hatched.find("data-cells=\"12\""), std::string::npos) << hatched;
