@@ -23,31 +23,6 @@ DesignFace asymmetric() {
   return d;
 }
 
-/// Brute-force reference: residuals of the 2-D least-squares fit of `next` onto `base`,
-/// the turn found by an exhaustive search.
-std::array<Eigen::Vector2d, 4> lsResiduals(const std::array<Eigen::Vector2d, 4>& next,
-                                           const std::array<Eigen::Vector2d, 4>& base) {
-  double best = std::numeric_limits<double>::infinity();
-  std::array<Eigen::Vector2d, 4> out{};
-  for (int k = -20000; k <= 20000; ++k) {
-    const double a = 1e-7 * k;
-    const Eigen::Matrix2d r = Eigen::Rotation2Dd(a).toRotationMatrix();
-    Eigen::Vector2d t = Eigen::Vector2d::Zero();
-    for (std::size_t j = 0; j < 4; ++j) t += 0.25 * (base[j] - r * next[j]);
-    double s = 0.0;
-    std::array<Eigen::Vector2d, 4> res{};
-    for (std::size_t j = 0; j < 4; ++j) {
-      res[j] = r * next[j] + t - base[j];
-      s += res[j].squaredNorm();
-    }
-    if (s < best) {
-      best = s;
-      out = res;
-    }
-  }
-  return out;
-}
-
 class SeatedTurns : public ::testing::TestWithParam<double> {};
 
 TEST_P(SeatedTurns, InPlaneErrorsMatchTheLeastSquaresReferenceInAnyFrame) {
@@ -66,7 +41,8 @@ TEST_P(SeatedTurns, InPlaneErrorsMatchTheLeastSquaresReferenceInAnyFrame) {
   const AssemblyReport report = checkAssembly(upper, lower, {});
   EXPECT_FALSE(report.placement.orientation.ambiguous);
   EXPECT_GT(report.placement.orientation.margin, 3.0);
-  const auto expected = lsResiduals(fixture::designCorners(n1), fixture::designCorners(n));
+  const auto expected =
+      fixture::leastSquaresResiduals(fixture::designCorners(n1), fixture::designCorners(n));
   for (const CornerName c : kCornerNames) {
     const auto j = static_cast<std::size_t>(c);
     // N's plan frame is the design frame here, so the names are the design's.
@@ -114,7 +90,8 @@ TEST(AssemblyCheckSeated, SymmetricSectionIsAmbiguousAndTheHintsDecide) {
   EXPECT_TRUE(hinted.placement.orientation.ambiguous);
   EXPECT_TRUE(hinted.placement.orientation.hint_used);
   // The off corner is N's top_right: only it carries the error (spread by the fit).
-  const auto expected = lsResiduals(fixture::designCorners(d), fixture::designCorners(base_design));
+  const auto expected = fixture::leastSquaresResiduals(fixture::designCorners(d),
+                                                       fixture::designCorners(base_design));
   for (std::size_t j = 0; j < 4; ++j)
     EXPECT_NEAR(hinted.pairs[j].in_plane_mm, expected[j].norm(), 1e-3) << j;
   // The hint given the other way round picks the other turn.

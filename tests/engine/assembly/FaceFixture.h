@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <vector>
 
 namespace towerscan::engine::fixture {
@@ -119,6 +120,31 @@ inline Eigen::Isometry3d placement(double yaw_deg, double tilt_deg,
   m.rotate(Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()));
   m.pretranslate(shift_mm);
   return m;
+}
+
+/// Brute-force reference: residuals of the 2-D least-squares fit of `next` onto `base`, the
+/// turn found by an exhaustive search over [-steps, steps] × step_rad.
+inline std::array<Eigen::Vector2d, 4> leastSquaresResiduals(
+    const std::array<Eigen::Vector2d, 4>& next, const std::array<Eigen::Vector2d, 4>& base,
+    int steps = 20000, double step_rad = 1e-7) {
+  double best = std::numeric_limits<double>::infinity();
+  std::array<Eigen::Vector2d, 4> out{};
+  for (int k = -steps; k <= steps; ++k) {
+    const Eigen::Matrix2d r = Eigen::Rotation2Dd(step_rad * k).toRotationMatrix();
+    Eigen::Vector2d t = Eigen::Vector2d::Zero();
+    for (std::size_t j = 0; j < 4; ++j) t += 0.25 * (base[j] - r * next[j]);
+    double s = 0.0;
+    std::array<Eigen::Vector2d, 4> res{};
+    for (std::size_t j = 0; j < 4; ++j) {
+      res[j] = r * next[j] + t - base[j];
+      s += res[j].squaredNorm();
+    }
+    if (s < best) {
+      best = s;
+      out = res;
+    }
+  }
+  return out;
 }
 
 }  // namespace towerscan::engine::fixture

@@ -5,6 +5,8 @@
 #include "engine/pipeline/Analyze.h"
 #include "engine/synth/SegmentSynth.h"
 
+#include "tests/engine/assembly/FaceFixture.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -37,24 +39,7 @@ std::array<Eigen::Vector2d, 4> truthResiduals(const SynthPair& pair) {
     base[j] = f.toPlan(pair.upper.face.corners_mm[j]);
     next[j] = f.toPlan(pair.lower.face.corners_mm[j]);
   }
-  double best = std::numeric_limits<double>::infinity();
-  std::array<Eigen::Vector2d, 4> out{};
-  for (int k = -50000; k <= 50000; ++k) {
-    const Eigen::Matrix2d r = Eigen::Rotation2Dd(2e-7 * k).toRotationMatrix();
-    Eigen::Vector2d t = Eigen::Vector2d::Zero();
-    for (std::size_t j = 0; j < 4; ++j) t += 0.25 * (base[j] - r * next[j]);
-    double s = 0.0;
-    std::array<Eigen::Vector2d, 4> res{};
-    for (std::size_t j = 0; j < 4; ++j) {
-      res[j] = r * next[j] + t - base[j];
-      s += res[j].squaredNorm();
-    }
-    if (s < best) {
-      best = s;
-      out = res;
-    }
-  }
-  return out;
+  return fixture::leastSquaresResiduals(next, base, 50000, 2e-7);
 }
 
 TEST(SeatingSynth, SeatedInPlaneErrorsMatchTruthAtEveryTurn) {
