@@ -3,6 +3,8 @@
 // whose density varies with the stations, so it leans toward the densest cells.
 #include "engine/assembly/JointGeometry.h"
 
+#include "engine/assembly/HeightPlane.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -56,14 +58,7 @@ FaceQuality faceQuality(const FaceAnalysis& face, std::size_t min_cell_points) {
   }
   q.cells = pts.size();
   if (pts.size() >= 3) {
-    Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
-    for (const auto& p : pts) {
-      const Eigen::Vector3d row(p.x(), p.y(), 1.0);
-      a += row * row.transpose();
-      b += row * p.z();
-    }
-    const Eigen::Vector3d plane = a.ldlt().solve(b);
+    const Eigen::Vector3d plane = fitHeightPlane(pts);
     std::vector<double> residuals;
     double ss = 0.0;
     for (const auto& p : pts) {

@@ -10,6 +10,8 @@
 //   sample, which holds the walls and ribs) has steel of the other face within a radius.
 #include "engine/assembly/Seating.h"
 
+#include "engine/assembly/HeightPlane.h"
+
 #include "engine/core/Error.h"
 #include "engine/corners/CornerTypes.h"
 #include "engine/spatial/KdTree.h"
@@ -146,14 +148,7 @@ Rigid2d minimax(const std::array<Eigen::Vector2d, 4>& next,
 
 // Least-squares plane z = s·(x, y) + o, and its largest residual.
 std::tuple<Eigen::Vector2d, double, double> fitPlane(const std::vector<Eigen::Vector3d>& pts) {
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) {
-    const Eigen::Vector3d row(p.x(), p.y(), 1.0);
-    a += row * row.transpose();
-    b += row * p.z();
-  }
-  const Eigen::Vector3d x = a.ldlt().solve(b);
+  const Eigen::Vector3d x = fitHeightPlane(pts);
   double worst = 0.0;
   for (const auto& p : pts)
     worst = std::max(worst, std::abs(x.x() * p.x() + x.y() * p.y() + x.z() - p.z()));
