@@ -30,11 +30,6 @@ enable_testing()
 add_subdirectory(engine)
 add_subdirectory(storage)
 add_subdirectory(api)
-if(TOWERSCAN_SANITIZE)
-  # GCC 12 under ASan sees libstdc++'s std::regex std::function members (Http.cpp) as maybe
-  # uninitialized: a false positive in the standard library's headers, not in our code.
-  target_compile_options(towerscan_api PRIVATE -Wno-maybe-uninitialized)
-endif()
 add_subdirectory(server)
 add_subdirectory(tests)
 add_subdirectory(bench)
