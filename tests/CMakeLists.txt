@@ -53,9 +53,3 @@ set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 180)
 add_test(NAME docs_walkthrough
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/docs/walkthrough_test.sh $<TARGET_FILE:towerscan>)
 set_tests_properties(docs_walkthrough PROPERTIES TIMEOUT 360)
-if(TOWERSCAN_SANITIZE)
-  # GCC 12 under ASan flags std::regex's std::function (libstdc++) as maybe uninitialized.
-  foreach(suite api_tests e2e_tests engine_tests)
-    target_compile_options(${suite} PRIVATE -Wno-maybe-uninitialized)
-  endforeach()
-endif()
