@@ -16,7 +16,9 @@ endif()
 
 option(TOWERSCAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(TOWERSCAN_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -g1: line tables are all a sanitizer report needs; full debug info of the PCL and CGAL
+  # templates doubles the compile and link time of this build.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 option(TOWERSCAN_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang only)" OFF)
