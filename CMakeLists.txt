@@ -17,7 +17,7 @@ endif()
 option(TOWERSCAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(TOWERSCAN_SANITIZE)
   # -g1: line tables are all a sanitizer report needs; full debug info of the PCL and CGAL
-  # templates doubles the compile and link time of this build.
+  # templates costs 60 % more compile time (Denoise.cpp: 82 s against 51 s of CPU, 25 MB against 11 MB).
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
