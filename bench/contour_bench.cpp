@@ -7,6 +7,7 @@
 
 #include "engine/contours/AlphaShape.h"
 #include "engine/contours/RasterContour.h"
+#include "engine/core/Statistics.h"
 #include "engine/metrics/ContourMetrics.h"
 #include "engine/synth/SegmentSynth.h"
 
@@ -23,6 +24,7 @@
 namespace {
 
 using towerscan::engine::ContourResult;
+using towerscan::engine::median;
 using towerscan::engine::Ring;
 
 struct Rect {
@@ -88,11 +90,6 @@ double threadCpuMs() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
 }
 
 /// Wall time as the stage reports it (median and best) and this thread's CPU time

@@ -8,6 +8,7 @@
 //                          [--uploaders 4] [--pollers 50]
 
 #include "bench/support/ServeProcess.h"
+#include "engine/core/Statistics.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -34,10 +35,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
 namespace bench = towerscan::bench;
-using bench::percentile;
 using bench::rssKb;
 using bench::slurp;
 using bench::startServe;
+using towerscan::engine::quantile;
 
 // A PLY that declares one vertex and carries `bytes` in all: its job reads 12 bytes and
 // ends at once, so the uploads load the server's streaming path, not the engine.
@@ -202,8 +203,8 @@ int main(int argc, char** argv) {
   std::printf("uploads: %d done, %.0f MB in %.1f s = %.0f MB/s in all; analyses: %d done\n",
               uploads_done.load(), static_cast<double>(uploaded_bytes.load()) / 1e6, elapsed,
               static_cast<double>(uploaded_bytes.load()) / 1e6 / elapsed, analyses_done.load());
-  std::printf("polls: %zu, p50 %.2f ms, p99 %.2f ms, max %.2f ms\n", all.size(),
-              percentile(all, 0.5), percentile(all, 0.99), percentile(all, 1.0));
+  std::printf("polls: %zu, p50 %.2f ms, p99 %.2f ms, max %.2f ms\n", all.size(), quantile(all, 0.5),
+              quantile(all, 0.99), quantile(all, 1.0));
   std::printf("failed requests: %d\n", failed.load());
   for (const auto& f : failure_examples) std::printf("  e.g. %s\n", f.c_str());
   std::printf("server VmRSS: %.1f MB idle, %.1f MB peak\n", static_cast<double>(rss_idle) / 1024.0,

@@ -8,6 +8,7 @@
 // PAIR_DIR holds upper.ply, lower.ply and truth.json from `towerscan synth PAIR_DIR`.
 
 #include "bench/support/ServeProcess.h"
+#include "engine/core/Statistics.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -34,10 +35,10 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 namespace fs = std::filesystem;
 namespace bench = towerscan::bench;
-using bench::percentile;
 using bench::rssKb;
 using bench::slurp;
 using bench::startServe;
+using towerscan::engine::quantile;
 
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();

@@ -5,6 +5,7 @@
 //   build/bench/service_bench build/towerscan [--upload-mb 500] [--pollers 50] [--poll-s 5]
 
 #include "bench/support/ServeProcess.h"
+#include "engine/core/Statistics.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -31,10 +32,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
 namespace bench = towerscan::bench;
-using bench::percentile;
 using bench::rssKb;
 using bench::slurp;
 using bench::startServe;
+using towerscan::engine::quantile;
 
 // A binary PLY whose header declares `points` float xyz vertices, streamed in 1 MiB chunks.
 std::string plyHeader(std::uint64_t points) {
@@ -176,13 +177,13 @@ int main(int argc, char** argv) {
   std::printf(
       "polls: %zu in %d s by %d pollers (%d while the job was running), %d failed; "
       "p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
-      all.size(), poll_s, pollers, running_seen.load(), failures.load(), percentile(all, 0.5),
-      percentile(all, 0.99), percentile(all, 1.0));
+      all.size(), poll_s, pollers, running_seen.load(), failures.load(), quantile(all, 0.5),
+      quantile(all, 0.99), quantile(all, 1.0));
   std::vector<double> running;
   for (const auto& l : running_latencies) running.insert(running.end(), l.begin(), l.end());
   std::printf("polls answered 'running': %zu; p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
-              running.size(), percentile(running, 0.5), percentile(running, 0.99),
-              percentile(running, 1.0));
+              running.size(), quantile(running, 0.5), quantile(running, 0.99),
+              quantile(running, 1.0));
 
   std::vector<std::pair<double, double>> slowest;
   for (const auto& l : timed) slowest.insert(slowest.end(), l.begin(), l.end());
@@ -206,7 +207,7 @@ int main(int argc, char** argv) {
     served.push_back(std::stod(line.substr(ms_start + 1, ms_end - ms_start - 1)));
   }
   std::printf("server-side poll time: %zu logged, p99 %.2f ms, max %.2f ms\n", served.size(),
-              percentile(served, 0.99), percentile(served, 1.0));
+              quantile(served, 0.99), quantile(served, 1.0));
   fs::remove_all(dir);
   return 0;
 }

@@ -1,6 +1,6 @@
 #pragma once
-/// What the service benches share: a real `towerscan serve` started on a free port, its
-/// resident memory, and percentiles of measured times.
+/// What the service benches share: a real `towerscan serve` started on a free port and its
+/// resident memory (percentiles of measured times: engine/core/Statistics.h).
 
 #include <sys/types.h>
 
@@ -23,9 +23,6 @@ struct ServeProcess {
 
 /// VmRSS of `pid` in KiB, -1 when it cannot be read.
 [[nodiscard]] long rssKb(pid_t pid);
-
-/// The p-quantile (0..1, nearest rank below) of `values`; 0 for none.
-[[nodiscard]] double percentile(std::vector<double> values, double p);
 
 /// A whole file as bytes; empty when it cannot be read.
 [[nodiscard]] std::string slurp(const std::filesystem::path& path);

@@ -17,6 +17,7 @@
 #include "engine/corners/LineFitCorners.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 
 #include <opencv2/imgproc.hpp>
@@ -61,12 +62,6 @@ struct LineFit {
   double s_min = 0.0;
   double s_max = 0.0;
 };
-
-double median(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
 
 /// IRLS with Tukey weights of e on (1, s) or (1, s, h).
 LineFit robustFit(const std::vector<Sample>& samples, bool with_height, int iterations) {
@@ -221,23 +216,15 @@ std::array<Eigen::Vector2d, 4> initialCorners(const std::vector<Eigen::Vector2d>
     pu[i] = u.dot(boundary[i] - mean);
     pw[i] = w.dot(boundary[i] - mean);
   }
-  std::sort(pu.begin(), pu.end());
-  std::sort(pw.begin(), pw.end());
-  const auto at = [](const std::vector<double>& v_sorted, double q) {
-    return v_sorted[static_cast<std::size_t>(q * static_cast<double>(v_sorted.size() - 1))];
-  };
-  const double u0 = at(pu, 0.005);
-  const double u1 = at(pu, 0.995);
-  const double w0 = at(pw, 0.005);
-  const double w1 = at(pw, 0.995);
+  const double u0 = quantile(pu, 0.005);
+  const double u1 = quantile(pu, 0.995);
+  const double w0 = quantile(pw, 0.005);
+  const double w1 = quantile(pw, 0.995);
   return {mean + u0 * u + w0 * w, mean + u1 * u + w0 * w, mean + u1 * u + w1 * w,
           mean + u0 * u + w1 * w};
 }
 
-}  // namespace
-
-CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& params) {
-  const Stopwatch watch;
+void validate(const CornerInput& input, const LineFitParams& params) {
   const auto& boundary = input.outer_boundary_mm;
   if (boundary.size() < 16) {
     throw Error("corners", "face does not have four sides: only " +
@@ -252,160 +239,239 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
   if (std::abs(input.plane.normal.dot(input.frame.z_axis)) < 0.5) {
     throw Error("corners", "face plane is not across the frame's z axis");
   }
+}
 
-  // Wall candidates once, out to the fallback band: plan position and height above the
-  // face plane.
+/// Wall candidates once, out to the fallback band: plan position (in e, s) and height
+/// above the face plane.
+std::vector<Sample> wallCandidates(const CornerInput& input, const LineFitParams& params) {
   std::vector<Sample> wall_points;
-  const bool all_points = input.cloud != nullptr && input.wall_indices.empty();
-  if (input.cloud != nullptr) {
-    const Cloud& cloud = *input.cloud;
-    const auto take = [&](std::size_t i) {
-      const Eigen::Vector3d p = cloud.world(i);
-      const double h = input.plane.signedDistance(p);
-      if (std::abs(h) < params.band_near_mm || std::abs(h) > params.fallback_band_far_mm) return;
-      if (input.body_side != 0 && h * input.body_side < 0.0) return;
-      const Eigen::Vector2d q = input.frame.toPlan(p);
-      wall_points.push_back({q.x(), q.y(), h});
-    };
-    const std::size_t total = input.wall_indices.empty() ? cloud.size() : input.wall_indices.size();
-    const std::size_t read = std::min(total, std::max<std::size_t>(1, params.max_wall_points));
-    for (std::size_t k = 0; k < read; ++k) {
-      const std::size_t j = read == total ? k : k * total / read;
-      if (input.wall_indices.empty()) {
-        take(j);
-        continue;
-      }
-      const auto i = input.wall_indices[j];
-      if (i >= cloud.size()) throw Error("corners", "wall index out of range");
-      take(i);
+  if (input.cloud == nullptr) return wall_points;
+  const Cloud& cloud = *input.cloud;
+  const auto take = [&](std::size_t i) {
+    const Eigen::Vector3d p = cloud.world(i);
+    const double h = input.plane.signedDistance(p);
+    if (std::abs(h) < params.band_near_mm || std::abs(h) > params.fallback_band_far_mm) return;
+    if (input.body_side != 0 && h * input.body_side < 0.0) return;
+    const Eigen::Vector2d q = input.frame.toPlan(p);
+    wall_points.push_back({q.x(), q.y(), h});
+  };
+  const std::size_t total = input.wall_indices.empty() ? cloud.size() : input.wall_indices.size();
+  const std::size_t read = std::min(total, std::max<std::size_t>(1, params.max_wall_points));
+  for (std::size_t k = 0; k < read; ++k) {
+    const std::size_t j = read == total ? k : k * total / read;
+    if (input.wall_indices.empty()) {
+      take(j);
+      continue;
+    }
+    const auto i = input.wall_indices[j];
+    if (i >= cloud.size()) throw Error("corners", "wall index out of range");
+    take(i);
+  }
+  return wall_points;
+}
+
+/// What the sides are fitted to, in plan coordinates (e = x, s = y) and height.
+struct Candidates {
+  std::vector<Sample> boundary;  ///< h = 0
+  std::vector<Sample> wall;      ///< out to the fallback band
+  std::vector<Sample> near;      ///< the wall candidates within band_far_mm
+  bool all_points = false;       ///< no wall planes given: every band point is a candidate
+};
+
+/// The points of `plan` within `inward` .. `outward` across the side and `usable` along it
+/// from its middle, in the side's frame.
+std::vector<Sample> sideBand(const std::vector<Sample>& plan, const SideFrame& side, double usable,
+                             double inward, double outward) {
+  std::vector<Sample> out;
+  for (const auto& p : plan) {
+    const Eigen::Vector2d d = Eigen::Vector2d(p.e, p.s) - side.origin;
+    const double e = side.outward.dot(d);
+    const double s = side.along.dot(d);
+    if (e >= -inward && e <= outward && std::abs(s) <= usable) out.push_back({e, s, p.h});
+  }
+  return out;
+}
+
+/// The share of the side's usable length that the successful fits cover.
+double coverage(const LineFit& edge_fit, const LineFit& wall_fit, double usable) {
+  double s_min = std::numeric_limits<double>::infinity();
+  double s_max = -std::numeric_limits<double>::infinity();
+  for (const LineFit* f : std::array<const LineFit*, 2>{&edge_fit, &wall_fit}) {
+    if (!f->ok) continue;
+    s_min = std::min(s_min, f->s_min);
+    s_max = std::max(s_max, f->s_max);
+  }
+  return usable > 0.0 && s_max > s_min ? (s_max - s_min) / (2.0 * usable) : 0.0;
+}
+
+/// One side's line (c, a) with its covariance, and the figures the result reports.
+struct SideLine {
+  Eigen::Vector2d line = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Identity();
+  bool used_wall = false;
+  std::size_t support = 0;
+  double rms_mm = 0.0;
+};
+
+/// The boundary and wall estimates fused by their covariances, or the one that exists.
+SideLine fuseSide(const LineFit& edge_fit, const LineFit& wall_fit, bool far_wall,
+                  const std::vector<Sample>& edge, double usable, const std::string& name,
+                  const LineFitParams& params, std::vector<std::string>& warnings) {
+  SideLine out;
+  Eigen::Matrix2d edge_cov = edge_fit.cov;
+  const double floor_mm = std::max(params.boundary_floor_mm, 0.5 * alongSpacing(edge));
+  edge_cov(0, 0) += floor_mm * floor_mm;
+  // The same bias can differ from end to end of the side, which tilts the line.
+  if (usable > 0.0) edge_cov(1, 1) += (floor_mm / usable) * (floor_mm / usable);
+  if (edge_fit.ok && wall_fit.ok) {
+    const Eigen::Matrix2d ie = edge_cov.inverse();
+    const Eigen::Matrix2d iw = wall_fit.cov.inverse();
+    out.cov = (ie + iw).inverse();
+    out.line = out.cov * (ie * edge_fit.x + iw * wall_fit.x);
+    const double gap = edge_fit.x[0] - wall_fit.x[0];
+    if (std::abs(gap) > params.max_boundary_gap_mm) {
+      warnings.push_back("corners: the " + name + " side's boundary and side wall differ by " +
+                         std::to_string(gap) + " mm");
+    }
+  } else if (wall_fit.ok) {
+    out.cov = wall_fit.cov;
+    out.line = wall_fit.x;
+    if (far_wall) {
+      out.cov(0, 0) += params.fallback_sigma_mm * params.fallback_sigma_mm;
+      warnings.push_back("corners: the " + name +
+                         " side has too little boundary or side wall near the face; its "
+                         "line is its side wall up to " +
+                         std::to_string(static_cast<int>(params.fallback_band_far_mm)) +
+                         " mm off the face, extrapolated (lower confidence)");
+    }
+  } else {
+    out.cov = edge_cov;
+    out.line = edge_fit.x;
+  }
+  out.used_wall = wall_fit.ok;
+  out.support = (edge_fit.ok ? edge_fit.inliers : 0) + (wall_fit.ok ? wall_fit.inliers : 0);
+  out.rms_mm = wall_fit.ok ? wall_fit.rms_mm : edge_fit.rms_mm;
+  return out;
+}
+
+/// Side k's line from the boundary and the wall near the face, or from its wall further
+/// off when those cover too little of it.
+SideLine fitSide(const SideFrame& side, std::size_t k, bool first_pass, const Candidates& points,
+                 const LineFitParams& params, std::vector<std::string>& warnings) {
+  const double margin = std::min(params.corner_margin_mm, 0.2 * 2.0 * side.half_length_mm);
+  const double usable = side.half_length_mm - margin;
+  // The first, boundary-based estimate can be far off the wall (a sparse or
+  // rasterised boundary): search the walls wider on the first pass.
+  const double wall_out = first_pass ? params.outward_search_mm : params.side_tolerance_mm;
+  const std::vector<Sample> edge =
+      sideBand(points.boundary, side, usable, params.side_tolerance_mm, params.side_tolerance_mm);
+  // Without wall planes every band point is a candidate, inner plate surfaces seen
+  // through the open end too: those lie inside the boundary, the outer wall outside.
+  const double wall_in = points.all_points ? params.side_tolerance_mm : wall_out;
+  const std::vector<Sample> wall = sideBand(points.near, side, usable, wall_in, wall_out);
+
+  LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
+  LineFit wall_fit = wall.size() >= params.min_wall_points
+                         ? robustFit(wall, true, params.irls_iterations)
+                         : LineFit{};
+  const std::string name = kSideNames[k];
+  // Too little near the face: the side's wall further off, alone (a short stub of
+  // boundary would only pull it).
+  bool far_wall = false;
+  if (coverage(edge_fit, wall_fit, usable) < params.min_coverage) {
+    const LineFit far_fit = farWallFit(
+        sideBand(points.wall, side, usable, params.side_tolerance_mm, params.fallback_search_mm),
+        params);
+    if (far_fit.ok && far_fit.s_max - far_fit.s_min >= params.min_coverage * 2.0 * usable) {
+      edge_fit = LineFit{};
+      wall_fit = far_fit;
+      far_wall = true;
     }
   }
-  // The side loops below read only what lies within band_far_mm; the fallback reads all.
-  std::vector<Sample> near_points;
-  for (const auto& p : wall_points)
-    if (std::abs(p.h) <= params.band_far_mm) near_points.push_back(p);
+  if (!edge_fit.ok && !wall_fit.ok) {
+    throw Error("corners",
+                "face does not have four sides: no line found along the " + name + " side");
+  }
+  const double covered = coverage(edge_fit, wall_fit, usable);
+  if (covered < params.min_coverage) {
+    throw Error("corners", "face does not have four sides: the " + name + " side is covered " +
+                               std::to_string(static_cast<int>(100.0 * covered)) +
+                               " % of its length");
+  }
+  return fuseSide(edge_fit, wall_fit, far_wall, edge, usable, name, params, warnings);
+}
+
+/// Corner k, where sides k − 1 and k meet, with its uncertainty J·C·Jᵀ (a numerical
+/// Jacobian of the intersection over (c, a) of both lines); warns when it is not square.
+Corner cornerAt(std::size_t k, const std::array<SideFrame, 4>& sides,
+                const std::array<SideLine, 4>& lines, const std::array<Eigen::Vector2d, 4>& corners,
+                const CornerInput& input, std::vector<std::string>& warnings) {
+  const std::size_t prev = (k + 3) % 4;
+  Eigen::Matrix<double, 2, 4> jac;
+  const std::array<double, 2> step = {1e-3, 1e-6};
+  for (int j = 0; j < 4; ++j) {
+    Eigen::Vector2d x1 = lines[prev].line;
+    Eigen::Vector2d x2 = lines[k].line;
+    const auto jj = static_cast<Eigen::Index>(j % 2);
+    const double h = step[static_cast<std::size_t>(j % 2)];
+    (j < 2 ? x1 : x2)[jj] += h;
+    jac.col(j) = (intersect(sides[prev], x1, sides[k], x2) - corners[k]) / h;
+  }
+  Eigen::Matrix4d cov = Eigen::Matrix4d::Zero();
+  cov.topLeftCorner<2, 2>() = lines[prev].cov;
+  cov.bottomRightCorner<2, 2>() = lines[k].cov;
+  const Eigen::Matrix2d corner_cov = jac * cov * jac.transpose();
+  Corner corner;
+  corner.plan_mm = corners[k];
+  corner.position_mm = liftToPlane(input.frame, input.plane, corners[k]);
+  corner.uncertainty_mm = std::sqrt(std::max(corner_cov.trace(), 0.0));
+  const Eigen::Vector2d a = (corners[prev] - corners[k]).normalized();
+  const Eigen::Vector2d b = (corners[(k + 1) % 4] - corners[k]).normalized();
+  const double angle_deg = std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  if (std::abs(angle_deg - 90.0) > 5.0) {
+    warnings.push_back("corners: " + std::string(cornerLabel(kCornerNames[k])) + " is " +
+                       std::to_string(angle_deg) + " degrees, not square");
+  }
+  return corner;
+}
+
+}  // namespace
+
+CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& params) {
+  const Stopwatch watch;
+  validate(input, params);
+  const auto& boundary = input.outer_boundary_mm;
+  Candidates points;
+  points.all_points = input.cloud != nullptr && input.wall_indices.empty();
+  points.wall = wallCandidates(input, params);
+  // The side loops read only what lies within band_far_mm; the fallback reads all.
+  for (const auto& p : points.wall)
+    if (std::abs(p.h) <= params.band_far_mm) points.near.push_back(p);
+  points.boundary.reserve(boundary.size());
+  for (const auto& p : boundary) points.boundary.push_back({p.x(), p.y(), 0.0});
 
   CornerResult result;
   std::array<Eigen::Vector2d, 4> corners = initialCorners(boundary);
   std::array<SideFrame, 4> sides;
-  std::array<Eigen::Vector2d, 4> lines;
-  std::array<Eigen::Matrix2d, 4> covs;
-  std::array<bool, 4> used_wall{};
+  std::array<SideLine, 4> lines;
   std::vector<std::string> warnings;
-  double sum_rms2 = 0.0;
   // Two passes: the second starts from the first's corners, so the side bands are
   // centred on the true sides even when the first rectangle was off.
   for (int pass = 0; pass < 2; ++pass) {
     sides = sidesFromCorners(corners);
     warnings.clear();
-    sum_rms2 = 0.0;
     for (std::size_t k = 0; k < 4; ++k) {
-      const SideFrame& side = sides[k];
-      const double margin = std::min(params.corner_margin_mm, 0.2 * 2.0 * side.half_length_mm);
-      const double usable = side.half_length_mm - margin;
-      // The first, boundary-based estimate can be far off the wall (a sparse or
-      // rasterised boundary): search the walls wider on the first pass.
-      const double wall_out = pass == 0 ? params.outward_search_mm : params.side_tolerance_mm;
-      const auto local = [&](double x, double y, double h, double inward, double outward,
-                             std::vector<Sample>& out) {
-        const Eigen::Vector2d d = Eigen::Vector2d(x, y) - side.origin;
-        const double e = side.outward.dot(d);
-        const double s = side.along.dot(d);
-        if (e >= -inward && e <= outward && std::abs(s) <= usable) out.push_back({e, s, h});
-      };
-      std::vector<Sample> edge;
-      for (const auto& p : boundary) {
-        local(p.x(), p.y(), 0.0, params.side_tolerance_mm, params.side_tolerance_mm, edge);
-      }
-      std::vector<Sample> wall;
-      // Without wall planes every band point is a candidate, inner plate surfaces seen
-      // through the open end too: those lie inside the boundary, the outer wall outside.
-      const double wall_in = all_points ? params.side_tolerance_mm : wall_out;
-      for (const auto& p : near_points) local(p.e, p.s, p.h, wall_in, wall_out, wall);
-
-      LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
-      LineFit wall_fit = wall.size() >= params.min_wall_points
-                             ? robustFit(wall, true, params.irls_iterations)
-                             : LineFit{};
-      const std::string name = kSideNames[k];
-      const auto coverage = [&] {
-        double s_min = std::numeric_limits<double>::infinity();
-        double s_max = -std::numeric_limits<double>::infinity();
-        for (const LineFit* f : std::array<const LineFit*, 2>{&edge_fit, &wall_fit}) {
-          if (!f->ok) continue;
-          s_min = std::min(s_min, f->s_min);
-          s_max = std::max(s_max, f->s_max);
-        }
-        return usable > 0.0 && s_max > s_min ? (s_max - s_min) / (2.0 * usable) : 0.0;
-      };
-      // Too little near the face: the side's wall further off, alone (a short stub of
-      // boundary would only pull it).
-      bool far_wall = false;
-      if (coverage() < params.min_coverage) {
-        std::vector<Sample> far;
-        for (const auto& p : wall_points) {
-          local(p.e, p.s, p.h, params.side_tolerance_mm, params.fallback_search_mm, far);
-        }
-        const LineFit far_fit = farWallFit(far, params);
-        if (far_fit.ok && far_fit.s_max - far_fit.s_min >= params.min_coverage * 2.0 * usable) {
-          edge_fit = LineFit{};
-          wall_fit = far_fit;
-          far_wall = true;
-        }
-      }
-      if (!edge_fit.ok && !wall_fit.ok) {
-        throw Error("corners",
-                    "face does not have four sides: no line found along the " + name + " side");
-      }
-      if (coverage() < params.min_coverage) {
-        throw Error("corners", "face does not have four sides: the " + name + " side is covered " +
-                                   std::to_string(static_cast<int>(100.0 * coverage())) +
-                                   " % of its length");
-      }
-      Eigen::Matrix2d edge_cov = edge_fit.cov;
-      const double floor_mm = std::max(params.boundary_floor_mm, 0.5 * alongSpacing(edge));
-      edge_cov(0, 0) += floor_mm * floor_mm;
-      // The same bias can differ from end to end of the side, which tilts the line.
-      if (usable > 0.0) edge_cov(1, 1) += (floor_mm / usable) * (floor_mm / usable);
-      if (edge_fit.ok && wall_fit.ok) {
-        const Eigen::Matrix2d ie = edge_cov.inverse();
-        const Eigen::Matrix2d iw = wall_fit.cov.inverse();
-        covs[k] = (ie + iw).inverse();
-        lines[k] = covs[k] * (ie * edge_fit.x + iw * wall_fit.x);
-        const double gap = edge_fit.x[0] - wall_fit.x[0];
-        if (std::abs(gap) > params.max_boundary_gap_mm) {
-          warnings.push_back("corners: the " + name + " side's boundary and side wall differ by " +
-                             std::to_string(gap) + " mm");
-        }
-      } else if (wall_fit.ok) {
-        covs[k] = wall_fit.cov;
-        lines[k] = wall_fit.x;
-        if (far_wall) {
-          covs[k](0, 0) += params.fallback_sigma_mm * params.fallback_sigma_mm;
-          warnings.push_back("corners: the " + name +
-                             " side has too little boundary or side wall near the face; its "
-                             "line is its side wall up to " +
-                             std::to_string(static_cast<int>(params.fallback_band_far_mm)) +
-                             " mm off the face, extrapolated (lower confidence)");
-        }
-      } else {
-        covs[k] = edge_cov;
-        lines[k] = edge_fit.x;
-      }
-      used_wall[k] = wall_fit.ok;
-      result.side_support[k] =
-          (edge_fit.ok ? edge_fit.inliers : 0) + (wall_fit.ok ? wall_fit.inliers : 0);
-      const double rms = wall_fit.ok ? wall_fit.rms_mm : edge_fit.rms_mm;
-      sum_rms2 += rms * rms;
+      lines[k] = fitSide(sides[k], k, pass == 0, points, params, warnings);
     }
     for (std::size_t k = 0; k < 4; ++k) {
       const std::size_t prev = (k + 3) % 4;
-      corners[k] = intersect(sides[prev], lines[prev], sides[k], lines[k]);
+      corners[k] = intersect(sides[prev], lines[prev].line, sides[k], lines[k].line);
     }
   }
 
-  const bool all_walls = std::all_of(used_wall.begin(), used_wall.end(), [](bool b) { return b; });
-  const bool any_wall = std::any_of(used_wall.begin(), used_wall.end(), [](bool b) { return b; });
+  const auto used_wall = [](const SideLine& l) { return l.used_wall; };
+  const bool all_walls = std::all_of(lines.begin(), lines.end(), used_wall);
+  const bool any_wall = std::any_of(lines.begin(), lines.end(), used_wall);
   result.method = all_walls  ? "linefit(walls+boundary)"
                   : any_wall ? "linefit(partial walls)"
                              : "linefit(boundary)";
@@ -414,37 +480,14 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
   } else if (any_wall && !all_walls) {
     warnings.push_back("corners: some sides have no side-wall points near the face");
   }
+  double sum_rms2 = 0.0;
   for (std::size_t k = 0; k < 4; ++k) {
-    const std::size_t prev = (k + 3) % 4;
-    // Numerical Jacobian of the intersection over (c, a) of both lines.
-    Eigen::Matrix<double, 2, 4> jac;
-    const std::array<double, 2> step = {1e-3, 1e-6};
-    for (int j = 0; j < 4; ++j) {
-      Eigen::Vector2d x1 = lines[prev];
-      Eigen::Vector2d x2 = lines[k];
-      const auto jj = static_cast<Eigen::Index>(j % 2);
-      const double h = step[static_cast<std::size_t>(j % 2)];
-      (j < 2 ? x1 : x2)[jj] += h;
-      jac.col(j) = (intersect(sides[prev], x1, sides[k], x2) - corners[k]) / h;
-    }
-    Eigen::Matrix4d cov = Eigen::Matrix4d::Zero();
-    cov.topLeftCorner<2, 2>() = covs[prev];
-    cov.bottomRightCorner<2, 2>() = covs[k];
-    const Eigen::Matrix2d corner_cov = jac * cov * jac.transpose();
-    Corner& corner = result.corners[k];
-    corner.plan_mm = corners[k];
-    corner.position_mm = liftToPlane(input.frame, input.plane, corners[k]);
-    corner.uncertainty_mm = std::sqrt(std::max(corner_cov.trace(), 0.0));
-    const Eigen::Vector2d a = (corners[prev] - corners[k]).normalized();
-    const Eigen::Vector2d b = (corners[(k + 1) % 4] - corners[k]).normalized();
-    const double angle_deg = std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / std::numbers::pi;
-    if (std::abs(angle_deg - 90.0) > 5.0) {
-      warnings.push_back("corners: " + std::string(cornerLabel(kCornerNames[k])) + " is " +
-                         std::to_string(angle_deg) + " degrees, not square");
-    }
+    result.side_support[k] = lines[k].support;
+    sum_rms2 += lines[k].rms_mm * lines[k].rms_mm;
+    result.corners[k] = cornerAt(k, sides, lines, corners, input, warnings);
   }
   result.rms_mm = std::sqrt(sum_rms2 / 4.0);
-  result.points_used = boundary.size() + wall_points.size();
+  result.points_used = boundary.size() + points.wall.size();
   result.warnings = std::move(warnings);
   result.elapsed_ms = watch.elapsedMs();
   return result;

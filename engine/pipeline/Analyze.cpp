@@ -10,6 +10,7 @@
 #include "engine/contours/ContourSample.h"
 #include "engine/contours/RasterContour.h"
 #include "engine/core/Error.h"
+#include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/planes/EndFaces.h"
 #include "engine/preprocess/Denoise.h"
@@ -88,9 +89,7 @@ double faceSpacing(const std::vector<Eigen::Vector2d>& plan) {
     const Neighbours2d nb = tree.knn(plan[i], 2);
     if (nb.sq_distances_mm2.size() == 2) d.push_back(std::sqrt(nb.sq_distances_mm2[1]));
   }
-  if (d.empty()) return 0.0;
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-  return d[d.size() / 2];
+  return median(std::move(d));
 }
 
 // The paper's radii suit a face scanned at 2–5 mm. A far sparser face falls apart into small

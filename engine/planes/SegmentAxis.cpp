@@ -10,6 +10,7 @@
 #include "engine/planes/SegmentAxis.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/Statistics.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -24,13 +25,6 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 // Points per plane read for its shape: plenty for quantiles and a 60 × 60 occupancy grid.
 constexpr std::size_t kShapePoints = 20000;
-
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  const auto at = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + at, v.end());
-  return v[static_cast<std::size_t>(at)];
-}
 
 Eigen::Vector3d smallestEigenvector(const Eigen::Matrix3d& m) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m);

@@ -11,6 +11,8 @@
 #include "engine/preprocess/Denoise.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/Polygon2d.h"
+#include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/preprocess/RadixSort.h"
 #include "engine/spatial/KdTree.h"
@@ -38,13 +40,6 @@ constexpr std::size_t kSampleLimit = 200000;
 
 std::size_t strideFor(std::size_t n, std::size_t limit) {
   return std::max<std::size_t>(1, n / limit);
-}
-
-double quantile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  const auto at = static_cast<std::size_t>(q * static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(at), values.end());
-  return values[at];
 }
 
 void validate(const Cloud& cloud, const DenoiseParams& p) {
@@ -218,30 +213,6 @@ double supportCut(const Cloud& cloud, const std::vector<std::uint32_t>& work,
   return base_mm + static_cast<double>(first - 1) * s.slice_mm;
 }
 
-double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-}
-
-// Andrew's monotone chain, counter-clockwise; fewer than 3 points give an empty hull.
-std::vector<Eigen::Vector2d> convexHull(std::vector<Eigen::Vector2d> p) {
-  if (p.size() < 3) return {};
-  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  std::vector<Eigen::Vector2d> h(2 * p.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  for (std::size_t i = p.size() - 1, lower = k + 1; i-- > 0;) {
-    while (k >= lower && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  h.resize(k - 1);
-  return h.size() >= 3 ? h : std::vector<Eigen::Vector2d>{};
-}
-
 struct Clusters {
   std::vector<std::int32_t> label;  // per working position
   std::vector<std::size_t> size;
@@ -400,27 +371,20 @@ std::vector<std::uint8_t> linkedClusters(const Clusters& c, const std::vector<Lo
   return linked;
 }
 
-}  // namespace
+double heightAbove(const GroundFit& ground, const Cloud& cloud, std::uint32_t i) {
+  return ground.normal.dot(cloud.points[i].cast<double>() - ground.point);
+}
 
-DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
-  const Stopwatch clock;
-  validate(cloud, params);
-  const int threads = std::max(1, params.threads);
-  DenoiseResult out;
-  out.input_points = cloud.size();
+// Step 1: the ground plane found and its points left out. Returns the indices above it.
+std::vector<std::uint32_t> removeGround(const Cloud& cloud, const DenoiseParams& params,
+                                        GroundFit& ground, DenoiseResult& out) {
   const std::size_t n = cloud.size();
-
-  // 1. The ground plane.
   std::vector<std::uint32_t> work;
-  GroundFit ground;
   if (params.ground.enabled) ground = fitGround(cloud, params.ground, params.seed, out.warnings);
   const bool ground_warned = !out.warnings.empty();
-  auto heightOf = [&](std::uint32_t i) {
-    return ground.normal.dot(cloud.points[i].cast<double>() - ground.point);
-  };
   if (ground.found) {
     for (std::uint32_t i = 0; i < n; ++i)
-      if (heightOf(i) > params.ground.band_mm) work.push_back(i);
+      if (heightAbove(ground, cloud, i) > params.ground.band_mm) work.push_back(i);
     out.ground_found = true;
     out.ground.normal = ground.normal;
     out.ground.point_mm = cloud.origin_mm + ground.point;
@@ -433,26 +397,27 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
     if (params.ground.enabled && !ground_warned)
       out.warnings.push_back("no ground plane found; none removed");
   }
-  const auto k = static_cast<std::size_t>(params.k_neighbours);
-  if (work.size() < k + 1)
-    throw Error(kStage,
-                "only " + std::to_string(work.size()) + " points left above the ground to cluster");
+  return work;
+}
 
-  // 2. Working copy in spatial order, so neighbour queries touch nearby memory.
+// Step 2: the working copy in spatial order, so neighbour queries touch nearby memory.
+// `work` is reordered alike: work[o] is the cloud index of working point o.
+std::vector<LocalPoint> spatialCopy(const Cloud& cloud, std::vector<std::uint32_t>& work,
+                                    int threads) {
   std::vector<LocalPoint> wp(work.size());
   for (std::size_t w = 0; w < work.size(); ++w) wp[w] = cloud.points[work[w]];
-  {
-    const std::vector<std::uint32_t> order = spatialOrder(wp, kOrderCellMm, threads);
-    std::vector<std::uint32_t> ids(work.size());
-    for (std::size_t o = 0; o < order.size(); ++o) {
-      ids[o] = work[order[o]];
-      wp[o] = cloud.points[ids[o]];
-    }
-    work.swap(ids);
+  const std::vector<std::uint32_t> order = spatialOrder(wp, kOrderCellMm, threads);
+  std::vector<std::uint32_t> ids(work.size());
+  for (std::size_t o = 0; o < order.size(); ++o) {
+    ids[o] = work[order[o]];
+    wp[o] = cloud.points[ids[o]];
   }
-  const KdTree tree(wp);
+  work.swap(ids);
+  return wp;
+}
 
-  // σ_p: median distance to the nearest other point, on an even sample.
+// σ_p: the robust distance to the nearest other point, on an even sample.
+double pointSpacing(const KdTree& tree, const std::vector<LocalPoint>& wp, int threads) {
   const std::size_t stride = strideFor(wp.size(), kSampleLimit);
   std::vector<double> nn_dist((wp.size() + stride - 1) / stride);
   const auto ns = static_cast<std::ptrdiff_t>(nn_dist.size());
@@ -466,12 +431,13 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   }
   std::erase_if(nn_dist, [](double d) { return !(d > 0.0); });
   if (nn_dist.empty()) throw Error(kStage, "every point coincides with another");
-  const double sigma = spacingScale(nn_dist);
-  out.sigma_p_mm = sigma;
+  return spacingScale(nn_dist);
+}
 
-  // 3. ρ_i over the k nearest other points (eq. 2). Neighbours beyond 1.5·base_r, the
-  // largest possible radius, add under exp(−10) each, so the search stops there.
-  const double base_r = params.radius_factor * sigma;
+// Step 3: ρ_i over the k nearest other points (eq. 2). Neighbours beyond 1.5·base_r, the
+// largest possible radius, add under exp(−10) each, so the search stops there.
+std::vector<double> densities(const KdTree& tree, const std::vector<LocalPoint>& wp, std::size_t k,
+                              double sigma, double base_r, int threads) {
   const auto bound = static_cast<float>(std::max(1.5 * base_r, 4.5 * sigma));
   const double inv2s2 = 1.0 / (2.0 * sigma * sigma);
   const auto m = static_cast<std::ptrdiff_t>(wp.size());
@@ -488,28 +454,38 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
       rho[o] = sum;
     }
   }
-  const double rho_max = *std::max_element(rho.begin(), rho.end());
-  out.rho_max = rho_max;
+  return rho;
+}
 
-  // r_i (eq. 3), then the directed radius graph j → q for d_jq ≤ r_j. Each thread keeps
-  // the edges of its contiguous range, so nothing is copied and the layout does not
-  // depend on the thread count.
-  std::vector<float> radius(wp.size());
-  for (std::size_t o = 0; o < wp.size(); ++o)
+// r_i (eq. 3): base_r, up to half as much again where the density is low.
+std::vector<float> adaptiveRadii(const std::vector<double>& rho, double rho_max, double base_r) {
+  std::vector<float> radius(rho.size());
+  for (std::size_t o = 0; o < rho.size(); ++o)
     radius[o] = static_cast<float>(
         base_r * (1.0 + 0.5 * (rho_max > 0.0 ? (rho_max - rho[o]) / rho_max : 1.0)));
-  const auto [rmin, rmax] = std::minmax_element(radius.begin(), radius.end());
-  out.min_radius_mm = *rmin;
-  out.max_radius_mm = *rmax;
-  std::vector<std::vector<std::uint32_t>> part(static_cast<std::size_t>(threads));
-  std::vector<std::span<const std::uint32_t>> adjacency(wp.size());
+  return radius;
+}
+
+// The directed radius graph j → q for d_jq ≤ r_j. Each thread keeps the edges of its
+// contiguous range, so nothing is copied and the layout does not depend on the thread
+// count; `adjacency` points into `part`.
+struct RadiusGraph {
+  std::vector<std::vector<std::uint32_t>> part;
+  std::vector<std::span<const std::uint32_t>> adjacency;
+};
+
+RadiusGraph radiusGraph(const KdTree& tree, const std::vector<LocalPoint>& wp,
+                        const std::vector<float>& radius, int threads) {
+  RadiusGraph g;
+  g.part.resize(static_cast<std::size_t>(threads));
+  g.adjacency.resize(wp.size());
 #pragma omp parallel num_threads(threadsFor(wp.size(), kParallelMinQueries, threads))
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const std::size_t begin = wp.size() * t / nt, end = wp.size() * (t + 1) / nt;
     Neighbours nb;
-    auto& mine = part[t];
+    auto& mine = g.part[t];
     std::vector<std::size_t> first(end - begin + 1, 0);
     for (std::size_t o = begin; o < end; ++o) {
       (void)tree.radius(wp[o], radius[o], nb, false);
@@ -518,19 +494,27 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
       first[o - begin + 1] = mine.size();
     }
     for (std::size_t o = begin; o < end; ++o)
-      adjacency[o] = {mine.data() + first[o - begin], first[o - begin + 1] - first[o - begin]};
+      g.adjacency[o] = {mine.data() + first[o - begin], first[o - begin + 1] - first[o - begin]};
   }
-  // 4. Seeds in decreasing density, ties by input index; grow with each point's r_j.
-  std::vector<std::uint32_t> seeds(wp.size());
+  return g;
+}
+
+// Step 4: seeds in decreasing density, ties by input index.
+std::vector<std::uint32_t> seedOrder(const std::vector<double>& rho,
+                                     const std::vector<std::uint32_t>& work) {
+  std::vector<std::uint32_t> seeds(rho.size());
   std::iota(seeds.begin(), seeds.end(), 0u);
   std::sort(seeds.begin(), seeds.end(), [&](std::uint32_t a, std::uint32_t b) {
     return rho[a] > rho[b] || (rho[a] == rho[b] && work[a] < work[b]);
   });
-  const Clusters clusters = growClusters(seeds, adjacency, wp);
-  std::vector<std::vector<std::uint32_t>>().swap(part);
+  return seeds;
+}
 
-  // 5. The segment's cluster, then the sizeable ones inside its grown box.
-  const std::size_t main = segmentCluster(clusters, wp, params.min_body_spread_mm, out.warnings);
+// Step 5: the clusters kept with the segment's own `main`: those linked to it, and the
+// sizeable ones inside its grown box.
+std::vector<std::uint8_t> keptClusters(const Clusters& clusters, const std::vector<LocalPoint>& wp,
+                                       std::size_t main, double sigma, const DenoiseParams& params,
+                                       int threads) {
   Eigen::AlignedBox3f grown = clusters.box[main];
   const auto gap = static_cast<float>(params.attach_gap_mm);
   grown.min().array() -= gap;
@@ -538,66 +522,114 @@ DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
   const double min_size = params.min_cluster_fraction * static_cast<double>(clusters.size[main]);
   std::vector<std::uint8_t> keep_cluster =
       linkedClusters(clusters, wp, main, min_size, params.link_gap_factor * sigma, threads);
-
   for (std::size_t c = 0; c < clusters.size.size(); ++c)
     keep_cluster[c] = keep_cluster[c] || (static_cast<double>(clusters.size[c]) >= min_size &&
                                           grown.contains(clusters.box[c]));
-  for (std::size_t o = 0; o < wp.size(); ++o)
-    if (keep_cluster[static_cast<std::size_t>(clusters.label[o])]) out.kept.push_back(work[o]);
-  std::sort(out.kept.begin(), out.kept.end());
+  return keep_cluster;
+}
 
-  // 6. Supports: they touch the segment, so they are cut from its clusters by height;
-  // clutter, a hall wall and the like are separate clusters by now and cannot mislead.
-  if (ground.found && params.supports.enabled) {
-    std::vector<double> height(out.kept.size());
-    for (std::size_t w = 0; w < out.kept.size(); ++w) height[w] = heightOf(out.kept[w]);
-    const double cut =
-        supportCut(cloud, out.kept, height, params.supports, params.ground.band_mm, threads);
-    if (cut > 0.0) {
-      std::size_t kept = 0;
-      for (std::size_t w = 0; w < out.kept.size(); ++w)
-        if (height[w] >= cut) out.kept[kept++] = out.kept[w];
-      out.support_points = out.kept.size() - kept;
-      out.kept.resize(kept);
-      out.support_cut_mm = cut;
-      // The lower face rests on the supports, whose shadows break it into pieces too small
-      // to cluster with the segment: the slab above the cut keeps every point inside the
-      // convex outline of the segment's kept points there.
-      const double slab_top = cut + params.supports.face_slab_mm;
-      std::vector<Eigen::Vector2d> slab;
-      std::vector<std::uint8_t> is_kept(n, 0);
-      for (const std::uint32_t i : out.kept) {
-        is_kept[i] = 1;
-        const double h = heightOf(i);
-        if (h >= cut && h < slab_top) slab.push_back(cloud.points[i].head<2>().cast<double>());
-      }
-      const std::vector<Eigen::Vector2d> hull = convexHull(std::move(slab));
-      std::size_t added = 0;
-      for (const std::uint32_t i : work) {
-        if (is_kept[i]) continue;
-        const double h = heightOf(i);
-        if (h >= cut && h < slab_top &&
-            insideConvex(hull, cloud.points[i].head<2>().cast<double>())) {
-          out.kept.push_back(i);
-          ++added;
-        }
-      }
-      if (added > 0) std::sort(out.kept.begin(), out.kept.end());
+// Step 6: supports touch the segment, so they are cut from its clusters by height;
+// clutter, a hall wall and the like are separate clusters by now and cannot mislead.
+void cutSupports(const Cloud& cloud, const GroundFit& ground,
+                 const std::vector<std::uint32_t>& work, const DenoiseParams& params, int threads,
+                 DenoiseResult& out) {
+  std::vector<double> height(out.kept.size());
+  for (std::size_t w = 0; w < out.kept.size(); ++w)
+    height[w] = heightAbove(ground, cloud, out.kept[w]);
+  const double cut =
+      supportCut(cloud, out.kept, height, params.supports, params.ground.band_mm, threads);
+  if (!(cut > 0.0)) return;
+  std::size_t kept = 0;
+  for (std::size_t w = 0; w < out.kept.size(); ++w)
+    if (height[w] >= cut) out.kept[kept++] = out.kept[w];
+  out.support_points = out.kept.size() - kept;
+  out.kept.resize(kept);
+  out.support_cut_mm = cut;
+  // The lower face rests on the supports, whose shadows break it into pieces too small
+  // to cluster with the segment: the slab above the cut keeps every point inside the
+  // convex outline of the segment's kept points there.
+  const double slab_top = cut + params.supports.face_slab_mm;
+  std::vector<Eigen::Vector2d> slab;
+  std::vector<std::uint8_t> is_kept(cloud.size(), 0);
+  for (const std::uint32_t i : out.kept) {
+    is_kept[i] = 1;
+    const double h = heightAbove(ground, cloud, i);
+    if (h >= cut && h < slab_top) slab.push_back(cloud.points[i].head<2>().cast<double>());
+  }
+  const std::vector<Eigen::Vector2d> hull = convexHull(std::move(slab));
+  std::size_t added = 0;
+  for (const std::uint32_t i : work) {
+    if (is_kept[i]) continue;
+    const double h = heightAbove(ground, cloud, i);
+    if (h >= cut && h < slab_top && insideConvex(hull, cloud.points[i].head<2>().cast<double>())) {
+      out.kept.push_back(i);
+      ++added;
     }
   }
+  if (added > 0) std::sort(out.kept.begin(), out.kept.end());
+}
 
+// The cluster figures of the result, and a warning when the segment is a small share.
+void summarise(const Clusters& clusters, const std::vector<std::uint8_t>& keep_cluster,
+               std::size_t main, std::size_t working, std::size_t input, DenoiseResult& out) {
   out.cluster_count = clusters.size.size();
   out.kept_clusters =
       static_cast<std::size_t>(std::count(keep_cluster.begin(), keep_cluster.end(), 1));
   out.cluster_sizes = clusters.size;
   std::sort(out.cluster_sizes.begin(), out.cluster_sizes.end(), std::greater<>());
   if (out.cluster_sizes.size() > 32) out.cluster_sizes.resize(32);
-  out.removed_fraction = 1.0 - static_cast<double>(out.kept.size()) / static_cast<double>(n);
+  out.removed_fraction = 1.0 - static_cast<double>(out.kept.size()) / static_cast<double>(input);
   // Hall walls and clutter may well outnumber the segment; a tenth is suspicious.
-  if (static_cast<double>(clusters.size[main]) < 0.1 * static_cast<double>(wp.size()))
+  if (static_cast<double>(clusters.size[main]) < 0.1 * static_cast<double>(working))
     out.warnings.push_back(
         "the segment's cluster holds under a tenth of the points above the ground: it may "
         "be split, or the scan mostly clutter");
+}
+
+}  // namespace
+
+DenoiseResult denoise(const Cloud& cloud, const DenoiseParams& params) {
+  const Stopwatch clock;
+  validate(cloud, params);
+  const int threads = std::max(1, params.threads);
+  DenoiseResult out;
+  out.input_points = cloud.size();
+
+  GroundFit ground;
+  std::vector<std::uint32_t> work = removeGround(cloud, params, ground, out);
+  const auto k = static_cast<std::size_t>(params.k_neighbours);
+  if (work.size() < k + 1)
+    throw Error(kStage,
+                "only " + std::to_string(work.size()) + " points left above the ground to cluster");
+  const std::vector<LocalPoint> wp = spatialCopy(cloud, work, threads);
+  const KdTree tree(wp);
+  const double sigma = pointSpacing(tree, wp, threads);
+  out.sigma_p_mm = sigma;
+
+  const double base_r = params.radius_factor * sigma;
+  const std::vector<double> rho = densities(tree, wp, k, sigma, base_r, threads);
+  const double rho_max = *std::max_element(rho.begin(), rho.end());
+  out.rho_max = rho_max;
+  Clusters clusters;
+  {
+    const std::vector<float> radius = adaptiveRadii(rho, rho_max, base_r);
+    const auto [rmin, rmax] = std::minmax_element(radius.begin(), radius.end());
+    out.min_radius_mm = *rmin;
+    out.max_radius_mm = *rmax;
+    const RadiusGraph graph = radiusGraph(tree, wp, radius, threads);
+    clusters = growClusters(seedOrder(rho, work), graph.adjacency, wp);
+  }
+
+  const std::size_t main = segmentCluster(clusters, wp, params.min_body_spread_mm, out.warnings);
+  const std::vector<std::uint8_t> keep_cluster =
+      keptClusters(clusters, wp, main, sigma, params, threads);
+  for (std::size_t o = 0; o < wp.size(); ++o)
+    if (keep_cluster[static_cast<std::size_t>(clusters.label[o])]) out.kept.push_back(work[o]);
+  std::sort(out.kept.begin(), out.kept.end());
+  if (ground.found && params.supports.enabled)
+    cutSupports(cloud, ground, work, params, threads, out);
+
+  summarise(clusters, keep_cluster, main, wp.size(), cloud.size(), out);
   out.elapsed_ms = clock.elapsedMs();
   return out;
 }

@@ -9,6 +9,7 @@
 #include "engine/registration/Icp.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/preprocess/VoxelDownsample.h"
 #include "engine/spatial/KdTree.h"
@@ -174,10 +175,7 @@ double spacing(const std::vector<Samples>& samples) {
       if (st.tree->knn(st.points[i], 2, idx.data(), d2.data()) == 2) d.push_back(std::sqrt(d2[1]));
     }
   }
-  if (d.empty()) return 0.0;
-  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-  std::nth_element(d.begin(), mid, d.end());
-  return *mid;
+  return median(std::move(d));
 }
 
 // One accepted correspondence of a source sample of station s with a target sample of t.
@@ -274,10 +272,7 @@ double medianAbsResidual(const PairMatches& matches) {
     for (const auto& pair : row)
       for (const auto& m : pair)
         if (m.target != kNone) r.push_back(std::abs(m.residual));
-  if (r.empty()) return 0.0;
-  const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
-  std::nth_element(r.begin(), mid, r.end());
-  return *mid;
+  return median(std::move(r));
 }
 
 struct StationFigures {
@@ -411,6 +406,224 @@ struct StationState {
   int iterations = 0;
 };
 
+// The stations' samples in a frame centred on the scan, and the scales of the solve.
+struct Problem {
+  std::size_t stations = 0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< of the centred frame, scan frame
+  std::vector<Samples> samples;
+  double radius = 1.0;  ///< rotations are scaled by it so all six unknowns are in mm
+  double min_distance = 0.0;
+  bool oriented = false;  ///< viewpoints known: normals face their station
+};
+
+Problem prepare(const Cloud& cloud, const IcpParams& params, std::size_t stations) {
+  Problem pb;
+  pb.stations = stations;
+  // Centred coordinates keep the float samples and the linearised solve well scaled.
+  Eigen::Vector3d local_centre = Eigen::Vector3d::Zero();
+  for (const auto& p : cloud.points) local_centre += p.cast<double>();
+  local_centre /= static_cast<double>(cloud.size());
+  pb.centre = cloud.origin_mm + local_centre;
+  std::vector<std::vector<std::uint32_t>> members(stations);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    members[cloud.station[i]].push_back(static_cast<std::uint32_t>(i));
+  }
+  pb.oriented = !params.viewpoints_mm.empty();
+  pb.samples = sampleStations(cloud, members, params.leaf_mm, local_centre, pb.centre, params);
+  double radius_sq = 0.0;
+  std::size_t total = 0;
+  for (const auto& st : pb.samples) {
+    for (const auto& p : st.points) radius_sq += p.cast<double>().squaredNorm();
+    total += st.points.size();
+  }
+  // The samples' RMS radius.
+  pb.radius =
+      std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0);
+  // On a sparse scan the samples lie further apart than the leaf: a bound below twice their
+  // spacing loses the true matches of every other sample and leaves the weak slides to noise.
+  pb.min_distance =
+      std::min(params.max_distance_mm, std::max(params.min_distance_mm, 2.0 * spacing(pb.samples)));
+  return pb;
+}
+
+// Where the solve stands for each station.
+struct Solve {
+  std::vector<Eigen::Isometry3d> pose;
+  std::vector<StationState> state;
+  std::vector<StationFigures> last;
+  std::vector<bool> converged;
+  /// Why a station is left out of the later passes; empty while it takes part.
+  std::vector<std::string> refused;
+
+  explicit Solve(std::size_t stations)
+      : pose(stations, Eigen::Isometry3d::Identity()),
+        state(stations),
+        last(stations),
+        converged(stations, false),
+        refused(stations) {}
+
+  [[nodiscard]] bool takesPart(const Problem& pb, std::size_t s) const {
+    return pb.samples[s].tree != nullptr && !state[s].diverged && refused[s].empty();
+  }
+};
+
+// Marks the free stations whose correspondences fall short as diverged and resets their
+// poses; true when any did, so the others match again without them.
+bool dropDiverged(const std::vector<int>& unknown, const std::vector<StationFigures>& now,
+                  double distance, const IcpParams& params, Solve& solve) {
+  bool dropped = false;
+  for (std::size_t s = 0; s < unknown.size(); ++s) {
+    if (unknown[s] < 0) continue;
+    solve.last[s] = now[s];
+    ++solve.state[s].iterations;
+    const double fitness =
+        static_cast<double>(now[s].matched) / static_cast<double>(now[s].sources);
+    if (now[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
+      solve.state[s].diverged = true;
+      solve.state[s].why = std::to_string(now[s].correspondences) +
+                           " accepted correspondences (fitness " + std::to_string(fitness) +
+                           ") within " + std::to_string(distance) + " mm";
+      solve.pose[s] = Eigen::Isometry3d::Identity();
+      dropped = true;
+    }
+  }
+  return dropped;
+}
+
+// One pass of annealed joint ICP over the stations that take part, from their current
+// poses, for at most max_iterations.
+void iteratePass(const Problem& pb, const IcpParams& params, Solve& solve) {
+  const std::size_t stations = pb.stations;
+  double distance = params.max_distance_mm;
+  PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
+  MatchBounds bounds;
+  bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
+  bounds.oriented = pb.oriented;
+  // Without viewpoints a wide bound lets in the far sides of plates.
+  double anneal = pb.oriented ? distance : 0.0;
+  for (int it = 0; it < params.max_iterations; ++it) {
+    std::vector<bool> usable(stations);
+    std::vector<int> unknown(stations, -1);
+    int free_count = 0;
+    for (std::size_t s = 0; s < stations; ++s) {
+      usable[s] = solve.takesPart(pb, s);
+      if (usable[s] && s != params.anchor) unknown[s] = free_count++;
+    }
+    bounds.distance_mm = distance;
+    // While the bound is wide a quarter of the samples steer as well as all of them.
+    bounds.stride = anneal > params.plane_distance_mm ? kWideStride : 1;
+    findMatches(pb.samples, solve.pose, usable, bounds, params.threads, matches);
+    // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for
+    // Gaussian ones) once annealed, and is also the Tukey weight's cut-off.
+    const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
+    const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
+    validateMatches(pb.samples, plane_bound, matches);
+    // A station dropped out: its correspondences are stale, match again without it.
+    if (dropDiverged(unknown, figures(pb.samples, matches, bounds.stride), distance, params, solve))
+      continue;
+    const auto steps = jointStep(
+        pb.samples, solve.pose, unknown, matches, plane_bound, pb.radius,
+        pb.oriented ? params.min_constraint : params.min_constraint_unoriented, params.threads);
+    if (!steps) break;
+    bool all_converged = true;
+    double largest_step = 0.0;
+    for (std::size_t s = 0; s < stations; ++s) {
+      if (unknown[s] < 0) continue;
+      const Eigen::Isometry3d step = increment((*steps)[s], pb.radius);
+      solve.pose[s] = step * solve.pose[s];
+      const Eigen::Vector3d c = solve.pose[s] * pb.samples[s].centroid;
+      const double moved = (step * c - c).norm();
+      largest_step = std::max(largest_step, moved);
+      solve.converged[s] =
+          moved < params.converged_mm && rotationDeg(step) < params.converged_deg &&
+          distance <= pb.min_distance && (!pb.oriented || anneal <= params.plane_distance_mm);
+      all_converged = all_converged && solve.converged[s];
+    }
+    if (all_converged) break;
+    distance = std::max(pb.min_distance, distance * kShrink);
+    if (largest_step < kAnnealStep * anneal) {
+      anneal = std::max(params.plane_distance_mm, anneal * kAnnealShrink);
+    }
+  }
+}
+
+// Refuses the pass's stations beyond the correction bounds, else those that did not
+// converge, and resets their poses; true when any was refused, so the rest go again.
+// Stations beyond the bounds go first: while one is far off, the others it drags may not
+// settle either, and are given another pass without it.
+bool refuseStations(const Problem& pb, const IcpParams& params, const std::vector<bool>& in_pass,
+                    Solve& solve) {
+  std::vector<std::size_t> beyond;
+  std::vector<std::size_t> unsettled;
+  for (std::size_t s = 0; s < pb.stations; ++s) {
+    if (s == params.anchor || !in_pass[s] || solve.state[s].diverged) continue;
+    const Eigen::Vector3d c = pb.samples[s].centroid;
+    const double shift = (solve.pose[s] * c - c).norm();
+    const double turn = rotationDeg(solve.pose[s]);
+    const std::string name = "registration: station " + std::to_string(s);
+    if (shift > params.max_correction_mm || turn > params.max_correction_deg) {
+      solve.refused[s] = name + ": the ICP correction of " + std::to_string(shift) + " mm and " +
+                         std::to_string(turn) + " deg exceeds the bound (" +
+                         std::to_string(params.max_correction_mm) + " mm, " +
+                         std::to_string(params.max_correction_deg) + " deg); its transform is kept";
+      beyond.push_back(s);
+    } else if (!solve.converged[s]) {
+      // Still moving after max_iterations: a wrong minimum as often as a slow right one.
+      solve.refused[s] = name + " did not converge within " +
+                         std::to_string(params.max_iterations) +
+                         " iterations; its transform is kept";
+      unsettled.push_back(s);
+    }
+  }
+  if (!beyond.empty()) {
+    for (std::size_t s : unsettled) solve.refused[s].clear();
+  }
+  bool dropped = false;
+  for (std::size_t s = 0; s < pb.stations; ++s) {
+    if (in_pass[s] && !solve.refused[s].empty()) {
+      solve.pose[s] = Eigen::Isometry3d::Identity();
+      dropped = true;
+    }
+  }
+  return dropped;
+}
+
+// Station s's figures and, when it was applied, its correction in the scan frame.
+IcpStation stationResult(std::size_t s, const Problem& pb, const IcpParams& params,
+                         const Solve& solve) {
+  IcpStation out;
+  out.station = s;
+  out.samples = pb.samples[s].points.size();
+  out.anchor = s == params.anchor;
+  if (out.anchor) return out;
+  const StationFigures& last = solve.last[s];
+  out.correspondences = last.correspondences;
+  out.fitness = last.sources == 0
+                    ? 0.0
+                    : static_cast<double>(last.matched) / static_cast<double>(last.sources);
+  out.rmse_mm = last.correspondences == 0
+                    ? 0.0
+                    : std::sqrt(last.sum_sq / static_cast<double>(last.correspondences));
+  out.iterations = solve.state[s].iterations;
+  out.converged = solve.converged[s];
+  const std::string name = "registration: station " + std::to_string(s);
+  if (out.samples == 0) {
+    out.warnings.push_back(name + " has too few points to register; its transform is kept");
+  } else if (solve.state[s].diverged) {
+    out.warnings.push_back(name + " diverged (" + solve.state[s].why + "); its transform is kept");
+  } else if (!solve.refused[s].empty()) {
+    out.warnings.push_back(solve.refused[s]);
+  } else {
+    const Eigen::Vector3d c = pb.samples[s].centroid;
+    const Eigen::Translation3d to_scan(pb.centre);
+    out.applied = true;
+    out.correction_mm = (solve.pose[s] * c - c).norm();
+    out.correction_deg = rotationDeg(solve.pose[s]);
+    out.correction = to_scan * solve.pose[s] * to_scan.inverse();
+  }
+  return out;
+}
+
 }  // namespace
 
 IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
@@ -436,182 +649,25 @@ IcpResult registerStations(const Cloud& cloud, const IcpParams& params) {
     throw Error(kStage, "the anchor station " + std::to_string(params.anchor) +
                             " is not one of the scan's " + std::to_string(stations));
   }
-  // Centred coordinates keep the float samples and the linearised solve well scaled.
-  Eigen::Vector3d local_centre = Eigen::Vector3d::Zero();
-  for (const auto& p : cloud.points) local_centre += p.cast<double>();
-  local_centre /= static_cast<double>(cloud.size());
-  const Eigen::Vector3d centre = cloud.origin_mm + local_centre;
-  std::vector<std::vector<std::uint32_t>> members(stations);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    members[cloud.station[i]].push_back(static_cast<std::uint32_t>(i));
-  }
+  const Problem pb = prepare(cloud, params, stations);
 
-  const bool oriented = !params.viewpoints_mm.empty();
-  const std::vector<Samples> samples =
-      sampleStations(cloud, members, params.leaf_mm, local_centre, centre, params);
-  double radius_sq = 0.0;
-  std::size_t total = 0;
-  for (const auto& st : samples) {
-    for (const auto& p : st.points) radius_sq += p.cast<double>().squaredNorm();
-    total += st.points.size();
-  }
-  // Rotations are scaled by the samples' RMS radius so all six unknowns are in mm.
-  const double radius =
-      std::max(std::sqrt(radius_sq / static_cast<double>(std::max<std::size_t>(total, 1))), 1.0);
-  // On a sparse scan the samples lie further apart than the leaf: a bound below twice their
-  // spacing loses the true matches of every other sample and leaves the weak slides to noise.
-  const double min_distance =
-      std::min(params.max_distance_mm, std::max(params.min_distance_mm, 2.0 * spacing(samples)));
-
-  std::vector<Eigen::Isometry3d> pose(stations, Eigen::Isometry3d::Identity());
-  std::vector<StationState> state(stations);
-  std::vector<StationFigures> last(stations);
-  std::vector<bool> converged(stations, false);
   // A station that does not converge or whose correction leaves the bounds is dropped and
   // the others are solved again without it: in the joint solve it pulled them along.
-  std::vector<std::string> refused(stations);
+  Solve solve(stations);
   while (true) {
     std::vector<bool> in_pass(stations);
     for (std::size_t s = 0; s < stations; ++s) {
-      in_pass[s] = samples[s].tree != nullptr && !state[s].diverged && refused[s].empty();
-      if (in_pass[s]) pose[s] = Eigen::Isometry3d::Identity();
+      in_pass[s] = solve.takesPart(pb, s);
+      if (in_pass[s]) solve.pose[s] = Eigen::Isometry3d::Identity();
     }
-    double distance = params.max_distance_mm;
-    PairMatches matches(stations, std::vector<std::vector<Match>>(stations));
-    MatchBounds bounds;
-    bounds.cos_angle = std::cos(params.max_normal_angle_deg * std::numbers::pi / 180.0);
-    bounds.oriented = oriented;
-    // Without viewpoints a wide bound lets in the far sides of plates.
-    double anneal = oriented ? distance : 0.0;
-    for (int it = 0; it < params.max_iterations; ++it) {
-      std::vector<bool> usable(stations);
-      std::vector<int> unknown(stations, -1);
-      int free_count = 0;
-      for (std::size_t s = 0; s < stations; ++s) {
-        usable[s] = samples[s].tree != nullptr && !state[s].diverged && refused[s].empty();
-        if (usable[s] && s != params.anchor) unknown[s] = free_count++;
-      }
-      bounds.distance_mm = distance;
-      // While the bound is wide a quarter of the samples steer as well as all of them.
-      bounds.stride = anneal > params.plane_distance_mm ? kWideStride : 1;
-      findMatches(samples, pose, usable, bounds, params.threads, matches);
-      // The point-to-plane bound follows the residuals (4.4 medians is 3 sigma for
-      // Gaussian ones) once annealed, and is also the Tukey weight's cut-off.
-      const double robust = std::max(anneal, 4.4 * medianAbsResidual(matches));
-      const double plane_bound = std::max(params.plane_distance_mm, std::min(distance, robust));
-      validateMatches(samples, plane_bound, matches);
-      const std::vector<StationFigures> now = figures(samples, matches, bounds.stride);
-      bool refreeze = false;
-      for (std::size_t s = 0; s < stations; ++s) {
-        if (unknown[s] < 0) continue;
-        last[s] = now[s];
-        ++state[s].iterations;
-        const double fitness =
-            static_cast<double>(now[s].matched) / static_cast<double>(now[s].sources);
-        if (now[s].correspondences < params.min_correspondences || fitness < params.min_fitness) {
-          state[s].diverged = true;
-          state[s].why = std::to_string(now[s].correspondences) +
-                         " accepted correspondences (fitness " + std::to_string(fitness) +
-                         ") within " + std::to_string(distance) + " mm";
-          pose[s] = Eigen::Isometry3d::Identity();
-          refreeze = true;
-        }
-      }
-      // A station dropped out: its correspondences are stale, match again without it.
-      if (refreeze) continue;
-      const auto steps = jointStep(
-          samples, pose, unknown, matches, plane_bound, radius,
-          oriented ? params.min_constraint : params.min_constraint_unoriented, params.threads);
-      if (!steps) break;
-      bool all_converged = true;
-      double largest_step = 0.0;
-      for (std::size_t s = 0; s < stations; ++s) {
-        if (unknown[s] < 0) continue;
-        const Eigen::Isometry3d step = increment((*steps)[s], radius);
-        pose[s] = step * pose[s];
-        const Eigen::Vector3d c = pose[s] * samples[s].centroid;
-        const double moved = (step * c - c).norm();
-        largest_step = std::max(largest_step, moved);
-        converged[s] = moved < params.converged_mm && rotationDeg(step) < params.converged_deg &&
-                       distance <= min_distance &&
-                       (!oriented || anneal <= params.plane_distance_mm);
-        all_converged = all_converged && converged[s];
-      }
-      if (all_converged) break;
-      distance = std::max(min_distance, distance * kShrink);
-      if (largest_step < kAnnealStep * anneal) {
-        anneal = std::max(params.plane_distance_mm, anneal * kAnnealShrink);
-      }
-    }
-    // Stations beyond the bounds go first: while one is far off, the others it drags may
-    // not settle either, and are given another pass without it.
-    std::vector<std::size_t> beyond;
-    std::vector<std::size_t> unsettled;
-    for (std::size_t s = 0; s < stations; ++s) {
-      if (s == params.anchor || !in_pass[s] || state[s].diverged) continue;
-      const Eigen::Vector3d c = samples[s].centroid;
-      const double shift = (pose[s] * c - c).norm();
-      const double turn = rotationDeg(pose[s]);
-      const std::string name = "registration: station " + std::to_string(s);
-      if (shift > params.max_correction_mm || turn > params.max_correction_deg) {
-        refused[s] = name + ": the ICP correction of " + std::to_string(shift) + " mm and " +
-                     std::to_string(turn) + " deg exceeds the bound (" +
-                     std::to_string(params.max_correction_mm) + " mm, " +
-                     std::to_string(params.max_correction_deg) + " deg); its transform is kept";
-        beyond.push_back(s);
-      } else if (!converged[s]) {
-        // Still moving after max_iterations: a wrong minimum as often as a slow right one.
-        refused[s] = name + " did not converge within " + std::to_string(params.max_iterations) +
-                     " iterations; its transform is kept";
-        unsettled.push_back(s);
-      }
-    }
-    if (!beyond.empty()) {
-      for (std::size_t s : unsettled) refused[s].clear();
-    }
-    bool dropped = false;
-    for (std::size_t s = 0; s < stations; ++s) {
-      if (in_pass[s] && !refused[s].empty()) {
-        pose[s] = Eigen::Isometry3d::Identity();
-        dropped = true;
-      }
-    }
-    if (!dropped) break;
+    iteratePass(pb, params, solve);
+    if (!refuseStations(pb, params, in_pass, solve)) break;
   }
 
-  const Eigen::Translation3d to_scan(centre);
-  result.stations.resize(stations);
   result.corrections.assign(stations, Eigen::Isometry3d::Identity());
   for (std::size_t s = 0; s < stations; ++s) {
-    IcpStation& out = result.stations[s];
-    out.station = s;
-    out.samples = samples[s].points.size();
-    out.anchor = s == params.anchor;
-    if (out.anchor) continue;
-    out.correspondences = last[s].correspondences;
-    out.fitness = last[s].sources == 0
-                      ? 0.0
-                      : static_cast<double>(last[s].matched) / static_cast<double>(last[s].sources);
-    out.rmse_mm = last[s].correspondences == 0
-                      ? 0.0
-                      : std::sqrt(last[s].sum_sq / static_cast<double>(last[s].correspondences));
-    out.iterations = state[s].iterations;
-    out.converged = converged[s];
-    const std::string name = "registration: station " + std::to_string(s);
-    if (out.samples == 0) {
-      out.warnings.push_back(name + " has too few points to register; its transform is kept");
-    } else if (state[s].diverged) {
-      out.warnings.push_back(name + " diverged (" + state[s].why + "); its transform is kept");
-    } else if (!refused[s].empty()) {
-      out.warnings.push_back(refused[s]);
-    } else {
-      const Eigen::Vector3d c = samples[s].centroid;
-      out.applied = true;
-      out.correction_mm = (pose[s] * c - c).norm();
-      out.correction_deg = rotationDeg(pose[s]);
-      out.correction = to_scan * pose[s] * to_scan.inverse();
-      result.corrections[s] = out.correction;
-    }
+    IcpStation& out = result.stations.emplace_back(stationResult(s, pb, params, solve));
+    if (out.applied) result.corrections[s] = out.correction;
     result.warnings.insert(result.warnings.end(), out.warnings.begin(), out.warnings.end());
   }
   result.elapsed_ms = stopwatch.elapsedMs();
