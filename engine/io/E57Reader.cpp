@@ -1,7 +1,7 @@
 // ASTM E2807-11 (E57) reader, hand-written: Debian 12 packages no E57 library (apt-cache search
 // e57 finds nothing; libE57Format is not packaged). What it reads: the 1024-byte pages with
 // their big-endian CRC-32C, the 48-byte file header, the XML tree (parsed by the small parser
-// below: elements, attributes, text, CDATA, comments, the five entities and character
+// of E57Xml.h: elements, attributes, text, CDATA, comments, the five entities and character
 // references), data3D scans with their pose (rotation quaternion w x y z, then translation:
 // p = R p_local + t), and the compressedVector binary sections (a 32-byte section header, then
 // data packets of bit-packed bytestreams, one per prototype field, least significant bit first,
@@ -12,6 +12,7 @@
 
 #include "engine/core/Stopwatch.h"
 #include "engine/io/E57Format.h"
+#include "engine/io/E57Xml.h"
 #include "engine/io/MappedFile.h"
 #include "engine/io/ReadSupport.h"
 
@@ -19,7 +20,6 @@
 
 #include <array>
 #include <bit>
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -39,7 +39,6 @@ using namespace e57_detail;
 
 constexpr ScanFormat kE57 = ScanFormat::E57;
 constexpr std::uint64_t kReleaseEvery = std::uint64_t{8} << 20;  // bytes between page releases
-constexpr int kMaxXmlDepth = 64;
 
 template <typename T>
 T load(const char* bytes) {
@@ -147,215 +146,6 @@ class PagedFile {
   std::uint64_t xml_offset_ = 0;
   std::uint64_t xml_length_ = 0;
   std::vector<bool> checked_;
-};
-
-// ---- XML ----
-
-struct XmlNode {
-  std::string name;
-  std::vector<std::pair<std::string, std::string>> attributes;
-  std::string text;
-  std::vector<XmlNode> children;
-
-  [[nodiscard]] const XmlNode* child(std::string_view wanted) const {
-    for (const XmlNode& c : children) {
-      if (c.name == wanted) return &c;
-    }
-    return nullptr;
-  }
-  [[nodiscard]] const std::string* attribute(std::string_view wanted) const {
-    for (const auto& [key, value] : attributes) {
-      if (key == wanted) return &value;
-    }
-    return nullptr;
-  }
-  [[nodiscard]] std::string_view type() const {
-    const std::string* t = attribute("type");
-    return t == nullptr ? std::string_view{} : std::string_view(*t);
-  }
-};
-
-struct XmlError {
-  std::string why;
-  std::size_t offset;
-};
-
-class XmlParser {
- public:
-  explicit XmlParser(std::string_view text) : text_(text) {}
-
-  XmlNode document() {
-    skipMisc();
-    if (!startsWith("<")) fail("no root element");
-    XmlNode root = element(0);
-    skipMisc();
-    if (pos_ != text_.size()) fail("content after the root element");
-    return root;
-  }
-
- private:
-  [[noreturn]] void fail(const std::string& why) const { throw XmlError{why, pos_}; }
-  [[nodiscard]] bool startsWith(std::string_view s) const {
-    return text_.substr(pos_, s.size()) == s;
-  }
-  void skipSpace() {
-    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t' ||
-                                   text_[pos_] == '\n' || text_[pos_] == '\r')) {
-      ++pos_;
-    }
-  }
-  /// Moves past the next `end`; fails if there is none.
-  std::string_view skipPast(std::string_view end, const char* what) {
-    const std::size_t found = text_.find(end, pos_);
-    if (found == std::string_view::npos) fail(std::string("unterminated ") + what);
-    const std::string_view inside = text_.substr(pos_, found - pos_);
-    pos_ = found + end.size();
-    return inside;
-  }
-  /// Whitespace, the declaration, comments and a DOCTYPE, outside the root element.
-  void skipMisc() {
-    while (true) {
-      skipSpace();
-      if (startsWith("<?")) {
-        skipPast("?>", "processing instruction");
-      } else if (startsWith("<!--")) {
-        skipPast("-->", "comment");
-      } else if (startsWith("<!DOCTYPE")) {
-        skipPast(">", "DOCTYPE");
-      } else {
-        return;
-      }
-    }
-  }
-  std::string name() {
-    const std::size_t start = pos_;
-    while (pos_ < text_.size()) {
-      const char c = text_[pos_];
-      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == ':' || c == '-' ||
-            c == '.' || static_cast<unsigned char>(c) >= 0x80)) {
-        break;
-      }
-      ++pos_;
-    }
-    if (pos_ == start) fail("expected a name");
-    return std::string(text_.substr(start, pos_ - start));
-  }
-  /// Appends `raw` with its entities replaced.
-  void decode(std::string_view raw, std::string& out) {
-    std::size_t i = 0;
-    while (i < raw.size()) {
-      const std::size_t amp = raw.find('&', i);
-      out.append(raw.substr(i, amp == std::string_view::npos ? raw.size() - i : amp - i));
-      if (amp == std::string_view::npos) return;
-      const std::size_t semi = raw.find(';', amp);
-      if (semi == std::string_view::npos) fail("an '&' without ';'");
-      const std::string_view entity = raw.substr(amp + 1, semi - amp - 1);
-      if (entity == "lt") {
-        out += '<';
-      } else if (entity == "gt") {
-        out += '>';
-      } else if (entity == "amp") {
-        out += '&';
-      } else if (entity == "quot") {
-        out += '"';
-      } else if (entity == "apos") {
-        out += '\'';
-      } else if (entity.size() > 1 && entity[0] == '#') {
-        appendCodePoint(entity.substr(1), out);
-      } else {
-        fail("unknown entity &" + std::string(entity) + ";");
-      }
-      i = semi + 1;
-    }
-  }
-  void appendCodePoint(std::string_view digits, std::string& out) {
-    const bool hex = digits[0] == 'x';
-    if (hex) digits.remove_prefix(1);
-    std::uint32_t cp = 0;
-    const auto [ptr, ec] =
-        std::from_chars(digits.data(), digits.data() + digits.size(), cp, hex ? 16 : 10);
-    if (ec != std::errc{} || ptr != digits.data() + digits.size() || cp > 0x10FFFF) {
-      fail("bad character reference");
-    }
-    const auto byte = [&out](std::uint32_t b) { out += static_cast<char>(b); };
-    if (cp < 0x80) {
-      byte(cp);
-    } else if (cp < 0x800) {
-      byte(0xC0 | (cp >> 6));
-      byte(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      byte(0xE0 | (cp >> 12));
-      byte(0x80 | ((cp >> 6) & 0x3F));
-      byte(0x80 | (cp & 0x3F));
-    } else {
-      byte(0xF0 | (cp >> 18));
-      byte(0x80 | ((cp >> 12) & 0x3F));
-      byte(0x80 | ((cp >> 6) & 0x3F));
-      byte(0x80 | (cp & 0x3F));
-    }
-  }
-
-  XmlNode element(int depth) {
-    if (depth > kMaxXmlDepth) fail("elements nested deeper than " + std::to_string(kMaxXmlDepth));
-    ++pos_;  // '<'
-    XmlNode node;
-    node.name = name();
-    while (true) {
-      skipSpace();
-      if (startsWith("/>")) {
-        pos_ += 2;
-        return node;
-      }
-      if (startsWith(">")) {
-        ++pos_;
-        break;
-      }
-      std::string key = name();
-      skipSpace();
-      if (!startsWith("=")) fail("attribute " + key + " of <" + node.name + "> has no value");
-      ++pos_;
-      skipSpace();
-      if (pos_ >= text_.size() || (text_[pos_] != '"' && text_[pos_] != '\'')) {
-        fail("attribute " + key + " of <" + node.name + "> is not quoted");
-      }
-      const char quote = text_[pos_++];
-      const std::size_t end = text_.find(quote, pos_);
-      if (end == std::string_view::npos) fail("unterminated attribute value");
-      std::string value;
-      decode(text_.substr(pos_, end - pos_), value);
-      pos_ = end + 1;
-      node.attributes.emplace_back(std::move(key), std::move(value));
-    }
-    while (true) {
-      if (pos_ >= text_.size()) fail("<" + node.name + "> is not closed");
-      if (startsWith("</")) {
-        pos_ += 2;
-        const std::string closing = name();
-        if (closing != node.name) fail("</" + closing + "> closes <" + node.name + ">");
-        skipSpace();
-        if (!startsWith(">")) fail("expected '>' after </" + closing);
-        ++pos_;
-        return node;
-      }
-      if (startsWith("<![CDATA[")) {
-        pos_ += 9;
-        node.text.append(skipPast("]]>", "CDATA section"));
-      } else if (startsWith("<!--")) {
-        skipPast("-->", "comment");
-      } else if (startsWith("<?")) {
-        skipPast("?>", "processing instruction");
-      } else if (startsWith("<")) {
-        node.children.push_back(element(depth + 1));
-      } else {
-        const std::size_t end = std::min(text_.find('<', pos_), text_.size());
-        decode(text_.substr(pos_, end - pos_), node.text);
-        pos_ = end;
-      }
-    }
-  }
-
-  std::string_view text_;
-  std::size_t pos_ = 0;
 };
 
 // ---- the E57 tree ----
@@ -523,7 +313,7 @@ class E57Decoder {
     std::string xml(static_cast<std::size_t>(file_.xmlLength()), '\0');
     file_.read(start, xml.size(), xml.data(), "the XML section");
     try {
-      return XmlParser(xml).document();
+      return parseXmlDocument(xml);
     } catch (const XmlError& e) {
       throw badXml(e.why + " (byte " + std::to_string(e.offset) + " of the XML)");
     }
