@@ -156,9 +156,10 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
 
 json checkJson(storage::Store& store, const storage::CheckRow& check) {
   json doc = json::object();
-  if (check.state == "succeeded" && check.report_json) doc = json::parse(*check.report_json);
+  if (check.state == storage::CheckState::Succeeded && check.report_json)
+    doc = json::parse(*check.report_json);
   doc["id"] = check.id;
-  doc["state"] = check.state;
+  doc["state"] = storage::checkStateName(check.state);
   doc["upper_scan"] = check.upper_scan;
   doc["lower_scan"] = check.lower_scan;
   if (!doc.contains("tolerance_mm")) doc["tolerance_mm"] = check.tolerance_mm;
@@ -169,7 +170,7 @@ json checkJson(storage::Store& store, const storage::CheckRow& check) {
   doc["finished_at"] = check.finished_at ? json(*check.finished_at) : json(nullptr);
   if (check.error) doc["error"] = *check.error;
   doc["segments"] = checkSegments(store, check);
-  if (check.state == "pending") {
+  if (check.state == storage::CheckState::Pending) {
     json waiting = json::array();
     for (const storage::Id id : {check.upper_scan, check.lower_scan}) {
       if (!store.analysis(id)) waiting.push_back(id);

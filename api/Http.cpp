@@ -600,17 +600,20 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
                                       {request.mode, request.rule, request.contact_gap_mm});
   const storage::CheckRow check = runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
   res.set_header("Location", checkLink(id));
-  if (check.state == "failed") {
+  if (check.state == storage::CheckState::Failed) {
     Problem problem = makeProblem(422, check.error.value_or("the check failed"));
     problem.instance = checkLink(id);
     sendProblem(res, problem);
     return;
   }
-  if (check.state == "succeeded") {
+  if (check.state == storage::CheckState::Succeeded) {
     sendJson(res, 201, checkJson(ctx.store, check));
     return;
   }
-  sendJson(res, 202, {{"id", id}, {"state", check.state}, {"links", {{"self", checkLink(id)}}}});
+  sendJson(res, 202,
+           {{"id", id},
+            {"state", storage::checkStateName(check.state)},
+            {"links", {{"self", checkLink(id)}}}});
 }
 
 void listJobs(const httplib::Request& req, httplib::Response& res, ApiContext& ctx) {
@@ -727,7 +730,7 @@ void listTowerChecks(const httplib::Request& req, httplib::Response& res, ApiCon
   json checks = json::array();
   for (const auto& check : ctx.store.checksOfTower(tower.id)) {
     json summary = {{"id", check.id},
-                    {"state", check.state},
+                    {"state", storage::checkStateName(check.state)},
                     {"upper_scan", check.upper_scan},
                     {"lower_scan", check.lower_scan},
                     {"tolerance_mm", check.tolerance_mm},

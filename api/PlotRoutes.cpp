@@ -23,8 +23,9 @@ json storedFace(storage::Store& store, Id scan_id, const char* side) {
 
 std::string waitingDetail(const storage::CheckRow& check, const json& doc) {
   std::string detail = "assembly check " + std::to_string(check.id);
-  if (check.state == "failed") return detail + " failed: " + check.error.value_or("?");
-  detail += " is " + check.state;
+  if (check.state == storage::CheckState::Failed)
+    return detail + " failed: " + check.error.value_or("?");
+  detail += " is " + std::string(storage::checkStateName(check.state));
   std::string scans;
   for (const json& id : doc.value("waiting_for_scans", json::array()))
     scans += (scans.empty() ? "" : ", ") + id.dump();
@@ -39,7 +40,7 @@ void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Sto
   const auto check = store.check(id);
   if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
   const json doc = checkJson(store, *check);
-  if (check->state != "succeeded" || !check->report_json) {
+  if (check->state != storage::CheckState::Succeeded || !check->report_json) {
     Problem problem = makeProblem(409, waitingDetail(*check, doc));
     problem.instance = checkLink(id);
     sendProblem(res, problem);

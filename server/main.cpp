@@ -1,5 +1,5 @@
 #include "server/cli/Commands.h"
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 
 #include <iostream>
 

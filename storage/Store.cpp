@@ -11,6 +11,7 @@ constexpr const char* kNow = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 
 constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "succeeded", "failed",
                                                          "cancelled"};
+constexpr std::array<std::string_view, 3> kCheckStateNames = {"pending", "succeeded", "failed"};
 
 const std::string kScanColumns =
     "s.id, s.segment_id, t.name, g.name, g.\"order\", s.units, s.format, s.file_path, "
@@ -18,7 +19,7 @@ const std::string kScanColumns =
     "s.design_x FROM scans s JOIN segments g ON g.id = s.segment_id JOIN towers t ON t.id = "
     "g.tower_id ";
 
-ScanRow readScan(const Statement& s) {
+ScanRow toScanRow(const Statement& s) {
   ScanRow r;
   r.id = s.integer(0);
   r.segment_id = s.integer(1);
@@ -41,7 +42,7 @@ const std::string kJobColumns =
     "id, scan_id, state, stage, progress, error, attempts, cancel_requested, created_at, "
     "started_at, finished_at, updated_at FROM jobs ";
 
-JobRow readJob(const Statement& s) {
+JobRow toJobRow(const Statement& s) {
   JobRow r;
   r.id = s.integer(0);
   r.scan_id = s.integer(1);
@@ -68,13 +69,13 @@ const std::string kCheckColumns =
     " WHERE l.id = c.lower_scan) = c.lower_scan, c.mode, c.rule, c.contact_gap_mm "
     "FROM assembly_checks c ";
 
-CheckRow readCheck(const Statement& s) {
+CheckRow toCheckRow(const Statement& s) {
   CheckRow r;
   r.id = s.integer(0);
   r.upper_scan = s.integer(1);
   r.lower_scan = s.integer(2);
   r.tolerance_mm = s.real(3);
-  r.state = s.text(4);
+  r.state = parseCheckState(s.text(4)).value_or(CheckState::Failed);
   r.error = s.optionalText(5);
   r.report_json = s.optionalText(6);
   r.automatic = s.integer(7) != 0;
@@ -125,6 +126,17 @@ std::string_view jobStateName(JobState state) {
 std::optional<JobState> parseJobState(std::string_view name) {
   for (std::size_t i = 0; i < kStateNames.size(); ++i) {
     if (kStateNames[i] == name) return static_cast<JobState>(i);
+  }
+  return std::nullopt;
+}
+
+std::string_view checkStateName(CheckState state) {
+  return kCheckStateNames[static_cast<int>(state)];
+}
+
+std::optional<CheckState> parseCheckState(std::string_view name) {
+  for (std::size_t i = 0; i < kCheckStateNames.size(); ++i) {
+    if (kCheckStateNames[i] == name) return static_cast<CheckState>(i);
   }
   return std::nullopt;
 }
@@ -230,7 +242,7 @@ std::optional<ScanRow> Store::scan(Id id) {
     Statement s(db, "SELECT " + kScanColumns + "WHERE s.id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
-    return readScan(s);
+    return toScanRow(s);
   });
 }
 
@@ -239,7 +251,7 @@ std::vector<ScanRow> Store::scansOfSegment(Id segment_id) {
     Statement s(db, "SELECT " + kScanColumns + "WHERE s.segment_id = ? ORDER BY s.id");
     s.bind(1, segment_id);
     std::vector<ScanRow> rows;
-    while (s.step()) rows.push_back(readScan(s));
+    while (s.step()) rows.push_back(toScanRow(s));
     return rows;
   });
 }
@@ -345,7 +357,7 @@ std::optional<JobRow> Store::job(Id id) {
     Statement s(db, "SELECT " + kJobColumns + "WHERE id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
-    return readJob(s);
+    return toJobRow(s);
   });
 }
 
@@ -354,7 +366,7 @@ std::optional<JobRow> Store::latestJobOfScan(Id scan_id) {
     Statement s(db, "SELECT " + kJobColumns + "WHERE scan_id = ? ORDER BY id DESC LIMIT 1");
     s.bind(1, scan_id);
     if (!s.step()) return std::nullopt;
-    return readJob(s);
+    return toJobRow(s);
   });
 }
 
@@ -370,7 +382,7 @@ std::vector<JobRow> Store::jobs(std::optional<JobState> state, std::int64_t limi
     }
     s.bind(2, limit).bind(3, offset);
     std::vector<JobRow> rows;
-    while (s.step()) rows.push_back(readJob(s));
+    while (s.step()) rows.push_back(toJobRow(s));
     return rows;
   });
 }
@@ -397,7 +409,7 @@ std::optional<JobRow> Store::claimNextJob() {
                         "ORDER BY id LIMIT 1) RETURNING " +
                         kJobColumns.substr(0, kJobColumns.find(" FROM")));
     if (!s.step()) return std::nullopt;
-    JobRow row = readJob(s);
+    JobRow row = toJobRow(s);
     s.run();
     return row;
   });
@@ -637,7 +649,7 @@ std::optional<CheckRow> Store::check(Id id) {
     Statement s(db, "SELECT " + kCheckColumns + "WHERE c.id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
-    return readCheck(s);
+    return toCheckRow(s);
   });
 }
 
@@ -649,7 +661,7 @@ std::vector<CheckRow> Store::checksOfTower(Id tower_id) {
                     "WHERE g.tower_id = ? ORDER BY c.id");
     s.bind(1, tower_id);
     std::vector<CheckRow> rows;
-    while (s.step()) rows.push_back(readCheck(s));
+    while (s.step()) rows.push_back(toCheckRow(s));
     return rows;
   });
 }
@@ -661,7 +673,7 @@ std::vector<CheckRow> Store::unfinishedChecks(Id scan_id) {
                         "ORDER BY c.id");
     s.bind(1, scan_id);
     std::vector<CheckRow> rows;
-    while (s.step()) rows.push_back(readCheck(s));
+    while (s.step()) rows.push_back(toCheckRow(s));
     return rows;
   });
 }

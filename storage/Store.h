@@ -24,6 +24,12 @@ enum class JobState { Queued, Running, Succeeded, Failed, Cancelled };
 /// Parses "queued", "running", …; nullopt for anything else.
 [[nodiscard]] std::optional<JobState> parseJobState(std::string_view name);
 
+enum class CheckState { Pending, Succeeded, Failed };
+/// "pending", "succeeded", "failed": the stored and reported names.
+[[nodiscard]] std::string_view checkStateName(CheckState state);
+/// Parses a name of checkStateName; nullopt for anything else.
+[[nodiscard]] std::optional<CheckState> parseCheckState(std::string_view name);
+
 struct TowerRow {
   Id id = 0;
   std::string name;
@@ -81,7 +87,7 @@ struct CheckRow {
   std::string mode = "seated";
   std::string rule = "least_squares_corners";
   double contact_gap_mm = 0.5;
-  std::string state;  ///< pending, succeeded, failed
+  CheckState state = CheckState::Pending;
   std::optional<std::string> error;
   std::optional<std::string> report_json;
   bool automatic = false;

@@ -3,6 +3,7 @@
 /// contours and corners of both end faces.
 
 #include "engine/core/Cloud.h"
+#include "engine/core/FaceSide.h"
 #include "engine/core/Geometry.h"
 #include "engine/core/HeightGrid.h"
 #include "engine/core/Progress.h"
@@ -19,7 +20,6 @@
 
 namespace towerscan::engine {
 
-enum class FaceSide { Upper, Lower };
 enum class ContourMethod { MultiscaleAlpha, Alpha, Raster };
 enum class CornerMethod { LineFit, Extremum };
 

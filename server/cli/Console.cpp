@@ -1,4 +1,4 @@
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 
 #include <unistd.h>
 

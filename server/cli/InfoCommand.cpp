@@ -3,8 +3,8 @@
 #include "engine/io/ScanReader.h"
 #include "engine/io/UnitsCheck.h"
 #include "server/cli/Commands.h"
+#include "server/cli/Console.h"
 #include "server/cli/PipelineOptions.h"
-#include "server/cli/Progress.h"
 #include "server/cli/Validators.h"
 
 #include <cstdio>

@@ -3,7 +3,7 @@
 
 #include "engine/io/ScanReader.h"
 #include "engine/pipeline/Analyze.h"
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>

@@ -4,7 +4,7 @@
 #include "engine/io/PtxWriter.h"
 #include "engine/synth/SegmentSynth.h"
 #include "server/cli/Commands.h"
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 #include "server/cli/Validators.h"
 
 #include <algorithm>

@@ -365,7 +365,8 @@ void WorkerPool::afterAnalysis(storage::Id scan_id) {
   }
   for (const auto& check : store_.unfinishedChecks(scan_id)) {
     const auto done = api::runCheck(store_, check, options_.analysis);
-    log("assembly check " + std::to_string(done.id) + " " + done.state);
+    log("assembly check " + std::to_string(done.id) + " " +
+        std::string(storage::checkStateName(done.state)));
   }
 }
 

@@ -149,10 +149,10 @@ TEST_F(StoreFixture, ChecksMoveFromPendingToReport) {
   const Id id = store.createCheck(a.first, b.first, 10.0, false);
   EXPECT_TRUE(store.checkExists(a.first, b.first));
   EXPECT_FALSE(store.checkExists(b.first, a.first));
-  EXPECT_EQ(store.check(id)->state, "pending");
+  EXPECT_EQ(store.check(id)->state, CheckState::Pending);
   EXPECT_EQ(store.unfinishedChecks(b.first).size(), 1u);
   store.finishCheck(id, "{\"max_error_mm\":1}");
-  EXPECT_EQ(store.check(id)->state, "succeeded");
+  EXPECT_EQ(store.check(id)->state, CheckState::Succeeded);
   EXPECT_TRUE(store.unfinishedChecks(b.first).empty());
   const auto tower = store.tower("T");
   ASSERT_TRUE(tower);

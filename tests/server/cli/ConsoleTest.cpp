@@ -1,4 +1,4 @@
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 
 #include "engine/io/PlyWriter.h"
 #include "tests/support/TestSupport.h"
@@ -50,7 +50,7 @@ std::vector<std::string> linesOf(const std::string& text) {
   return out;
 }
 
-TEST(ProgressTest, LinesOnAStageChangeOrEveryTenPercent) {
+TEST(ConsoleTest, LinesOnAStageChangeOrEveryTenPercent) {
   Capture capture;
   {
     Progress progress("analyze", Verbosity::Normal, ProgressStyle::Lines, capture.file());
@@ -67,7 +67,7 @@ TEST(ProgressTest, LinesOnAStageChangeOrEveryTenPercent) {
                                       "[analyze] faces 19 %", "[analyze] faces 100 %"}));
 }
 
-TEST(ProgressTest, PartsMapToTheirShareAndDoneEndsAStage) {
+TEST(ConsoleTest, PartsMapToTheirShareAndDoneEndsAStage) {
   Capture capture;
   Progress progress("check", Verbosity::Verbose, ProgressStyle::Lines, capture.file());
   const engine::ProgressFn upper = progress.part("upper scan", 0.0, 0.5);
@@ -87,7 +87,7 @@ TEST(ProgressTest, PartsMapToTheirShareAndDoneEndsAStage) {
   EXPECT_EQ(lines[5].rfind("[check] lower scan: corners took ", 0), 0U) << lines[5];
 }
 
-TEST(ProgressTest, QuietWritesNothingAndNormalTakesNoNotes) {
+TEST(ConsoleTest, QuietWritesNothingAndNormalTakesNoNotes) {
   Capture quiet;
   {
     Progress progress("analyze", Verbosity::Quiet, quiet.file());
@@ -107,7 +107,7 @@ TEST(ProgressTest, QuietWritesNothingAndNormalTakesNoNotes) {
   EXPECT_EQ(normal.text(), "[analyze] read 0 %\n");
 }
 
-TEST(ProgressTest, TheBarRedrawsInPlaceOnStagesAndAtMostTenTimesASecondAndIsClearedAtTheEnd) {
+TEST(ConsoleTest, TheBarRedrawsInPlaceOnStagesAndAtMostTenTimesASecondAndIsClearedAtTheEnd) {
   Capture capture;
   const auto start = std::chrono::steady_clock::now();
   {
@@ -139,7 +139,7 @@ const std::filesystem::path& scan() {
   return path;
 }
 
-TEST(ProgressTest, AnalyzeWritesPlainLinesWhenStderrIsAFileAndNoneWhenQuiet) {
+TEST(ConsoleTest, AnalyzeWritesPlainLinesWhenStderrIsAFileAndNoneWhenQuiet) {
   testing::TempDir dir;
   const auto err = dir / "stderr.txt";
   const auto run = testing::runTowerscan("analyze " + scan().string() + " --json", err.string());
@@ -160,7 +160,7 @@ TEST(ProgressTest, AnalyzeWritesPlainLinesWhenStderrIsAFileAndNoneWhenQuiet) {
   EXPECT_EQ(testing::readFile(err).find("[analyze]"), std::string::npos) << testing::readFile(err);
 }
 
-TEST(ProgressTest, VerboseAfterTheCommandTimesEachStageAndBothTogetherAreBadUsage) {
+TEST(ConsoleTest, VerboseAfterTheCommandTimesEachStageAndBothTogetherAreBadUsage) {
   testing::TempDir dir;
   const auto err = dir / "stderr.txt";
   const auto run = testing::runTowerscan("analyze " + scan().string() + " --verbose", err.string());
@@ -173,7 +173,7 @@ TEST(ProgressTest, VerboseAfterTheCommandTimesEachStageAndBothTogetherAreBadUsag
   EXPECT_EQ(testing::runTowerscan("-q analyze " + scan().string() + " -v").exit_code, 2);
 }
 
-TEST(ProgressTest, InfoShowsTheReadOnlyOfBigFiles) {
+TEST(ConsoleTest, InfoShowsTheReadOnlyOfBigFiles) {
   testing::TempDir dir;
   engine::Cloud cloud;
   for (int i = 0; i < 3000000; ++i) {  // 36 MB of binary PLY
@@ -189,7 +189,7 @@ TEST(ProgressTest, InfoShowsTheReadOnlyOfBigFiles) {
   EXPECT_EQ(testing::readFile(err), "");
 }
 
-TEST(ProgressTest, OnATerminalAnalyzeDrawsABarAndStdoutStaysClean) {
+TEST(ConsoleTest, OnATerminalAnalyzeDrawsABarAndStdoutStaysClean) {
   testing::TempDir dir;
   const auto out = dir / "stdout.json";
   const std::string bin = testing::towerscanBinary().string();
