@@ -10,16 +10,18 @@
 // pair with dense faces; lean, perpendicularity, gap-map cells and contact ratio against truth.
 // Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2] [DENSE_POINTS=4000000] [truth-only]
 #include "engine/assembly/AssemblyCheck.h"
+#include "engine/core/CloudMotion.h"
 #include "engine/core/Error.h"
+#include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/pipeline/Analyze.h"
 #include "engine/synth/SegmentSynth.h"
+#include "tests/engine/assembly/SynthTruth.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -27,44 +29,6 @@
 namespace {
 
 using namespace towerscan::engine;
-
-Cloud moved(const Cloud& cloud, const Eigen::Isometry3d& motion) {
-  Cloud out;
-  out.origin_mm = motion * cloud.origin_mm;
-  out.station = cloud.station;
-  const Eigen::Matrix3f r = motion.linear().cast<float>();
-  out.points.reserve(cloud.size());
-  for (const auto& p : cloud.points) out.points.push_back(r * p);
-  return out;
-}
-
-std::array<Eigen::Vector2d, 4> truthResiduals(const SynthPair& pair) {
-  const FaceFrame& f = pair.upper.face.frame;
-  std::array<Eigen::Vector2d, 4> base;
-  std::array<Eigen::Vector2d, 4> next;
-  for (std::size_t j = 0; j < 4; ++j) {
-    base[j] = f.toPlan(pair.upper.face.corners_mm[j]);
-    next[j] = f.toPlan(pair.lower.face.corners_mm[j]);
-  }
-  double best = std::numeric_limits<double>::infinity();
-  std::array<Eigen::Vector2d, 4> out{};
-  for (int k = -100000; k <= 100000; ++k) {
-    const Eigen::Matrix2d r = Eigen::Rotation2Dd(1e-7 * k).toRotationMatrix();
-    Eigen::Vector2d t = Eigen::Vector2d::Zero();
-    for (std::size_t j = 0; j < 4; ++j) t += 0.25 * (base[j] - r * next[j]);
-    double s = 0.0;
-    std::array<Eigen::Vector2d, 4> res{};
-    for (std::size_t j = 0; j < 4; ++j) {
-      res[j] = r * next[j] + t - base[j];
-      s += res[j].squaredNorm();
-    }
-    if (s < best) {
-      best = s;
-      out = res;
-    }
-  }
-  return out;
-}
 
 /// Least-squares quadratic (1, x, y, xy, x², y²) through the truth cells' gaps, N's truth plan
 /// frame: the gap field of planes, warps (bilinear) and a small twist is such a quadratic, so
@@ -112,13 +76,8 @@ bool truthCase(const TruthCase& c, const AnalysisParams& params) {
     std::printf("%s: a face was not found\n", c.name);
     return false;
   }
-  AssemblyContext hints;
-  hints.upper_design_x =
-      Eigen::Vector3d(pair.upper.design_to_scan.linear() * Eigen::Vector3d::UnitX());
-  hints.lower_design_x =
-      Eigen::Vector3d(pair.lower.design_to_scan.linear() * Eigen::Vector3d::UnitX());
-  hints.next_height_mm = segmentHeightMm(lower);
-  const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {}, hints);
+  const AssemblyReport report =
+      checkAssembly(*upper.upper, *lower.lower, {}, fixture::pairHints(pair, lower));
   const SeatedTruth& truth = pair.seated;
 
   double in_plane = 0.0;
@@ -145,16 +104,10 @@ bool truthCase(const TruthCase& c, const AnalysisParams& params) {
     cell_errors.push_back(std::abs(cell.gap_mm - expected));
     if (expected <= truth.contact_gap_mm) ++truth_contact_at_cells;
   }
-  std::sort(cell_errors.begin(), cell_errors.end());
-  const auto quantile = [&](double q) {
-    return cell_errors.empty() ? 0.0
-                               : cell_errors[static_cast<std::size_t>(
-                                     q * static_cast<double>(cell_errors.size() - 1))];
-  };
   const double contact_points =
       100.0 * std::abs(report.joint.contact_ratio - truth.contact_ratio_cells);
-  const bool ok = in_plane <= 0.5 && lean <= 0.05 && perp_n <= 0.05 && quantile(0.95) <= 0.1 &&
-                  contact_points <= 2.0;
+  const bool ok = in_plane <= 0.5 && lean <= 0.05 && perp_n <= 0.05 &&
+                  quantile(cell_errors, 0.95) <= 0.1 && contact_points <= 2.0;
   std::printf(
       "%-12s %9.3f %6.4f/%6.4f %7.4f %6.4f/%6.4f %7.4f %6.4f/%6.4f %7.4f %6.3f/%6.3f %5zu/%-5zu "
       "%6.3f %6.3f %6.3f %6.3f/%6.3f/%6.3f %6.2f %s\n",
@@ -162,8 +115,8 @@ bool truthCase(const TruthCase& c, const AnalysisParams& params) {
       report.joint.upper.perpendicularity_mrad, pair.upper.face.perpendicularity_mrad, perp_n,
       report.joint.lower.perpendicularity_mrad, pair.lower.face.perpendicularity_mrad, perp_n1,
       report.placement.lean_mm_at_top, truth.lean_mm_at_top, cell_errors.size(),
-      report.joint.gap_map.size(), quantile(0.5), quantile(0.95), quantile(1.0),
-      report.joint.contact_ratio, truth.contact_ratio_cells,
+      report.joint.gap_map.size(), quantile(cell_errors, 0.5), quantile(cell_errors, 0.95),
+      quantile(cell_errors, 1.0), report.joint.contact_ratio, truth.contact_ratio_cells,
       cell_errors.empty()
           ? 0.0
           : static_cast<double>(truth_contact_at_cells) / static_cast<double>(cell_errors.size()),
@@ -257,7 +210,7 @@ int main(int argc, char** argv) {
       std::printf("%s: N's upper face not found\n", chamfered ? "chamfer" : "sharp");
       return 1;
     }
-    const auto expected = truthResiduals(pair);
+    const auto expected = fixture::truthResiduals(pair, 100000, 1e-7);
     const Eigen::Vector3d design_x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
     for (const double turn : {0.0, 90.0, 180.0, 270.0}) {
       Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();

@@ -2,15 +2,15 @@
 // up to 2° of tilt, kilometres away), analysed and seated; the seated in-plane corner errors
 // against a brute-force reference from the synthetic truth corners.
 #include "engine/assembly/AssemblyCheck.h"
+#include "engine/core/CloudMotion.h"
 #include "engine/pipeline/Analyze.h"
 #include "engine/synth/SegmentSynth.h"
 
-#include "tests/engine/assembly/FaceFixture.h"
+#include "tests/engine/assembly/SynthTruth.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <limits>
 #include <random>
 
 namespace towerscan::engine {
@@ -18,29 +18,6 @@ namespace {
 
 /// The test bound (300k points); bench/seating_bench shows the figures at 1M points.
 constexpr double kBoundMm = 2.0;
-
-Cloud moved(const Cloud& cloud, const Eigen::Isometry3d& motion) {
-  Cloud out;
-  out.origin_mm = motion * cloud.origin_mm;
-  out.station = cloud.station;
-  const Eigen::Matrix3f r = motion.linear().cast<float>();
-  out.points.reserve(cloud.size());
-  for (const auto& p : cloud.points) out.points.push_back(r * p);
-  return out;
-}
-
-/// Residuals of N+1's truth corners after the 2-D least-squares fit onto N's in N's face
-/// plane, the turn by exhaustive search; along N's plan x and y.
-std::array<Eigen::Vector2d, 4> truthResiduals(const SynthPair& pair) {
-  const FaceFrame& f = pair.upper.face.frame;
-  std::array<Eigen::Vector2d, 4> base;
-  std::array<Eigen::Vector2d, 4> next;
-  for (std::size_t j = 0; j < 4; ++j) {
-    base[j] = f.toPlan(pair.upper.face.corners_mm[j]);
-    next[j] = f.toPlan(pair.lower.face.corners_mm[j]);
-  }
-  return fixture::leastSquaresResiduals(next, base, 50000, 2e-7);
-}
 
 TEST(SeatingSynth, SeatedInPlaneErrorsMatchTruthAtEveryTurn) {
   SynthParams synth;
@@ -51,7 +28,7 @@ TEST(SeatingSynth, SeatedInPlaneErrorsMatchTruthAtEveryTurn) {
   params.threads = 2;
   const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
   ASSERT_TRUE(upper.upper.has_value());
-  const auto expected = truthResiduals(pair);
+  const auto expected = fixture::truthResiduals(pair, 50000, 2e-7);
   const Eigen::Vector3d design_x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
 
   std::mt19937_64 rng(6);

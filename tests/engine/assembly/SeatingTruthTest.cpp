@@ -5,6 +5,7 @@
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/pipeline/Analyze.h"
 #include "engine/synth/SegmentSynth.h"
+#include "tests/engine/assembly/SynthTruth.h"
 
 #include <gtest/gtest.h>
 
@@ -32,13 +33,8 @@ TEST(SeatingTruth, LeanAndPerpendicularityMatchTheSynthTruth) {
   const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
   ASSERT_TRUE(upper.upper.has_value());
   ASSERT_TRUE(lower.lower.has_value());
-  AssemblyContext hints;
-  hints.upper_design_x =
-      Eigen::Vector3d(pair.upper.design_to_scan.linear() * Eigen::Vector3d::UnitX());
-  hints.lower_design_x =
-      Eigen::Vector3d(pair.lower.design_to_scan.linear() * Eigen::Vector3d::UnitX());
-  hints.next_height_mm = segmentHeightMm(lower);
-  const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {}, hints);
+  const AssemblyReport report =
+      checkAssembly(*upper.upper, *lower.lower, {}, fixture::pairHints(pair, lower));
 
   EXPECT_NEAR(report.placement.lean_mrad, pair.seated.lean_mrad, kBoundMrad);
   EXPECT_NEAR(report.placement.lean_mm_at_top, pair.seated.lean_mm_at_top,
