@@ -40,11 +40,7 @@ namespace {
 using namespace towerscan::engine;
 
 /// Synthetic pairs are generated stacked, in one frame: compared as they lie.
-const AssemblyParams kSite = [] {
-  AssemblyParams p;
-  p.mode = PlacementMode::Site;
-  return p;
-}();
+const AssemblyParams kSite{.mode = PlacementMode::Site};
 using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
 
 struct Timed {

@@ -22,11 +22,7 @@ namespace {
 using namespace towerscan::engine;
 
 /// Synthetic pairs are generated stacked, in one frame: compared as they lie.
-const AssemblyParams kSite = [] {
-  AssemblyParams p;
-  p.mode = PlacementMode::Site;
-  return p;
-}();
+const AssemblyParams kSite{.mode = PlacementMode::Site};
 
 double processCpuMs() {
   timespec ts{};

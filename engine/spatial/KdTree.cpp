@@ -103,6 +103,19 @@ struct TreeImpl {
     return set.size();
   }
 
+  /// The k nearest (all when there are fewer), nearest first, into Out's two vectors.
+  template <typename Out>
+  Out knnAll(const Point& q, std::size_t k) const {
+    Out out;
+    k = std::min(k, adaptor.points.size());
+    out.indices.resize(k);
+    out.sq_distances_mm2.resize(k);
+    const std::size_t found = knn(q, k, out.indices.data(), out.sq_distances_mm2.data());
+    out.indices.resize(found);
+    out.sq_distances_mm2.resize(found);
+    return out;
+  }
+
   void radius(const Point& q, Scalar r, std::vector<std::pair<std::uint32_t, Scalar>>& found,
               bool sorted) const {
     found.clear();
@@ -162,14 +175,7 @@ std::size_t KdTree::knnWithin(const LocalPoint& query, std::size_t k, float max_
 }
 
 Neighbours KdTree::knn(const LocalPoint& query, std::size_t k) const {
-  Neighbours out;
-  k = std::min(k, size());
-  out.indices.resize(k);
-  out.sq_distances_mm2.resize(k);
-  const std::size_t found = impl_->knn(query, k, out.indices.data(), out.sq_distances_mm2.data());
-  out.indices.resize(found);
-  out.sq_distances_mm2.resize(found);
-  return out;
+  return impl_->knnAll<Neighbours>(query, k);
 }
 
 std::size_t KdTree::radius(const LocalPoint& query, float radius_mm, Neighbours& out,
@@ -213,14 +219,7 @@ KdTree2d::Nearest KdTree2d::nearest(const Eigen::Vector2d& query) const {
 }
 
 Neighbours2d KdTree2d::knn(const Eigen::Vector2d& query, std::size_t k) const {
-  Neighbours2d out;
-  k = std::min(k, size());
-  out.indices.resize(k);
-  out.sq_distances_mm2.resize(k);
-  const std::size_t found = impl_->knn(query, k, out.indices.data(), out.sq_distances_mm2.data());
-  out.indices.resize(found);
-  out.sq_distances_mm2.resize(found);
-  return out;
+  return impl_->knnAll<Neighbours2d>(query, k);
 }
 
 Neighbours2d KdTree2d::radius(const Eigen::Vector2d& query, double radius_mm) const {
