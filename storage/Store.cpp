@@ -117,6 +117,16 @@ Id upsertSegment(Database& db, Id tower_id, const std::string& name,
   return s.integer(0);
 }
 
+/// The enumerator whose name (by position in `names`) is `name`.
+template <typename State, std::size_t N>
+std::optional<State> stateNamed(const std::array<std::string_view, N>& names,
+                                std::string_view name) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (names[i] == name) return static_cast<State>(i);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::string_view jobStateName(JobState state) {
@@ -124,10 +134,7 @@ std::string_view jobStateName(JobState state) {
 }
 
 std::optional<JobState> parseJobState(std::string_view name) {
-  for (std::size_t i = 0; i < kStateNames.size(); ++i) {
-    if (kStateNames[i] == name) return static_cast<JobState>(i);
-  }
-  return std::nullopt;
+  return stateNamed<JobState>(kStateNames, name);
 }
 
 std::string_view checkStateName(CheckState state) {
@@ -135,10 +142,7 @@ std::string_view checkStateName(CheckState state) {
 }
 
 std::optional<CheckState> parseCheckState(std::string_view name) {
-  for (std::size_t i = 0; i < kCheckStateNames.size(); ++i) {
-    if (kCheckStateNames[i] == name) return static_cast<CheckState>(i);
-  }
-  return std::nullopt;
+  return stateNamed<CheckState>(kCheckStateNames, name);
 }
 
 Store::Lease::Lease(Store& s) : store(s) {

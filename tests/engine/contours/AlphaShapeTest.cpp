@@ -1,6 +1,7 @@
 #include "engine/contours/AlphaShape.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/Polygon2d.h"
 #include "tests/engine/contours/FaceFixtures.h"
 
 #include <gtest/gtest.h>
@@ -163,27 +164,8 @@ TEST(AlphaShapeTest, DegenerateInputIsRejectedNamingTheStage) {
 }
 
 // Brute force on small random inputs: the triangulation is Delaunay, has 2n − 2 − h
-// triangles, and the traced rings are exactly the boundary of the kept triangles.
-std::size_t hullVertexCount(std::vector<Eigen::Vector2d> p) {
-  std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  const auto cross = [](const auto& o, const auto& a, const auto& b) {
-    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-  };
-  std::vector<Eigen::Vector2d> hull(2 * p.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
-    hull[k++] = p[i];
-  }
-  for (std::size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
-    hull[k++] = p[i];
-  }
-  return k - 1;
-}
-
+// triangles (h from engine/core/Polygon2d.h, tested against its own brute force), and the
+// traced rings are exactly the boundary of the kept triangles.
 TEST(AlphaShapeTest, RandomInputsMatchBruteForce) {
   for (std::uint64_t seed = 1; seed <= 25; ++seed) {
     std::mt19937_64 rng(seed);
@@ -195,7 +177,7 @@ TEST(AlphaShapeTest, RandomInputsMatchBruteForce) {
 
     const AlphaSpectrum s = buildAlphaSpectrum(points);
     const std::size_t n = points.size();
-    const std::size_t h = hullVertexCount(points);
+    const std::size_t h = convexHull(points).size();
     EXPECT_EQ(s.vertex_count, n);
     EXPECT_EQ(s.hull_vertex_count, h);
     ASSERT_EQ(s.triangles.size(), 2 * n - 2 - h);
