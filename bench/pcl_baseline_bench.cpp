@@ -40,7 +40,11 @@ namespace {
 using namespace towerscan::engine;
 
 /// Synthetic pairs are generated stacked, in one frame: compared as they lie.
-const AssemblyParams kSite{.mode = PlacementMode::Site};
+const AssemblyParams kSite = [] {
+  AssemblyParams p;
+  p.mode = PlacementMode::Site;
+  return p;
+}();
 using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
 
 struct Timed {

@@ -22,7 +22,11 @@ namespace {
 using namespace towerscan::engine;
 
 /// Synthetic pairs are generated stacked, in one frame: compared as they lie.
-const AssemblyParams kSite{.mode = PlacementMode::Site};
+const AssemblyParams kSite = [] {
+  AssemblyParams p;
+  p.mode = PlacementMode::Site;
+  return p;
+}();
 
 double processCpuMs() {
   timespec ts{};
