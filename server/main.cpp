@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   registerSynthCommand(app, exit_code);
   registerAnalyzeCommand(app, exit_code);
   registerCheckCommand(app, exit_code);
+  registerErectCommand(app, exit_code);
+  registerSynthTowerCommand(app, exit_code);
   registerServeCommand(app, exit_code);
   registerRunJobCommand(app, exit_code);
   addHelpFooters(app);

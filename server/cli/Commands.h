@@ -11,13 +11,15 @@ enum ExitCode : int {
   kExitOk = 0,
   kExitFailure = 1,
   kExitUsage = 2,
-  kExitOutOfTolerance = 3,  ///< `check`: the segments do not fit within the tolerance
+  kExitOutOfTolerance = 3,  ///< `check`, `erect`: out of tolerance
 };
 
 void registerInfoCommand(CLI::App& app, int& exit_code);
 void registerSynthCommand(CLI::App& app, int& exit_code);
 void registerAnalyzeCommand(CLI::App& app, int& exit_code);
 void registerCheckCommand(CLI::App& app, int& exit_code);
+void registerErectCommand(CLI::App& app, int& exit_code);
+void registerSynthTowerCommand(CLI::App& app, int& exit_code);
 void registerServeCommand(CLI::App& app, int& exit_code);
 /// Internal, hidden from the help: the child process of one `serve` job.
 void registerRunJobCommand(CLI::App& app, int& exit_code);
