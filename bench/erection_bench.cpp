@@ -1,0 +1,144 @@
+// Erection figures for docs/ACCURACY.md and docs/PERFORMANCE.md ("Erection"): a synthetic
+// tower (engine/synth/TowerSynth.h), each scan analysed as it is generated (only the analyses
+// are kept), the tower erected with the design x hints of the truth; against the truth: the
+// top's axis offset, and each joint's cumulative and joint lean. Then the erection alone
+// (the analyses stored, only seating runs), repeated, in CPU time.
+// Usage: erection_bench [SEGMENTS=30] [POINTS=600000] [NOISE_MM=1] [SEED=1] [THREADS=2] [REPEAT=5]
+#include "engine/assembly/Erection.h"
+#include "engine/assembly/ErectionCorrections.h"
+#include "engine/pipeline/Analyze.h"
+#include "engine/synth/TowerSynth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace towerscan::engine;
+
+double cpuMs() {
+  return 1e3 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const auto arg = [&](int i, double fallback) {
+    return argc > i ? std::strtod(argv[i], nullptr) : fallback;
+  };
+  TowerSynthParams tower;
+  tower.segments = static_cast<std::size_t>(arg(1, 30));
+  tower.scan.points = static_cast<std::size_t>(arg(2, 600000));
+  tower.scan.noise_mm = arg(3, 1.0);
+  tower.scan.seed = static_cast<std::uint64_t>(arg(4, 1));
+  const int threads = static_cast<int>(arg(5, 2));
+  const int repeat = static_cast<int>(arg(6, 5));
+  tower.scan.threads = threads;
+  AnalysisParams params;
+  params.threads = threads;
+
+  std::vector<ScanAnalysis> analyses(tower.segments);
+  std::vector<std::string> problems(tower.segments);
+  const double synth_start = cpuMs();
+  const TowerSynthTruth truth = synthesizeTower(tower, [&](std::size_t k, SynthScan&& scan) {
+    try {
+      analyses[k] = analyzeScan(std::move(scan.cloud), params);
+    } catch (const std::exception& e) {
+      problems[k] = e.what();
+    }
+  });
+  std::printf(
+      "tower: %zu segments, %zu points a scan, noise %.1f mm, seed %llu: synthesis and "
+      "analyses %.1f s CPU\n",
+      tower.segments, tower.scan.points, tower.scan.noise_mm,
+      static_cast<unsigned long long>(tower.scan.seed), (cpuMs() - synth_start) / 1e3);
+  for (const auto& w : truth.warnings) std::printf("truth warning: %s\n", w.c_str());
+
+  std::vector<ErectionSegment> segments(tower.segments);
+  for (std::size_t k = 0; k < tower.segments; ++k) {
+    segments[k].name = "segment_" + std::to_string(k + 1);
+    segments[k].order = static_cast<long>(k + 1);
+    segments[k].design_x = truth.design_x[k];
+    if (problems[k].empty()) {
+      segments[k].analysis = &analyses[k];
+    } else {
+      segments[k].problem = problems[k];
+    }
+  }
+  ErectionResult r = erectTower(segments);
+  for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
+
+  double worst_lean = 0.0;
+  double worst_joint = 0.0;
+  double worst_offset = 0.0;
+  std::size_t placed = 0;
+  std::printf("%6s %10s %18s %18s %12s %12s\n", "joint", "height_mm", "offset got/truth", "",
+              "lean err", "joint err");
+  for (std::size_t i = 0; i < r.joints.size(); ++i) {
+    const ErectionJoint& j = r.joints[i];
+    const TowerJointTruth& t = truth.joints[i];
+    if (!j.at) {
+      if (j.broken.empty()) {
+        // Seated on its own above a break: its own lean still compares.
+        const double joint = std::abs(j.joint_lean_mrad - t.joint_lean_mrad);
+        worst_joint = std::max(worst_joint, joint);
+        std::printf("%6zu %48s %12s %12.4f\n", i + 1, "(no tower place: below a break)", "-",
+                    joint);
+      } else {
+        std::printf("%6zu not seated: %s\n", i + 1, j.broken.c_str());
+      }
+      continue;
+    }
+    ++placed;
+    const double lean = std::abs(j.at->lean_mrad - t.lean_mrad);
+    const double joint = std::abs(j.joint_lean_mrad - t.joint_lean_mrad);
+    const double offset = (j.at->axis_offset_mm - t.axis_offset_mm).norm();
+    worst_lean = std::max(worst_lean, lean);
+    worst_joint = std::max(worst_joint, joint);
+    worst_offset = std::max(worst_offset, offset);
+    std::printf("%6zu %10.0f %8.2f,%8.2f %8.2f,%8.2f %12.4f %12.4f\n", i + 1, j.at->height_mm,
+                j.at->axis_offset_mm.x(), j.at->axis_offset_mm.y(), t.axis_offset_mm.x(),
+                t.axis_offset_mm.y(), lean, joint);
+  }
+  if (r.top) {
+    const double top = (r.top->point.axis_offset_mm - truth.top.axis_offset_mm).norm();
+    std::printf(
+        "top at %.0f mm: offset (%.2f, %.2f) mm, truth (%.2f, %.2f) mm: error %.3f mm (target "
+        "1 mm: %s); top lean error %.4f mrad\n",
+        r.top->point.height_mm, r.top->point.axis_offset_mm.x(), r.top->point.axis_offset_mm.y(),
+        truth.top.axis_offset_mm.x(), truth.top.axis_offset_mm.y(), top,
+        top <= 1.0 ? "met" : "missed", std::abs(r.top->point.lean_mrad - truth.top.lean_mrad));
+  } else {
+    std::printf("top: unknown (the chain is broken)\n");
+  }
+  std::printf(
+      "%zu of %zu joints placed; worst lean error %.4f mrad cumulative (placed), %.4f mrad per "
+      "joint (every seated one; target 0.05: %s); worst joint offset error %.3f mm\n",
+      placed, r.joints.size(), worst_lean, worst_joint,
+      std::max(worst_lean, worst_joint) <= 0.05 ? "met" : "missed", worst_offset);
+
+  double best = 1e300;
+  double best_fix = 1e300;
+  for (int i = 0; i < repeat; ++i) {
+    const double t0 = cpuMs();
+    r = erectTower(segments);
+    const double t1 = cpuMs();
+    const CorrectionResult c = correctTower(segments, r);
+    best = std::min(best, t1 - t0);
+    best_fix = std::min(best_fix, cpuMs() - t1);
+    if (i == 0) {
+      std::printf("corrections: %zu joints; tower %s before, %s after\n", c.corrections.size(),
+                  r.pass ? "passes" : "fails", c.pass ? "passes" : "fails");
+    }
+  }
+  std::printf(
+      "erection of %zu analysed segments: %.1f ms CPU (best of %d; target 1 s: %s), "
+      "corrections %.2f ms CPU\n",
+      tower.segments, best, repeat, best <= 1000.0 ? "met" : "missed", best_fix);
+  return 0;
+}
