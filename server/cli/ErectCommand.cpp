@@ -7,7 +7,7 @@
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
 #include "server/cli/PipelineOptions.h"
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 #include "server/cli/Validators.h"
 
 #include <cstdio>

@@ -5,7 +5,7 @@
 #include "engine/io/PlyWriter.h"
 #include "engine/synth/TowerSynth.h"
 #include "server/cli/Commands.h"
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 #include "server/cli/Validators.h"
 
 #include <algorithm>
