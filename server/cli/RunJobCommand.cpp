@@ -1,12 +1,12 @@
 // `towerscan run-job`: internal, not in the help. The child process in which a worker of
-// `towerscan serve` runs its analysis jobs (see server/service/JobProcess.h): it opens the
+// `towerscan serve` runs its analysis jobs (see server/workers/JobProcess.h): it opens the
 // server's database itself (SQLite WAL serves both processes), reads job ids from stdin,
 // runs each job to its end state and reports log lines and stage timings on its events
 // descriptor. It exits at the end of stdin, or after the job a SIGTERM stopped.
 
 #include "server/cli/Commands.h"
-#include "server/service/JobProcess.h"
-#include "server/service/WorkerPool.h"
+#include "server/workers/JobProcess.h"
+#include "server/workers/WorkerPool.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 

@@ -90,7 +90,7 @@ refuses "a make serve that builds every target" builds_only_towerscan "$work/mak
 if [ -n "$binary" ]; then
   mapfile -t keys < <("$binary" serve --help | grep -oE '^  --[a-z-]+' | sed 's/^  --//; s/-/_/g' | grep -vxE 'help|config')
 else
-  mapfile -t keys < <(sed -n '/settingDescriptions()/,/return keys/p' "$root/server/service/Config.cpp" |
+  mapfile -t keys < <(sed -n '/settingDescriptions()/,/return keys/p' "$root/server/workers/Config.cpp" |
     grep -oE '^ +\{"[a-z_]+"' | grep -oE '[a-z_]+')
 fi
 [ ${#keys[@]} -ge 10 ] || fail "found only ${#keys[@]} setting keys"

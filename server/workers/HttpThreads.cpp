@@ -1,4 +1,4 @@
-#include "server/service/HttpThreads.h"
+#include "server/workers/HttpThreads.h"
 
 namespace towerscan::server {
 

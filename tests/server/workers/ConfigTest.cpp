@@ -1,4 +1,4 @@
-#include "server/service/Config.h"
+#include "server/workers/Config.h"
 
 #include "tests/support/TestSupport.h"
 

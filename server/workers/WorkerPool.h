@@ -5,7 +5,7 @@
 /// child process of its own (`towerscan run-job`, see JobProcess.h) and waits for each.
 
 #include "engine/pipeline/Analyze.h"
-#include "server/service/JobProcess.h"
+#include "server/workers/JobProcess.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 

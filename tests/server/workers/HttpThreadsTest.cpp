@@ -1,4 +1,4 @@
-#include "server/service/HttpThreads.h"
+#include "server/workers/HttpThreads.h"
 
 #include <gtest/gtest.h>
 

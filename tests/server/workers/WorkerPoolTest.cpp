@@ -1,4 +1,4 @@
-#include "server/service/WorkerPool.h"
+#include "server/workers/WorkerPool.h"
 
 #include "tests/support/TestSupport.h"
 

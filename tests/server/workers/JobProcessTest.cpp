@@ -1,4 +1,4 @@
-#include "server/service/JobProcess.h"
+#include "server/workers/JobProcess.h"
 
 #include <gtest/gtest.h>
 
