@@ -29,6 +29,7 @@ enable_testing()
 
 add_subdirectory(engine)
 add_subdirectory(storage)
+add_subdirectory(service)
 add_subdirectory(api)
 add_subdirectory(server)
 add_subdirectory(tests)

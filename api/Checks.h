@@ -1,27 +1,16 @@
 #pragma once
-/// Assembly checks between stored analyses, shared by the HTTP handlers (computed at
-/// once when both analyses exist) and the worker pool (when the second one lands).
+/// The documents of assembly checks (service/Checks.h runs them) and the API's links.
 
-#include "engine/assembly/AssemblyCheck.h"
-#include "engine/pipeline/Analyze.h"
+#include "service/Checks.h"
 #include "storage/Store.h"
 
 #include <nlohmann/json.hpp>
 
 namespace towerscan::api {
 
-/// The check's placement settings and tolerance as engine parameters.
-[[nodiscard]] engine::AssemblyParams assemblyParams(const storage::CheckRow& check);
-
-/// A stored design x hint, "x,y,z"; nullopt when it is not three finite numbers, not all 0.
-[[nodiscard]] std::optional<Eigen::Vector3d> parseDesignX(const std::string& text);
-
-/// Computes check `id` from the two stored analyses when both exist and stores the
-/// report (or the reason it failed). Returns the updated row; a check still waiting for
-/// an analysis stays pending, unless that scan's last job failed or was cancelled, which
-/// fails the check with the job's reason. Thread-safe (the store is).
-storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
-                           const engine::AnalysisParams& params);
+// Until api/Http.cpp's handlers (being split by resource) call service/ themselves.
+using service::parseDesignX;
+using service::runCheck;
 
 /// The check's document: the report of `towerscan check --json` plus id, state, scan ids,
 /// segments, created_at and links; while not ready, its state and what it waits for.

@@ -1,3 +1,6 @@
+// Eigen before httplib.h, whose <resolv.h> defines the macro _res, a parameter name in Eigen.
+#include "service/StoredAnalysis.h"
+
 #include "api/HttpSupport.h"
 
 #include "api/Text.h"
@@ -91,11 +94,15 @@ std::string notAnalysedDetail(storage::Store& store, Id scan_id) {
   return detail;
 }
 
-json storedAnalysis(storage::Store& store, Id scan_id) {
+service::StoredAnalysis requireAnalysis(storage::Store& store, Id scan_id) {
   requireScan(store, scan_id);
-  const auto text = store.analysis(scan_id);
-  if (!text) fail(409, notAnalysedDetail(store, scan_id));
-  return json::parse(*text);
+  auto analysis = service::loadStoredAnalysis(store, scan_id);
+  if (!analysis) fail(409, notAnalysedDetail(store, scan_id));
+  return std::move(*analysis);
+}
+
+json storedAnalysis(storage::Store& store, Id scan_id) {
+  return requireAnalysis(store, scan_id).document;
 }
 
 }  // namespace towerscan::api

@@ -14,6 +14,10 @@
 #include <optional>
 #include <string>
 
+namespace towerscan::service {
+struct StoredAnalysis;
+}  // namespace towerscan::service
+
 namespace towerscan::api {
 
 /// Serialises client-supplied text safely: invalid UTF-8 is replaced, never thrown on.
@@ -43,7 +47,9 @@ storage::ScanRow requireScan(storage::Store& store, storage::Id id);
 /// "scan N is not analysed yet (job M is failed: …)".
 [[nodiscard]] std::string notAnalysedDetail(storage::Store& store, storage::Id scan_id);
 
-/// The stored analysis document; 404 for no scan, 409 while not analysed.
+/// The scan's stored analysis; 404 for no scan, 409 while not analysed.
+[[nodiscard]] service::StoredAnalysis requireAnalysis(storage::Store& store, storage::Id scan_id);
+// Until api/Http.cpp's handlers (being split by resource) take requireAnalysis().
 [[nodiscard]] nlohmann::json storedAnalysis(storage::Store& store, storage::Id scan_id);
 
 }  // namespace towerscan::api

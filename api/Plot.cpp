@@ -1,11 +1,11 @@
 #include "api/Plot.h"
 
 #include "api/PlotGapMap.h"
-#include "api/ReportJson.h"
 #include "api/Svg.h"
 #include "engine/core/Error.h"
 #include "engine/core/Geometry.h"
 #include "engine/pipeline/Analyze.h"
+#include "service/ReportJson.h"
 
 #include <Eigen/Core>
 
@@ -22,6 +22,7 @@ namespace {
 
 using Eigen::Vector2d;
 using nlohmann::json;
+using service::faceFromJson;
 
 constexpr double kWidth = 1100.0;
 constexpr double kHeight = 860.0;

@@ -3,6 +3,7 @@
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
 #include "api/Plot.h"
+#include "service/StoredAnalysis.h"
 
 #include <nlohmann/json.hpp>
 
@@ -16,9 +17,9 @@ using storage::Id;
 
 // One face of a stored analysis, or null when the scan has none stored.
 json storedFace(storage::Store& store, Id scan_id, const char* side) {
-  const auto text = store.analysis(scan_id);
-  if (!text) return nullptr;
-  return json::parse(*text).value(side, json());
+  const auto analysis = service::loadStoredAnalysis(store, scan_id);
+  if (!analysis) return nullptr;
+  return analysis->document.value(side, json());
 }
 
 std::string waitingDetail(const storage::CheckRow& check, const json& doc) {
@@ -55,8 +56,8 @@ void facePlot(const httplib::Request& req, httplib::Response& res, storage::Stor
   const Id id = idParam(req);
   const std::string side = req.matches[2];
   const storage::ScanRow scan = requireScan(store, id);
-  const json analysis = storedAnalysis(store, id);
-  if (analysis.value(side, json()).is_null()) {
+  const service::StoredAnalysis analysis = requireAnalysis(store, id);
+  if (!analysis.face(side)) {
     fail(404, "scan " + std::to_string(id) + " has no " + side + " end face");
   }
   const std::vector<float> sample = store.faceSample(id, side).value_or(std::vector<float>{});
@@ -64,7 +65,7 @@ void facePlot(const httplib::Request& req, httplib::Response& res, storage::Stor
       "tower " + scan.tower + ", segment " + scan.segment + ", scan " + std::to_string(id),
       scan.created_at};
   res.status = 200;
-  res.set_content(facePlotSvg(analysis.at(side), sample, caption), kSvgContentType);
+  res.set_content(facePlotSvg(analysis.document.at(side), sample, caption), kSvgContentType);
 }
 
 }  // namespace towerscan::api

@@ -1,6 +1,5 @@
 #pragma once
-/// Station lists of multi-station scans: the manifest file, 4×4 transforms in JSON, and
-/// the `stations` section of an analysis report.
+/// Station lists of multi-station scans: the manifest file and 4×4 transforms in JSON.
 
 #include "engine/io/Units.h"
 #include "engine/registration/Stations.h"
@@ -34,10 +33,5 @@ struct StationList {
 
 /// The stations of a command line: one manifest (a .json file), or scan files.
 [[nodiscard]] StationList stationList(const std::vector<std::string>& arguments);
-
-/// The report section: per station its file, points, transform (row-major, mm), scanner
-/// position (`origin_mm`, scan frame, mm, null when the file carries none) and, when ICP
-/// ran, its figures and warnings.
-[[nodiscard]] nlohmann::json stationsJson(const engine::StationsScan& scan);
 
 }  // namespace towerscan::api

@@ -1,6 +1,6 @@
 #include "api/SynthJson.h"
 
-#include "api/JsonVectors.h"
+#include "service/JsonVectors.h"
 
 #include <cmath>
 #include <optional>
@@ -10,6 +10,9 @@ namespace towerscan::api {
 namespace {
 
 using nlohmann::json;
+using service::vec;
+using service::vec2;
+using service::vec3;
 
 json matrix(const Eigen::Matrix3d& m) {
   json rows = json::array();

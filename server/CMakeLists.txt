@@ -3,7 +3,7 @@ file(GLOB_RECURSE SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 list(FILTER SERVER_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 add_library(towerscan_server STATIC ${SERVER_SOURCES})
 target_include_directories(towerscan_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(towerscan_server PUBLIC towerscan_api PUBLIC CLI11::CLI11 PRIVATE towerscan_httplib spdlog::spdlog Threads::Threads)
+target_link_libraries(towerscan_server PUBLIC towerscan_service towerscan_api PUBLIC CLI11::CLI11 PRIVATE towerscan_httplib spdlog::spdlog Threads::Threads)
 towerscan_warnings(towerscan_server)
 
 add_executable(towerscan main.cpp)

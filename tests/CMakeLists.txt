@@ -25,6 +25,7 @@ towerscan_test_suite(engine_tests engine towerscan_engine)
 # Counting operator new/delete for the memory tests (tests/engine/pipeline/AnalyzeMemoryTest).
 target_sources(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/HeapCounter.cpp)
 towerscan_test_suite(storage_tests storage towerscan_storage)
+towerscan_test_suite(service_tests service towerscan_service)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)
 towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_storage towerscan_httplib
@@ -59,3 +60,7 @@ if(TOWERSCAN_SANITIZE)
     target_compile_options(${suite} PRIVATE -Wno-maybe-uninitialized)
   endforeach()
 endif()
+# A file including a layer above its own (engine < storage < service < api < server) fails.
+add_test(NAME layering
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -P ${PROJECT_SOURCE_DIR}/tests/layers/check_layers.cmake)

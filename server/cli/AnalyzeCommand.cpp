@@ -1,9 +1,9 @@
-#include "api/ReportJson.h"
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
 #include "server/cli/PipelineOptions.h"
 #include "server/cli/SvgOutput.h"
 #include "server/cli/Validators.h"
+#include "service/ReportJson.h"
 
 #include <cstdio>
 #include <iostream>
@@ -67,7 +67,7 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
       for (std::size_t i = 1; i < scans->size(); ++i) scan += " + " + (*scans)[i];
       progress.finish();
       if (options->json) {
-        nlohmann::json doc = api::analysisJson(analysis, params);
+        nlohmann::json doc = service::analysisJson(analysis, params);
         if (!read.stations.is_null()) doc["stations"] = read.stations;
         std::cout << doc.dump(2) << "\n";
       } else {

@@ -1,10 +1,10 @@
-#include "api/ReportJson.h"
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
 #include "server/cli/PipelineOptions.h"
 #include "server/cli/SvgOutput.h"
 #include "server/cli/Validators.h"
+#include "service/ReportJson.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -254,9 +254,9 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       context.next_height_mm = engine::segmentHeightMm(lower);
       const engine::AssemblyReport report =
           engine::checkAssembly(upper_face, lower_face, assembly, context);
-      nlohmann::json doc = api::checkReportJson(
-          api::scanSummary(options->upper_scan, upper), upper_face,
-          api::scanSummary(options->lower_scan, lower), lower_face, report, params);
+      nlohmann::json doc = service::checkReportJson(
+          service::scanSummary(options->upper_scan, upper), upper_face,
+          service::scanSummary(options->lower_scan, lower), lower_face, report, params);
       if (!upper_read.stations.is_null()) doc["upper"]["stations"] = upper_read.stations;
       if (!lower_read.stations.is_null()) doc["lower"]["stations"] = lower_read.stations;
       if (!options->svg.empty()) writeCheckSvg(options->svg, doc, upper, lower, params);

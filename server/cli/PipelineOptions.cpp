@@ -7,6 +7,7 @@
 #include "engine/io/UnitsCheck.h"
 #include "engine/registration/Stations.h"
 #include "server/cli/Validators.h"
+#include "service/StationsJson.h"
 
 #include <thread>
 #include <utility>
@@ -128,7 +129,7 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   analysis.warnings.insert(analysis.warnings.begin(), scan.data.warnings.begin(),
                            scan.data.warnings.end());
-  return {std::move(analysis), api::stationsJson(scan)};
+  return {std::move(analysis), service::stationsJson(scan)};
 }
 
 }  // namespace towerscan::server

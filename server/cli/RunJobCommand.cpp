@@ -6,7 +6,7 @@
 
 #include "server/cli/Commands.h"
 #include "server/workers/JobProcess.h"
-#include "server/workers/WorkerPool.h"
+#include "service/AnalysisJob.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
@@ -110,7 +110,7 @@ int runJobCommand(const RunJobFlags& flags) {
   ::sigaction(SIGTERM, &on_stop, nullptr);
   try {
     storage::Store store(storage::DataDir(flags.data_dir).databasePath());
-    WorkerOptions options;
+    service::JobOptions options;
     options.data_dir = flags.data_dir;
     options.analysis.threads = flags.threads;
     options.progress_interval_ms = flags.progress_interval_ms;
@@ -123,7 +123,7 @@ int runJobCommand(const RunJobFlags& flags) {
       heartbeat.beating(true);
       const auto job = store.job(id);
       if (job && job->state == storage::JobState::Running) {
-        runJob(store, *job, options, [] { return stop_requested == 0; });
+        service::runJob(store, *job, options, [] { return stop_requested == 0; });
       } else {
         emit(logEvent("job " + line + " is not running any more; nothing to do"));
       }

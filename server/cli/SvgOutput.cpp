@@ -1,8 +1,8 @@
 #include "server/cli/SvgOutput.h"
 
 #include "api/Plot.h"
-#include "api/ReportJson.h"
 #include "engine/core/Error.h"
+#include "service/ReportJson.h"
 
 #include <chrono>
 #include <ctime>
@@ -35,8 +35,8 @@ void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
                    const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
                    const engine::AnalysisParams& params) {
   report["created_at"] = utcNow();
-  writeText(file, api::checkPlotSvg(report, api::analysisJson(upper, params).at("upper"),
-                                    api::analysisJson(lower, params).at("lower")));
+  writeText(file, api::checkPlotSvg(report, service::analysisJson(upper, params).at("upper"),
+                                    service::analysisJson(lower, params).at("lower")));
 }
 
 std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string_view side) {
@@ -49,7 +49,7 @@ std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& fi
                                                  const std::string& scan,
                                                  const engine::ScanAnalysis& analysis,
                                                  const engine::AnalysisParams& params) {
-  const nlohmann::json doc = api::analysisJson(analysis, params);
+  const nlohmann::json doc = service::analysisJson(analysis, params);
   const std::string date = utcNow();
   std::vector<std::filesystem::path> written;
   for (const auto* face : {&analysis.upper, &analysis.lower}) {

@@ -1,181 +1,13 @@
 #include "server/workers/WorkerPool.h"
 
-#include "api/Checks.h"
-#include "api/ReportJson.h"
-#include "api/Stations.h"
 #include "engine/assembly/AssemblyCheck.h"
-#include "engine/core/Error.h"
-#include "engine/io/ScanReader.h"
-#include "engine/io/UnitsCheck.h"
-#include "engine/registration/Stations.h"
+#include "service/Checks.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
 #include <chrono>
-#include <new>
-#include <span>
 
 namespace towerscan::server {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-// Reader messages name the stored file; a job's reason names the scan instead.
-std::string scrub(std::string message, const std::string& path, const std::string& replacement) {
-  for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
-    message.replace(at, path.size(), replacement);
-    at += replacement.size();
-  }
-  return message;
-}
-
-// A face's picture sample as x, y floats; empty without the face.
-std::span<const float> sampleXy(const std::optional<engine::FaceAnalysis>& face) {
-  static_assert(sizeof(Eigen::Vector2f) == 2 * sizeof(float));
-  if (!face || face->sample_mm.empty()) return {};
-  return {face->sample_mm.front().data(), 2 * face->sample_mm.size()};
-}
-
-// A row's stored path as a file: relative to the data dir (see DataDir::resolve); a
-// worker without a data dir (tests) takes it as it is.
-std::filesystem::path scanFile(const WorkerOptions& options, const std::string& stored) {
-  if (options.data_dir.empty()) return stored;
-  return storage::DataDir(options.data_dir).resolve(stored);
-}
-
-std::vector<engine::StationFile> stationFiles(const std::vector<storage::StationFileRow>& rows,
-                                              const WorkerOptions& options) {
-  std::vector<engine::StationFile> files;
-  for (const auto& row : rows) {
-    engine::StationFile file;
-    file.path = scanFile(options, row.path);
-    file.label = row.original_name.value_or("station " + std::to_string(row.index));
-    file.format = engine::formatFromExtension("scan." + row.format);
-    if (row.transform_json) {
-      file.transform = api::transformFromJson(nlohmann::json::parse(*row.transform_json),
-                                              "station " + std::to_string(row.index));
-    }
-    files.push_back(std::move(file));
-  }
-  return files;
-}
-
-struct Stop {
-  bool cancelled;  ///< by the user (else by shutdown)
-};
-
-}  // namespace
-
-void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptions& options,
-            const std::function<bool()>& keep_going) {
-  const auto scan = store.scan(job.scan_id);
-  if (!scan) {
-    store.failJob(job.id, "scan " + std::to_string(job.scan_id) + " no longer exists");
-    return;
-  }
-  const std::string label = "scan " + std::to_string(scan->id);
-  auto last_write = Clock::now() - std::chrono::hours(1);
-  std::string last_stage;
-  std::optional<Stop> stop;
-  const auto boundary = [&](std::string_view stage, double progress) {
-    if (!keep_going()) {
-      stop = Stop{false};
-      return false;
-    }
-    if (store.cancelRequested(job.id)) {
-      stop = Stop{true};
-      return false;
-    }
-    const auto now = Clock::now();
-    if (stage != last_stage ||
-        now - last_write >= std::chrono::milliseconds(options.progress_interval_ms)) {
-      store.updateProgress(job.id, std::string(stage), progress);
-      last_stage = stage;
-      last_write = now;
-    }
-    return true;
-  };
-
-  std::vector<storage::StationFileRow> station_rows;
-  try {
-    station_rows = store.stationFiles(scan->id);
-    if (!boundary("read", 0.0))
-      throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
-    engine::ReadParams read;
-    read.units = engine::parseUnits(scan->units).value_or(engine::Units::Millimetres);
-    read.format = engine::formatFromExtension("scan." + scan->format);
-    read.progress = [&](std::string_view stage, double share) {
-      return boundary(stage, 0.05 * share);
-    };
-    std::optional<engine::StationsScan> stations;
-    engine::ScanData data;
-    if (station_rows.empty()) {
-      data = engine::readScan(scanFile(options, scan->file_path), read);
-    } else {
-      engine::StationsParams params;
-      params.units = read.units;
-      params.register_icp = scan->register_method == "icp";
-      params.icp.threads = options.analysis.threads;
-      stations = engine::readStations(stationFiles(station_rows, options), params);
-      data = std::move(stations->data);
-    }
-    if (options.stage_finished) options.stage_finished("read", data.elapsed_ms);
-    // Before the analysis, whose failure on a scan 1000 times too small would say nothing.
-    const auto doubt = engine::doubtUnits(engine::boundsOf(data.cloud).extent_mm(), data.units);
-    if (doubt) {
-      throw engine::Error("units", doubt->likely
-                                       ? doubt->message + "; if so, upload it again with units=" +
-                                             engine::unitsName(*doubt->likely)
-                                       : doubt->message);
-    }
-    if (!boundary("analyse", 0.05)) {
-      throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
-    }
-    const engine::ScanAnalysis analysis =
-        engine::analyzeScan(std::move(data.cloud), options.analysis, boundary);
-    nlohmann::json doc = api::analysisJson(analysis, options.analysis);
-    doc["read"] = {{"format", engine::formatName(data.format)},
-                   {"header_points", data.header_points},
-                   {"dropped_nonfinite", data.dropped_nonfinite},
-                   {"stations", data.stations},
-                   {"elapsed_ms", data.elapsed_ms},
-                   {"warnings", data.warnings}};
-    if (stations) doc["stations"] = api::stationsJson(*stations);
-    // Before the job shows succeeded, so that its stage timings are counted by then.
-    if (options.stage_finished) {
-      for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);
-    }
-    // Before the analysis, so that an analysed scan always has its pictures' points.
-    store.putFaceSamples(scan->id, sampleXy(analysis.upper), sampleXy(analysis.lower));
-    store.completeJob(job.id, scan->id,
-                      doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
-                      analysis.upper.has_value(), analysis.lower.has_value());
-    if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");
-  } catch (const engine::Error& e) {
-    if (e.kind() == engine::ErrorKind::Cancelled) {
-      if (stop && !stop->cancelled) {
-        store.requeueJob(job.id);
-        if (options.log) options.log("job " + std::to_string(job.id) + " re-queued at shutdown");
-      } else {
-        store.markCancelled(job.id);
-        if (options.log) options.log("job " + std::to_string(job.id) + " cancelled");
-      }
-      return;
-    }
-    std::string reason = scrub(e.what(), scanFile(options, scan->file_path).string(), label);
-    for (const auto& row : station_rows) {
-      reason = scrub(reason, scanFile(options, row.path).string(),
-                     label + " station " + std::to_string(row.index));
-    }
-    store.failJob(job.id, reason);
-    if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);
-  } catch (const std::bad_alloc&) {
-    store.failJob(job.id, "out of memory while analysing " + label);
-  } catch (const std::exception& e) {
-    store.failJob(job.id, "internal error while analysing " + label + "; see the server log");
-    if (options.log) options.log("job " + std::to_string(job.id) + " internal error: " + e.what());
-  }
-}
 
 std::vector<std::string> runJobArguments(const WorkerOptions& options) {
   // Every setting the child's runJob reads from WorkerOptions, explicitly.
@@ -263,7 +95,7 @@ void WorkerPool::run(const storage::JobRow& job, JobRunner* runner) {
   log("job " + std::to_string(job.id) + " started (scan " + std::to_string(job.scan_id) +
       ", attempt " + std::to_string(job.attempts) + ")");
   if (runner == nullptr) {
-    runJob(store_, job, options_, [this] { return !stopping_.load(); });
+    service::runJob(store_, job, options_, [this] { return !stopping_.load(); });
   } else {
     runInChild(job, *runner);
   }
@@ -276,9 +108,7 @@ void WorkerPool::run(const storage::JobRow& job, JobRunner* runner) {
   } else if (done->state == storage::JobState::Failed ||
              done->state == storage::JobState::Cancelled) {
     // runCheck fails a check whose scan's last job failed or was cancelled, with the reason.
-    for (const auto& check : store_.unfinishedChecks(job.scan_id)) {
-      (void)api::runCheck(store_, check, options_.analysis);
-    }
+    service::runUnfinishedChecks(store_, job.scan_id, options_.analysis, nullptr);
   }
 }
 
@@ -355,18 +185,9 @@ void WorkerPool::settle(const std::string& what, const std::function<void()>& wr
 void WorkerPool::afterAnalysis(storage::Id scan_id) {
   // One worker at a time, so two neighbours finishing together create one check, not two.
   std::lock_guard lock(checks_mutex_);
-  for (const auto& [upper, lower] : store_.adjacentPairs(scan_id)) {
-    if (!store_.checkExists(upper, lower)) {
-      const storage::Id id =
-          store_.createCheck(upper, lower, engine::AssemblyParams{}.tolerance_mm, true);
-      log("assembly check " + std::to_string(id) + " created for scans " + std::to_string(upper) +
-          " and " + std::to_string(lower));
-    }
-  }
-  for (const auto& check : store_.unfinishedChecks(scan_id)) {
-    const auto done = api::runCheck(store_, check, options_.analysis);
-    log("assembly check " + std::to_string(done.id) + " " + done.state);
-  }
+  const service::CheckLog to_log = [this](const std::string& line) { log(line); };
+  service::createAutomaticChecks(store_, scan_id, engine::AssemblyParams{}.tolerance_mm, to_log);
+  service::runUnfinishedChecks(store_, scan_id, options_.analysis, to_log);
 }
 
 }  // namespace towerscan::server

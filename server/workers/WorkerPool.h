@@ -1,12 +1,12 @@
 #pragma once
 /// The worker pool: N threads take jobs from the persistent queue in SQLite and run
-/// read → analyse → store → assembly checks. The only threads of the service besides HTTP's.
-/// With `WorkerOptions::executable` each thread runs its jobs' read → analyse → store in a
-/// child process of its own (`towerscan run-job`, see JobProcess.h) and waits for each.
+/// read → analyse → store → assembly checks (service/). The only threads of the service
+/// besides HTTP's. With `WorkerOptions::executable` each thread runs its jobs' read →
+/// analyse → store (service::runJob) in a child process of its own (`towerscan run-job`, see
+/// JobProcess.h) and waits for each.
 
-#include "engine/pipeline/Analyze.h"
 #include "server/workers/JobProcess.h"
-#include "storage/ScanFiles.h"
+#include "service/AnalysisJob.h"
 #include "storage/Store.h"
 
 #include <atomic>
@@ -21,24 +21,14 @@
 
 namespace towerscan::server {
 
-struct WorkerOptions {
+/// The job's options (each job's; `data_dir` is also the one the child opens its database
+/// in, with `executable`) and the pool's.
+struct WorkerOptions : service::JobOptions {
   /// Jobs run at once.
   int workers = 1;
-  /// Engine parameters; `threads` is each job's thread count.
-  engine::AnalysisParams analysis;
-  /// Shortest interval between two progress writes to the database, ms.
-  int progress_interval_ms = 250;
-  /// Receives one line per job event (start, finish, failure).
-  std::function<void(const std::string&)> log;
-  /// Receives stage durations, ms: the read as soon as it is done, the engine's stages
-  /// when the analysis has succeeded (its timings come with its result).
-  std::function<void(std::string_view stage, double ms)> stage_finished;
   /// When set, the program run as each job's child process (the server's own binary,
   /// /proc/self/exe); empty runs the job on the worker thread.
   std::string executable;
-  /// The data dir the child opens its database in (with `executable`), and where stored
-  /// scan paths resolve (DataDir::resolve); empty takes them as they are.
-  std::string data_dir;
   /// With `executable`: a child silent this long (it beats every second) is killed and
   /// its job failed, seconds.
   int heartbeat_timeout_s = 60;
@@ -82,10 +72,5 @@ class WorkerPool {
 /// The arguments of the child process that runs jobs with `options`: `executable run-job
 /// --data-dir … --threads … --progress-interval-ms … --parent-pid …`.
 [[nodiscard]] std::vector<std::string> runJobArguments(const WorkerOptions& options);
-
-/// Runs one job to its end state on the calling thread (what each worker, or its child
-/// process, does). `keep_going()` false at a stage boundary puts the job back in the queue.
-void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptions& options,
-            const std::function<bool()>& keep_going);
 
 }  // namespace towerscan::server

@@ -1,9 +1,9 @@
 #include "api/Plot.h"
 
-#include "api/ReportJson.h"
 #include "api/Svg.h"
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
+#include "service/ReportJson.h"
 #include "tests/api/PlotTestSupport.h"
 
 #include <gtest/gtest.h>
@@ -15,6 +15,9 @@ namespace towerscan::api {
 namespace {
 
 using nlohmann::json;
+using service::analysisJson;
+using service::checkReportJson;
+using service::ScanSummary;
 using testing::elementText;
 using testing::openTag;
 using testing::wellFormedXml;

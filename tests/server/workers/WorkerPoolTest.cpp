@@ -1,5 +1,6 @@
 #include "server/workers/WorkerPool.h"
 
+#include "storage/ScanFiles.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -33,7 +34,7 @@ struct WorkerFixture : ::testing::Test {
 
 TEST_F(WorkerFixture, AnUnreadableScanFailsWithAReasonNamingTheScanNotThePath) {
   const auto job = queueScan("ply\nformat ascii 1.0\nelement vertex 5\nend_header\n1 2\n");
-  runJob(store, job, options, [] { return true; });
+  service::runJob(store, job, options, [] { return true; });
   const auto done = store.job(job.id);
   EXPECT_EQ(done->state, storage::JobState::Failed);
   ASSERT_TRUE(done->error);
@@ -52,7 +53,7 @@ TEST_F(WorkerFixture, AScanTooSmallForItsUnitsFailsNamingTheFix) {
            " 6\n";
   }
   const auto job = queueScan(ply);
-  runJob(store, job, options, [] { return true; });
+  service::runJob(store, job, options, [] { return true; });
   const auto done = store.job(job.id);
   EXPECT_EQ(done->state, storage::JobState::Failed);
   ASSERT_TRUE(done->error);
@@ -63,14 +64,14 @@ TEST_F(WorkerFixture, AScanTooSmallForItsUnitsFailsNamingTheFix) {
 
 TEST_F(WorkerFixture, ShutdownPutsTheJobBackInTheQueue) {
   const auto job = queueScan("ply\n");
-  runJob(store, job, options, [] { return false; });
+  service::runJob(store, job, options, [] { return false; });
   EXPECT_EQ(store.job(job.id)->state, storage::JobState::Queued);
 }
 
 TEST_F(WorkerFixture, ACancelRequestStopsTheJobAtTheNextBoundary) {
   const auto job = queueScan("ply\n");
   ASSERT_EQ(store.requestCancel(job.id), storage::JobChange::Done);
-  runJob(store, job, options, [] { return true; });
+  service::runJob(store, job, options, [] { return true; });
   EXPECT_EQ(store.job(job.id)->state, storage::JobState::Cancelled);
 }
 

@@ -1,6 +1,6 @@
-#include "api/ReportJson.h"
+#include "service/ReportJson.h"
 
-#include "api/JsonVectors.h"
+#include "service/JsonVectors.h"
 
 #include "engine/core/Error.h"
 
@@ -10,7 +10,7 @@
 #include <string_view>
 #include <utility>
 
-namespace towerscan::api {
+namespace towerscan::service {
 namespace {
 
 using nlohmann::json;
@@ -428,4 +428,4 @@ json contourJson(const engine::FaceAnalysis& face) {
           {"rings", rings}};
 }
 
-}  // namespace towerscan::api
+}  // namespace towerscan::service

@@ -6,7 +6,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-namespace towerscan::api {
+namespace towerscan::service {
 
 [[nodiscard]] inline nlohmann::json vec(const Eigen::Vector3d& v) {
   return nlohmann::json::array({v.x(), v.y(), v.z()});
@@ -28,4 +28,4 @@ namespace towerscan::api {
   return {j[0].get<double>(), j[1].get<double>()};
 }
 
-}  // namespace towerscan::api
+}  // namespace towerscan::service

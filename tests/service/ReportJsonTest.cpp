@@ -1,4 +1,4 @@
-#include "api/ReportJson.h"
+#include "service/ReportJson.h"
 
 #include "engine/core/Error.h"
 
@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-namespace towerscan::api {
+namespace towerscan::service {
 namespace {
 
 engine::FaceAnalysis sampleFace(engine::FaceSide side, double shift_mm) {
@@ -263,4 +263,4 @@ TEST(ReportJson, BrokenFaceDocumentIsAReportError) {
 }
 
 }  // namespace
-}  // namespace towerscan::api
+}  // namespace towerscan::service

@@ -1,8 +1,8 @@
-#include "api/Stations.h"
+#include "service/StationsJson.h"
 
 #include <gtest/gtest.h>
 
-namespace towerscan::api {
+namespace towerscan::service {
 namespace {
 
 TEST(StationsJson, OriginIsTheScannerPositionOrNull) {
@@ -29,4 +29,4 @@ TEST(StationsJson, OriginIsTheScannerPositionOrNull) {
 }
 
 }  // namespace
-}  // namespace towerscan::api
+}  // namespace towerscan::service

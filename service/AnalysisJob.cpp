@@ -1,0 +1,177 @@
+#include "service/AnalysisJob.h"
+
+#include "engine/core/Error.h"
+#include "engine/io/ScanReader.h"
+#include "engine/io/UnitsCheck.h"
+#include "service/ReportJson.h"
+#include "service/StationsJson.h"
+#include "storage/ScanFiles.h"
+#include "storage/TransformColumn.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <new>
+#include <optional>
+#include <span>
+
+namespace towerscan::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Reader messages name the stored file; a job's reason names the scan instead.
+std::string scrub(std::string message, const std::string& path, const std::string& replacement) {
+  for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
+    message.replace(at, path.size(), replacement);
+    at += replacement.size();
+  }
+  return message;
+}
+
+// A face's picture sample as x, y floats; empty without the face.
+std::span<const float> sampleXy(const std::optional<engine::FaceAnalysis>& face) {
+  static_assert(sizeof(Eigen::Vector2f) == 2 * sizeof(float));
+  if (!face || face->sample_mm.empty()) return {};
+  return {face->sample_mm.front().data(), 2 * face->sample_mm.size()};
+}
+
+// A row's stored path as a file: relative to the data dir (see DataDir::resolve); a
+// worker without a data dir (tests) takes it as it is.
+std::filesystem::path scanFile(const std::string& data_dir, const std::string& stored) {
+  if (data_dir.empty()) return stored;
+  return storage::DataDir(data_dir).resolve(stored);
+}
+
+struct Stop {
+  bool cancelled;  ///< by the user (else by shutdown)
+};
+
+}  // namespace
+
+std::vector<engine::StationFile> stationFiles(const std::vector<storage::StationFileRow>& rows,
+                                              const std::string& data_dir) {
+  std::vector<engine::StationFile> files;
+  for (const auto& row : rows) {
+    engine::StationFile file;
+    file.path = scanFile(data_dir, row.path);
+    file.label = row.original_name.value_or("station " + std::to_string(row.index));
+    file.format = engine::formatFromName(row.format);
+    if (row.transform_json) file.transform = storage::transformFromColumn(*row.transform_json);
+    files.push_back(std::move(file));
+  }
+  return files;
+}
+
+void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions& options,
+            const std::function<bool()>& keep_going) {
+  const auto scan = store.scan(job.scan_id);
+  if (!scan) {
+    store.failJob(job.id, "scan " + std::to_string(job.scan_id) + " no longer exists");
+    return;
+  }
+  const std::string label = "scan " + std::to_string(scan->id);
+  auto last_write = Clock::now() - std::chrono::hours(1);
+  std::string last_stage;
+  std::optional<Stop> stop;
+  const auto boundary = [&](std::string_view stage, double progress) {
+    if (!keep_going()) {
+      stop = Stop{false};
+      return false;
+    }
+    if (store.cancelRequested(job.id)) {
+      stop = Stop{true};
+      return false;
+    }
+    const auto now = Clock::now();
+    if (stage != last_stage ||
+        now - last_write >= std::chrono::milliseconds(options.progress_interval_ms)) {
+      store.updateProgress(job.id, std::string(stage), progress);
+      last_stage = stage;
+      last_write = now;
+    }
+    return true;
+  };
+
+  std::vector<storage::StationFileRow> station_rows;
+  try {
+    station_rows = store.stationFiles(scan->id);
+    if (!boundary("read", 0.0))
+      throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
+    engine::ReadParams read;
+    read.units = engine::parseUnits(scan->units).value_or(engine::Units::Millimetres);
+    read.format = engine::formatFromName(scan->format);
+    read.progress = [&](std::string_view stage, double share) {
+      return boundary(stage, 0.05 * share);
+    };
+    std::optional<engine::StationsScan> stations;
+    engine::ScanData data;
+    if (station_rows.empty()) {
+      data = engine::readScan(scanFile(options.data_dir, scan->file_path), read);
+    } else {
+      engine::StationsParams params;
+      params.units = read.units;
+      params.register_icp = scan->register_method == "icp";
+      params.icp.threads = options.analysis.threads;
+      stations = engine::readStations(stationFiles(station_rows, options.data_dir), params);
+      data = std::move(stations->data);
+    }
+    if (options.stage_finished) options.stage_finished("read", data.elapsed_ms);
+    // Before the analysis, whose failure on a scan 1000 times too small would say nothing.
+    const auto doubt = engine::doubtUnits(engine::boundsOf(data.cloud).extent_mm(), data.units);
+    if (doubt) {
+      throw engine::Error("units", doubt->likely
+                                       ? doubt->message + "; if so, upload it again with units=" +
+                                             engine::unitsName(*doubt->likely)
+                                       : doubt->message);
+    }
+    if (!boundary("analyse", 0.05)) {
+      throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
+    }
+    const engine::ScanAnalysis analysis =
+        engine::analyzeScan(std::move(data.cloud), options.analysis, boundary);
+    nlohmann::json doc = analysisJson(analysis, options.analysis);
+    doc["read"] = {{"format", engine::formatName(data.format)},
+                   {"header_points", data.header_points},
+                   {"dropped_nonfinite", data.dropped_nonfinite},
+                   {"stations", data.stations},
+                   {"elapsed_ms", data.elapsed_ms},
+                   {"warnings", data.warnings}};
+    if (stations) doc["stations"] = stationsJson(*stations);
+    // Before the job shows succeeded, so that its stage timings are counted by then.
+    if (options.stage_finished) {
+      for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);
+    }
+    // Before the analysis, so that an analysed scan always has its pictures' points.
+    store.putFaceSamples(scan->id, sampleXy(analysis.upper), sampleXy(analysis.lower));
+    store.completeJob(job.id, scan->id,
+                      doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                      analysis.upper.has_value(), analysis.lower.has_value());
+    if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");
+  } catch (const engine::Error& e) {
+    if (e.kind() == engine::ErrorKind::Cancelled) {
+      if (stop && !stop->cancelled) {
+        store.requeueJob(job.id);
+        if (options.log) options.log("job " + std::to_string(job.id) + " re-queued at shutdown");
+      } else {
+        store.markCancelled(job.id);
+        if (options.log) options.log("job " + std::to_string(job.id) + " cancelled");
+      }
+      return;
+    }
+    std::string reason =
+        scrub(e.what(), scanFile(options.data_dir, scan->file_path).string(), label);
+    for (const auto& row : station_rows) {
+      reason = scrub(reason, scanFile(options.data_dir, row.path).string(),
+                     label + " station " + std::to_string(row.index));
+    }
+    store.failJob(job.id, reason);
+    if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);
+  } catch (const std::bad_alloc&) {
+    store.failJob(job.id, "out of memory while analysing " + label);
+  } catch (const std::exception& e) {
+    store.failJob(job.id, "internal error while analysing " + label + "; see the server log");
+    if (options.log) options.log("job " + std::to_string(job.id) + " internal error: " + e.what());
+  }
+}
+}  // namespace towerscan::service

@@ -1,0 +1,40 @@
+#pragma once
+/// A scan's stored analysis, read once into its parts: the face_analyses column holds the
+/// report document of analysisJson() with the job's "read" (and "stations") blocks.
+
+#include "engine/pipeline/Analyze.h"
+#include "service/ReportJson.h"
+#include "storage/Store.h"
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace towerscan::service {
+
+struct StoredAnalysis {
+  /// The document as stored: GET /scans/{id}/analysis and the pictures show it.
+  nlohmann::json document;
+  /// The faces rebuilt from it (without their picture samples, which are stored apart).
+  std::optional<engine::FaceAnalysis> upper;
+  std::optional<engine::FaceAnalysis> lower;
+  /// Its timings and the scan's own warnings; `scan` is the scan id.
+  ScanSummary summary;
+
+  /// `upper` or `lower` by name.
+  [[nodiscard]] const std::optional<engine::FaceAnalysis>& face(std::string_view side) const {
+    return side == "upper" ? upper : lower;
+  }
+};
+
+/// Parses the stored document of scan `scan_id`. Throws engine::Error("report", ...) or a
+/// nlohmann::json exception when it is not one.
+[[nodiscard]] StoredAnalysis parseStoredAnalysis(const std::string& text, storage::Id scan_id);
+
+/// The scan's stored analysis; nullopt while it is not analysed.
+[[nodiscard]] std::optional<StoredAnalysis> loadStoredAnalysis(storage::Store& store,
+                                                               storage::Id scan_id);
+
+}  // namespace towerscan::service
