@@ -5,7 +5,8 @@
 
 namespace towerscan::api {
 
-void serveMetrics(const httplib::Request&, httplib::Response& res, ApiContext& ctx) {
+void serveMetrics(const httplib::Request&, httplib::Response& res, const httplib::ContentReader&,
+                  ApiContext& ctx) {
   if (!ctx.metrics) fail(404, "this server collects no metrics");
   ScrapeValues values;
   for (std::size_t i = 0; i < values.jobs.size(); ++i) {

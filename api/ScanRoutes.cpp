@@ -2,6 +2,8 @@
 
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
+#include "api/ReportJson.h"
+#include "api/ScanJson.h"
 
 #include <nlohmann/json.hpp>
 
@@ -9,10 +11,22 @@
 
 namespace towerscan::api {
 
-void deleteScan(const httplib::Request& req, httplib::Response& res, storage::Store& store,
-                const storage::DataDir& data, const std::function<void(const std::string&)>& log) {
+using nlohmann::json;
+using storage::Id;
+
+void getScan(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
+             ApiContext& ctx) {
+  storage::Store& store = ctx.store;
+  const storage::ScanRow scan = requireScan(store, idParam(req));
+  json doc = scanSummary(store, scan);
+  doc["analysed"] = store.analysis(scan.id).has_value();
+  sendJson(res, 200, doc);
+}
+
+void deleteScan(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
+                ApiContext& ctx) {
   const storage::Id id = idParam(req);
-  const storage::ScanDeletion deletion = store.deleteScan(id);
+  const storage::ScanDeletion deletion = ctx.store.deleteScan(id);
   switch (deletion.outcome) {
     case storage::ScanDeletion::Outcome::NotFound:
       fail(404, "scan " + std::to_string(id) + " does not exist");
@@ -26,10 +40,10 @@ void deleteScan(const httplib::Request& req, httplib::Response& res, storage::St
   std::int64_t removed = 0;
   for (const std::string& file : deletion.files) {
     std::error_code error;
-    if (std::filesystem::remove(data.resolve(file), error)) {
+    if (std::filesystem::remove(ctx.data.resolve(file), error)) {
       ++removed;
-    } else if (error && log) {
-      log("scan " + std::to_string(id) + ": cannot remove a file: " + error.message());
+    } else if (error && ctx.log_error) {
+      ctx.log_error("scan " + std::to_string(id) + ": cannot remove a file: " + error.message());
     }
   }
   sendJson(res, 200,
@@ -37,6 +51,27 @@ void deleteScan(const httplib::Request& req, httplib::Response& res, storage::St
             {"jobs", deletion.jobs},
             {"assembly_checks", deletion.checks},
             {"files", removed}});
+}
+
+void getAnalysis(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
+                 ApiContext& ctx) {
+  const Id id = idParam(req);
+  json doc = storedAnalysis(ctx.store, id);
+  doc["scan_id"] = id;
+  sendJson(res, 200, doc);
+}
+
+void getContour(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
+                ApiContext& ctx) {
+  const Id id = idParam(req);
+  const std::string side = req.matches[2];
+  const json analysis = storedAnalysis(ctx.store, id);
+  if (analysis.at(side).is_null()) {
+    fail(404, "scan " + std::to_string(id) + " has no " + side + " end face");
+  }
+  json doc = contourJson(faceFromJson(analysis.at(side)));
+  doc["scan_id"] = id;
+  sendJson(res, 200, doc);
 }
 
 }  // namespace towerscan::api

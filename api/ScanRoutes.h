@@ -1,23 +1,29 @@
 #pragma once
-/// Managing stored scans: DELETE /api/v1/scans/{id}.
+/// The scan routes but the upload (api/UploadReceiver.h): GET and DELETE
+/// /api/v1/scans/{id}, its analysis and its end faces' contours.
 
-#include "storage/ScanFiles.h"
-#include "storage/Store.h"
+#include "api/ApiContext.h"
 
-#include <functional>
-#include <string>
-
-namespace httplib {
-struct Request;
-struct Response;
-}  // namespace httplib
+#include <httplib.h>
 
 namespace towerscan::api {
 
+/// The scan's summary and whether it is analysed; 404 for no scan.
+void getScan(const httplib::Request& req, httplib::Response& res,
+             const httplib::ContentReader& body, ApiContext& ctx);
+
 /// Deletes the scan with its jobs, analysis, checks and files: 200 with what went, 404 for no
-/// scan, 409 while one of its jobs runs (naming the job to cancel first). `log` hears of a
-/// file that could not be removed (the start-up sweep retries it); it may be empty.
-void deleteScan(const httplib::Request& req, httplib::Response& res, storage::Store& store,
-                const storage::DataDir& data, const std::function<void(const std::string&)>& log);
+/// scan, 409 while one of its jobs runs (naming the job to cancel first). A file that
+/// cannot be removed is logged (the start-up sweep retries it).
+void deleteScan(const httplib::Request& req, httplib::Response& res,
+                const httplib::ContentReader& body, ApiContext& ctx);
+
+/// The stored analysis; 404 for no scan, 409 while not analysed.
+void getAnalysis(const httplib::Request& req, httplib::Response& res,
+                 const httplib::ContentReader& body, ApiContext& ctx);
+
+/// One end face's contour; 404 for no scan or no such face, 409 while not analysed.
+void getContour(const httplib::Request& req, httplib::Response& res,
+                const httplib::ContentReader& body, ApiContext& ctx);
 
 }  // namespace towerscan::api

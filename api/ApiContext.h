@@ -1,0 +1,77 @@
+#pragma once
+/// What every HTTP handler gets: the options, the store and data dir, the hooks into the
+/// server, and the one handler signature of the route table (api/Http.cpp).
+
+#include "engine/pipeline/Analyze.h"
+#include "storage/ScanFiles.h"
+#include "storage/Store.h"
+
+#include <httplib.h>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace towerscan::api {
+
+class Metrics;
+
+struct ApiOptions {
+  /// Bearer token every /api request must carry; empty: no authentication (loopback only).
+  std::string token;
+  /// Largest accepted upload, bytes (8 GiB).
+  std::uint64_t max_upload_bytes = std::uint64_t{8} << 30;
+  /// Uploads streamed at once; more answer 503 with Retry-After.
+  int max_concurrent_uploads = 4;
+  /// Below this many free bytes on the data dir, uploads answer 507 and /readyz 503 (1 GiB).
+  std::uint64_t min_free_bytes = std::uint64_t{1} << 30;
+  /// After the first 30 s, an upload slower than this on average is cut off with 408, so a
+  /// slow drip cannot hold a connection forever (16 KiB/s).
+  std::uint64_t min_upload_bytes_per_s = 16 * 1024;
+  /// Seconds an upload runs before min_upload_bytes_per_s applies (30).
+  int upload_rate_grace_s = 30;
+  /// The port the server listens on; without a token, a Host naming another port is
+  /// refused (0: any port).
+  int port = 0;
+  /// Largest JSON request body, bytes (64 KiB).
+  std::size_t max_json_bytes = 64 * 1024;
+  /// Parameters of the analyses, echoed in assembly reports.
+  engine::AnalysisParams analysis;
+};
+
+/// One line of the request log.
+struct RequestLog {
+  std::string id;
+  std::string method;
+  std::string path;
+  int status = 0;
+  std::uint64_t bytes_in = 0;
+  std::uint64_t bytes_out = 0;
+  double ms = 0.0;
+  std::string remote;
+};
+
+/// What the handlers use. The store and data dir outlive the HTTP server.
+struct ApiContext {
+  storage::Store& store;
+  const storage::DataDir& data;
+  ApiOptions options;
+  /// Wakes the worker pool after a job was queued.
+  std::function<void()> wake_workers;
+  /// Receives one entry per answered request.
+  std::function<void(const RequestLog&)> log_request;
+  /// Receives internal failures (the client only sees "internal error").
+  std::function<void(const std::string&)> log_error;
+  /// Receives 503 and 507 answers' reasons (conditions of the site, not faults).
+  std::function<void(const std::string&)> log_warning;
+  std::atomic<int> active_uploads{0};
+  /// Counts every answered request and serves GET /metrics; none: /metrics answers 404.
+  Metrics* metrics = nullptr;
+};
+
+/// Every route's handler. `body` reads the request body; on GET and DELETE it reads nothing.
+using Handler = void (*)(const httplib::Request& req, httplib::Response& res,
+                         const httplib::ContentReader& body, ApiContext& ctx);
+
+}  // namespace towerscan::api

@@ -1,0 +1,94 @@
+#include "api/CheckRoutes.h"
+
+#include "api/Checks.h"
+#include "api/HttpSupport.h"
+#include "api/Middleware.h"
+#include "api/Problem.h"
+#include "api/RequestBodies.h"
+#include "api/RequestChecks.h"
+
+#include <nlohmann/json.hpp>
+
+namespace towerscan::api {
+namespace {
+
+using nlohmann::json;
+using storage::Id;
+
+// The body text within max_json_bytes; api/RequestBodies parses it.
+std::string readJsonBody(const httplib::ContentReader& reader, const ApiContext& ctx) {
+  std::string text;
+  bool too_large = false;
+  std::uint64_t seen = 0;
+  const bool ok = reader([&](const char* data, std::size_t size) {
+    seen += size;
+    if (too_large || text.size() + size > ctx.options.max_json_bytes) {
+      // Read on for a while, so a client still sending gets to read the 413.
+      too_large = true;
+      text.clear();
+      return seen <= kMaxDrainBytes;
+    }
+    text.append(data, size);
+    return true;
+  });
+  if (too_large) {
+    fail(413, "the JSON body exceeds " + std::to_string(ctx.options.max_json_bytes) + " bytes");
+  }
+  if (!ok) fail(400, "the body was interrupted");
+  return text;
+}
+
+}  // namespace
+
+void createCheck(const httplib::Request& req, httplib::Response& res,
+                 const httplib::ContentReader& reader, ApiContext& ctx) {
+  // A browser sends text/plain across sites without asking (a CORS "simple" request).
+  if (!isJsonMediaType(req.get_header_value("Content-Type"))) {
+    fail(415, "the body must be sent as Content-Type: application/json");
+  }
+  const CheckRequest request = parseCheckRequest(readJsonBody(reader, ctx));
+  const Id upper = request.upper_scan;
+  const Id lower = request.lower_scan;
+  const double tolerance = request.tolerance_mm;
+  std::vector<storage::ScanRow> scans;
+  for (const Id id : {upper, lower}) {
+    const auto scan = ctx.store.scan(id);
+    if (!scan) fail(422, "scan " + std::to_string(id) + " does not exist");
+    scans.push_back(*scan);
+  }
+  if (scans[0].tower != scans[1].tower) {
+    fail(422, "scan " + std::to_string(upper) + " is of tower \"" + scans[0].tower +
+                  "\" and scan " + std::to_string(lower) + " of tower \"" + scans[1].tower +
+                  "\": a check pairs two segments of one tower");
+  }
+  if (scans[0].segment_id == scans[1].segment_id) {
+    fail(422, "scans " + std::to_string(upper) + " and " + std::to_string(lower) +
+                  " are both of segment \"" + scans[0].segment +
+                  "\": a check pairs two different segments");
+  }
+  const Id id = ctx.store.createCheck(upper, lower, tolerance, false,
+                                      {request.mode, request.rule, request.contact_gap_mm});
+  const storage::CheckRow check = runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
+  res.set_header("Location", checkLink(id));
+  if (check.state == "failed") {
+    Problem problem = makeProblem(422, check.error.value_or("the check failed"));
+    problem.instance = checkLink(id);
+    sendProblem(res, problem);
+    return;
+  }
+  if (check.state == "succeeded") {
+    sendJson(res, 201, checkJson(ctx.store, check));
+    return;
+  }
+  sendJson(res, 202, {{"id", id}, {"state", check.state}, {"links", {{"self", checkLink(id)}}}});
+}
+
+void getCheck(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
+              ApiContext& ctx) {
+  const Id id = idParam(req);
+  const auto check = ctx.store.check(id);
+  if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
+  sendJson(res, 200, checkJson(ctx.store, *check));
+}
+
+}  // namespace towerscan::api

@@ -1,0 +1,22 @@
+#pragma once
+/// The tower routes: /api/v1/towers, a tower's segments and its assembly checks.
+
+#include "api/ApiContext.h"
+
+#include <httplib.h>
+
+namespace towerscan::api {
+
+/// Every tower with its segment count and links.
+void listTowers(const httplib::Request& req, httplib::Response& res,
+                const httplib::ContentReader& body, ApiContext& ctx);
+
+/// The tower's segments with their scans; 404 for no tower.
+void listSegments(const httplib::Request& req, httplib::Response& res,
+                  const httplib::ContentReader& body, ApiContext& ctx);
+
+/// The tower's assembly checks, summarised; 404 for no tower.
+void listTowerChecks(const httplib::Request& req, httplib::Response& res,
+                     const httplib::ContentReader& body, ApiContext& ctx);
+
+}  // namespace towerscan::api
