@@ -68,7 +68,8 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
   }
   const Id id = ctx.store.createCheck(upper, lower, tolerance, false,
                                       {request.mode, request.rule, request.contact_gap_mm});
-  const storage::CheckRow check = runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
+  const storage::CheckRow check =
+      service::runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
   res.set_header("Location", checkLink(id));
   if (check.state == "failed") {
     Problem problem = makeProblem(422, check.error.value_or("the check failed"));

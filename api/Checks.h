@@ -8,10 +8,6 @@
 
 namespace towerscan::api {
 
-// Until api/Http.cpp's handlers (being split by resource) call service/ themselves.
-using service::parseDesignX;
-using service::runCheck;
-
 /// The check's document: the report of `towerscan check --json` plus id, state, scan ids,
 /// segments, created_at and links; while not ready, its state and what it waits for.
 [[nodiscard]] nlohmann::json checkJson(storage::Store& store, const storage::CheckRow& check);

@@ -101,8 +101,4 @@ service::StoredAnalysis requireAnalysis(storage::Store& store, Id scan_id) {
   return std::move(*analysis);
 }
 
-json storedAnalysis(storage::Store& store, Id scan_id) {
-  return requireAnalysis(store, scan_id).document;
-}
-
 }  // namespace towerscan::api

@@ -49,7 +49,5 @@ storage::ScanRow requireScan(storage::Store& store, storage::Id id);
 
 /// The scan's stored analysis; 404 for no scan, 409 while not analysed.
 [[nodiscard]] service::StoredAnalysis requireAnalysis(storage::Store& store, storage::Id scan_id);
-// Until api/Http.cpp's handlers (being split by resource) take requireAnalysis().
-[[nodiscard]] nlohmann::json storedAnalysis(storage::Store& store, storage::Id scan_id);
 
 }  // namespace towerscan::api

@@ -62,7 +62,7 @@ void cancelJob(const httplib::Request& req, httplib::Response& res, const httpli
   if (job->state == storage::JobState::Cancelled) {
     // Checks waiting for this scan's analysis fail with the reason instead of waiting.
     for (const auto& check : ctx.store.unfinishedChecks(job->scan_id)) {
-      (void)runCheck(ctx.store, check, ctx.options.analysis);
+      (void)service::runCheck(ctx.store, check, ctx.options.analysis);
     }
   }
   // A running job stops at its next stage boundary: accepted, not done.

@@ -1,6 +1,6 @@
 #pragma once
 /// SVG pictures of an assembly check and of one end face, drawn from the same JSON
-/// documents the CLI prints and the service stores (api/ReportJson.h), so `towerscan
+/// documents the CLI prints and the service stores (service/ReportJson.h), so `towerscan
 /// check|analyze --svg` and the plot.svg routes draw the same picture.
 
 #include <nlohmann/json.hpp>

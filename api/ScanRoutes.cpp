@@ -2,8 +2,9 @@
 
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
-#include "api/ReportJson.h"
 #include "api/ScanJson.h"
+#include "service/ReportJson.h"
+#include "service/StoredAnalysis.h"
 
 #include <nlohmann/json.hpp>
 
@@ -56,7 +57,7 @@ void deleteScan(const httplib::Request& req, httplib::Response& res, const httpl
 void getAnalysis(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
                  ApiContext& ctx) {
   const Id id = idParam(req);
-  json doc = storedAnalysis(ctx.store, id);
+  json doc = requireAnalysis(ctx.store, id).document;
   doc["scan_id"] = id;
   sendJson(res, 200, doc);
 }
@@ -65,11 +66,10 @@ void getContour(const httplib::Request& req, httplib::Response& res, const httpl
                 ApiContext& ctx) {
   const Id id = idParam(req);
   const std::string side = req.matches[2];
-  const json analysis = storedAnalysis(ctx.store, id);
-  if (analysis.at(side).is_null()) {
-    fail(404, "scan " + std::to_string(id) + " has no " + side + " end face");
-  }
-  json doc = contourJson(faceFromJson(analysis.at(side)));
+  const service::StoredAnalysis analysis = requireAnalysis(ctx.store, id);
+  const auto& face = analysis.face(side);
+  if (!face) fail(404, "scan " + std::to_string(id) + " has no " + side + " end face");
+  json doc = service::contourJson(*face);
   doc["scan_id"] = id;
   sendJson(res, 200, doc);
 }

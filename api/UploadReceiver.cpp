@@ -193,8 +193,9 @@ std::vector<storage::StationFileRow> checkStations(
                     std::to_string(count) + ")");
     }
     const std::string what = "transform_" + std::to_string(n);
-    (void)parseStationTransform(text, what, mm_per_unit);
-    rows[static_cast<std::size_t>(n - 1)].transform_json = json::parse(text).dump();
+    storage::Transform& row_major = rows[static_cast<std::size_t>(n - 1)].transform.emplace();
+    Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(row_major.data()) =
+        parseStationTransform(text, what, mm_per_unit);
   }
   return rows;
 }
@@ -205,7 +206,7 @@ void receiveUpload(const httplib::Request& req, httplib::Response& res,
                    const httplib::ContentReader& reader, ApiContext& ctx) {
   UploadRequest up = preflightUpload(req, ctx);
   if (const auto design_x = param(req, "design_x")) {
-    if (!parseDesignX(*design_x))
+    if (!service::parseDesignX(*design_x))
       fail(400,
            "design_x must be three numbers x,y,z (not all zero): the segment's design x "
            "direction in the scan frame");

@@ -1,5 +1,6 @@
 # Benchmark programs: they print figures for docs/PERFORMANCE.md and docs/ACCURACY.md; never tests.
 add_library(towerscan_bench_support STATIC support/ServeProcess.cpp support/DenseFaces.cpp)
+target_include_directories(towerscan_bench_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(towerscan_bench_support PUBLIC towerscan_server)
 towerscan_warnings(towerscan_bench_support)
 

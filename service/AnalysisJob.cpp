@@ -6,7 +6,6 @@
 #include "service/ReportJson.h"
 #include "service/StationsJson.h"
 #include "storage/ScanFiles.h"
-#include "storage/TransformColumn.h"
 
 #include <nlohmann/json.hpp>
 
@@ -57,7 +56,10 @@ std::vector<engine::StationFile> stationFiles(const std::vector<storage::Station
     file.path = scanFile(data_dir, row.path);
     file.label = row.original_name.value_or("station " + std::to_string(row.index));
     file.format = engine::formatFromName(row.format);
-    if (row.transform_json) file.transform = storage::transformFromColumn(*row.transform_json);
+    if (row.transform) {
+      file.transform =
+          Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(row.transform->data());
+    }
     files.push_back(std::move(file));
   }
   return files;

@@ -205,7 +205,7 @@ std::pair<Id, Id> Store::createScan(
             .bind(5, row.original_name)
             .bind(6, row.size_bytes)
             .bind(7, row.sha256)
-            .bind(8, row.transform_json)
+            .bind(8, row.transform ? std::optional(transformColumn(*row.transform)) : std::nullopt)
             .run();
       }
     }
@@ -259,7 +259,7 @@ std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
       r.original_name = s.optionalText(3);
       r.size_bytes = s.integer(4);
       r.sha256 = s.text(5);
-      r.transform_json = s.optionalText(6);
+      if (const auto transform = s.optionalText(6)) r.transform = transformFromColumn(*transform);
       rows.push_back(std::move(r));
     }
     return rows;

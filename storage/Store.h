@@ -3,6 +3,7 @@
 /// analyses and assembly checks. Every query is a prepared statement with bound values.
 
 #include "storage/Database.h"
+#include "storage/TransformColumn.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -111,8 +112,8 @@ struct StationFileRow {
   std::optional<std::string> original_name;
   std::int64_t size_bytes = 0;
   std::string sha256;
-  /// The client's 4×4 transform (JSON, row-major, the scan's units), if any.
-  std::optional<std::string> transform_json;
+  /// The client's 4×4 transform (row-major, the scan's units), if any.
+  std::optional<Transform> transform;
 };
 
 /// A scan to record; the file is already complete on disk.

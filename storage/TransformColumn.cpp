@@ -8,13 +8,14 @@
 
 namespace towerscan::storage {
 
-std::string transformColumn(const Eigen::Matrix4d& m) {
+std::string transformColumn(const Transform& m) {
   std::string out = "[";
   for (int r = 0; r < 4; ++r) {
     out += r == 0 ? "[" : ",[";
     for (int c = 0; c < 4; ++c) {
       std::array<char, 32> buffer{};
-      const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), m(r, c));
+      const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(),
+                                           m[static_cast<std::size_t>(4 * r + c)]);
       if (ec != std::errc()) throw std::runtime_error("cannot write a station transform");
       if (c > 0) out += ',';
       out.append(buffer.data(), end);
@@ -24,13 +25,13 @@ std::string transformColumn(const Eigen::Matrix4d& m) {
   return out + "]";
 }
 
-Eigen::Matrix4d transformFromColumn(std::string_view text) {
-  const auto refuse = [&]() -> Eigen::Matrix4d {
+Transform transformFromColumn(std::string_view text) {
+  const auto refuse = [&]() -> Transform {
     throw std::runtime_error("stored station transform is not 4x4 numbers: " + std::string(text));
   };
   // The rows' brackets carry no information: 16 numbers in row-major order, between the
   // outer array's brackets.
-  std::array<double, 16> numbers{};
+  Transform numbers{};
   std::size_t count = 0;
   int depth = 0;
   const char* at = text.data();
@@ -64,11 +65,7 @@ Eigen::Matrix4d transformFromColumn(std::string_view text) {
     }
   }
   if (!closed || count != numbers.size()) return refuse();
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) m(r, c) = numbers[static_cast<std::size_t>(4 * r + c)];
-  }
-  return m;
+  return numbers;
 }
 
 }  // namespace towerscan::storage

@@ -1,5 +1,7 @@
 #include "service/ReportJson.h"
 
+#include "service/StoredAnalysis.h"
+
 #include "engine/core/Error.h"
 
 #include <gtest/gtest.h>
@@ -195,15 +197,17 @@ TEST(ReportJson, CheckFromStoredAnalysesEqualsTheLiveOne) {
   const nlohmann::json live = checkReportJson(
       scanSummary("n.ply", n), *n.upper, scanSummary("n1.ply", n1), *n1.lower, live_report, params);
 
-  const nlohmann::json n_json = stored(n, {});
-  const nlohmann::json n1_json = stored(n1, {"dropped 7 non-finite points"});
-  const engine::FaceAnalysis upper = faceFromJson(n_json.at("upper"));
-  const engine::FaceAnalysis lower = faceFromJson(n1_json.at("lower"));
+  // As service::runCheck reads them: each stored document parsed once, as text.
+  const StoredAnalysis n_stored = parseStoredAnalysis(stored(n, {}).dump(), 1);
+  const StoredAnalysis n1_stored =
+      parseStoredAnalysis(stored(n1, {"dropped 7 non-finite points"}).dump(), 2);
+  ASSERT_TRUE(n_stored.upper && n_stored.lower && n1_stored.upper && n1_stored.lower);
+  const engine::FaceAnalysis& upper = *n_stored.upper;
+  const engine::FaceAnalysis& lower = *n1_stored.lower;
   engine::AssemblyReport report = engine::checkAssembly(upper, lower, {});
   report.elapsed_ms = live_report.elapsed_ms;  // a timing, not a result
   nlohmann::json service =
-      checkReportJson(scanSummaryFromJson("1", n_json), upper, scanSummaryFromJson("2", n1_json),
-                      lower, report, params);
+      checkReportJson(n_stored.summary, upper, n1_stored.summary, lower, report, params);
 
   EXPECT_EQ(service["upper"]["scan"], "1");
   EXPECT_EQ(service["lower"]["scan"], "2");

@@ -24,8 +24,9 @@ TEST(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
         rows[0] = {
             1,           (dir / (std::to_string(id) + ".ptx")).string(), "ptx", "a.ptx", 10, "aa",
             std::nullopt};
-        rows[1] = {2,    (dir / (std::to_string(id) + ".s2.ply")).string(), "ply", "b.ply", 20,
-                   "bb", "[[1,0,0,5],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"};
+        rows[1] = {
+            2,    (dir / (std::to_string(id) + ".s2.ply")).string(),        "ply", "b.ply", 20,
+            "bb", Transform{1, 0, 0, 5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}};
         return rows;
       });
   EXPECT_EQ(store.scan(scan_id)->register_method, "icp");
@@ -35,8 +36,8 @@ TEST(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   EXPECT_EQ(rows[1].format, "ply");
   EXPECT_EQ(rows[1].original_name, "b.ply");
   EXPECT_EQ(rows[1].size_bytes, 20);
-  EXPECT_EQ(rows[1].transform_json, "[[1,0,0,5],[0,1,0,0],[0,0,1,0],[0,0,0,1]]");
-  EXPECT_FALSE(rows[0].transform_json.has_value());
+  EXPECT_EQ(rows[1].transform, (Transform{1, 0, 0, 5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}));
+  EXPECT_FALSE(rows[0].transform.has_value());
   // Restart's orphan sweep keeps every station file.
   const auto known = store.scanIds();
   EXPECT_NE(std::find(known.begin(), known.end(), scan_id), known.end());

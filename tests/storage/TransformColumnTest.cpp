@@ -7,28 +7,30 @@
 namespace towerscan::storage {
 namespace {
 
+constexpr Transform kIdentity = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+
 TEST(TransformColumn, WritesRowsAndReadsBackEveryBit) {
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m(0, 3) = 5.0;
+  Transform m = kIdentity;
+  m[3] = 5.0;
   EXPECT_EQ(transformColumn(m), "[[1,0,0,5],[0,1,0,0],[0,0,1,0],[0,0,0,1]]");
-  m(0, 0) = 0.1 + 0.2;  // not a short decimal: the shortest exact form keeps it
-  m(1, 2) = -1.0 / 3.0;
-  m(2, 3) = 1234567.891;
+  m[0] = 0.1 + 0.2;  // not a short decimal: the shortest exact form keeps it
+  m[6] = -1.0 / 3.0;
+  m[11] = 1234567.891;
   EXPECT_EQ(transformFromColumn(transformColumn(m)), m);
 }
 
 TEST(TransformColumn, ReadsTheShapesOlderRowsHold) {
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m(1, 3) = -2.5e3;
+  Transform m = kIdentity;
+  m[7] = -2.5e3;
   EXPECT_EQ(transformFromColumn("[1,0,0,0, 0,1,0,-2500, 0,0,1,0, 0,0,0,1]"), m);
   EXPECT_EQ(transformFromColumn(" [[1, 0, 0, 0], [0, 1, 0, -2.5E3], [0,0,1,0], [0,0,0,1]] "), m);
 }
 
 TEST(TransformColumn, RefusesAnythingButSixteenNumbers) {
-  for (const char* bad : {"", "[]", "[[1,0,0,0],[0,1,0,0],[0,0,1,0]]",
-                          "[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1,7]", "[[[1]]]",
-                          "[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,x]", "[1,0,0,0,0,1,0,0],[0,0,1,0,0,0,0,1]",
-                          "[1 0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]", "1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1"}) {
+  for (const char* bad :
+       {"", "[]", "[[1,0,0,0],[0,1,0,0],[0,0,1,0]]", "[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1,7]",
+        "[[[1]]]", "[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,x]", "[1,0,0,0,0,1,0,0],[0,0,1,0,0,0,0,1]",
+        "[1 0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]", "1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1"}) {
     EXPECT_THROW((void)transformFromColumn(bad), std::runtime_error) << bad;
   }
 }
