@@ -1,13 +1,11 @@
 #include "service/AnalysisJob.h"
 
 #include "engine/core/Error.h"
+#include "engine/io/FormatName.h"
 #include "engine/io/ScanReader.h"
 #include "engine/io/UnitsCheck.h"
-#include "service/ReportJson.h"
-#include "service/StationsJson.h"
+#include "service/StoredAnalysis.h"
 #include "storage/ScanFiles.h"
-
-#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <new>
@@ -132,23 +130,16 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
     }
     const engine::ScanAnalysis analysis =
         engine::analyzeScan(std::move(data.cloud), options.analysis, boundary);
-    nlohmann::json doc = analysisJson(analysis, options.analysis);
-    doc["read"] = {{"format", engine::formatName(data.format)},
-                   {"header_points", data.header_points},
-                   {"dropped_nonfinite", data.dropped_nonfinite},
-                   {"stations", data.stations},
-                   {"elapsed_ms", data.elapsed_ms},
-                   {"warnings", data.warnings}};
-    if (stations) doc["stations"] = stationsJson(*stations);
+    const std::string record =
+        storedAnalysisText(analysis, options.analysis, data, stations ? &*stations : nullptr);
     // Before the job shows succeeded, so that its stage timings are counted by then.
     if (options.stage_finished) {
       for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);
     }
     // Before the analysis, so that an analysed scan always has its pictures' points.
     store.putFaceSamples(scan->id, sampleXy(analysis.upper), sampleXy(analysis.lower));
-    store.completeJob(job.id, scan->id,
-                      doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
-                      analysis.upper.has_value(), analysis.lower.has_value());
+    store.completeJob(job.id, scan->id, record, analysis.upper.has_value(),
+                      analysis.lower.has_value());
     if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");
   } catch (const engine::Error& e) {
     if (e.kind() == engine::ErrorKind::Cancelled) {

@@ -1,6 +1,23 @@
 #include "service/StoredAnalysis.h"
 
+#include "service/StationsJson.h"
+
 namespace towerscan::service {
+
+std::string storedAnalysisText(const engine::ScanAnalysis& analysis,
+                               const engine::AnalysisParams& params, const engine::ScanData& read,
+                               const engine::StationsScan* stations) {
+  nlohmann::json doc = analysisJson(analysis, params);
+  doc["read"] = {{"format", engine::formatName(read.format)},
+                 {"header_points", read.header_points},
+                 {"dropped_nonfinite", read.dropped_nonfinite},
+                 {"stations", read.stations},
+                 {"elapsed_ms", read.elapsed_ms},
+                 {"warnings", read.warnings}};
+  if (stations) doc["stations"] = stationsJson(*stations);
+  // The file names in it are the client's: never let dump() throw on their bytes.
+  return doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
 
 StoredAnalysis parseStoredAnalysis(const std::string& text, storage::Id scan_id) {
   StoredAnalysis out;

@@ -2,7 +2,9 @@
 /// A scan's stored analysis, read once into its parts: the face_analyses column holds the
 /// report document of analysisJson() with the job's "read" (and "stations") blocks.
 
+#include "engine/io/ScanReader.h"
 #include "engine/pipeline/Analyze.h"
+#include "engine/registration/Stations.h"
 #include "service/ReportJson.h"
 #include "storage/Store.h"
 
@@ -28,6 +30,13 @@ struct StoredAnalysis {
     return side == "upper" ? upper : lower;
   }
 };
+
+/// The stored document of a job's analysis: analysisJson() with the read's "read" block and,
+/// for a multi-station scan, its "stations" section (`stations` null for one file).
+[[nodiscard]] std::string storedAnalysisText(const engine::ScanAnalysis& analysis,
+                                             const engine::AnalysisParams& params,
+                                             const engine::ScanData& read,
+                                             const engine::StationsScan* stations);
 
 /// Parses the stored document of scan `scan_id`. Throws engine::Error("report", ...) or a
 /// nlohmann::json exception when it is not one.

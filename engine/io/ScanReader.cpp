@@ -125,15 +125,6 @@ std::string_view formatName(ScanFormat format) {
   return "?";
 }
 
-std::optional<ScanFormat> formatFromName(std::string_view name) {
-  for (const ScanFormat format :
-       {ScanFormat::Ply, ScanFormat::Pcd, ScanFormat::Xyz, ScanFormat::Pts, ScanFormat::Csv,
-        ScanFormat::Ptx, ScanFormat::Las, ScanFormat::Laz, ScanFormat::E57}) {
-    if (formatName(format) == name) return format;
-  }
-  return std::nullopt;
-}
-
 std::optional<ScanFormat> formatFromExtension(const std::filesystem::path& path) {
   const std::string ext = lowerCase(path.extension().string());
   static constexpr std::array<std::pair<std::string_view, ScanFormat>, 11> kExtensions = {{

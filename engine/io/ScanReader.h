@@ -20,8 +20,6 @@ enum class ScanFormat { Ply, Pcd, Xyz, Pts, Csv, Ptx, Las, Laz, E57 };
 
 /// Lower-case name: "ply", "pcd", "xyz", "pts", "csv", "ptx", "las", "laz", "e57".
 [[nodiscard]] std::string_view formatName(ScanFormat format);
-/// The format formatName() names; nullopt for any other text.
-[[nodiscard]] std::optional<ScanFormat> formatFromName(std::string_view name);
 /// The format a file name's extension stands for (case-insensitive; .txt and .asc are XYZ).
 [[nodiscard]] std::optional<ScanFormat> formatFromExtension(const std::filesystem::path& path);
 /// The format the file's first bytes show. Throws Error("io", ...) for a missing or empty file

@@ -33,17 +33,6 @@ TEST(ScanFormat, NamesAndExtensions) {
   EXPECT_EQ(formatFromExtension("scan.obj"), std::nullopt);
 }
 
-TEST(ScanFormat, NameReadsBackAsItsFormat) {
-  for (const ScanFormat f :
-       {ScanFormat::Ply, ScanFormat::Pcd, ScanFormat::Xyz, ScanFormat::Pts, ScanFormat::Csv,
-        ScanFormat::Ptx, ScanFormat::Las, ScanFormat::Laz, ScanFormat::E57}) {
-    EXPECT_EQ(formatFromName(formatName(f)), f) << formatName(f);
-  }
-  EXPECT_FALSE(formatFromName("PLY").has_value());
-  EXPECT_FALSE(formatFromName("txt").has_value());
-  EXPECT_FALSE(formatFromName("").has_value());
-}
-
 TEST(Units, ParsedFromMmOrM) {
   EXPECT_EQ(parseUnits("mm"), Units::Millimetres);
   EXPECT_EQ(parseUnits("m"), Units::Metres);
