@@ -1,6 +1,6 @@
 #include "api/ErectionJson.h"
 
-#include "api/JsonVectors.h"
+#include "service/JsonVectors.h"
 #include "engine/core/Geometry.h"
 
 #include <array>
@@ -11,6 +11,7 @@ namespace towerscan::api {
 namespace {
 
 using nlohmann::json;
+using service::vec;
 
 template <typename T>
 json orNull(const std::optional<T>& v) {

@@ -25,6 +25,7 @@ towerscan_test_suite(engine_tests engine towerscan_engine)
 # Counting operator new/delete for the memory tests (tests/engine/pipeline/AnalyzeMemoryTest).
 target_sources(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/HeapCounter.cpp)
 towerscan_test_suite(storage_tests storage towerscan_storage)
+towerscan_test_suite(service_tests service towerscan_service)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)
 towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_storage towerscan_httplib
@@ -53,3 +54,7 @@ set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 180)
 add_test(NAME docs_walkthrough
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/docs/walkthrough_test.sh $<TARGET_FILE:towerscan>)
 set_tests_properties(docs_walkthrough PROPERTIES TIMEOUT 360)
+# A file including a layer above its own (engine < storage < service < api < server) fails.
+add_test(NAME layering
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -P ${PROJECT_SOURCE_DIR}/tests/layers/check_layers.cmake)

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace towerscan::api {
+namespace towerscan::service {
 
 /// Both faces of one scan: plane, contour summary, corners, warnings, timings.
 [[nodiscard]] nlohmann::json analysisJson(const engine::ScanAnalysis& analysis,
@@ -52,4 +52,4 @@ struct ScanSummary {
 /// A face's contour points, for GET /scans/{id}/faces/{face}/contour.
 [[nodiscard]] nlohmann::json contourJson(const engine::FaceAnalysis& face);
 
-}  // namespace towerscan::api
+}  // namespace towerscan::service
