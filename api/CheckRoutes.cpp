@@ -12,7 +12,6 @@
 namespace towerscan::api {
 namespace {
 
-using nlohmann::json;
 using storage::Id;
 
 // The body text within max_json_bytes; api/RequestBodies parses it.

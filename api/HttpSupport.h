@@ -1,7 +1,7 @@
 #pragma once
 /// Small helpers shared by the HTTP handlers: JSON and problem answers, path and query
 /// parameters, and the lookups every scan route starts with. Failures throw ApiError,
-/// which the middleware in Http.cpp turns into application/problem+json.
+/// which api/Middleware.cpp turns into application/problem+json.
 
 #include "api/Problem.h"
 #include "storage/Store.h"

@@ -14,6 +14,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <vector>
@@ -22,8 +23,9 @@ namespace towerscan::api {
 namespace {
 
 using nlohmann::json;
-using storage::Id;
 using Clock = std::chrono::steady_clock;
+
+// --- The request's parameters ----------------------------------------------------------
 
 struct UploadRequest {
   storage::NewScan scan;
@@ -32,20 +34,6 @@ struct UploadRequest {
 
 std::optional<engine::ScanFormat> parseFormat(const std::string& name) {
   return engine::formatFromExtension("upload." + name);
-}
-
-bool isText(engine::ScanFormat f) {
-  return f == engine::ScanFormat::Xyz || f == engine::ScanFormat::Pts ||
-         f == engine::ScanFormat::Csv;
-}
-
-bool compatible(engine::ScanFormat declared, engine::ScanFormat sniffed) {
-  if (declared == sniffed) return true;
-  if (isText(declared) && isText(sniffed)) return true;
-  const auto las = [](engine::ScanFormat f) {
-    return f == engine::ScanFormat::Las || f == engine::ScanFormat::Laz;
-  };
-  return las(declared) && las(sniffed);
 }
 
 // Everything that can be checked before a byte of the body is read.
@@ -88,38 +76,56 @@ UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
       fail(507, "not enough free disk space for a " + std::to_string(length) + "-byte upload");
     }
   }
+  if (const auto design_x = param(req, "design_x")) {
+    if (!parseDesignX(*design_x))
+      fail(400,
+           "design_x must be three numbers x,y,z (not all zero): the segment's design x "
+           "direction in the scan frame");
+    up.scan.design_x = *design_x;
+  }
+  if (const auto method = param(req, "register")) {
+    if (*method != "none" && *method != "icp") fail(400, "register must be none or icp");
+    up.scan.register_method = *method;
+  }
   return up;
 }
 
-// Engine messages name the temporary file; clients see "the upload" instead.
-std::string scrub(std::string message, const std::string& path, const std::string& replacement) {
-  for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
-    message.replace(at, path.size(), replacement);
-    at += replacement.size();
-  }
-  return message;
+// --- Idempotency -----------------------------------------------------------------------
+
+// The 202 of an accepted upload, and of its replays (which say so).
+void sendAccepted(httplib::Response& res, const storage::ScanCreation& ids,
+                  const std::string& format, std::int64_t size_bytes, const std::string& sha256,
+                  bool replay) {
+  res.status = 202;
+  res.set_header("Location", scanLink(ids.scan_id));
+  if (replay) res.set_header("Idempotent-Replay", "true");
+  res.set_content(dumpJson({{"scan_id", ids.scan_id},
+                            {"job_id", ids.job_id},
+                            {"format", format},
+                            {"size_bytes", size_bytes},
+                            {"sha256", sha256},
+                            {"links",
+                             {{"scan", scanLink(ids.scan_id)},
+                              {"job", jobLink(ids.job_id)},
+                              {"analysis", scanLink(ids.scan_id) + "/analysis"}}}}),
+                  "application/json");
 }
 
-void replay(httplib::Response& res, const storage::StoredResponse& stored) {
-  res.status = stored.status;
-  res.set_header("Location", scanLink(stored.scan_id));
-  res.set_header("Idempotent-Replay", "true");
-  res.set_content(stored.body, "application/json");
-}
-// ENOSPC, EDQUOT, or EFBIG past the process's file-size limit: no room for the upload.
-bool outOfSpace(const storage::FileError& e) {
-  return e.noSpace() || e.errorNumber() == EFBIG;
+// A repeated Idempotency-Key: the first upload's answer again when the parameters and then
+// the file (`same_file(first)`) agree; 422 naming what differs otherwise.
+void answerRepeatedKey(httplib::Response& res, ApiContext& ctx, const UploadRequest& up,
+                       const storage::ScanCreation& first_upload,
+                       const std::function<bool(const storage::ScanRow&)>& same_file) {
+  const storage::ScanRow first = requireScan(ctx.store, first_upload.scan_id);
+  const std::string& key = *up.scan.idempotency_key;
+  if (const std::string differs = keyReuseProblem(up.scan, up.declared, first); !differs.empty()) {
+    refuseKeyReuse(key, differs);
+  }
+  if (!same_file(first)) refuseKeyReuse(key, "file (SHA-256)");
+  sendAccepted(res, first_upload, first.format, first.size_bytes, first.sha256, true);
 }
 
-// Flushes and syncs a received file; a full disk (or file-size limit) answers 507.
-void finishUpload(storage::UploadFile& file) {
-  try {
-    file.finish();
-  } catch (const storage::FileError& e) {
-    if (outOfSpace(e)) fail(507, "the disk is full; the partial upload was removed");
-    throw;
-  }
-}
+// --- Limits while streaming ------------------------------------------------------------
 
 class UploadSlot {
  public:
@@ -138,6 +144,82 @@ class UploadSlot {
   std::atomic<int>& counter_;
 };
 
+// The 507 for ENOSPC, EDQUOT, or EFBIG past the process's file-size limit (no room for
+// the upload); nullopt for another file error.
+std::optional<ApiError> diskFull(const storage::FileError& e) {
+  if (!e.noSpace() && e.errorNumber() != EFBIG) return std::nullopt;
+  return ApiError(507, "the disk is full; the partial upload was removed");
+}
+
+// Flushes and syncs a received file.
+void finishUpload(storage::UploadFile& file) {
+  try {
+    file.finish();
+  } catch (const storage::FileError& e) {
+    if (const auto full = diskFull(e)) throw *full;
+    throw;
+  }
+}
+
+// Writes body bytes into the current file within the size and rate limits. A refusal
+// mid-body (full disk, too large, too slow) is kept in `failure`; the body is then read
+// on for a while, so a client still sending gets to read the answer instead of a reset
+// connection, except after a 408.
+class BodyStream {
+ public:
+  BodyStream(const ApiContext& ctx, storage::UploadFile& first) : ctx_(ctx), current_(&first) {}
+
+  void writeTo(storage::UploadFile& file) { current_ = &file; }
+
+  bool receive(const char* data, std::size_t size) {
+    if (failure) {
+      discarded_ += size;
+      return failure->status() != 408 && discarded_ <= kMaxDrainBytes;
+    }
+    try {
+      checkLimits(size);
+      current_->write(data, size);
+      total_ += size;
+      return true;
+    } catch (const ApiError& e) {
+      failure = e;
+    } catch (const storage::FileError& e) {
+      failure = diskFull(e);
+      if (!failure) throw;
+    }
+    return failure->status() != 408;
+  }
+
+  [[nodiscard]] std::uint64_t total() const { return total_; }
+
+  std::optional<ApiError> failure;
+
+ private:
+  void checkLimits(std::size_t size) const {
+    const ApiOptions& options = ctx_.options;
+    const double seconds = std::chrono::duration<double>(Clock::now() - started_).count();
+    if (seconds > options.upload_rate_grace_s &&
+        static_cast<double>(total_) / seconds <
+            static_cast<double>(options.min_upload_bytes_per_s)) {
+      fail(408, "the upload is too slow: " + std::to_string(total_) + " bytes in " +
+                    std::to_string(static_cast<int>(seconds)) + " s (at least " +
+                    std::to_string(options.min_upload_bytes_per_s) + " bytes/s)");
+    }
+    if (total_ + size > options.max_upload_bytes) {
+      fail(413, "the upload exceeds the limit of " + std::to_string(options.max_upload_bytes) +
+                    " bytes");
+    }
+  }
+
+  const ApiContext& ctx_;
+  storage::UploadFile* current_;
+  const Clock::time_point started_ = Clock::now();
+  std::uint64_t total_ = 0;
+  std::uint64_t discarded_ = 0;
+};
+
+// --- Multipart -------------------------------------------------------------------------
+
 constexpr std::size_t kMaxStations = 64;
 
 // A further station file of a multipart upload.
@@ -148,46 +230,164 @@ struct StationUpload {
   std::optional<engine::ScanFormat> declared;
 };
 
-// The format of a received station file, as for the first: declared or sniffed, and
-// agreeing. Throws ApiError 422 naming the station.
-engine::ScanFormat stationFormat(storage::UploadFile& file,
-                                 std::optional<engine::ScanFormat> declared,
-                                 const std::string& what) {
-  if (file.size() == 0) fail(400, what + " is empty");
+// What the body held: the scan's file, and from a multipart body its further file parts
+// (further stations of the same scan) and transform_N parts.
+struct ReceivedBody {
+  explicit ReceivedBody(const storage::DataDir& dir) : file(dir) {}
+  storage::UploadFile file;
+  std::vector<std::unique_ptr<StationUpload>> extra;
+  std::map<std::int64_t, std::string> transforms;  // transform_N parts, N from 1
+};
+
+// Reads a multipart body's parts into `body`; false when the body was cut short or a
+// part was refused (then `stream.failure` says why). Sets `saw_file` on the first file part.
+bool readParts(const httplib::ContentReader& reader, const ApiContext& ctx, UploadRequest& up,
+               BodyStream& stream, ReceivedBody& body, bool& saw_file) {
+  bool in_file = false;
+  std::string* in_transform = nullptr;
+  return reader(
+      [&](const httplib::MultipartFormData& part) {
+        in_file = part.name == "file" || !part.filename.empty();
+        in_transform = nullptr;
+        if (!in_file && part.name.rfind("transform_", 0) == 0) {
+          const std::string n = part.name.substr(10);
+          if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != n.npos) {
+            stream.failure = ApiError(400,
+                                      "a transform part is named transform_N, N the station "
+                                      "number from 1");
+            return false;
+          }
+          in_transform = &body.transforms[std::stoll(n)];
+        }
+        if (in_file && saw_file) {
+          if (body.extra.size() + 2 > kMaxStations) {
+            stream.failure = ApiError(
+                400, "at most " + std::to_string(kMaxStations) + " station files per scan");
+            return false;
+          }
+          body.extra.push_back(std::make_unique<StationUpload>(ctx.data));
+          stream.writeTo(body.extra.back()->file);
+          if (!part.filename.empty()) {
+            body.extra.back()->original_name = part.filename.substr(0, 255);
+            body.extra.back()->declared = engine::formatFromExtension(part.filename);
+          }
+        } else if (in_file) {
+          saw_file = true;
+          if (!part.filename.empty()) {
+            up.scan.original_name = part.filename.substr(0, 255);
+            if (!up.declared) up.declared = engine::formatFromExtension(part.filename);
+          }
+        }
+        return true;
+      },
+      [&](const char* data, std::size_t size) {
+        if (in_transform) {
+          if (in_transform->size() + size > 4096) {
+            stream.failure = ApiError(400, "a transform part exceeds 4096 bytes");
+            return false;
+          }
+          in_transform->append(data, size);
+          return true;
+        }
+        return in_file ? stream.receive(data, size) : true;
+      });
+}
+
+// Streams the whole body (a file, or multipart parts) into `body`; the refusals of a cut-off,
+// refused or file-less body.
+void receiveBody(const httplib::Request& req, const httplib::ContentReader& reader,
+                 const ApiContext& ctx, UploadRequest& up, ReceivedBody& body) {
+  BodyStream stream(ctx, body.file);
+  bool saw_file = false;
+  bool complete = false;
+  if (req.is_multipart_form_data()) {
+    complete = readParts(reader, ctx, up, stream, body, saw_file);
+  } else {
+    saw_file = true;
+    complete =
+        reader([&](const char* data, std::size_t size) { return stream.receive(data, size); });
+  }
+  countBytesIn(stream.total());
+  if (stream.failure) throw *stream.failure;
+  if (!complete) {
+    fail(400,
+         "the upload was interrupted after " + std::to_string(stream.total()) +
+             " bytes (a shorter body than announced, a timeout or a malformed multipart body)");
+  }
+  if (!saw_file) fail(400, "the multipart body has no part named \"file\"");
+}
+
+// --- Formats ---------------------------------------------------------------------------
+
+bool isText(engine::ScanFormat f) {
+  return f == engine::ScanFormat::Xyz || f == engine::ScanFormat::Pts ||
+         f == engine::ScanFormat::Csv;
+}
+
+bool compatible(engine::ScanFormat declared, engine::ScanFormat sniffed) {
+  if (declared == sniffed) return true;
+  if (isText(declared) && isText(sniffed)) return true;
+  const auto las = [](engine::ScanFormat f) {
+    return f == engine::ScanFormat::Las || f == engine::ScanFormat::Laz;
+  };
+  return las(declared) && las(sniffed);
+}
+
+// How the refusals of one received file name it.
+struct FileWords {
+  std::string empty;                       // the 400 for an empty file
+  std::string path_as;                     // what stands for its temporary path in reader messages
+  std::string prefix;                      // before each 422 detail
+  std::string declared_by;                 // how a mismatch names the declared format
+  bool unreadable_names_declared = false;  // "the file is not a ply scan: …"
+};
+
+// The format of a received file: declared or sniffed, and agreeing. 400 when empty, 422
+// when unreadable or not what was declared.
+engine::ScanFormat receivedFormat(storage::UploadFile& file,
+                                  std::optional<engine::ScanFormat> declared,
+                                  const FileWords& words) {
+  if (file.size() == 0) fail(400, words.empty);
   finishUpload(file);
   engine::ScanFormat sniffed;
   try {
     sniffed = engine::sniffFormat(file.path());
   } catch (const engine::Error& e) {
-    fail(422, what + ": " + scrub(e.what(), file.path().string(), "the file"));
+    const std::string reason = storage::scrubPath(e.what(), file.path().string(), words.path_as);
+    if (declared && words.unreadable_names_declared) {
+      fail(422,
+           "the file is not a " + std::string(engine::formatName(*declared)) + " scan: " + reason);
+    }
+    fail(422, words.prefix + reason);
   }
   if (declared && !compatible(*declared, sniffed)) {
-    fail(422, what + ": its name says " + std::string(engine::formatName(*declared)) +
+    fail(422, words.prefix + words.declared_by + " " + std::string(engine::formatName(*declared)) +
                   " but the content is " + std::string(engine::formatName(sniffed)));
   }
   return declared ? *declared : sniffed;
 }
 
-// The station rows of a multi-station upload (paths are set when the scan id is known);
-// empty for a single file without a transform. Transforms are checked here, so that a
-// non-rigid one is refused before anything is stored.
-std::vector<storage::StationFileRow> checkStations(
-    const UploadRequest& up, const std::vector<std::unique_ptr<StationUpload>>& extra,
-    const std::map<std::int64_t, std::string>& transforms) {
-  if (extra.empty() && transforms.empty()) return {};
-  const std::int64_t count = static_cast<std::int64_t>(extra.size()) + 1;
+// The station rows of a multi-station upload (paths are set by Store::createScan); empty
+// for a single file without a transform. Transforms are checked here, so that a non-rigid
+// one is refused before anything is stored.
+std::vector<storage::StationFileRow> checkStations(const UploadRequest& up, ReceivedBody& body) {
+  if (body.extra.empty() && body.transforms.empty()) return {};
+  const std::int64_t count = static_cast<std::int64_t>(body.extra.size()) + 1;
   std::vector<storage::StationFileRow> rows;
   rows.push_back({1, "", up.scan.format, up.scan.original_name, up.scan.size_bytes, up.scan.sha256,
                   std::nullopt});
-  for (std::size_t i = 0; i < extra.size(); ++i) {
+  for (std::size_t i = 0; i < body.extra.size(); ++i) {
     const std::string what = "station " + std::to_string(i + 2);
-    const engine::ScanFormat format = stationFormat(extra[i]->file, extra[i]->declared, what);
+    StationUpload& station = *body.extra[i];
+    const engine::ScanFormat format =
+        receivedFormat(station.file, station.declared,
+                       {what + " is empty", "the file", what + ": ", "its name says", false});
     rows.push_back({static_cast<std::int64_t>(i + 2), "", std::string(engine::formatName(format)),
-                    extra[i]->original_name, static_cast<std::int64_t>(extra[i]->file.size()),
-                    extra[i]->file.sha256(), std::nullopt});
+                    station.original_name, static_cast<std::int64_t>(station.file.size()),
+                    station.file.sha256(), std::nullopt});
   }
   const double mm_per_unit = up.scan.units == "m" ? 1000.0 : 1.0;
-  for (const auto& [n, text] : transforms) {
+  for (const auto& [n, text] : body.transforms) {
     if (n < 1 || n > count) {
       fail(400, "transform_" + std::to_string(n) + " names no station (the upload has " +
                     std::to_string(count) + ")");
@@ -204,30 +404,13 @@ std::vector<storage::StationFileRow> checkStations(
 void receiveUpload(const httplib::Request& req, httplib::Response& res,
                    const httplib::ContentReader& reader, ApiContext& ctx) {
   UploadRequest up = preflightUpload(req, ctx);
-  if (const auto design_x = param(req, "design_x")) {
-    if (!parseDesignX(*design_x))
-      fail(400,
-           "design_x must be three numbers x,y,z (not all zero): the segment's design x "
-           "direction in the scan frame");
-    up.scan.design_x = *design_x;
-  }
-  if (const auto method = param(req, "register")) {
-    if (*method != "none" && *method != "icp") fail(400, "register must be none or icp");
-    up.scan.register_method = *method;
-  }
   if (up.scan.idempotency_key) {
-    if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
-      const storage::ScanRow first = requireScan(ctx.store, stored->scan_id);
-      if (const std::string differs = keyReuseProblem(up.scan, up.declared, first);
-          !differs.empty()) {
-        refuseKeyReuse(*up.scan.idempotency_key, differs);
-      }
+    if (const auto first = ctx.store.scanForKey(*up.scan.idempotency_key)) {
       // Read the repeated body: the client can then read the answer, and a different file
       // under the same key is refused rather than silently dropped.
-      if (bodySha256(req, reader, ctx.options.max_upload_bytes) != first.sha256) {
-        refuseKeyReuse(*up.scan.idempotency_key, "file (SHA-256)");
-      }
-      replay(res, *stored);
+      answerRepeatedKey(res, ctx, up, *first, [&](const storage::ScanRow& row) {
+        return bodySha256(req, reader, ctx.options.max_upload_bytes) == row.sha256;
+      });
       return;
     }
   }
@@ -238,198 +421,26 @@ void receiveUpload(const httplib::Request& req, httplib::Response& res,
     res.set_header("Retry-After", "5");
     throw;
   }
-  storage::UploadFile file(ctx.data);
-  // A multipart upload's further file parts are further stations of the same scan.
-  std::vector<std::unique_ptr<StationUpload>> extra;
-  std::map<std::int64_t, std::string> transforms;  // transform_N parts, N from 1
-  storage::UploadFile* current = &file;
-  std::uint64_t total = 0;
-  std::optional<ApiError> failure;
-  const auto started = Clock::now();
-  std::uint64_t discarded = 0;
-  const auto receive = [&](const char* data, std::size_t size) {
-    // Refused mid-body (full disk, too large): read on for a while, so a client that is
-    // still sending gets to read the answer instead of a reset connection.
-    if (failure) {
-      discarded += size;
-      return failure->status() != 408 && discarded <= kMaxDrainBytes;
-    }
-    try {
-      const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
-      if (seconds > ctx.options.upload_rate_grace_s &&
-          static_cast<double>(total) / seconds <
-              static_cast<double>(ctx.options.min_upload_bytes_per_s)) {
-        fail(408, "the upload is too slow: " + std::to_string(total) + " bytes in " +
-                      std::to_string(static_cast<int>(seconds)) + " s (at least " +
-                      std::to_string(ctx.options.min_upload_bytes_per_s) + " bytes/s)");
-      }
-      if (total + size > ctx.options.max_upload_bytes) {
-        fail(413, "the upload exceeds the limit of " +
-                      std::to_string(ctx.options.max_upload_bytes) + " bytes");
-      }
-      current->write(data, size);
-      total += size;
-      return true;
-    } catch (const ApiError& e) {
-      failure = e;
-    } catch (const storage::FileError& e) {
-      if (!outOfSpace(e)) throw;
-      failure = ApiError(507, "the disk is full; the partial upload was removed");
-    }
-    return failure->status() != 408;
-  };
-
-  bool complete = false;
-  bool saw_file = false;
-  if (req.is_multipart_form_data()) {
-    bool in_file = false;
-    std::string* in_transform = nullptr;
-    complete = reader(
-        [&](const httplib::MultipartFormData& part) {
-          in_file = part.name == "file" || !part.filename.empty();
-          in_transform = nullptr;
-          if (!in_file && part.name.rfind("transform_", 0) == 0) {
-            const std::string n = part.name.substr(10);
-            if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != n.npos) {
-              failure = ApiError(400,
-                                 "a transform part is named transform_N, N the station "
-                                 "number from 1");
-              return false;
-            }
-            in_transform = &transforms[std::stoll(n)];
-          }
-          if (in_file && saw_file) {
-            if (extra.size() + 2 > kMaxStations) {
-              failure = ApiError(
-                  400, "at most " + std::to_string(kMaxStations) + " station files per scan");
-              return false;
-            }
-            extra.push_back(std::make_unique<StationUpload>(ctx.data));
-            current = &extra.back()->file;
-            if (!part.filename.empty()) {
-              extra.back()->original_name = part.filename.substr(0, 255);
-              extra.back()->declared = engine::formatFromExtension(part.filename);
-            }
-          } else if (in_file) {
-            saw_file = true;
-            if (!part.filename.empty()) {
-              up.scan.original_name = part.filename.substr(0, 255);
-              if (!up.declared) up.declared = engine::formatFromExtension(part.filename);
-            }
-          }
-          return true;
-        },
-        [&](const char* data, std::size_t size) {
-          if (in_transform) {
-            if (in_transform->size() + size > 4096) {
-              failure = ApiError(400, "a transform part exceeds 4096 bytes");
-              return false;
-            }
-            in_transform->append(data, size);
-            return true;
-          }
-          return in_file ? receive(data, size) : true;
-        });
-  } else {
-    saw_file = true;
-    complete = reader(receive);
-  }
-  countBytesIn(total);
-  if (failure) {
-    throw *failure;
-  }
-  if (!complete) {
-    fail(400,
-         "the upload was interrupted after " + std::to_string(total) +
-             " bytes (a shorter body than announced, a timeout or a malformed multipart body)");
-  }
-  if (!saw_file) fail(400, "the multipart body has no part named \"file\"");
-  if (file.size() == 0) fail(400, "the upload is empty");
-  finishUpload(file);
-
-  engine::ScanFormat sniffed;
-  try {
-    sniffed = engine::sniffFormat(file.path());
-  } catch (const engine::Error& e) {
-    const std::string reason = scrub(e.what(), file.path().string(), "the upload");
-    if (up.declared) {
-      fail(422, "the file is not a " + std::string(engine::formatName(*up.declared)) +
-                    " scan: " + reason);
-    }
-    fail(422, reason);
-  }
-  if (up.declared && !compatible(*up.declared, sniffed)) {
-    fail(422, "format says " + std::string(engine::formatName(*up.declared)) +
-                  " but the content is " + std::string(engine::formatName(sniffed)));
-  }
-  const engine::ScanFormat format = up.declared ? *up.declared : sniffed;
+  ReceivedBody body(ctx.data);
+  receiveBody(req, reader, ctx, up, body);
+  const engine::ScanFormat format = receivedFormat(
+      body.file, up.declared, {"the upload is empty", "the upload", "", "format says", true});
   up.scan.format = engine::formatName(format);
-  up.scan.size_bytes = static_cast<std::int64_t>(file.size());
-  up.scan.sha256 = file.sha256();
-  const std::vector<storage::StationFileRow> stations = checkStations(up, extra, transforms);
+  up.scan.size_bytes = static_cast<std::int64_t>(body.file.size());
+  up.scan.sha256 = body.file.sha256();
 
-  std::pair<Id, Id> ids;
-  std::string body;
-  try {
-    ids = ctx.store.createScan(
-        up.scan,
-        [&](Id scan_id) {
-          file.moveTo(ctx.data.scanPath(scan_id, up.scan.format));
-          return storage::DataDir::storedScanPath(scan_id, up.scan.format);
-        },
-        [&](Id scan_id, Id job_id) {
-          body = dumpJson({{"scan_id", scan_id},
-                           {"job_id", job_id},
-                           {"format", up.scan.format},
-                           {"size_bytes", up.scan.size_bytes},
-                           {"sha256", up.scan.sha256},
-                           {"links",
-                            {{"scan", scanLink(scan_id)},
-                             {"job", jobLink(job_id)},
-                             {"analysis", scanLink(scan_id) + "/analysis"}}}});
-          return std::pair{202, body};
-        },
-        [&](Id scan_id) {
-          std::vector<storage::StationFileRow> rows = stations;
-          for (auto& row : rows) {
-            std::string extension;
-            if (row.index > 1) {
-              extension = 's';
-              extension += std::to_string(row.index);
-              extension += '.';
-            }
-            extension += row.format;
-            row.path = storage::DataDir::storedScanPath(scan_id, extension);
-            if (row.index > 1)
-              extra[static_cast<std::size_t>(row.index - 2)]->file.moveTo(
-                  ctx.data.resolve(row.path));
-          }
-          return rows;
-        });
-  } catch (const storage::DbError& e) {
+  storage::ReceivedFiles files{&body.file, checkStations(up, body), {}};
+  for (auto& station : body.extra) files.station_files.push_back(&station->file);
+  const storage::ScanCreation created = ctx.store.createScan(up.scan, ctx.data, files);
+  if (created.outcome != storage::ScanCreation::Outcome::Created) {
     // A concurrent upload with the same key won: answer as it did.
-    if (e.isConstraint() && up.scan.idempotency_key) {
-      if (const auto stored = ctx.store.responseForKey(*up.scan.idempotency_key)) {
-        const storage::ScanRow first = requireScan(ctx.store, stored->scan_id);
-        if (const std::string differs = keyReuseProblem(up.scan, up.declared, first);
-            !differs.empty()) {
-          refuseKeyReuse(*up.scan.idempotency_key, differs);
-        }
-        if (up.scan.sha256 != first.sha256) {
-          refuseKeyReuse(*up.scan.idempotency_key, "file (SHA-256)");
-        }
-        replay(res, *stored);
-        return;
-      }
-    }
-    throw;
+    answerRepeatedKey(res, ctx, up, created, [&](const storage::ScanRow&) {
+      return created.outcome == storage::ScanCreation::Outcome::Replayed;
+    });
+    return;
   }
-  file.keep();
-  for (auto& station : extra) station->file.keep();
   if (ctx.wake_workers) ctx.wake_workers();
-  res.status = 202;
-  res.set_header("Location", scanLink(ids.first));
-  res.set_content(body, "application/json");
+  sendAccepted(res, created, up.scan.format, up.scan.size_bytes, up.scan.sha256, false);
 }
 
 }  // namespace towerscan::api

@@ -41,6 +41,14 @@ void fsyncDir(const std::filesystem::path& dir) {
 
 }  // namespace
 
+std::string scrubPath(std::string message, const std::string& path, const std::string& name) {
+  for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
+    message.replace(at, path.size(), name);
+    at += name.size();
+  }
+  return message;
+}
+
 bool FileError::noSpace() const {
   return errno_ == ENOSPC || errno_ == EDQUOT;
 }

@@ -27,6 +27,11 @@ class FileError : public std::runtime_error {
   int errno_;
 };
 
+/// `message` with each occurrence of `path` replaced by `name`: readers' messages name the
+/// file they read, and clients and job reasons see what the file is, never where it lies.
+[[nodiscard]] std::string scrubPath(std::string message, const std::string& path,
+                                    const std::string& name);
+
 /// The data directory's layout. Creating it makes the folders.
 class DataDir {
  public:

@@ -1,5 +1,7 @@
 #include "storage/Store.h"
 
+#include "storage/ScanFiles.h"
+
 #include <array>
 #include <cstring>
 #include <tuple>
@@ -153,12 +155,40 @@ Store::Store(std::filesystem::path db_path, Durability durability)
 
 Store::~Store() = default;
 
-std::pair<Id, Id> Store::createScan(
-    const NewScan& scan, const std::function<std::string(Id)>& place_file,
-    const std::function<std::pair<int, std::string>(Id, Id)>& respond,
-    const std::function<std::vector<StationFileRow>(Id)>& place_stations) {
-  return with([&](Database& db) {
+namespace {
+
+// The first scan under an idempotency key, with its job (a scan has the one job its
+// upload queued).
+std::optional<ScanCreation> findKey(Database& db, const std::string& key, std::string* sha256) {
+  Statement s(db,
+              "SELECT s.id, j.id, s.sha256 FROM scans s JOIN jobs j ON j.scan_id = s.id "
+              "WHERE s.idempotency_key = ? ORDER BY j.id LIMIT 1");
+  s.bind(1, key);
+  if (!s.step()) return std::nullopt;
+  if (sha256) *sha256 = s.text(2);
+  return ScanCreation{ScanCreation::Outcome::Replayed, s.integer(0), s.integer(1)};
+}
+
+// Moves a received file to a stored path and returns the path.
+std::string place(UploadFile& file, const DataDir& data, std::string stored) {
+  file.moveTo(data.resolve(stored));
+  return stored;
+}
+
+}  // namespace
+
+ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
+                               const ReceivedFiles& files) {
+  const ScanCreation creation = with([&](Database& db) {
     Transaction tx(db);
+    // Inside the write transaction: of two uploads under one key, the second sees the first.
+    if (scan.idempotency_key) {
+      std::string first_sha256;
+      if (auto first = findKey(db, *scan.idempotency_key, &first_sha256)) {
+        if (first_sha256 != scan.sha256) first->outcome = ScanCreation::Outcome::Conflict;
+        return *first;
+      }
+    }
     const Id tower_id = upsertTower(db, scan.tower);
     const Id segment_id = upsertSegment(db, tower_id, scan.segment, scan.order);
     Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
@@ -183,46 +213,47 @@ std::pair<Id, Id> Store::createScan(
         .bind(1, scan_id)
         .run();
     const Id job_id = db.lastInsertId();
-    const auto [status, body] = respond(scan_id, job_id);
-    const std::string path = place_file(scan_id);
-    Statement(db,
-              "UPDATE scans SET file_path = ?, response_status = ?, response_body = ? "
-              "WHERE id = ?")
-        .bind(1, path)
-        .bind(2, status)
-        .bind(3, body)
-        .bind(4, scan_id)
+    Statement(db, "UPDATE scans SET file_path = ? WHERE id = ?")
+        .bind(1, place(*files.scan, data, DataDir::storedScanPath(scan_id, scan.format)))
+        .bind(2, scan_id)
         .run();
-    if (place_stations) {
-      for (const StationFileRow& row : place_stations(scan_id)) {
-        Statement(db,
-                  "INSERT INTO station_files (scan_id, idx, path, format, original_name, "
-                  "size_bytes, sha256, transform_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
-            .bind(1, scan_id)
-            .bind(2, row.index)
-            .bind(3, row.path)
-            .bind(4, row.format)
-            .bind(5, row.original_name)
-            .bind(6, row.size_bytes)
-            .bind(7, row.sha256)
-            .bind(8, row.transform_json)
-            .run();
+    for (StationFileRow row : files.stations) {
+      if (row.index == 1) {
+        row.path = DataDir::storedScanPath(scan_id, row.format);
+      } else {
+        // Station N's file is <id>.sN.<format> (appended: GCC 12 flags "s" + string).
+        std::string extension(1, 's');
+        extension += std::to_string(row.index);
+        extension += '.';
+        extension += row.format;
+        row.path = place(*files.station_files.at(static_cast<std::size_t>(row.index - 2)), data,
+                         DataDir::storedScanPath(scan_id, extension));
       }
+      Statement(db,
+                "INSERT INTO station_files (scan_id, idx, path, format, original_name, "
+                "size_bytes, sha256, transform_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
+          .bind(1, scan_id)
+          .bind(2, row.index)
+          .bind(3, row.path)
+          .bind(4, row.format)
+          .bind(5, row.original_name)
+          .bind(6, row.size_bytes)
+          .bind(7, row.sha256)
+          .bind(8, row.transform_json)
+          .run();
     }
     tx.commit();
-    return std::pair{scan_id, job_id};
+    return ScanCreation{ScanCreation::Outcome::Created, scan_id, job_id};
   });
+  if (creation.outcome == ScanCreation::Outcome::Created) {
+    files.scan->keep();
+    for (UploadFile* file : files.station_files) file->keep();
+  }
+  return creation;
 }
 
-std::optional<StoredResponse> Store::responseForKey(const std::string& key) {
-  return with([&](Database& db) -> std::optional<StoredResponse> {
-    Statement s(db,
-                "SELECT response_status, response_body, id FROM scans "
-                "WHERE idempotency_key = ?");
-    s.bind(1, key);
-    if (!s.step()) return std::nullopt;
-    return StoredResponse{static_cast<int>(s.integer(0)), s.text(1), s.integer(2)};
-  });
+std::optional<ScanCreation> Store::scanForKey(const std::string& key) {
+  return with([&](Database& db) { return findKey(db, key, nullptr); });
 }
 
 std::optional<ScanRow> Store::scan(Id id) {

@@ -6,7 +6,6 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -139,11 +138,31 @@ struct CheckSettings {
   double contact_gap_mm = 0.5;
 };
 
-/// The answer first given to an upload, replayed for a retried Idempotency-Key.
-struct StoredResponse {
-  int status = 0;
-  std::string body;
+class DataDir;
+class UploadFile;
+
+/// The files of a new scan, complete on disk (UploadFile::finish), that createScan moves
+/// to their stored paths.
+struct ReceivedFiles {
+  UploadFile* scan = nullptr;  ///< the scan's own file: station 1
+  /// A multi-station upload's rows, station 1 first (paths are set by createScan); empty
+  /// for a single file without a transform.
+  std::vector<StationFileRow> stations;
+  /// The files of stations 2, 3, …, in that order.
+  std::vector<UploadFile*> station_files;
+};
+
+/// What createScan did. Under an idempotency key already used, nothing is stored and the
+/// ids are the first upload's.
+struct ScanCreation {
+  enum class Outcome {
+    Created,   ///< the scan, its stations and its queued job are recorded
+    Replayed,  ///< the key names an earlier upload of the same file (SHA-256)
+    Conflict,  ///< the key names an earlier upload of another file
+  };
+  Outcome outcome = Outcome::Created;
   Id scan_id = 0;
+  Id job_id = 0;
 };
 
 /// What requestCancel / retryJob did.
@@ -166,18 +185,17 @@ class Store {
     return fn(*lease.db);
   }
 
-  // Scans. `place_file(scan_id)` moves the upload to its final path and returns it;
-  // `respond(scan_id, job_id)` builds the answer kept for idempotent retries. Both run
-  // inside the transaction, so a crash leaves either everything or nothing.
-  // `place_stations(scan_id)`, for a multi-station upload, moves the other station files
-  // and returns every station's row (station 1 included), recorded in the same transaction.
-  std::pair<Id, Id> createScan(
-      const NewScan& scan, const std::function<std::string(Id)>& place_file,
-      const std::function<std::pair<int, std::string>(Id, Id)>& respond,
-      const std::function<std::vector<StationFileRow>(Id)>& place_stations = {});
+  // Scans. Records the scan, its station rows and its queued job and moves `files` to
+  // their stored paths (DataDir::storedScanPath) in one transaction, so a crash leaves
+  // either everything or nothing (orphan files are swept at start); the moved files are
+  // then kept. Under an idempotency key already used, the transaction stores nothing.
+  [[nodiscard]] ScanCreation createScan(const NewScan& scan, const DataDir& data,
+                                        const ReceivedFiles& files);
   /// The station files of a multi-station scan, by index; empty for a single-file scan.
   [[nodiscard]] std::vector<StationFileRow> stationFiles(Id scan_id);
-  [[nodiscard]] std::optional<StoredResponse> responseForKey(const std::string& key);
+  /// The scan and job of the first upload under `key`, as a Replayed outcome; nullopt for
+  /// an unused key.
+  [[nodiscard]] std::optional<ScanCreation> scanForKey(const std::string& key);
   [[nodiscard]] std::optional<ScanRow> scan(Id id);
   [[nodiscard]] std::vector<ScanRow> scansOfSegment(Id segment_id);
   /// Deletes the scan with its jobs, analysis, face samples, station files' rows and every

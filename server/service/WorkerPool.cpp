@@ -8,6 +8,7 @@
 #include "engine/io/ScanReader.h"
 #include "engine/io/UnitsCheck.h"
 #include "engine/registration/Stations.h"
+#include "storage/ScanFiles.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -19,15 +20,6 @@ namespace towerscan::server {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// Reader messages name the stored file; a job's reason names the scan instead.
-std::string scrub(std::string message, const std::string& path, const std::string& replacement) {
-  for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
-    message.replace(at, path.size(), replacement);
-    at += replacement.size();
-  }
-  return message;
-}
 
 // A face's picture sample as x, y floats; empty without the face.
 std::span<const float> sampleXy(const std::optional<engine::FaceAnalysis>& face) {
@@ -162,10 +154,12 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       }
       return;
     }
-    std::string reason = scrub(e.what(), scanFile(options, scan->file_path).string(), label);
+    // Reader messages name the stored file; a job's reason names the scan instead.
+    std::string reason =
+        storage::scrubPath(e.what(), scanFile(options, scan->file_path).string(), label);
     for (const auto& row : station_rows) {
-      reason = scrub(reason, scanFile(options, row.path).string(),
-                     label + " station " + std::to_string(row.index));
+      reason = storage::scrubPath(reason, scanFile(options, row.path).string(),
+                                  label + " station " + std::to_string(row.index));
     }
     store.failJob(job.id, reason);
     if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);

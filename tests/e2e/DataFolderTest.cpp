@@ -6,6 +6,7 @@
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 #include "tests/e2e/ServerProcess.h"
+#include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -164,13 +165,10 @@ TEST_F(DataFolderTest, ASecondServerOnTheFolderRefusesToStartAndTouchesNothing) 
 TEST_F(DataFolderTest, AServerWhosePortIsTakenExitsWithoutRequeueingAnyJob) {
   // A job left running (as by a server that was killed), and a partial upload.
   {
-    storage::Store store(storage::DataDir(data).databasePath());
+    const storage::DataDir folder(data);
+    storage::Store store(folder.databasePath());
     storage::NewScan scan{"T", "S", 1, "mm", "xyz", std::nullopt, 6, "00", std::nullopt};
-    (void)store.createScan(
-        scan, [](storage::Id id) { return storage::DataDir::storedScanPath(id, "xyz"); },
-        [](storage::Id, storage::Id) {
-          return std::pair{202, std::string("{}")};
-        });
+    (void)testing::addScan(store, folder, scan, "1 2 3\n");
     ASSERT_TRUE(store.claimNextJob());
   }
   writeFile(data / "uploads" / "left.part", "half");

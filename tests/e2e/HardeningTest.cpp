@@ -12,6 +12,7 @@
 #include <csignal>
 #include <memory>
 #include <thread>
+#include <vector>
 
 namespace towerscan::testing {
 namespace {
@@ -75,6 +76,44 @@ TEST_F(HardeningTest, AReusedIdempotencyKeyWithAnotherBodyOrParametersIsRefused)
   EXPECT_EQ(same->get_header_value("Idempotent-Replay"), "true");
   EXPECT_EQ(same->body, first->body);
   EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 1);
+}
+
+TEST_F(HardeningTest, ConcurrentUploadsUnderOneKeyStoreOneScanAndAllGetItsAnswer) {
+  ServerProcess server(data, kToken, {"--workers", "1", "--max-concurrent-uploads", "16"});
+  const httplib::Headers key = {{"Idempotency-Key", "race-1"}};
+  constexpr int kUploads = 6;
+  struct Answer {
+    int status = 0;
+    std::string body;
+    bool replay = false;
+  };
+  std::vector<Answer> answers(kUploads);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kUploads; ++i) {
+    threads.emplace_back([&, i] {
+      auto client = server.client();
+      const auto res =
+          client.Put(scansUrl("tower=T&segment=S&units=mm"), key, flatScan(0), "text/plain");
+      if (res) {
+        answers[static_cast<std::size_t>(i)] = {
+            res->status, res->body, res->get_header_value("Idempotent-Replay") == "true"};
+      }
+    });
+  }
+  for (auto& thread : threads) thread.join();
+  int replays = 0;
+  for (const Answer& answer : answers) {
+    EXPECT_EQ(answer.status, 202) << answer.body;
+    EXPECT_EQ(answer.body, answers[0].body);
+    if (answer.replay) ++replays;
+  }
+  EXPECT_EQ(replays, kUploads - 1);
+  auto client = server.client();
+  EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 1);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(data / "scans"),
+                          std::filesystem::directory_iterator()),
+            1);
+  EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
 }
 
 TEST_F(HardeningTest, WithoutATokenOtherHostsAndOtherSitesPagesAreRefused) {

@@ -1,5 +1,6 @@
 #include "storage/Store.h"
 
+#include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -11,13 +12,7 @@ namespace {
 
 Id addScan(Store& store, const testing::TempDir& dir) {
   const NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "00", std::nullopt};
-  return store
-      .createScan(
-          scan, [&](Id id) { return (dir / (std::to_string(id) + ".ply")).string(); },
-          [](Id, Id) {
-            return std::pair{202, std::string("{}")};
-          })
-      .first;
+  return testing::addScan(store, DataDir(dir.path()), scan).scan_id;
 }
 
 TEST(FaceSamplesTest, RoundTripReplaceAndMissingSide) {

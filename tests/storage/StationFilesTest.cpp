@@ -1,5 +1,6 @@
 #include "storage/Store.h"
 
+#include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -11,26 +12,28 @@ namespace {
 
 TEST(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   const testing::TempDir dir;
-  Store store(dir / "towerscan.db");
+  const DataDir data(dir.path());
+  Store store(data.databasePath());
   NewScan scan{"T1", "S13", 13, "m", "ptx", "a.ptx", 10, "aa", std::nullopt};
   scan.register_method = "icp";
-  const auto [scan_id, job_id] = store.createScan(
-      scan, [&](Id id) { return (dir / (std::to_string(id) + ".ptx")).string(); },
-      [](Id, Id) {
-        return std::pair{202, std::string("{}")};
-      },
-      [&](Id id) {
-        std::vector<StationFileRow> rows(2);
-        rows[0] = {
-            1,           (dir / (std::to_string(id) + ".ptx")).string(), "ptx", "a.ptx", 10, "aa",
-            std::nullopt};
-        rows[1] = {2,    (dir / (std::to_string(id) + ".s2.ply")).string(), "ply", "b.ply", 20,
-                   "bb", "[[1,0,0,5],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"};
-        return rows;
-      });
+  UploadFile first(data);
+  first.finish();
+  UploadFile second(data);
+  second.write("ply", 3);
+  second.finish();
+  ReceivedFiles files{&first, std::vector<StationFileRow>(2), {&second}};
+  files.stations[0] = {1, "", "ptx", "a.ptx", 10, "aa", std::nullopt};
+  files.stations[1] = {
+      2, "", "ply", "b.ply", 20, "bb", "[[1,0,0,5],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"};
+  const ScanCreation created = store.createScan(scan, data, files);
+  ASSERT_EQ(created.outcome, ScanCreation::Outcome::Created);
+  const Id scan_id = created.scan_id;
   EXPECT_EQ(store.scan(scan_id)->register_method, "icp");
   const auto rows = store.stationFiles(scan_id);
   ASSERT_EQ(rows.size(), 2U);
+  EXPECT_EQ(rows[0].path, "scans/" + std::to_string(scan_id) + ".ptx");
+  EXPECT_EQ(rows[1].path, "scans/" + std::to_string(scan_id) + ".s2.ply");
+  EXPECT_EQ(testing::readFile(data.resolve(rows[1].path)), "ply");
   EXPECT_EQ(rows[1].index, 2);
   EXPECT_EQ(rows[1].format, "ply");
   EXPECT_EQ(rows[1].original_name, "b.ply");
@@ -40,20 +43,17 @@ TEST(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   // Restart's orphan sweep keeps every station file.
   const auto known = store.scanIds();
   EXPECT_NE(std::find(known.begin(), known.end(), scan_id), known.end());
-  EXPECT_TRUE(store.job(job_id).has_value());
+  EXPECT_TRUE(store.job(created.job_id).has_value());
 }
 
 TEST(StationFiles, ASingleFileScanHasNone) {
   const testing::TempDir dir;
-  Store store(dir / "towerscan.db");
+  const DataDir data(dir.path());
+  Store store(data.databasePath());
   const NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "aa", std::nullopt};
-  const auto ids = store.createScan(
-      scan, [&](Id id) { return (dir / (std::to_string(id) + ".ply")).string(); },
-      [](Id, Id) {
-        return std::pair{202, std::string("{}")};
-      });
-  EXPECT_TRUE(store.stationFiles(ids.first).empty());
-  EXPECT_EQ(store.scan(ids.first)->register_method, "none");
+  const Id scan_id = testing::addScan(store, data, scan).scan_id;
+  EXPECT_TRUE(store.stationFiles(scan_id).empty());
+  EXPECT_EQ(store.scan(scan_id)->register_method, "none");
 }
 
 }  // namespace

@@ -1,31 +1,23 @@
 // Deleting scans, which checks are current, and pairing by the next existing order.
 #include "storage/Store.h"
 
+#include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
-
-#include <fstream>
 
 namespace towerscan::storage {
 namespace {
 
 struct ManageFixture : ::testing::Test {
   testing::TempDir dir;
-  Store store{dir / "towerscan.db"};
+  DataDir data{dir.path()};
+  Store store{data.databasePath()};
 
   std::pair<Id, Id> addScan(const std::string& segment, std::optional<std::int64_t> order) {
     NewScan scan{"T", segment, order, "mm", "ply", std::nullopt, 10, "00", std::nullopt};
-    return store.createScan(
-        scan,
-        [&](Id id) {
-          const auto path = dir / (std::to_string(id) + ".ply");
-          std::ofstream(path) << "ply";
-          return path.string();
-        },
-        [](Id, Id) {
-          return std::pair{202, std::string("{}")};
-        });
+    const ScanCreation created = testing::addScan(store, data, scan);
+    return {created.scan_id, created.job_id};
   }
   void analyse(const std::pair<Id, Id>& scan) {
     store.completeJob(scan.second, scan.first, "{}", true, true);
@@ -80,7 +72,7 @@ TEST_F(ManageFixture, DeleteTakesJobsAnalysisChecksAndNamesTheFiles) {
   EXPECT_EQ(gone.jobs, 1);
   EXPECT_EQ(gone.checks, 1);
   ASSERT_EQ(gone.files.size(), 1u);
-  EXPECT_EQ(gone.files[0], (dir / (std::to_string(a.first) + ".ply")).string());
+  EXPECT_EQ(gone.files[0], "scans/" + std::to_string(a.first) + ".ply");
   EXPECT_FALSE(store.scan(a.first));
   EXPECT_FALSE(store.job(a.second));
   EXPECT_FALSE(store.analysis(a.first));

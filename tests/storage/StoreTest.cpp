@@ -1,30 +1,39 @@
 #include "storage/Store.h"
 
+#include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
+
+#include <thread>
+#include <vector>
 
 namespace towerscan::storage {
 namespace {
 
 struct StoreFixture : ::testing::Test {
   testing::TempDir dir;
-  Store store{dir / "towerscan.db"};
+  DataDir data{dir.path()};
+  Store store{data.databasePath()};
 
   std::pair<Id, Id> addScan(const std::string& tower, const std::string& segment,
                             std::optional<std::int64_t> order,
                             std::optional<std::string> key = std::nullopt) {
     NewScan scan{tower, segment, order, "mm", "ply", std::nullopt, 10, "00", std::move(key)};
-    return store.createScan(
-        scan, [&](Id id) { return (dir / (std::to_string(id) + ".ply")).string(); },
-        [](Id scan_id, Id job_id) {
-          return std::pair{202, std::to_string(scan_id) + "/" + std::to_string(job_id)};
-        });
+    const ScanCreation created = testing::addScan(store, data, scan);
+    return {created.scan_id, created.job_id};
   }
 };
 
 TEST_F(StoreFixture, OldAbsolutePathsAreRewrittenRelativeToTheDataFolderOnce) {
   const auto [scan_id, job_id] = addScan("T1", "S13", 13);
+  // As rows were written before paths were relative.
+  store.with([&](Database& db) {
+    Statement(db, "UPDATE scans SET file_path = ? WHERE id = ?")
+        .bind(1, (dir / (std::to_string(scan_id) + ".ply")).string())
+        .bind(2, scan_id)
+        .run();
+  });
   EXPECT_EQ(store.relativizeFilePaths(), 1);
   EXPECT_EQ(store.scan(scan_id)->file_path, "scans/" + std::to_string(scan_id) + ".ply");
   EXPECT_EQ(store.relativizeFilePaths(), 0);
@@ -37,7 +46,8 @@ TEST_F(StoreFixture, ScanCreatesTowerSegmentAndQueuedJob) {
   EXPECT_EQ(scan->tower, "T1");
   EXPECT_EQ(scan->segment, "S13");
   EXPECT_EQ(scan->order, 13);
-  EXPECT_EQ(scan->file_path, (dir / (std::to_string(scan_id) + ".ply")).string());
+  EXPECT_EQ(scan->file_path, "scans/" + std::to_string(scan_id) + ".ply");
+  EXPECT_EQ(testing::readFile(data.resolve(scan->file_path)), "ply");
   const auto job = store.job(job_id);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->state, JobState::Queued);
@@ -55,15 +65,54 @@ TEST_F(StoreFixture, HostileNamesAreStoredVerbatim) {
   EXPECT_TRUE(store.tower("../../etc"));
 }
 
-TEST_F(StoreFixture, IdempotencyKeyReplaysTheFirstAnswerAndRefusesASecondScan) {
+TEST_F(StoreFixture, IdempotencyKeyReplaysTheFirstScanAndStoresNoSecond) {
   const auto [scan_id, job_id] = addScan("T", "S", 1, "key-1");
-  const auto stored = store.responseForKey("key-1");
-  ASSERT_TRUE(stored);
-  EXPECT_EQ(stored->status, 202);
-  EXPECT_EQ(stored->body, std::to_string(scan_id) + "/" + std::to_string(job_id));
-  EXPECT_THROW(addScan("T", "S", 1, "key-1"), DbError);
+  const auto first = store.scanForKey("key-1");
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->scan_id, scan_id);
+  EXPECT_EQ(first->job_id, job_id);
+  EXPECT_FALSE(store.scanForKey("other"));
+
+  NewScan again{"T", "S", 1, "mm", "ply", std::nullopt, 10, "00", "key-1"};
+  const ScanCreation replayed = testing::addScan(store, data, again);
+  EXPECT_EQ(replayed.outcome, ScanCreation::Outcome::Replayed);
+  EXPECT_EQ(replayed.scan_id, scan_id);
+  EXPECT_EQ(replayed.job_id, job_id);
+  again.sha256 = "11";
+  const ScanCreation other_file = testing::addScan(store, data, again);
+  EXPECT_EQ(other_file.outcome, ScanCreation::Outcome::Conflict);
+  EXPECT_EQ(other_file.scan_id, scan_id);
   EXPECT_FALSE(store.scan(scan_id + 1));
-  EXPECT_FALSE(store.responseForKey("other"));
+  EXPECT_EQ(store.countJobs(std::nullopt), 1);
+  // Neither repeat's file was kept.
+  EXPECT_TRUE(std::filesystem::is_empty(data.uploadsDir()));
+  EXPECT_FALSE(std::filesystem::exists(data.scanPath(scan_id + 1, "ply")));
+}
+
+TEST_F(StoreFixture, OfConcurrentScansUnderOneKeyOneIsCreatedAndTheRestReplayIt) {
+  constexpr int kUploads = 8;
+  std::vector<ScanCreation> outcomes(kUploads);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kUploads; ++i) {
+    threads.emplace_back([&, i] {
+      const NewScan scan{"T", "S", 1, "mm", "ply", std::nullopt, 10, "00", "key-race"};
+      outcomes[static_cast<std::size_t>(i)] = testing::addScan(store, data, scan);
+    });
+  }
+  for (auto& thread : threads) thread.join();
+  const auto first = store.scanForKey("key-race");
+  ASSERT_TRUE(first);
+  int created = 0;
+  for (const ScanCreation& outcome : outcomes) {
+    created += outcome.outcome == ScanCreation::Outcome::Created ? 1 : 0;
+    if (outcome.outcome != ScanCreation::Outcome::Created) {
+      EXPECT_EQ(outcome.outcome, ScanCreation::Outcome::Replayed);
+    }
+    EXPECT_EQ(outcome.scan_id, first->scan_id);
+    EXPECT_EQ(outcome.job_id, first->job_id);
+  }
+  EXPECT_EQ(created, 1);
+  EXPECT_EQ(store.countJobs(std::nullopt), 1);
 }
 
 TEST_F(StoreFixture, QueueRunsOldestFirstThroughItsStates) {
@@ -163,12 +212,7 @@ TEST_F(StoreFixture, ChecksMoveFromPendingToReport) {
 TEST_F(StoreFixture, ScansKeepTheirDesignXAndChecksTheirPlacement) {
   NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "00", std::nullopt};
   scan.design_x = "0.8,-0.6,0";
-  const auto [hinted, job] = store.createScan(
-      scan, [&](Id id) { return (dir / (std::to_string(id) + ".ply")).string(); },
-      [](Id, Id) {
-        return std::pair{202, std::string("{}")};
-      });
-  (void)job;
+  const Id hinted = testing::addScan(store, data, scan).scan_id;
   EXPECT_EQ(store.scan(hinted)->design_x, "0.8,-0.6,0");
   const Id plain = addScan("T1", "S14", 14).first;
   EXPECT_FALSE(store.scan(plain)->design_x.has_value());

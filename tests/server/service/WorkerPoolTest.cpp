@@ -1,5 +1,6 @@
 #include "server/service/WorkerPool.h"
 
+#include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -15,16 +16,8 @@ struct WorkerFixture : ::testing::Test {
 
   storage::JobRow queueScan(const std::string& bytes) {
     storage::NewScan scan{"T", "S", 1, "mm", "ply", std::nullopt, 1, "00", std::nullopt};
-    store.createScan(
-        scan,
-        [&](storage::Id id) {
-          const auto path = data.scanPath(id, "ply");
-          testing::writeFile(path, bytes);
-          return path.string();
-        },
-        [](storage::Id, storage::Id) {
-          return std::pair{202, std::string("{}")};
-        });
+    (void)testing::addScan(store, data, scan, bytes);
+    options.data_dir = data.root().string();  // where the stored scans/<id>.ply resolves
     auto job = store.claimNextJob();
     EXPECT_TRUE(job);
     return *job;
