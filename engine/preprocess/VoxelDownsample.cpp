@@ -146,13 +146,18 @@ class KeyTable {
   std::vector<std::uint32_t> counts_;
 };
 
-// Points of the voxel that holds the median point.
+// Points of the voxel that holds the point at the 20th percentile of the voxel counts. Not
+// the median point: a dense end face holds 20-35 % of a scan's points in a few hundred
+// voxels and, with the plates near it, set the median, so that the sparse ground far from
+// the stations fell under a share of it, was dropped, and no longer filled its extent. The
+// uniform outliers, single points in many voxels, lie below the 20th percentile as long as
+// they are under a fifth of the points.
 double typicalCount(std::vector<std::uint32_t> counts, std::size_t points) {
   std::sort(counts.begin(), counts.end());
   std::size_t seen = 0;
   for (const auto c : counts) {
     seen += c;
-    if (2 * seen >= points) return c;
+    if (5 * seen >= points) return c;
   }
   return counts.empty() ? 0.0 : counts.back();
 }

@@ -81,6 +81,45 @@ TEST(VoxelDownsampleTest, SparseVoxelsAreDroppedAndMapToNoVoxel) {
   EXPECT_THROW((void)voxelDownsample(c, {.leaf_mm = 10.0, .min_points = 4}), Error);
 }
 
+// A dense end face holds most of the points in a few voxels; the sparse ground around it
+// must not be dropped as outliers for holding a small share of a face voxel's points (it
+// was: the typical count was the face's, the ground then filled too little of its extent
+// for the denoising to remove it, and the walls drowned in the plane sample).
+TEST(VoxelDownsampleTest, ADenseFaceDoesNotMakeTheSparseGroundOutliers) {
+  Cloud c;
+  c.origin_mm = {2.5e6, 1.1e6, 3.0e4};
+  // Ground: 40 × 40 voxels of 100 mm, 40 points each (64,000 points).
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j)
+      for (int k = 0; k < 40; ++k)
+        c.points.emplace_back(100.0f * static_cast<float>(i) + 5.0f + 2.0f * static_cast<float>(k),
+                              100.0f * static_cast<float>(j) + 50.0f, 50.0f);
+  // A dense face strip: 50 voxels of 4,000 points each (200,000 points, 76 % of the cloud).
+  for (int i = 0; i < 50; ++i)
+    for (int k = 0; k < 4000; ++k)
+      c.points.emplace_back(100.0f * static_cast<float>(i) + 0.0225f * static_cast<float>(k) + 2.0f,
+                            1050.0f, 1050.0f);
+  // Outliers, one to a voxel.
+  for (int k = 0; k < 300; ++k)
+    c.points.emplace_back(100.0f * static_cast<float>(k % 40) + 50.0f,
+                          100.0f * static_cast<float>(k / 40) + 50.0f,
+                          2050.0f + 200.0f * static_cast<float>(k % 7));
+  const VoxelResult r = voxelDownsample(c, {.leaf_mm = 100.0, .min_typical_share = 0.05});
+  std::size_t ground = 0, face = 0, outliers = 0;
+  for (const auto& p : r.cloud.points) {
+    if (p.z() < 100.0f)
+      ++ground;
+    else if (p.z() < 1100.0f)
+      ++face;
+    else
+      ++outliers;
+  }
+  EXPECT_EQ(ground, 1600u);
+  EXPECT_EQ(face, 50u);
+  EXPECT_EQ(outliers, 0u);
+  EXPECT_EQ(r.dropped_points, 300u);
+}
+
 TEST(VoxelDownsampleTest, ThirtyMetresAtOneMillimetreReallyReduces) {
   // Three 30 m lines along the edges of a 30 m cube, 0.5 mm steps: two points in each
   // 1 mm voxel. The grid has ~2.7e13 cells, far beyond PCL's int32 index.
