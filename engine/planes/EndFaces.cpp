@@ -33,7 +33,6 @@
 #include <optional>
 #include <random>
 #include <span>
-#include <tuple>
 
 namespace towerscan::engine {
 namespace {
@@ -487,20 +486,8 @@ Eigen::Vector3d signedX(Eigen::Vector3d x, const Eigen::Vector3d& z) {
   return x;
 }
 
-}  // namespace
-
-EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) {
-  const Stopwatch clock;
-  if (params.threads < 1 || !(params.band_mm > 0.0) || !(params.fit_threshold_mm > 0.0) ||
-      !(params.reject_k > 0.0) || params.plane_sample_points < 3 || params.max_fit_points < 3)
-    throw Error(kStage, "invalid end-face parameters");
-  if (cloud.size() < std::max<std::size_t>(params.min_face_points, 100))
-    throw Error(kStage, "the scan is empty or too small for end faces (" +
-                            std::to_string(cloud.size()) + " points)");
-  EndFacesResult result;
-
-  // 1. Planes on an even subsample, for the axis and the side walls.
-  const Cloud sample = selectPoints(cloud, evenSample(cloud.size(), params.plane_sample_points));
+// 1. Planes on an even subsample, for the axis and the side walls.
+PlaneSegmentationResult samplePlanes(const Cloud& sample, const EndFaceParams& params) {
   PlaneSegmentationParams pp = params.planes;
   pp.min_points = std::max(
       pp.min_points,
@@ -509,9 +496,12 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
   pp.min_candidate_points = std::max(pp.min_candidate_points, pp.min_points / 4);
   pp.seed = params.seed;
   pp.threads = params.threads;
-  const PlaneSegmentationResult seg = segmentPlanes(sample, pp);
+  return segmentPlanes(sample, pp);
+}
 
-  // 2. The axis.
+// 2. The axis; returns the planes that agree with it.
+std::vector<std::size_t> axisOf(const PlaneSegmentationResult& seg, const Cloud& sample,
+                                const EndFaceParams& params, EndFacesResult& result) {
   std::vector<std::size_t> vertical;
   if (auto est = findSegmentAxis(seg.planes, sample, params.axis)) {
     result.axis = est->axis;
@@ -523,14 +513,17 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
         "no two side walls fix the segment axis; world Z taken, faces may be off");
     vertical = axisSupporters(seg.planes, result.axis, std::sin(params.axis.wall_tilt_deg * kDeg));
   }
-  result.points_used = sample.size();
-  result.axis_planes = vertical.size();
-  const Eigen::Vector3d axis = result.axis;
-  const Eigen::Vector3f axis_f = axis.cast<float>();
+  return vertical;
+}
 
-  // 3. Outer walls, their points from the whole cloud.
-  std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, axis, sample, params);
+// 3. Every point's height along the axis, and the outer walls' points from the whole cloud
+// (walls refitted on them; those left with fewer than three dropped). Returns the heights
+// and fills `wall_h` with the wall points' heights.
+std::vector<float> wallPoints(const Cloud& cloud, const Eigen::Vector3d& axis,
+                              std::vector<DetectedPlane>& walls, const EndFaceParams& params,
+                              std::vector<float>& wall_h, EndFacesResult& result) {
   const auto n = static_cast<std::ptrdiff_t>(cloud.size());
+  const Eigen::Vector3f axis_f = axis.cast<float>();
   std::vector<float> h(cloud.size());
   std::vector<std::uint8_t> wall_bits(cloud.size(), 0);
   std::vector<std::pair<Eigen::Vector3f, float>> wall_local;
@@ -538,7 +531,7 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     wall_local.emplace_back(
         w.plane.normal.cast<float>(),
         static_cast<float>(-w.plane.normal.dot(w.plane.point_mm - cloud.origin_mm)));
-  const auto wall_th = static_cast<float>(pp.distance_threshold_mm);
+  const auto wall_th = static_cast<float>(params.planes.distance_threshold_mm);
 #pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
     schedule(static)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
@@ -550,7 +543,6 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
         bits = static_cast<std::uint8_t>(bits | (1u << w));
     wall_bits[static_cast<std::size_t>(i)] = bits;
   }
-  std::vector<float> wall_h;
   for (std::size_t w = 0; w < walls.size(); ++w) {
     std::vector<std::uint32_t> inliers;
     for (std::size_t i = 0; i < cloud.size(); ++i)
@@ -568,123 +560,115 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
   else if (walls.size() < 4)
     result.warnings.push_back("only " + std::to_string(walls.size()) +
                               " of 4 outer side walls found");
+  return h;
+}
 
-  // 4. The segment's extent along the axis: from the walls, else robust height quantiles.
-  double h_bottom = 0.0, h_top = 0.0;
-  if (const auto ext = wallExtent(wall_h)) {
-    std::tie(h_bottom, h_top) = *ext;
-  } else {
-    std::vector<float> hs;
-    for (std::size_t i = 0; i < sample.size(); ++i)
-      hs.push_back(h[i * cloud.size() / sample.size()]);
-    h_bottom = quantile(hs, 0.001);
-    h_top = quantile(hs, 0.999);
-    result.warnings.push_back("segment extent from height quantiles, not from side walls");
-  }
+// 4. The segment's extent along the axis: from the walls, else robust height quantiles.
+std::pair<double, double> segmentExtent(const std::vector<float>& wall_h,
+                                        const std::vector<float>& h, std::size_t sample_size,
+                                        EndFacesResult& result) {
+  if (const auto ext = wallExtent(wall_h)) return *ext;
+  std::vector<float> hs;
+  for (std::size_t i = 0; i < sample_size; ++i) hs.push_back(h[i * h.size() / sample_size]);
+  result.warnings.push_back("segment extent from height quantiles, not from side walls");
+  return {quantile(hs, 0.001), quantile(hs, 0.999)};
+}
 
-  // 5. Each face: candidates in the band, plane fit, face points from the whole cloud.
-  // Bands that overlap would find one plane twice: then only the upper face is sought.
-  const bool flat = h_top - h_bottom < 2.0 * params.band_mm;
-  if (flat)
-    result.warnings.push_back("the scan is flat along the axis; only an upper face is sought");
-  const double sin_face = std::sin(params.max_face_tilt_deg * kDeg);
-  std::array<std::optional<EndFace>, 2> faces;
-  for (int s = 0; s < (flat ? 1 : 2); ++s) {
-    const FaceSide side = s == 0 ? FaceSide::Upper : FaceSide::Lower;
-    const char* name = s == 0 ? "upper" : "lower";
-    const double sign = s == 0 ? 1.0 : -1.0;
-    const double ref = s == 0 ? h_top : h_bottom;
-    std::vector<std::uint8_t> in_band(cloud.size(), 0);
+// 5. One face (s = 0 upper, 1 lower): candidates in the band at `ref`, plane fit, face points
+// from the whole cloud; std::nullopt with a warning when there is none.
+std::optional<EndFace> findFace(const Cloud& cloud, const std::vector<float>& h,
+                                const std::vector<DetectedPlane>& walls,
+                                const Eigen::Vector3d& axis, int s, double ref,
+                                const EndFaceParams& params, EndFacesResult& result) {
+  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
+  const FaceSide side = s == 0 ? FaceSide::Upper : FaceSide::Lower;
+  const char* name = s == 0 ? "upper" : "lower";
+  const double sign = s == 0 ? 1.0 : -1.0;
+  std::vector<std::uint8_t> in_band(cloud.size(), 0);
 #pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
     schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      in_band[u] = std::abs(static_cast<double>(h[u]) - ref) <= params.band_mm &&
-                   inFootprint(walls, cloud.world(u), params.footprint_margin_mm);
-    }
-    std::vector<std::uint32_t> cand;
-    for (std::size_t i = 0; i < cloud.size(); ++i)
-      if (in_band[i]) cand.push_back(static_cast<std::uint32_t>(i));
-    const std::vector<std::uint32_t> fit_points = thinEvenly(cand, params.max_fit_points);
-    result.points_used += fit_points.size();
-    const std::optional<Plane> fit = fitFacePlane(cloud, fit_points, axis, params,
-                                                  params.seed + static_cast<std::uint64_t>(s) + 1);
-    if (!fit) {
-      result.warnings.push_back(std::string("no ") + name +
-                                " end face: no plane across the axis near the segment's " +
-                                (s == 0 ? "top" : "bottom"));
-      continue;
-    }
-    if (fit->normal.cross(axis).norm() > sin_face) {
-      result.warnings.push_back(std::string("no ") + name +
-                                " end face: the best plane is tilted to the axis");
-      continue;
-    }
-    const double tol = params.face_tolerance_mm > 0.0 ? params.face_tolerance_mm
-                                                      : std::max(1.5, 3.0 * fit->rms_mm);
-    const Eigen::Vector3f fn = fit->normal.cast<float>();
-    const auto fd = static_cast<float>(-fit->normal.dot(fit->point_mm - cloud.origin_mm));
-    const auto probe = static_cast<float>(sign * params.face_probe_mm);
-    std::vector<std::uint8_t> mark(cloud.size(), 0);
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    in_band[u] = std::abs(static_cast<double>(h[u]) - ref) <= params.band_mm &&
+                 inFootprint(walls, cloud.world(u), params.footprint_margin_mm);
+  }
+  std::vector<std::uint32_t> cand;
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (in_band[i]) cand.push_back(static_cast<std::uint32_t>(i));
+  const std::vector<std::uint32_t> fit_points = thinEvenly(cand, params.max_fit_points);
+  result.points_used += fit_points.size();
+  const std::optional<Plane> fit = fitFacePlane(cloud, fit_points, axis, params,
+                                                params.seed + static_cast<std::uint64_t>(s) + 1);
+  if (!fit) {
+    result.warnings.push_back(std::string("no ") + name +
+                              " end face: no plane across the axis near the segment's " +
+                              (s == 0 ? "top" : "bottom"));
+    return std::nullopt;
+  }
+  if (fit->normal.cross(axis).norm() > std::sin(params.max_face_tilt_deg * kDeg)) {
+    result.warnings.push_back(std::string("no ") + name +
+                              " end face: the best plane is tilted to the axis");
+    return std::nullopt;
+  }
+  const double tol =
+      params.face_tolerance_mm > 0.0 ? params.face_tolerance_mm : std::max(1.5, 3.0 * fit->rms_mm);
+  const Eigen::Vector3f fn = fit->normal.cast<float>();
+  const auto fd = static_cast<float>(-fit->normal.dot(fit->point_mm - cloud.origin_mm));
+  const auto probe = static_cast<float>(sign * params.face_probe_mm);
+  std::vector<std::uint8_t> mark(cloud.size(), 0);
 #pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
     schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      const float d = fn.dot(cloud.points[u]) + fd;
-      std::uint8_t m = 0;
-      if (std::abs(d) <= tol)
-        m = 1;
-      else if (std::abs(d + probe) <= tol)
-        m = 2;
-      if (m != 0 && !inFootprint(walls, cloud.world(u), params.footprint_margin_mm)) m = 0;
-      mark[u] = m;
-    }
-    std::vector<std::uint32_t> on_face;
-    std::size_t in_probe = 0;
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      if (mark[i] == 1) on_face.push_back(static_cast<std::uint32_t>(i));
-      in_probe += mark[i] == 2;
-    }
-    const double contrast = static_cast<double>(on_face.size()) /
-                            static_cast<double>(std::max<std::size_t>(1, in_probe));
-    if (on_face.size() < params.min_face_points || contrast < params.min_face_contrast) {
-      result.warnings.push_back(std::string("no ") + name + " end face: the plane near the " +
-                                (s == 0 ? "top" : "bottom") + " holds " +
-                                std::to_string(on_face.size()) + " points, " +
-                                twoDecimals(contrast) + "× those just inside");
-      continue;
-    }
-
-    // Isolated points in the slab (outliers crossing it) are no part of the face.
-    std::vector<std::uint32_t> connected =
-        connectedOnGrid(cloud, on_face, fit->normal, isolationRadius(cloud, on_face, params),
-                        params.min_neighbours);
-
-    EndFace face;
-    face.side = side;
-    if (contrast < 2.0 * params.min_face_contrast)
-      face.warnings.push_back("weak face: its slab holds only " + std::to_string(contrast) +
-                              "× the points of a slab just inside");
-    // A few outliers crossing the slab are routine; many mean a noisy scan.
-    if (50 * (on_face.size() - connected.size()) > on_face.size())
-      face.warnings.push_back(std::to_string(on_face.size() - connected.size()) +
-                              " isolated points near the face plane dropped");
-    on_face = std::move(connected);
-    face.plane = *fit;
-    face.contrast = contrast;
-    face.indices = std::move(on_face);
-    faces[static_cast<std::size_t>(s)] = std::move(face);
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    const float d = fn.dot(cloud.points[u]) + fd;
+    std::uint8_t m = 0;
+    if (std::abs(d) <= tol)
+      m = 1;
+    else if (std::abs(d + probe) <= tol)
+      m = 2;
+    if (m != 0 && !inFootprint(walls, cloud.world(u), params.footprint_margin_mm)) m = 0;
+    mark[u] = m;
   }
-  if (!faces[0] && !faces[1])
-    throw Error(kStage,
-                "no detectable end face: " + (result.warnings.empty()
-                                                  ? std::string("no plane across the axis")
-                                                  : result.warnings.back()),
-                ErrorKind::NotFound);
+  std::vector<std::uint32_t> on_face;
+  std::size_t in_probe = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (mark[i] == 1) on_face.push_back(static_cast<std::uint32_t>(i));
+    in_probe += mark[i] == 2;
+  }
+  const double contrast =
+      static_cast<double>(on_face.size()) / static_cast<double>(std::max<std::size_t>(1, in_probe));
+  if (on_face.size() < params.min_face_points || contrast < params.min_face_contrast) {
+    result.warnings.push_back(std::string("no ") + name + " end face: the plane near the " +
+                              (s == 0 ? "top" : "bottom") + " holds " +
+                              std::to_string(on_face.size()) + " points, " + twoDecimals(contrast) +
+                              "× those just inside");
+    return std::nullopt;
+  }
 
-  // 6. Plan frames: x along the longer side, from the walls' directions when known.
-  Eigen::Vector3d u_dir, v_dir;
-  const EndFace& first = faces[0] ? *faces[0] : *faces[1];
+  // Isolated points in the slab (outliers crossing it) are no part of the face.
+  std::vector<std::uint32_t> connected = connectedOnGrid(
+      cloud, on_face, fit->normal, isolationRadius(cloud, on_face, params), params.min_neighbours);
+
+  EndFace face;
+  face.side = side;
+  if (contrast < 2.0 * params.min_face_contrast)
+    face.warnings.push_back("weak face: its slab holds only " + std::to_string(contrast) +
+                            "× the points of a slab just inside");
+  // A few outliers crossing the slab are routine; many mean a noisy scan.
+  if (50 * (on_face.size() - connected.size()) > on_face.size())
+    face.warnings.push_back(std::to_string(on_face.size() - connected.size()) +
+                            " isolated points near the face plane dropped");
+  face.plane = *fit;
+  face.contrast = contrast;
+  face.indices = std::move(connected);
+  return face;
+}
+
+// 6. The plan frames' x: along the longer side, from the walls' directions when known; sets
+// the section's length and width.
+Eigen::Vector3d planX(const Cloud& cloud, const std::vector<DetectedPlane>& walls,
+                      const EndFace& first, const Eigen::Vector3d& axis, EndFacesResult& result) {
+  Eigen::Vector3d u_dir;
   if (!walls.empty()) {
     u_dir = walls.front().plane.normal;
   } else {
@@ -701,7 +685,7 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     u_dir = eig.eigenvectors().col(2);
   }
   u_dir = (u_dir - u_dir.dot(axis) * axis).normalized();
-  v_dir = axis.cross(u_dir).normalized();
+  const Eigen::Vector3d v_dir = axis.cross(u_dir).normalized();
   // Sizes along u and v: between opposite outer walls, else the face points' spread.
   const auto spread = [&](const Eigen::Vector3d& dir) {
     double between = 0.0;
@@ -725,32 +709,76 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
     if (std::abs(t.normalized().dot(along)) > 0.9)
       x_sum += t.dot(along) > 0.0 ? t : Eigen::Vector3d(-t);
   }
-  const Eigen::Vector3d x_axis = signedX(x_sum.norm() > 0.0 ? x_sum : along, axis);
   result.length_mm = std::max(su, sv);
   result.width_mm = std::min(su, sv);
+  return signedX(x_sum.norm() > 0.0 ? x_sum : along, axis);
+}
 
-  for (auto& slot : faces) {
-    if (!slot) continue;
-    EndFace& face = *slot;
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (const auto i : face.indices) c += cloud.points[i].cast<double>();
-    c = cloud.origin_mm + c / static_cast<double>(face.indices.size());
-    face.frame.z_axis = axis;
-    face.frame.x_axis = x_axis;
-    face.frame.y_axis = axis.cross(x_axis).normalized();
-    face.frame.origin_mm = c - face.plane.signedDistance(c) * face.plane.normal;
-    face.plan_points_mm.reserve(face.indices.size());
-    double ss = 0.0;
-    for (const auto i : face.indices) {
-      const Eigen::Vector3d p = cloud.world(i);
-      face.plan_points_mm.push_back(face.frame.toPlan(p));
-      const double d = face.plane.signedDistance(p);
-      ss += d * d;
-    }
-    face.rms_mm = std::sqrt(ss / static_cast<double>(face.indices.size()));
-    face.plane.rms_mm = face.rms_mm;
-    face.plane.inliers = face.indices.size();
+// The face's plan frame, plan points and rms about its plane.
+void finishFace(const Cloud& cloud, const Eigen::Vector3d& axis, const Eigen::Vector3d& x_axis,
+                EndFace& face) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto i : face.indices) c += cloud.points[i].cast<double>();
+  c = cloud.origin_mm + c / static_cast<double>(face.indices.size());
+  face.frame.z_axis = axis;
+  face.frame.x_axis = x_axis;
+  face.frame.y_axis = axis.cross(x_axis).normalized();
+  face.frame.origin_mm = c - face.plane.signedDistance(c) * face.plane.normal;
+  face.plan_points_mm.reserve(face.indices.size());
+  double ss = 0.0;
+  for (const auto i : face.indices) {
+    const Eigen::Vector3d p = cloud.world(i);
+    face.plan_points_mm.push_back(face.frame.toPlan(p));
+    const double d = face.plane.signedDistance(p);
+    ss += d * d;
   }
+  face.rms_mm = std::sqrt(ss / static_cast<double>(face.indices.size()));
+  face.plane.rms_mm = face.rms_mm;
+  face.plane.inliers = face.indices.size();
+}
+
+}  // namespace
+
+EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) {
+  const Stopwatch clock;
+  if (params.threads < 1 || !(params.band_mm > 0.0) || !(params.fit_threshold_mm > 0.0) ||
+      !(params.reject_k > 0.0) || params.plane_sample_points < 3 || params.max_fit_points < 3)
+    throw Error(kStage, "invalid end-face parameters");
+  if (cloud.size() < std::max<std::size_t>(params.min_face_points, 100))
+    throw Error(kStage, "the scan is empty or too small for end faces (" +
+                            std::to_string(cloud.size()) + " points)");
+  EndFacesResult result;
+  const Cloud sample = selectPoints(cloud, evenSample(cloud.size(), params.plane_sample_points));
+  const PlaneSegmentationResult seg = samplePlanes(sample, params);
+  const std::vector<std::size_t> vertical = axisOf(seg, sample, params, result);
+  result.points_used = sample.size();
+  result.axis_planes = vertical.size();
+  const Eigen::Vector3d axis = result.axis;
+
+  std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, axis, sample, params);
+  std::vector<float> wall_h;
+  const std::vector<float> h = wallPoints(cloud, axis, walls, params, wall_h, result);
+  const auto [h_bottom, h_top] = segmentExtent(wall_h, h, sample.size(), result);
+
+  // Bands that overlap would find one plane twice: then only the upper face is sought.
+  const bool flat = h_top - h_bottom < 2.0 * params.band_mm;
+  if (flat)
+    result.warnings.push_back("the scan is flat along the axis; only an upper face is sought");
+  std::array<std::optional<EndFace>, 2> faces;
+  for (int s = 0; s < (flat ? 1 : 2); ++s)
+    faces[static_cast<std::size_t>(s)] =
+        findFace(cloud, h, walls, axis, s, s == 0 ? h_top : h_bottom, params, result);
+  if (!faces[0] && !faces[1])
+    throw Error(kStage,
+                "no detectable end face: " + (result.warnings.empty()
+                                                  ? std::string("no plane across the axis")
+                                                  : result.warnings.back()),
+                ErrorKind::NotFound);
+
+  const Eigen::Vector3d x_axis =
+      planX(cloud, walls, faces[0] ? *faces[0] : *faces[1], axis, result);
+  for (auto& slot : faces)
+    if (slot) finishFace(cloud, axis, x_axis, *slot);
   result.upper = std::move(faces[0]);
   result.lower = std::move(faces[1]);
   result.side_walls = std::move(walls);
