@@ -146,20 +146,27 @@ class KeyTable {
   std::vector<std::uint32_t> counts_;
 };
 
-// Points of the voxel that holds the point at the 20th percentile of the voxel counts. Not
-// the median point: a dense end face holds 20-35 % of a scan's points in a few hundred
-// voxels and, with the plates near it, set the median, so that the sparse ground far from
-// the stations fell under a share of it, was dropped, and no longer filled its extent. The
-// uniform outliers, single points in many voxels, lie below the 20th percentile as long as
-// they are under a fifth of the points.
+// Points of a typical surface voxel: the voxel holding the median point. But when a third of
+// the points sit in under 1 % of the voxels (a dense end face holds 20-35 % of a scan's points
+// in a few hundred voxels), that voxel is the face's, the sparse ground far from the stations
+// fell under a share of it, was dropped, and no longer filled its extent; then the voxel
+// holding the 20th-percentile point stands for the surfaces. The uniform outliers, single
+// points in many voxels, lie below it as long as they are under a fifth of the points.
 double typicalCount(std::vector<std::uint32_t> counts, std::size_t points) {
+  if (counts.empty()) return 0.0;
   std::sort(counts.begin(), counts.end());
+  const auto several =
+      static_cast<std::size_t>(counts.end() - std::lower_bound(counts.begin(), counts.end(), 2u));
+  std::size_t top = 0, densest = 0;
+  for (auto it = counts.rbegin(); it != counts.rend() && 3 * top < points; ++it, ++densest)
+    top += *it;
+  const std::size_t share = 100 * densest < several ? 5 : 2;
   std::size_t seen = 0;
   for (const auto c : counts) {
     seen += c;
-    if (5 * seen >= points) return c;
+    if (share * seen >= points) return c;
   }
-  return counts.empty() ? 0.0 : counts.back();
+  return counts.back();
 }
 
 struct VoxelRule {

@@ -22,10 +22,11 @@ struct VoxelParams {
   /// outlier keeps a voxel to itself; 2 drops those before anything else sees them.
   int min_points = 1;
   /// Voxels holding fewer than this share of a typical voxel's points (the count of the
-  /// voxel holding the point at the 20th percentile, not the median point, which a dense end
-  /// face sets) are dropped too, 0 keeps all. At a coarse leaf a dense scan's uniform
-  /// outliers fill many voxels with a few points each, while a surface voxel holds hundreds:
-  /// a count relative to the typical one drops the former only.
+  /// voxel holding the median point; the 20th-percentile point when a third of the points sit
+  /// in under 1 % of the voxels, as on a dense end face) are dropped too, 0 keeps all. At a
+  /// coarse leaf a dense scan's uniform outliers fill many voxels with a few points each,
+  /// while a surface voxel holds hundreds: a count relative to the typical one drops the
+  /// former only.
   double min_typical_share = 0.0;
   /// Threads for the parallel loops.
   int threads = 1;

@@ -88,17 +88,19 @@ TEST(VoxelDownsampleTest, SparseVoxelsAreDroppedAndMapToNoVoxel) {
 TEST(VoxelDownsampleTest, ADenseFaceDoesNotMakeTheSparseGroundOutliers) {
   Cloud c;
   c.origin_mm = {2.5e6, 1.1e6, 3.0e4};
-  // Ground: 40 × 40 voxels of 100 mm, 40 points each (64,000 points).
-  for (int i = 0; i < 40; ++i)
-    for (int j = 0; j < 40; ++j)
-      for (int k = 0; k < 40; ++k)
-        c.points.emplace_back(100.0f * static_cast<float>(i) + 5.0f + 2.0f * static_cast<float>(k),
+  // Ground: 100 × 100 voxels of 100 mm, 30 points each (300,000 points).
+  for (int i = 0; i < 100; ++i)
+    for (int j = 0; j < 100; ++j)
+      for (int k = 0; k < 30; ++k)
+        c.points.emplace_back(100.0f * static_cast<float>(i) + 5.0f + 2.5f * static_cast<float>(k),
                               100.0f * static_cast<float>(j) + 50.0f, 50.0f);
-  // A dense face strip: 50 voxels of 4,000 points each (200,000 points, 76 % of the cloud).
+  // A dense face strip: 50 voxels of 8,000 points each (400,000 points, 57 % of the cloud, a
+  // third of it in 0.3 % of the voxels).
   for (int i = 0; i < 50; ++i)
-    for (int k = 0; k < 4000; ++k)
-      c.points.emplace_back(100.0f * static_cast<float>(i) + 0.0225f * static_cast<float>(k) + 2.0f,
-                            1050.0f, 1050.0f);
+    for (int k = 0; k < 8000; ++k)
+      c.points.emplace_back(
+          100.0f * static_cast<float>(i) + 0.01125f * static_cast<float>(k) + 2.0f, 1050.0f,
+          1050.0f);
   // Outliers, one to a voxel.
   for (int k = 0; k < 300; ++k)
     c.points.emplace_back(100.0f * static_cast<float>(k % 40) + 50.0f,
@@ -114,7 +116,7 @@ TEST(VoxelDownsampleTest, ADenseFaceDoesNotMakeTheSparseGroundOutliers) {
     else
       ++outliers;
   }
-  EXPECT_EQ(ground, 1600u);
+  EXPECT_EQ(ground, 10000u);
   EXPECT_EQ(face, 50u);
   EXPECT_EQ(outliers, 0u);
   EXPECT_EQ(r.dropped_points, 300u);
