@@ -16,10 +16,10 @@
 
 #include "engine/planes/EndFaces.h"
 
-#include "engine/planes/SegmentAxis.h"
-
 #include "engine/core/Error.h"
+#include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
+#include "engine/planes/SegmentAxis.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
 
@@ -60,20 +60,6 @@ std::vector<std::uint32_t> thinEvenly(const std::vector<std::uint32_t>& indices,
   std::vector<std::uint32_t> out(limit);
   for (std::size_t k = 0; k < limit; ++k) out[k] = indices[k * indices.size() / limit];
   return out;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-double quantile(std::vector<float> v, double q) {
-  if (v.empty()) return 0.0;
-  const auto at = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + at, v.end());
-  return static_cast<double>(v[static_cast<std::size_t>(at)]);
 }
 
 // Outer side walls among the vertical planes. The walls of one direction (family) are
