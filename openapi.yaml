@@ -392,7 +392,45 @@ paths:
                         segments: {type: integer}
                         created_at: {type: string, format: date-time}
                         links: {type: object}
+                        tolerance_mm: {type: number, description: "The tolerance of the tower's checks, mm."}
+                        tolerance_source: {type: string, enum: [tower, server], description: "Set for the tower (PUT), or the server's check_tolerance_mm."}
         "401": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/towers/{tower}:
+    put:
+      summary: Set the tolerance of a tower's assembly checks
+      description: >-
+        The tolerance the tower's automatic checks (and manual ones without tolerance_mm) are
+        created with from now on; null goes back to the server's check_tolerance_mm (10 mm by
+        default). A tower not yet uploaded to is created. Checks already made keep theirs.
+      parameters: [{$ref: "#/components/parameters/TowerPath"}]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [tolerance_mm]
+              additionalProperties: false
+              properties:
+                tolerance_mm:
+                  oneOf: [{type: number, exclusiveMinimum: 0, exclusiveMaximum: 1000000}, {type: "null"}]
+      responses:
+        "200":
+          description: The tower.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  name: {type: string}
+                  segments: {type: integer}
+                  created_at: {type: string, format: date-time}
+                  tolerance_mm: {type: number}
+                  tolerance_source: {type: string, enum: [tower, server]}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "415": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}/segments:
     get:
@@ -452,7 +490,7 @@ paths:
               properties:
                 upper_scan: {type: integer, description: "scan of segment N"}
                 lower_scan: {type: integer, description: "scan of segment N+1"}
-                tolerance_mm: {type: number, exclusiveMinimum: 0, default: 10}
+                tolerance_mm: {type: number, exclusiveMinimum: 0, description: "mm; without it, the tower's (PUT /api/v1/towers/{tower}), else the server's check_tolerance_mm (10)"}
                 mode:
                   type: string
                   enum: [seated, site]
@@ -686,7 +724,7 @@ components:
         axis: {type: array, items: {type: number}}
         upper: {$ref: "#/components/schemas/Face"}
         lower: {$ref: "#/components/schemas/Face"}
-        method: {type: object}
+        method: {$ref: "#/components/schemas/Method"}
         timings_ms: {type: object, additionalProperties: {type: number}}
         warnings: {type: array, items: {type: string}}
         read: {type: object}
@@ -700,6 +738,36 @@ components:
                 description: Where the station's scanner stood, scan frame, mm (PTX and E57 stations; null for other formats).
                 type: [array, "null"]
                 items: {type: number}
+    Method:
+      type: object
+      description: >-
+        The parameters that produced the analysis, so that it can be reproduced: contour
+        (multiscale, alpha or raster), corners (linefit or extremum), seed, and every analysis
+        parameter under the name `towerscan analyze --param NAME=VALUE` sets it by, dotted
+        names as nested objects (docs/REPORT.md, "method", lists them with their stages).
+      properties:
+        contour: {type: string, enum: [multiscale, alpha, raster]}
+        corners: {type: string, enum: [linefit, extremum]}
+        seed: {type: integer}
+        min_points: {type: integer}
+        denoise: {type: boolean}
+        denoise_leaf_mm: {type: number}
+        denoise_max_voxels: {type: integer}
+        denoise_min_typical_share: {type: number}
+        denoise_sample_points: {type: integer}
+        denoising: {type: object, description: "DenoiseParams, with ground and supports objects"}
+        faces: {type: object, description: "EndFaceParams, with planes and axis objects (axis.up_hint: [x, y, z])"}
+        contour_sample: {type: object}
+        alphas_mm: {type: array, items: {type: number}}
+        multiscale: {type: object}
+        alpha_mm: {type: number}
+        raster: {type: object}
+        line_fit: {type: object}
+        extremum_gamma: {type: number}
+        extremum_score_window_mm: {type: number}
+        face_sample_points: {type: integer}
+        height_grid_cell_mm: {type: number}
+      additionalProperties: true
     Face:
       type: [object, "null"]
       properties:
@@ -898,7 +966,9 @@ components:
         tolerance_mm: {type: number}
         within_tolerance: {type: boolean}
         best_fit: {type: object}
-        method: {type: object}
+        method:
+          allOf: [{$ref: "#/components/schemas/Method"}]
+          description: The analyses' method, plus upper_/lower_contour_method and upper_/lower_corner_method, what each face used.
         timings_ms:
           type: object
           description: "`assembly`, and each scan's analysis stages as `upper_scan.<stage>`, `lower_scan.<stage>`."

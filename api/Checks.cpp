@@ -96,7 +96,8 @@ json checkSegments(storage::Store& store, const storage::CheckRow& check) {
 }
 
 storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
-                           const engine::AnalysisParams& params) {
+                           const engine::AnalysisParams& params,
+                           const engine::Execution& execution) {
   const auto upper = storedAnalysis(store, check.upper_scan);
   const auto lower = storedAnalysis(store, check.lower_scan);
   if (!upper || !lower) {
@@ -142,9 +143,10 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
     const engine::AssemblyReport report =
         engine::checkAssembly(upper_face, lower_face, assemblyParams(check), context);
     // "scan" is the scan id here, where the CLI has the file path.
-    const json doc = checkReportJson(
-        scanSummaryFromJson(std::to_string(check.upper_scan), *upper), upper_face,
-        scanSummaryFromJson(std::to_string(check.lower_scan), *lower), lower_face, report, params);
+    const json doc =
+        checkReportJson(scanSummaryFromJson(std::to_string(check.upper_scan), *upper), upper_face,
+                        scanSummaryFromJson(std::to_string(check.lower_scan), *lower), lower_face,
+                        report, params, execution);
     store.finishCheck(check.id, doc.dump());
   } catch (const engine::Error& e) {
     store.failCheck(check.id, e.what());

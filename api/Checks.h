@@ -21,7 +21,8 @@ namespace towerscan::api {
 /// an analysis stays pending, unless that scan's last job failed or was cancelled, which
 /// fails the check with the job's reason. Thread-safe (the store is).
 storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
-                           const engine::AnalysisParams& params);
+                           const engine::AnalysisParams& params,
+                           const engine::Execution& execution);
 
 /// The check's document: the report of `towerscan check --json` plus id, state, scan ids,
 /// segments, created_at and links; while not ready, its state and what it waits for.

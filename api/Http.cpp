@@ -570,6 +570,32 @@ using Handler = std::function<void(const httplib::Request&, httplib::Response&)>
 using ReaderHandler =
     std::function<void(const httplib::Request&, httplib::Response&, const httplib::ContentReader&)>;
 
+// The tolerance of a tower's checks: its own, else the server's default.
+double towerTolerance(ApiContext& ctx, const std::string& name) {
+  const auto tower = ctx.store.tower(name);
+  return tower && tower->tolerance_mm ? *tower->tolerance_mm : ctx.options.check_tolerance_mm;
+}
+
+json towerToleranceJson(const storage::TowerRow& tower, const ApiContext& ctx) {
+  return {{"tolerance_mm", tower.tolerance_mm.value_or(ctx.options.check_tolerance_mm)},
+          {"tolerance_source", tower.tolerance_mm ? "tower" : "server"}};
+}
+
+// PUT /api/v1/towers/{tower}: the tolerance of the tower's checks from now on.
+void putTower(const httplib::Request& req, httplib::Response& res,
+              const httplib::ContentReader& reader, ApiContext& ctx) {
+  const std::string name = towerParam(req);
+  if (const std::string problem = nameProblem("tower", name); !problem.empty()) fail(400, problem);
+  if (!isJsonMediaType(req.get_header_value("Content-Type"))) {
+    fail(415, "the body must be sent as Content-Type: application/json");
+  }
+  const TowerRequest request = parseTowerRequest(readJsonBody(reader, ctx));
+  const storage::TowerRow tower = ctx.store.setTowerTolerance(name, request.tolerance_mm);
+  json doc = {{"name", tower.name}, {"segments", tower.segments}, {"created_at", tower.created_at}};
+  doc.update(towerToleranceJson(tower, ctx));
+  sendJson(res, 200, doc);
+}
+
 void createCheck(const httplib::Request& req, httplib::Response& res,
                  const httplib::ContentReader& reader, ApiContext& ctx) {
   // A browser sends text/plain across sites without asking (a CORS "simple" request).
@@ -579,7 +605,6 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
   const CheckRequest request = parseCheckRequest(readJsonBody(reader, ctx));
   const Id upper = request.upper_scan;
   const Id lower = request.lower_scan;
-  const double tolerance = request.tolerance_mm;
   std::vector<storage::ScanRow> scans;
   for (const Id id : {upper, lower}) {
     const auto scan = ctx.store.scan(id);
@@ -591,6 +616,7 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
                   "\" and scan " + std::to_string(lower) + " of tower \"" + scans[1].tower +
                   "\": a check pairs two segments of one tower");
   }
+  const double tolerance = request.tolerance_mm.value_or(towerTolerance(ctx, scans[0].tower));
   if (scans[0].segment_id == scans[1].segment_id) {
     fail(422, "scans " + std::to_string(upper) + " and " + std::to_string(lower) +
                   " are both of segment \"" + scans[0].segment +
@@ -598,7 +624,8 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
   }
   const Id id = ctx.store.createCheck(upper, lower, tolerance, false,
                                       {request.mode, request.rule, request.contact_gap_mm});
-  const storage::CheckRow check = runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
+  const storage::CheckRow check =
+      runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis, ctx.options.execution);
   res.set_header("Location", checkLink(id));
   if (check.state == "failed") {
     Problem problem = makeProblem(422, check.error.value_or("the check failed"));
@@ -654,7 +681,7 @@ void cancelJob(const httplib::Request& req, httplib::Response& res, ApiContext& 
   if (job->state == storage::JobState::Cancelled) {
     // Checks waiting for this scan's analysis fail with the reason instead of waiting.
     for (const auto& check : ctx.store.unfinishedChecks(job->scan_id)) {
-      (void)runCheck(ctx.store, check, ctx.options.analysis);
+      (void)runCheck(ctx.store, check, ctx.options.analysis, ctx.options.execution);
     }
   }
   // A running job stops at its next stage boundary: accepted, not done.
@@ -816,18 +843,22 @@ std::map<std::pair<Method, std::string_view>, std::pair<Handler, ReaderHandler>>
     reader([](const char*, std::size_t) { return true; });  // any body is ignored
     retryJob(req, res, ctx);
   };
-  h[{Method::Get, "/api/v1/towers"}].first = [&store](const auto&, auto& res) {
+  h[{Method::Get, "/api/v1/towers"}].first = [&ctx](const auto&, auto& res) {
     json towers = json::array();
-    for (const auto& t : store.towers()) {
-      towers.push_back({{"name", t.name},
-                        {"segments", t.segments},
-                        {"created_at", t.created_at},
-                        {"links",
-                         {{"segments", towerLink(t.name) + "/segments"},
-                          {"assembly_checks", towerLink(t.name) + "/assembly-checks"}}}});
+    for (const auto& t : ctx.store.towers()) {
+      json tower = {{"name", t.name},
+                    {"segments", t.segments},
+                    {"created_at", t.created_at},
+                    {"links",
+                     {{"segments", towerLink(t.name) + "/segments"},
+                      {"assembly_checks", towerLink(t.name) + "/assembly-checks"}}}};
+      tower.update(towerToleranceJson(t, ctx));
+      towers.push_back(std::move(tower));
     }
     sendJson(res, 200, {{"towers", towers}});
   };
+  h[{Method::Put, "/api/v1/towers/{tower}"}].second =
+      [&ctx](const auto& req, auto& res, const auto& reader) { putTower(req, res, reader, ctx); };
   h[{Method::Get, "/api/v1/towers/{tower}/segments"}].first = [&ctx](const auto& req, auto& res) {
     listSegments(req, res, ctx);
   };

@@ -38,6 +38,10 @@ struct ApiOptions {
   std::size_t max_json_bytes = 64 * 1024;
   /// Parameters of the analyses, echoed in assembly reports.
   engine::AnalysisParams analysis;
+  /// The analyses' seed, echoed with them.
+  engine::Execution execution;
+  /// Tolerance of the checks of a tower without its own (ServeConfig), mm.
+  double check_tolerance_mm = 10.0;
 };
 
 /// One line of the request log.

@@ -1,5 +1,6 @@
 #include "api/ReportJson.h"
 
+#include "api/AnalysisParamTable.h"
 #include "api/JsonVectors.h"
 
 #include "engine/core/Error.h"
@@ -31,24 +32,13 @@ std::string_view contourName(engine::ContourMethod m) {
   return "?";
 }
 
-json methodJson(const engine::AnalysisParams& params) {
-  return {
-      {"contour", contourName(params.contour_method)},
-      {"corners", params.corner_method == engine::CornerMethod::LineFit ? "linefit" : "extremum"},
-      {"alphas_mm", params.alphas_mm},
-      {"alpha_mm", params.alpha_mm},
-      {"denoise", params.denoise},
-      {"denoise_leaf_mm", params.denoise_leaf_mm},
-      {"denoise_max_voxels", params.denoise_max_voxels},
-      {"denoise_min_typical_share", params.denoise_min_typical_share},
-      {"line_fit",
-       {{"band_near_mm", params.line_fit.band_near_mm},
-        {"band_far_mm", params.line_fit.band_far_mm},
-        {"side_tolerance_mm", params.line_fit.side_tolerance_mm},
-        {"corner_margin_mm", params.line_fit.corner_margin_mm}}},
-      {"extremum_gamma", params.extremum.gamma},
-      {"height_grid_cell_mm", params.height_grid_cell_mm},
-      {"seed", params.seed}};
+json methodJson(const engine::AnalysisParams& params, const engine::Execution& execution) {
+  json method = analysisParamValues(params);
+  method["contour"] = contourName(params.contour_method);
+  method["corners"] =
+      params.corner_method == engine::CornerMethod::LineFit ? "linefit" : "extremum";
+  method["seed"] = execution.seed;
+  return method;
 }
 
 // Compact rows: a dense face holds thousands of cells.
@@ -214,7 +204,8 @@ void addWarnings(json& out, std::string_view prefix, const std::vector<std::stri
 
 }  // namespace
 
-json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisParams& params) {
+json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisParams& params,
+                  const engine::Execution& execution) {
   json timings = json::object();
   json stages = json::array();
   for (const auto& t : analysis.timings) {
@@ -235,7 +226,7 @@ json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisPa
               {"axis", vec(analysis.axis)},
               {"upper", nullptr},
               {"lower", nullptr},
-              {"method", methodJson(params)},
+              {"method", methodJson(params, execution)},
               {"timings_ms", timings},
               {"stages", stages}};
   if (analysis.upper) {
@@ -285,7 +276,8 @@ ScanSummary scanSummaryFromJson(std::string scan, const json& analysis) {
 
 json checkReportJson(const ScanSummary& upper_scan, const engine::FaceAnalysis& upper_of_n,
                      const ScanSummary& lower_scan, const engine::FaceAnalysis& lower_of_next,
-                     const engine::AssemblyReport& report, const engine::AnalysisParams& params) {
+                     const engine::AssemblyReport& report, const engine::AnalysisParams& params,
+                     const engine::Execution& execution) {
   json upper = faceJson(upper_of_n, false);
   upper["scan"] = upper_scan.scan;
   json lower = faceJson(lower_of_next, false);
@@ -308,7 +300,7 @@ json checkReportJson(const ScanSummary& upper_scan, const engine::FaceAnalysis& 
                      {"gap_mm", pair.gap_mm}});
     residuals[label] = report.best_fit.residuals_mm[c];
   }
-  json method = methodJson(params);
+  json method = methodJson(params, execution);
   method["upper_corner_method"] = upper_of_n.corner_method;
   method["lower_corner_method"] = lower_of_next.corner_method;
   method["upper_contour_method"] = upper_of_n.contour_method;

@@ -14,7 +14,8 @@ namespace towerscan::api {
 
 /// Both faces of one scan: plane, contour summary, corners, warnings, timings.
 [[nodiscard]] nlohmann::json analysisJson(const engine::ScanAnalysis& analysis,
-                                          const engine::AnalysisParams& params);
+                                          const engine::AnalysisParams& params,
+                                          const engine::Execution& execution);
 
 /// One scan as an assembly check names and summarises it, besides the face it uses.
 struct ScanSummary {
@@ -43,7 +44,8 @@ struct ScanSummary {
                                              const ScanSummary& lower_scan,
                                              const engine::FaceAnalysis& lower_of_next,
                                              const engine::AssemblyReport& report,
-                                             const engine::AnalysisParams& params);
+                                             const engine::AnalysisParams& params,
+                                             const engine::Execution& execution);
 
 /// The inverse of one face inside analysisJson(): the service stores analyses as
 /// JSON and rebuilds faces from it to run an assembly check later.

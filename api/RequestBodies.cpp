@@ -57,6 +57,20 @@ json parseJsonBody(std::string_view text) {
   }
 }
 
+namespace {
+
+double toleranceField(const json& body) {
+  const json& v = body.at("tolerance_mm");
+  if (!v.is_number()) throw ApiError(400, "tolerance_mm must be a number");
+  const double tolerance = v.get<double>();
+  if (!(tolerance > 0.0 && tolerance < 1e6)) {
+    throw ApiError(400, "tolerance_mm must be above 0");
+  }
+  return tolerance;
+}
+
+}  // namespace
+
 void refuseUnknownKeys(const json& body, std::initializer_list<std::string_view> known) {
   for (const auto& [key, value] : body.items()) {
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
@@ -67,6 +81,18 @@ void refuseUnknownKeys(const json& body, std::initializer_list<std::string_view>
   }
 }
 
+TowerRequest parseTowerRequest(std::string_view text) {
+  const json body = parseJsonBody(text);
+  if (!body.is_object()) throw ApiError(400, "the body must be a JSON object");
+  refuseUnknownKeys(body, {"tolerance_mm"});
+  if (!body.contains("tolerance_mm")) {
+    throw ApiError(400, "the body needs tolerance_mm (a number of mm, or null for the default)");
+  }
+  TowerRequest request;
+  if (!body.at("tolerance_mm").is_null()) request.tolerance_mm = toleranceField(body);
+  return request;
+}
+
 CheckRequest parseCheckRequest(std::string_view text) {
   const json body = parseJsonBody(text);
   if (!body.is_object()) throw ApiError(400, "the body must be a JSON object");
@@ -75,14 +101,7 @@ CheckRequest parseCheckRequest(std::string_view text) {
   CheckRequest request;
   request.upper_scan = scanIdField(body, "upper_scan");
   request.lower_scan = scanIdField(body, "lower_scan");
-  if (body.contains("tolerance_mm")) {
-    const json& v = body.at("tolerance_mm");
-    if (!v.is_number()) throw ApiError(400, "tolerance_mm must be a number");
-    request.tolerance_mm = v.get<double>();
-    if (!(request.tolerance_mm > 0.0 && request.tolerance_mm < 1e6)) {
-      throw ApiError(400, "tolerance_mm must be above 0");
-    }
-  }
+  if (body.contains("tolerance_mm")) request.tolerance_mm = toleranceField(body);
   if (body.contains("mode")) {
     const json& v = body.at("mode");
     if (!v.is_string() || (v != "seated" && v != "site"))

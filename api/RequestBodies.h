@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <initializer_list>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -21,8 +22,8 @@ namespace towerscan::api {
 struct CheckRequest {
   std::int64_t upper_scan = 0;
   std::int64_t lower_scan = 0;
-  /// Corner tolerance, mm; 10 when the body has none.
-  double tolerance_mm = 10.0;
+  /// Corner tolerance, mm; none: the tower's (PUT /api/v1/towers/{tower}), else the server's.
+  std::optional<double> tolerance_mm;
   /// "seated" (default) or "site".
   std::string mode = "seated";
   /// "least_squares_corners" (default), "centroid_long_sides" or "minimax_corners".
@@ -39,6 +40,16 @@ void refuseUnknownKeys(const nlohmann::json& body, std::initializer_list<std::st
 /// optionally, a tolerance_mm in (0, 1e6), a mode, a rule and a contact_gap_mm in (0, 100),
 /// and nothing else; 422 when both name the same scan.
 [[nodiscard]] CheckRequest parseCheckRequest(std::string_view text);
+
+/// PUT /api/v1/towers/{tower}.
+struct TowerRequest {
+  /// The tolerance of the tower's checks, mm; none (JSON null): the server's default.
+  std::optional<double> tolerance_mm;
+};
+
+/// 400 unless the body is an object holding tolerance_mm, a number in (0, 1e6) or null, and
+/// nothing else.
+[[nodiscard]] TowerRequest parseTowerRequest(std::string_view text);
 
 /// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,
 /// translation in the scan's units (`mm_per_unit` converts). 400 naming `what` when it is not

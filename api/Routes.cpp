@@ -25,6 +25,7 @@ constexpr std::array kRoutes = {
     Route{Method::Delete, "/api/v1/jobs/{id}"},
     Route{Method::Post, "/api/v1/jobs/{id}/retry"},
     Route{Method::Get, "/api/v1/towers"},
+    Route{Method::Put, "/api/v1/towers/{tower}"},
     Route{Method::Get, "/api/v1/towers/{tower}/segments"},
     Route{Method::Get, "/api/v1/towers/{tower}/assembly-checks"},
     Route{Method::Post, "/api/v1/assembly-checks"},

@@ -40,27 +40,27 @@ const char* contourName(ContourMethod m) {
 }
 
 /// The face the pipeline would find (same preprocessing and end-face parameters).
-std::optional<EndFace> pipelineFace(const SynthScan& scan, const AnalysisParams& params) {
+std::optional<EndFace> pipelineFace(const SynthScan& scan, const AnalysisParams& params,
+                                    const Execution& run) {
   const VoxelResult voxels = voxelDownsample(
       scan.cloud,
-      {.leaf_mm = params.denoise_leaf_mm, .record_point_voxel = true, .threads = params.threads});
-  DenoiseParams denoise_params;
-  denoise_params.seed = params.seed;
-  denoise_params.threads = params.threads;
+      {.leaf_mm = params.voxel.min_leaf_mm, .record_point_voxel = true, .threads = run.threads});
+  DenoiseParams denoise_params = params.denoising;
+  denoise_params.seed = run.seed;
+  denoise_params.threads = run.threads;
   const DenoiseResult denoised = denoise(voxels.cloud, denoise_params);
-  const Cloud kept = selectPoints(scan.cloud, expandToInput(voxels, denoised.kept, params.threads));
-  EndFaceParams face_params;
-  face_params.seed = params.seed;
-  face_params.threads = params.threads;
-  face_params.planes.seed = params.seed;
-  face_params.planes.threads = params.threads;
+  const Cloud kept = selectPoints(scan.cloud, expandToInput(voxels, denoised.kept, run.threads));
+  EndFaceParams face_params = params.faces;
+  face_params.seed = run.seed;
+  face_params.threads = run.threads;
   const EndFacesResult faces = extractEndFaces(kept, face_params);
   return scan.face.side == FaceSide::Upper ? faces.upper : faces.lower;
 }
 
-void contourMetrics(const char* scenario, const SynthScan& scan, const AnalysisParams& params) {
+void contourMetrics(const char* scenario, const SynthScan& scan, const AnalysisParams& params,
+                    const Execution& run) {
   const char* side = scan.face.side == FaceSide::Upper ? "upper" : "lower";
-  const std::optional<EndFace> face = pipelineFace(scan, params);
+  const std::optional<EndFace> face = pipelineFace(scan, params, run);
   if (!face) {
     std::printf("%-14s %-5s face not found\n", scenario, side);
     return;
@@ -74,11 +74,11 @@ void contourMetrics(const char* scenario, const SynthScan& scan, const AnalysisP
        {ContourMethod::MultiscaleAlpha, ContourMethod::Alpha, ContourMethod::Raster}) {
     try {
       const Stopwatch watch;
-      ContourResult contour =
-          method == ContourMethod::Raster ? rasterContour(face->plan_points_mm, {})
-          : method == ContourMethod::Alpha
-              ? alphaShapeContour(face->plan_points_mm, {params.alpha_mm})
-              : multiscaleAlphaContour(face->plan_points_mm, {params.alphas_mm, 1.0});
+      ContourResult contour = method == ContourMethod::Raster
+                                  ? rasterContour(face->plan_points_mm, {})
+                              : method == ContourMethod::Alpha
+                                  ? alphaShapeContour(face->plan_points_mm, params.alpha)
+                                  : multiscaleAlphaContour(face->plan_points_mm, params.multiscale);
       const double ms = watch.elapsedMs();
       std::vector<Eigen::Vector2d> outer;
       for (const auto& p : contour.boundary_points_mm) {
@@ -102,7 +102,7 @@ void contourMetrics(const char* scenario, const SynthScan& scan, const AnalysisP
 }
 
 void cornerAccuracy(const char* scenario, const SynthPair& pair, AnalysisParams params,
-                    bool& all_pass) {
+                    const Execution& run, bool& all_pass) {
   for (const ContourMethod contour :
        {ContourMethod::MultiscaleAlpha, ContourMethod::Alpha, ContourMethod::Raster}) {
     for (const CornerMethod corners : {CornerMethod::LineFit, CornerMethod::Extremum}) {
@@ -112,8 +112,8 @@ void cornerAccuracy(const char* scenario, const SynthPair& pair, AnalysisParams 
       std::printf("%-14s %-10s %-8s ", scenario, contourName(contour), cname);
       try {
         const Stopwatch watch;
-        const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
-        const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+        const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
+        const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
         const double ms = watch.elapsedMs() / 2.0;
         if (!upper.upper || !lower.lower) {
           std::printf("face missing\n");
@@ -169,8 +169,8 @@ int main(int argc, char** argv) {
       points, static_cast<unsigned long long>(seed), threads);
   std::printf(
       "per corner: upper-corner deviation / lower-corner deviation / corner-error deviation, mm\n");
-  AnalysisParams params;
-  params.threads = threads;
+  const AnalysisParams params;
+  const Execution run{.threads = threads};
   bool all_pass = true;
   for (const bool dense : {false, true}) {
     if ((dense && faces == "sparse") || (!dense && faces == "dense")) continue;
@@ -197,9 +197,9 @@ int main(int argc, char** argv) {
               static_cast<double>(
                   pair.lower.points_by_surface[static_cast<std::size_t>(SynthSurface::EndFace)]) /
               static_cast<double>(pair.lower.cloud.size()));
-      if (corners) cornerAccuracy(scenario.c_str(), pair, params, all_pass);
-      contourMetrics(scenario.c_str(), pair.upper, params);
-      contourMetrics(scenario.c_str(), pair.lower, params);
+      if (corners) cornerAccuracy(scenario.c_str(), pair, params, run, all_pass);
+      contourMetrics(scenario.c_str(), pair.upper, params, run);
+      contourMetrics(scenario.c_str(), pair.lower, params, run);
     }
   }
   std::printf("\ndefault pipeline (multiscale + linefit) within %.1f mm everywhere: %s\n",

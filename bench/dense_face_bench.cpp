@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
   const int threads = argc > 4 ? std::atoi(argv[4]) : 2;
   const double chamfer = argc > 5 ? std::strtod(argv[5], nullptr) : 0.0;
   const char* outdir = argc > 6 && std::string(argv[6]) != "-" ? argv[6] : nullptr;
-  const double cell = argc > 7 ? std::strtod(argv[7], nullptr) : AnalysisParams{}.contour_cell_mm;
+  const double cell =
+      argc > 7 ? std::strtod(argv[7], nullptr) : AnalysisParams{}.contour_sample.cell_mm;
 
   SynthParams sp;
   sp.points = points;
@@ -62,11 +63,11 @@ int main(int argc, char** argv) {
     return 0;
   }
   AnalysisParams params;
-  params.threads = threads;
-  params.contour_cell_mm = cell;
+  const Execution run{.threads = threads};
+  params.contour_sample.cell_mm = cell;
   const Stopwatch clock;
-  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
-  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
   if (!upper.upper || !lower.lower) {
     std::printf("a compared face was not found\n");
     return 1;

@@ -213,12 +213,12 @@ int main(int argc, char** argv) {
     }
   }
 
-  AnalysisParams params;
-  params.threads = threads;
+  const AnalysisParams params;
+  const Execution run{.threads = threads};
   const Stopwatch watch;
   try {
-    const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
-    const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+    const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
+    const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
     if (!upper.upper || !lower.lower) throw Error("bench", "a face is missing");
     const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, kSite);
     const double ours_ms = watch.elapsedMs();

@@ -104,10 +104,10 @@ struct TruthCase {
 };
 
 /// One truth case; returns false when a figure misses its target.
-bool truthCase(const TruthCase& c, const AnalysisParams& params) {
+bool truthCase(const TruthCase& c, const AnalysisParams& params, const Execution& run) {
   const SynthPair pair = synthesizePair(c.synth);
-  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
-  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
   if (!upper.upper || !lower.lower) {
     std::printf("%s: a face was not found\n", c.name);
     return false;
@@ -178,11 +178,11 @@ bool truthCase(const TruthCase& c, const AnalysisParams& params) {
 }
 
 void truthCases(std::size_t points, std::size_t dense_points, std::uint64_t seed,
-                const AnalysisParams& params) {
+                const AnalysisParams& params, const Execution& run) {
   SynthParams base;
   base.points = points;
   base.seed = seed;
-  base.threads = params.threads;
+  base.threads = run.threads;
   base = ownFrames(base, seed);
   base.upper_face_tilt_mrad = 0.5;
   base.upper_face_tilt_azimuth_deg = 30.0;
@@ -208,7 +208,7 @@ void truthCases(std::size_t points, std::size_t dense_points, std::uint64_t seed
        {TruthCase{"tilt 1M", base}, TruthCase{"warp 1M", warp}, TruthCase{"twist 1M", twist},
         TruthCase{"dense tilt", dense}, TruthCase{"dense warp", dense_warp}}) {
     try {
-      all = truthCase(c, params) && all;
+      all = truthCase(c, params, run) && all;
     } catch (const Error& e) {
       std::printf("%-12s refused: %s\n", c.name, e.what());
       all = false;
@@ -227,10 +227,10 @@ int main(int argc, char** argv) {
   const std::size_t dense_points = argc > 4 ? std::stoul(argv[4]) : 4'000'000;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
 
-  AnalysisParams params;
-  params.threads = threads;
+  const AnalysisParams params;
+  const Execution run{.threads = threads};
   if (argc > 5 && std::string(argv[5]) == "truth-only") {
-    truthCases(points, dense_points, seed, params);
+    truthCases(points, dense_points, seed, params, run);
     return 0;
   }
   std::printf("seating_bench: %zu points per scan, seed %llu, %d threads\n", points,
@@ -251,7 +251,7 @@ int main(int argc, char** argv) {
     if (chamfered) synth = chamferedTurnedTiltedOffset(synth);
     const SynthPair pair = synthesizePair(synth);
     const Stopwatch upper_watch;
-    const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+    const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
     const double upper_ms = upper_watch.elapsedMs();
     if (!upper.upper) {
       std::printf("%s: N's upper face not found\n", chamfered ? "chamfer" : "sharp");
@@ -266,7 +266,7 @@ int main(int argc, char** argv) {
           Eigen::AngleAxisd(tilt(rng) * M_PI / 180.0, Eigen::Vector3d(1.0, 0.3, 0.0).normalized()));
       motion.pretranslate(Eigen::Vector3d(km(rng), km(rng), 0.01 * km(rng)));
       const Stopwatch lower_watch;
-      const ScanAnalysis lower = analyzeScan(moved(pair.lower.cloud, motion), params);
+      const ScanAnalysis lower = analyzeScan(moved(pair.lower.cloud, motion), params, run);
       const double lower_ms = lower_watch.elapsedMs();
       if (!lower.lower) {
         std::printf("turn %.0f: N+1's lower face not found\n", turn);
@@ -320,6 +320,6 @@ int main(int argc, char** argv) {
       "worst: in-plane %.3f mm from truth (target 0.5), seating %.2f%% of a check (target 10%%), "
       "correspondence with hints %s\n",
       worst_in_plane, 100.0 * worst_share, all_right ? "right on every pair" : "WRONG");
-  truthCases(points, dense_points, seed, params);
+  truthCases(points, dense_points, seed, params, run);
   return 0;
 }

@@ -105,10 +105,9 @@ int main(int argc, char** argv) {
   for (const auto& w : icp.warnings) std::printf("warning: %s\n", w.c_str());
   std::printf("after ICP (%.1f s, %.1f s CPU): largest error %.2f mm\n", icp.elapsed_ms / 1000.0,
               cpu_s, largestDisplacement(cloud, truth));
-  AnalysisParams analysis;
-  analysis.threads = 2;
-  const ScanAnalysis a = analyzeScan(truth, analysis);
-  const ScanAnalysis b = analyzeScan(cloud, analysis);
+  const AnalysisParams analysis;
+  const ScanAnalysis a = analyzeScan(truth, analysis, {.threads = 2});
+  const ScanAnalysis b = analyzeScan(cloud, analysis, {.threads = 2});
   if (a.upper && b.upper) {
     for (std::size_t c = 0; c < 4; ++c) {
       std::printf("corner %zu: %.2f mm from the unperturbed scan's\n", c,

@@ -48,10 +48,10 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(first), static_cast<unsigned long long>(last),
               threads, hard ? "chamfered 250 mm, turned 12°, tilted 0.4°, offset" : "sharp");
   AnalysisParams params;
-  params.threads = threads;
+  Execution run{.threads = threads};
   if (argc > 6) {
-    params.denoise_leaf_mm = std::atof(argv[6]);
-    params.denoise_max_voxels = 0;
+    params.voxel.min_leaf_mm = std::atof(argv[6]);
+    params.voxel.max_voxels = 0;
   }
   double worst = 0.0, worst_dev = 0.0, cpu_total = 0.0;
   int failures = 0;
@@ -62,13 +62,13 @@ int main(int argc, char** argv) {
     synth.threads = threads;
     if (hard) synth = chamferedTurnedTiltedOffset(synth);
     const SynthPair pair = synthesizePair(synth);
-    params.seed = seed;
+    run.seed = seed;
     std::printf("seed %3llu ", static_cast<unsigned long long>(seed));
     try {
       const double cpu0 = processCpuMs();
-      const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+      const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
       const double cpu1 = processCpuMs();
-      const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+      const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
       const double cpu2 = processCpuMs();
       cpu_total += cpu2 - cpu0;
       if (!upper.upper || !lower.lower) {

@@ -111,8 +111,13 @@ ALTER TABLE assembly_checks ADD COLUMN rule TEXT NOT NULL DEFAULT 'least_squares
 ALTER TABLE assembly_checks ADD COLUMN contact_gap_mm REAL NOT NULL DEFAULT 0.5;
 )sql";
 
+// Each tower's tolerance of its automatic checks, mm; NULL: the server's default.
+constexpr std::string_view kV5 = R"sql(
+ALTER TABLE towers ADD COLUMN tolerance_mm REAL CHECK (tolerance_mm IS NULL OR tolerance_mm > 0);
+)sql";
+
 constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
-                                    Migration{4, kV4}};
+                                    Migration{4, kV4}, Migration{5, kV5}};
 
 }  // namespace
 

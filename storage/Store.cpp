@@ -87,6 +87,16 @@ CheckRow readCheck(const Statement& s) {
   return r;
 }
 
+constexpr std::string_view kTowerColumns =
+    "SELECT t.id, t.name, t.created_at, "
+    "(SELECT COUNT(*) FROM segments g WHERE g.tower_id = t.id), t.tolerance_mm FROM towers t ";
+
+TowerRow towerRow(const Statement& s) {
+  TowerRow row{s.integer(0), s.text(1), s.text(2), s.integer(3), std::nullopt};
+  if (!s.isNull(4)) row.tolerance_mm = s.real(4);
+  return row;
+}
+
 Id upsertTower(Database& db, const std::string& name) {
   Statement(db, std::string("INSERT INTO towers (name, created_at) VALUES (?, ") + kNow +
                     ") ON CONFLICT (name) DO NOTHING")
@@ -304,25 +314,36 @@ int Store::relativizeFilePaths() {
 
 std::vector<TowerRow> Store::towers() {
   return with([&](Database& db) {
-    Statement s(db,
-                "SELECT t.id, t.name, t.created_at, "
-                "(SELECT COUNT(*) FROM segments g WHERE g.tower_id = t.id) "
-                "FROM towers t ORDER BY t.name");
+    Statement s(db, std::string(kTowerColumns) + "ORDER BY t.name");
     std::vector<TowerRow> rows;
-    while (s.step()) rows.push_back({s.integer(0), s.text(1), s.text(2), s.integer(3)});
+    while (s.step()) rows.push_back(towerRow(s));
     return rows;
   });
 }
 
 std::optional<TowerRow> Store::tower(const std::string& name) {
   return with([&](Database& db) -> std::optional<TowerRow> {
-    Statement s(db,
-                "SELECT t.id, t.name, t.created_at, "
-                "(SELECT COUNT(*) FROM segments g WHERE g.tower_id = t.id) "
-                "FROM towers t WHERE t.name = ?");
+    Statement s(db, std::string(kTowerColumns) + "WHERE t.name = ?");
     s.bind(1, name);
     if (!s.step()) return std::nullopt;
-    return TowerRow{s.integer(0), s.text(1), s.text(2), s.integer(3)};
+    return towerRow(s);
+  });
+}
+
+TowerRow Store::setTowerTolerance(const std::string& name, std::optional<double> tolerance_mm) {
+  return with([&](Database& db) {
+    Transaction tx(db);
+    const Id id = upsertTower(db, name);
+    Statement(db, "UPDATE towers SET tolerance_mm = ? WHERE id = ?")
+        .bind(1, tolerance_mm)
+        .bind(2, id)
+        .run();
+    Statement s(db, std::string(kTowerColumns) + "WHERE t.id = ?");
+    s.bind(1, id);
+    s.step();
+    TowerRow row = towerRow(s);
+    tx.commit();
+    return row;
   });
 }
 

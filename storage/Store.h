@@ -29,6 +29,8 @@ struct TowerRow {
   std::string name;
   std::string created_at;
   std::int64_t segments = 0;
+  /// The tolerance of the tower's automatic checks, mm; none: the server's default.
+  std::optional<double> tolerance_mm;
 };
 
 struct SegmentRow {
@@ -193,6 +195,9 @@ class Store {
 
   [[nodiscard]] std::vector<TowerRow> towers();
   [[nodiscard]] std::optional<TowerRow> tower(const std::string& name);
+  /// Sets the tolerance of the tower's automatic checks (none: back to the server's
+  /// default), creating the tower if it does not exist yet. Returns its row.
+  TowerRow setTowerTolerance(const std::string& name, std::optional<double> tolerance_mm);
   [[nodiscard]] std::vector<SegmentRow> segments(Id tower_id);
 
   // Jobs.

@@ -71,10 +71,11 @@ class Stages {
 ContourResult alphaContour(const std::vector<Eigen::Vector2d>& plan, const AnalysisParams& params,
                            double scale) {
   if (params.contour_method == ContourMethod::Alpha) {
-    return alphaShapeContour(plan, {scale * params.alpha_mm});
+    AlphaShapeParams alpha = params.alpha;
+    alpha.alpha_mm *= scale;
+    return alphaShapeContour(plan, alpha);
   }
-  MultiscaleAlphaParams multiscale;
-  multiscale.alphas_mm = params.alphas_mm;
+  MultiscaleAlphaParams multiscale = params.multiscale;
   for (double& a : multiscale.alphas_mm) a *= scale;
   return multiscaleAlphaContour(plan, multiscale);
 }
@@ -99,7 +100,7 @@ double faceSpacing(const std::vector<Eigen::Vector2d>& plan) {
 // so that the largest is four times the face's point spacing, with a warning.
 ContourResult contourOf(const std::vector<Eigen::Vector2d>& plan, const EndFacesResult& faces,
                         const AnalysisParams& params) {
-  if (params.contour_method == ContourMethod::Raster) return rasterContour(plan, {});
+  if (params.contour_method == ContourMethod::Raster) return rasterContour(plan, params.raster);
   ContourResult contour = alphaContour(plan, params, 1.0);
   const double perimeter = 2.0 * (faces.length_mm + faces.width_mm);
   if (!(faces.length_mm > 0.0 && faces.width_mm > 0.0) ||
@@ -107,8 +108,9 @@ ContourResult contourOf(const std::vector<Eigen::Vector2d>& plan, const EndFaces
     return contour;
   }
   const double largest = params.contour_method == ContourMethod::Alpha
-                             ? params.alpha_mm
-                             : *std::max_element(params.alphas_mm.begin(), params.alphas_mm.end());
+                             ? params.alpha.alpha_mm
+                             : *std::max_element(params.multiscale.alphas_mm.begin(),
+                                                 params.multiscale.alphas_mm.end());
   const double spacing = faceSpacing(plan);
   const double scale = 4.0 * spacing / largest;
   if (!(scale > 1.0)) return contour;
@@ -151,8 +153,8 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   // Every method gets the grid sample: the alpha shapes triangulate it, the raster draws
   // it at a pixel its spacing sets (a sub-millimetre face would need an oversized image).
   std::vector<Eigen::Vector2d> sampled;
-  if (params.contour_cell_mm > 0.0) {
-    ContourSample sample = contourSample(face.plan_points_mm, {.cell_mm = params.contour_cell_mm});
+  if (params.contour_sample.cell_mm > 0.0) {
+    ContourSample sample = contourSample(face.plan_points_mm, params.contour_sample);
     if (!sample.all_points) sampled = std::move(sample.points_mm);
   }
   const auto& plan = sampled.empty() ? face.plan_points_mm : sampled;
@@ -203,7 +205,7 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
 // `owned` is the input itself when the caller gave it up: the denoised points are then kept
 // in place rather than copied, which saves 12 bytes a point at the peak.
 ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& params,
-                     const ProgressFn& progress) {
+                     const Execution& execution, const ProgressFn& progress) {
   ScanAnalysis analysis;
   Stages stages(progress, analysis);
   analysis.input_points = cloud.size();
@@ -215,18 +217,17 @@ ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& par
                                   " points, at least " + std::to_string(params.min_points) +
                                   " needed");
   }
-  if (params.threads < 1) throw Error("preprocess", "threads must be at least 1");
+  if (execution.threads < 1) throw Error("preprocess", "threads must be at least 1");
   Cloud kept_cloud;
   const Cloud* work = &cloud;
   if (params.denoise) {
     const StageClock watch;
-    VoxelParams voxel_params{.leaf_mm = params.denoise_leaf_mm, .threads = params.threads};
-    if (params.denoise_max_voxels > 0) {
-      const LeafChoice leaf = leafForVoxelBudget(
-          cloud, {.min_leaf_mm = params.denoise_leaf_mm, .max_voxels = params.denoise_max_voxels});
-      if (leaf.leaf_mm > params.denoise_leaf_mm) {
+    VoxelParams voxel_params{.leaf_mm = params.voxel.min_leaf_mm, .threads = execution.threads};
+    if (params.voxel.max_voxels > 0) {
+      const LeafChoice leaf = leafForVoxelBudget(cloud, params.voxel);
+      if (leaf.leaf_mm > params.voxel.min_leaf_mm) {
         voxel_params.leaf_mm = leaf.leaf_mm;
-        voxel_params.min_typical_share = params.denoise_min_typical_share;
+        voxel_params.min_typical_share = params.voxel.min_typical_share;
       }
     }
     const std::size_t input_points = cloud.size();
@@ -234,9 +235,9 @@ ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& par
     analysis.denoise_leaf_mm = voxel_params.leaf_mm;
     stages.record("preprocess.voxel", watch, input_points, voxels.cloud.size());
     const StageClock denoise_watch;
-    DenoiseParams denoise_params;
-    denoise_params.seed = params.seed;
-    denoise_params.threads = params.threads;
+    DenoiseParams denoise_params = params.denoising;
+    denoise_params.seed = execution.seed;
+    denoise_params.threads = execution.threads;
     const DenoiseResult denoised = denoise(voxels.cloud, denoise_params);
     stages.record("preprocess.denoise", denoise_watch, voxels.cloud.size(), denoised.kept.size());
     const StageClock map_watch;
@@ -244,7 +245,7 @@ ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& par
       keepInputPoints(voxels, denoised.kept, *owned);
       work = owned;
     } else {
-      kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, params.threads));
+      kept_cloud = selectPoints(cloud, expandToInput(voxels, denoised.kept, execution.threads));
       work = &kept_cloud;
     }
     stages.record("preprocess.map", map_watch, voxels.cloud.size(), work->size());
@@ -260,12 +261,9 @@ ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& par
 
   stages.begin("faces", 0.1);
   const StageClock faces_watch;
-  EndFaceParams face_params;
-  face_params.seed = params.seed;
-  face_params.threads = params.threads;
-  face_params.planes.seed = params.seed;
-  face_params.planes.threads = params.threads;
-  face_params.axis.up_hint = params.up_hint;
+  EndFaceParams face_params = params.faces;
+  face_params.seed = execution.seed;
+  face_params.threads = execution.threads;
   const EndFacesResult faces = extractEndFaces(*work, face_params);
   std::size_t face_points = 0;
   for (const auto* f : {&faces.upper, &faces.lower})
@@ -316,12 +314,13 @@ ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& par
 }  // namespace
 
 ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
-                         const ProgressFn& progress) {
-  return analyze(cloud, nullptr, params, progress);
+                         const Execution& execution, const ProgressFn& progress) {
+  return analyze(cloud, nullptr, params, execution, progress);
 }
 
-ScanAnalysis analyzeScan(Cloud&& cloud, const AnalysisParams& params, const ProgressFn& progress) {
-  return analyze(cloud, &cloud, params, progress);
+ScanAnalysis analyzeScan(Cloud&& cloud, const AnalysisParams& params, const Execution& execution,
+                         const ProgressFn& progress) {
+  return analyze(cloud, &cloud, params, execution, progress);
 }
 
 }  // namespace towerscan::engine

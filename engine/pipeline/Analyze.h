@@ -2,12 +2,20 @@
 /// The whole analysis of one segment scan: preprocess, planes, end faces,
 /// contours and corners of both end faces.
 
+#include "engine/contours/AlphaShape.h"
+#include "engine/contours/ContourSample.h"
+#include "engine/contours/RasterContour.h"
 #include "engine/core/Cloud.h"
+#include "engine/core/Execution.h"
+#include "engine/core/FaceSide.h"
 #include "engine/core/Geometry.h"
 #include "engine/core/HeightGrid.h"
 #include "engine/core/Progress.h"
 #include "engine/corners/ExtremumCorners.h"
 #include "engine/corners/LineFitCorners.h"
+#include "engine/planes/EndFaces.h"
+#include "engine/preprocess/Denoise.h"
+#include "engine/preprocess/VoxelDownsample.h"
 
 #include <Eigen/Core>
 
@@ -19,46 +27,42 @@
 
 namespace towerscan::engine {
 
-enum class FaceSide { Upper, Lower };
 enum class ContourMethod { MultiscaleAlpha, Alpha, Raster };
 enum class CornerMethod { LineFit, Extremum };
 
+/// Every stage's own parameters; the seed and thread count come apart, as Execution.
 struct AnalysisParams {
   ContourMethod contour_method = ContourMethod::MultiscaleAlpha;
   CornerMethod corner_method = CornerMethod::LineFit;
-  /// Multiscale alpha radii, mm (the alpha-shape paper's 5, 10, 20 mm).
-  std::vector<double> alphas_mm = {5.0, 10.0, 20.0};
-  /// Radius of the conventional alpha shape (ContourMethod::Alpha), mm.
-  double alpha_mm = 10.0;
-  /// The contours run on a grid sample of the face at this cell (ContourSample: one point
-  /// per cell, the rim's own points at the edge), so that a dense face costs what its area
-  /// sets; 0 contours every face point. See ContourSampleParams::cell_mm for the 3 mm.
-  double contour_cell_mm = 3.0;
   /// Scans with fewer points are refused as tiny.
   std::size_t min_points = 1000;
   /// Denoise (ground, supports, clutter, outliers) before the end faces.
   bool denoise = true;
-  /// Voxel leaf of the cloud the denoising runs on; its verdict is mapped back to
-  /// every input point, mm. With denoise_max_voxels, the finest leaf allowed.
-  double denoise_leaf_mm = 20.0;
-  /// The leaf is raised from the measured density until the surfaces fill at most this many
-  /// voxels (leafForVoxelBudget), so that denoising costs the same at 1M and 100M points;
-  /// 0 denoises at denoise_leaf_mm whatever the density (the paper's route, for comparison).
-  std::size_t denoise_max_voxels = 30000;
-  /// With a raised leaf, voxels holding under this share of a typical voxel's points are
-  /// dropped before denoising (VoxelParams::min_typical_share): a dense scan's outliers.
-  double denoise_min_typical_share = 0.05;
-  /// Parameters of the line-fit corners (CornerMethod::LineFit).
+  /// The voxel grid the denoising runs on; its verdict is mapped back to every input point.
+  /// Its leaf is min_leaf_mm (20 mm) raised from the measured density until the surfaces fill
+  /// at most max_voxels voxels (leafForVoxelBudget), so that denoising costs the same at 1M
+  /// and 100M points; max_voxels 0 denoises at min_leaf_mm whatever the density (the paper's
+  /// route, for comparison). With a raised leaf, voxels holding under min_typical_share of a
+  /// typical voxel's points are dropped before denoising (VoxelParams): a dense scan's
+  /// outliers.
+  LeafBudgetParams voxel;
+  /// Ground, supports, clutter and outliers (its seed and threads: Execution's).
+  DenoiseParams denoising;
+  /// The axis, side walls and both end faces (its seeds and threads: Execution's). Its
+  /// axis.up_hint is the segment's up direction in the scan frame, if known (zero: none):
+  /// only a segment lying on its side needs it, its shape cannot tell which end is upper.
+  EndFaceParams faces;
+  /// The contours run on a grid sample of the face at contour_sample.cell_mm (one point per
+  /// cell, the rim's own points at the edge), so that a dense face costs what its area sets;
+  /// a cell of 0 contours every face point.
+  ContourSampleParams contour_sample;
+  /// Parameters of each contour method (ContourMethod).
+  MultiscaleAlphaParams multiscale;
+  AlphaShapeParams alpha;
+  RasterContourParams raster;
+  /// Parameters of each corner method (CornerMethod).
   LineFitParams line_fit;
-  /// Parameters of the extremum corners (CornerMethod::Extremum).
   ExtremumParams extremum;
-  /// The segment's up direction in the scan frame, if known (zero: none). Only a segment
-  /// lying on its side needs it: its shape cannot tell which end face is upper.
-  Eigen::Vector3d up_hint = Eigen::Vector3d::Zero();
-  /// Seed for every random stage; the same input and seed give the same report.
-  std::uint64_t seed = 1;
-  /// Threads the engine's parallel loops may use.
-  int threads = 1;
   /// Face points kept per face for pictures (FaceAnalysis::sample_mm), evenly spread.
   std::size_t face_sample_points = 20000;
   /// Cell of each face's height grid (FaceAnalysis::height_grid), mm: the flatness, the
@@ -123,11 +127,11 @@ struct ScanAnalysis {
 /// Analyses one segment scan. Throws Error when the scan has no usable end face
 /// (a missing one of the two is a warning), or when `progress` asks to cancel.
 [[nodiscard]] ScanAnalysis analyzeScan(const Cloud& cloud, const AnalysisParams& params,
-                                       const ProgressFn& progress = {});
+                                       const Execution& execution, const ProgressFn& progress = {});
 /// The same, consuming the cloud: the points denoising removes are dropped from it in place
 /// (no copy of the kept points), and it is left holding the kept points. For callers that
 /// read a scan only to analyse it.
 [[nodiscard]] ScanAnalysis analyzeScan(Cloud&& cloud, const AnalysisParams& params,
-                                       const ProgressFn& progress = {});
+                                       const Execution& execution, const ProgressFn& progress = {});
 
 }  // namespace towerscan::engine

@@ -3,8 +3,8 @@
 /// and lower end faces by the alpha-shape paper's height statistics along that axis.
 
 #include "engine/core/Cloud.h"
+#include "engine/core/FaceSide.h"
 #include "engine/core/Geometry.h"
-#include "engine/pipeline/Analyze.h"
 #include "engine/planes/PlaneSegmentation.h"
 #include "engine/planes/SegmentAxis.h"
 

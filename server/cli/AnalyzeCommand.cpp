@@ -59,15 +59,16 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
   command->callback([scans, options, svg, &app, &exit_code] {
     try {
       const engine::AnalysisParams params = analysisParams(*options);
+      const engine::Execution run = execution(*options);
       Progress progress("analyze", verbosity(app));
       const StationsAnalysis read =
-          readAndAnalyzeStations(*scans, *options, params, progress, "", 0.0, 1.0);
+          readAndAnalyzeStations(*scans, *options, params, run, progress, "", 0.0, 1.0);
       const engine::ScanAnalysis& analysis = read.analysis;
       std::string scan = (*scans)[0];
       for (std::size_t i = 1; i < scans->size(); ++i) scan += " + " + (*scans)[i];
       progress.finish();
       if (options->json) {
-        nlohmann::json doc = api::analysisJson(analysis, params);
+        nlohmann::json doc = api::analysisJson(analysis, params, run);
         if (!read.stations.is_null()) doc["stations"] = read.stations;
         std::cout << doc.dump(2) << "\n";
       } else {

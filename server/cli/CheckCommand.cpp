@@ -239,11 +239,12 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
     options->lower_scan = join(options->lower_files);
     try {
       const engine::AnalysisParams params = analysisParams(options->pipeline);
+      const engine::Execution run = execution(options->pipeline);
       Progress progress("check", verbosity(app));
       const StationsAnalysis upper_read = readAndAnalyzeStations(
-          options->upper_files, options->pipeline, params, progress, "upper scan", 0.0, 0.5);
+          options->upper_files, options->pipeline, params, run, progress, "upper scan", 0.0, 0.5);
       const StationsAnalysis lower_read = readAndAnalyzeStations(
-          options->lower_files, options->pipeline, params, progress, "lower scan", 0.5, 1.0);
+          options->lower_files, options->pipeline, params, run, progress, "lower scan", 0.5, 1.0);
       const engine::ScanAnalysis& upper = upper_read.analysis;
       const engine::ScanAnalysis& lower = lower_read.analysis;
       progress.finish();
@@ -256,7 +257,7 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
           engine::checkAssembly(upper_face, lower_face, assembly, context);
       nlohmann::json doc = api::checkReportJson(
           api::scanSummary(options->upper_scan, upper), upper_face,
-          api::scanSummary(options->lower_scan, lower), lower_face, report, params);
+          api::scanSummary(options->lower_scan, lower), lower_face, report, params, run);
       if (!upper_read.stations.is_null()) doc["upper"]["stations"] = upper_read.stations;
       if (!lower_read.stations.is_null()) doc["lower"]["stations"] = lower_read.stations;
       if (!options->svg.empty()) writeCheckSvg(options->svg, doc, upper, lower, params);

@@ -1,5 +1,6 @@
 #include "server/cli/PipelineOptions.h"
 
+#include "api/AnalysisParamTable.h"
 #include "api/Stations.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
@@ -25,6 +26,23 @@ void addPipelineOptions(CLI::App& command, PipelineOptions& options) {
   command.add_option("--corners", options.corners, "corner method")
       ->check(CLI::IsMember({"linefit", "extremum"}))
       ->capture_default_str();
+  command
+      .add_option("--param", options.params,
+                  "set an analysis parameter, NAME=VALUE (repeatable); NAME as the report's "
+                  "method shows it, e.g. faces.band_mm=80 (docs/REPORT.md lists them)")
+      ->type_name("NAME=VALUE")
+      ->check(CLI::Validator(
+          [](std::string& assignment) {
+            engine::AnalysisParams scratch;
+            try {
+              api::setAnalysisParam(scratch, assignment);
+            } catch (const engine::Error& e) {
+              return std::string(e.what());
+            }
+            return std::string();
+          },
+          ""));
+  command.add_option("--seed", options.seed, "seed of the random stages")->capture_default_str();
   command.add_option("--threads", options.threads, "threads for the engine (0 = all)")
       ->check(atLeast(0, ""))
       ->capture_default_str();
@@ -44,9 +62,14 @@ engine::AnalysisParams analysisParams(const PipelineOptions& options) {
                                                        : engine::ContourMethod::MultiscaleAlpha;
   params.corner_method = options.corners == "extremum" ? engine::CornerMethod::Extremum
                                                        : engine::CornerMethod::LineFit;
-  const auto hardware = static_cast<int>(std::thread::hardware_concurrency());
-  params.threads = options.threads > 0 ? options.threads : std::max(hardware, 1);
+  for (const auto& assignment : options.params) api::setAnalysisParam(params, assignment);
   return params;
+}
+
+engine::Execution execution(const PipelineOptions& options) {
+  const auto hardware = static_cast<int>(std::thread::hardware_concurrency());
+  return {.seed = options.seed,
+          .threads = options.threads > 0 ? options.threads : std::max(hardware, 1)};
 }
 
 std::string unitsProblem(const engine::ScanData& data) {
@@ -67,7 +90,8 @@ void requirePlausibleSize(const engine::ScanData& data, const std::string& scan)
 
 engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
                                     const PipelineOptions& options,
-                                    const engine::AnalysisParams& params, Progress& progress,
+                                    const engine::AnalysisParams& params,
+                                    const engine::Execution& execution, Progress& progress,
                                     const std::string& label, double from, double to) {
   // Reading is the first tenth of a scan's part; the engine's own progress the rest.
   const double read_end = from + 0.1 * (to - from);
@@ -81,8 +105,8 @@ engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
   progress.note(prefix + "read " + std::to_string(data.cloud.size()) + " points (" +
                 std::string(engine::formatName(data.format)) + ")");
   for (const auto& w : data.warnings) progress.note(prefix + "warning: " + w);
-  engine::ScanAnalysis analysis =
-      engine::analyzeScan(std::move(data.cloud), params, progress.part(label, read_end, to));
+  engine::ScanAnalysis analysis = engine::analyzeScan(std::move(data.cloud), params, execution,
+                                                      progress.part(label, read_end, to));
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   for (const auto* face : {&analysis.upper, &analysis.lower}) {
     if (!face->has_value()) continue;
@@ -94,13 +118,15 @@ engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
 
 StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
                                         const PipelineOptions& options,
-                                        const engine::AnalysisParams& params, Progress& progress,
+                                        const engine::AnalysisParams& params,
+                                        const engine::Execution& execution, Progress& progress,
                                         const std::string& label, double from, double to) {
   const bool icp = options.register_method == "icp";
   api::StationList list = api::stationList(scans);
   if (list.files.size() == 1 && !list.files[0].transform && !icp && !list.units) {
-    return {readAndAnalyze(list.files[0].path, options, params, progress, label, from, to),
-            nullptr};
+    return {
+        readAndAnalyze(list.files[0].path, options, params, execution, progress, label, from, to),
+        nullptr};
   }
   const std::optional<engine::Units> units = engine::parseUnits(options.units);
   if (list.units && units && *list.units != *units) {
@@ -114,7 +140,7 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
   engine::StationsParams read;
   read.units = list.units ? list.units : units;
   read.register_icp = icp;
-  read.icp.threads = params.threads;
+  read.icp.threads = execution.threads;
   engine::StationsScan scan = engine::readStations(list.files, read);
   std::string scan_name = scans[0];
   for (std::size_t i = 1; i < scans.size(); ++i) scan_name += " + " + scans[i];
@@ -123,8 +149,8 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
                 std::to_string(scan.stations.size()) + " stations in " +
                 std::to_string(list.files.size()) + " files");
   for (const auto& w : scan.data.warnings) progress.note(prefix + "warning: " + w);
-  engine::ScanAnalysis analysis =
-      engine::analyzeScan(std::move(scan.data.cloud), params, progress.part(label, read_end, to));
+  engine::ScanAnalysis analysis = engine::analyzeScan(std::move(scan.data.cloud), params, execution,
+                                                      progress.part(label, read_end, to));
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   analysis.warnings.insert(analysis.warnings.begin(), scan.data.warnings.begin(),
                            scan.data.warnings.end());

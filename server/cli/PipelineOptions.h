@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -22,15 +23,21 @@ struct PipelineOptions {
   std::string corners = "linefit";
   /// 0 means every hardware thread.
   int threads = 0;
+  std::uint64_t seed = 1;
+  /// NAME=VALUE settings of analysis parameters (api::setAnalysisParam).
+  std::vector<std::string> params;
   bool json = false;
   /// Station refinement: "none" or "icp".
   std::string register_method = "none";
 };
 
-/// Adds --units, --method, --corners, --threads, --json and --register to `command`.
+/// Adds --units, --method, --corners, --param, --seed, --threads, --json and --register to
+/// `command`.
 void addPipelineOptions(CLI::App& command, PipelineOptions& options);
 
+/// Throws engine::Error("params", …) on a --param that names no parameter or has a bad value.
 [[nodiscard]] engine::AnalysisParams analysisParams(const PipelineOptions& options);
+[[nodiscard]] engine::Execution execution(const PipelineOptions& options);
 
 /// The --units fix for a scan whose size cannot be a tower segment in the units it was read
 /// in (engine::doubtUnits), or "" when its size is plausible.
@@ -43,6 +50,7 @@ void addPipelineOptions(CLI::App& command, PipelineOptions& options);
 [[nodiscard]] engine::ScanAnalysis readAndAnalyze(const std::filesystem::path& scan,
                                                   const PipelineOptions& options,
                                                   const engine::AnalysisParams& params,
+                                                  const engine::Execution& execution,
                                                   Progress& progress, const std::string& label,
                                                   double from, double to);
 
@@ -59,6 +67,7 @@ struct StationsAnalysis {
 [[nodiscard]] StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
                                                       const PipelineOptions& options,
                                                       const engine::AnalysisParams& params,
+                                                      const engine::Execution& execution,
                                                       Progress& progress, const std::string& label,
                                                       double from, double to);
 

@@ -112,7 +112,7 @@ int runJobCommand(const RunJobFlags& flags) {
     storage::Store store(storage::DataDir(flags.data_dir).databasePath());
     WorkerOptions options;
     options.data_dir = flags.data_dir;
-    options.analysis.threads = flags.threads;
+    options.execution.threads = flags.threads;
     options.progress_interval_ms = flags.progress_interval_ms;
     options.log = [](const std::string& line) { emit(logEvent(line)); };
     options.stage_finished = [](std::string_view stage, double ms) { emit(stageEvent(stage, ms)); };

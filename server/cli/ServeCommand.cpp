@@ -173,7 +173,7 @@ int serve(const ServeFlags& flags) {
     api::Metrics metrics;
     WorkerOptions worker_options;
     worker_options.workers = config.workers;
-    worker_options.analysis.threads = config.threads_per_job;
+    worker_options.execution.threads = config.threads_per_job;
     worker_options.log = [&log](const std::string& line) { log.info(line); };
     worker_options.stage_finished = [&metrics](std::string_view stage, double ms) {
       metrics.observeStage(stage, ms / 1000.0);
@@ -183,6 +183,7 @@ int serve(const ServeFlags& flags) {
     worker_options.executable = "/proc/self/exe";
     worker_options.data_dir = std::filesystem::absolute(data.root()).string();
     worker_options.heartbeat_timeout_s = config.job_heartbeat_timeout_s;
+    worker_options.check_tolerance_mm = config.check_tolerance_mm;
     WorkerPool workers(store, worker_options);
 
     api::ApiContext context{store,
@@ -201,6 +202,8 @@ int serve(const ServeFlags& flags) {
     context.options.min_upload_bytes_per_s = config.min_upload_bytes_per_s;
     context.options.upload_rate_grace_s = config.upload_rate_grace_s;
     context.options.analysis = worker_options.analysis;
+    context.options.execution = worker_options.execution;
+    context.options.check_tolerance_mm = config.check_tolerance_mm;
     api::mountApi(http, context);
 
     if (::listen(listen_fd, SOMAXCONN) != 0) {
@@ -272,6 +275,9 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--log-format", "log_format", "text or json (default text)");
   add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
       "kill and fail a job whose analysis process is silent this long (default 60)");
+  add("--check-tolerance-mm", "check_tolerance_mm",
+      "tolerance of the automatic checks of a tower without its own (PUT "
+      "/api/v1/towers/{tower}), mm (default 10)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([command, flags, options, &exit_code] {
     for (const auto& [key, value] : *options) {

@@ -35,8 +35,9 @@ void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
                    const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
                    const engine::AnalysisParams& params) {
   report["created_at"] = utcNow();
-  writeText(file, api::checkPlotSvg(report, api::analysisJson(upper, params).at("upper"),
-                                    api::analysisJson(lower, params).at("lower")));
+  // Only the faces are drawn, and they do not depend on the execution.
+  writeText(file, api::checkPlotSvg(report, api::analysisJson(upper, params, {}).at("upper"),
+                                    api::analysisJson(lower, params, {}).at("lower")));
 }
 
 std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string_view side) {
@@ -49,7 +50,7 @@ std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& fi
                                                  const std::string& scan,
                                                  const engine::ScanAnalysis& analysis,
                                                  const engine::AnalysisParams& params) {
-  const nlohmann::json doc = api::analysisJson(analysis, params);
+  const nlohmann::json doc = api::analysisJson(analysis, params, {});  // its faces only
   const std::string date = utcNow();
   std::vector<std::filesystem::path> written;
   for (const auto* face : {&analysis.upper, &analysis.lower}) {

@@ -40,6 +40,18 @@ std::uint64_t parseUnsigned(const std::string& key, const std::string& text, std
                     " to " + std::to_string(hi));
 }
 
+double parsePositive(const std::string& key, const std::string& text, double below) {
+  try {
+    std::size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size() && value > 0.0 && value < below) return value;
+  } catch (const std::exception&) {
+    // Reported below.
+  }
+  throw ConfigError(key + ": \"" + text + "\" is not a number above 0 and below " +
+                    std::to_string(static_cast<long long>(below)));
+}
+
 int parseInt(const std::string& key, const std::string& text, int lo, int hi) {
   return static_cast<int>(
       parseUnsigned(key, text, static_cast<std::uint64_t>(lo), static_cast<std::uint64_t>(hi)));
@@ -66,6 +78,7 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"timeout_s", "socket read/write timeout"},
       {"log_format", "text or json"},
       {"job_heartbeat_timeout_s", "silence after which a job's analysis process is killed"},
+      {"check_tolerance_mm", "tolerance of the automatic checks of towers without their own"},
   };
   return keys;
 }
@@ -178,6 +191,9 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   if (const auto* v = get("timeout_s")) config.timeout_s = parseInt("timeout_s", *v, 1, 3600);
   if (const auto* v = get("job_heartbeat_timeout_s")) {
     config.job_heartbeat_timeout_s = parseInt("job_heartbeat_timeout_s", *v, 2, 86400);
+  }
+  if (const auto* v = get("check_tolerance_mm")) {
+    config.check_tolerance_mm = parsePositive("check_tolerance_mm", *v, 1e6);
   }
   if (const auto* v = get("log_format")) {
     if (*v != "text" && *v != "json") throw ConfigError("log_format: must be text or json");

@@ -49,6 +49,8 @@ struct ServeConfig {
   /// A job whose analysis process sends no heartbeat (one a second) for this long is
   /// killed and failed with that reason, seconds.
   int job_heartbeat_timeout_s = 60;
+  /// Tolerance of the automatic checks of a tower that has none of its own, mm.
+  double check_tolerance_mm = 10.0;
 };
 
 /// The keys a config file or TOWERSCAN_* variable may set.

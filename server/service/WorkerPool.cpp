@@ -3,7 +3,6 @@
 #include "api/Checks.h"
 #include "api/ReportJson.h"
 #include "api/Stations.h"
-#include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
 #include "engine/io/UnitsCheck.h"
@@ -115,7 +114,7 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       engine::StationsParams params;
       params.units = read.units;
       params.register_icp = scan->register_method == "icp";
-      params.icp.threads = options.analysis.threads;
+      params.icp.threads = options.execution.threads;
       stations = engine::readStations(stationFiles(station_rows, options), params);
       data = std::move(stations->data);
     }
@@ -132,8 +131,8 @@ void runJob(storage::Store& store, const storage::JobRow& job, const WorkerOptio
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
     }
     const engine::ScanAnalysis analysis =
-        engine::analyzeScan(std::move(data.cloud), options.analysis, boundary);
-    nlohmann::json doc = api::analysisJson(analysis, options.analysis);
+        engine::analyzeScan(std::move(data.cloud), options.analysis, options.execution, boundary);
+    nlohmann::json doc = api::analysisJson(analysis, options.analysis, options.execution);
     doc["read"] = {{"format", engine::formatName(data.format)},
                    {"header_points", data.header_points},
                    {"dropped_nonfinite", data.dropped_nonfinite},
@@ -184,7 +183,7 @@ std::vector<std::string> runJobArguments(const WorkerOptions& options) {
           "--data-dir",
           options.data_dir,
           "--threads",
-          std::to_string(options.analysis.threads),
+          std::to_string(options.execution.threads),
           "--progress-interval-ms",
           std::to_string(options.progress_interval_ms),
           "--parent-pid",
@@ -277,7 +276,7 @@ void WorkerPool::run(const storage::JobRow& job, JobRunner* runner) {
              done->state == storage::JobState::Cancelled) {
     // runCheck fails a check whose scan's last job failed or was cancelled, with the reason.
     for (const auto& check : store_.unfinishedChecks(job.scan_id)) {
-      (void)api::runCheck(store_, check, options_.analysis);
+      (void)api::runCheck(store_, check, options_.analysis, options_.execution);
     }
   }
 }
@@ -357,14 +356,18 @@ void WorkerPool::afterAnalysis(storage::Id scan_id) {
   std::lock_guard lock(checks_mutex_);
   for (const auto& [upper, lower] : store_.adjacentPairs(scan_id)) {
     if (!store_.checkExists(upper, lower)) {
-      const storage::Id id =
-          store_.createCheck(upper, lower, engine::AssemblyParams{}.tolerance_mm, true);
+      // The tower's tolerance as it is when the check is created (both scans are of it).
+      const auto scan = store_.scan(upper);
+      const auto tower = scan ? store_.tower(scan->tower) : std::nullopt;
+      const double tolerance =
+          tower && tower->tolerance_mm ? *tower->tolerance_mm : options_.check_tolerance_mm;
+      const storage::Id id = store_.createCheck(upper, lower, tolerance, true);
       log("assembly check " + std::to_string(id) + " created for scans " + std::to_string(upper) +
           " and " + std::to_string(lower));
     }
   }
   for (const auto& check : store_.unfinishedChecks(scan_id)) {
-    const auto done = api::runCheck(store_, check, options_.analysis);
+    const auto done = api::runCheck(store_, check, options_.analysis, options_.execution);
     log("assembly check " + std::to_string(done.id) + " " + done.state);
   }
 }

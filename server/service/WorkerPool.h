@@ -24,8 +24,12 @@ namespace towerscan::server {
 struct WorkerOptions {
   /// Jobs run at once.
   int workers = 1;
-  /// Engine parameters; `threads` is each job's thread count.
+  /// Engine parameters.
   engine::AnalysisParams analysis;
+  /// The seed, and each job's thread count.
+  engine::Execution execution;
+  /// Tolerance of the automatic checks of a tower without its own, mm.
+  double check_tolerance_mm = 10.0;
   /// Shortest interval between two progress writes to the database, ms.
   int progress_interval_ms = 250;
   /// Receives one line per job event (start, finish, failure).

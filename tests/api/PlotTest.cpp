@@ -69,17 +69,17 @@ Check makeCheck(const std::array<Eigen::Vector3d, 4>& moves) {
   upper_scan.scan = "3";
   ScanSummary lower_scan;
   lower_scan.scan = "4";
-  check.report = checkReportJson(upper_scan, upper, lower_scan, lower, report, params);
+  check.report = checkReportJson(upper_scan, upper, lower_scan, lower, report, params, {});
   check.report["id"] = 7;
   check.report["created_at"] = "2026-12-12T10:00:00.000Z";
   check.report["segments"] = {{"upper", {{"tower", "<T&1>"}, {"segment", "S13"}, {"order", 13}}},
                               {"lower", {{"tower", "<T&1>"}, {"segment", "S14"}, {"order", 14}}}};
   engine::ScanAnalysis a;
   a.upper = upper;
-  check.upper_face = analysisJson(a, params)["upper"];
+  check.upper_face = analysisJson(a, params, {})["upper"];
   engine::ScanAnalysis b;
   b.lower = lower;
-  check.lower_face = analysisJson(b, params)["lower"];
+  check.lower_face = analysisJson(b, params, {})["lower"];
   return check;
 }
 
@@ -283,7 +283,7 @@ TEST(PlotTest, FacePictureDrawsSampledPointsRingsAndLabelledCorners) {
   engine::ScanAnalysis a;
   a.upper = section(engine::FaceSide::Upper, kNoMoves);
   const engine::AnalysisParams params;
-  const json face = analysisJson(a, params)["upper"];
+  const json face = analysisJson(a, params, {})["upper"];
   std::vector<float> xy;
   for (int i = 0; i < 1000; ++i) {
     xy.push_back(static_cast<float>(50 + (i % 50) * 250));
@@ -318,7 +318,7 @@ TEST(PlotTest, FacePictureWithoutStoredPointsSaysSo) {
   a.lower = section(engine::FaceSide::Lower, kNoMoves);
   const engine::AnalysisParams params;
   const FacePlotCaption caption{"lower.ply", ""};
-  const std::string svg = facePlotSvg(analysisJson(a, params)["lower"], {}, caption);
+  const std::string svg = facePlotSvg(analysisJson(a, params, {})["lower"], {}, caption);
   EXPECT_TRUE(wellFormedXml(svg));
   EXPECT_NE(elementText(svg, "title").find("Lower end face · lower.ply"), std::string::npos);
   EXPECT_NE(elementText(svg, "title-points").find("not stored"), std::string::npos);

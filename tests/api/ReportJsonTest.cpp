@@ -53,7 +53,7 @@ TEST(ReportJson, FaceRoundTripsThroughAnalysisJson) {
   analysis.kept_points = 900000;
   analysis.upper = sampleFace(engine::FaceSide::Upper, 0.0);
   analysis.timings = {{"preprocess", 12.5, 1000000, 900000}};
-  const nlohmann::json doc = analysisJson(analysis, {});
+  const nlohmann::json doc = analysisJson(analysis, {}, {});
   EXPECT_TRUE(doc["lower"].is_null());
   EXPECT_DOUBLE_EQ(doc["timings_ms"]["preprocess"].get<double>(), 12.5);
   EXPECT_EQ(doc["method"]["contour"], "multiscale");
@@ -108,7 +108,7 @@ TEST(ReportJson, CheckReportJsonHasTheIssueShape) {
   site.mode = engine::PlacementMode::Site;
   const engine::AssemblyReport report = engine::checkAssembly(upper, lower, site);
   const ScanSummary n{"n.ply", {{"faces", 3.5, 100, 90}}, {"few outer walls"}};
-  const nlohmann::json doc = checkReportJson(n, upper, {"n1.ply", {}, {}}, lower, report, {});
+  const nlohmann::json doc = checkReportJson(n, upper, {"n1.ply", {}, {}}, lower, report, {}, {});
   EXPECT_EQ(doc["upper"]["scan"], "n.ply");
   EXPECT_EQ(doc["lower"]["scan"], "n1.ply");
   ASSERT_EQ(doc["upper"]["corners"]["bottom_left"].size(), 3U);
@@ -177,7 +177,7 @@ engine::ScanAnalysis sampleAnalysis(double shift_mm) {
 nlohmann::json stored(engine::ScanAnalysis analysis, const std::vector<std::string>& read) {
   analysis.warnings.erase(analysis.warnings.begin(),
                           analysis.warnings.begin() + static_cast<std::ptrdiff_t>(read.size()));
-  nlohmann::json doc = analysisJson(analysis, {});
+  nlohmann::json doc = analysisJson(analysis, {}, {});
   doc["read"] = {{"format", "ply"}, {"warnings", read}};
   return nlohmann::json::parse(doc.dump());
 }
@@ -192,8 +192,9 @@ TEST(ReportJson, CheckFromStoredAnalysesEqualsTheLiveOne) {
   const engine::AnalysisParams params;
 
   const engine::AssemblyReport live_report = engine::checkAssembly(*n.upper, *n1.lower, {});
-  const nlohmann::json live = checkReportJson(
-      scanSummary("n.ply", n), *n.upper, scanSummary("n1.ply", n1), *n1.lower, live_report, params);
+  const nlohmann::json live =
+      checkReportJson(scanSummary("n.ply", n), *n.upper, scanSummary("n1.ply", n1), *n1.lower,
+                      live_report, params, {});
 
   const nlohmann::json n_json = stored(n, {});
   const nlohmann::json n1_json = stored(n1, {"dropped 7 non-finite points"});
@@ -203,7 +204,7 @@ TEST(ReportJson, CheckFromStoredAnalysesEqualsTheLiveOne) {
   report.elapsed_ms = live_report.elapsed_ms;  // a timing, not a result
   nlohmann::json service =
       checkReportJson(scanSummaryFromJson("1", n_json), upper, scanSummaryFromJson("2", n1_json),
-                      lower, report, params);
+                      lower, report, params, {});
 
   EXPECT_EQ(service["upper"]["scan"], "1");
   EXPECT_EQ(service["lower"]["scan"], "2");

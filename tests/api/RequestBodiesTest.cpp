@@ -22,9 +22,24 @@ TEST(RequestBodiesTest, CheckRequestTakesTheScansAndTheTolerance) {
   const CheckRequest a = parseCheckRequest(R"({"upper_scan": 13, "lower_scan": 14})");
   EXPECT_EQ(a.upper_scan, 13);
   EXPECT_EQ(a.lower_scan, 14);
-  EXPECT_EQ(a.tolerance_mm, 10.0);
+  EXPECT_FALSE(a.tolerance_mm.has_value());  // the tower's, else the server's
   EXPECT_EQ(parseCheckRequest(R"({"upper_scan":1,"lower_scan":2,"tolerance_mm":2.5})").tolerance_mm,
             2.5);
+}
+
+TEST(RequestBodiesTest, TowerRequestTakesAToleranceOrNull) {
+  EXPECT_EQ(parseTowerRequest(R"({"tolerance_mm": 7.5})").tolerance_mm, 7.5);
+  EXPECT_FALSE(parseTowerRequest(R"({"tolerance_mm": null})").tolerance_mm.has_value());
+  for (const char* bad :
+       {R"({})", R"({"tolerance_mm": 0})", R"({"tolerance_mm": -1})", R"({"tolerance_mm": 1e999})",
+        R"({"tolerance_mm": "5"})", R"({"tolerance_mm": 5, "mode": "site"})", R"([5])"}) {
+    try {
+      (void)parseTowerRequest(bad);
+      ADD_FAILURE() << bad << " was taken";
+    } catch (const ApiError& e) {
+      EXPECT_EQ(e.status(), 400) << bad;
+    }
+  }
 }
 
 TEST(RequestBodiesTest, BadCheckBodiesAreClientErrors) {

@@ -94,7 +94,8 @@ Outcome fuzzCheckBody(const std::uint8_t* data, std::size_t size) {
     const api::CheckRequest request =
         api::parseCheckRequest(std::string_view(reinterpret_cast<const char*>(data), size));
     if (request.upper_scan <= 0 || request.lower_scan <= 0 ||
-        request.upper_scan == request.lower_scan || !(request.tolerance_mm > 0.0)) {
+        request.upper_scan == request.lower_scan ||
+        (request.tolerance_mm && !(*request.tolerance_mm > 0.0))) {
       throw std::logic_error("parseCheckRequest accepted an invalid request");
     }
     return Outcome::Accepted;

@@ -48,8 +48,8 @@ TEST(SeatingSynth, SeatedInPlaneErrorsMatchTruthAtEveryTurn) {
   synth.seed = 6;
   const SynthPair pair = synthesizePair(synth);
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
   ASSERT_TRUE(upper.upper.has_value());
   const auto expected = truthResiduals(pair);
   const Eigen::Vector3d design_x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
@@ -64,7 +64,7 @@ TEST(SeatingSynth, SeatedInPlaneErrorsMatchTruthAtEveryTurn) {
     motion.rotate(
         Eigen::AngleAxisd(tilt(rng) * M_PI / 180.0, Eigen::Vector3d(1.0, 0.3, 0.0).normalized()));
     motion.pretranslate(Eigen::Vector3d(km(rng), km(rng), 0.01 * km(rng)));
-    const ScanAnalysis lower = analyzeScan(moved(pair.lower.cloud, motion), params);
+    const ScanAnalysis lower = analyzeScan(moved(pair.lower.cloud, motion), params, run);
     ASSERT_TRUE(lower.lower.has_value()) << turn;
 
     AssemblyContext hints;

@@ -27,9 +27,9 @@ TEST(SeatingTruth, LeanAndPerpendicularityMatchTheSynthTruth) {
   ASSERT_GT(pair.upper.face.perpendicularity_mrad, 0.3);
 
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
-  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
   ASSERT_TRUE(upper.upper.has_value());
   ASSERT_TRUE(lower.lower.has_value());
   AssemblyContext hints;

@@ -10,7 +10,7 @@ namespace {
 
 std::string stageOfFailure(const Cloud& cloud, const ProgressFn& progress = {}) {
   try {
-    (void)analyzeScan(cloud, {}, progress);
+    (void)analyzeScan(cloud, {}, {}, progress);
   } catch (const Error& e) {
     return e.stage();
   }
@@ -41,7 +41,7 @@ TEST(AnalyzeBadInput, CancellingStopsAtTheStageBoundary) {
   for (int i = 0; i < 5000; ++i) cloud.points.emplace_back(float(i), float(i % 7), 0.0f);
   std::vector<std::string> seen;
   try {
-    (void)analyzeScan(cloud, {}, [&](std::string_view stage, double) {
+    (void)analyzeScan(cloud, {}, {}, [&](std::string_view stage, double) {
       seen.emplace_back(stage);
       return stage != "faces";
     });

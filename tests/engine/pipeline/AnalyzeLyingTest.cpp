@@ -23,7 +23,7 @@ SynthPair pairOf(bool upper_lying, bool dense_faces) {
 
 void expectRefusedAsLying(const Cloud& cloud, const AnalysisParams& params) {
   try {
-    (void)analyzeScan(cloud, params);
+    (void)analyzeScan(cloud, params, {.threads = 2});
     ADD_FAILURE() << "a lying segment was analysed, its corners untrusted";
   } catch (const Error& e) {
     EXPECT_EQ(e.stage(), "faces");
@@ -39,9 +39,8 @@ TEST(AnalyzeLying, ALyingSegmentIsRefusedWithTheReasonWithOrWithoutAnUpHint) {
     const SynthPair pair = pairOf(true, dense);
     ASSERT_TRUE(pair.upper.lying);
     AnalysisParams params;
-    params.threads = 2;
     expectRefusedAsLying(pair.upper.cloud, params);
-    params.up_hint = pair.upper.face.axis;
+    params.faces.axis.up_hint = pair.upper.face.axis;
     expectRefusedAsLying(pair.upper.cloud, params);
   }
 }
@@ -49,8 +48,8 @@ TEST(AnalyzeLying, ALyingSegmentIsRefusedWithTheReasonWithOrWithoutAnUpHint) {
 TEST(AnalyzeLying, TheSameSegmentStandingIsAnalysed) {
   const SynthPair pair = pairOf(false, false);
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis a = analyzeScan(pair.upper.cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis a = analyzeScan(pair.upper.cloud, params, run);
   ASSERT_TRUE(a.upper.has_value());
   for (const CornerName c : kCornerNames) {
     const auto i = static_cast<std::size_t>(c);

@@ -74,11 +74,10 @@ MemoryRun analyseDenseScan(std::size_t points) {
     auto& bytes = run.stage_bytes[stage];
     bytes = std::max(bytes, peakHeapBytes() - base);
   };
-  AnalysisParams params;
-  params.threads = 1;
+  const AnalysisParams params;
   resetPeakHeapBytes();
   const ScanAnalysis analysis =
-      analyzeScan(std::move(cloud), params, [&](std::string_view next, double) {
+      analyzeScan(std::move(cloud), params, {.threads = 1}, [&](std::string_view next, double) {
         close();
         stage = std::string(next);
         resetPeakHeapBytes();
@@ -133,10 +132,10 @@ TEST(AnalyzeMemory, ConsumingTheCloudGivesTheSameReport) {
   synth.seed = 7;
   const Cloud cloud = synthesizePair(synth).upper.cloud;
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis kept = analyzeScan(cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis kept = analyzeScan(cloud, params, run);
   Cloud consumed = cloud;
-  const ScanAnalysis in_place = analyzeScan(std::move(consumed), params);
+  const ScanAnalysis in_place = analyzeScan(std::move(consumed), params, run);
   EXPECT_EQ(in_place.kept_points, kept.kept_points);
   EXPECT_EQ(in_place.removed_fraction, kept.removed_fraction);
   ASSERT_TRUE(kept.upper.has_value());

@@ -19,9 +19,9 @@ class AnalyzeRealScans : public ::testing::TestWithParam<std::string> {};
 TEST_P(AnalyzeRealScans, FindsFacesOrRefusesNamingTheStage) {
   const ScanData scan = readScan(testing::realDataDir() / GetParam(), {.units = Units::Metres});
   AnalysisParams params;
-  params.threads = 2;
+  const Execution run{.threads = 2};
   try {
-    const ScanAnalysis analysis = analyzeScan(scan.cloud, params);
+    const ScanAnalysis analysis = analyzeScan(scan.cloud, params, run);
     EXPECT_TRUE(analysis.upper || analysis.lower);
     for (const auto* face : {&analysis.upper, &analysis.lower}) {
       if (!face->has_value()) continue;

@@ -18,13 +18,12 @@ void expectCornersWithin(std::size_t points, std::uint64_t seed, double bound_mm
   synth.threads = 2;
   const SynthPair pair = synthesizePair(synth);
   AnalysisParams params;
-  params.threads = 2;
-  params.seed = seed;
-  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
-  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  const Execution run{.seed = seed, .threads = 2};
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
   ASSERT_TRUE(upper.upper.has_value());
   ASSERT_TRUE(lower.lower.has_value());
-  EXPECT_GT(lower.denoise_leaf_mm, params.denoise_leaf_mm);
+  EXPECT_GT(lower.denoise_leaf_mm, params.voxel.min_leaf_mm);
   for (std::size_t c = 0; c < 4; ++c) {
     EXPECT_LT((upper.upper->corners[c].position_mm - pair.upper.face.corners_mm[c]).norm(),
               bound_mm);

@@ -20,8 +20,8 @@ SynthScan upperScan() {
 TEST(AnalyzeStages, PreprocessingSubStagesCarryTimeMemoryAndPoints) {
   const SynthScan scan = upperScan();
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis a = analyzeScan(scan.cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis a = analyzeScan(scan.cloud, params, run);
   std::map<std::string, StageTiming> by_name;
   for (const auto& t : a.timings) by_name[t.stage] = t;
   for (const char* stage : {"preprocess.voxel", "preprocess.denoise", "preprocess.map",
@@ -42,20 +42,20 @@ TEST(AnalyzeStages, PreprocessingSubStagesCarryTimeMemoryAndPoints) {
   EXPECT_GT(last, cloud_mib);
   // The budget raises the leaf far above 20 mm on a whole segment with its surroundings.
   EXPECT_GT(a.denoise_leaf_mm, 60.0);
-  EXPECT_LT(voxel.points_out, 2 * params.denoise_max_voxels);
+  EXPECT_LT(voxel.points_out, 2 * params.voxel.max_voxels);
 }
 
 TEST(AnalyzeStages, NoBudgetKeepsTheFixedLeaf) {
   const SynthScan scan = upperScan();
   AnalysisParams params;
-  params.threads = 2;
-  params.denoise_max_voxels = 0;
-  const ScanAnalysis fixed = analyzeScan(scan.cloud, params);
-  EXPECT_EQ(fixed.denoise_leaf_mm, params.denoise_leaf_mm);
+  const Execution run{.threads = 2};
+  params.voxel.max_voxels = 0;
+  const ScanAnalysis fixed = analyzeScan(scan.cloud, params, run);
+  EXPECT_EQ(fixed.denoise_leaf_mm, params.voxel.min_leaf_mm);
   ASSERT_TRUE(fixed.upper.has_value());
   // Both routes find the same corners to well under a millimetre.
-  params.denoise_max_voxels = AnalysisParams{}.denoise_max_voxels;
-  const ScanAnalysis budget = analyzeScan(scan.cloud, params);
+  params.voxel.max_voxels = AnalysisParams{}.voxel.max_voxels;
+  const ScanAnalysis budget = analyzeScan(scan.cloud, params, run);
   ASSERT_TRUE(budget.upper.has_value());
   for (std::size_t c = 0; c < 4; ++c)
     EXPECT_LT((fixed.upper->corners[c].position_mm - budget.upper->corners[c].position_mm).norm(),

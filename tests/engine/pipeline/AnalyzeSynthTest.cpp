@@ -21,9 +21,9 @@ SynthParams testPair(std::uint64_t seed) {
 void expectPairMatchesTruth(const SynthParams& synth) {
   const SynthPair pair = synthesizePair(synth);
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params);
-  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
+  const ScanAnalysis lower = analyzeScan(pair.lower.cloud, params, run);
   ASSERT_TRUE(upper.upper.has_value());
   ASSERT_TRUE(lower.lower.has_value());
   for (const CornerName c : kCornerNames) {

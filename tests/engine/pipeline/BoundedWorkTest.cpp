@@ -87,8 +87,8 @@ TEST(BoundedWork, TwiceAsDenseAFaceLeavesTheStagesPointCountsBounded) {
 TEST(BoundedWork, AnalysisReportsThePointsEachStageUsed) {
   const SynthScan scan = lowerScan(8.0);
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis a = analyzeScan(scan.cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis a = analyzeScan(scan.cloud, params, run);
   std::map<std::string, StageTiming> by_name;
   for (const auto& t : a.timings) by_name[t.stage] = t;
   ASSERT_TRUE(a.lower.has_value());

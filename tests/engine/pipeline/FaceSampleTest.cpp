@@ -15,9 +15,9 @@ TEST(FaceSample, BoundedEvenSampleOfTheFacePointsInThePlanFrame) {
   synth.seed = 1;
   const SynthPair pair = synthesizePair(synth);
   AnalysisParams params;
-  params.threads = 2;
+  const Execution run{.threads = 2};
   params.face_sample_points = 300;
-  const ScanAnalysis analysis = analyzeScan(pair.upper.cloud, params);
+  const ScanAnalysis analysis = analyzeScan(pair.upper.cloud, params, run);
   ASSERT_TRUE(analysis.upper.has_value());
   const FaceAnalysis& face = *analysis.upper;
   ASSERT_GT(face.face_points, 2u * params.face_sample_points);
@@ -42,7 +42,7 @@ TEST(FaceSample, BoundedEvenSampleOfTheFacePointsInThePlanFrame) {
   EXPECT_GT(max_x - min_x, 0.8 * face.length_mm);
 
   params.face_sample_points = 0;
-  EXPECT_TRUE(analyzeScan(pair.upper.cloud, params).upper->sample_mm.empty());
+  EXPECT_TRUE(analyzeScan(pair.upper.cloud, params, run).upper->sample_mm.empty());
 }
 
 }  // namespace

@@ -144,9 +144,9 @@ TEST_P(PerturbedStations, RecoverTheCornersWithinHalfAMillimetre) {
   }
   EXPECT_LT(largestDisplacement(cloud, scan.cloud), 0.5);
   AnalysisParams analysis;
-  analysis.threads = 2;
-  const ScanAnalysis truth = analyzeScan(scan.cloud, analysis);
-  const ScanAnalysis refined = analyzeScan(cloud, analysis);
+  const Execution run{.threads = 2};
+  const ScanAnalysis truth = analyzeScan(scan.cloud, analysis, run);
+  const ScanAnalysis refined = analyzeScan(cloud, analysis, run);
   ASSERT_TRUE(truth.upper.has_value());
   ASSERT_TRUE(refined.upper.has_value());
   for (std::size_t c = 0; c < 4; ++c) {

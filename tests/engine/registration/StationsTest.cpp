@@ -159,9 +159,9 @@ TEST_P(StationFilesAccuracy, FourPtxStationsInMetresGiveTheMergedPlyCorners) {
   EXPECT_EQ(merged.stations.size(), 4U);
 
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis from_ptx = analyzeScan(merged.data.cloud, params);
-  const ScanAnalysis from_ply = analyzeScan(readScan(dir / "merged.ply").cloud, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis from_ptx = analyzeScan(merged.data.cloud, params, run);
+  const ScanAnalysis from_ply = analyzeScan(readScan(dir / "merged.ply").cloud, params, run);
   const auto& a = upper ? from_ptx.upper : from_ptx.lower;
   const auto& b = upper ? from_ply.upper : from_ply.lower;
   ASSERT_TRUE(a.has_value());
@@ -226,9 +226,9 @@ StationsParams icpOnSparseStations(Units units) {
 
 void expectSameUpperCorners(const Cloud& refined, const Cloud& reference) {
   AnalysisParams params;
-  params.threads = 2;
-  const ScanAnalysis a = analyzeScan(refined, params);
-  const ScanAnalysis b = analyzeScan(reference, params);
+  const Execution run{.threads = 2};
+  const ScanAnalysis a = analyzeScan(refined, params, run);
+  const ScanAnalysis b = analyzeScan(reference, params, run);
   ASSERT_TRUE(a.upper.has_value());
   ASSERT_TRUE(b.upper.has_value());
   for (std::size_t c = 0; c < 4; ++c) {
