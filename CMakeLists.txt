@@ -16,7 +16,9 @@ endif()
 
 option(TOWERSCAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(TOWERSCAN_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -g1: line tables are all a sanitizer report needs; full debug info of the PCL and CGAL
+  # templates costs 60 % more compile time (Denoise.cpp: 82 s against 51 s of CPU, 25 MB against 11 MB).
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 option(TOWERSCAN_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang only)" OFF)
@@ -29,10 +31,14 @@ enable_testing()
 
 add_subdirectory(engine)
 add_subdirectory(storage)
+add_subdirectory(service)
 add_subdirectory(api)
 add_subdirectory(server)
 add_subdirectory(tests)
-add_subdirectory(bench)
+# Benchmarks print figures of the Release build; under the sanitizers they would only cost CI time.
+if(NOT TOWERSCAN_SANITIZE)
+  add_subdirectory(bench)
+endif()
 if(TOWERSCAN_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()

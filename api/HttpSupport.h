@@ -1,7 +1,7 @@
 #pragma once
 /// Small helpers shared by the HTTP handlers: JSON and problem answers, path and query
 /// parameters, and the lookups every scan route starts with. Failures throw ApiError,
-/// which the middleware in Http.cpp turns into application/problem+json.
+/// which api/Middleware.cpp turns into application/problem+json.
 
 #include "api/Problem.h"
 #include "storage/Store.h"
@@ -13,6 +13,10 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+
+namespace towerscan::service {
+struct StoredAnalysis;
+}  // namespace towerscan::service
 
 namespace towerscan::api {
 
@@ -43,7 +47,7 @@ storage::ScanRow requireScan(storage::Store& store, storage::Id id);
 /// "scan N is not analysed yet (job M is failed: …)".
 [[nodiscard]] std::string notAnalysedDetail(storage::Store& store, storage::Id scan_id);
 
-/// The stored analysis document; 404 for no scan, 409 while not analysed.
-[[nodiscard]] nlohmann::json storedAnalysis(storage::Store& store, storage::Id scan_id);
+/// The scan's stored analysis; 404 for no scan, 409 while not analysed.
+[[nodiscard]] service::StoredAnalysis requireAnalysis(storage::Store& store, storage::Id scan_id);
 
 }  // namespace towerscan::api

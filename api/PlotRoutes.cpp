@@ -3,6 +3,7 @@
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
 #include "api/Plot.h"
+#include "service/StoredAnalysis.h"
 
 #include <nlohmann/json.hpp>
 
@@ -16,15 +17,16 @@ using storage::Id;
 
 // One face of a stored analysis, or null when the scan has none stored.
 json storedFace(storage::Store& store, Id scan_id, const char* side) {
-  const auto text = store.analysis(scan_id);
-  if (!text) return nullptr;
-  return json::parse(*text).value(side, json());
+  const auto analysis = service::loadStoredAnalysis(store, scan_id);
+  if (!analysis) return nullptr;
+  return analysis->document.value(side, json());
 }
 
 std::string waitingDetail(const storage::CheckRow& check, const json& doc) {
   std::string detail = "assembly check " + std::to_string(check.id);
-  if (check.state == "failed") return detail + " failed: " + check.error.value_or("?");
-  detail += " is " + check.state;
+  if (check.state == storage::CheckState::Failed)
+    return detail + " failed: " + check.error.value_or("?");
+  detail += " is " + std::string(storage::checkStateName(check.state));
   std::string scans;
   for (const json& id : doc.value("waiting_for_scans", json::array()))
     scans += (scans.empty() ? "" : ", ") + id.dump();
@@ -39,7 +41,7 @@ void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Sto
   const auto check = store.check(id);
   if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
   const json doc = checkJson(store, *check);
-  if (check->state != "succeeded" || !check->report_json) {
+  if (check->state != storage::CheckState::Succeeded || !check->report_json) {
     Problem problem = makeProblem(409, waitingDetail(*check, doc));
     problem.instance = checkLink(id);
     sendProblem(res, problem);
@@ -55,8 +57,8 @@ void facePlot(const httplib::Request& req, httplib::Response& res, storage::Stor
   const Id id = idParam(req);
   const std::string side = req.matches[2];
   const storage::ScanRow scan = requireScan(store, id);
-  const json analysis = storedAnalysis(store, id);
-  if (analysis.value(side, json()).is_null()) {
+  const service::StoredAnalysis analysis = requireAnalysis(store, id);
+  if (!analysis.face(side)) {
     fail(404, "scan " + std::to_string(id) + " has no " + side + " end face");
   }
   const std::vector<float> sample = store.faceSample(id, side).value_or(std::vector<float>{});
@@ -64,7 +66,7 @@ void facePlot(const httplib::Request& req, httplib::Response& res, storage::Stor
       "tower " + scan.tower + ", segment " + scan.segment + ", scan " + std::to_string(id),
       scan.created_at};
   res.status = 200;
-  res.set_content(facePlotSvg(analysis.at(side), sample, caption), kSvgContentType);
+  res.set_content(facePlotSvg(analysis.document.at(side), sample, caption), kSvgContentType);
 }
 
 }  // namespace towerscan::api

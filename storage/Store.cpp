@@ -1,5 +1,7 @@
 #include "storage/Store.h"
 
+#include "storage/ScanFiles.h"
+
 #include <array>
 #include <cstring>
 #include <tuple>
@@ -11,6 +13,7 @@ constexpr const char* kNow = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 
 constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "succeeded", "failed",
                                                          "cancelled"};
+constexpr std::array<std::string_view, 3> kCheckStateNames = {"pending", "succeeded", "failed"};
 
 const std::string kScanColumns =
     "s.id, s.segment_id, t.name, g.name, g.\"order\", s.units, s.format, s.file_path, "
@@ -18,7 +21,7 @@ const std::string kScanColumns =
     "s.design_x FROM scans s JOIN segments g ON g.id = s.segment_id JOIN towers t ON t.id = "
     "g.tower_id ";
 
-ScanRow readScan(const Statement& s) {
+ScanRow toScanRow(const Statement& s) {
   ScanRow r;
   r.id = s.integer(0);
   r.segment_id = s.integer(1);
@@ -41,7 +44,7 @@ const std::string kJobColumns =
     "id, scan_id, state, stage, progress, error, attempts, cancel_requested, created_at, "
     "started_at, finished_at, updated_at FROM jobs ";
 
-JobRow readJob(const Statement& s) {
+JobRow toJobRow(const Statement& s) {
   JobRow r;
   r.id = s.integer(0);
   r.scan_id = s.integer(1);
@@ -68,13 +71,13 @@ const std::string kCheckColumns =
     " WHERE l.id = c.lower_scan) = c.lower_scan, c.mode, c.rule, c.contact_gap_mm "
     "FROM assembly_checks c ";
 
-CheckRow readCheck(const Statement& s) {
+CheckRow toCheckRow(const Statement& s) {
   CheckRow r;
   r.id = s.integer(0);
   r.upper_scan = s.integer(1);
   r.lower_scan = s.integer(2);
   r.tolerance_mm = s.real(3);
-  r.state = s.text(4);
+  r.state = parseCheckState(s.text(4)).value_or(CheckState::Failed);
   r.error = s.optionalText(5);
   r.report_json = s.optionalText(6);
   r.automatic = s.integer(7) != 0;
@@ -126,6 +129,16 @@ Id upsertSegment(Database& db, Id tower_id, const std::string& name,
   return s.integer(0);
 }
 
+/// The enumerator whose name (by position in `names`) is `name`.
+template <typename State, std::size_t N>
+std::optional<State> stateNamed(const std::array<std::string_view, N>& names,
+                                std::string_view name) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (names[i] == name) return static_cast<State>(i);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::string_view jobStateName(JobState state) {
@@ -133,10 +146,15 @@ std::string_view jobStateName(JobState state) {
 }
 
 std::optional<JobState> parseJobState(std::string_view name) {
-  for (std::size_t i = 0; i < kStateNames.size(); ++i) {
-    if (kStateNames[i] == name) return static_cast<JobState>(i);
-  }
-  return std::nullopt;
+  return stateNamed<JobState>(kStateNames, name);
+}
+
+std::string_view checkStateName(CheckState state) {
+  return kCheckStateNames[static_cast<int>(state)];
+}
+
+std::optional<CheckState> parseCheckState(std::string_view name) {
+  return stateNamed<CheckState>(kCheckStateNames, name);
 }
 
 Store::Lease::Lease(Store& s) : store(s) {
@@ -163,12 +181,40 @@ Store::Store(std::filesystem::path db_path, Durability durability)
 
 Store::~Store() = default;
 
-std::pair<Id, Id> Store::createScan(
-    const NewScan& scan, const std::function<std::string(Id)>& place_file,
-    const std::function<std::pair<int, std::string>(Id, Id)>& respond,
-    const std::function<std::vector<StationFileRow>(Id)>& place_stations) {
-  return with([&](Database& db) {
+namespace {
+
+// The first scan under an idempotency key, with its job (a scan has the one job its
+// upload queued).
+std::optional<ScanCreation> findKey(Database& db, const std::string& key, std::string* sha256) {
+  Statement s(db,
+              "SELECT s.id, j.id, s.sha256 FROM scans s JOIN jobs j ON j.scan_id = s.id "
+              "WHERE s.idempotency_key = ? ORDER BY j.id LIMIT 1");
+  s.bind(1, key);
+  if (!s.step()) return std::nullopt;
+  if (sha256) *sha256 = s.text(2);
+  return ScanCreation{ScanCreation::Outcome::Replayed, s.integer(0), s.integer(1)};
+}
+
+// Moves a received file to a stored path and returns the path.
+std::string place(UploadFile& file, const DataDir& data, std::string stored) {
+  file.moveTo(data.resolve(stored));
+  return stored;
+}
+
+}  // namespace
+
+ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
+                               const ReceivedFiles& files) {
+  const ScanCreation creation = with([&](Database& db) {
     Transaction tx(db);
+    // Inside the write transaction: of two uploads under one key, the second sees the first.
+    if (scan.idempotency_key) {
+      std::string first_sha256;
+      if (auto first = findKey(db, *scan.idempotency_key, &first_sha256)) {
+        if (first_sha256 != scan.sha256) first->outcome = ScanCreation::Outcome::Conflict;
+        return *first;
+      }
+    }
     const Id tower_id = upsertTower(db, scan.tower);
     const Id segment_id = upsertSegment(db, tower_id, scan.segment, scan.order);
     Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
@@ -193,46 +239,47 @@ std::pair<Id, Id> Store::createScan(
         .bind(1, scan_id)
         .run();
     const Id job_id = db.lastInsertId();
-    const auto [status, body] = respond(scan_id, job_id);
-    const std::string path = place_file(scan_id);
-    Statement(db,
-              "UPDATE scans SET file_path = ?, response_status = ?, response_body = ? "
-              "WHERE id = ?")
-        .bind(1, path)
-        .bind(2, status)
-        .bind(3, body)
-        .bind(4, scan_id)
+    Statement(db, "UPDATE scans SET file_path = ? WHERE id = ?")
+        .bind(1, place(*files.scan, data, DataDir::storedScanPath(scan_id, scan.format)))
+        .bind(2, scan_id)
         .run();
-    if (place_stations) {
-      for (const StationFileRow& row : place_stations(scan_id)) {
-        Statement(db,
-                  "INSERT INTO station_files (scan_id, idx, path, format, original_name, "
-                  "size_bytes, sha256, transform_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
-            .bind(1, scan_id)
-            .bind(2, row.index)
-            .bind(3, row.path)
-            .bind(4, row.format)
-            .bind(5, row.original_name)
-            .bind(6, row.size_bytes)
-            .bind(7, row.sha256)
-            .bind(8, row.transform_json)
-            .run();
+    for (StationFileRow row : files.stations) {
+      if (row.index == 1) {
+        row.path = DataDir::storedScanPath(scan_id, row.format);
+      } else {
+        // Station N's file is <id>.sN.<format> (appended: GCC 12 flags "s" + string).
+        std::string extension(1, 's');
+        extension += std::to_string(row.index);
+        extension += '.';
+        extension += row.format;
+        row.path = place(*files.station_files.at(static_cast<std::size_t>(row.index - 2)), data,
+                         DataDir::storedScanPath(scan_id, extension));
       }
+      Statement(db,
+                "INSERT INTO station_files (scan_id, idx, path, format, original_name, "
+                "size_bytes, sha256, transform_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
+          .bind(1, scan_id)
+          .bind(2, row.index)
+          .bind(3, row.path)
+          .bind(4, row.format)
+          .bind(5, row.original_name)
+          .bind(6, row.size_bytes)
+          .bind(7, row.sha256)
+          .bind(8, row.transform ? std::optional(transformColumn(*row.transform)) : std::nullopt)
+          .run();
     }
     tx.commit();
-    return std::pair{scan_id, job_id};
+    return ScanCreation{ScanCreation::Outcome::Created, scan_id, job_id};
   });
+  if (creation.outcome == ScanCreation::Outcome::Created) {
+    files.scan->keep();
+    for (UploadFile* file : files.station_files) file->keep();
+  }
+  return creation;
 }
 
-std::optional<StoredResponse> Store::responseForKey(const std::string& key) {
-  return with([&](Database& db) -> std::optional<StoredResponse> {
-    Statement s(db,
-                "SELECT response_status, response_body, id FROM scans "
-                "WHERE idempotency_key = ?");
-    s.bind(1, key);
-    if (!s.step()) return std::nullopt;
-    return StoredResponse{static_cast<int>(s.integer(0)), s.text(1), s.integer(2)};
-  });
+std::optional<ScanCreation> Store::scanForKey(const std::string& key) {
+  return with([&](Database& db) { return findKey(db, key, nullptr); });
 }
 
 std::optional<ScanRow> Store::scan(Id id) {
@@ -240,7 +287,7 @@ std::optional<ScanRow> Store::scan(Id id) {
     Statement s(db, "SELECT " + kScanColumns + "WHERE s.id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
-    return readScan(s);
+    return toScanRow(s);
   });
 }
 
@@ -249,7 +296,7 @@ std::vector<ScanRow> Store::scansOfSegment(Id segment_id) {
     Statement s(db, "SELECT " + kScanColumns + "WHERE s.segment_id = ? ORDER BY s.id");
     s.bind(1, segment_id);
     std::vector<ScanRow> rows;
-    while (s.step()) rows.push_back(readScan(s));
+    while (s.step()) rows.push_back(toScanRow(s));
     return rows;
   });
 }
@@ -269,7 +316,7 @@ std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
       r.original_name = s.optionalText(3);
       r.size_bytes = s.integer(4);
       r.sha256 = s.text(5);
-      r.transform_json = s.optionalText(6);
+      if (const auto transform = s.optionalText(6)) r.transform = transformFromColumn(*transform);
       rows.push_back(std::move(r));
     }
     return rows;
@@ -366,7 +413,7 @@ std::optional<JobRow> Store::job(Id id) {
     Statement s(db, "SELECT " + kJobColumns + "WHERE id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
-    return readJob(s);
+    return toJobRow(s);
   });
 }
 
@@ -375,7 +422,7 @@ std::optional<JobRow> Store::latestJobOfScan(Id scan_id) {
     Statement s(db, "SELECT " + kJobColumns + "WHERE scan_id = ? ORDER BY id DESC LIMIT 1");
     s.bind(1, scan_id);
     if (!s.step()) return std::nullopt;
-    return readJob(s);
+    return toJobRow(s);
   });
 }
 
@@ -391,7 +438,7 @@ std::vector<JobRow> Store::jobs(std::optional<JobState> state, std::int64_t limi
     }
     s.bind(2, limit).bind(3, offset);
     std::vector<JobRow> rows;
-    while (s.step()) rows.push_back(readJob(s));
+    while (s.step()) rows.push_back(toJobRow(s));
     return rows;
   });
 }
@@ -418,7 +465,7 @@ std::optional<JobRow> Store::claimNextJob() {
                         "ORDER BY id LIMIT 1) RETURNING " +
                         kJobColumns.substr(0, kJobColumns.find(" FROM")));
     if (!s.step()) return std::nullopt;
-    JobRow row = readJob(s);
+    JobRow row = toJobRow(s);
     s.run();
     return row;
   });
@@ -658,7 +705,7 @@ std::optional<CheckRow> Store::check(Id id) {
     Statement s(db, "SELECT " + kCheckColumns + "WHERE c.id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
-    return readCheck(s);
+    return toCheckRow(s);
   });
 }
 
@@ -670,7 +717,7 @@ std::vector<CheckRow> Store::checksOfTower(Id tower_id) {
                     "WHERE g.tower_id = ? ORDER BY c.id");
     s.bind(1, tower_id);
     std::vector<CheckRow> rows;
-    while (s.step()) rows.push_back(readCheck(s));
+    while (s.step()) rows.push_back(toCheckRow(s));
     return rows;
   });
 }
@@ -682,7 +729,7 @@ std::vector<CheckRow> Store::unfinishedChecks(Id scan_id) {
                         "ORDER BY c.id");
     s.bind(1, scan_id);
     std::vector<CheckRow> rows;
-    while (s.step()) rows.push_back(readCheck(s));
+    while (s.step()) rows.push_back(toCheckRow(s));
     return rows;
   });
 }

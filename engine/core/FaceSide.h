@@ -1,5 +1,5 @@
 #pragma once
-/// Which end face of a segment: its upper (towards N+1) or lower one.
+/// Which end face of a segment: shared by the face extraction and the analysis.
 
 namespace towerscan::engine {
 

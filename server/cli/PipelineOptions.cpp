@@ -1,6 +1,5 @@
 #include "server/cli/PipelineOptions.h"
 
-#include "api/AnalysisParamTable.h"
 #include "api/Stations.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
@@ -8,6 +7,8 @@
 #include "engine/io/UnitsCheck.h"
 #include "engine/registration/Stations.h"
 #include "server/cli/Validators.h"
+#include "service/AnalysisParamTable.h"
+#include "service/StationsJson.h"
 
 #include <thread>
 #include <utility>
@@ -35,7 +36,7 @@ void addPipelineOptions(CLI::App& command, PipelineOptions& options) {
           [](std::string& assignment) {
             engine::AnalysisParams scratch;
             try {
-              api::setAnalysisParam(scratch, assignment);
+              service::setAnalysisParam(scratch, assignment);
             } catch (const engine::Error& e) {
               return std::string(e.what());
             }
@@ -62,7 +63,7 @@ engine::AnalysisParams analysisParams(const PipelineOptions& options) {
                                                        : engine::ContourMethod::MultiscaleAlpha;
   params.corner_method = options.corners == "extremum" ? engine::CornerMethod::Extremum
                                                        : engine::CornerMethod::LineFit;
-  for (const auto& assignment : options.params) api::setAnalysisParam(params, assignment);
+  for (const auto& assignment : options.params) service::setAnalysisParam(params, assignment);
   return params;
 }
 
@@ -154,7 +155,7 @@ StationsAnalysis readAndAnalyzeStations(const std::vector<std::string>& scans,
   for (const auto& w : analysis.warnings) progress.note(prefix + "warning: " + w);
   analysis.warnings.insert(analysis.warnings.begin(), scan.data.warnings.begin(),
                            scan.data.warnings.end());
-  return {std::move(analysis), api::stationsJson(scan)};
+  return {std::move(analysis), service::stationsJson(scan)};
 }
 
 }  // namespace towerscan::server

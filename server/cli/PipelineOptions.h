@@ -3,7 +3,7 @@
 
 #include "engine/io/ScanReader.h"
 #include "engine/pipeline/Analyze.h"
-#include "server/cli/Progress.h"
+#include "server/cli/Console.h"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -24,7 +24,7 @@ struct PipelineOptions {
   /// 0 means every hardware thread.
   int threads = 0;
   std::uint64_t seed = 1;
-  /// NAME=VALUE settings of analysis parameters (api::setAnalysisParam).
+  /// NAME=VALUE settings of analysis parameters (service::setAnalysisParam).
   std::vector<std::string> params;
   bool json = false;
   /// Station refinement: "none" or "icp".
