@@ -14,41 +14,13 @@ namespace {
 
 using storage::Id;
 
-// The body text within max_json_bytes; api/RequestBodies parses it.
-std::string readJsonBody(const httplib::ContentReader& reader, const ApiContext& ctx) {
-  std::string text;
-  bool too_large = false;
-  std::uint64_t seen = 0;
-  const bool ok = reader([&](const char* data, std::size_t size) {
-    seen += size;
-    if (too_large || text.size() + size > ctx.options.max_json_bytes) {
-      // Read on for a while, so a client still sending gets to read the 413.
-      too_large = true;
-      text.clear();
-      return seen <= kMaxDrainBytes;
-    }
-    text.append(data, size);
-    return true;
-  });
-  if (too_large) {
-    fail(413, "the JSON body exceeds " + std::to_string(ctx.options.max_json_bytes) + " bytes");
-  }
-  if (!ok) fail(400, "the body was interrupted");
-  return text;
-}
-
 }  // namespace
 
 void createCheck(const httplib::Request& req, httplib::Response& res,
                  const httplib::ContentReader& reader, ApiContext& ctx) {
-  // A browser sends text/plain across sites without asking (a CORS "simple" request).
-  if (!isJsonMediaType(req.get_header_value("Content-Type"))) {
-    fail(415, "the body must be sent as Content-Type: application/json");
-  }
-  const CheckRequest request = parseCheckRequest(readJsonBody(reader, ctx));
+  const CheckRequest request = parseCheckRequest(readJsonBody(req, reader, ctx));
   const Id upper = request.upper_scan;
   const Id lower = request.lower_scan;
-  const double tolerance = request.tolerance_mm;
   std::vector<storage::ScanRow> scans;
   for (const Id id : {upper, lower}) {
     const auto scan = ctx.store.scan(id);
@@ -60,6 +32,8 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
                   "\" and scan " + std::to_string(lower) + " of tower \"" + scans[1].tower +
                   "\": a check pairs two segments of one tower");
   }
+  const double tolerance = request.tolerance_mm.value_or(
+      service::towerTolerance(ctx.store, scans[0].tower, ctx.options.check_tolerance_mm));
   if (scans[0].segment_id == scans[1].segment_id) {
     fail(422, "scans " + std::to_string(upper) + " and " + std::to_string(lower) +
                   " are both of segment \"" + scans[0].segment +
@@ -67,8 +41,8 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
   }
   const Id id = ctx.store.createCheck(upper, lower, tolerance, false,
                                       {request.mode, request.rule, request.contact_gap_mm});
-  const storage::CheckRow check =
-      service::runCheck(ctx.store, *ctx.store.check(id), ctx.options.analysis);
+  const storage::CheckRow check = service::runCheck(ctx.store, *ctx.store.check(id),
+                                                    ctx.options.analysis, ctx.options.execution);
   res.set_header("Location", checkLink(id));
   if (check.state == storage::CheckState::Failed) {
     Problem problem = makeProblem(422, check.error.value_or("the check failed"));

@@ -73,6 +73,7 @@ HandlerTable handlers() {
       {{Method::Delete, "/api/v1/jobs/{id}"}, cancelJob},
       {{Method::Post, "/api/v1/jobs/{id}/retry"}, retryJob},
       {{Method::Get, "/api/v1/towers"}, listTowers},
+      {{Method::Put, "/api/v1/towers/{tower}"}, putTower},
       {{Method::Get, "/api/v1/towers/{tower}/segments"}, listSegments},
       {{Method::Get, "/api/v1/towers/{tower}/assembly-checks"}, listTowerChecks},
       {{Method::Post, "/api/v1/assembly-checks"}, createCheck},

@@ -386,4 +386,31 @@ void installMiddleware(httplib::Server& server, ApiContext& ctx, Handler bodyles
   });
 }
 
+std::string readJsonBody(const httplib::Request& req, const httplib::ContentReader& reader,
+                         const ApiContext& ctx) {
+  // A browser sends text/plain across sites without asking (a CORS "simple" request).
+  if (!isJsonMediaType(req.get_header_value("Content-Type"))) {
+    fail(415, "the body must be sent as Content-Type: application/json");
+  }
+  std::string text;
+  bool too_large = false;
+  std::uint64_t seen = 0;
+  const bool ok = reader([&](const char* data, std::size_t size) {
+    seen += size;
+    if (too_large || text.size() + size > ctx.options.max_json_bytes) {
+      // Read on for a while, so a client still sending gets to read the 413.
+      too_large = true;
+      text.clear();
+      return seen <= kMaxDrainBytes;
+    }
+    text.append(data, size);
+    return true;
+  });
+  if (too_large) {
+    fail(413, "the JSON body exceeds " + std::to_string(ctx.options.max_json_bytes) + " bytes");
+  }
+  if (!ok) fail(400, "the body was interrupted");
+  return text;
+}
+
 }  // namespace towerscan::api

@@ -26,6 +26,11 @@ void countBytesIn(std::uint64_t bytes);
 /// the body; failures become problem documents.
 [[nodiscard]] httplib::Server::HandlerWithContentReader withBody(Handler handler, ApiContext& ctx);
 
+/// A JSON request's body text within max_json_bytes (413 beyond, 415 for another media type);
+/// api/RequestBodies parses it.
+[[nodiscard]] std::string readJsonBody(const httplib::Request& req,
+                                       const httplib::ContentReader& reader, const ApiContext& ctx);
+
 /// Installs the pre-routing, exception, error and logging hooks. `bodyless_retry` serves
 /// POST /api/v1/jobs/{id}/retry sent without body framing, which other POSTs are refused for.
 void installMiddleware(httplib::Server& server, ApiContext& ctx, Handler bodyless_retry);

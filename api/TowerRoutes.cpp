@@ -2,7 +2,11 @@
 
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
+#include "api/Middleware.h"
+#include "api/RequestBodies.h"
 #include "api/ScanJson.h"
+#include "api/Text.h"
+#include "service/Checks.h"
 
 #include <nlohmann/json.hpp>
 
@@ -39,20 +43,38 @@ std::string towerLink(const std::string& name) {
   return "/api/v1/towers/" + encodePathSegment(name);
 }
 
+json towerToleranceJson(const storage::TowerRow& tower, const ApiContext& ctx) {
+  return {{"tolerance_mm", tower.tolerance_mm.value_or(ctx.options.check_tolerance_mm)},
+          {"tolerance_source", tower.tolerance_mm ? "tower" : "server"}};
+}
+
 }  // namespace
 
 void listTowers(const httplib::Request&, httplib::Response& res, const httplib::ContentReader&,
                 ApiContext& ctx) {
   json towers = json::array();
   for (const auto& t : ctx.store.towers()) {
-    towers.push_back({{"name", t.name},
-                      {"segments", t.segments},
-                      {"created_at", t.created_at},
-                      {"links",
-                       {{"segments", towerLink(t.name) + "/segments"},
-                        {"assembly_checks", towerLink(t.name) + "/assembly-checks"}}}});
+    json tower = {{"name", t.name},
+                  {"segments", t.segments},
+                  {"created_at", t.created_at},
+                  {"links",
+                   {{"segments", towerLink(t.name) + "/segments"},
+                    {"assembly_checks", towerLink(t.name) + "/assembly-checks"}}}};
+    tower.update(towerToleranceJson(t, ctx));
+    towers.push_back(std::move(tower));
   }
   sendJson(res, 200, {{"towers", towers}});
+}
+
+void putTower(const httplib::Request& req, httplib::Response& res,
+              const httplib::ContentReader& reader, ApiContext& ctx) {
+  const std::string name = towerParam(req);
+  if (const std::string problem = nameProblem("tower", name); !problem.empty()) fail(400, problem);
+  const TowerRequest request = parseTowerRequest(readJsonBody(req, reader, ctx));
+  const storage::TowerRow tower = ctx.store.setTowerTolerance(name, request.tolerance_mm);
+  json doc = {{"name", tower.name}, {"segments", tower.segments}, {"created_at", tower.created_at}};
+  doc.update(towerToleranceJson(tower, ctx));
+  sendJson(res, 200, doc);
 }
 
 void listSegments(const httplib::Request& req, httplib::Response& res,

@@ -39,15 +39,15 @@ int main(int argc, char** argv) {
   const int threads = static_cast<int>(arg(5, 2));
   const int repeat = static_cast<int>(arg(6, 5));
   tower.scan.threads = threads;
-  AnalysisParams params;
-  params.threads = threads;
+  const AnalysisParams params;
+  const Execution run{.threads = threads};
 
   std::vector<ScanAnalysis> analyses(tower.segments);
   std::vector<std::string> problems(tower.segments);
   const double synth_start = cpuMs();
   const TowerSynthTruth truth = synthesizeTower(tower, [&](std::size_t k, SynthScan&& scan) {
     try {
-      analyses[k] = analyzeScan(std::move(scan.cloud), params);
+      analyses[k] = analyzeScan(std::move(scan.cloud), params, run);
     } catch (const std::exception& e) {
       problems[k] = e.what();
     }

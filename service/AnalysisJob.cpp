@@ -103,7 +103,7 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
       engine::StationsParams params;
       params.units = read.units;
       params.register_icp = scan->register_method == "icp";
-      params.icp.threads = options.analysis.threads;
+      params.icp.threads = options.execution.threads;
       stations = engine::readStations(stationFiles(station_rows, options.data_dir), params);
       data = std::move(stations->data);
     }
@@ -120,9 +120,9 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
     }
     const engine::ScanAnalysis analysis =
-        engine::analyzeScan(std::move(data.cloud), options.analysis, boundary);
-    const std::string record =
-        storedAnalysisText(analysis, options.analysis, data, stations ? &*stations : nullptr);
+        engine::analyzeScan(std::move(data.cloud), options.analysis, options.execution, boundary);
+    const std::string record = storedAnalysisText(analysis, options.analysis, options.execution,
+                                                  data, stations ? &*stations : nullptr);
     // Before the job shows succeeded, so that its stage timings are counted by then.
     if (options.stage_finished) {
       for (const auto& t : analysis.timings) options.stage_finished(t.stage, t.elapsed_ms);

@@ -15,8 +15,10 @@
 namespace towerscan::service {
 
 struct JobOptions {
-  /// Engine parameters; `threads` is each job's thread count.
+  /// Engine parameters.
   engine::AnalysisParams analysis;
+  /// The seed, and each job's thread count.
+  engine::Execution execution;
   /// Shortest interval between two progress writes to the database, ms.
   int progress_interval_ms = 250;
   /// Receives one line per job event (finish, failure).

@@ -64,7 +64,8 @@ engine::AssemblyParams assemblyParams(const storage::CheckRow& check) {
 }
 
 storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check,
-                           const engine::AnalysisParams& params) {
+                           const engine::AnalysisParams& params,
+                           const engine::Execution& execution) {
   const auto upper_text = store.analysis(check.upper_scan);
   const auto lower_text = store.analysis(check.lower_scan);
   if (!upper_text || !lower_text) {
@@ -110,8 +111,8 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
     }
     const engine::AssemblyReport report =
         engine::checkAssembly(upper_face, lower_face, assemblyParams(check), context);
-    const nlohmann::json doc =
-        checkReportJson(upper.summary, upper_face, lower.summary, lower_face, report, params);
+    const nlohmann::json doc = checkReportJson(upper.summary, upper_face, lower.summary, lower_face,
+                                               report, params, execution);
     store.finishCheck(check.id, doc.dump());
   } catch (const engine::Error& e) {
     store.failCheck(check.id, e.what());
@@ -121,11 +122,20 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
   return store.check(check.id).value_or(check);
 }
 
-void createAutomaticChecks(storage::Store& store, storage::Id scan_id, double tolerance_mm,
+double towerTolerance(storage::Store& store, const std::string& tower, double default_mm) {
+  const auto row = store.tower(tower);
+  return row && row->tolerance_mm ? *row->tolerance_mm : default_mm;
+}
+
+void createAutomaticChecks(storage::Store& store, storage::Id scan_id, double default_tolerance_mm,
                            const CheckLog& log) {
   for (const auto& [upper, lower] : store.adjacentPairs(scan_id)) {
     if (!store.checkExists(upper, lower)) {
-      const storage::Id id = store.createCheck(upper, lower, tolerance_mm, true);
+      // The tower's tolerance as it is when the check is created (both scans are of it).
+      const auto scan = store.scan(upper);
+      const double tolerance =
+          scan ? towerTolerance(store, scan->tower, default_tolerance_mm) : default_tolerance_mm;
+      const storage::Id id = store.createCheck(upper, lower, tolerance, true);
       if (log)
         log("assembly check " + std::to_string(id) + " created for scans " + std::to_string(upper) +
             " and " + std::to_string(lower));
@@ -134,9 +144,10 @@ void createAutomaticChecks(storage::Store& store, storage::Id scan_id, double to
 }
 
 void runUnfinishedChecks(storage::Store& store, storage::Id scan_id,
-                         const engine::AnalysisParams& params, const CheckLog& log) {
+                         const engine::AnalysisParams& params, const engine::Execution& execution,
+                         const CheckLog& log) {
   for (const auto& check : store.unfinishedChecks(scan_id)) {
-    const auto done = runCheck(store, check, params);
+    const auto done = runCheck(store, check, params, execution);
     if (log)
       log("assembly check " + std::to_string(done.id) + " " +
           std::string(storage::checkStateName(done.state)));

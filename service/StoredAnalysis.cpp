@@ -5,9 +5,10 @@
 namespace towerscan::service {
 
 std::string storedAnalysisText(const engine::ScanAnalysis& analysis,
-                               const engine::AnalysisParams& params, const engine::ScanData& read,
+                               const engine::AnalysisParams& params,
+                               const engine::Execution& execution, const engine::ScanData& read,
                                const engine::StationsScan* stations) {
-  nlohmann::json doc = analysisJson(analysis, params);
+  nlohmann::json doc = analysisJson(analysis, params, execution);
   doc["read"] = {{"format", engine::formatName(read.format)},
                  {"header_points", read.header_points},
                  {"dropped_nonfinite", read.dropped_nonfinite},

@@ -35,6 +35,7 @@ struct StoredAnalysis {
 /// for a multi-station scan, its "stations" section (`stations` null for one file).
 [[nodiscard]] std::string storedAnalysisText(const engine::ScanAnalysis& analysis,
                                              const engine::AnalysisParams& params,
+                                             const engine::Execution& execution,
                                              const engine::ScanData& read,
                                              const engine::StationsScan* stations);
 

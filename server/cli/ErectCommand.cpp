@@ -6,8 +6,8 @@
 #include "engine/assembly/ErectionCorrections.h"
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
-#include "server/cli/PipelineOptions.h"
 #include "server/cli/Console.h"
+#include "server/cli/PipelineOptions.h"
 #include "server/cli/Validators.h"
 
 #include <cstdio>
@@ -174,6 +174,7 @@ void registerErectCommand(CLI::App& app, int& exit_code) {
     for (std::size_t i = 0; i < o.design_x.size(); ++i) design_x[i] = parseDirection(o.design_x[i]);
     try {
       const engine::AnalysisParams params = analysisParams(o.pipeline);
+      const engine::Execution run = execution(o.pipeline);
       Progress progress("erect", verbosity(app));
       std::vector<engine::ScanAnalysis> analyses(o.scans.size());
       std::vector<engine::ErectionSegment> segments(o.scans.size());
@@ -185,7 +186,7 @@ void registerErectCommand(CLI::App& app, int& exit_code) {
         s.design_x = design_x[i];
         try {
           analyses[i] =
-              readAndAnalyzeStations({o.scans[i]}, o.pipeline, params, progress, o.scans[i],
+              readAndAnalyzeStations({o.scans[i]}, o.pipeline, params, run, progress, o.scans[i],
                                      static_cast<double>(i) / n, static_cast<double>(i + 1) / n)
                   .analysis;
           s.analysis = &analyses[i];

@@ -16,7 +16,7 @@ std::vector<std::string> runJobArguments(const WorkerOptions& options) {
           "--data-dir",
           options.data_dir,
           "--threads",
-          std::to_string(options.analysis.threads),
+          std::to_string(options.execution.threads),
           "--progress-interval-ms",
           std::to_string(options.progress_interval_ms),
           "--parent-pid",
@@ -108,7 +108,8 @@ void WorkerPool::run(const storage::JobRow& job, JobRunner* runner) {
   } else if (done->state == storage::JobState::Failed ||
              done->state == storage::JobState::Cancelled) {
     // runCheck fails a check whose scan's last job failed or was cancelled, with the reason.
-    service::runUnfinishedChecks(store_, job.scan_id, options_.analysis, nullptr);
+    service::runUnfinishedChecks(store_, job.scan_id, options_.analysis, options_.execution,
+                                 nullptr);
   }
 }
 
@@ -186,8 +187,8 @@ void WorkerPool::afterAnalysis(storage::Id scan_id) {
   // One worker at a time, so two neighbours finishing together create one check, not two.
   std::lock_guard lock(checks_mutex_);
   const service::CheckLog to_log = [this](const std::string& line) { log(line); };
-  service::createAutomaticChecks(store_, scan_id, engine::AssemblyParams{}.tolerance_mm, to_log);
-  service::runUnfinishedChecks(store_, scan_id, options_.analysis, to_log);
+  service::createAutomaticChecks(store_, scan_id, options_.check_tolerance_mm, to_log);
+  service::runUnfinishedChecks(store_, scan_id, options_.analysis, options_.execution, to_log);
 }
 
 }  // namespace towerscan::server

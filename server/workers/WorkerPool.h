@@ -26,6 +26,8 @@ namespace towerscan::server {
 struct WorkerOptions : service::JobOptions {
   /// Jobs run at once.
   int workers = 1;
+  /// Tolerance of the automatic checks of a tower without its own, mm.
+  double check_tolerance_mm = 10.0;
   /// When set, the program run as each job's child process (the server's own binary,
   /// /proc/self/exe); empty runs the job on the worker thread.
   std::string executable;

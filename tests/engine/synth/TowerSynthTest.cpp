@@ -66,11 +66,12 @@ TEST(TowerSynth, TheTruthChainsTheFaceTilts) {
 
 TEST(TowerSynth, TheErectionOfItsScansLandsOnTheTruth) {
   const TowerSynthParams p = small(3);
-  AnalysisParams params;
-  params.threads = 2;
+  const AnalysisParams params;
+  const Execution run{.threads = 2};
   std::vector<ScanAnalysis> analyses(p.segments);
-  const TowerSynthTruth t = synthesizeTower(
-      p, [&](std::size_t k, SynthScan&& scan) { analyses[k] = analyzeScan(scan.cloud, params); });
+  const TowerSynthTruth t = synthesizeTower(p, [&](std::size_t k, SynthScan&& scan) {
+    analyses[k] = analyzeScan(scan.cloud, params, run);
+  });
   std::vector<ErectionSegment> segments(p.segments);
   for (std::size_t k = 0; k < p.segments; ++k) {
     segments[k] = {std::to_string(k), static_cast<long>(k + 1), &analyses[k], "", t.design_x[k]};
