@@ -9,21 +9,15 @@
 
 #include "engine/assembly/HeightPlane.h"
 #include "engine/core/Error.h"
+#include "engine/core/Format.h"
 #include "engine/core/Stopwatch.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 namespace towerscan::engine {
 namespace {
-
-std::string mm(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f", v);
-  return buf;
-}
 
 std::array<Eigen::Vector2d, 4> seatCorners(const FaceAnalysis& face, const SeatFrame& seat) {
   std::array<Eigen::Vector2d, 4> out;
@@ -86,8 +80,9 @@ CorrectionResult correctTower(const std::vector<ErectionSegment>& segments,
   out.poses[0] = erection.poses[0];
   if (!erection.joints.empty() && erection.joints[0].at && !erection.joints[0].at->vertical_pass) {
     out.warnings.push_back("corrections: the bottom segment's own lean puts its top " +
-                           mm(erection.joints[0].at->axis_offset_mm.norm()) +
-                           " mm off the vertical (limit " + mm(erection.joints[0].at->limit_mm) +
+                           twoDecimals(erection.joints[0].at->axis_offset_mm.norm()) +
+                           " mm off the vertical (limit " +
+                           twoDecimals(erection.joints[0].at->limit_mm) +
                            " mm); only shims at the foundation correct that");
   }
   for (const ErectionJoint& j : erection.joints) {
@@ -105,12 +100,13 @@ CorrectionResult correctTower(const std::vector<ErectionSegment>& segments,
     if (upper.upper) top = as_seated * cornerCentroid(*upper.upper);
     std::string reason;
     if (top && top->head<2>().norm() > tol.verticalityLimitMm(top->z())) {
-      reason = "the top of '" + segments[j.upper].name + "' would be " + mm(top->head<2>().norm()) +
-               " mm off the vertical at " + mm(top->z()) + " mm (limit " +
-               mm(tol.verticalityLimitMm(top->z())) + " mm)";
+      reason = "the top of '" + segments[j.upper].name + "' would be " +
+               twoDecimals(top->head<2>().norm()) + " mm off the vertical at " +
+               twoDecimals(top->z()) + " mm (limit " +
+               twoDecimals(tol.verticalityLimitMm(top->z())) + " mm)";
     } else if (leanMrad(axis) > drift) {
-      reason = "'" + segments[j.upper].name + "' would lean " + mm(leanMrad(axis)) +
-               " mrad (drift limit " + mm(drift) + " mrad)";
+      reason = "'" + segments[j.upper].name + "' would lean " + twoDecimals(leanMrad(axis)) +
+               " mrad (drift limit " + twoDecimals(drift) + " mrad)";
     }
     if (reason.empty()) {
       out.poses[j.upper] = as_seated;
@@ -161,12 +157,14 @@ CorrectionResult correctTower(const std::vector<ErectionSegment>& segments,
     const std::string name = "joint '" + segments[j.lower].name + "' / '" + segments[j.upper].name;
     if (j.step_pass && !*j.step_pass) {
       out.warnings.push_back("corrections: " + name + "': corner steps up to " +
-                             mm(j.max_corner_step_mm) + " mm (limit " + mm(tol.corner_step_mm) +
+                             twoDecimals(j.max_corner_step_mm) + " mm (limit " +
+                             twoDecimals(tol.corner_step_mm) +
                              " mm) are a fit-up offset in the face plane; no shim corrects them");
     }
     if (j.contact_pass && !*j.contact_pass) {
-      out.warnings.push_back("corrections: " + name + "': contact ratio " + mm(*j.contact_ratio) +
-                             " below " + mm(tol.min_contact_ratio) +
+      out.warnings.push_back("corrections: " + name + "': contact ratio " +
+                             twoDecimals(*j.contact_ratio) + " below " +
+                             twoDecimals(tol.min_contact_ratio) +
                              "; a tilt does not change it (re-machine the faces flat)");
     }
   }

@@ -17,6 +17,7 @@
 #include "engine/planes/EndFaces.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/Format.h"
 #include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/planes/SegmentAxis.h"
@@ -36,12 +37,6 @@
 
 namespace towerscan::engine {
 namespace {
-
-std::string twoDecimals(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.2f", value);
-  return text;
-}
 
 constexpr const char* kStage = "faces";
 constexpr double kDeg = std::numbers::pi / 180.0;
