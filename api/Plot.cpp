@@ -332,7 +332,8 @@ double errorExaggeration(double max_plan_error_mm, double section_mm) {
   return factor;
 }
 
-std::string checkPlotSvg(const json& check, const json& upper_face, const json& lower_face) {
+std::string checkPlotSvg(const json& check, const engine::FaceAnalysis* upper_face,
+                         const engine::FaceAnalysis* lower_face) {
   try {
     const engine::FaceAnalysis upper = faceFromJson(check.at("upper"));
     const engine::FaceAnalysis lower = faceFromJson(check.at("lower"));
@@ -350,10 +351,9 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
     const double footer_top = kFooterTop + extra;
 
     const std::vector<engine::Ring> upper_rings =
-        outlineIn(upper_face.is_null() ? upper : faceFromJson(upper_face), frame,
-                  Eigen::Matrix4d::Identity());
+        outlineIn(upper_face != nullptr ? *upper_face : upper, frame, Eigen::Matrix4d::Identity());
     const std::vector<engine::Ring> lower_rings =
-        outlineIn(lower_face.is_null() ? lower : faceFromJson(lower_face), frame, placement);
+        outlineIn(lower_face != nullptr ? *lower_face : lower, frame, placement);
 
     struct CornerDrawing {
       std::string label;
@@ -563,129 +563,123 @@ std::string checkPlotSvg(const json& check, const json& upper_face, const json& 
   }
 }
 
-std::string facePlotSvg(const json& face_doc, std::span<const float> sample_xy_mm,
+std::string facePlotSvg(const engine::FaceAnalysis& face, std::span<const float> sample_xy_mm,
                         const FacePlotCaption& caption) {
-  try {
-    const engine::FaceAnalysis face = faceFromJson(face_doc);
-    const std::string side = face.side == engine::FaceSide::Upper ? "upper" : "lower";
-    const std::size_t samples = sample_xy_mm.size() / 2;
-    const auto sample = [&](std::size_t i) {
-      return Vector2d(sample_xy_mm[2 * i], sample_xy_mm[2 * i + 1]);
-    };
+  const std::string side = face.side == engine::FaceSide::Upper ? "upper" : "lower";
+  const std::size_t samples = sample_xy_mm.size() / 2;
+  const auto sample = [&](std::size_t i) {
+    return Vector2d(sample_xy_mm[2 * i], sample_xy_mm[2 * i + 1]);
+  };
 
-    Box box;
-    for (const auto& ring : face.rings) {
-      for (const auto& v : ring.vertices_mm) box.add(v);
-    }
-    for (const auto& c : face.corners) box.add(c.plan_mm);
-    if (face.rings.empty()) {
-      for (std::size_t i = 0; i < samples; ++i) box.add(sample(i));
-    }
-    const PlanView view(box, kMargin + kLabelSide, kPlotTop + kLabelRoom,
-                        kWidth - kMargin - kLabelSide, kPlotBottom - kLabelRoom);
-
-    const std::string heading =
-        concat(side == "upper" ? "Upper" : "Lower", " end face · ", caption.subject);
-    SvgWriter svg(kWidth, kHeight, heading);
-    titleFrame(svg);
-    svg.open("g", {{"id", "title-block"}});
-    svg.text(kMargin + 12.0, kMargin + 26.0, heading,
-             {{"id", "title"}, {"font-size", "20"}, {"font-weight", "bold"}, {"fill", kInk}});
-    std::size_t holes = 0;
-    for (const auto& ring : face.rings) holes += ring.is_outer ? 0 : 1;
-    svg.text(
-        kMargin + 12.0, kMargin + 50.0,
-        concat(caption.date.empty() ? "" : "date ", caption.date, caption.date.empty() ? "" : " · ",
-               std::to_string(face.face_points), " face points (",
-               samples > 0 ? concat(std::to_string(samples), " drawn, an even sample")
-                           : std::string("not stored for this analysis, none drawn"),
-               ") · plane rms ", mm(face.plane.rms_mm)),
-        {{"id", "title-points"}, {"fill", kInk}});
-    svg.text(kMargin + 12.0, kMargin + 72.0,
-             concat("contour ", face.contour_method, ": ", std::to_string(face.rings.size()),
-                    " rings (", std::to_string(holes), " inner), outer length ",
-                    fixed(face.outer_length_mm / 1000.0, 2), " m"),
-             {{"id", "title-contour"}, {"fill", kInk}});
-    svg.text(kMargin + 12.0, kMargin + 94.0,
-             concat("corners by ", face.corner_method, " · section ", fixed(face.length_mm, 1),
-                    " × ", fixed(face.width_mm, 1), " mm"),
-             {{"id", "title-corners"}, {"fill", kInk}});
-    svg.text(
-        kMargin + 12.0, kMargin + 118.0,
-        "Plan view from above in this face's own frame (x along the longer side, y across), mm.",
-        {{"id", "frame"}, {"font-size", "12"}, {"fill", kMuted}});
-    svg.close();
-
-    // Points: one dot per occupied pixel is all the eye can tell apart.
-    std::string dots;
-    std::vector<bool> taken(static_cast<std::size_t>(kWidth) * static_cast<std::size_t>(kHeight));
-    for (std::size_t i = 0; i < samples; ++i) {
-      const Vector2d p = view.px(sample(i));
-      if (!p.allFinite() || p.x() < 0.0 || p.y() < 0.0 || p.x() >= kWidth || p.y() >= kHeight)
-        continue;
-      const auto cell = static_cast<std::size_t>(p.y()) * static_cast<std::size_t>(kWidth) +
-                        static_cast<std::size_t>(p.x());
-      if (taken[cell]) continue;
-      taken[cell] = true;
-      dots += concat("M", fixed(std::floor(p.x()) + 0.5, 1), " ", fixed(std::floor(p.y()) + 0.5, 1),
-                     "h0");
-    }
-    svg.element("path", {{"id", "points"},
-                         {"d", dots},
-                         {"stroke", "#80868b"},
-                         {"stroke-width", "2"},
-                         {"stroke-linecap", "round"}});
-    svg.element("path", {{"id", "rings-inner"},
-                         {"d", ringsPath(face.rings, view, false)},
-                         {"fill", "none"},
-                         {"stroke", kLower},
-                         {"stroke-width", "1.2"}});
-    svg.element("path", {{"id", "rings-outer"},
-                         {"d", ringsPath(face.rings, view, true)},
-                         {"fill", "none"},
-                         {"stroke", kUpper},
-                         {"stroke-width", "1.8"}});
-
-    Vector2d centre = Vector2d::Zero();
-    for (const auto& c : face.corners) centre += 0.25 * view.px(c.plan_mm);
-    svg.open("g", {{"id", "corners"}});
-    for (const auto name : engine::kCornerNames) {
-      const auto& c = face.corners[static_cast<std::size_t>(name)];
-      const std::string label(engine::cornerLabel(name));
-      const Vector2d at = view.px(c.plan_mm);
-      svg.element("rect", {{"x", fixed(at.x() - 4.5, 1)},
-                           {"y", fixed(at.y() - 4.5, 1)},
-                           {"width", "9"},
-                           {"height", "9"},
-                           {"fill", kInk}});
-      cornerLabel(svg, at, centre,
-                  {{label, {{"id", "corner-" + label}, {"font-weight", "bold"}, {"fill", kInk}}},
-                   {concat("(", fixed(c.plan_mm.x(), 1), ", ", fixed(c.plan_mm.y(), 1), ") mm ± ",
-                           fixed(c.uncertainty_mm, 2)),
-                    {{"fill", kMuted}}}});
-    }
-    svg.close();
-
-    svg.open("g", {{"id", "legend"}});
-    const double lx = kMargin + 10.0;
-    legendLine(svg, lx, kFooterTop + 14.0,
-               {{"stroke", "#80868b"},
-                {"stroke-width", "3"},
-                {"stroke-dasharray", "1 5"},
-                {"stroke-linecap", "round"}},
-               "face points (sampled)");
-    legendLine(svg, lx, kFooterTop + 34.0, {{"stroke", kUpper}, {"stroke-width", "2"}},
-               "outer contour");
-    legendLine(svg, lx, kFooterTop + 54.0, {{"stroke", kLower}, {"stroke-width", "1.2"}},
-               "inner contours (cells, openings)");
-    svg.text(lx + 44.0, kFooterTop + 74.0, "■ outer section corners, plan mm ± 1-sigma");
-    svg.close();
-    scaleBar(svg, kWidth - kMargin - 260.0, kFooterTop + 30.0, view.scale());
-    axisArrows(svg, kWidth - kMargin - 420.0, kFooterTop + 80.0);
-    return svg.finish();
-  } catch (const json::exception& e) {
-    throw engine::Error("plot", std::string("not a stored face: ") + e.what());
+  Box box;
+  for (const auto& ring : face.rings) {
+    for (const auto& v : ring.vertices_mm) box.add(v);
   }
+  for (const auto& c : face.corners) box.add(c.plan_mm);
+  if (face.rings.empty()) {
+    for (std::size_t i = 0; i < samples; ++i) box.add(sample(i));
+  }
+  const PlanView view(box, kMargin + kLabelSide, kPlotTop + kLabelRoom,
+                      kWidth - kMargin - kLabelSide, kPlotBottom - kLabelRoom);
+
+  const std::string heading =
+      concat(side == "upper" ? "Upper" : "Lower", " end face · ", caption.subject);
+  SvgWriter svg(kWidth, kHeight, heading);
+  titleFrame(svg);
+  svg.open("g", {{"id", "title-block"}});
+  svg.text(kMargin + 12.0, kMargin + 26.0, heading,
+           {{"id", "title"}, {"font-size", "20"}, {"font-weight", "bold"}, {"fill", kInk}});
+  std::size_t holes = 0;
+  for (const auto& ring : face.rings) holes += ring.is_outer ? 0 : 1;
+  svg.text(
+      kMargin + 12.0, kMargin + 50.0,
+      concat(caption.date.empty() ? "" : "date ", caption.date, caption.date.empty() ? "" : " · ",
+             std::to_string(face.face_points), " face points (",
+             samples > 0 ? concat(std::to_string(samples), " drawn, an even sample")
+                         : std::string("not stored for this analysis, none drawn"),
+             ") · plane rms ", mm(face.plane.rms_mm)),
+      {{"id", "title-points"}, {"fill", kInk}});
+  svg.text(kMargin + 12.0, kMargin + 72.0,
+           concat("contour ", face.contour_method, ": ", std::to_string(face.rings.size()),
+                  " rings (", std::to_string(holes), " inner), outer length ",
+                  fixed(face.outer_length_mm / 1000.0, 2), " m"),
+           {{"id", "title-contour"}, {"fill", kInk}});
+  svg.text(kMargin + 12.0, kMargin + 94.0,
+           concat("corners by ", face.corner_method, " · section ", fixed(face.length_mm, 1), " × ",
+                  fixed(face.width_mm, 1), " mm"),
+           {{"id", "title-corners"}, {"fill", kInk}});
+  svg.text(kMargin + 12.0, kMargin + 118.0,
+           "Plan view from above in this face's own frame (x along the longer side, y across), mm.",
+           {{"id", "frame"}, {"font-size", "12"}, {"fill", kMuted}});
+  svg.close();
+
+  // Points: one dot per occupied pixel is all the eye can tell apart.
+  std::string dots;
+  std::vector<bool> taken(static_cast<std::size_t>(kWidth) * static_cast<std::size_t>(kHeight));
+  for (std::size_t i = 0; i < samples; ++i) {
+    const Vector2d p = view.px(sample(i));
+    if (!p.allFinite() || p.x() < 0.0 || p.y() < 0.0 || p.x() >= kWidth || p.y() >= kHeight)
+      continue;
+    const auto cell = static_cast<std::size_t>(p.y()) * static_cast<std::size_t>(kWidth) +
+                      static_cast<std::size_t>(p.x());
+    if (taken[cell]) continue;
+    taken[cell] = true;
+    dots += concat("M", fixed(std::floor(p.x()) + 0.5, 1), " ", fixed(std::floor(p.y()) + 0.5, 1),
+                   "h0");
+  }
+  svg.element("path", {{"id", "points"},
+                       {"d", dots},
+                       {"stroke", "#80868b"},
+                       {"stroke-width", "2"},
+                       {"stroke-linecap", "round"}});
+  svg.element("path", {{"id", "rings-inner"},
+                       {"d", ringsPath(face.rings, view, false)},
+                       {"fill", "none"},
+                       {"stroke", kLower},
+                       {"stroke-width", "1.2"}});
+  svg.element("path", {{"id", "rings-outer"},
+                       {"d", ringsPath(face.rings, view, true)},
+                       {"fill", "none"},
+                       {"stroke", kUpper},
+                       {"stroke-width", "1.8"}});
+
+  Vector2d centre = Vector2d::Zero();
+  for (const auto& c : face.corners) centre += 0.25 * view.px(c.plan_mm);
+  svg.open("g", {{"id", "corners"}});
+  for (const auto name : engine::kCornerNames) {
+    const auto& c = face.corners[static_cast<std::size_t>(name)];
+    const std::string label(engine::cornerLabel(name));
+    const Vector2d at = view.px(c.plan_mm);
+    svg.element("rect", {{"x", fixed(at.x() - 4.5, 1)},
+                         {"y", fixed(at.y() - 4.5, 1)},
+                         {"width", "9"},
+                         {"height", "9"},
+                         {"fill", kInk}});
+    cornerLabel(svg, at, centre,
+                {{label, {{"id", "corner-" + label}, {"font-weight", "bold"}, {"fill", kInk}}},
+                 {concat("(", fixed(c.plan_mm.x(), 1), ", ", fixed(c.plan_mm.y(), 1), ") mm ± ",
+                         fixed(c.uncertainty_mm, 2)),
+                  {{"fill", kMuted}}}});
+  }
+  svg.close();
+
+  svg.open("g", {{"id", "legend"}});
+  const double lx = kMargin + 10.0;
+  legendLine(svg, lx, kFooterTop + 14.0,
+             {{"stroke", "#80868b"},
+              {"stroke-width", "3"},
+              {"stroke-dasharray", "1 5"},
+              {"stroke-linecap", "round"}},
+             "face points (sampled)");
+  legendLine(svg, lx, kFooterTop + 34.0, {{"stroke", kUpper}, {"stroke-width", "2"}},
+             "outer contour");
+  legendLine(svg, lx, kFooterTop + 54.0, {{"stroke", kLower}, {"stroke-width", "1.2"}},
+             "inner contours (cells, openings)");
+  svg.text(lx + 44.0, kFooterTop + 74.0, "■ outer section corners, plan mm ± 1-sigma");
+  svg.close();
+  scaleBar(svg, kWidth - kMargin - 260.0, kFooterTop + 30.0, view.scale());
+  axisArrows(svg, kWidth - kMargin - 420.0, kFooterTop + 80.0);
+  return svg.finish();
 }
 
 }  // namespace towerscan::api

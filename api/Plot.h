@@ -1,7 +1,10 @@
 #pragma once
-/// SVG pictures of an assembly check and of one end face, drawn from the same JSON
-/// documents the CLI prints and the service stores (service/ReportJson.h), so `towerscan
-/// check|analyze --svg` and the plot.svg routes draw the same picture.
+/// SVG pictures of an assembly check and of one end face. A check is drawn from its report
+/// document (service/ReportJson.h), which the CLI prints and the service stores, and the faces
+/// from their analyses, so `towerscan check|analyze --svg` and the plot.svg routes draw the
+/// same picture.
+
+#include "engine/pipeline/Analyze.h"
 
 #include <nlohmann/json.hpp>
 
@@ -22,13 +25,12 @@ namespace towerscan::api {
 /// marked with ✗ beyond the tolerance), a title block and a scale bar in metres.
 /// `check` is a checkReportJson() document; the service's checkJson() adds "id",
 /// "segments" and "created_at", which the title block then names (else the "scan"
-/// fields, the CLI's file paths). `upper_face` and `lower_face` are the analysisJson()
-/// faces the check used (N's upper, N+1's lower), whose rings are the outlines; null draws
-/// an outline through the four corners. Throws engine::Error("plot", …) on a document of
-/// another shape.
+/// fields, the CLI's file paths). `upper_face` and `lower_face` are the faces the check used
+/// (N's upper, N+1's lower), whose rings are the outlines; null draws an outline through the
+/// four corners. Throws engine::Error("plot", …) on a document of another shape.
 [[nodiscard]] std::string checkPlotSvg(const nlohmann::json& check,
-                                       const nlohmann::json& upper_face,
-                                       const nlohmann::json& lower_face);
+                                       const engine::FaceAnalysis* upper_face,
+                                       const engine::FaceAnalysis* lower_face);
 
 /// What a face picture's title block names besides the analysis document.
 struct FacePlotCaption {
@@ -41,10 +43,9 @@ struct FacePlotCaption {
 
 /// The picture of one end face in its own plan frame: the sampled face points, every
 /// ring (outer and inner), the four corners with their labels, a title block and a scale
-/// bar. `face` is an analysisJson() face; `sample_xy_mm` holds x, y pairs in its plan
-/// frame (FaceAnalysis::sample_mm); empty draws no points and says so. Throws
-/// engine::Error("plot", …) on a document of another shape.
-[[nodiscard]] std::string facePlotSvg(const nlohmann::json& face,
+/// bar. `sample_xy_mm` holds x, y pairs in the face's plan frame (FaceAnalysis::sample_mm);
+/// empty draws no points and says so.
+[[nodiscard]] std::string facePlotSvg(const engine::FaceAnalysis& face,
                                       std::span<const float> sample_xy_mm,
                                       const FacePlotCaption& caption);
 

@@ -7,7 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
+#include <string_view>
 
 namespace towerscan::api {
 namespace {
@@ -15,11 +17,12 @@ namespace {
 using nlohmann::json;
 using storage::Id;
 
-// One face of a stored analysis, or null when the scan has none stored.
-json storedFace(storage::Store& store, Id scan_id, const char* side) {
+// One face of a stored analysis; nullopt when the scan has none stored.
+std::optional<engine::FaceAnalysis> storedFace(storage::Store& store, Id scan_id,
+                                               std::string_view side) {
   const auto analysis = service::loadStoredAnalysis(store, scan_id);
-  if (!analysis) return nullptr;
-  return analysis->document.value(side, json());
+  if (!analysis) return std::nullopt;
+  return analysis->face(side);
 }
 
 std::string waitingDetail(const storage::CheckRow& check, const json& doc) {
@@ -47,8 +50,9 @@ void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Sto
     sendProblem(res, problem);
     return;
   }
-  const std::string svg = checkPlotSvg(doc, storedFace(store, check->upper_scan, "upper"),
-                                       storedFace(store, check->lower_scan, "lower"));
+  const auto upper = storedFace(store, check->upper_scan, "upper");
+  const auto lower = storedFace(store, check->lower_scan, "lower");
+  const std::string svg = checkPlotSvg(doc, upper ? &*upper : nullptr, lower ? &*lower : nullptr);
   res.status = 200;
   res.set_content(svg, kSvgContentType);
 }
@@ -66,7 +70,7 @@ void facePlot(const httplib::Request& req, httplib::Response& res, storage::Stor
       "tower " + scan.tower + ", segment " + scan.segment + ", scan " + std::to_string(id),
       scan.created_at};
   res.status = 200;
-  res.set_content(facePlotSvg(analysis.document.at(side), sample, caption), kSvgContentType);
+  res.set_content(facePlotSvg(*analysis.face(side), sample, caption), kSvgContentType);
 }
 
 }  // namespace towerscan::api

@@ -90,7 +90,7 @@ void registerAnalyzeCommand(CLI::App& app, int& exit_code) {
         }
       }
       if (!svg->empty()) {
-        for (const auto& path : writeFaceSvgs(*svg, scan, analysis, params)) {
+        for (const auto& path : writeFaceSvgs(*svg, scan, analysis)) {
           if (!options->json) std::printf("picture: %s\n", path.c_str());
         }
       }

@@ -260,7 +260,7 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
           service::scanSummary(options->lower_scan, lower), lower_face, report, params, run);
       if (!upper_read.stations.is_null()) doc["upper"]["stations"] = upper_read.stations;
       if (!lower_read.stations.is_null()) doc["lower"]["stations"] = lower_read.stations;
-      if (!options->svg.empty()) writeCheckSvg(options->svg, doc, upper, lower, params);
+      if (!options->svg.empty()) writeCheckSvg(options->svg, doc, upper, lower);
       if (options->pipeline.json) {
         std::cout << doc.dump(2) << "\n";
       } else {

@@ -7,6 +7,7 @@
 #include "server/cli/Commands.h"
 #include "server/workers/JobProcess.h"
 #include "service/AnalysisJob.h"
+#include "service/AnalysisParamTable.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
@@ -27,6 +28,8 @@ namespace {
 struct RunJobFlags {
   std::string data_dir;
   int threads = 1;
+  std::uint64_t seed = 1;
+  std::vector<std::string> params;
   int progress_interval_ms = 250;
   std::int64_t parent_pid = 0;
 };
@@ -113,6 +116,9 @@ int runJobCommand(const RunJobFlags& flags) {
     service::JobOptions options;
     options.data_dir = flags.data_dir;
     options.execution.threads = flags.threads;
+    options.execution.seed = flags.seed;
+    for (const auto& assignment : flags.params)
+      service::setAnalysisParam(options.analysis, assignment);
     options.progress_interval_ms = flags.progress_interval_ms;
     options.log = [](const std::string& line) { emit(logEvent(line)); };
     options.stage_finished = [](std::string_view stage, double ms) { emit(stageEvent(stage, ms)); };
@@ -147,6 +153,8 @@ void registerRunJobCommand(CLI::App& app, int& exit_code) {
   auto flags = std::make_shared<RunJobFlags>();
   command->add_option("--data-dir", flags->data_dir, "the server's data dir")->required();
   command->add_option("--threads", flags->threads, "engine threads");
+  command->add_option("--seed", flags->seed, "seed of the random stages");
+  command->add_option("--param", flags->params, "an analysis parameter, NAME=VALUE (repeatable)");
   command->add_option("--progress-interval-ms", flags->progress_interval_ms,
                       "shortest interval between two progress writes");
   command->add_option("--parent-pid", flags->parent_pid, "the server's pid")->required();

@@ -4,6 +4,7 @@
 #include "server/workers/Config.h"
 #include "server/workers/HttpThreads.h"
 #include "server/workers/WorkerPool.h"
+#include "service/AnalysisParamTable.h"
 #include "storage/DataLock.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
@@ -174,6 +175,11 @@ int serve(const ServeFlags& flags) {
     WorkerOptions worker_options;
     worker_options.workers = config.workers;
     worker_options.execution.threads = config.threads_per_job;
+    worker_options.execution.seed = config.seed;
+    worker_options.analysis_params = config.analysis_params;
+    for (const auto& assignment : config.analysis_params) {
+      service::setAnalysisParam(worker_options.analysis, assignment);
+    }
     worker_options.log = [&log](const std::string& line) { log.info(line); };
     worker_options.stage_finished = [&metrics](std::string_view stage, double ms) {
       metrics.observeStage(stage, ms / 1000.0);
@@ -278,6 +284,10 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--check-tolerance-mm", "check_tolerance_mm",
       "tolerance of the automatic checks of a tower without its own (PUT "
       "/api/v1/towers/{tower}), mm (default 10)");
+  add("--analysis-params", "analysis_params",
+      "analysis parameters of every job and check, NAME=VALUE separated by spaces or ';' (the "
+      "names of `towerscan analyze --param`; echoed in each report's method)");
+  add("--seed", "seed", "seed of the analyses' random stages (default 1)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([command, flags, options, &exit_code] {
     for (const auto& [key, value] : *options) {

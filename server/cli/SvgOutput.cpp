@@ -2,7 +2,6 @@
 
 #include "api/Plot.h"
 #include "engine/core/Error.h"
-#include "service/ReportJson.h"
 
 #include <chrono>
 #include <ctime>
@@ -32,12 +31,10 @@ void writeText(const std::filesystem::path& file, const std::string& text) {
 }  // namespace
 
 void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
-                   const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
-                   const engine::AnalysisParams& params) {
+                   const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower) {
   report["created_at"] = utcNow();
-  // Only the faces are drawn, and they do not depend on the execution.
-  writeText(file, api::checkPlotSvg(report, service::analysisJson(upper, params, {}).at("upper"),
-                                    service::analysisJson(lower, params, {}).at("lower")));
+  writeText(file, api::checkPlotSvg(report, upper.upper ? &*upper.upper : nullptr,
+                                    lower.lower ? &*lower.lower : nullptr));
 }
 
 std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string_view side) {
@@ -48,9 +45,7 @@ std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string
 
 std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& file,
                                                  const std::string& scan,
-                                                 const engine::ScanAnalysis& analysis,
-                                                 const engine::AnalysisParams& params) {
-  const nlohmann::json doc = service::analysisJson(analysis, params, {});  // its faces only
+                                                 const engine::ScanAnalysis& analysis) {
   const std::string date = utcNow();
   std::vector<std::filesystem::path> written;
   for (const auto* face : {&analysis.upper, &analysis.lower}) {
@@ -61,7 +56,7 @@ std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& fi
         sample.empty() ? std::span<const float>()
                        : std::span<const float>(sample.front().data(), 2 * sample.size());
     const std::filesystem::path path = faceSvgPath(file, side);
-    writeText(path, api::facePlotSvg(doc.at(side), xy, {scan, date}));
+    writeText(path, api::facePlotSvg(**face, xy, {scan, date}));
     written.push_back(path);
   }
   return written;

@@ -1,6 +1,6 @@
 #pragma once
 /// The --svg pictures of `towerscan analyze` and `towerscan check`: the same drawings as
-/// the service's plot.svg routes (api/Plot.h), from the same JSON documents.
+/// the service's plot.svg routes (api/Plot.h), from the same report and faces.
 
 #include "engine/pipeline/Analyze.h"
 
@@ -17,8 +17,7 @@ namespace towerscan::server {
 /// with the outlines of N's upper and N+1's lower face. Throws engine::Error("svg", …)
 /// when FILE cannot be written.
 void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
-                   const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
-                   const engine::AnalysisParams& params);
+                   const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower);
 
 /// FILE with "-<side>" before its extension: faces.svg → faces-upper.svg.
 [[nodiscard]] std::filesystem::path faceSvgPath(const std::filesystem::path& file,
@@ -28,7 +27,6 @@ void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
 /// Returns the files written. Throws engine::Error("svg", …) when one cannot be written.
 std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& file,
                                                  const std::string& scan,
-                                                 const engine::ScanAnalysis& analysis,
-                                                 const engine::AnalysisParams& params);
+                                                 const engine::ScanAnalysis& analysis);
 
 }  // namespace towerscan::server

@@ -1,5 +1,8 @@
 #include "server/workers/Config.h"
 
+#include "engine/core/Error.h"
+#include "service/AnalysisParamTable.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -57,6 +60,25 @@ int parseInt(const std::string& key, const std::string& text, int lo, int hi) {
       parseUnsigned(key, text, static_cast<std::uint64_t>(lo), static_cast<std::uint64_t>(hi)));
 }
 
+// "faces.band_mm=4; contours.alpha_scales_mm=10,20" → each assignment, checked against the
+// parameter table so that a typo stops the server at start rather than failing every job.
+std::vector<std::string> analysisAssignments(const std::string& text) {
+  std::vector<std::string> assignments;
+  std::string spaced = text;
+  std::replace(spaced.begin(), spaced.end(), ';', ' ');
+  std::istringstream words(spaced);
+  engine::AnalysisParams scratch;
+  for (std::string word; words >> word;) {
+    try {
+      service::setAnalysisParam(scratch, word);
+    } catch (const engine::Error& e) {
+      throw ConfigError(std::string("analysis_params: ") + e.what());
+    }
+    assignments.push_back(word);
+  }
+  return assignments;
+}
+
 }  // namespace
 
 const std::map<std::string, std::string>& settingDescriptions() {
@@ -79,6 +101,8 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"log_format", "text or json"},
       {"job_heartbeat_timeout_s", "silence after which a job's analysis process is killed"},
       {"check_tolerance_mm", "tolerance of the automatic checks of towers without their own"},
+      {"analysis_params", "analysis parameters, NAME=VALUE separated by spaces or ';'"},
+      {"seed", "seed of the analyses' random stages"},
   };
   return keys;
 }
@@ -194,6 +218,10 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   }
   if (const auto* v = get("check_tolerance_mm")) {
     config.check_tolerance_mm = parsePositive("check_tolerance_mm", *v, 1e6);
+  }
+  if (const auto* v = get("analysis_params")) config.analysis_params = analysisAssignments(*v);
+  if (const auto* v = get("seed")) {
+    config.seed = parseUnsigned("seed", *v, 0, std::numeric_limits<std::uint64_t>::max());
   }
   if (const auto* v = get("log_format")) {
     if (*v != "text" && *v != "json") throw ConfigError("log_format: must be text or json");

@@ -7,6 +7,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace towerscan::server {
 
@@ -51,6 +52,11 @@ struct ServeConfig {
   int job_heartbeat_timeout_s = 60;
   /// Tolerance of the automatic checks of a tower that has none of its own, mm.
   double check_tolerance_mm = 10.0;
+  /// The analysis parameters every job and check runs with, as NAME=VALUE assignments
+  /// (the names of `towerscan analyze --param`); empty keeps the defaults.
+  std::vector<std::string> analysis_params;
+  /// Seed of the random stages of every job.
+  std::uint64_t seed = 1;
 };
 
 /// The keys a config file or TOWERSCAN_* variable may set.

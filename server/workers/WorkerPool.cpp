@@ -11,16 +11,22 @@ namespace towerscan::server {
 
 std::vector<std::string> runJobArguments(const WorkerOptions& options) {
   // Every setting the child's runJob reads from WorkerOptions, explicitly.
-  return {options.executable,
-          "run-job",
-          "--data-dir",
-          options.data_dir,
-          "--threads",
-          std::to_string(options.execution.threads),
-          "--progress-interval-ms",
-          std::to_string(options.progress_interval_ms),
-          "--parent-pid",
-          std::to_string(::getpid())};
+  std::vector<std::string> arguments = {options.executable,
+                                        "run-job",
+                                        "--data-dir",
+                                        options.data_dir,
+                                        "--threads",
+                                        std::to_string(options.execution.threads),
+                                        "--seed",
+                                        std::to_string(options.execution.seed),
+                                        "--progress-interval-ms",
+                                        std::to_string(options.progress_interval_ms),
+                                        "--parent-pid",
+                                        std::to_string(::getpid())};
+  for (const std::string& assignment : options.analysis_params) {
+    arguments.insert(arguments.end(), {"--param", assignment});
+  }
+  return arguments;
 }
 
 WorkerPool::WorkerPool(storage::Store& store, WorkerOptions options)

@@ -28,6 +28,8 @@ struct WorkerOptions : service::JobOptions {
   int workers = 1;
   /// Tolerance of the automatic checks of a tower without its own, mm.
   double check_tolerance_mm = 10.0;
+  /// `analysis` as NAME=VALUE assignments, which the child process is given.
+  std::vector<std::string> analysis_params;
   /// When set, the program run as each job's child process (the server's own binary,
   /// /proc/self/exe); empty runs the job on the worker thread.
   std::string executable;

@@ -15,7 +15,6 @@ namespace towerscan::api {
 namespace {
 
 using nlohmann::json;
-using service::analysisJson;
 using service::checkReportJson;
 using service::ScanSummary;
 using testing::elementText;
@@ -54,8 +53,8 @@ const std::array<Eigen::Vector3d, 4> kNoMoves = {Eigen::Vector3d::Zero(), Eigen:
 
 struct Check {
   json report;
-  json upper_face;
-  json lower_face;
+  engine::FaceAnalysis upper_face;
+  engine::FaceAnalysis lower_face;
 };
 
 // N+1's corners off by 3, 4, 13 and 1 mm: top_right beyond the 10 mm tolerance.
@@ -77,12 +76,8 @@ Check makeCheck(const std::array<Eigen::Vector3d, 4>& moves) {
   check.report["created_at"] = "2026-12-12T10:00:00.000Z";
   check.report["segments"] = {{"upper", {{"tower", "<T&1>"}, {"segment", "S13"}, {"order", 13}}},
                               {"lower", {{"tower", "<T&1>"}, {"segment", "S14"}, {"order", 14}}}};
-  engine::ScanAnalysis a;
-  a.upper = upper;
-  check.upper_face = analysisJson(a, params, {})["upper"];
-  engine::ScanAnalysis b;
-  b.lower = lower;
-  check.lower_face = analysisJson(b, params, {})["lower"];
+  check.upper_face = upper;
+  check.lower_face = lower;
   return check;
 }
 
@@ -101,7 +96,7 @@ TEST(PlotTest, ExaggerationIsARoundFactorDrawingTheLargestErrorAtMostFivePercent
 
 TEST(PlotTest, CheckPictureLabelsCornersErrorsAndMarksOnlyTheOneBeyondTolerance) {
   const Check check = makeCheck(kOneOut);
-  const std::string svg = checkPlotSvg(check.report, check.upper_face, check.lower_face);
+  const std::string svg = checkPlotSvg(check.report, &check.upper_face, &check.lower_face);
   EXPECT_TRUE(wellFormedXml(svg));
 
   for (const char* corner : {"bottom_left", "bottom_right", "top_right", "top_left"})
@@ -138,7 +133,7 @@ TEST(PlotTest, CheckPictureLabelsCornersErrorsAndMarksOnlyTheOneBeyondTolerance)
 
 TEST(PlotTest, CheckTitleBlockNamesTowerSegmentsDateAndToleranceEscaped) {
   const Check check = makeCheck(kOneOut);
-  const std::string svg = checkPlotSvg(check.report, check.upper_face, check.lower_face);
+  const std::string svg = checkPlotSvg(check.report, &check.upper_face, &check.lower_face);
   EXPECT_EQ(elementText(svg, "title"), "Assembly check 7 · tower &lt;T&amp;1&gt;");
   EXPECT_EQ(svg.find("<T&1>"), std::string::npos);
   const std::string segments = elementText(svg, "title-segments");
@@ -217,7 +212,7 @@ json seatedReport(const Check& check) {
 TEST(PlotTest, SeatedCheckDrawsTheGapMapItsScaleTheSeatedErrorsAndTheLean) {
   const Check check = makeCheck(kOneOut);
   const json report = seatedReport(check);
-  const std::string svg = checkPlotSvg(report, check.upper_face, check.lower_face);
+  const std::string svg = checkPlotSvg(report, &check.upper_face, &check.lower_face);
   EXPECT_TRUE(wellFormedXml(svg));
 
   // 48 cells with a verdict over 8 even colour steps from 0 to 1.9 mm; the 12 cells
@@ -268,7 +263,7 @@ TEST(PlotTest, SeatedCheckDrawsTheGapMapItsScaleTheSeatedErrorsAndTheLean) {
 TEST(PlotTest, SiteCheckHasNoGapMapScaleOrLean) {
   const Check check = makeCheck(kOneOut);
   ASSERT_EQ(check.report["placement"]["mode"], "site");
-  const std::string svg = checkPlotSvg(check.report, check.upper_face, check.lower_face);
+  const std::string svg = checkPlotSvg(check.report, &check.upper_face, &check.lower_face);
   for (const char* id : {"gap-map", "gap-scale", "gap-hatch", "title-lean", "title-placement",
                          "contact-ratio", "seated-top_right"})
     EXPECT_EQ(svg.find(std::string("id=\"") + id + "\""), std::string::npos) << id;
@@ -283,10 +278,7 @@ TEST(PlotTest, CheckPictureRefusesAnotherDocument) {
 }
 
 TEST(PlotTest, FacePictureDrawsSampledPointsRingsAndLabelledCorners) {
-  engine::ScanAnalysis a;
-  a.upper = section(engine::FaceSide::Upper, kNoMoves);
-  const engine::AnalysisParams params;
-  const json face = analysisJson(a, params, {})["upper"];
+  const engine::FaceAnalysis face = section(engine::FaceSide::Upper, kNoMoves);
   std::vector<float> xy;
   for (int i = 0; i < 1000; ++i) {
     xy.push_back(static_cast<float>(50 + (i % 50) * 250));
@@ -317,16 +309,12 @@ TEST(PlotTest, FacePictureDrawsSampledPointsRingsAndLabelledCorners) {
 }
 
 TEST(PlotTest, FacePictureWithoutStoredPointsSaysSo) {
-  engine::ScanAnalysis a;
-  a.lower = section(engine::FaceSide::Lower, kNoMoves);
-  const engine::AnalysisParams params;
   const FacePlotCaption caption{"lower.ply", ""};
-  const std::string svg = facePlotSvg(analysisJson(a, params, {})["lower"], {}, caption);
+  const std::string svg = facePlotSvg(section(engine::FaceSide::Lower, kNoMoves), {}, caption);
   EXPECT_TRUE(wellFormedXml(svg));
   EXPECT_NE(elementText(svg, "title").find("Lower end face · lower.ply"), std::string::npos);
   EXPECT_NE(elementText(svg, "title-points").find("not stored"), std::string::npos);
   EXPECT_EQ(elementText(svg, "title-points").find("date"), std::string::npos);
-  EXPECT_THROW((void)facePlotSvg(json{{"side", "upper"}}, {}, {}), engine::Error);
 }
 
 TEST(PlotTest, XmlEscapeEscapesMarkupAndReplacesBytesXmlForbids) {

@@ -1,5 +1,6 @@
 // The tolerance of the automatic checks, per tower (PUT /api/v1/towers/{tower}) and by the
-// server's default (--check-tolerance-mm), over real HTTP against `towerscan serve`.
+// server's default (--check-tolerance-mm), and the server's analysis parameters
+// (--analysis-params, --seed), over real HTTP against `towerscan serve`.
 
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
@@ -86,6 +87,39 @@ TEST(TowerTolerance, TheAutomaticCheckTakesTheTowersToleranceElseTheServersDefau
     ASSERT_TRUE(put);
     EXPECT_EQ(put->status, 400) << bad << ": " << put->body;
   }
+}
+
+TEST(ServerParams, TheServersAnalysisParametersReachTheJobsAndTheirChecks) {
+  TempDir dir;
+  const auto out = dir / "pair";
+  const std::string synth = towerscanBinary().string() + " synth " + out.string() +
+                            " --points 200000 --seed 1 2>/dev/null >/dev/null";
+  ASSERT_EQ(std::system(synth.c_str()), 0);
+  ServerProcess server(
+      dir / "var", kToken,
+      {"--workers", "2", "--threads-per-job", "1", "--seed", "7", "--analysis-params",
+       "faces.face_tolerance_mm=2.5;denoising.ground.enabled=false"});
+  auto client = server.client();
+  const json check =
+      automaticCheck(client, "T1", readFile(out / "upper.ply"), readFile(out / "lower.ply"));
+  ASSERT_EQ(check.value("state", ""), "succeeded") << check.dump();
+  // Analysed in the job's child process, checked in the server: both with the same values.
+  const json analysis = body(
+      client.Get("/api/v1/scans/" + std::to_string(check["upper_scan"].get<int>()) + "/analysis"));
+  for (const json* method : {&analysis.at("method"), &check.at("method")}) {
+    EXPECT_EQ(method->at("faces").at("face_tolerance_mm"), 2.5) << method->dump();
+    EXPECT_EQ(method->at("denoising").at("ground").at("enabled"), false);
+    EXPECT_EQ(method->at("seed"), 7);
+  }
+}
+
+TEST(ServerParams, AnUnknownParameterStopsTheServerAtStartNamingIt) {
+  TempDir dir;
+  const CommandRun run = runTowerscan(
+      "serve --port 0 --data-dir " + (dir / "var").string() + " --analysis-params faces.nothing=1",
+      "&1");
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.out.find("faces.nothing"), std::string::npos) << run.out;
 }
 
 }  // namespace

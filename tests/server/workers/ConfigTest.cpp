@@ -57,6 +57,26 @@ TEST(ConfigTest, BadValuesNameTheirKey) {
   EXPECT_THROW((void)resolveConfig({}, {}, {{"log_format", "xml"}}, 2), ConfigError);
 }
 
+TEST(ConfigTest, AnalysisParamsAreSplitAndCheckedAtStart) {
+  const ServeConfig config = resolveConfig(
+      {{"analysis_params", "faces.face_tolerance_mm=0.5; denoising.ground.enabled=false"}}, {},
+      {{"seed", "7"}}, 2);
+  EXPECT_EQ(config.analysis_params, (std::vector<std::string>{"faces.face_tolerance_mm=0.5",
+                                                              "denoising.ground.enabled=false"}));
+  EXPECT_EQ(config.seed, 7u);
+  EXPECT_TRUE(resolveConfig({}, {}, {}, 2).analysis_params.empty());
+  try {
+    (void)resolveConfig({}, {}, {{"analysis_params", "faces.face_tolerance=0.5"}}, 2);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("analysis_params"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("faces.face_tolerance"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"analysis_params", "faces.face_tolerance_mm"}}, 2),
+               ConfigError);
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"seed", "-3"}}, 2), ConfigError);
+}
+
 TEST(ConfigTest, FilesAreKeyValueLinesOrJson) {
   testing::TempDir dir;
   testing::writeFile(dir / "a.conf", "# site laptop\nport = 9000\ndata-dir = \"/srv/ts\"\n\n");
