@@ -18,8 +18,10 @@
 
 #include "engine/core/Error.h"
 #include "engine/core/Format.h"
+#include "engine/core/HugePages.h"
 #include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
+#include "engine/planes/EndFacesPoints.h"
 #include "engine/planes/SegmentAxis.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
@@ -37,6 +39,9 @@
 
 namespace towerscan::engine {
 namespace {
+
+using faces_detail::connectedOnGrid;
+using faces_detail::selectByBits;
 
 constexpr const char* kStage = "faces";
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -270,76 +275,6 @@ Eigen::Vector3d smallestEigenvector(const Eigen::Matrix3d& m) {
   return eig.eigenvectors().col(0).normalized();
 }
 
-// Face points with fewer than min_neighbours others within radius_mm are isolated: outliers
-// crossing the slab. On a grid of cells whose diagonal is the radius, a point sharing its
-// cell with min_neighbours others passes at once (nearly every point of a dense face); only
-// the rest are measured against the 5 × 5 cells around them. So one pass whatever the
-// face's density, and the same verdict as the neighbour search it replaces.
-std::vector<std::uint32_t> connectedOnGrid(const Cloud& cloud,
-                                           const std::vector<std::uint32_t>& on_face,
-                                           const Eigen::Vector3d& normal, double radius_mm,
-                                           std::size_t min_neighbours) {
-  if (on_face.empty()) return {};
-  const Eigen::Vector3f e1 = normal.unitOrthogonal().cast<float>();
-  const Eigen::Vector3f e2 = normal.cast<float>().cross(e1);
-  std::vector<Eigen::Vector2f> uv(on_face.size());
-  Eigen::Vector2f lo(1e30f, 1e30f), hi(-1e30f, -1e30f);
-  for (std::size_t k = 0; k < on_face.size(); ++k) {
-    const auto& p = cloud.points[on_face[k]];
-    uv[k] = {e1.dot(p), e2.dot(p)};
-    lo = lo.cwiseMin(uv[k]);
-    hi = hi.cwiseMax(uv[k]);
-  }
-  // At most 16M cells (a 12.6 × 8.4 m face at 25 mm / √2 holds 340k).
-  const double area =
-      (static_cast<double>(hi.x() - lo.x()) + 1.0) * (static_cast<double>(hi.y() - lo.y()) + 1.0);
-  const double cell = std::max(radius_mm / std::sqrt(2.0), std::sqrt(area / 16e6));
-  // Cells wider than radius/√2 (a huge sparse face) reach further than 2 cells.
-  const auto reach = static_cast<std::ptrdiff_t>(std::ceil(radius_mm / cell));
-  const auto inv = static_cast<float>(1.0 / cell);
-  const auto cols = static_cast<std::size_t>((hi.x() - lo.x()) * inv) + 1;
-  const auto rows = static_cast<std::size_t>((hi.y() - lo.y()) * inv) + 1;
-  std::vector<std::uint32_t> start(cols * rows + 1, 0);
-  std::vector<std::uint32_t> cell_of(on_face.size());
-  for (std::size_t k = 0; k < on_face.size(); ++k) {
-    const auto c = std::min(cols - 1, static_cast<std::size_t>((uv[k].x() - lo.x()) * inv));
-    const auto r = std::min(rows - 1, static_cast<std::size_t>((uv[k].y() - lo.y()) * inv));
-    cell_of[k] = static_cast<std::uint32_t>(r * cols + c);
-    ++start[cell_of[k] + 1];
-  }
-  for (std::size_t c = 0; c < cols * rows; ++c) start[c + 1] += start[c];
-  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1), members(on_face.size());
-  for (std::size_t k = 0; k < on_face.size(); ++k)
-    members[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
-  const auto r2 = static_cast<float>(radius_mm * radius_mm);
-  std::vector<std::uint32_t> out;
-  out.reserve(on_face.size());
-  for (std::size_t k = 0; k < on_face.size(); ++k) {
-    const std::size_t own = cell_of[k];
-    bool connected = start[own + 1] - start[own] > min_neighbours;
-    const auto c = static_cast<std::ptrdiff_t>(own % cols),
-               r = static_cast<std::ptrdiff_t>(own / cols);
-    std::size_t near = 0;
-    for (std::ptrdiff_t rr = std::max<std::ptrdiff_t>(0, r - reach);
-         !connected &&
-         rr <= std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(rows) - 1, r + reach);
-         ++rr) {
-      for (std::ptrdiff_t cc = std::max<std::ptrdiff_t>(0, c - reach);
-           !connected &&
-           cc <= std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(cols) - 1, c + reach);
-           ++cc) {
-        const auto cell_index = static_cast<std::size_t>(rr) * cols + static_cast<std::size_t>(cc);
-        for (std::uint32_t m = start[cell_index]; m < start[cell_index + 1]; ++m) {
-          if (members[m] != k && (uv[members[m]] - uv[k]).squaredNorm() <= r2) ++near;
-        }
-        connected = near >= min_neighbours;
-      }
-    }
-    if (connected) out.push_back(on_face[k]);
-  }
-  return out;
-}
-
 // The radius filter's radius for the face points (Spacing): from the spacing of an even
 // sample of at most kSpacingSample of them, scaled by √(sample share) back to the whole face.
 constexpr std::size_t kSpacingSample = 20000;
@@ -497,43 +432,33 @@ std::vector<std::size_t> axisOf(const PlaneSegmentationResult& seg, const Cloud&
   return vertical;
 }
 
-// 3. Every point's height along the axis, and the outer walls' points from the whole cloud
-// (walls refitted on them; those left with fewer than three dropped). Returns the heights
-// and fills `wall_h` with the wall points' heights.
-std::vector<float> wallPoints(const Cloud& cloud, const Eigen::Vector3d& axis,
-                              std::vector<DetectedPlane>& walls, const EndFaceParams& params,
-                              std::vector<float>& wall_h, EndFacesResult& result) {
-  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
-  const Eigen::Vector3f axis_f = axis.cast<float>();
-  std::vector<float> h(cloud.size());
-  std::vector<std::uint8_t> wall_bits(cloud.size(), 0);
+// 3. The outer walls' points from the whole cloud (walls refitted on them; those left with
+// fewer than three dropped); fills `wall_h` with their heights along the axis.
+void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
+                std::vector<DetectedPlane>& walls, const EndFaceParams& params,
+                std::vector<float>& wall_h, EndFacesResult& result) {
   std::vector<std::pair<Eigen::Vector3f, float>> wall_local;
   for (const auto& w : walls)
     wall_local.emplace_back(
         w.plane.normal.cast<float>(),
         static_cast<float>(-w.plane.normal.dot(w.plane.point_mm - cloud.origin_mm)));
   const auto wall_th = static_cast<float>(params.planes.distance_threshold_mm);
-#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
-    schedule(static)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const auto& p = cloud.points[static_cast<std::size_t>(i)];
-    h[static_cast<std::size_t>(i)] = axis_f.dot(p);
-    std::uint8_t bits = 0;
-    for (std::size_t w = 0; w < wall_local.size(); ++w)
-      if (std::abs(wall_local[w].first.dot(p) + wall_local[w].second) < wall_th)
-        bits = static_cast<std::uint8_t>(bits | (1u << w));
-    wall_bits[static_cast<std::size_t>(i)] = bits;
-  }
+  std::vector<std::vector<std::uint32_t>> inliers =
+      selectByBits(cloud.size(), walls.size(), params.threads, [&](std::size_t i) {
+        const auto& p = cloud.points[i];
+        unsigned bits = 0;
+        for (std::size_t w = 0; w < wall_local.size(); ++w)
+          if (std::abs(wall_local[w].first.dot(p) + wall_local[w].second) < wall_th)
+            bits |= 1u << w;
+        return bits;
+      });
   for (std::size_t w = 0; w < walls.size(); ++w) {
-    std::vector<std::uint32_t> inliers;
-    for (std::size_t i = 0; i < cloud.size(); ++i)
-      if (wall_bits[i] & (1u << w)) inliers.push_back(static_cast<std::uint32_t>(i));
-    if (inliers.size() < 3) continue;
+    if (inliers[w].size() < 3) continue;
     const Eigen::Vector3d outward = walls[w].plane.normal;
-    walls[w].plane = fitPlanePca(cloud, thinEvenly(inliers, params.max_fit_points));
+    walls[w].plane = fitPlanePca(cloud, thinEvenly(inliers[w], params.max_fit_points));
     if (walls[w].plane.normal.dot(outward) < 0.0) walls[w].plane.normal = -walls[w].plane.normal;
-    for (const auto i : inliers) wall_h.push_back(h[i]);
-    walls[w].inliers = std::move(inliers);
+    for (const auto i : inliers[w]) wall_h.push_back(axis_f.dot(cloud.points[i]));
+    walls[w].inliers = std::move(inliers[w]);
   }
   std::erase_if(walls, [](const DetectedPlane& w) { return w.inliers.size() < 3; });
   if (walls.empty())
@@ -541,41 +466,35 @@ std::vector<float> wallPoints(const Cloud& cloud, const Eigen::Vector3d& axis,
   else if (walls.size() < 4)
     result.warnings.push_back("only " + std::to_string(walls.size()) +
                               " of 4 outer side walls found");
-  return h;
 }
 
 // 4. The segment's extent along the axis: from the walls, else robust height quantiles.
-std::pair<double, double> segmentExtent(const std::vector<float>& wall_h,
-                                        const std::vector<float>& h, std::size_t sample_size,
+std::pair<double, double> segmentExtent(const std::vector<float>& wall_h, const Cloud& cloud,
+                                        const Eigen::Vector3f& axis_f, std::size_t sample_size,
                                         EndFacesResult& result) {
   if (const auto ext = wallExtent(wall_h)) return *ext;
   std::vector<float> hs;
-  for (std::size_t i = 0; i < sample_size; ++i) hs.push_back(h[i * h.size() / sample_size]);
+  for (std::size_t i = 0; i < sample_size; ++i)
+    hs.push_back(axis_f.dot(cloud.points[i * cloud.size() / sample_size]));
   result.warnings.push_back("segment extent from height quantiles, not from side walls");
   return {quantile(hs, 0.001), quantile(hs, 0.999)};
 }
 
 // 5. One face (s = 0 upper, 1 lower): candidates in the band at `ref`, plane fit, face points
 // from the whole cloud; std::nullopt with a warning when there is none.
-std::optional<EndFace> findFace(const Cloud& cloud, const std::vector<float>& h,
-                                const std::vector<DetectedPlane>& walls,
+std::optional<EndFace> findFace(const Cloud& cloud, const std::vector<DetectedPlane>& walls,
                                 const Eigen::Vector3d& axis, int s, double ref,
                                 const EndFaceParams& params, EndFacesResult& result) {
-  const auto n = static_cast<std::ptrdiff_t>(cloud.size());
   const FaceSide side = s == 0 ? FaceSide::Upper : FaceSide::Lower;
   const char* name = s == 0 ? "upper" : "lower";
   const double sign = s == 0 ? 1.0 : -1.0;
-  std::vector<std::uint8_t> in_band(cloud.size(), 0);
-#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
-    schedule(static)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const auto u = static_cast<std::size_t>(i);
-    in_band[u] = std::abs(static_cast<double>(h[u]) - ref) <= params.band_mm &&
-                 inFootprint(walls, cloud.world(u), params.footprint_margin_mm);
-  }
-  std::vector<std::uint32_t> cand;
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (in_band[i]) cand.push_back(static_cast<std::uint32_t>(i));
+  const Eigen::Vector3f axis_f = axis.cast<float>();
+  const std::vector<std::uint32_t> cand = std::move(
+      selectByBits(cloud.size(), 1, params.threads, [&](std::size_t u) {
+        return static_cast<unsigned>(
+            std::abs(static_cast<double>(axis_f.dot(cloud.points[u])) - ref) <= params.band_mm &&
+            inFootprint(walls, cloud.world(u), params.footprint_margin_mm));
+      }).front());
   const std::vector<std::uint32_t> fit_points = thinEvenly(cand, params.max_fit_points);
   result.points_used += fit_points.size();
   const std::optional<Plane> fit = fitFacePlane(cloud, fit_points, axis, params,
@@ -596,26 +515,21 @@ std::optional<EndFace> findFace(const Cloud& cloud, const std::vector<float>& h,
   const Eigen::Vector3f fn = fit->normal.cast<float>();
   const auto fd = static_cast<float>(-fit->normal.dot(fit->point_mm - cloud.origin_mm));
   const auto probe = static_cast<float>(sign * params.face_probe_mm);
-  std::vector<std::uint8_t> mark(cloud.size(), 0);
-#pragma omp parallel for num_threads(threadsFor(cloud.size(), kParallelMinCheap, params.threads)) \
-    schedule(static)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const auto u = static_cast<std::size_t>(i);
-    const float d = fn.dot(cloud.points[u]) + fd;
-    std::uint8_t m = 0;
-    if (std::abs(d) <= tol)
-      m = 1;
-    else if (std::abs(d + probe) <= tol)
-      m = 2;
-    if (m != 0 && !inFootprint(walls, cloud.world(u), params.footprint_margin_mm)) m = 0;
-    mark[u] = m;
-  }
-  std::vector<std::uint32_t> on_face;
-  std::size_t in_probe = 0;
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (mark[i] == 1) on_face.push_back(static_cast<std::uint32_t>(i));
-    in_probe += mark[i] == 2;
-  }
+  // List 0: the face slab's points; list 1: the probe slab's.
+  std::vector<std::vector<std::uint32_t>> slabs =
+      selectByBits(cloud.size(), 2, params.threads, [&](std::size_t u) {
+        const float d = fn.dot(cloud.points[u]) + fd;
+        unsigned m = 0;
+        if (std::abs(d) <= tol)
+          m = 1;
+        else if (std::abs(d + probe) <= tol)
+          m = 2;
+        if (m != 0 && !inFootprint(walls, cloud.world(u), params.footprint_margin_mm)) m = 0;
+        return m;
+      });
+  const std::vector<std::uint32_t> on_face = std::move(slabs[0]);
+  const std::size_t in_probe = slabs[1].size();
+  slabs = {};
   const double contrast =
       static_cast<double>(on_face.size()) / static_cast<double>(std::max<std::size_t>(1, in_probe));
   if (on_face.size() < params.min_face_points || contrast < params.min_face_contrast) {
@@ -705,7 +619,7 @@ void finishFace(const Cloud& cloud, const Eigen::Vector3d& axis, const Eigen::Ve
   face.frame.x_axis = x_axis;
   face.frame.y_axis = axis.cross(x_axis).normalized();
   face.frame.origin_mm = c - face.plane.signedDistance(c) * face.plane.normal;
-  face.plan_points_mm.reserve(face.indices.size());
+  reserveHuge(face.plan_points_mm, face.indices.size());
   double ss = 0.0;
   for (const auto i : face.indices) {
     const Eigen::Vector3d p = cloud.world(i);
@@ -738,8 +652,9 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
 
   std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, axis, sample, params);
   std::vector<float> wall_h;
-  const std::vector<float> h = wallPoints(cloud, axis, walls, params, wall_h, result);
-  const auto [h_bottom, h_top] = segmentExtent(wall_h, h, sample.size(), result);
+  const Eigen::Vector3f axis_f = axis.cast<float>();
+  wallPoints(cloud, axis_f, walls, params, wall_h, result);
+  const auto [h_bottom, h_top] = segmentExtent(wall_h, cloud, axis_f, sample.size(), result);
 
   // Bands that overlap would find one plane twice: then only the upper face is sought.
   const bool flat = h_top - h_bottom < 2.0 * params.band_mm;
@@ -748,7 +663,7 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
   std::array<std::optional<EndFace>, 2> faces;
   for (int s = 0; s < (flat ? 1 : 2); ++s)
     faces[static_cast<std::size_t>(s)] =
-        findFace(cloud, h, walls, axis, s, s == 0 ? h_top : h_bottom, params, result);
+        findFace(cloud, walls, axis, s, s == 0 ? h_top : h_bottom, params, result);
   if (!faces[0] && !faces[1])
     throw Error(kStage,
                 "no detectable end face: " + (result.warnings.empty()

@@ -4,6 +4,7 @@
 #include "engine/preprocess/VoxelDownsample.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/HugePages.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
@@ -186,7 +187,7 @@ void groupIntoVoxels(const Cloud& cloud, const KeyOf& key, const VoxelRule& rule
                      VoxelResult& out) {
   const std::size_t n = cloud.size();
   const int chunks = threadsFor(n, kParallelMinCheap, rule.threads);
-  std::vector<std::uint32_t> voxel(n);
+  std::vector<std::uint32_t> voxel = hugeVector<std::uint32_t>(n);
   std::vector<KeyTable> tables(static_cast<std::size_t>(chunks));
 #pragma omp parallel for num_threads(chunks) schedule(static, 1)
   for (int c = 0; c < chunks; ++c) {

@@ -1,0 +1,59 @@
+#pragma once
+/// The end-face stage's linear passes over the whole cloud (EndFaces.cpp): the points a test
+/// selects, collected in parallel but in index order, and the face points' isolation test.
+
+#include "engine/core/Cloud.h"
+#include "engine/core/HugePages.h"
+#include "engine/spatial/Parallel.h"
+
+#include <Eigen/Core>
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace towerscan::engine::faces_detail {
+
+/// For each of `lists` tests, the indices i < n it passes, ascending: bit l of bits(i) says
+/// whether i passes test l. One pass over the points; each thread takes one contiguous
+/// range and the ranges are joined in order, so the result is the same for any thread count
+/// and no byte a point is kept.
+template <typename Bits>
+std::vector<std::vector<std::uint32_t>> selectByBits(std::size_t n, std::size_t lists, int threads,
+                                                     const Bits& bits) {
+  const int nt = threadsFor(n, kParallelMinCheap, threads);
+  std::vector<std::vector<std::vector<std::uint32_t>>> parts(
+      static_cast<std::size_t>(nt), std::vector<std::vector<std::uint32_t>>(lists));
+#pragma omp parallel for num_threads(nt) schedule(static, 1)
+  for (int t = 0; t < nt; ++t) {
+    auto& part = parts[static_cast<std::size_t>(t)];
+    const std::size_t begin = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
+    const std::size_t end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+    // Room for every point, never moved while it fills (the first range's lists take the
+    // others' after it); only what is written costs memory.
+    for (auto& list : part) reserveHuge(list, t == 0 ? n : end - begin);
+    for (std::size_t i = begin; i < end; ++i)
+      for (unsigned b = bits(i); b != 0; b &= b - 1)
+        part[static_cast<std::size_t>(std::countr_zero(b))].push_back(
+            static_cast<std::uint32_t>(i));
+  }
+  std::vector<std::vector<std::uint32_t>> out = std::move(parts.front());
+  for (std::size_t t = 1; t < parts.size(); ++t) {
+    for (std::size_t l = 0; l < lists; ++l) {
+      out[l].insert(out[l].end(), parts[t][l].begin(), parts[t][l].end());
+      parts[t][l] = {};
+    }
+  }
+  return out;
+}
+
+/// Face points with fewer than min_neighbours others within radius_mm in the face plane are
+/// isolated: outliers crossing the slab. Returns the others, in their order.
+[[nodiscard]] std::vector<std::uint32_t> connectedOnGrid(const Cloud& cloud,
+                                                         const std::vector<std::uint32_t>& on_face,
+                                                         const Eigen::Vector3d& normal,
+                                                         double radius_mm,
+                                                         std::size_t min_neighbours);
+
+}  // namespace towerscan::engine::faces_detail
