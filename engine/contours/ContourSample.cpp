@@ -20,13 +20,9 @@ constexpr std::size_t kTile = 16;
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
 // Indices of the points a cell keeps: nearest its centre, and extremes in −x, +x, −y, +y.
-// Each pick's own figure is kept beside it, so that a point is compared without reading the
-// earlier picks back from the plan points (a cache miss each on a 6M-point face).
-struct alignas(64) CellPicks {
+struct CellPicks {
   std::uint32_t centre = kNone;
   std::array<std::uint32_t, 4> extreme = {kNone, kNone, kNone, kNone};
-  double centre_dist = 0.0;
-  std::array<double, 4> value = {};  // x, x, y, y of the extremes
 };
 
 }  // namespace
@@ -67,70 +63,65 @@ ContourSample contourSample(const std::vector<Eigen::Vector2d>& plan_points_mm,
                      std::min(rows - 1, static_cast<std::size_t>((p.y() - lo.y()) * inv))};
   };
 
-  // The tiles that hold points first, so that the cells are allocated once.
+  // The points grouped by tile (stable, so each tile's come in input order), then each
+  // tile's cells filled from its own points: a face's points come in no spatial order, and
+  // visiting the cells point by point missed the caches at every point.
   std::vector<std::uint32_t> tile(tcols * trows, kNone);
-  std::uint32_t tiles = 0;
   const auto tileOf = [&](std::size_t c, std::size_t r) -> std::uint32_t& {
     return tile[(r / kTile) * tcols + c / kTile];
   };
+  std::vector<std::uint32_t> offset = {0};
   for (const auto& p : plan_points_mm) {
     const auto [c, r] = cellOf(p);
-    if (auto& t = tileOf(c, r); t == kNone) t = tiles++;
+    auto& t = tileOf(c, r);
+    if (t == kNone) {
+      t = static_cast<std::uint32_t>(offset.size() - 1);
+      offset.push_back(0);
+    }
+    ++offset[t + 1];
   }
-  std::vector<CellPicks> cells;
-  reserveHuge(cells, static_cast<std::size_t>(tiles) * kTile * kTile);
-  cells.resize(static_cast<std::size_t>(tiles) * kTile * kTile);
-  const auto at = [](std::uint32_t t, std::size_t c, std::size_t r) {
-    return static_cast<std::size_t>(t) * kTile * kTile + (r % kTile) * kTile + c % kTile;
-  };
+  const auto tiles = static_cast<std::uint32_t>(offset.size() - 1);
+  for (std::size_t t = 0; t < tiles; ++t) offset[t + 1] += offset[t];
+  std::vector<std::uint32_t> order = hugeVector<std::uint32_t>(n);
+  {
+    std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto [c, r] = cellOf(plan_points_mm[i]);
+      order[fill[tileOf(c, r)]++] = static_cast<std::uint32_t>(i);
+    }
+  }
+  std::vector<CellPicks> cells(static_cast<std::size_t>(tiles) * kTile * kTile);
   const auto slot = [&](std::size_t c, std::size_t r) -> const CellPicks* {
     const std::uint32_t t = tileOf(c, r);
-    return t == kNone ? nullptr : &cells[at(t, c, r)];
+    if (t == kNone) return nullptr;
+    return &cells[static_cast<std::size_t>(t) * kTile * kTile + (r % kTile) * kTile + c % kTile];
   };
-  // A face's points come in no spatial order: each visits a cell far from the last one's,
-  // so the cell kPrefetch points ahead is fetched while this one is compared.
-  constexpr std::size_t kPrefetch = 16;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i + kPrefetch < n) {
-      const auto [c, r] = cellOf(plan_points_mm[i + kPrefetch]);
-      __builtin_prefetch(&cells[at(tileOf(c, r), c, r)], 1);
-    }
-    const Eigen::Vector2d& p = plan_points_mm[i];
-    const auto [c, r] = cellOf(p);
-    CellPicks& k = cells[at(tileOf(c, r), c, r)];
-    // Offset from the cell centre, in cells: the fraction of the scaled coordinate less ½.
-    const Eigen::Vector2d q = (p - lo) * inv;
+  // Offset from the cell centre, in cells: the fraction of the scaled coordinate less ½.
+  const auto centreDist = [&](std::uint32_t i) {
+    const Eigen::Vector2d q = (plan_points_mm[i] - lo) * inv;
     const double dx = q.x() - std::floor(q.x()) - 0.5, dy = q.y() - std::floor(q.y()) - 0.5;
-    const double dist = dx * dx + dy * dy;
-    const auto u = static_cast<std::uint32_t>(i);
+    return dx * dx + dy * dy;
+  };
+  constexpr std::size_t kPrefetch = 8;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (j + kPrefetch < n) __builtin_prefetch(&plan_points_mm[order[j + kPrefetch]]);
+    const std::uint32_t u = order[j];
+    const Eigen::Vector2d& p = plan_points_mm[u];
+    const auto [c, r] = cellOf(p);
+    CellPicks& k = cells[static_cast<std::size_t>(tileOf(c, r)) * kTile * kTile +
+                         (r % kTile) * kTile + c % kTile];
     if (k.centre == kNone) {
       k.centre = u;
       k.extreme = {u, u, u, u};
-      k.centre_dist = dist;
-      k.value = {p.x(), p.x(), p.y(), p.y()};
       continue;
     }
-    if (dist < k.centre_dist) {
-      k.centre = u;
-      k.centre_dist = dist;
-    }
-    if (p.x() < k.value[0]) {
-      k.extreme[0] = u;
-      k.value[0] = p.x();
-    }
-    if (p.x() > k.value[1]) {
-      k.extreme[1] = u;
-      k.value[1] = p.x();
-    }
-    if (p.y() < k.value[2]) {
-      k.extreme[2] = u;
-      k.value[2] = p.y();
-    }
-    if (p.y() > k.value[3]) {
-      k.extreme[3] = u;
-      k.value[3] = p.y();
-    }
+    if (centreDist(u) < centreDist(k.centre)) k.centre = u;
+    if (p.x() < plan_points_mm[k.extreme[0]].x()) k.extreme[0] = u;
+    if (p.x() > plan_points_mm[k.extreme[1]].x()) k.extreme[1] = u;
+    if (p.y() < plan_points_mm[k.extreme[2]].y()) k.extreme[2] = u;
+    if (p.y() > plan_points_mm[k.extreme[3]].y()) k.extreme[3] = u;
   }
+  order = {};
 
   // Picks in tile order (spatially coherent, which the triangulation's sort likes).
   std::vector<std::uint32_t> picks;

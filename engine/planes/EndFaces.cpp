@@ -452,6 +452,9 @@ void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
             bits |= 1u << w;
         return bits;
       });
+  std::size_t total = 0;
+  for (const auto& list : inliers) total += list.size();
+  reserveHuge(wall_h, total);
   for (std::size_t w = 0; w < walls.size(); ++w) {
     if (inliers[w].size() < 3) continue;
     const Eigen::Vector3d outward = walls[w].plane.normal;

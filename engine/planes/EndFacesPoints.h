@@ -17,32 +17,39 @@ namespace towerscan::engine::faces_detail {
 
 /// For each of `lists` tests, the indices i < n it passes, ascending: bit l of bits(i) says
 /// whether i passes test l. One pass over the points; each thread takes one contiguous
-/// range and the ranges are joined in order, so the result is the same for any thread count
-/// and no byte a point is kept.
+/// range and the ranges are joined in order, so the result is the same for any thread count.
+/// No byte a point is kept: each thread fills blocks of 1M indices (on huge pages, never
+/// moved as they fill), copied once into the result.
 template <typename Bits>
 std::vector<std::vector<std::uint32_t>> selectByBits(std::size_t n, std::size_t lists, int threads,
                                                      const Bits& bits) {
+  constexpr std::size_t kBlock = std::size_t{1} << 20;
+  using Blocks = std::vector<std::vector<std::uint32_t>>;
   const int nt = threadsFor(n, kParallelMinCheap, threads);
-  std::vector<std::vector<std::vector<std::uint32_t>>> parts(
-      static_cast<std::size_t>(nt), std::vector<std::vector<std::uint32_t>>(lists));
+  std::vector<std::vector<Blocks>> parts(static_cast<std::size_t>(nt), std::vector<Blocks>(lists));
 #pragma omp parallel for num_threads(nt) schedule(static, 1)
   for (int t = 0; t < nt; ++t) {
     auto& part = parts[static_cast<std::size_t>(t)];
     const std::size_t begin = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
     const std::size_t end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
-    // Room for every point, never moved while it fills (the first range's lists take the
-    // others' after it); only what is written costs memory.
-    for (auto& list : part) reserveHuge(list, t == 0 ? n : end - begin);
-    for (std::size_t i = begin; i < end; ++i)
-      for (unsigned b = bits(i); b != 0; b &= b - 1)
-        part[static_cast<std::size_t>(std::countr_zero(b))].push_back(
-            static_cast<std::uint32_t>(i));
+    for (std::size_t i = begin; i < end; ++i) {
+      for (unsigned b = bits(i); b != 0; b &= b - 1) {
+        Blocks& blocks = part[static_cast<std::size_t>(std::countr_zero(b))];
+        if (blocks.empty() || blocks.back().size() == kBlock)
+          reserveHuge(blocks.emplace_back(), kBlock);
+        blocks.back().push_back(static_cast<std::uint32_t>(i));
+      }
+    }
   }
-  std::vector<std::vector<std::uint32_t>> out = std::move(parts.front());
-  for (std::size_t t = 1; t < parts.size(); ++t) {
-    for (std::size_t l = 0; l < lists; ++l) {
-      out[l].insert(out[l].end(), parts[t][l].begin(), parts[t][l].end());
-      parts[t][l] = {};
+  std::vector<std::vector<std::uint32_t>> out(lists);
+  for (std::size_t l = 0; l < lists; ++l) {
+    std::size_t total = 0;
+    for (const auto& part : parts)
+      for (const auto& block : part[l]) total += block.size();
+    reserveHuge(out[l], total);
+    for (auto& part : parts) {
+      for (const auto& block : part[l]) out[l].insert(out[l].end(), block.begin(), block.end());
+      part[l] = {};
     }
   }
   return out;

@@ -45,8 +45,10 @@ struct Grid {
     nz = static_cast<std::int64_t>(cells.z());
   }
   [[nodiscard]] std::uint64_t key(const LocalPoint& p) const {
+    // Truncation is floor for the offsets ≥ 0, and both clamp the others to 0 (a floor()
+    // call a coordinate, as glibc has it without SSE4.1, cost a sixth of the voxel pass).
     auto cell = [&](int axis, std::int64_t n) {
-      const auto c = static_cast<std::int64_t>(std::floor((p[axis] - lo[axis]) * inv_leaf));
+      const auto c = static_cast<std::int64_t>((p[axis] - lo[axis]) * inv_leaf);
       return std::clamp<std::int64_t>(c, 0, n - 1);
     };
     return static_cast<std::uint64_t>(cell(0, nx) + nx * (cell(1, ny) + ny * cell(2, nz)));
@@ -101,11 +103,14 @@ class KeyTable {
   static constexpr std::uint64_t kEmpty = std::numeric_limits<std::uint64_t>::max();
 
   KeyTable() { rehash(std::size_t{1} << 10); }
+  // A scan's outliers make a million voxels, far beyond the caches: the key's home slot is
+  // fetched a few points before idOf needs it.
+  void prefetch(std::uint64_t key) const { __builtin_prefetch(&slots_[home(key)], 1); }
   std::uint32_t idOf(std::uint64_t key) {
     for (std::size_t slot = home(key);; slot = (slot + 1) & mask_) {
       Slot& s = slots_[slot];
       if (s.key == key) {
-        ++counts_[s.id];
+        ++s.count;
         return s.id;
       }
       if (s.key != kEmpty) continue;
@@ -113,38 +118,45 @@ class KeyTable {
         rehash(2 * slots_.size());
         return idOf(key);
       }
-      s = {key, static_cast<std::uint32_t>(keys_.size())};
+      s = {key, static_cast<std::uint32_t>(keys_.size()), 1};
       keys_.push_back(key);
-      counts_.push_back(1);
       return s.id;
     }
   }
   [[nodiscard]] const std::vector<std::uint64_t>& keys() const { return keys_; }
-  [[nodiscard]] const std::vector<std::uint32_t>& counts() const { return counts_; }
+  [[nodiscard]] std::vector<std::uint32_t> counts() const {
+    std::vector<std::uint32_t> out(keys_.size(), 0);
+    for (const Slot& s : slots_)
+      if (s.key != kEmpty) out[s.id] = s.count;
+    return out;
+  }
 
  private:
+  // The count beside the key: one cache line a point.
   struct Slot {
     std::uint64_t key = kEmpty;
     std::uint32_t id = 0;
+    std::uint32_t count = 0;
   };
   [[nodiscard]] std::size_t home(std::uint64_t key) const {
     return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> shift_);  // Fibonacci
   }
   void rehash(std::size_t size) {
-    slots_.assign(size, Slot{});
+    std::vector<Slot> old = std::move(slots_);
+    slots_ = hugeVector<Slot>(size);
     mask_ = size - 1;
     shift_ = 64 - std::countr_zero(size);
-    for (std::size_t id = 0; id < keys_.size(); ++id) {
-      std::size_t slot = home(keys_[id]);
+    for (const Slot& s : old) {
+      if (s.key == kEmpty) continue;
+      std::size_t slot = home(s.key);
       while (slots_[slot].key != kEmpty) slot = (slot + 1) & mask_;
-      slots_[slot] = {keys_[id], static_cast<std::uint32_t>(id)};
+      slots_[slot] = s;
     }
   }
   std::vector<Slot> slots_;
   std::size_t mask_ = 0;
   int shift_ = 64;
   std::vector<std::uint64_t> keys_;
-  std::vector<std::uint32_t> counts_;
 };
 
 // Points of a typical surface voxel: the voxel holding the median point. But when a third of
@@ -194,7 +206,22 @@ void groupIntoVoxels(const Cloud& cloud, const KeyOf& key, const VoxelRule& rule
     KeyTable& table = tables[static_cast<std::size_t>(c)];
     const std::size_t begin = n * static_cast<std::size_t>(c) / static_cast<std::size_t>(chunks);
     const std::size_t end = n * static_cast<std::size_t>(c + 1) / static_cast<std::size_t>(chunks);
-    for (std::size_t i = begin; i < end; ++i) voxel[i] = table.idOf(key(i));
+    // Keys computed kAhead points early, their slots prefetched meanwhile.
+    constexpr std::size_t kAhead = 8;
+    std::array<std::uint64_t, kAhead> ahead{};
+    for (std::size_t i = begin; i < std::min(end, begin + kAhead); ++i) {
+      ahead[(i - begin) % kAhead] = key(i);
+      table.prefetch(ahead[(i - begin) % kAhead]);
+    }
+    for (std::size_t i = begin; i < end; ++i) {
+      std::uint64_t& next = ahead[(i - begin) % kAhead];
+      const std::uint64_t k = next;
+      if (i + kAhead < end) {
+        next = key(i + kAhead);
+        table.prefetch(next);
+      }
+      voxel[i] = table.idOf(k);
+    }
   }
 
   // Every key once, in key order; each table's ids renumbered into it.
@@ -206,12 +233,13 @@ void groupIntoVoxels(const Cloud& cloud, const KeyOf& key, const VoxelRule& rule
   std::vector<std::vector<std::uint32_t>> global(tables.size());
   for (std::size_t c = 0; c < tables.size(); ++c) {
     const auto& t = tables[c];
+    const std::vector<std::uint32_t> t_counts = t.counts();
     global[c].resize(t.keys().size());
     for (std::size_t id = 0; id < t.keys().size(); ++id) {
       const auto g = static_cast<std::uint32_t>(
           std::lower_bound(keys.begin(), keys.end(), t.keys()[id]) - keys.begin());
       global[c][id] = g;
-      counts[g] += t.counts()[id];
+      counts[g] += t_counts[id];
     }
   }
   tables.clear();
