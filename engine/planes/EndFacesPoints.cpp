@@ -1,4 +1,4 @@
-// The end-face stage's isolation test; see EndFacesPoints.h.
+// The end-face stage's parallel ranges and isolation test; see EndFacesPoints.h.
 #include "engine/planes/EndFacesPoints.h"
 
 #include <Eigen/Geometry>
@@ -7,6 +7,14 @@
 #include <cmath>
 
 namespace towerscan::engine::faces_detail {
+
+void forEachRange(std::size_t n, int ranges,
+                  const std::function<void(int, std::size_t, std::size_t)>& body) {
+#pragma omp parallel for num_threads(ranges) schedule(static, 1)
+  for (int t = 0; t < ranges; ++t)
+    body(t, n * static_cast<std::size_t>(t) / static_cast<std::size_t>(ranges),
+         n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(ranges));
+}
 
 // Face points with fewer than min_neighbours others within radius_mm are isolated: outliers
 // crossing the slab. On a grid of cells whose diagonal is the radius, a point sharing its

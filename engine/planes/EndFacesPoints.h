@@ -11,9 +11,14 @@
 #include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace towerscan::engine::faces_detail {
+
+/// body(t, begin, end) for the t-th of `ranges` contiguous ranges of [0, n), one thread each.
+void forEachRange(std::size_t n, int ranges,
+                  const std::function<void(int, std::size_t, std::size_t)>& body);
 
 /// For each of `lists` tests, the indices i < n it passes, ascending: bit l of bits(i) says
 /// whether i passes test l. One pass over the points; each thread takes one contiguous
@@ -27,11 +32,8 @@ std::vector<std::vector<std::uint32_t>> selectByBits(std::size_t n, std::size_t 
   using Blocks = std::vector<std::vector<std::uint32_t>>;
   const int nt = threadsFor(n, kParallelMinCheap, threads);
   std::vector<std::vector<Blocks>> parts(static_cast<std::size_t>(nt), std::vector<Blocks>(lists));
-#pragma omp parallel for num_threads(nt) schedule(static, 1)
-  for (int t = 0; t < nt; ++t) {
+  forEachRange(n, nt, [&](int t, std::size_t begin, std::size_t end) {
     auto& part = parts[static_cast<std::size_t>(t)];
-    const std::size_t begin = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
-    const std::size_t end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
     for (std::size_t i = begin; i < end; ++i) {
       for (unsigned b = bits(i); b != 0; b &= b - 1) {
         Blocks& blocks = part[static_cast<std::size_t>(std::countr_zero(b))];
@@ -40,7 +42,7 @@ std::vector<std::vector<std::uint32_t>> selectByBits(std::size_t n, std::size_t 
         blocks.back().push_back(static_cast<std::uint32_t>(i));
       }
     }
-  }
+  });
   std::vector<std::vector<std::uint32_t>> out(lists);
   for (std::size_t l = 0; l < lists; ++l) {
     std::size_t total = 0;

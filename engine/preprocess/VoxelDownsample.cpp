@@ -45,8 +45,8 @@ struct Grid {
     nz = static_cast<std::int64_t>(cells.z());
   }
   [[nodiscard]] std::uint64_t key(const LocalPoint& p) const {
-    // Truncation is floor for the offsets ≥ 0, and both clamp the others to 0 (a floor()
-    // call a coordinate, as glibc has it without SSE4.1, cost a sixth of the voxel pass).
+    // Truncation is floor for the offsets ≥ 0, and both clamp the others to 0; floor() was
+    // a libm call a coordinate (no SSE4.1 rounding in this build's instruction set).
     auto cell = [&](int axis, std::int64_t n) {
       const auto c = static_cast<std::int64_t>((p[axis] - lo[axis]) * inv_leaf);
       return std::clamp<std::int64_t>(c, 0, n - 1);
