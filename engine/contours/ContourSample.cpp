@@ -4,6 +4,7 @@
 #include "engine/contours/ContourSample.h"
 
 #include "engine/core/Error.h"
+#include "engine/core/HugePages.h"
 
 #include <algorithm>
 #include <array>
@@ -62,19 +63,36 @@ ContourSample contourSample(const std::vector<Eigen::Vector2d>& plan_points_mm,
                      std::min(rows - 1, static_cast<std::size_t>((p.y() - lo.y()) * inv))};
   };
 
-  // Tiles that hold points, then their cells; each point's cell is computed once.
+  // The points grouped by tile (stable, so each tile's come in input order), then each
+  // tile's cells filled from its own points: a face's points come in no spatial order, and
+  // visiting the cells point by point missed the caches at every point.
   std::vector<std::uint32_t> tile(tcols * trows, kNone);
-  std::vector<std::uint32_t> slot_of(n);
-  std::uint32_t tiles = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto [c, r] = cellOf(plan_points_mm[i]);
-    auto& t = tile[(r / kTile) * tcols + c / kTile];
-    if (t == kNone) t = tiles++;
-    slot_of[i] = static_cast<std::uint32_t>(t * kTile * kTile + (r % kTile) * kTile + c % kTile);
+  const auto tileOf = [&](std::size_t c, std::size_t r) -> std::uint32_t& {
+    return tile[(r / kTile) * tcols + c / kTile];
+  };
+  std::vector<std::uint32_t> offset = {0};
+  for (const auto& p : plan_points_mm) {
+    const auto [c, r] = cellOf(p);
+    auto& t = tileOf(c, r);
+    if (t == kNone) {
+      t = static_cast<std::uint32_t>(offset.size() - 1);
+      offset.push_back(0);
+    }
+    ++offset[t + 1];
+  }
+  const auto tiles = static_cast<std::uint32_t>(offset.size() - 1);
+  for (std::size_t t = 0; t < tiles; ++t) offset[t + 1] += offset[t];
+  std::vector<std::uint32_t> order = hugeVector<std::uint32_t>(n);
+  {
+    std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto [c, r] = cellOf(plan_points_mm[i]);
+      order[fill[tileOf(c, r)]++] = static_cast<std::uint32_t>(i);
+    }
   }
   std::vector<CellPicks> cells(static_cast<std::size_t>(tiles) * kTile * kTile);
   const auto slot = [&](std::size_t c, std::size_t r) -> const CellPicks* {
-    const std::uint32_t t = tile[(r / kTile) * tcols + c / kTile];
+    const std::uint32_t t = tileOf(c, r);
     if (t == kNone) return nullptr;
     return &cells[static_cast<std::size_t>(t) * kTile * kTile + (r % kTile) * kTile + c % kTile];
   };
@@ -84,10 +102,14 @@ ContourSample contourSample(const std::vector<Eigen::Vector2d>& plan_points_mm,
     const double dx = q.x() - std::floor(q.x()) - 0.5, dy = q.y() - std::floor(q.y()) - 0.5;
     return dx * dx + dy * dy;
   };
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d& p = plan_points_mm[i];
-    CellPicks& k = cells[slot_of[i]];
-    const auto u = static_cast<std::uint32_t>(i);
+  constexpr std::size_t kPrefetch = 8;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (j + kPrefetch < n) __builtin_prefetch(&plan_points_mm[order[j + kPrefetch]]);
+    const std::uint32_t u = order[j];
+    const Eigen::Vector2d& p = plan_points_mm[u];
+    const auto [c, r] = cellOf(p);
+    CellPicks& k = cells[static_cast<std::size_t>(tileOf(c, r)) * kTile * kTile +
+                         (r % kTile) * kTile + c % kTile];
     if (k.centre == kNone) {
       k.centre = u;
       k.extreme = {u, u, u, u};
@@ -99,7 +121,7 @@ ContourSample contourSample(const std::vector<Eigen::Vector2d>& plan_points_mm,
     if (p.y() < plan_points_mm[k.extreme[2]].y()) k.extreme[2] = u;
     if (p.y() > plan_points_mm[k.extreme[3]].y()) k.extreme[3] = u;
   }
-  slot_of = {};
+  order = {};
 
   // Picks in tile order (spatially coherent, which the triangulation's sort likes).
   std::vector<std::uint32_t> picks;
