@@ -3,13 +3,20 @@ info:
   title: towerscan
   version: 0.1.0
   summary: Virtual pre-assembly of steel bridge-tower segments from laser scans.
+  license:
+    name: GPL-3.0-or-later
+    identifier: GPL-3.0-or-later
   description: |
     Upload a scan of each segment, poll its job, and fetch the assembly check between
     adjacent segments: the corner-by-corner errors between segment N's upper end face
     and segment N+1's lower end face, in millimetres, in the scans' frame.
 
-    Every error (4xx and 5xx) is `application/problem+json` (RFC 9457). Every response
-    carries an `X-Request-Id` header, also written to the server's request log.
+    Every error (4xx and 5xx) is `application/problem+json` (RFC 9457); its `type` is one of
+    the URIs `urn:towerscan:problem:<name>` that docs/API.md, "Errors", lists. Every response
+    carries an `X-Request-Id` header, also written to the server's request log. A query
+    parameter an operation does not list, or one given twice, is a 400. HEAD is answered
+    wherever GET is, with the same status and headers and no body. Lists are paged by
+    `limit` and `cursor`: follow `links.next` until it is null.
     When the server has a token, every route except /healthz and /readyz needs
     `Authorization: Bearer <token>`.
 servers:
@@ -21,6 +28,7 @@ paths:
   /healthz:
     get:
       summary: Liveness
+      operationId: getHealth
       security: []
       responses:
         "200":
@@ -28,9 +36,11 @@ paths:
           content:
             application/json:
               schema: {type: object, properties: {status: {const: ok}}}
+        "400": {$ref: "#/components/responses/Problem"}
   /:
     get:
       summary: The dashboard (a static page; it asks for the token and sends it to the API)
+      operationId: getDashboard
       description: |
         Towers, segments, scans with their job progress, and each assembly check's picture
         and corner-error table. The page and its assets need no token; every API call the
@@ -46,9 +56,11 @@ paths:
           content:
             text/html: {schema: {type: string}}
         "304": {description: Not modified (If-None-Match matched the ETag).}
+        "400": {$ref: "#/components/responses/Problem"}
   /app.js:
     get:
       summary: The dashboard's script
+      operationId: getDashboardScript
       security: []
       responses:
         "200":
@@ -56,9 +68,11 @@ paths:
           content:
             text/javascript: {schema: {type: string}}
         "304": {description: Not modified.}
+        "400": {$ref: "#/components/responses/Problem"}
   /style.css:
     get:
       summary: The dashboard's style sheet
+      operationId: getDashboardStyle
       security: []
       responses:
         "200":
@@ -66,9 +80,11 @@ paths:
           content:
             text/css: {schema: {type: string}}
         "304": {description: Not modified.}
+        "400": {$ref: "#/components/responses/Problem"}
   /favicon.svg:
     get:
       summary: The dashboard's icon
+      operationId: getDashboardIcon
       security: []
       responses:
         "200":
@@ -76,9 +92,11 @@ paths:
           content:
             image/svg+xml: {schema: {type: string}}
         "304": {description: Not modified.}
+        "400": {$ref: "#/components/responses/Problem"}
   /readyz:
     get:
       summary: Readiness (database open, free disk above the threshold)
+      operationId: getReadiness
       security: []
       responses:
         "200":
@@ -90,10 +108,12 @@ paths:
                 properties:
                   status: {const: ready}
                   free_bytes: {type: integer}
+        "400": {$ref: "#/components/responses/Problem"}
         "503": {$ref: "#/components/responses/Problem"}
   /metrics:
     get:
       summary: Prometheus metrics (text exposition format 0.0.4)
+      operationId: getMetrics
       description: |
         Requests by method, route template and status, request durations, upload bytes,
         jobs by state, queue length, stage durations and process figures; see docs/API.md.
@@ -104,9 +124,62 @@ paths:
           content:
             text/plain; version=0.0.4:
               schema: {type: string}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/version:
+    get:
+      summary: The server's version
+      operationId: getVersion
+      responses:
+        "200":
+          description: The version of `towerscan --version` and of the API.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [version, api]
+                properties:
+                  version: {type: string, example: "0.1.0"}
+                  api: {const: v1}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
 
   /api/v1/scans:
+    get:
+      summary: Scans, oldest first, one page at a time
+      operationId: listScans
+      parameters:
+        - name: tower
+          in: query
+          schema: {type: string}
+        - name: segment
+          in: query
+          schema: {type: string}
+        - name: state
+          in: query
+          description: The state of the scan's latest job.
+          schema: {$ref: "#/components/schemas/JobState"}
+        - name: current
+          in: query
+          description: "true: only the newest scan of each segment; false: only the superseded ones."
+          schema: {type: boolean}
+        - {$ref: "#/components/parameters/Limit"}
+        - {$ref: "#/components/parameters/Cursor"}
+      responses:
+        "200":
+          description: One page.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [scans, limit, links]
+                properties:
+                  scans: {type: array, items: {$ref: "#/components/schemas/Scan"}}
+                  limit: {type: integer}
+                  links: {$ref: "#/components/schemas/PageLinks"}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
     post:
       summary: Upload a segment scan (raw body or multipart/form-data)
       description: |
@@ -186,6 +259,7 @@ paths:
   /api/v1/scans/{id}:
     get:
       summary: A scan's metadata, its latest job and links
+      operationId: getScan
       parameters: [{$ref: "#/components/parameters/Id"}]
       responses:
         "200":
@@ -193,10 +267,12 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Scan"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
     delete:
       summary: Delete a scan with its jobs, analysis, face samples, station files, checks and files
+      operationId: deleteScan
       description: |
         Every check that uses the scan goes too. Refused while one of the scan's jobs is
         running: cancel it first (DELETE /api/v1/jobs/{id}) and wait until it is cancelled.
@@ -214,6 +290,7 @@ paths:
                   jobs: {type: integer}
                   assembly_checks: {type: integer}
                   files: {type: integer, description: "files removed from the data dir"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409":
@@ -225,14 +302,19 @@ paths:
   /api/v1/scans/{id}/analysis:
     get:
       summary: Both end faces of the scan (plane, contour summary, corners, warnings, timings)
+      operationId: getScanAnalysis
       description: The document of `towerscan analyze --json`, plus `scan_id` and `read`.
-      parameters: [{$ref: "#/components/parameters/Id"}]
+      parameters: [{$ref: "#/components/parameters/Id"}, {$ref: "#/components/parameters/IfNoneMatch"}]
       responses:
         "200":
           description: The analysis.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Analysis"}
+        "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409":
@@ -244,6 +326,7 @@ paths:
   /api/v1/scans/{id}/faces/{face}/contour:
     get:
       summary: One end face's contour points (plan frame, mm)
+      operationId: getFaceContour
       parameters:
         - {$ref: "#/components/parameters/Id"}
         - name: face
@@ -256,6 +339,7 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Contour"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
@@ -263,6 +347,7 @@ paths:
   /api/v1/scans/{id}/faces/{face}/plot.svg:
     get:
       summary: A picture of one end face (SVG)
+      operationId: getFacePlot
       description: >-
         The face in its own plan frame (x along the longer side, y across, seen from above):
         an even sample of its points (at most 20,000, stored at analysis time), the outer and
@@ -270,6 +355,7 @@ paths:
         (tower, segment, scan, date, point counts, methods) and a scale bar in metres. A scan
         analysed before the samples were kept is drawn without points and says so.
       parameters:
+        - {$ref: "#/components/parameters/IfNoneMatch"}
         - {$ref: "#/components/parameters/Id"}
         - name: face
           in: path
@@ -278,9 +364,13 @@ paths:
       responses:
         "200":
           description: The picture.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
           content:
             image/svg+xml:
               schema: {type: string}
+        "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404":
           description: No such scan, or the scan has no such end face.
@@ -295,17 +385,18 @@ paths:
 
   /api/v1/jobs:
     get:
-      summary: Jobs, oldest first, paginated
+      summary: Jobs, oldest first, one page at a time
+      operationId: listJobs
       parameters:
         - name: state
           in: query
           schema: {$ref: "#/components/schemas/JobState"}
-        - name: limit
+        - name: scan_id
           in: query
-          schema: {type: integer, minimum: 1, maximum: 500, default: 50}
-        - name: offset
-          in: query
-          schema: {type: integer, minimum: 0, default: 0}
+          description: Only the jobs of this scan.
+          schema: {type: integer, minimum: 1}
+        - {$ref: "#/components/parameters/Limit"}
+        - {$ref: "#/components/parameters/Cursor"}
       responses:
         "200":
           description: One page.
@@ -313,23 +404,19 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [jobs, total, limit, offset, links]
+                required: [jobs, total, limit, links]
                 properties:
                   jobs: {type: array, items: {$ref: "#/components/schemas/Job"}}
-                  total: {type: integer}
+                  total: {type: integer, description: "jobs that match the filters, on all pages"}
                   limit: {type: integer}
-                  offset: {type: integer}
-                  links:
-                    type: object
-                    properties:
-                      self: {type: string}
-                      next: {type: [string, "null"]}
+                  links: {$ref: "#/components/schemas/PageLinks"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
 
   /api/v1/jobs/{id}:
     get:
       summary: A job's state, stage and progress
+      operationId: getJob
       parameters: [{$ref: "#/components/parameters/Id"}]
       responses:
         "200":
@@ -337,10 +424,12 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Job"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
     delete:
       summary: Cancel a job
+      operationId: cancelJob
       description: A queued job is cancelled at once (200); a running one stops at its next stage boundary (202).
       parameters: [{$ref: "#/components/parameters/Id"}]
       responses:
@@ -354,6 +443,7 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Job"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
@@ -361,6 +451,7 @@ paths:
   /api/v1/jobs/{id}/retry:
     post:
       summary: Queue a failed or cancelled job again
+      operationId: retryJob
       parameters: [{$ref: "#/components/parameters/Id"}]
       responses:
         "202":
@@ -368,6 +459,7 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Job"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
@@ -375,6 +467,7 @@ paths:
   /api/v1/towers:
     get:
       summary: Towers that have scans
+      operationId: listTowers
       responses:
         "200":
           description: The towers.
@@ -394,11 +487,13 @@ paths:
                         links: {type: object}
                         tolerance_mm: {type: number, description: "The tolerance of the tower's checks, mm."}
                         tolerance_source: {type: string, enum: [tower, server], description: "Set for the tower (PUT), or the server's check_tolerance_mm."}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}:
     put:
       summary: Set the tolerance of a tower's assembly checks
+      operationId: putTower
       description: >-
         The tolerance the tower's automatic checks (and manual ones without tolerance_mm) are
         created with from now on; null goes back to the server's check_tolerance_mm (10 mm by
@@ -435,6 +530,7 @@ paths:
   /api/v1/towers/{tower}/segments:
     get:
       summary: A tower's segments, each with its scans and their states
+      operationId: listTowerSegments
       parameters: [{$ref: "#/components/parameters/TowerPath"}]
       responses:
         "200":
@@ -454,12 +550,14 @@ paths:
                         order: {type: [integer, "null"]}
                         created_at: {type: string}
                         scans: {type: array, items: {$ref: "#/components/schemas/Scan"}}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}/assembly-checks:
     get:
       summary: A tower's assembly checks
+      operationId: listTowerChecks
       parameters: [{$ref: "#/components/parameters/TowerPath"}]
       responses:
         "200":
@@ -473,12 +571,55 @@ paths:
                   assembly_checks:
                     type: array
                     items: {$ref: "#/components/schemas/CheckSummary"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks:
+    get:
+      summary: Assembly checks, oldest first, one page at a time
+      operationId: listChecks
+      parameters:
+        - name: tower
+          in: query
+          schema: {type: string}
+        - name: segment
+          in: query
+          description: Checks with a scan of this segment (either side).
+          schema: {type: string}
+        - name: scan_id
+          in: query
+          description: Checks that use this scan (either side); a scan's `links.assembly_checks`.
+          schema: {type: integer, minimum: 1}
+        - name: state
+          in: query
+          schema: {type: string, enum: [pending, succeeded, failed]}
+        - name: current
+          in: query
+          schema: {type: boolean}
+        - name: within_tolerance
+          in: query
+          description: The report's verdict; a check without a report (pending, failed) matches neither value.
+          schema: {type: boolean}
+        - {$ref: "#/components/parameters/Limit"}
+        - {$ref: "#/components/parameters/Cursor"}
+      responses:
+        "200":
+          description: One page of summaries.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [assembly_checks, limit, links]
+                properties:
+                  assembly_checks: {type: array, items: {$ref: "#/components/schemas/CheckSummary"}}
+                  limit: {type: integer}
+                  links: {$ref: "#/components/schemas/PageLinks"}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
     post:
       summary: Check segment N (upper_scan, its upper face) against N+1 (lower_scan, its lower face)
+      operationId: createCheck
       requestBody:
         required: true
         content:
@@ -544,19 +685,25 @@ paths:
   /api/v1/assembly-checks/{id}:
     get:
       summary: The assembly report (the JSON of `towerscan check --json`) or, while pending, its state
-      parameters: [{$ref: "#/components/parameters/Id"}]
+      operationId: getCheck
+      parameters: [{$ref: "#/components/parameters/Id"}, {$ref: "#/components/parameters/IfNoneMatch"}]
       responses:
         "200":
           description: The check.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/AssemblyCheck"}
+        "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks/{id}/plot.svg:
     get:
       summary: A picture of the check in plan (SVG)
+      operationId: getCheckPlot
       description: >-
         Drawn in the plan frame of segment N's upper face (x along the longer side, y across,
         seen from above), N+1 projected onto it: both outlines (N solid, N+1 dashed, with a
@@ -565,13 +712,17 @@ paths:
         largest error at most 5 % of the section), each corner's error in mm (red, bold and
         marked ✗ beyond the tolerance), a title block (tower, segments, date, tolerance,
         pass/fail) and a scale bar in metres. Names are XML-escaped.
-      parameters: [{$ref: "#/components/parameters/Id"}]
+      parameters: [{$ref: "#/components/parameters/Id"}, {$ref: "#/components/parameters/IfNoneMatch"}]
       responses:
         "200":
           description: The picture.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
           content:
             image/svg+xml:
               schema: {type: string}
+        "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409":
@@ -641,13 +792,37 @@ components:
         `x,y,z` (three numbers, not all zero). A seated check uses it to pair the corners when
         the section's geometry cannot tell the candidate turns apart (docs/REPORT.md, "placement").
       schema: {type: string, pattern: "^[^,]+,[^,]+,[^,]+$", example: "0.84,-0.54,0"}
+    Limit:
+      name: limit
+      in: query
+      description: Rows on a page.
+      schema: {type: integer, minimum: 1, maximum: 500, default: 50}
+    Cursor:
+      name: cursor
+      in: query
+      description: Where the page starts; an opaque token, taken from `links.next`.
+      schema: {type: string}
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      description: The ETag of the copy the client has (or `*`); 304 when it is still current.
+      schema: {type: string}
     IdempotencyKey:
       name: Idempotency-Key
       in: header
       description: A retried upload with the same key, file and parameters returns the first answer instead of a second scan; the same key with another file (SHA-256) or other parameters is refused with 422.
       schema: {type: string, maxLength: 200}
 
+  headers:
+    ETag:
+      description: A strong validator of the body's bytes; send it back as If-None-Match.
+      schema: {type: string}
+
   responses:
+    NotModified:
+      description: Not modified (If-None-Match named the current ETag); no body.
+      headers:
+        ETag: {$ref: "#/components/headers/ETag"}
     Problem:
       description: RFC 9457 problem details.
       content:
@@ -659,7 +834,11 @@ components:
       type: object
       required: [type, title, status, detail]
       properties:
-        type: {type: string, default: "about:blank"}
+        type:
+          type: string
+          format: uri
+          pattern: "^urn:towerscan:problem:[a-z-]+$"
+          description: "What went wrong, for scripts to branch on: one of the URIs docs/API.md, \"Errors\", lists."
         title: {type: string}
         status: {type: integer}
         detail: {type: string, description: "what is wrong, e.g. \"segment is required\""}
@@ -670,6 +849,12 @@ components:
     Links:
       type: object
       additionalProperties: {type: string}
+    PageLinks:
+      type: object
+      required: [self, next]
+      properties:
+        self: {type: string}
+        next: {type: [string, "null"], description: "The next page (the same filters), or null on the last."}
     UploadAccepted:
       type: object
       required: [scan_id, job_id, links]
@@ -682,12 +867,18 @@ components:
         links: {$ref: "#/components/schemas/Links"}
     Job:
       type: object
-      required: [id, scan_id, state, stage, progress]
+      required: [id, scan_id, state, stage, progress, error, attempts, cancel_requested, created_at, started_at, finished_at, updated_at, links]
       properties:
         id: {type: integer}
         scan_id: {type: integer}
         state: {$ref: "#/components/schemas/JobState"}
-        stage: {type: string}
+        stage:
+          type: string
+          description: >-
+            The stage the job is in, or stopped in: `queued` until it begins one (also while a
+            worker starts it), then `read`, `analyse`, `preprocess`, `faces`, `contours`,
+            `corners` and `done`.
+          enum: [queued, read, analyse, preprocess, faces, contours, corners, done]
         progress: {type: number, minimum: 0, maximum: 1}
         error: {type: [string, "null"], description: "why a job failed"}
         attempts: {type: integer}
@@ -721,13 +912,24 @@ components:
         input_points: {type: integer}
         kept_points: {type: integer}
         removed_fraction: {type: number}
-        axis: {type: array, items: {type: number}}
+        denoise_leaf_mm: {type: number, description: "The leaf of the denoising voxel grid this scan was given."}
+        axis: {$ref: "#/components/schemas/Vector3"}
         upper: {$ref: "#/components/schemas/Face"}
         lower: {$ref: "#/components/schemas/Face"}
         method: {$ref: "#/components/schemas/Method"}
         timings_ms: {type: object, additionalProperties: {type: number}}
+        stages: {type: array, items: {$ref: "#/components/schemas/Stage"}}
         warnings: {type: array, items: {type: string}}
-        read: {type: object}
+        read:
+          type: object
+          description: How the file was read.
+          properties:
+            format: {type: string}
+            header_points: {type: integer}
+            dropped_nonfinite: {type: integer}
+            stations: {type: integer}
+            elapsed_ms: {type: number}
+            warnings: {type: array, items: {type: string}}
         stations:
           description: Multi-station scans only; per station its file, points, transform (row-major, mm), scanner position and ICP figures (docs/API.md).
           type: array
@@ -771,14 +973,41 @@ components:
     Face:
       type: [object, "null"]
       properties:
+        scan: {type: integer, description: "Checks only: the scan's id, as upper_scan and lower_scan."}
         side: {type: string, enum: [upper, lower]}
-        plane: {type: object}
-        frame: {type: object}
-        contour: {type: object}
+        plane:
+          type: object
+          description: The face plane (scan frame, mm); `normal` points up along the axis.
+          properties:
+            normal: {$ref: "#/components/schemas/Vector3"}
+            point_mm: {$ref: "#/components/schemas/Vector3"}
+            rms_mm: {type: number}
+            inliers: {type: integer}
+        frame: {$ref: "#/components/schemas/PlanFrame"}
+        face_points: {type: integer, description: "Scan points assigned to the face."}
+        contour:
+          type: object
+          properties:
+            method: {type: string}
+            boundary_points: {type: integer, description: "Boundary points found (outer and inner)."}
+            outer_length_mm: {type: number}
+            rings: {type: integer}
+            ring_vertices_mm:
+              description: "Analysis only: the rings, as the contour route gives them."
+              type: array
+              items: {$ref: "#/components/schemas/Ring"}
         length_mm: {type: number}
         width_mm: {type: number}
         corner_method: {type: string}
         corners: {$ref: "#/components/schemas/Corners"}
+        corner_details:
+          type: object
+          description: Each corner in the face's plan frame, with its 1-sigma uncertainty.
+          properties:
+            bottom_left: {$ref: "#/components/schemas/CornerDetail"}
+            bottom_right: {$ref: "#/components/schemas/CornerDetail"}
+            top_right: {$ref: "#/components/schemas/CornerDetail"}
+            top_left: {$ref: "#/components/schemas/CornerDetail"}
         warnings: {type: array, items: {type: string}}
         height_grid:
           description: "Analysis only: the face's height field, per occupied cell of `cell_mm` in the plan frame (docs/REPORT.md)."
@@ -787,6 +1016,35 @@ components:
             cell_mm: {type: number}
             columns: {type: array, items: {type: string}, description: "ix, iy, count, mean_mm, std_mm, x_mm, y_mm"}
             cells: {type: array, items: {type: array, items: {type: number}, minItems: 7, maxItems: 7}}
+    Vector3:
+      type: array
+      items: {type: number}
+      minItems: 3
+      maxItems: 3
+    PlanFrame:
+      type: object
+      description: The face's plan frame; origin in the scan frame (mm), axes unit vectors.
+      properties:
+        origin_mm: {$ref: "#/components/schemas/Vector3"}
+        x_axis: {$ref: "#/components/schemas/Vector3"}
+        y_axis: {$ref: "#/components/schemas/Vector3"}
+        z_axis: {$ref: "#/components/schemas/Vector3"}
+    CornerDetail:
+      type: object
+      properties:
+        plan_mm: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        uncertainty_mm: {type: number}
+    Stage:
+      type: object
+      description: One analysis stage, in order (docs/REPORT.md, "Scan analysis").
+      properties:
+        stage: {type: string}
+        elapsed_ms: {type: number}
+        cpu_ms: {type: number}
+        peak_rss_mib: {type: number}
+        points_in: {type: integer}
+        points_out: {type: integer}
+        points_used: {type: integer}
     Corners:
       type: object
       description: Scan frame, mm.
@@ -802,15 +1060,15 @@ components:
         side: {type: string}
         method: {type: string}
         frame: {type: object}
-        rings:
-          type: array
-          items:
-            type: object
-            properties:
-              outer: {type: boolean}
-              area_mm2: {type: number}
-              length_mm: {type: number}
-              vertices_mm: {type: array, items: {type: array, items: {type: number}}}
+        rings: {type: array, items: {$ref: "#/components/schemas/Ring"}}
+    Ring:
+      type: object
+      description: A closed ring of a face's contour, plan frame, mm (docs/REPORT.md).
+      properties:
+        outer: {type: boolean}
+        area_mm2: {type: number}
+        length_mm: {type: number}
+        vertices_mm: {type: array, items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}}
     Placement:
       type: object
       description: How N+1 was carried into N's frame (docs/REPORT.md, "placement").
@@ -935,15 +1193,11 @@ components:
         error: {type: string}
         waiting_for_scans: {type: array, items: {type: integer}}
         upper:
-          description: N's upper face; `scan` is the scan id as a string (the CLI puts the file path).
-          allOf:
-            - {$ref: "#/components/schemas/Face"}
-            - {type: object, properties: {scan: {type: string}}}
+          description: N's upper face; `scan` is the scan's id (the CLI puts the file path).
+          $ref: "#/components/schemas/Face"
         lower:
-          description: N+1's lower face; `scan` is the scan id as a string (the CLI puts the file path).
-          allOf:
-            - {$ref: "#/components/schemas/Face"}
-            - {type: object, properties: {scan: {type: string}}}
+          description: N+1's lower face; `scan` is the scan's id (the CLI puts the file path).
+          $ref: "#/components/schemas/Face"
         pairs:
           type: array
           items:

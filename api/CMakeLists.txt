@@ -4,6 +4,8 @@ add_library(towerscan_api STATIC ${API_SOURCES})
 target_include_directories(towerscan_api PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(towerscan_api PUBLIC towerscan_service towerscan_storage towerscan_engine
                                     nlohmann_json::nlohmann_json towerscan_httplib)
+# GET /api/v1/version answers the project version, as `towerscan --version` does.
+target_compile_definitions(towerscan_api PRIVATE TOWERSCAN_VERSION="${PROJECT_VERSION}")
 towerscan_warnings(towerscan_api)
 
 # The dashboard (api/web/) compiled into the binary, so it serves from any working directory.

@@ -3,6 +3,7 @@
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
 #include "api/Middleware.h"
+#include "api/Paging.h"
 #include "api/Problem.h"
 #include "api/RequestBodies.h"
 #include "api/RequestChecks.h"
@@ -45,7 +46,7 @@ void createCheck(const httplib::Request& req, httplib::Response& res,
                                                     ctx.options.analysis, ctx.options.execution);
   res.set_header("Location", checkLink(id));
   if (check.state == storage::CheckState::Failed) {
-    Problem problem = makeProblem(422, check.error.value_or("the check failed"));
+    Problem problem = makeProblem(422, check.error.value_or("the check failed"), "check-failed");
     problem.instance = checkLink(id);
     sendProblem(res, problem);
     return;
@@ -65,7 +66,28 @@ void getCheck(const httplib::Request& req, httplib::Response& res, const httplib
   const Id id = idParam(req);
   const auto check = ctx.store.check(id);
   if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
-  sendJson(res, 200, checkJson(ctx.store, *check));
+  sendCached(req, res, dumpJson(checkJson(ctx.store, *check)), "application/json");
+}
+
+void listChecks(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
+                ApiContext& ctx) {
+  storage::CheckFilter filter;
+  filter.tower = param(req, "tower");
+  filter.segment = param(req, "segment");
+  if (req.has_param("scan_id")) filter.scan_id = intParam(req, "scan_id", 0, 1, kMaxId);
+  if (const auto text = param(req, "state")) {
+    filter.state = storage::parseCheckState(*text);
+    if (!filter.state) fail(400, "state must be pending, succeeded or failed");
+  }
+  filter.current = boolParam(req, "current");
+  filter.within_tolerance = boolParam(req, "within_tolerance");
+  const PageRequest page = pageRequest(req);
+  std::vector<storage::CheckRow> rows = ctx.store.checksPage(filter, page.after, page.limit + 1);
+  nlohmann::json doc = finishPage(req, "/api/v1/assembly-checks", page, rows);
+  nlohmann::json checks = nlohmann::json::array();
+  for (const auto& check : rows) checks.push_back(checkSummary(ctx.store, check));
+  doc["assembly_checks"] = std::move(checks);
+  sendJson(res, 200, doc);
 }
 
 }  // namespace towerscan::api

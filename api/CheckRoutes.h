@@ -12,8 +12,13 @@ namespace towerscan::api {
 void createCheck(const httplib::Request& req, httplib::Response& res,
                  const httplib::ContentReader& body, ApiContext& ctx);
 
-/// The check's document; 404 for no check.
+/// The check's document (with an ETag); 404 for no check.
 void getCheck(const httplib::Request& req, httplib::Response& res,
               const httplib::ContentReader& body, ApiContext& ctx);
+
+/// One page of checks, by id, filtered by tower, segment or scan (either side), state,
+/// current and within_tolerance.
+void listChecks(const httplib::Request& req, httplib::Response& res,
+                const httplib::ContentReader& body, ApiContext& ctx);
 
 }  // namespace towerscan::api

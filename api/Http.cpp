@@ -24,6 +24,11 @@ void healthz(const httplib::Request&, httplib::Response& res, const httplib::Con
   sendJson(res, 200, {{"status", "ok"}});
 }
 
+void version(const httplib::Request&, httplib::Response& res, const httplib::ContentReader&,
+             ApiContext&) {
+  sendJson(res, 200, {{"version", TOWERSCAN_VERSION}, {"api", "v1"}});
+}
+
 void readyz(const httplib::Request&, httplib::Response& res, const httplib::ContentReader&,
             ApiContext& ctx) {
   if (!ctx.store.ping()) fail(503, "the database does not answer");
@@ -61,6 +66,8 @@ HandlerTable handlers() {
       {{Method::Get, "/style.css"}, dashboard},
       {{Method::Get, "/favicon.svg"}, dashboard},
       {{Method::Get, "/metrics"}, serveMetrics},
+      {{Method::Get, "/api/v1/version"}, version},
+      {{Method::Get, "/api/v1/scans"}, listScans},
       {{Method::Post, "/api/v1/scans"}, receiveUpload},
       {{Method::Put, "/api/v1/scans"}, receiveUpload},
       {{Method::Get, "/api/v1/scans/{id}"}, getScan},
@@ -76,6 +83,7 @@ HandlerTable handlers() {
       {{Method::Put, "/api/v1/towers/{tower}"}, putTower},
       {{Method::Get, "/api/v1/towers/{tower}/segments"}, listSegments},
       {{Method::Get, "/api/v1/towers/{tower}/assembly-checks"}, listTowerChecks},
+      {{Method::Get, "/api/v1/assembly-checks"}, listChecks},
       {{Method::Post, "/api/v1/assembly-checks"}, createCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}"}, getCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"}, checkPlotRoute},
@@ -96,16 +104,16 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
     const std::string pattern = routePattern(route.path);
     switch (route.method) {
       case Method::Get:
-        server.Get(pattern, withoutBody(it->second, ctx));
+        server.Get(pattern, withoutBody(it->second, route, ctx));
         break;
       case Method::Delete:
-        server.Delete(pattern, withoutBody(it->second, ctx));
+        server.Delete(pattern, withoutBody(it->second, route, ctx));
         break;
       case Method::Post:
-        server.Post(pattern, withBody(it->second, ctx));
+        server.Post(pattern, withBody(it->second, route, ctx));
         break;
       case Method::Put:
-        server.Put(pattern, withBody(it->second, ctx));
+        server.Put(pattern, withBody(it->second, route, ctx));
         break;
     }
     table.erase(it);

@@ -4,6 +4,7 @@
 #include "api/HttpSupport.h"
 
 #include "api/Text.h"
+#include "storage/Sha256.h"
 
 #include <stdexcept>
 
@@ -27,16 +28,18 @@ void sendProblem(httplib::Response& res, const Problem& problem) {
   res.set_content(dumpJson(problem.toJson()), kProblemContentType);
 }
 
-[[noreturn]] void fail(int status, const std::string& detail) {
-  throw ApiError(status, detail);
+[[noreturn]] void fail(int status, const std::string& detail, std::string_view slug) {
+  throw ApiError(status, detail, slug);
 }
 
 Id idParam(const httplib::Request& req, std::size_t index) {
   const std::string text = req.matches[index];
+  const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+  if (!digits || text.find_first_not_of('0') == std::string::npos) {
+    fail(400, "the id in the path must be a positive integer, not \"" + text + "\"");
+  }
   try {
-    std::size_t used = 0;
-    const long long value = std::stoll(text, &used);
-    if (used == text.size() && value > 0) return value;
+    return std::stoll(text);
   } catch (const std::exception&) {
     // Out of range: no such id.
   }
@@ -77,6 +80,40 @@ std::int64_t intParam(const httplib::Request& req, const char* key, std::int64_t
                 std::to_string(hi));
 }
 
+std::optional<bool> boolParam(const httplib::Request& req, const char* key) {
+  const auto text = param(req, key);
+  if (!text) return std::nullopt;
+  if (*text == "true") return true;
+  if (*text == "false") return false;
+  fail(400, std::string(key) + " must be true or false");
+}
+
+void sendCached(const httplib::Request& req, httplib::Response& res, std::string content,
+                const char* content_type) {
+  storage::Sha256 hash;
+  hash.update(content);
+  std::string etag(1, '"');
+  etag.append(hash.hexDigest(), 0, 32).push_back('"');
+  res.set_header("ETag", etag);
+  // If-None-Match compares weakly (RFC 9110 13.1.2): W/ is ignored.
+  const std::string header = req.get_header_value("If-None-Match");
+  std::string_view rest = header;
+  while (!rest.empty()) {
+    const std::size_t comma = rest.find(',');
+    std::string_view tag = rest.substr(0, comma);
+    rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+    while (!tag.empty() && tag.front() == ' ') tag.remove_prefix(1);
+    while (!tag.empty() && tag.back() == ' ') tag.remove_suffix(1);
+    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
+    if (tag == "*" || tag == etag) {
+      res.status = 304;
+      return;
+    }
+  }
+  res.status = 200;
+  res.set_content(std::move(content), content_type);
+}
+
 storage::ScanRow requireScan(storage::Store& store, Id id) {
   auto scan = store.scan(id);
   if (!scan) fail(404, "scan " + std::to_string(id) + " does not exist");
@@ -97,7 +134,7 @@ std::string notAnalysedDetail(storage::Store& store, Id scan_id) {
 service::StoredAnalysis requireAnalysis(storage::Store& store, Id scan_id) {
   requireScan(store, scan_id);
   auto analysis = service::loadStoredAnalysis(store, scan_id);
-  if (!analysis) fail(409, notAnalysedDetail(store, scan_id));
+  if (!analysis) fail(409, notAnalysedDetail(store, scan_id), "not-analysed");
   return std::move(*analysis);
 }
 

@@ -26,10 +26,12 @@ namespace towerscan::api {
 void sendJson(httplib::Response& res, int status, const nlohmann::json& doc);
 void sendProblem(httplib::Response& res, const Problem& problem);
 
-/// Throws ApiError(status, detail).
-[[noreturn]] void fail(int status, const std::string& detail);
+/// Throws ApiError(status, detail, slug): the problem type is the status's own when `slug` is
+/// empty (api/Problem.h).
+[[noreturn]] void fail(int status, const std::string& detail, std::string_view slug = {});
 
-/// The positive integer id in path capture `index`; 404 otherwise.
+/// The positive integer id in path capture `index`; 400 when it is not one, 404 when it is
+/// too large to name a row.
 [[nodiscard]] storage::Id idParam(const httplib::Request& req, std::size_t index = 1);
 
 /// The {tower} path segment, percent-decoded from the raw target.
@@ -40,6 +42,17 @@ void sendProblem(httplib::Response& res, const Problem& problem);
 /// Query integer `key` in [lo, hi], or `fallback` when absent; 400 otherwise.
 [[nodiscard]] std::int64_t intParam(const httplib::Request& req, const char* key,
                                     std::int64_t fallback, std::int64_t lo, std::int64_t hi);
+
+/// The largest id a query parameter takes (ids are SQLite rowids).
+inline constexpr std::int64_t kMaxId = (std::int64_t{1} << 62);
+
+/// Query boolean `key` ("true" or "false"), or nullopt when absent; 400 otherwise.
+[[nodiscard]] std::optional<bool> boolParam(const httplib::Request& req, const char* key);
+
+/// Answers 200 with `content` and a strong ETag of its bytes, or 304 without a body when
+/// If-None-Match names that ETag (or is "*").
+void sendCached(const httplib::Request& req, httplib::Response& res, std::string content,
+                const char* content_type);
 
 /// The scan row; 404 when it does not exist.
 storage::ScanRow requireScan(storage::Store& store, storage::Id id);

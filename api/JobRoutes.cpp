@@ -2,6 +2,7 @@
 
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
+#include "api/Paging.h"
 #include "api/ScanJson.h"
 
 #include <nlohmann/json.hpp>
@@ -18,22 +19,17 @@ void listJobs(const httplib::Request& req, httplib::Response& res, const httplib
     state = storage::parseJobState(*text);
     if (!state) fail(400, "state must be queued, running, succeeded, failed or cancelled");
   }
-  const std::int64_t limit = intParam(req, "limit", 50, 1, 500);
-  const std::int64_t offset = intParam(req, "offset", 0, 0, std::int64_t{1} << 40);
+  std::optional<Id> scan_id;
+  if (req.has_param("scan_id")) scan_id = intParam(req, "scan_id", 0, 1, kMaxId);
+  const PageRequest page = pageRequest(req);
+  std::vector<storage::JobRow> rows =
+      ctx.store.jobsPage(state, scan_id, page.after, page.limit + 1);
+  json doc = finishPage(req, "/api/v1/jobs", page, rows);
   json jobs = json::array();
-  for (const auto& job : ctx.store.jobs(state, limit, offset)) jobs.push_back(jobJson(job));
-  const std::int64_t total = ctx.store.countJobs(state);
-  const std::string query =
-      state ? "state=" + std::string(storage::jobStateName(*state)) + "&" : "";
-  json links = {{"self", "/api/v1/jobs?" + query + "limit=" + std::to_string(limit) +
-                             "&offset=" + std::to_string(offset)}};
-  links["next"] = offset + limit < total
-                      ? json("/api/v1/jobs?" + query + "limit=" + std::to_string(limit) +
-                             "&offset=" + std::to_string(offset + limit))
-                      : json(nullptr);
-  sendJson(
-      res, 200,
-      {{"jobs", jobs}, {"total", total}, {"limit", limit}, {"offset", offset}, {"links", links}});
+  for (const auto& job : rows) jobs.push_back(jobJson(job));
+  doc["jobs"] = std::move(jobs);
+  doc["total"] = ctx.store.countJobs(state, scan_id);
+  sendJson(res, 200, doc);
 }
 
 void getJob(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
@@ -52,8 +48,10 @@ void cancelJob(const httplib::Request& req, httplib::Response& res, const httpli
       fail(404, "job " + std::to_string(id) + " does not exist");
     case storage::JobChange::WrongState: {
       const auto job = ctx.store.job(id);
-      fail(409, "job " + std::to_string(id) + " is already " +
-                    std::string(storage::jobStateName(job->state)));
+      fail(409,
+           "job " + std::to_string(id) + " is already " +
+               std::string(storage::jobStateName(job->state)),
+           "wrong-job-state");
     }
     case storage::JobChange::Done:
       break;
@@ -78,9 +76,10 @@ void retryJob(const httplib::Request& req, httplib::Response& res,
       fail(404, "job " + std::to_string(id) + " does not exist");
     case storage::JobChange::WrongState: {
       const auto job = ctx.store.job(id);
-      fail(409, "job " + std::to_string(id) + " is " +
-                    std::string(storage::jobStateName(job->state)) +
-                    "; only failed or cancelled jobs can be retried");
+      fail(409,
+           "job " + std::to_string(id) + " is " + std::string(storage::jobStateName(job->state)) +
+               "; only failed or cancelled jobs can be retried",
+           "wrong-job-state");
     }
     case storage::JobChange::Done:
       break;

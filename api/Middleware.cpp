@@ -154,23 +154,46 @@ const std::vector<CompiledRoute>& compiledRoutes() {
   return table;
 }
 
-// The methods that serve this path ("" for none), for 404, 405 and Allow.
+// The methods that serve this path ("" for none), for 404, 405 and Allow; HEAD wherever GET.
 std::string allowedMethods(const std::string& path) {
   std::string allow;
   for (const auto& [route, pattern] : compiledRoutes()) {
     if (std::regex_match(path, pattern)) {
       if (!allow.empty()) allow += ", ";
       allow += methodName(route.method);
+      if (route.method == Method::Get) allow += ", HEAD";
     }
   }
   return allow;
 }
 
+// httplib serves HEAD by the GET handler and sends no body.
 bool hasRoute(const std::string& method, const std::string& path) {
+  const std::string& as = method == "HEAD" ? std::string("GET") : method;
   for (const auto& [route, pattern] : compiledRoutes()) {
-    if (methodName(route.method) == method && std::regex_match(path, pattern)) return true;
+    if (methodName(route.method) == as && std::regex_match(path, pattern)) return true;
   }
   return false;
+}
+
+// A query parameter the route does not take would be ignored silently (`jobs?scan=1` listing
+// every job): refused, as is one given twice.
+void checkQuery(const httplib::Request& req, const Route& route) {
+  const std::vector<std::string_view> names = queryNames(route);
+  for (auto it = req.params.begin(); it != req.params.end();
+       it = req.params.upper_bound(it->first)) {
+    const std::string& key = it->first;
+    if (std::find(names.begin(), names.end(), key) == names.end()) {
+      fail(400,
+           "unknown query parameter \"" + key + "\"; " +
+               (names.empty() ? std::string("this route takes none")
+                              : "this route takes " + std::string(route.query)),
+           "unknown-parameter");
+    }
+    if (req.params.count(key) > 1) {
+      fail(400, "query parameter \"" + key + "\" is given more than once", "unknown-parameter");
+    }
+  }
 }
 
 }  // namespace
@@ -179,9 +202,10 @@ void countBytesIn(std::uint64_t bytes) {
   t_request.bytes_in = bytes;
 }
 
-httplib::Server::Handler withoutBody(Handler handler, ApiContext& ctx) {
-  return [handler, &ctx](const httplib::Request& req, httplib::Response& res) {
+httplib::Server::Handler withoutBody(Handler handler, const Route& route, ApiContext& ctx) {
+  return [handler, route, &ctx](const httplib::Request& req, httplib::Response& res) {
     try {
+      checkQuery(req, route);
       handler(req, res, noBody(), ctx);
     } catch (const std::exception& e) {
       answerFailure(res, e, ctx);
@@ -189,9 +213,10 @@ httplib::Server::Handler withoutBody(Handler handler, ApiContext& ctx) {
   };
 }
 
-httplib::Server::HandlerWithContentReader withBody(Handler handler, ApiContext& ctx) {
-  return [handler, &ctx](const httplib::Request& req, httplib::Response& res,
-                         const httplib::ContentReader& reader) {
+httplib::Server::HandlerWithContentReader withBody(Handler handler, const Route& route,
+                                                   ApiContext& ctx) {
+  return [handler, route, &ctx](const httplib::Request& req, httplib::Response& res,
+                                const httplib::ContentReader& reader) {
     bool consumed = false;
     bool read_all = false;  // the body was read to its end
     const httplib::ContentReader tracked(
@@ -212,6 +237,7 @@ httplib::Server::HandlerWithContentReader withBody(Handler handler, ApiContext& 
         res.set_header("WWW-Authenticate", "Bearer");
         throw ApiError(401, detail);
       }
+      checkQuery(req, route);
       handler(req, res, tracked, ctx);
     } catch (const std::exception& e) {
       const bool drained = consumed ? read_all : drainBody(req, reader);
@@ -308,6 +334,7 @@ void installMiddleware(httplib::Server& server, ApiContext& ctx, Handler bodyles
             httplib::Request copy = req;
             copy.matches = match;
             try {
+              checkQuery(req, Route{Method::Post, "/api/v1/jobs/{id}/retry"});
               bodyless_retry(copy, res, noBody(), ctx);
             } catch (const std::exception& e) {
               answerFailure(res, e, ctx);

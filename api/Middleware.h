@@ -4,6 +4,7 @@
 /// problem documents, draining refused bodies, and the request log and metrics.
 
 #include "api/ApiContext.h"
+#include "api/Routes.h"
 
 #include <httplib.h>
 
@@ -18,13 +19,17 @@ inline constexpr std::uint64_t kMaxDrainBytes = std::uint64_t{64} << 20;
 /// Records the body bytes the current request received, for its log line and metrics.
 void countBytesIn(std::uint64_t bytes);
 
-/// `handler` as a GET or DELETE handler (its body reader reads nothing); failures become
+/// `handler` as a GET (and HEAD) or DELETE handler of `route` (its body reader reads nothing);
+/// a query parameter the route does not take, or one given twice, is a 400; failures become
 /// problem documents.
-[[nodiscard]] httplib::Server::Handler withoutBody(Handler handler, ApiContext& ctx);
+[[nodiscard]] httplib::Server::Handler withoutBody(Handler handler, const Route& route,
+                                                   ApiContext& ctx);
 
-/// `handler` as a POST or PUT handler: authenticated here, so that a refusal can still drain
-/// the body; failures become problem documents.
-[[nodiscard]] httplib::Server::HandlerWithContentReader withBody(Handler handler, ApiContext& ctx);
+/// `handler` as a POST or PUT handler of `route`: authenticated here, so that a refusal can
+/// still drain the body; query parameters as withoutBody; failures become problem documents.
+[[nodiscard]] httplib::Server::HandlerWithContentReader withBody(Handler handler,
+                                                                 const Route& route,
+                                                                 ApiContext& ctx);
 
 /// A JSON request's body text within max_json_bytes (413 beyond, 415 for another media type);
 /// api/RequestBodies parses it.

@@ -264,7 +264,9 @@ std::string mm(double value) {
 
 // "S13 (order 13, scan 3)" from checkJson()'s segments, or the CLI's file path.
 std::string segmentName(const json& check, const char* side) {
-  const std::string scan = check.at(side).at("scan").get<std::string>();
+  // The API's check names its scans by id, the CLI's by file path.
+  const json& id = check.at(side).at("scan");
+  const std::string scan = id.is_string() ? id.get<std::string>() : id.dump();
   if (!check.contains("segments") || !check.at("segments").contains(side)) return scan;
   const json& ref = check.at("segments").at(side);
   std::string name = text(ref, "segment");

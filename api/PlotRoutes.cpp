@@ -42,15 +42,15 @@ void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Sto
   if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
   const json doc = checkJson(store, *check);
   if (check->state != storage::CheckState::Succeeded || !check->report_json) {
-    Problem problem = makeProblem(409, waitingDetail(*check, doc));
+    Problem problem = makeProblem(409, waitingDetail(*check, doc), "check-not-ready");
     problem.instance = checkLink(id);
     sendProblem(res, problem);
     return;
   }
-  const std::string svg = checkPlotSvg(doc, storedFace(store, check->upper_scan, "upper"),
-                                       storedFace(store, check->lower_scan, "lower"));
-  res.status = 200;
-  res.set_content(svg, kSvgContentType);
+  sendCached(req, res,
+             checkPlotSvg(doc, storedFace(store, check->upper_scan, "upper"),
+                          storedFace(store, check->lower_scan, "lower")),
+             kSvgContentType);
 }
 
 void facePlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {
@@ -65,8 +65,7 @@ void facePlot(const httplib::Request& req, httplib::Response& res, storage::Stor
   const FacePlotCaption caption{
       "tower " + scan.tower + ", segment " + scan.segment + ", scan " + std::to_string(id),
       scan.created_at};
-  res.status = 200;
-  res.set_content(facePlotSvg(analysis.document.at(side), sample, caption), kSvgContentType);
+  sendCached(req, res, facePlotSvg(analysis.document.at(side), sample, caption), kSvgContentType);
 }
 
 }  // namespace towerscan::api

@@ -68,23 +68,69 @@ int statusFor(engine::ErrorKind kind) {
 
 }  // namespace
 
+std::string problemType(std::string_view slug) {
+  return "urn:towerscan:problem:" + std::string(slug);
+}
+
+std::string_view statusSlug(int status) {
+  switch (status) {
+    case 400:
+      return "bad-request";
+    case 401:
+      return "unauthorized";
+    case 403:
+      return "forbidden";
+    case 404:
+      return "not-found";
+    case 405:
+      return "method-not-allowed";
+    case 408:
+      return "upload-too-slow";
+    case 409:
+      return "conflict";
+    case 411:
+      return "length-required";
+    case 413:
+      return "too-large";
+    case 414:
+      return "uri-too-long";
+    case 415:
+      return "unsupported-media-type";
+    case 422:
+      return "unprocessable";
+    case 429:
+      return "too-many-requests";
+    case 431:
+      return "headers-too-large";
+    case 501:
+      return "not-implemented";
+    case 503:
+      return "unavailable";
+    case 507:
+      return "disk-full";
+    default:
+      return "internal";
+  }
+}
+
 nlohmann::json Problem::toJson() const {
   nlohmann::json doc = {{"type", type}, {"title", title}, {"status", status}, {"detail", detail}};
   if (!instance.empty()) doc["instance"] = instance;
   return doc;
 }
 
-Problem makeProblem(int status, std::string detail) {
+Problem makeProblem(int status, std::string detail, std::string_view slug) {
   Problem problem;
   problem.status = status;
   problem.title = reasonPhrase(status);
   problem.detail = std::move(detail);
+  problem.type = problemType(slug.empty() ? statusSlug(status) : slug);
   return problem;
 }
 
 Problem problemFrom(const std::exception& error) {
   if (const auto* api = dynamic_cast<const ApiError*>(&error)) {
-    return makeProblem(api->status(), api->what());
+    return makeProblem(api->status(), api->what(), api->slug());
   }
   if (const auto* engine_error = dynamic_cast<const engine::Error*>(&error)) {
     return makeProblem(statusFor(engine_error->kind()), engine_error->what());

@@ -5,6 +5,8 @@
 namespace towerscan::api {
 namespace {
 
+constexpr std::string_view kUploadQuery = "tower,segment,units,order,format,register,design_x";
+
 constexpr std::array kRoutes = {
     Route{Method::Get, "/healthz"},
     Route{Method::Get, "/readyz"},
@@ -13,14 +15,16 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/style.css"},
     Route{Method::Get, "/favicon.svg"},
     Route{Method::Get, "/metrics"},
-    Route{Method::Post, "/api/v1/scans"},
-    Route{Method::Put, "/api/v1/scans"},
+    Route{Method::Get, "/api/v1/version"},
+    Route{Method::Get, "/api/v1/scans", "tower,segment,state,current,limit,cursor"},
+    Route{Method::Post, "/api/v1/scans", kUploadQuery},
+    Route{Method::Put, "/api/v1/scans", kUploadQuery},
     Route{Method::Get, "/api/v1/scans/{id}"},
     Route{Method::Delete, "/api/v1/scans/{id}"},
     Route{Method::Get, "/api/v1/scans/{id}/analysis"},
     Route{Method::Get, "/api/v1/scans/{id}/faces/{face}/contour"},
     Route{Method::Get, "/api/v1/scans/{id}/faces/{face}/plot.svg"},
-    Route{Method::Get, "/api/v1/jobs"},
+    Route{Method::Get, "/api/v1/jobs", "state,scan_id,limit,cursor"},
     Route{Method::Get, "/api/v1/jobs/{id}"},
     Route{Method::Delete, "/api/v1/jobs/{id}"},
     Route{Method::Post, "/api/v1/jobs/{id}/retry"},
@@ -28,6 +32,8 @@ constexpr std::array kRoutes = {
     Route{Method::Put, "/api/v1/towers/{tower}"},
     Route{Method::Get, "/api/v1/towers/{tower}/segments"},
     Route{Method::Get, "/api/v1/towers/{tower}/assembly-checks"},
+    Route{Method::Get, "/api/v1/assembly-checks",
+          "tower,segment,scan_id,state,current,within_tolerance,limit,cursor"},
     Route{Method::Post, "/api/v1/assembly-checks"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"},
@@ -53,6 +59,17 @@ std::span<const Route> routes() {
   return kRoutes;
 }
 
+std::vector<std::string_view> queryNames(const Route& route) {
+  std::vector<std::string_view> names;
+  std::string_view rest = route.query;
+  while (!rest.empty()) {
+    const std::size_t comma = rest.find(',');
+    names.push_back(rest.substr(0, comma));
+    rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+  }
+  return names;
+}
+
 std::string routePattern(std::string_view path) {
   std::string pattern;
   for (std::size_t i = 0; i < path.size();) {
@@ -68,7 +85,7 @@ std::string routePattern(std::string_view path) {
     } else if (name == "tower") {
       pattern += "(.+)";
     } else {
-      pattern += "(\\d+)";
+      pattern += "([^/]+)";
     }
     i = close + 1;
   }

@@ -5,6 +5,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace towerscan::api {
 
@@ -16,13 +17,19 @@ struct Route {
   Method method;
   /// OpenAPI path template, e.g. "/api/v1/jobs/{id}".
   std::string_view path;
+  /// The query parameters it takes, comma-separated; any other is a 400.
+  std::string_view query = {};
 };
+
+/// The names in `route.query`.
+[[nodiscard]] std::vector<std::string_view> queryNames(const Route& route);
 
 [[nodiscard]] std::span<const Route> routes();
 
-/// The regular expression httplib matches for a path template: {id} and {scan}
-/// take digits, {face} takes upper|lower, {tower} anything (names may hold slashes once
-/// decoded; handlers read the raw segment from the target).
+/// The regular expression httplib matches for a path template: {id} takes one path segment
+/// (the handler answers 400 when it is not a positive integer), {face} takes upper|lower,
+/// {tower} anything (names may hold slashes once decoded; handlers read the raw segment from
+/// the target).
 [[nodiscard]] std::string routePattern(std::string_view path);
 
 }  // namespace towerscan::api

@@ -23,7 +23,8 @@ json jobJson(const storage::JobRow& job) {
   return {{"id", job.id},
           {"scan_id", job.scan_id},
           {"state", storage::jobStateName(job.state)},
-          {"stage", job.stage},
+          // A queued job has not begun a stage: stored as "" until it is claimed.
+          {"stage", job.stage.empty() ? std::string("queued") : job.stage},
           {"progress", job.progress},
           {"error", optionalJson(job.error)},
           {"attempts", job.attempts},
@@ -52,7 +53,8 @@ json scanSummary(storage::Store& store, const storage::ScanRow& scan) {
   doc["links"] = {{"self", scanLink(scan.id)},
                   {"analysis", scanLink(scan.id) + "/analysis"},
                   {"upper_contour", scanLink(scan.id) + "/faces/upper/contour"},
-                  {"lower_contour", scanLink(scan.id) + "/faces/lower/contour"}};
+                  {"lower_contour", scanLink(scan.id) + "/faces/lower/contour"},
+                  {"assembly_checks", scanChecksLink(scan.id)}};
   if (job) doc["links"]["job"] = jobLink(job->id);
   return doc;
 }

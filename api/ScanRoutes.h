@@ -8,6 +8,11 @@
 
 namespace towerscan::api {
 
+/// One page of scans, by id, filtered by tower, segment, state (of the latest job) and current
+/// (newest of its segment).
+void listScans(const httplib::Request& req, httplib::Response& res,
+               const httplib::ContentReader& body, ApiContext& ctx);
+
 /// The scan's summary and whether it is analysed; 404 for no scan.
 void getScan(const httplib::Request& req, httplib::Response& res,
              const httplib::ContentReader& body, ApiContext& ctx);

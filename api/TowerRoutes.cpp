@@ -99,24 +99,7 @@ void listTowerChecks(const httplib::Request& req, httplib::Response& res,
   const storage::TowerRow tower = requireTower(ctx, towerParam(req));
   json checks = json::array();
   for (const auto& check : ctx.store.checksOfTower(tower.id)) {
-    json summary = {{"id", check.id},
-                    {"state", storage::checkStateName(check.state)},
-                    {"upper_scan", check.upper_scan},
-                    {"lower_scan", check.lower_scan},
-                    {"tolerance_mm", check.tolerance_mm},
-                    {"automatic", check.automatic},
-                    {"kind", check.automatic ? "automatic" : "manual"},
-                    {"current", check.current},
-                    {"segments", checkSegments(ctx.store, check)},
-                    {"created_at", check.created_at},
-                    {"links", {{"self", checkLink(check.id)}}}};
-    if (check.report_json) {
-      const json report = json::parse(*check.report_json);
-      summary["max_error_mm"] = report.value("max_error_mm", 0.0);
-      summary["within_tolerance"] = report.value("within_tolerance", false);
-    }
-    if (check.error) summary["error"] = *check.error;
-    checks.push_back(summary);
+    checks.push_back(checkSummary(ctx.store, check));
   }
   sendJson(res, 200, {{"tower", tower.name}, {"assembly_checks", checks}});
 }

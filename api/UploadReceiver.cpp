@@ -94,20 +94,21 @@ UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
 
 // The 202 of an accepted upload, and of its replays (which say so).
 void sendAccepted(httplib::Response& res, const storage::ScanCreation& ids,
-                  const std::string& format, std::int64_t size_bytes, const std::string& sha256,
-                  bool replay) {
+                  const storage::ScanRow& scan, bool replay) {
   res.status = 202;
   res.set_header("Location", scanLink(ids.scan_id));
   if (replay) res.set_header("Idempotent-Replay", "true");
+  nlohmann::json links = {{"scan", scanLink(ids.scan_id)},
+                          {"job", jobLink(ids.job_id)},
+                          {"analysis", scanLink(ids.scan_id) + "/analysis"}};
+  // A segment with an order is paired with its neighbours by automatic checks, listed here.
+  if (scan.order) links["assembly_checks"] = scanChecksLink(ids.scan_id);
   res.set_content(dumpJson({{"scan_id", ids.scan_id},
                             {"job_id", ids.job_id},
-                            {"format", format},
-                            {"size_bytes", size_bytes},
-                            {"sha256", sha256},
-                            {"links",
-                             {{"scan", scanLink(ids.scan_id)},
-                              {"job", jobLink(ids.job_id)},
-                              {"analysis", scanLink(ids.scan_id) + "/analysis"}}}}),
+                            {"format", scan.format},
+                            {"size_bytes", scan.size_bytes},
+                            {"sha256", scan.sha256},
+                            {"links", links}}),
                   "application/json");
 }
 
@@ -122,7 +123,7 @@ void answerRepeatedKey(httplib::Response& res, ApiContext& ctx, const UploadRequ
     refuseKeyReuse(key, differs);
   }
   if (!same_file(first)) refuseKeyReuse(key, "file (SHA-256)");
-  sendAccepted(res, first_upload, first.format, first.size_bytes, first.sha256, true);
+  sendAccepted(res, first_upload, first, true);
 }
 
 // --- Limits while streaming ------------------------------------------------------------
@@ -441,7 +442,7 @@ void receiveUpload(const httplib::Request& req, httplib::Response& res,
     return;
   }
   if (ctx.wake_workers) ctx.wake_workers();
-  sendAccepted(res, created, up.scan.format, up.scan.size_bytes, up.scan.sha256, false);
+  sendAccepted(res, created, requireScan(ctx.store, created.scan_id), false);
 }
 
 }  // namespace towerscan::api

@@ -59,8 +59,10 @@ std::string bodySha256(const httplib::Request& req, const httplib::ContentReader
 }
 
 void refuseKeyReuse(const std::string& key, const std::string& what) {
-  fail(422, "Idempotency-Key \"" + key + "\" was first used for an upload with another " + what +
-                "; a new upload needs a new key");
+  fail(422,
+       "Idempotency-Key \"" + key + "\" was first used for an upload with another " + what +
+           "; a new upload needs a new key",
+       "idempotency-key-reused");
 }
 
 }  // namespace towerscan::api

@@ -1,6 +1,7 @@
 #include "storage/Store.h"
 
 #include "storage/ScanFiles.h"
+#include "storage/StoreSql.h"
 
 #include <array>
 #include <cstring>
@@ -61,15 +62,10 @@ JobRow toJobRow(const Statement& s) {
   return r;
 }
 
-// A check is current while each of its scans is the newest of its segment.
 const std::string kCheckColumns =
     "c.id, c.upper_scan, c.lower_scan, c.tolerance_mm, c.state, c.error, c.report_json, "
-    "c.automatic, c.created_at, c.finished_at, "
-    "(SELECT MAX(x.id) FROM scans x JOIN scans u ON u.segment_id = x.segment_id "
-    " WHERE u.id = c.upper_scan) = c.upper_scan AND "
-    "(SELECT MAX(x.id) FROM scans x JOIN scans l ON l.segment_id = x.segment_id "
-    " WHERE l.id = c.lower_scan) = c.lower_scan, c.mode, c.rule, c.contact_gap_mm "
-    "FROM assembly_checks c ";
+    "c.automatic, c.created_at, c.finished_at, " +
+    std::string(kCheckCurrentSql) + ", c.mode, c.rule, c.contact_gap_mm FROM assembly_checks c ";
 
 CheckRow toCheckRow(const Statement& s) {
   CheckRow r;

@@ -174,6 +174,29 @@ struct ScanCreation {
   Id job_id = 0;
 };
 
+/// The filters of the scan listing; an unset one matches every scan.
+struct ScanFilter {
+  std::optional<std::string> tower;
+  std::optional<std::string> segment;
+  /// The state of the scan's latest job.
+  std::optional<JobState> state;
+  /// The scan is (or is not) the newest of its segment.
+  std::optional<bool> current;
+};
+
+/// The filters of the assembly-check listing; an unset one matches every check.
+struct CheckFilter {
+  std::optional<std::string> tower;
+  /// Either scan's segment.
+  std::optional<std::string> segment;
+  /// Either scan.
+  std::optional<Id> scan_id;
+  std::optional<CheckState> state;
+  std::optional<bool> current;
+  /// The report's within_tolerance; a check without a report matches neither value.
+  std::optional<bool> within_tolerance;
+};
+
 /// What requestCancel / retryJob did.
 enum class JobChange { Done, NotFound, WrongState };
 
@@ -207,6 +230,9 @@ class Store {
   [[nodiscard]] std::optional<ScanCreation> scanForKey(const std::string& key);
   [[nodiscard]] std::optional<ScanRow> scan(Id id);
   [[nodiscard]] std::vector<ScanRow> scansOfSegment(Id segment_id);
+  /// Listings, one page each: at most `limit` rows with ids above `after`, by id.
+  [[nodiscard]] std::vector<ScanRow> scansPage(const ScanFilter& filter, Id after,
+                                               std::int64_t limit);
   /// Deletes the scan with its jobs, analysis, face samples, station files' rows and every
   /// check that uses it, in one transaction; refused while one of its jobs runs (cancel it
   /// first). The files are the caller's to remove (ScanDeletion::files); a crash before that
@@ -231,6 +257,10 @@ class Store {
   [[nodiscard]] std::vector<JobRow> jobs(std::optional<JobState> state, std::int64_t limit,
                                          std::int64_t offset);
   [[nodiscard]] std::int64_t countJobs(std::optional<JobState> state);
+  [[nodiscard]] std::vector<JobRow> jobsPage(std::optional<JobState> state,
+                                             std::optional<Id> scan_id, Id after,
+                                             std::int64_t limit);
+  [[nodiscard]] std::int64_t countJobs(std::optional<JobState> state, std::optional<Id> scan_id);
   /// Atomically takes the oldest queued job and marks it running.
   [[nodiscard]] std::optional<JobRow> claimNextJob();
   void updateProgress(Id job_id, const std::string& stage, double progress);
@@ -265,6 +295,8 @@ class Store {
   [[nodiscard]] bool checkExists(Id upper_scan, Id lower_scan);
   [[nodiscard]] std::optional<CheckRow> check(Id id);
   [[nodiscard]] std::vector<CheckRow> checksOfTower(Id tower_id);
+  [[nodiscard]] std::vector<CheckRow> checksPage(const CheckFilter& filter, Id after,
+                                                 std::int64_t limit);
   /// Checks involving `scan_id` that have no report yet.
   [[nodiscard]] std::vector<CheckRow> unfinishedChecks(Id scan_id);
   void finishCheck(Id id, const std::string& report_json);

@@ -18,7 +18,8 @@ function(towerscan_test_suite name folder)
     TOWERSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(${name} towerscan)
   towerscan_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
+                       ${TOWERSCAN_SUITE_PROPERTIES_${name}})
 endfunction()
 
 towerscan_test_suite(engine_tests engine towerscan_engine)
@@ -28,8 +29,26 @@ towerscan_test_suite(storage_tests storage towerscan_storage)
 towerscan_test_suite(service_tests service towerscan_service)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)
+# Every response the e2e tests receive is logged (tests/e2e/ServerProcess.cpp) and then
+# validated against openapi.yaml: the log is cleared first, the e2e tests fill it, and
+# openapi_responses reads it after all of them.
+set(TOWERSCAN_RESPONSE_LOG_DIR ${CMAKE_BINARY_DIR}/e2e-responses)
+set(TOWERSCAN_SUITE_PROPERTIES_e2e_tests FIXTURES_REQUIRED e2e_log FIXTURES_SETUP e2e_responses)
 towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_storage towerscan_httplib
                      nlohmann_json::nlohmann_json)
+target_compile_definitions(e2e_tests PRIVATE TOWERSCAN_RESPONSE_LOG_DIR="${TOWERSCAN_RESPONSE_LOG_DIR}")
+add_test(NAME openapi_responses_clear
+         COMMAND ${CMAKE_COMMAND} -E rm -rf ${TOWERSCAN_RESPONSE_LOG_DIR})
+set_tests_properties(openapi_responses_clear PROPERTIES FIXTURES_SETUP e2e_log)
+# openapi.yaml linted by @redocly/cli at zero warnings, and every logged response validated
+# against it (tests/openapi/run.sh; the npm packages from the committed lock).
+add_test(NAME openapi_lint
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/openapi/run.sh lint ${CMAKE_BINARY_DIR}/openapi-node)
+add_test(NAME openapi_responses
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/openapi/run.sh responses
+                 ${CMAKE_BINARY_DIR}/openapi-node ${TOWERSCAN_RESPONSE_LOG_DIR})
+set_tests_properties(openapi_lint openapi_responses PROPERTIES TIMEOUT 300 RESOURCE_LOCK openapi_node)
+set_tests_properties(openapi_responses PROPERTIES FIXTURES_REQUIRED e2e_responses)
 add_test(NAME deploy_files COMMAND bash ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh $<TARGET_FILE:towerscan>)
 if(TOWERSCAN_SANITIZE)
   set_tests_properties(deploy_files PROPERTIES ENVIRONMENT TOWERSCAN_SANITIZED_BUILD=1)

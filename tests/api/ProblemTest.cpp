@@ -3,6 +3,7 @@
 #include "engine/core/Error.h"
 #include "storage/Database.h"
 #include "storage/ScanFiles.h"
+#include "tests/support/TestSupport.h"
 
 #include <cerrno>
 
@@ -26,6 +27,24 @@ TEST(ProblemTest, AFullDiskIs507WhereverItStrikes) {
   EXPECT_EQ(problemFrom(storage::DbError("disk I/O error", 10)).status, 500);
   EXPECT_EQ(problemFrom(storage::DbError("database or disk is full", kSqliteFull)).title,
             "Insufficient Storage");
+}
+
+TEST(ProblemTest, TypesAreUrisByStatusOrByTheCauseAHandlerNames) {
+  EXPECT_EQ(problemFrom(ApiError(404, "no scan")).type, "urn:towerscan:problem:not-found");
+  EXPECT_EQ(problemFrom(ApiError(409, "wait", "not-analysed")).type,
+            "urn:towerscan:problem:not-analysed");
+  EXPECT_EQ(problemFrom(std::runtime_error("x")).type, "urn:towerscan:problem:internal");
+  EXPECT_EQ(problemFrom(engine::Error("io", "bad", engine::ErrorKind::InvalidInput)).type,
+            "urn:towerscan:problem:unprocessable");
+}
+
+TEST(ProblemTest, EveryStatusTypeIsDocumented) {
+  const std::string doc = testing::readFile(testing::sourceDir() / "docs" / "API.md");
+  for (const int status :
+       {400, 401, 403, 404, 405, 408, 409, 411, 413, 414, 415, 422, 429, 431, 500, 501, 503, 507}) {
+    const std::string type = makeProblem(status, "x").type;
+    EXPECT_NE(doc.find("`" + type + "`"), std::string::npos) << type << " is not in docs/API.md";
+  }
 }
 
 TEST(ProblemTest, UnknownExceptionsLeakNothing) {

@@ -49,7 +49,8 @@ TEST(RoutesTest, OpenApiDocumentsExactlyTheRegisteredRoutes) {
 TEST(RoutesTest, PatternsMatchIdsFacesAndEncodedTowers) {
   const std::regex job(routePattern("/api/v1/jobs/{id}"));
   EXPECT_TRUE(std::regex_match("/api/v1/jobs/12", job));
-  EXPECT_FALSE(std::regex_match("/api/v1/jobs/x", job));
+  // Any one segment: the handler answers 400 for an id that is not a positive integer.
+  EXPECT_TRUE(std::regex_match("/api/v1/jobs/x", job));
   EXPECT_FALSE(std::regex_match("/api/v1/jobs/12/retry", job));
   const std::regex contour(routePattern("/api/v1/scans/{id}/faces/{face}/contour"));
   EXPECT_TRUE(std::regex_match("/api/v1/scans/3/faces/upper/contour", contour));

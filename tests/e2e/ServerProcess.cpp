@@ -14,6 +14,7 @@
 #include <atomic>
 #include <csignal>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -25,6 +26,31 @@ namespace {
 std::string slurp(const std::filesystem::path& path) {
   std::ifstream in(path);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Every response a client of ours receives, one JSON line each in
+// TOWERSCAN_RESPONSE_LOG_DIR/<pid>.jsonl, for ctest openapi_responses to validate against
+// openapi.yaml (tests/openapi/validate_responses.mjs).
+void recordResponse(const httplib::Request& req, const httplib::Response& res) {
+  static std::mutex mutex;
+  const std::lock_guard lock(mutex);
+  const std::filesystem::path dir = TOWERSCAN_RESPONSE_LOG_DIR;
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  nlohmann::json headers = nlohmann::json::object();
+  for (const auto& [name, value] : res.headers) {
+    std::string key = name;
+    std::transform(key.begin(), key.end(), key.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    headers[key] = value;
+  }
+  const nlohmann::json line = {{"method", req.method},
+                               {"target", req.path},
+                               {"status", res.status},
+                               {"headers", headers},
+                               {"body", res.body}};
+  std::ofstream out(dir / (std::to_string(::getpid()) + ".jsonl"), std::ios::app);
+  out << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
 }
 
 int waitExit(pid_t pid, std::chrono::seconds timeout) {
@@ -101,12 +127,14 @@ httplib::Client ServerProcess::client() const {
   if (!token_.empty()) c.set_default_headers({{"Authorization", "Bearer " + token_}});
   c.set_read_timeout(60, 0);
   c.set_write_timeout(60, 0);
+  c.set_logger(recordResponse);
   return c;
 }
 
 httplib::Client ServerProcess::anonymousClient() const {
   httplib::Client c("127.0.0.1", port_);
   c.set_read_timeout(60, 0);
+  c.set_logger(recordResponse);
   return c;
 }
 

@@ -319,14 +319,26 @@ TEST_F(ServiceTest, JobsPaginateCancelAndRetry) {
   for (const char* segment : {"A", "B", "C", "D", "E"}) {
     last = upload(client, std::string("tower=T&segment=") + segment + "&units=mm", p.lower_bytes);
   }
-  const json page = body(client.Get("/api/v1/jobs?limit=2"));
-  EXPECT_EQ(page["total"], 5);
-  EXPECT_EQ(page["jobs"].size(), 2u);
-  EXPECT_EQ(page["links"]["next"], "/api/v1/jobs?limit=2&offset=2");
-  const json tail = body(client.Get("/api/v1/jobs?limit=2&offset=4"));
-  EXPECT_EQ(tail["jobs"].size(), 1u);
-  EXPECT_TRUE(tail["links"]["next"].is_null());
+  // Pages by cursor: each links.next starts after the last job of its page.
+  std::vector<std::int64_t> seen;
+  std::string link = "/api/v1/jobs?limit=2";
+  for (int page = 0; page < 3; ++page) {
+    const json doc = body(client.Get(link));
+    EXPECT_EQ(doc["total"], 5);
+    for (const json& job : doc["jobs"]) seen.push_back(job["id"]);
+    if (page < 2) {
+      ASSERT_TRUE(doc["links"]["next"].is_string()) << doc.dump();
+      EXPECT_EQ(doc["jobs"].size(), 2u);
+      link = doc["links"]["next"];
+      EXPECT_NE(link.find("limit=2"), std::string::npos) << link;
+    } else {
+      EXPECT_EQ(doc["jobs"].size(), 1u);
+      EXPECT_TRUE(doc["links"]["next"].is_null());
+    }
+  }
+  EXPECT_EQ(seen, (std::vector<std::int64_t>{1, 2, 3, 4, 5}));
   expectProblem(body(client.Get("/api/v1/jobs?state=bogus")), 400);
+  expectProblem(body(client.Get("/api/v1/jobs?offset=2")), 400);
 
   const std::string job = "/api/v1/jobs/" + std::to_string(last["job_id"].get<int>());
   auto cancel = client.Delete(job);

@@ -1,0 +1,119 @@
+// The filtered, cursor-paged listings (Store::scansPage, jobsPage, checksPage), apart from
+// Store.cpp (which is near the size limit). Each selects one page of ids with its filters
+// bound, then reads the rows by id through the single-row getters, so each row type keeps
+// its one mapping in Store.cpp.
+#include "storage/Store.h"
+#include "storage/StoreSql.h"
+
+namespace towerscan::storage {
+namespace {
+
+std::optional<std::int64_t> flag(std::optional<bool> value) {
+  if (!value) return std::nullopt;
+  return *value ? 1 : 0;
+}
+
+std::vector<Id> ids(Statement& s) {
+  std::vector<Id> out;
+  while (s.step()) out.push_back(s.integer(0));
+  return out;
+}
+
+}  // namespace
+
+std::vector<ScanRow> Store::scansPage(const ScanFilter& filter, Id after, std::int64_t limit) {
+  const std::vector<Id> page = with([&](Database& db) {
+    Statement s(db,
+                "SELECT s.id FROM scans s JOIN segments g ON g.id = s.segment_id "
+                "JOIN towers t ON t.id = g.tower_id "
+                "WHERE s.id > ?1 AND (?2 IS NULL OR t.name = ?2) AND (?3 IS NULL OR g.name = ?3) "
+                "AND (?4 IS NULL OR (SELECT j.state FROM jobs j WHERE j.scan_id = s.id "
+                "ORDER BY j.id DESC LIMIT 1) = ?4) "
+                "AND (?5 IS NULL OR (s.id = (SELECT MAX(x.id) FROM scans x "
+                "WHERE x.segment_id = s.segment_id)) = ?5) "
+                "ORDER BY s.id LIMIT ?6");
+    s.bind(1, after).bind(2, filter.tower).bind(3, filter.segment);
+    if (filter.state) {
+      s.bind(4, jobStateName(*filter.state));
+    } else {
+      s.bindNull(4);
+    }
+    s.bind(5, flag(filter.current)).bind(6, limit);
+    return ids(s);
+  });
+  std::vector<ScanRow> rows;
+  for (const Id id : page) {
+    if (auto row = scan(id)) rows.push_back(std::move(*row));  // unless deleted meanwhile
+  }
+  return rows;
+}
+
+std::vector<JobRow> Store::jobsPage(std::optional<JobState> state, std::optional<Id> scan_id,
+                                    Id after, std::int64_t limit) {
+  const std::vector<Id> page = with([&](Database& db) {
+    Statement s(db,
+                "SELECT id FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) "
+                "AND (?3 IS NULL OR scan_id = ?3) ORDER BY id LIMIT ?4");
+    s.bind(1, after).bind(3, scan_id).bind(4, limit);
+    if (state) {
+      s.bind(2, jobStateName(*state));
+    } else {
+      s.bindNull(2);
+    }
+    return ids(s);
+  });
+  std::vector<JobRow> rows;
+  for (const Id id : page) {
+    if (auto row = job(id)) rows.push_back(std::move(*row));
+  }
+  return rows;
+}
+
+std::int64_t Store::countJobs(std::optional<JobState> state, std::optional<Id> scan_id) {
+  return with([&](Database& db) {
+    Statement s(db,
+                "SELECT COUNT(*) FROM jobs WHERE (?1 IS NULL OR state = ?1) "
+                "AND (?2 IS NULL OR scan_id = ?2)");
+    if (state) {
+      s.bind(1, jobStateName(*state));
+    } else {
+      s.bindNull(1);
+    }
+    s.bind(2, scan_id);
+    s.step();
+    return s.integer(0);
+  });
+}
+
+std::vector<CheckRow> Store::checksPage(const CheckFilter& filter, Id after, std::int64_t limit) {
+  const std::vector<Id> page = with([&](Database& db) {
+    Statement s(db,
+                "SELECT c.id FROM assembly_checks c "
+                "JOIN scans su ON su.id = c.upper_scan JOIN segments gu ON gu.id = su.segment_id "
+                "JOIN towers t ON t.id = gu.tower_id "
+                "JOIN scans sl ON sl.id = c.lower_scan JOIN segments gl ON gl.id = sl.segment_id "
+                "WHERE c.id > ?1 AND (?2 IS NULL OR t.name = ?2) "
+                "AND (?3 IS NULL OR gu.name = ?3 OR gl.name = ?3) "
+                "AND (?4 IS NULL OR c.upper_scan = ?4 OR c.lower_scan = ?4) "
+                "AND (?5 IS NULL OR c.state = ?5) AND (?6 IS NULL OR " +
+                    std::string(kCheckCurrentSql) +
+                    " = ?6) "
+                    "AND (?7 IS NULL OR json_extract(c.report_json, '$.within_tolerance') = ?7) "
+                    "ORDER BY c.id LIMIT ?8");
+    s.bind(1, after).bind(2, filter.tower).bind(3, filter.segment).bind(4, filter.scan_id);
+    if (filter.state) {
+      s.bind(5, checkStateName(*filter.state));
+    } else {
+      s.bindNull(5);
+    }
+    s.bind(6, flag(filter.current)).bind(7, flag(filter.within_tolerance)).bind(8, limit);
+    return ids(s);
+  });
+  std::vector<CheckRow> rows;
+  for (const Id id : page) {
+    if (auto row = check(id)) rows.push_back(std::move(*row));
+  }
+  return rows;
+}
+
+}  // namespace towerscan::storage
