@@ -890,6 +890,7 @@ components:
         links: {$ref: "#/components/schemas/Links"}
     Scan:
       type: object
+      required: [id, tower, segment, order, units, format, size_bytes, sha256, original_name, created_at, state, job, links]
       properties:
         id: {type: integer}
         tower: {type: string}
@@ -901,12 +902,18 @@ components:
         sha256: {type: string}
         original_name: {type: [string, "null"]}
         created_at: {type: string}
-        state: {$ref: "#/components/schemas/JobState"}
+        state:
+          description: The state of the scan's latest job (`unknown` for a scan without one).
+          type: string
+          enum: [queued, running, succeeded, failed, cancelled, unknown]
         analysed: {type: boolean}
-        job: {$ref: "#/components/schemas/Job"}
+        job:
+          description: The latest job, or null.
+          oneOf: [{$ref: "#/components/schemas/Job"}, {type: "null"}]
         links: {$ref: "#/components/schemas/Links"}
     Analysis:
       type: object
+      required: [scan_id, input_points, kept_points, removed_fraction, axis, upper, lower, method, timings_ms, warnings]
       properties:
         scan_id: {type: integer}
         input_points: {type: integer}
@@ -933,13 +940,45 @@ components:
         stations:
           description: Multi-station scans only; per station its file, points, transform (row-major, mm), scanner position and ICP figures (docs/API.md).
           type: array
-          items:
-            type: object
-            properties:
-              origin_mm:
-                description: Where the station's scanner stood, scan frame, mm (PTX and E57 stations; null for other formats).
-                type: [array, "null"]
-                items: {type: number}
+          items: {$ref: "#/components/schemas/Station"}
+    Station:
+      type: object
+      required: [index, file, file_index, station_in_file, points, transform, origin_mm, icp, warnings]
+      properties:
+        index: {type: integer, description: "1-based, in upload order"}
+        file: {type: string, description: "the client's file name"}
+        file_index: {type: integer, description: "0-based index of the file it came from"}
+        station_in_file: {type: integer, description: "0-based index within a multi-station PTX or E57 file"}
+        points: {type: integer}
+        transform: {$ref: "#/components/schemas/Matrix4"}
+        origin_mm:
+          description: Where the station's scanner stood, scan frame, mm (PTX and E57 stations; null for other formats).
+          type: [array, "null"]
+          items: {type: number}
+        icp:
+          description: Null without register=icp.
+          oneOf:
+            - {type: "null"}
+            - type: object
+              properties:
+                anchor: {type: boolean}
+                applied: {type: boolean}
+                converged: {type: boolean}
+                iterations: {type: integer}
+                samples: {type: integer}
+                correspondences: {type: integer}
+                fitness: {type: number}
+                rmse_mm: {type: number}
+                correction_mm: {type: number}
+                correction_deg: {type: number}
+                correction: {$ref: "#/components/schemas/Matrix4"}
+        warnings: {type: array, items: {type: string}}
+    Matrix4:
+      description: A 4x4 matrix, row-major (mm).
+      type: array
+      items: {type: array, items: {type: number}, minItems: 4, maxItems: 4}
+      minItems: 4
+      maxItems: 4
     Method:
       type: object
       description: >-
@@ -972,6 +1011,7 @@ components:
       additionalProperties: true
     Face:
       type: [object, "null"]
+      required: [side, plane, frame, contour, length_mm, width_mm, corner_method, corners, warnings]
       properties:
         scan: {type: integer, description: "Checks only: the scan's id, as upper_scan and lower_scan."}
         side: {type: string, enum: [upper, lower]}
@@ -1055,11 +1095,15 @@ components:
         top_left: {type: array, items: {type: number}}
     Contour:
       type: object
+      required: [scan_id, side, method, frame, boundary_points, vertices, outer_length_mm, rings]
       properties:
         scan_id: {type: integer}
-        side: {type: string}
+        side: {type: string, enum: [upper, lower]}
         method: {type: string}
-        frame: {type: object}
+        frame: {$ref: "#/components/schemas/PlanFrame"}
+        boundary_points: {type: integer}
+        vertices: {type: integer, description: "The rings' vertices in all."}
+        outer_length_mm: {type: number}
         rings: {type: array, items: {$ref: "#/components/schemas/Ring"}}
     Ring:
       type: object
@@ -1157,6 +1201,7 @@ components:
         order: {type: [integer, "null"]}
     CheckSummary:
       type: object
+      required: [id, state, upper_scan, lower_scan, tolerance_mm, automatic, kind, current, segments, created_at, links]
       properties:
         id: {type: integer}
         state: {type: string, enum: [pending, succeeded, failed]}
@@ -1178,7 +1223,7 @@ components:
         When succeeded: exactly the report of `towerscan check --json` (upper, lower, pairs,
         max_error_mm, min_error_mm, tolerance_mm, within_tolerance, best_fit, placement,
         joint, method, timings_ms, warnings), plus the fields below.
-      required: [id, state, upper_scan, lower_scan, created_at]
+      required: [id, state, upper_scan, lower_scan, tolerance_mm, automatic, kind, current, created_at, finished_at, segments, links]
       properties:
         id: {type: integer}
         state: {type: string, enum: [pending, succeeded, failed]}
