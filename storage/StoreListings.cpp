@@ -13,6 +13,13 @@ std::optional<std::int64_t> flag(std::optional<bool> value) {
   return *value ? 1 : 0;
 }
 
+// The stored name of an optional state (jobStateName, checkStateName), or none.
+template <typename State, typename Name>
+std::optional<std::string_view> nameOf(const std::optional<State>& state, Name name) {
+  if (!state) return std::nullopt;
+  return name(*state);
+}
+
 std::vector<Id> ids(Statement& s) {
   std::vector<Id> out;
   while (s.step()) out.push_back(s.integer(0));
@@ -33,12 +40,7 @@ std::vector<ScanRow> Store::scansPage(const ScanFilter& filter, Id after, std::i
                 "WHERE x.segment_id = s.segment_id)) = ?5) "
                 "ORDER BY s.id LIMIT ?6");
     s.bind(1, after).bind(2, filter.tower).bind(3, filter.segment);
-    if (filter.state) {
-      s.bind(4, jobStateName(*filter.state));
-    } else {
-      s.bindNull(4);
-    }
-    s.bind(5, flag(filter.current)).bind(6, limit);
+    s.bind(4, nameOf(filter.state, jobStateName)).bind(5, flag(filter.current)).bind(6, limit);
     return ids(s);
   });
   std::vector<ScanRow> rows;
@@ -54,12 +56,7 @@ std::vector<JobRow> Store::jobsPage(std::optional<JobState> state, std::optional
     Statement s(db,
                 "SELECT id FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) "
                 "AND (?3 IS NULL OR scan_id = ?3) ORDER BY id LIMIT ?4");
-    s.bind(1, after).bind(3, scan_id).bind(4, limit);
-    if (state) {
-      s.bind(2, jobStateName(*state));
-    } else {
-      s.bindNull(2);
-    }
+    s.bind(1, after).bind(2, nameOf(state, jobStateName)).bind(3, scan_id).bind(4, limit);
     return ids(s);
   });
   std::vector<JobRow> rows;
@@ -74,12 +71,7 @@ std::int64_t Store::countJobs(std::optional<JobState> state, std::optional<Id> s
     Statement s(db,
                 "SELECT COUNT(*) FROM jobs WHERE (?1 IS NULL OR state = ?1) "
                 "AND (?2 IS NULL OR scan_id = ?2)");
-    if (state) {
-      s.bind(1, jobStateName(*state));
-    } else {
-      s.bindNull(1);
-    }
-    s.bind(2, scan_id);
+    s.bind(1, nameOf(state, jobStateName)).bind(2, scan_id);
     s.step();
     return s.integer(0);
   });
@@ -101,12 +93,10 @@ std::vector<CheckRow> Store::checksPage(const CheckFilter& filter, Id after, std
                     "AND (?7 IS NULL OR json_extract(c.report_json, '$.within_tolerance') = ?7) "
                     "ORDER BY c.id LIMIT ?8");
     s.bind(1, after).bind(2, filter.tower).bind(3, filter.segment).bind(4, filter.scan_id);
-    if (filter.state) {
-      s.bind(5, checkStateName(*filter.state));
-    } else {
-      s.bindNull(5);
-    }
-    s.bind(6, flag(filter.current)).bind(7, flag(filter.within_tolerance)).bind(8, limit);
+    s.bind(5, nameOf(filter.state, checkStateName))
+        .bind(6, flag(filter.current))
+        .bind(7, flag(filter.within_tolerance))
+        .bind(8, limit);
     return ids(s);
   });
   std::vector<CheckRow> rows;

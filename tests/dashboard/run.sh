@@ -7,16 +7,10 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 binary=$(realpath "$1")
 work=$(realpath -m "$2")
-for tool in /usr/bin/chromium node npm; do
-  command -v "$tool" >/dev/null || {
-    echo "FAIL: $tool is missing; run deploy/install-deps.sh (or make deps)" >&2
-    exit 1
-  }
-done
-mkdir -p "$work"
-if ! cmp -s "$here/package-lock.json" "$work/package-lock.json" ||
-  [ ! -f "$work/node_modules/playwright-core/package.json" ]; then
-  cp "$here/package.json" "$here/package-lock.json" "$work/"
-  (cd "$work" && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
-fi
+command -v /usr/bin/chromium >/dev/null || {
+  echo "FAIL: /usr/bin/chromium is missing; run deploy/install-deps.sh (or make deps)" >&2
+  exit 1
+}
+source "$here/../support/npm_ci.sh"
+npm_ci "$here" "$work" playwright-core
 exec node "$here/dashboard.test.mjs" "$binary" "$work/node_modules"

@@ -9,7 +9,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <memory>
 #include <set>
 #include <thread>
 
@@ -91,31 +90,15 @@ TEST(ContractTest, HeadAnswersWhereGetDoesAndVersionMatchesTheBinary) {
   EXPECT_EQ(typeOf(wrong, 405), "urn:towerscan:problem:method-not-allowed");
 }
 
-// The synthetic pair (200k points, seed 1), made once.
-struct Pair {
-  TempDir dir;
-  std::string upper;
-  std::string lower;
-};
-
-const Pair& pair() {
-  static const std::unique_ptr<Pair> made = [] {
-    auto p = std::make_unique<Pair>();
-    const auto out = p->dir / "pair";
-    const std::string synth = towerscanBinary().string() + " synth " + out.string() +
-                              " --points 200000 --seed 1 2>/dev/null >/dev/null";
-    if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
-    p->upper = readFile(out / "upper.ply");
-    p->lower = readFile(out / "lower.ply");
-    return p;
-  }();
-  return *made;
-}
-
-json put(httplib::Client& client, const std::string& query, const std::string& bytes) {
-  auto res = client.Put("/api/v1/scans?" + query, bytes, "application/octet-stream");
-  EXPECT_TRUE(res && res->status == 202) << (res ? res->body : "no answer");
-  return res ? json::parse(res->body) : json();
+// Uploads the synthetic pair as S13 and S14 (orders 13 and 14) of T1, waits for both
+// analyses and returns the upload replies.
+std::pair<json, json> analysedPair(httplib::Client& client) {
+  const SynthPair& p = synthPair();
+  json a = putScan(client, "tower=T1&segment=S13&order=13&units=mm", p.upper_bytes);
+  json b = putScan(client, "tower=T1&segment=S14&order=14&units=mm", p.lower_bytes);
+  EXPECT_EQ(waitForJob(client, a["job_id"])["state"], "succeeded");
+  EXPECT_EQ(waitForJob(client, b["job_id"])["state"], "succeeded");
+  return {a, b};
 }
 
 // The ids of every row of a listing, following links.next from `link`.
@@ -149,25 +132,22 @@ json settledChecks(httplib::Client& client, const std::string& link, std::size_t
 }
 
 TEST(ContractTest, ListingsFilterPageByCursorAndLinkScansToTheirChecks) {
-  const Pair& p = pair();
+  const SynthPair& p = synthPair();
   TempDir dir;
   ServerProcess server(dir / "var", kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
-  const json a = put(client, "tower=T1&segment=S13&order=13&units=mm", p.upper);
-  const json b = put(client, "tower=T1&segment=S14&order=14&units=mm", p.lower);
+  const auto [a, b] = analysedPair(client);
   // Without an order no automatic check will pair the scan: no link to one.
-  const json c = put(client, "tower=T2&segment=X&units=mm", p.lower);
+  const json c = putScan(client, "tower=T2&segment=X&units=mm", p.lower_bytes);
   EXPECT_EQ(a["links"]["assembly_checks"], "/api/v1/assembly-checks?scan_id=1");
   EXPECT_FALSE(c["links"].contains("assembly_checks")) << c.dump();
-  ASSERT_EQ(waitForJob(client, a["job_id"])["state"], "succeeded");
-  ASSERT_EQ(waitForJob(client, b["job_id"])["state"], "succeeded");
   settledChecks(client, b["links"]["assembly_checks"], 1);
   // A re-scan of S14 supersedes scan 2 and its check; its own check is made, under a
   // tolerance every pair meets.
   auto tolerance =
       client.Put("/api/v1/towers/T1", R"({"tolerance_mm": 100000})", "application/json");
   ASSERT_TRUE(tolerance && tolerance->status == 200);
-  const json d = put(client, "tower=T1&segment=S14&order=14&units=mm", p.lower);
+  const json d = putScan(client, "tower=T1&segment=S14&order=14&units=mm", p.lower_bytes);
   ASSERT_EQ(waitForJob(client, d["job_id"])["state"], "succeeded");
   const json checks = settledChecks(client, "/api/v1/assembly-checks?tower=T1", 2);
   EXPECT_EQ(waitForJob(client, c["job_id"])["state"], "succeeded");
@@ -232,14 +212,10 @@ TEST(ContractTest, ListingsFilterPageByCursorAndLinkScansToTheirChecks) {
 }
 
 TEST(ContractTest, ReportsAndPicturesAnswerNotModifiedToTheirETag) {
-  const Pair& p = pair();
   TempDir dir;
   ServerProcess server(dir / "var", kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
-  const json a = put(client, "tower=T1&segment=S13&order=13&units=mm", p.upper);
-  const json b = put(client, "tower=T1&segment=S14&order=14&units=mm", p.lower);
-  ASSERT_EQ(waitForJob(client, a["job_id"])["state"], "succeeded");
-  ASSERT_EQ(waitForJob(client, b["job_id"])["state"], "succeeded");
+  analysedPair(client);
   const json checks = settledChecks(client, "/api/v1/assembly-checks", 1);
   ASSERT_EQ(checks["assembly_checks"].size(), 1u);
   const std::string check = checks["assembly_checks"][0]["links"]["self"];

@@ -7,39 +7,12 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <memory>
 
 namespace towerscan::testing {
 namespace {
 
 using nlohmann::json;
 const std::string kToken = "e2e-manage-token";
-
-struct Pair {
-  TempDir dir;
-  std::string upper;
-  std::string lower;
-};
-
-const Pair& pair() {
-  static const std::unique_ptr<Pair> made = [] {
-    auto p = std::make_unique<Pair>();
-    const auto out = p->dir / "pair";
-    const std::string synth = towerscanBinary().string() + " synth " + out.string() +
-                              " --points 200000 --seed 1 2>/dev/null >/dev/null";
-    if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
-    p->upper = readFile(out / "upper.ply");
-    p->lower = readFile(out / "lower.ply");
-    return p;
-  }();
-  return *made;
-}
-
-json put(httplib::Client& client, const std::string& query, const std::string& bytes) {
-  auto res = client.Put("/api/v1/scans?" + query, bytes, "application/octet-stream");
-  EXPECT_TRUE(res && res->status == 202) << (res ? res->body : "no answer");
-  return res ? json::parse(res->body) : json();
-}
 
 json towerChecks(httplib::Client& client, std::size_t at_least) {
   json checks;
@@ -58,11 +31,11 @@ struct ManageTest : ::testing::Test {
 // Orders 10 and 20 (nothing between) get an automatic check; a re-scan of S20 supersedes
 // it; deleting the re-scan takes its job, check and file, and the old check is current again.
 TEST_F(ManageTest, NextOrderReScanAndDelete) {
-  const Pair& p = pair();
+  const SynthPair& p = synthPair();
   ServerProcess server(data, kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
-  const json s10 = put(client, "tower=T&segment=S10&order=10&units=mm", p.upper);
-  const json s20 = put(client, "tower=T&segment=S20&order=20&units=mm", p.lower);
+  const json s10 = putScan(client, "tower=T&segment=S10&order=10&units=mm", p.upper_bytes);
+  const json s20 = putScan(client, "tower=T&segment=S20&order=20&units=mm", p.lower_bytes);
   ASSERT_EQ(waitForJob(client, s10["job_id"])["state"], "succeeded");
   ASSERT_EQ(waitForJob(client, s20["job_id"])["state"], "succeeded");
   json checks = towerChecks(client, 1);
@@ -75,7 +48,7 @@ TEST_F(ManageTest, NextOrderReScanAndDelete) {
   EXPECT_EQ(checks[0]["segments"]["lower"]["segment"], "S20");
   const std::string first = checks[0]["links"]["self"];
 
-  const json again = put(client, "tower=T&segment=S20&order=20&units=mm", p.lower);
+  const json again = putScan(client, "tower=T&segment=S20&order=20&units=mm", p.lower_bytes);
   ASSERT_EQ(waitForJob(client, again["job_id"])["state"], "succeeded");
   checks = towerChecks(client, 2);
   ASSERT_EQ(checks.size(), 2u) << checks.dump();
@@ -106,11 +79,11 @@ TEST_F(ManageTest, NextOrderReScanAndDelete) {
 
 // A manual check says so; an unknown key is refused by name, not taken as the default.
 TEST_F(ManageTest, ManualChecksAndUnknownKeys) {
-  const Pair& p = pair();
+  const SynthPair& p = synthPair();
   ServerProcess server(data, kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
-  const json a = put(client, "tower=T&segment=A&units=mm", p.upper);
-  const json b = put(client, "tower=T&segment=B&units=mm", p.lower);
+  const json a = putScan(client, "tower=T&segment=A&units=mm", p.upper_bytes);
+  const json b = putScan(client, "tower=T&segment=B&units=mm", p.lower_bytes);
   ASSERT_EQ(waitForJob(client, a["job_id"])["state"], "succeeded");
   ASSERT_EQ(waitForJob(client, b["job_id"])["state"], "succeeded");
   auto refused = client.Post(
@@ -137,10 +110,10 @@ TEST_F(ManageTest, ManualChecksAndUnknownKeys) {
 
 // While its job runs a scan is not deleted (409 naming the job); cancelled, it is.
 TEST_F(ManageTest, DeleteWaitsForARunningJobToBeCancelled) {
-  const Pair& p = pair();
+  const SynthPair& p = synthPair();
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
-  const json a = put(client, "tower=T&segment=A&units=mm", p.upper);
+  const json a = putScan(client, "tower=T&segment=A&units=mm", p.upper_bytes);
   const std::string scan = "/api/v1/scans/" + std::to_string(a["scan_id"].get<int>());
   const std::string job = "/api/v1/jobs/" + std::to_string(a["job_id"].get<int>());
   const json seen = pollJob(

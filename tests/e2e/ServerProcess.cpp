@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 #include <fstream>
 #include <mutex>
 #include <stdexcept>
@@ -245,6 +246,26 @@ int rawStatus(const std::string& response) {
   } catch (const std::exception&) {
     return 0;
   }
+}
+
+const SynthPair& synthPair() {
+  static const SynthPair made = [] {
+    static const TempDir dir;
+    const auto out = dir / "pair";
+    const std::string synth = towerscanBinary().string() + " synth " + out.string() +
+                              " --points 200000 --seed 1 2>/dev/null >/dev/null";
+    if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
+    return SynthPair{out / "upper.ply", out / "lower.ply", readFile(out / "upper.ply"),
+                     readFile(out / "lower.ply")};
+  }();
+  return made;
+}
+
+nlohmann::json putScan(httplib::Client& client, const std::string& query,
+                       const std::string& bytes) {
+  auto res = client.Put("/api/v1/scans?" + query, bytes, "application/octet-stream");
+  EXPECT_TRUE(res && res->status == 202) << (res ? res->body : "no answer");
+  return res ? nlohmann::json::parse(res->body) : nlohmann::json();
 }
 
 nlohmann::json body(const httplib::Result& result) {

@@ -71,6 +71,19 @@ class RawConnection {
 /// The status of a raw response ("HTTP/1.1 404 Not Found…" gives 404); 0 without one.
 [[nodiscard]] int rawStatus(const std::string& response);
 
+/// The synthetic pair of `towerscan synth --points 200000 --seed 1`, made once per process:
+/// its files and their bytes.
+struct SynthPair {
+  std::filesystem::path upper;
+  std::filesystem::path lower;
+  std::string upper_bytes;
+  std::string lower_bytes;
+};
+[[nodiscard]] const SynthPair& synthPair();
+
+/// PUT /api/v1/scans?QUERY with `bytes`; expects a 202 and returns its body.
+nlohmann::json putScan(httplib::Client& client, const std::string& query, const std::string& bytes);
+
 /// The JSON body of a response (fails the test on a transport error or invalid JSON).
 [[nodiscard]] nlohmann::json body(const httplib::Result& result);
 

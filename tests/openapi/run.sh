@@ -11,18 +11,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 mode=$1
 work=$(realpath -m "$2")
-for tool in node npm; do
-  command -v "$tool" >/dev/null || {
-    echo "FAIL: $tool is missing; run deploy/install-deps.sh (or make deps)" >&2
-    exit 1
-  }
-done
-mkdir -p "$work"
-if ! cmp -s "$here/package-lock.json" "$work/package-lock.json" ||
-  [ ! -f "$work/node_modules/@redocly/cli/package.json" ]; then
-  cp "$here/package.json" "$here/package-lock.json" "$work/"
-  (cd "$work" && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
-fi
+source "$here/../support/npm_ci.sh"
+npm_ci "$here" "$work" @redocly/cli
 case "$mode" in
   lint)
     exec "$work/node_modules/.bin/redocly" lint --config "$here/redocly.yaml" "$root/openapi.yaml"
