@@ -37,6 +37,7 @@ paths:
             application/json:
               schema: {type: object, properties: {status: {const: ok}}}
         "400": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
   /:
     get:
       summary: The dashboard (a static page; it asks for the token and sends it to the API)
@@ -57,6 +58,7 @@ paths:
             text/html: {schema: {type: string}}
         "304": {description: Not modified (If-None-Match matched the ETag).}
         "400": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
   /app.js:
     get:
       summary: The dashboard's script
@@ -69,6 +71,7 @@ paths:
             text/javascript: {schema: {type: string}}
         "304": {description: Not modified.}
         "400": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
   /style.css:
     get:
       summary: The dashboard's style sheet
@@ -81,6 +84,7 @@ paths:
             text/css: {schema: {type: string}}
         "304": {description: Not modified.}
         "400": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
   /favicon.svg:
     get:
       summary: The dashboard's icon
@@ -93,6 +97,7 @@ paths:
             image/svg+xml: {schema: {type: string}}
         "304": {description: Not modified.}
         "400": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
   /readyz:
     get:
       summary: Readiness (database open, free disk above the threshold)
@@ -109,6 +114,7 @@ paths:
                   status: {const: ready}
                   free_bytes: {type: integer}
         "400": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "503": {$ref: "#/components/responses/Problem"}
   /metrics:
     get:
@@ -126,6 +132,7 @@ paths:
               schema: {type: string}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
 
   /api/v1/version:
     get:
@@ -144,6 +151,7 @@ paths:
                   api: {const: v1}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
 
   /api/v1/scans:
     get:
@@ -180,6 +188,7 @@ paths:
                   links: {$ref: "#/components/schemas/PageLinks"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
     post:
       summary: Upload a segment scan (raw body or multipart/form-data)
       description: |
@@ -269,6 +278,7 @@ paths:
               schema: {$ref: "#/components/schemas/Scan"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
     delete:
       summary: Delete a scan with its jobs, analysis, face samples, station files, checks and files
@@ -292,6 +302,7 @@ paths:
                   files: {type: integer, description: "files removed from the data dir"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409":
           description: One of its jobs is running (the detail names it).
@@ -316,6 +327,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409":
           description: Not analysed yet (the detail names the job and its state).
@@ -341,6 +353,7 @@ paths:
               schema: {$ref: "#/components/schemas/Contour"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
 
@@ -372,6 +385,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404":
           description: No such scan, or the scan has no such end face.
           content:
@@ -412,6 +426,7 @@ paths:
                   links: {$ref: "#/components/schemas/PageLinks"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
 
   /api/v1/jobs/{id}:
     get:
@@ -426,6 +441,7 @@ paths:
               schema: {$ref: "#/components/schemas/Job"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
     delete:
       summary: Cancel a job
@@ -445,6 +461,7 @@ paths:
               schema: {$ref: "#/components/schemas/Job"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
 
@@ -461,6 +478,7 @@ paths:
               schema: {$ref: "#/components/schemas/Job"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
 
@@ -489,6 +507,7 @@ paths:
                         tolerance_source: {type: string, enum: [tower, server], description: "Set for the tower (PUT), or the server's check_tolerance_mm."}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
 
   /api/v1/towers/{tower}:
     put:
@@ -525,6 +544,7 @@ paths:
                   tolerance_source: {type: string, enum: [tower, server]}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "415": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}/segments:
@@ -552,6 +572,7 @@ paths:
                         scans: {type: array, items: {$ref: "#/components/schemas/Scan"}}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}/assembly-checks:
@@ -573,6 +594,7 @@ paths:
                     items: {$ref: "#/components/schemas/CheckSummary"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks:
@@ -617,6 +639,7 @@ paths:
                   links: {$ref: "#/components/schemas/PageLinks"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
     post:
       summary: Check segment N (upper_scan, its upper face) against N+1 (lower_scan, its lower face)
       operationId: createCheck
@@ -669,6 +692,7 @@ paths:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
         "415":
@@ -698,6 +722,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks/{id}/plot.svg:
@@ -724,6 +749,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409":
           description: >-
@@ -819,6 +845,11 @@ components:
       schema: {type: string}
 
   responses:
+    Forbidden:
+      description: Without a token, a Host other than a loopback address (127.x, [::1]) or localhost, or a write from another site's page (Origin, Sec-Fetch-Site).
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
     NotModified:
       description: Not modified (If-None-Match named the current ETag); no body.
       headers:

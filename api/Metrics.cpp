@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -28,12 +29,8 @@ constexpr std::array<std::string_view, 7> kMethods = {"GET",   "HEAD",    "POST"
 // Statuses 100–599 have a slot each; slot 0 takes anything else.
 constexpr std::size_t kStatusSlots = 501;
 
-bool isDigit(char c) {
-  return c >= '0' && c <= '9';
-}
-
-// routePattern()'s semantics: {id} and {scan} one or more digits, {face} upper|lower,
-// {tower} one or more of anything; the whole path must match.
+// routePattern()'s semantics: {id} one path segment, {face} upper|lower, {tower} one or
+// more of anything; the whole path must match.
 bool matchTemplate(std::string_view tpl, std::string_view path) {
   while (!tpl.empty() && tpl.front() != '{') {
     if (path.empty() || path.front() != tpl.front()) return false;
@@ -51,10 +48,7 @@ bool matchTemplate(std::string_view tpl, std::string_view path) {
     return false;
   }
   std::size_t longest = path.size();
-  if (name != "tower") {
-    longest = 0;
-    while (longest < path.size() && isDigit(path[longest])) ++longest;
-  }
+  if (name != "tower") longest = std::min(path.find('/'), path.size());
   for (std::size_t n = longest; n >= 1; --n) {
     if (matchTemplate(rest, path.substr(n))) return true;
   }

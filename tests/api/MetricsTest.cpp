@@ -129,7 +129,7 @@ TEST(MetricsTest, TextFormatParsesBackWithEverySampleUnderADeclaredFamily) {
   Metrics metrics;
   metrics.countRequest("GET", "/api/v1/jobs/12", 200, 0.004);
   metrics.countRequest("GET", "/api/v1/jobs/13", 200, 0.02);
-  metrics.countRequest("GET", "/api/v1/jobs/x", 404, 0.001);
+  metrics.countRequest("GET", "/api/v1/jobs/12/x", 404, 0.001);
   metrics.countRequest("BREW", "/coffee", 405, 0.001);
   metrics.countRequest("PUT", "/api/v1/scans", 202, 42.0);
   metrics.countUploadBytes(1234);

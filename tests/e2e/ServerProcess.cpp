@@ -233,10 +233,49 @@ std::string RawConnection::receive(std::chrono::milliseconds timeout, int respon
   return text;
 }
 
+namespace {
+
+// Logs a raw exchange as recordResponse does: the request line's method and target, the
+// response's status, headers and body. Nothing when either line does not parse.
+void recordRaw(const std::string& request, const std::string& response) {
+  httplib::Request req;
+  httplib::Response res;
+  const std::size_t space = request.find(' ');
+  const std::size_t end = request.find(' ', space + 1);
+  res.status = rawStatus(response);
+  const std::size_t head_end = response.find("\r\n\r\n");
+  if (space == std::string::npos || end == std::string::npos || res.status == 0 ||
+      head_end == std::string::npos) {
+    return;
+  }
+  req.method = request.substr(0, space);
+  req.path = request.substr(space + 1, end - space - 1);
+  std::size_t at = response.find("\r\n") + 2;
+  while (at < head_end) {
+    const std::size_t line_end = response.find("\r\n", at);
+    const std::string line = response.substr(at, line_end - at);
+    if (const std::size_t colon = line.find(':'); colon != std::string::npos) {
+      const std::size_t value = line.find_first_not_of(' ', colon + 1);
+      res.headers.emplace(line.substr(0, colon),
+                          value == std::string::npos ? std::string() : line.substr(value));
+    }
+    at = line_end + 2;
+  }
+  // A chunked body is left unread, as a streaming client's is.
+  if (req.method != "HEAD" && res.has_header("Content-Length")) {
+    res.body = response.substr(head_end + 4, res.get_header_value<std::size_t>("Content-Length"));
+  }
+  recordResponse(req, res);
+}
+
+}  // namespace
+
 std::string rawRequest(int port, const std::string& request, std::chrono::milliseconds timeout) {
   RawConnection connection(port);
   connection.send(request);
-  return connection.receive(timeout);
+  std::string response = connection.receive(timeout);
+  recordRaw(request, response);
+  return response;
 }
 
 int rawStatus(const std::string& response) {
