@@ -38,6 +38,8 @@ paths:
               schema: {type: object, properties: {status: {const: ok}}}
         "400": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
   /:
     get:
       summary: The dashboard (a static page; it asks for the token and sends it to the API)
@@ -59,6 +61,8 @@ paths:
         "304": {description: Not modified (If-None-Match matched the ETag).}
         "400": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
   /app.js:
     get:
       summary: The dashboard's script
@@ -72,6 +76,8 @@ paths:
         "304": {description: Not modified.}
         "400": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
   /style.css:
     get:
       summary: The dashboard's style sheet
@@ -85,6 +91,8 @@ paths:
         "304": {description: Not modified.}
         "400": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
   /favicon.svg:
     get:
       summary: The dashboard's icon
@@ -98,6 +106,8 @@ paths:
         "304": {description: Not modified.}
         "400": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
   /readyz:
     get:
       summary: Readiness (database open, free disk above the threshold)
@@ -115,6 +125,8 @@ paths:
                   free_bytes: {type: integer}
         "400": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
         "503": {$ref: "#/components/responses/Problem"}
   /metrics:
     get:
@@ -133,6 +145,8 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/version:
     get:
@@ -152,6 +166,8 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/scans:
     get:
@@ -189,6 +205,8 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
     post:
       summary: Upload a segment scan (raw body or multipart/form-data)
       description: |
@@ -246,11 +264,13 @@ paths:
         "408": {$ref: "#/components/responses/Problem"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
         "422":
           description: Not a scan, or a content that contradicts `format`; an Idempotency-Key reused with another file (SHA-256) or other parameters.
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
         "501":
           description: A Transfer-Encoding other than chunked.
           content:
@@ -280,6 +300,8 @@ paths:
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
     delete:
       summary: Delete a scan with its jobs, analysis, face samples, station files, checks and files
       operationId: deleteScan
@@ -309,6 +331,8 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/scans/{id}/analysis:
     get:
@@ -334,6 +358,8 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/scans/{id}/faces/{face}/contour:
     get:
@@ -356,6 +382,8 @@ paths:
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/scans/{id}/faces/{face}/plot.svg:
     get:
@@ -396,6 +424,8 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/jobs:
     get:
@@ -427,6 +457,8 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/jobs/{id}:
     get:
@@ -443,6 +475,8 @@ paths:
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
     delete:
       summary: Cancel a job
       operationId: cancelJob
@@ -464,6 +498,8 @@ paths:
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/jobs/{id}/retry:
     post:
@@ -481,6 +517,8 @@ paths:
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers:
     get:
@@ -508,6 +546,8 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}:
     put:
@@ -545,7 +585,9 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
         "415": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}/segments:
     get:
@@ -574,6 +616,8 @@ paths:
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}/assembly-checks:
     get:
@@ -596,6 +640,8 @@ paths:
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks:
     get:
@@ -640,6 +686,8 @@ paths:
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
     post:
       summary: Check segment N (upper_scan, its upper face) against N+1 (lower_scan, its lower face)
       operationId: createCheck
@@ -695,6 +743,7 @@ paths:
         "403": {$ref: "#/components/responses/Forbidden"}
         "411": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
         "415":
           description: The body is not sent as Content-Type application/json.
           content:
@@ -705,6 +754,7 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks/{id}:
     get:
@@ -724,6 +774,8 @@ paths:
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks/{id}/plot.svg:
     get:
@@ -759,6 +811,8 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
 components:
   securitySchemes:

@@ -1,7 +1,8 @@
 // Validates every response the e2e tests received against openapi.yaml (ctest
 // openapi_responses, run by run.sh after all e2e tests):
 //   node validate_responses.mjs OPENAPI_YAML API_MD LOG_DIR NODE_MODULES_DIR
-// Each line of LOG_DIR/*.jsonl is one response (tests/e2e/ServerProcess.cpp). For each:
+// Each line of LOG_DIR/*.jsonl is one response, of an httplib client or a raw connection
+// (tests/e2e/ServerProcess.cpp). For each:
 // - its path and method must be an operation of the spec (a 404 or 405 for any other path
 //   must be a Problem);
 // - its status must be one the operation documents;
@@ -107,7 +108,7 @@ let failed = 0;
 let failedNow = false;
 function fail(rec, where, message) {
   failedNow = true;
-  const key = `${rec.method} ${where} ${rec.status}: ${message}`;
+  const key = `${rec.method} ${where.slice(0, 120)} ${rec.status}: ${message}`;
   if (!failures.has(key)) failures.set(key, { count: 0, example: rec.target });
   failures.get(key).count += 1;
 }
@@ -196,7 +197,7 @@ if (count === 0) {
   process.exit(1);
 }
 const shown = [...failures.entries()].slice(0, 60);
-for (const [message, { count: n, example }] of shown) console.log(`FAIL: ${message} (${n}x, e.g. ${example})`);
+for (const [message, { count: n, example }] of shown) console.log(`FAIL: ${message} (${n}x, e.g. ${example.slice(0, 120)})`);
 if (failures.size > shown.length) console.log(`… and ${failures.size - shown.length} more`);
 console.log(`${count - failed} passed, ${failed} failed`);
 process.exit(failures.size ? 1 : 0);
