@@ -13,7 +13,9 @@
 #include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -25,6 +27,31 @@ namespace {
 std::string slurp(const std::filesystem::path& path) {
   std::ifstream in(path);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Every response a client of ours receives, one JSON line each in
+// TOWERSCAN_RESPONSE_LOG_DIR/<pid>.jsonl, for ctest openapi_responses to validate against
+// openapi.yaml (tests/openapi/validate_responses.mjs).
+void recordResponse(const httplib::Request& req, const httplib::Response& res) {
+  static std::mutex mutex;
+  const std::lock_guard lock(mutex);
+  const std::filesystem::path dir = TOWERSCAN_RESPONSE_LOG_DIR;
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  nlohmann::json headers = nlohmann::json::object();
+  for (const auto& [name, value] : res.headers) {
+    std::string key = name;
+    std::transform(key.begin(), key.end(), key.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    headers[key] = value;
+  }
+  const nlohmann::json line = {{"method", req.method},
+                               {"target", req.path},
+                               {"status", res.status},
+                               {"headers", headers},
+                               {"body", res.body}};
+  std::ofstream out(dir / (std::to_string(::getpid()) + ".jsonl"), std::ios::app);
+  out << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
 }
 
 int waitExit(pid_t pid, std::chrono::seconds timeout) {
@@ -101,12 +128,14 @@ httplib::Client ServerProcess::client() const {
   if (!token_.empty()) c.set_default_headers({{"Authorization", "Bearer " + token_}});
   c.set_read_timeout(60, 0);
   c.set_write_timeout(60, 0);
+  c.set_logger(recordResponse);
   return c;
 }
 
 httplib::Client ServerProcess::anonymousClient() const {
   httplib::Client c("127.0.0.1", port_);
   c.set_read_timeout(60, 0);
+  c.set_logger(recordResponse);
   return c;
 }
 
@@ -204,10 +233,49 @@ std::string RawConnection::receive(std::chrono::milliseconds timeout, int respon
   return text;
 }
 
+namespace {
+
+// Logs a raw exchange as recordResponse does: the request line's method and target, the
+// response's status, headers and body. Nothing when either line does not parse.
+void recordRaw(const std::string& request, const std::string& response) {
+  httplib::Request req;
+  httplib::Response res;
+  const std::size_t space = request.find(' ');
+  const std::size_t end = request.find(' ', space + 1);
+  res.status = rawStatus(response);
+  const std::size_t head_end = response.find("\r\n\r\n");
+  if (space == std::string::npos || end == std::string::npos || res.status == 0 ||
+      head_end == std::string::npos) {
+    return;
+  }
+  req.method = request.substr(0, space);
+  req.path = request.substr(space + 1, end - space - 1);
+  std::size_t at = response.find("\r\n") + 2;
+  while (at < head_end) {
+    const std::size_t line_end = response.find("\r\n", at);
+    const std::string line = response.substr(at, line_end - at);
+    if (const std::size_t colon = line.find(':'); colon != std::string::npos) {
+      const std::size_t value = line.find_first_not_of(' ', colon + 1);
+      res.headers.emplace(line.substr(0, colon),
+                          value == std::string::npos ? std::string() : line.substr(value));
+    }
+    at = line_end + 2;
+  }
+  // A chunked body is left unread, as a streaming client's is.
+  if (req.method != "HEAD" && res.has_header("Content-Length")) {
+    res.body = response.substr(head_end + 4, res.get_header_value<std::size_t>("Content-Length"));
+  }
+  recordResponse(req, res);
+}
+
+}  // namespace
+
 std::string rawRequest(int port, const std::string& request, std::chrono::milliseconds timeout) {
   RawConnection connection(port);
   connection.send(request);
-  return connection.receive(timeout);
+  std::string response = connection.receive(timeout);
+  recordRaw(request, response);
+  return response;
 }
 
 int rawStatus(const std::string& response) {
@@ -217,6 +285,26 @@ int rawStatus(const std::string& response) {
   } catch (const std::exception&) {
     return 0;
   }
+}
+
+const SynthPair& synthPair() {
+  static const SynthPair made = [] {
+    static const TempDir dir;
+    const auto out = dir / "pair";
+    const std::string synth = towerscanBinary().string() + " synth " + out.string() +
+                              " --points 200000 --seed 1 2>/dev/null >/dev/null";
+    if (std::system(synth.c_str()) != 0) throw std::runtime_error("synth failed");
+    return SynthPair{out / "upper.ply", out / "lower.ply", readFile(out / "upper.ply"),
+                     readFile(out / "lower.ply")};
+  }();
+  return made;
+}
+
+nlohmann::json putScan(httplib::Client& client, const std::string& query,
+                       const std::string& bytes) {
+  auto res = client.Put("/api/v1/scans?" + query, bytes, "application/octet-stream");
+  EXPECT_TRUE(res && res->status == 202) << (res ? res->body : "no answer");
+  return res ? nlohmann::json::parse(res->body) : nlohmann::json();
 }
 
 nlohmann::json body(const httplib::Result& result) {
