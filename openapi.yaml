@@ -56,6 +56,16 @@ paths:
           content:
             text/javascript: {schema: {type: string}}
         "304": {description: Not modified.}
+  /erection.js:
+    get:
+      summary: The dashboard's script of a tower's erection
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/javascript: {schema: {type: string}}
+        "304": {description: Not modified.}
   /style.css:
     get:
       summary: The dashboard's style sheet
@@ -394,15 +404,19 @@ paths:
                         links: {type: object}
                         tolerance_mm: {type: number, description: "The tolerance of the tower's checks, mm."}
                         tolerance_source: {type: string, enum: [tower, server], description: "Set for the tower (PUT), or the server's check_tolerance_mm."}
+                        erection: {$ref: "#/components/schemas/TowerErectionTolerances"}
         "401": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}:
     put:
-      summary: Set the tolerance of a tower's assembly checks
+      summary: Set a tower's tolerances (its assembly checks' and its erection's)
       description: >-
-        The tolerance the tower's automatic checks (and manual ones without tolerance_mm) are
-        created with from now on; null goes back to the server's check_tolerance_mm (10 mm by
-        default). A tower not yet uploaded to is created. Checks already made keep theirs.
+        tolerance_mm: the tolerance the tower's automatic checks (and manual ones without
+        tolerance_mm) are created with from now on; null goes back to the server's
+        check_tolerance_mm (10 mm by default). Checks already made keep theirs. The erection
+        fields are what GET /api/v1/towers/{tower}/erection holds the tower to; null goes back
+        to the server's erection_* setting. A field left out keeps the tower's value; at least
+        one is needed. A tower not yet uploaded to is created.
       parameters: [{$ref: "#/components/parameters/TowerPath"}]
       requestBody:
         required: true
@@ -410,11 +424,26 @@ paths:
           application/json:
             schema:
               type: object
-              required: [tolerance_mm]
+              minProperties: 1
               additionalProperties: false
               properties:
                 tolerance_mm:
                   oneOf: [{type: number, exclusiveMinimum: 0, exclusiveMaximum: 1000000}, {type: "null"}]
+                verticality_ratio:
+                  description: "verticality H/n: n (the server's default 4000)"
+                  oneOf: [{type: number, exclusiveMinimum: 0, maximum: 10000000}, {type: "null"}]
+                verticality_mm:
+                  description: "a fixed verticality bound instead of H/n, mm; it wins over verticality_ratio"
+                  oneOf: [{type: number, minimum: 0, maximum: 1000000}, {type: "null"}]
+                corner_step_mm:
+                  description: "largest in-plane step between mating corners, mm (default 3)"
+                  oneOf: [{type: number, minimum: 0, maximum: 1000000}, {type: "null"}]
+                min_contact_ratio:
+                  description: "smallest share of a joint's gap cells in contact (default 0.5)"
+                  oneOf: [{type: number, minimum: 0, maximum: 1}, {type: "null"}]
+                max_shim_mm:
+                  description: "thickest shim a correction may give, mm; beyond it the face is re-machined (default 6)"
+                  oneOf: [{type: number, minimum: 0, maximum: 1000}, {type: "null"}]
       responses:
         "200":
           description: The tower.
@@ -428,6 +457,7 @@ paths:
                   created_at: {type: string, format: date-time}
                   tolerance_mm: {type: number}
                   tolerance_source: {type: string, enum: [tower, server]}
+                  erection: {$ref: "#/components/schemas/TowerErectionTolerances"}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "415": {$ref: "#/components/responses/Problem"}
@@ -475,6 +505,44 @@ paths:
                     items: {$ref: "#/components/schemas/CheckSummary"}
         "401": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/towers/{tower}/erection:
+    get:
+      summary: The tower's virtual erection from the stored analyses of its segments
+      description: >-
+        Each segment's current (newest) scan, in order, seated on the one below; only the
+        seating runs, so the answer follows every new or re-scanned segment. A segment with no
+        analysed scan, or a gap in the orders, breaks the chain there: the joints above carry
+        null tower figures, the top is null and the tower fails. Fields in docs/API.md,
+        "Erection".
+      parameters: [{$ref: "#/components/parameters/TowerPath"}]
+      responses:
+        "200":
+          description: The erection document (the same as `towerscan erect --json`).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Erection"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/towers/{tower}/erection.svg:
+    get:
+      summary: The erection elevation, axis offset against height in two views
+      description: >-
+        The tower frame's x and y views side by side: the axis offset (exaggerated) against
+        height, the verticality funnel, each joint marked green (pass), red (fail) or grey
+        (unknown); nothing above a break in the chain.
+      parameters: [{$ref: "#/components/parameters/TowerPath"}]
+      responses:
+        "200":
+          description: The picture.
+          content:
+            image/svg+xml:
+              schema: {type: string}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
 
   /api/v1/assembly-checks:
     post:
@@ -655,6 +723,68 @@ components:
           schema: {$ref: "#/components/schemas/Problem"}
 
   schemas:
+    TowerErectionTolerances:
+      type: object
+      description: What the tower's erection is held to, and whether each is the tower's own or the server's.
+      properties:
+        verticality_ratio: {type: number}
+        verticality_mm: {type: [number, "null"]}
+        corner_step_mm: {type: number}
+        min_contact_ratio: {type: number}
+        max_shim_mm: {type: number}
+        sources: {type: object, additionalProperties: {type: string, enum: [tower, server]}}
+    Erection:
+      type: object
+      required: [tower, segments, joints, top, tolerances, pass, corrections]
+      properties:
+        tower: {type: string}
+        segments:
+          type: array
+          items:
+            type: object
+            properties:
+              name: {type: string}
+              order: {type: integer}
+              analysed: {type: boolean}
+              placed: {type: boolean}
+              problem: {type: [string, "null"]}
+              scan: {type: [integer, "null"]}
+              sha256: {type: [string, "null"]}
+        joints:
+          type: array
+          items:
+            type: object
+            properties:
+              lower_segment: {type: string}
+              upper_segment: {type: string}
+              seated: {type: boolean}
+              broken: {type: [string, "null"]}
+              height_mm: {type: [number, "null"]}
+              axis_offset_mm: {type: [array, "null"], items: {type: number}}
+              lean_mrad: {type: [number, "null"]}
+              lean_xy_mrad: {type: [array, "null"], items: {type: number}}
+              verticality_limit_mm: {type: [number, "null"]}
+              vertical_pass: {type: [boolean, "null"]}
+              joint_lean_mrad: {type: [number, "null"]}
+              twist_deg: {type: [number, "null"]}
+              corner_steps_mm: {type: [object, "null"]}
+              max_corner_step_mm: {type: [number, "null"]}
+              step_pass: {type: [boolean, "null"]}
+              contact_ratio: {type: [number, "null"]}
+              contact_pass: {type: [boolean, "null"]}
+              pass: {type: [boolean, "null"]}
+              warnings: {type: array, items: {type: string}}
+        top:
+          type: [object, "null"]
+          properties:
+            height_mm: {type: number}
+            axis_offset_mm: {type: array, items: {type: number}}
+            lean_mrad: {type: number}
+        tolerances: {type: object}
+        pass: {type: boolean}
+        corrections: {type: array, items: {type: object}}
+        after_corrections: {type: object}
+        warnings: {type: array, items: {type: string}}
     Problem:
       type: object
       required: [type, title, status, detail]

@@ -3,6 +3,7 @@
 /// server, and the one handler signature of the route table (api/Http.cpp).
 
 #include "engine/pipeline/Analyze.h"
+#include "service/Erection.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
@@ -42,6 +43,8 @@ struct ApiOptions {
   engine::Execution execution;
   /// Tolerance of the checks of a tower without its own (ServeConfig), mm.
   double check_tolerance_mm = 10.0;
+  /// Erection tolerances and shim limit of a tower without its own (ServeConfig).
+  service::ErectionDefaults erection;
 };
 
 /// One line of the request log.

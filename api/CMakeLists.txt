@@ -7,7 +7,7 @@ target_link_libraries(towerscan_api PUBLIC towerscan_service towerscan_storage t
 towerscan_warnings(towerscan_api)
 
 # The dashboard (api/web/) compiled into the binary, so it serves from any working directory.
-set(TOWERSCAN_WEB_FILES index.html app.js style.css favicon.svg)
+set(TOWERSCAN_WEB_FILES index.html app.js erection.js style.css favicon.svg)
 list(TRANSFORM TOWERSCAN_WEB_FILES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/web/ OUTPUT_VARIABLE web_paths)
 string(REPLACE ";" "," web_names "${TOWERSCAN_WEB_FILES}")
 add_custom_command(

@@ -2,6 +2,7 @@
 
 #include "api/CheckRoutes.h"
 #include "api/Dashboard.h"
+#include "api/ErectionRoutes.h"
 #include "api/HttpSupport.h"
 #include "api/JobRoutes.h"
 #include "api/MetricsHandler.h"
@@ -58,6 +59,7 @@ HandlerTable handlers() {
       {{Method::Get, "/readyz"}, readyz},
       {{Method::Get, "/"}, dashboard},
       {{Method::Get, "/app.js"}, dashboard},
+      {{Method::Get, "/erection.js"}, dashboard},
       {{Method::Get, "/style.css"}, dashboard},
       {{Method::Get, "/favicon.svg"}, dashboard},
       {{Method::Get, "/metrics"}, serveMetrics},
@@ -76,6 +78,8 @@ HandlerTable handlers() {
       {{Method::Put, "/api/v1/towers/{tower}"}, putTower},
       {{Method::Get, "/api/v1/towers/{tower}/segments"}, listSegments},
       {{Method::Get, "/api/v1/towers/{tower}/assembly-checks"}, listTowerChecks},
+      {{Method::Get, "/api/v1/towers/{tower}/erection"}, getErection},
+      {{Method::Get, "/api/v1/towers/{tower}/erection.svg"}, getErectionSvg},
       {{Method::Post, "/api/v1/assembly-checks"}, createCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}"}, getCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"}, checkPlotRoute},

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace towerscan::api {
@@ -84,12 +85,39 @@ void refuseUnknownKeys(const json& body, std::initializer_list<std::string_view>
 TowerRequest parseTowerRequest(std::string_view text) {
   const json body = parseJsonBody(text);
   if (!body.is_object()) throw ApiError(400, "the body must be a JSON object");
-  refuseUnknownKeys(body, {"tolerance_mm"});
-  if (!body.contains("tolerance_mm")) {
-    throw ApiError(400, "the body needs tolerance_mm (a number of mm, or null for the default)");
+  refuseUnknownKeys(body, {"tolerance_mm", "verticality_ratio", "verticality_mm", "corner_step_mm",
+                           "min_contact_ratio", "max_shim_mm"});
+  if (body.empty()) {
+    throw ApiError(400,
+                   "the body needs tolerance_mm or an erection tolerance (verticality_ratio, "
+                   "verticality_mm, corner_step_mm, min_contact_ratio, max_shim_mm), each a "
+                   "number or null for the default");
   }
   TowerRequest request;
-  if (!body.at("tolerance_mm").is_null()) request.tolerance_mm = toleranceField(body);
+  request.sets_tolerance = body.contains("tolerance_mm");
+  if (request.sets_tolerance && !body.at("tolerance_mm").is_null())
+    request.tolerance_mm = toleranceField(body);
+  // name, lowest, highest (as said in the message), whether the lowest itself is refused.
+  const std::tuple<const char*, double, double, const char*, bool> ranges[] = {
+      {"verticality_ratio", 0.0, 1e7, "above 0 to 1e7", true},
+      {"verticality_mm", 0.0, 1e6, "from 0 to 1e6", false},
+      {"corner_step_mm", 0.0, 1e6, "from 0 to 1e6", false},
+      {"min_contact_ratio", 0.0, 1.0, "from 0 to 1", false},
+      {"max_shim_mm", 0.0, 1e3, "from 0 to 1000", false}};
+  for (const auto& [name, lo, hi, range, open] : ranges) {
+    if (!body.contains(name)) continue;
+    const json& v = body.at(name);
+    if (v.is_null()) {
+      request.erection.emplace_back(name, std::nullopt);
+      continue;
+    }
+    const double x = v.is_number() ? v.get<double>() : std::nan("");
+    if (!(open ? x > lo : x >= lo) || !(x <= hi)) {
+      throw ApiError(
+          400, std::string(name) + " must be a number " + range + ", or null for the default");
+    }
+    request.erection.emplace_back(name, x);
+  }
   return request;
 }
 

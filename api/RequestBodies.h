@@ -10,6 +10,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace towerscan::api {
 
@@ -43,12 +45,18 @@ void refuseUnknownKeys(const nlohmann::json& body, std::initializer_list<std::st
 
 /// PUT /api/v1/towers/{tower}.
 struct TowerRequest {
+  /// Whether the body names tolerance_mm; a field it leaves out keeps the tower's value.
+  bool sets_tolerance = false;
   /// The tolerance of the tower's checks, mm; none (JSON null): the server's default.
   std::optional<double> tolerance_mm;
+  /// The erection fields the body names, by name (storage::TowerErectionRow's), each none
+  /// (JSON null): the server's default.
+  std::vector<std::pair<std::string, std::optional<double>>> erection;
 };
 
-/// 400 unless the body is an object holding tolerance_mm, a number in (0, 1e6) or null, and
-/// nothing else.
+/// 400 unless the body is an object holding at least one of tolerance_mm (a number in
+/// (0, 1e6)), verticality_ratio (> 0), verticality_mm, corner_step_mm, max_shim_mm (>= 0) and
+/// min_contact_ratio (0 to 1), each a number or null, and nothing else.
 [[nodiscard]] TowerRequest parseTowerRequest(std::string_view text);
 
 /// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,

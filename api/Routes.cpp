@@ -10,6 +10,7 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/readyz"},
     Route{Method::Get, "/"},  // the dashboard (api/Dashboard.h) and its assets
     Route{Method::Get, "/app.js"},
+    Route{Method::Get, "/erection.js"},
     Route{Method::Get, "/style.css"},
     Route{Method::Get, "/favicon.svg"},
     Route{Method::Get, "/metrics"},
@@ -28,6 +29,8 @@ constexpr std::array kRoutes = {
     Route{Method::Put, "/api/v1/towers/{tower}"},
     Route{Method::Get, "/api/v1/towers/{tower}/segments"},
     Route{Method::Get, "/api/v1/towers/{tower}/assembly-checks"},
+    Route{Method::Get, "/api/v1/towers/{tower}/erection"},
+    Route{Method::Get, "/api/v1/towers/{tower}/erection.svg"},
     Route{Method::Post, "/api/v1/assembly-checks"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"},

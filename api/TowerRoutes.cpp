@@ -44,8 +44,39 @@ std::string towerLink(const std::string& name) {
 }
 
 json towerToleranceJson(const storage::TowerRow& tower, const ApiContext& ctx) {
-  return {{"tolerance_mm", tower.tolerance_mm.value_or(ctx.options.check_tolerance_mm)},
-          {"tolerance_source", tower.tolerance_mm ? "tower" : "server"}};
+  const storage::TowerErectionRow& own = tower.erection;
+  const service::ErectionDefaults used =
+      service::towerErectionSettings(tower, ctx.options.erection);
+  const auto source = [](const std::optional<double>& v) { return v ? "tower" : "server"; };
+  const auto& t = used.tolerances;
+  return {
+      {"tolerance_mm", tower.tolerance_mm.value_or(ctx.options.check_tolerance_mm)},
+      {"tolerance_source", source(tower.tolerance_mm)},
+      {"erection",
+       {{"verticality_ratio", t.verticality_ratio},
+        {"verticality_mm", t.verticality_mm ? json(*t.verticality_mm) : json(nullptr)},
+        {"corner_step_mm", t.corner_step_mm},
+        {"min_contact_ratio", t.min_contact_ratio},
+        {"max_shim_mm", used.corrections.max_shim_mm},
+        {"sources",
+         {{"verticality", source(own.verticality_mm ? own.verticality_mm : own.verticality_ratio)},
+          {"corner_step_mm", source(own.corner_step_mm)},
+          {"min_contact_ratio", source(own.min_contact_ratio)},
+          {"max_shim_mm", source(own.max_shim_mm)}}}}}};
+}
+
+/// The tower's erection fields with the request's in place (a field it leaves out stays).
+storage::TowerErectionRow mergedErection(const std::optional<storage::TowerRow>& tower,
+                                         const TowerRequest& request) {
+  storage::TowerErectionRow row = tower ? tower->erection : storage::TowerErectionRow{};
+  for (const auto& [name, value] : request.erection) {
+    if (name == "verticality_ratio") row.verticality_ratio = value;
+    if (name == "verticality_mm") row.verticality_mm = value;
+    if (name == "corner_step_mm") row.corner_step_mm = value;
+    if (name == "min_contact_ratio") row.min_contact_ratio = value;
+    if (name == "max_shim_mm") row.max_shim_mm = value;
+  }
+  return row;
 }
 
 }  // namespace
@@ -71,7 +102,12 @@ void putTower(const httplib::Request& req, httplib::Response& res,
   const std::string name = towerParam(req);
   if (const std::string problem = nameProblem("tower", name); !problem.empty()) fail(400, problem);
   const TowerRequest request = parseTowerRequest(readJsonBody(req, reader, ctx));
-  const storage::TowerRow tower = ctx.store.setTowerTolerance(name, request.tolerance_mm);
+  storage::TowerRow tower = request.sets_tolerance
+                                ? ctx.store.setTowerTolerance(name, request.tolerance_mm)
+                                : ctx.store.tower(name).value_or(storage::TowerRow{});
+  if (!request.erection.empty()) {
+    tower = ctx.store.setTowerErection(name, mergedErection(ctx.store.tower(name), request));
+  }
   json doc = {{"name", tower.name}, {"segments", tower.segments}, {"created_at", tower.created_at}};
   doc.update(towerToleranceJson(tower, ctx));
   sendJson(res, 200, doc);

@@ -122,6 +122,56 @@ int main(int argc, char** argv) {
       placed, r.joints.size(), worst_lean, worst_joint,
       std::max(worst_lean, worst_joint) <= 0.05 ? "met" : "missed", worst_offset);
 
+  // Where the drift comes from: each face's corner centroid against the truth's, and each
+  // joint's placement error at the upper segment's top, both in the design frame (x, y) of
+  // the segment concerned (design frames stack with the same orientation up the tower).
+  std::printf("%6s %18s %18s %22s\n", "seg", "lower face dx,dy", "upper face dx,dy",
+              "joint placement dx,dy");
+  for (std::size_t k = 0; k < tower.segments; ++k) {
+    if (!problems[k].empty()) continue;
+    const Eigen::Matrix3d to_design = truth.design_to_scan[k].linear().transpose();
+    const auto faceError = [&](const std::optional<FaceAnalysis>& face,
+                               const TowerFaceTruth& t) -> Eigen::Vector3d {
+      if (!face) return Eigen::Vector3d::Constant(std::nan(""));
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (const auto& q : t.corners_mm) c += 0.25 * q;
+      return to_design * (cornerCentroid(*face) - c);
+    };
+    const Eigen::Vector3d lo = faceError(analyses[k].lower, truth.lower_faces[k]);
+    const Eigen::Vector3d up = faceError(analyses[k].upper, truth.upper_faces[k]);
+    Eigen::Vector3d place = Eigen::Vector3d::Constant(std::nan(""));
+    if (k > 0 && r.joints[k - 1].broken.empty()) {
+      const Eigen::Isometry3d want = truth.scan_to_tower[k - 1].inverse() * truth.scan_to_tower[k];
+      Eigen::Vector3d top = Eigen::Vector3d::Zero();
+      for (const auto& q : truth.upper_faces[k].corners_mm) top += 0.25 * q;
+      place = truth.design_to_scan[k - 1].linear().transpose() *
+              (r.joints[k - 1].transform * top - want * top);
+    }
+    // Tilt errors (x, y components, µrad): each face's normal, and the joint's relative
+    // rotation against the truth's with the part the two normals explain.
+    const auto tiltError = [&](const std::optional<FaceAnalysis>& face,
+                               const TowerFaceTruth& t) -> Eigen::Vector2d {
+      if (!face) return Eigen::Vector2d::Constant(std::nan(""));
+      const Eigen::Vector3d n = face->plane.normal.normalized();
+      return 1e6 * (to_design * t.normal.cross(n)).head<2>();
+    };
+    const Eigen::Vector2d nlo = tiltError(analyses[k].lower, truth.lower_faces[k]);
+    const Eigen::Vector2d nup = tiltError(analyses[k].upper, truth.upper_faces[k]);
+    Eigen::Vector2d rot = Eigen::Vector2d::Constant(std::nan(""));
+    if (k > 0 && r.joints[k - 1].broken.empty()) {
+      const Eigen::Matrix3d want =
+          (truth.scan_to_tower[k - 1].inverse() * truth.scan_to_tower[k]).linear();
+      const Eigen::AngleAxisd e(r.joints[k - 1].transform.linear() * want.transpose());
+      rot = 1e6 *
+            (truth.design_to_scan[k - 1].linear().transpose() * (e.angle() * e.axis())).head<2>();
+    }
+    std::printf(
+        "%6zu %8.3f,%8.3f %8.3f,%8.3f %10.3f,%10.3f | normal urad lo %6.1f,%6.1f up %6.1f,%6.1f "
+        "joint rot %6.1f,%6.1f\n",
+        k + 1, lo.x(), lo.y(), up.x(), up.y(), place.x(), place.y(), nlo.x(), nlo.y(), nup.x(),
+        nup.y(), rot.x(), rot.y());
+  }
+
   double best = 1e300;
   double best_fix = 1e300;
   for (int i = 0; i < repeat; ++i) {

@@ -18,15 +18,6 @@ std::optional<Eigen::Vector3d> designX(storage::Store& store, storage::Id scan_i
   return parseDesignX(*scan->design_x);
 }
 
-// The face's picture sample: the correspondence matches it (walls and ribs).
-void loadSample(storage::Store& store, storage::Id scan_id, const char* side,
-                engine::FaceAnalysis& face) {
-  const auto xy = store.faceSample(scan_id, side);
-  if (!xy) return;
-  for (std::size_t i = 0; i + 1 < xy->size(); i += 2)
-    face.sample_mm.emplace_back((*xy)[i], (*xy)[i + 1]);
-}
-
 // "scan 2 (T1 / S13)": the id the API knows it by and the names a user gave it.
 std::string scanName(storage::Store& store, storage::Id id) {
   const auto scan = store.scan(id);
@@ -99,8 +90,8 @@ storage::CheckRow runCheck(storage::Store& store, const storage::CheckRow& check
     }
     engine::FaceAnalysis upper_face = *upper.upper;
     engine::FaceAnalysis lower_face = *lower.lower;
-    loadSample(store, check.upper_scan, "upper", upper_face);
-    loadSample(store, check.lower_scan, "lower", lower_face);
+    loadFaceSample(store, check.upper_scan, "upper", upper_face);
+    loadFaceSample(store, check.lower_scan, "lower", lower_face);
     engine::AssemblyContext context;
     context.upper_design_x = designX(store, check.upper_scan);
     context.lower_design_x = designX(store, check.lower_scan);

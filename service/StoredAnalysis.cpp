@@ -37,4 +37,12 @@ std::optional<StoredAnalysis> loadStoredAnalysis(storage::Store& store, storage:
   return parseStoredAnalysis(*text, scan_id);
 }
 
+void loadFaceSample(storage::Store& store, storage::Id scan_id, const char* side,
+                    engine::FaceAnalysis& face) {
+  const auto xy = store.faceSample(scan_id, side);
+  if (!xy) return;
+  for (std::size_t i = 0; i + 1 < xy->size(); i += 2)
+    face.sample_mm.emplace_back((*xy)[i], (*xy)[i + 1]);
+}
+
 }  // namespace towerscan::service

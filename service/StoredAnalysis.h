@@ -47,4 +47,9 @@ struct StoredAnalysis {
 [[nodiscard]] std::optional<StoredAnalysis> loadStoredAnalysis(storage::Store& store,
                                                                storage::Id scan_id);
 
+/// Adds the scan's stored picture sample of `side` ("upper", "lower") to `face`: the
+/// seating's correspondence matches it (walls and ribs). Nothing when none is stored.
+void loadFaceSample(storage::Store& store, storage::Id scan_id, const char* side,
+                    engine::FaceAnalysis& face);
+
 }  // namespace towerscan::service

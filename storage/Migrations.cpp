@@ -116,8 +116,21 @@ constexpr std::string_view kV5 = R"sql(
 ALTER TABLE towers ADD COLUMN tolerance_mm REAL CHECK (tolerance_mm IS NULL OR tolerance_mm > 0);
 )sql";
 
+// Each tower's erection tolerances (issue 18); NULL: the server's default.
+constexpr std::string_view kV6 = R"sql(
+ALTER TABLE towers ADD COLUMN verticality_ratio REAL
+  CHECK (verticality_ratio IS NULL OR verticality_ratio > 0);
+ALTER TABLE towers ADD COLUMN verticality_mm REAL
+  CHECK (verticality_mm IS NULL OR verticality_mm >= 0);
+ALTER TABLE towers ADD COLUMN corner_step_mm REAL
+  CHECK (corner_step_mm IS NULL OR corner_step_mm >= 0);
+ALTER TABLE towers ADD COLUMN min_contact_ratio REAL
+  CHECK (min_contact_ratio IS NULL OR (min_contact_ratio >= 0 AND min_contact_ratio <= 1));
+ALTER TABLE towers ADD COLUMN max_shim_mm REAL CHECK (max_shim_mm IS NULL OR max_shim_mm >= 0);
+)sql";
+
 constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
-                                    Migration{4, kV4}, Migration{5, kV5}};
+                                    Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6}};
 
 }  // namespace
 

@@ -92,11 +92,17 @@ CheckRow toCheckRow(const Statement& s) {
 
 constexpr std::string_view kTowerColumns =
     "SELECT t.id, t.name, t.created_at, "
-    "(SELECT COUNT(*) FROM segments g WHERE g.tower_id = t.id), t.tolerance_mm FROM towers t ";
+    "(SELECT COUNT(*) FROM segments g WHERE g.tower_id = t.id), t.tolerance_mm, "
+    "t.verticality_ratio, t.verticality_mm, t.corner_step_mm, t.min_contact_ratio, "
+    "t.max_shim_mm FROM towers t ";
 
 TowerRow towerRow(const Statement& s) {
   TowerRow row{s.integer(0), s.text(1), s.text(2), s.integer(3), std::nullopt};
-  if (!s.isNull(4)) row.tolerance_mm = s.real(4);
+  const auto real = [&](int column) {
+    return s.isNull(column) ? std::nullopt : std::optional<double>(s.real(column));
+  };
+  row.tolerance_mm = real(4);
+  row.erection = {real(5), real(6), real(7), real(8), real(9)};
   return row;
 }
 
@@ -384,6 +390,29 @@ TowerRow Store::setTowerTolerance(const std::string& name, std::optional<double>
     Statement(db, "UPDATE towers SET tolerance_mm = ? WHERE id = ?")
         .bind(1, tolerance_mm)
         .bind(2, id)
+        .run();
+    Statement s(db, std::string(kTowerColumns) + "WHERE t.id = ?");
+    s.bind(1, id);
+    s.step();
+    TowerRow row = towerRow(s);
+    tx.commit();
+    return row;
+  });
+}
+
+TowerRow Store::setTowerErection(const std::string& name, const TowerErectionRow& erection) {
+  return with([&](Database& db) {
+    Transaction tx(db);
+    const Id id = upsertTower(db, name);
+    Statement(db,
+              "UPDATE towers SET verticality_ratio = ?, verticality_mm = ?, corner_step_mm = ?, "
+              "min_contact_ratio = ?, max_shim_mm = ? WHERE id = ?")
+        .bind(1, erection.verticality_ratio)
+        .bind(2, erection.verticality_mm)
+        .bind(3, erection.corner_step_mm)
+        .bind(4, erection.min_contact_ratio)
+        .bind(5, erection.max_shim_mm)
+        .bind(6, id)
         .run();
     Statement s(db, std::string(kTowerColumns) + "WHERE t.id = ?");
     s.bind(1, id);

@@ -30,6 +30,15 @@ enum class CheckState { Pending, Succeeded, Failed };
 /// Parses a name of checkStateName; nullopt for anything else.
 [[nodiscard]] std::optional<CheckState> parseCheckState(std::string_view name);
 
+/// What a tower's virtual erection is held to; each none: the server's default.
+struct TowerErectionRow {
+  std::optional<double> verticality_ratio;  ///< verticality H/n: n
+  std::optional<double> verticality_mm;     ///< a fixed bound instead of H/n
+  std::optional<double> corner_step_mm;
+  std::optional<double> min_contact_ratio;
+  std::optional<double> max_shim_mm;
+};
+
 struct TowerRow {
   Id id = 0;
   std::string name;
@@ -37,6 +46,7 @@ struct TowerRow {
   std::int64_t segments = 0;
   /// The tolerance of the tower's automatic checks, mm; none: the server's default.
   std::optional<double> tolerance_mm;
+  TowerErectionRow erection = {};
 };
 
 struct SegmentRow {
@@ -223,6 +233,9 @@ class Store {
   /// Sets the tolerance of the tower's automatic checks (none: back to the server's
   /// default), creating the tower if it does not exist yet. Returns its row.
   TowerRow setTowerTolerance(const std::string& name, std::optional<double> tolerance_mm);
+  /// Replaces the tower's erection tolerances (each none: the server's default), creating the
+  /// tower if it does not exist yet. Returns its row.
+  TowerRow setTowerErection(const std::string& name, const TowerErectionRow& erection);
   [[nodiscard]] std::vector<SegmentRow> segments(Id tower_id);
 
   // Jobs.

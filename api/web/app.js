@@ -1,4 +1,4 @@
-// towerscan dashboard: towers -> segments -> scans, and each tower's assembly checks.
+// towerscan dashboard: towers -> segments -> scans, each tower's assembly checks and erection.
 // Plain DOM, no framework. Server text is only ever set through textContent (el()).
 'use strict';
 
@@ -586,9 +586,10 @@ async function loadChecks(checks, generation) {
 
 async function refreshTower(name, generation) {
   const path = `/api/v1/towers/${encodeURIComponent(name)}`;
-  const [segments, checks] = await Promise.all([
+  const [segments, checks, erection] = await Promise.all([
     getJson(`${path}/segments`),
     getJson(`${path}/assembly-checks`),
+    loadErection(path, generation),
   ]);
   await loadChecks(checks.assembly_checks, generation);
   if (generation !== view.generation) return false;
@@ -596,6 +597,7 @@ async function refreshTower(name, generation) {
   document.getElementById('tower-title').textContent = `Tower ${segments.tower}`;
   renderSegments(segments.segments);
   renderJoints(checks.assembly_checks);
+  renderErection(erection.doc, erection.problem, segments.tower);
   const all = document.getElementById('show-superseded').checked;
   const shown = checks.assembly_checks.filter((c) => all || c.current !== false);
   document.getElementById('no-checks').hidden = shown.length > 0;

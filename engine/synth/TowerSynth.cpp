@@ -129,6 +129,12 @@ TowerSynthTruth synthesizeTower(const TowerSynthParams& params, const TowerScanS
     tilt(g.lower, truth.lower_faces[k]);
     g.section = buildSection(g.quad, p);
     const Eigen::Isometry3d to_scan = drawFrame(params.own_frames, rng);
+    for (std::size_t c = 0; c < 4; ++c) {
+      truth.lower_faces[k].corners_mm[c] = to_scan * g.on(g.lower, g.quad[c]);
+      truth.upper_faces[k].corners_mm[c] = to_scan * g.on(g.upper, g.quad[c]);
+    }
+    truth.lower_faces[k].normal = to_scan.linear() * g.lower.upNormal();
+    truth.upper_faces[k].normal = to_scan.linear() * g.upper.upNormal();
     truth.design_to_scan.push_back(to_scan);
     truth.design_x.emplace_back(to_scan.linear() * Vec3::UnitX());
 

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -39,6 +40,10 @@ struct TowerFaceTruth {
   double tilt_mrad = 0.0;
   double tilt_azimuth_deg = 0.0;
   double warp_mm = 0.0;
+  /// Its four section corners on its plane, scan frame, by the design corner order.
+  std::array<Eigen::Vector3d, 4> corners_mm{};
+  /// Its plane's normal up the segment axis, scan frame.
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
 };
 
 /// One joint of the erected truth, in the tower frame (Erection.h): at the corner centroid

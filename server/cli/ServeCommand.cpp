@@ -204,6 +204,11 @@ int serve(const ServeFlags& flags) {
     context.options.analysis = worker_options.analysis;
     context.options.execution = worker_options.execution;
     context.options.check_tolerance_mm = config.check_tolerance_mm;
+    context.options.erection.tolerances.verticality_ratio = config.erection_verticality_ratio;
+    context.options.erection.tolerances.verticality_mm = config.erection_verticality_mm;
+    context.options.erection.tolerances.corner_step_mm = config.erection_corner_step_mm;
+    context.options.erection.tolerances.min_contact_ratio = config.erection_min_contact_ratio;
+    context.options.erection.corrections.max_shim_mm = config.erection_max_shim_mm;
     api::mountApi(http, context);
 
     if (::listen(listen_fd, SOMAXCONN) != 0) {
@@ -278,6 +283,16 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--check-tolerance-mm", "check_tolerance_mm",
       "tolerance of the automatic checks of a tower without its own (PUT "
       "/api/v1/towers/{tower}), mm (default 10)");
+  add("--erection-verticality-ratio", "erection_verticality_ratio",
+      "verticality H/n of a tower's erection without its own: n (default 4000)");
+  add("--erection-verticality-mm", "erection_verticality_mm",
+      "a fixed verticality bound instead of H/n, mm (default: none)");
+  add("--erection-corner-step-mm", "erection_corner_step_mm",
+      "largest corner step of an erection joint, mm (default 3)");
+  add("--erection-min-contact-ratio", "erection_min_contact_ratio",
+      "smallest contact ratio of an erection joint (default 0.5)");
+  add("--erection-max-shim-mm", "erection_max_shim_mm",
+      "thickest shim an erection correction may give, mm (default 6)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([command, flags, options, &exit_code] {
     for (const auto& [key, value] : *options) {

@@ -52,6 +52,17 @@ double parsePositive(const std::string& key, const std::string& text, double bel
                     std::to_string(static_cast<long long>(below)));
 }
 
+double parseFraction(const std::string& key, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size() && value >= 0.0 && value <= 1.0) return value;
+  } catch (const std::exception&) {
+    // Reported below.
+  }
+  throw ConfigError(key + ": \"" + text + "\" is not a number from 0 to 1");
+}
+
 int parseInt(const std::string& key, const std::string& text, int lo, int hi) {
   return static_cast<int>(
       parseUnsigned(key, text, static_cast<std::uint64_t>(lo), static_cast<std::uint64_t>(hi)));
@@ -79,6 +90,11 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"log_format", "text or json"},
       {"job_heartbeat_timeout_s", "silence after which a job's analysis process is killed"},
       {"check_tolerance_mm", "tolerance of the automatic checks of towers without their own"},
+      {"erection_verticality_ratio", "verticality H/n of towers without their own: n"},
+      {"erection_verticality_mm", "a fixed verticality bound instead of H/n, mm"},
+      {"erection_corner_step_mm", "largest corner step of an erection joint, mm"},
+      {"erection_min_contact_ratio", "smallest contact ratio of an erection joint (0 to 1)"},
+      {"erection_max_shim_mm", "thickest shim an erection correction may give, mm"},
   };
   return keys;
 }
@@ -194,6 +210,21 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   }
   if (const auto* v = get("check_tolerance_mm")) {
     config.check_tolerance_mm = parsePositive("check_tolerance_mm", *v, 1e6);
+  }
+  if (const auto* v = get("erection_verticality_ratio")) {
+    config.erection_verticality_ratio = parsePositive("erection_verticality_ratio", *v, 1e7);
+  }
+  if (const auto* v = get("erection_verticality_mm")) {
+    config.erection_verticality_mm = parsePositive("erection_verticality_mm", *v, 1e6);
+  }
+  if (const auto* v = get("erection_corner_step_mm")) {
+    config.erection_corner_step_mm = parsePositive("erection_corner_step_mm", *v, 1e6);
+  }
+  if (const auto* v = get("erection_min_contact_ratio")) {
+    config.erection_min_contact_ratio = parseFraction("erection_min_contact_ratio", *v);
+  }
+  if (const auto* v = get("erection_max_shim_mm")) {
+    config.erection_max_shim_mm = parsePositive("erection_max_shim_mm", *v, 1e3);
   }
   if (const auto* v = get("log_format")) {
     if (*v != "text" && *v != "json") throw ConfigError("log_format: must be text or json");

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -51,6 +52,13 @@ struct ServeConfig {
   int job_heartbeat_timeout_s = 60;
   /// Tolerance of the automatic checks of a tower that has none of its own, mm.
   double check_tolerance_mm = 10.0;
+  /// Erection tolerances of a tower that has none of its own: verticality H/n (n), or a fixed
+  /// bound in mm when set; the corner step, mm; the contact ratio; the thickest shim, mm.
+  double erection_verticality_ratio = 4000.0;
+  std::optional<double> erection_verticality_mm;
+  double erection_corner_step_mm = 3.0;
+  double erection_min_contact_ratio = 0.5;
+  double erection_max_shim_mm = 6.0;
 };
 
 /// The keys a config file or TOWERSCAN_* variable may set.

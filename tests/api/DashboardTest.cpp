@@ -67,11 +67,14 @@ TEST(DashboardTest, ThePageLoadsOnlyEmbeddedFilesAndHasNoInlineScript) {
 }
 
 TEST(DashboardTest, TheScriptNeverWritesServerTextAsMarkup) {
-  const std::string js(dashboardAsset("/app.js")->bytes);
-  for (const char* sink : {"innerHTML", "outerHTML", "insertAdjacentHTML", "document.write",
-                           "eval(", "new Function"}) {
-    EXPECT_EQ(js.find(sink), std::string::npos) << sink;
+  for (const char* script : {"/app.js", "/erection.js"}) {
+    const std::string code(dashboardAsset(script)->bytes);
+    for (const char* sink : {"innerHTML", "outerHTML", "insertAdjacentHTML", "document.write",
+                             "eval(", "new Function"}) {
+      EXPECT_EQ(code.find(sink), std::string::npos) << script << ": " << sink;
+    }
   }
+  const std::string js(dashboardAsset("/app.js")->bytes);
   EXPECT_NE(js.find("sessionStorage"), std::string::npos);
   EXPECT_NE(js.find("Authorization: `Bearer ${t}`"), std::string::npos);
 }
