@@ -1,5 +1,5 @@
 #pragma once
-/// The erection document (issue 18): `towerscan erect --json` and, later, GET
+/// The erection document (issue 18): `towerscan erect --json` and GET
 /// /api/v1/towers/{tower}/erection. Fields in docs/API.md ("Erection"); unknown figures (above
 /// a break in the chain) are null, never made up.
 

@@ -106,6 +106,13 @@ TowerRow towerRow(const Statement& s) {
   return row;
 }
 
+TowerRow towerById(Database& db, Id id) {
+  Statement s(db, std::string(kTowerColumns) + "WHERE t.id = ?");
+  s.bind(1, id);
+  s.step();
+  return towerRow(s);
+}
+
 Id upsertTower(Database& db, const std::string& name) {
   Statement(db, std::string("INSERT INTO towers (name, created_at) VALUES (?, ") + kNow +
                     ") ON CONFLICT (name) DO NOTHING")
@@ -391,10 +398,7 @@ TowerRow Store::setTowerTolerance(const std::string& name, std::optional<double>
         .bind(1, tolerance_mm)
         .bind(2, id)
         .run();
-    Statement s(db, std::string(kTowerColumns) + "WHERE t.id = ?");
-    s.bind(1, id);
-    s.step();
-    TowerRow row = towerRow(s);
+    TowerRow row = towerById(db, id);
     tx.commit();
     return row;
   });
@@ -414,10 +418,7 @@ TowerRow Store::setTowerErection(const std::string& name, const TowerErectionRow
         .bind(5, erection.max_shim_mm)
         .bind(6, id)
         .run();
-    Statement s(db, std::string(kTowerColumns) + "WHERE t.id = ?");
-    s.bind(1, id);
-    s.step();
-    TowerRow row = towerRow(s);
+    TowerRow row = towerById(db, id);
     tx.commit();
     return row;
   });

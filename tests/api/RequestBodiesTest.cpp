@@ -42,6 +42,28 @@ TEST(RequestBodiesTest, TowerRequestTakesAToleranceOrNull) {
   }
 }
 
+TEST(RequestBodiesTest, TowerRequestTakesErectionTolerancesAndLeavesTheRest) {
+  const TowerRequest r =
+      parseTowerRequest(R"({"verticality_ratio": 5000, "verticality_mm": null})");
+  EXPECT_FALSE(r.sets_tolerance);
+  ASSERT_EQ(r.erection.size(), 2U);
+  EXPECT_EQ(r.erection[0].first, "verticality_ratio");
+  EXPECT_EQ(r.erection[0].second, 5000.0);
+  EXPECT_EQ(r.erection[1].first, "verticality_mm");
+  EXPECT_FALSE(r.erection[1].second.has_value());
+  EXPECT_TRUE(parseTowerRequest(R"({"tolerance_mm": 3})").erection.empty());
+  for (const char* bad :
+       {R"({"verticality_ratio": 0})", R"({"min_contact_ratio": 1.5})", R"({"max_shim_mm": -1})",
+        R"({"corner_step_mm": "3"})", R"({"verticality": 4000})"}) {
+    try {
+      (void)parseTowerRequest(bad);
+      ADD_FAILURE() << bad << " was taken";
+    } catch (const ApiError& e) {
+      EXPECT_EQ(e.status(), 400) << bad;
+    }
+  }
+}
+
 TEST(RequestBodiesTest, BadCheckBodiesAreClientErrors) {
   EXPECT_EQ(statusOf(""), 400);
   EXPECT_EQ(statusOf("{"), 400);

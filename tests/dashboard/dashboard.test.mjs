@@ -298,6 +298,33 @@ async function main() {
     assert.equal(joint[0][1], report.within_tolerance ? 'PASS' : 'FAIL');
     assert.equal(joint[0][2], `${report.max_error_mm.toFixed(2)} mm`);
   });
+
+  // The tower's erection: the chain joint by joint and its verdict, as GET …/erection gives it.
+  const erection = await (await api(`/api/v1/towers/${TOWER}/erection`)).json();
+  await page.waitForFunction(
+    (n) => document.querySelectorAll('#erection tbody tr').length === n,
+    erection.joints.length,
+    { timeout: 30000 },
+  );
+  const chain = await page.$$eval('#erection tbody tr', (trs) => trs.map((tr) => [...tr.cells].map((td) => td.textContent)));
+  check('the erection table lists the chain\'s joints with their figures and verdicts', () => {
+    assert.equal(chain.length, erection.joints.length);
+    for (const [i, j] of erection.joints.entries()) {
+      assert.equal(chain[i][0], `${j.lower_segment} / ${j.upper_segment}`);
+      assert.equal(chain[i][5], typeof j.joint_lean_mrad === 'number' ? `${j.joint_lean_mrad.toFixed(3)} mrad` : '–');
+      assert.equal(chain[i][4], typeof j.lean_mrad === 'number' ? `${j.lean_mrad.toFixed(3)} mrad` : '–');
+      const want = !j.seated ? /^chain broken/ : j.pass === null ? /^unknown$/ : j.pass ? /^PASS$/ : /^FAIL$/;
+      assert.match(chain[i][8], want);
+    }
+  });
+  const towerVerdict = await page.textContent('#erection-verdict .verdict');
+  const shownWarnings = await page.$$eval('#erection-warnings li', (lis) => lis.map((li) => li.textContent));
+  check('the tower\'s erection verdict and warnings as in the document', () => {
+    assert.equal(towerVerdict, erection.pass ? 'PASS' : 'FAIL');
+    assert.deepEqual(shownWarnings, erection.warnings);
+  });
+  const elevation = await shownPicture(page, '#erection-picture img');
+  check('the erection elevation is shown from a blob: URL', () => assert.match(elevation, /^blob:/));
   // The step along the face's sides is the same length as dx, dy, dz.
   const sides = await page.$$eval(`${card} table.corners tbody tr`, (trs) =>
     trs.map((tr) => [6, 7, 8].map((i) => Number(tr.cells[i].textContent))),

@@ -49,10 +49,13 @@ TEST(Erection, TheStoredTowersErectionIsTheCommandLinesAndFollowsItsSegments) {
   const json truth = json::parse(readFile(out / "truth.json"));
   std::vector<std::string> files;
   std::string cli_args;
+  std::string hints;
   for (std::size_t k = 0; k < 3; ++k) {
     files.push_back((out / truth["segments"][k].get<std::string>()).string());
-    cli_args += " " + files.back() + " --design-x " + designX(truth["design_x"][k]);
+    cli_args += " " + files.back();
+    hints += " --design-x " + designX(truth["design_x"][k]);
   }
+  cli_args += hints;
   const CommandRun cli = runTowerscan("erect --json --threads 1" + cli_args, "/dev/null");
   ASSERT_TRUE(cli.exit_code == 0 || cli.exit_code == 3) << cli.out;
   const json want = json::parse(cli.out);
