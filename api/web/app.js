@@ -586,11 +586,11 @@ async function loadChecks(checks, generation) {
 
 async function refreshTower(name, generation) {
   const path = `/api/v1/towers/${encodeURIComponent(name)}`;
-  const [segments, checks, erection] = await Promise.all([
+  const [segments, checks] = await Promise.all([
     getJson(`${path}/segments`),
     getJson(`${path}/assembly-checks`),
-    loadErection(path, generation),
   ]);
+  const erection = await loadErection(path, segments.segments, generation);
   await loadChecks(checks.assembly_checks, generation);
   if (generation !== view.generation) return false;
   document.getElementById('tower').hidden = false;

@@ -77,7 +77,12 @@ function erectionKey(doc) {
   return `erection:${doc.tower}:${JSON.stringify(doc.segments.map((s) => [s.scan, s.analysed]))}:${JSON.stringify(doc.tolerances)}`;
 }
 
-async function loadErection(path, generation) {
+// An erection needs two segments with an order; before that there is nothing to ask for.
+async function loadErection(path, segments, generation) {
+  const ordered = segments.filter((s) => s.order !== null).length;
+  if (ordered < 2) {
+    return { problem: `No erection yet: ${ordered} segment(s) with an order, at least two are needed.` };
+  }
   try {
     const doc = await getJson(`${path}/erection`);
     const key = erectionKey(doc);
