@@ -57,6 +57,28 @@ TEST(ConfigTest, BadValuesNameTheirKey) {
   EXPECT_THROW((void)resolveConfig({}, {}, {{"log_format", "xml"}}, 2), ConfigError);
 }
 
+TEST(ConfigTest, ErectionDefaultsAreSettableAndChecked) {
+  const ServeConfig defaults = resolveConfig({}, {}, {}, 2);
+  EXPECT_EQ(defaults.erection_verticality_ratio, 4000.0);
+  EXPECT_FALSE(defaults.erection_verticality_mm.has_value());
+  const ServeConfig config =
+      resolveConfig({{"erection_verticality_mm", "60"}}, {{"erection_min_contact_ratio", "0.7"}},
+                    {{"erection_max_shim_mm", "4.5"}}, 2);
+  EXPECT_EQ(config.erection_verticality_mm, 60.0);
+  EXPECT_EQ(config.erection_min_contact_ratio, 0.7);
+  EXPECT_EQ(config.erection_max_shim_mm, 4.5);
+  for (const auto& [key, bad] :
+       {std::pair{"erection_min_contact_ratio", "1.5"},
+        std::pair{"erection_verticality_ratio", "0"}, std::pair{"erection_corner_step_mm", "x"}}) {
+    try {
+      (void)resolveConfig({}, {}, {{key, bad}}, 2);
+      ADD_FAILURE() << key << " = " << bad << " was taken";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(ConfigTest, FilesAreKeyValueLinesOrJson) {
   testing::TempDir dir;
   testing::writeFile(dir / "a.conf", "# site laptop\nport = 9000\ndata-dir = \"/srv/ts\"\n\n");
