@@ -12,6 +12,7 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/readyz"},
     Route{Method::Get, "/"},  // the dashboard (api/Dashboard.h) and its assets
     Route{Method::Get, "/app.js"},
+    Route{Method::Get, "/erection.js"},
     Route{Method::Get, "/style.css"},
     Route{Method::Get, "/favicon.svg"},
     Route{Method::Get, "/metrics"},
@@ -34,6 +35,8 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/api/v1/towers/{tower}/assembly-checks"},
     Route{Method::Get, "/api/v1/assembly-checks",
           "tower,segment,scan_id,state,current,within_tolerance,limit,cursor"},
+    Route{Method::Get, "/api/v1/towers/{tower}/erection"},
+    Route{Method::Get, "/api/v1/towers/{tower}/erection.svg"},
     Route{Method::Post, "/api/v1/assembly-checks"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"},

@@ -1,4 +1,4 @@
-// towerscan dashboard: towers -> segments -> scans, and each tower's assembly checks.
+// towerscan dashboard: towers -> segments -> scans, each tower's assembly checks and erection.
 // Plain DOM, no framework. Server text is only ever set through textContent (el()).
 'use strict';
 
@@ -590,12 +590,14 @@ async function refreshTower(name, generation) {
     getJson(`${path}/segments`),
     getJson(`${path}/assembly-checks`),
   ]);
+  const erection = await loadErection(path, segments.segments, generation);
   await loadChecks(checks.assembly_checks, generation);
   if (generation !== view.generation) return false;
   document.getElementById('tower').hidden = false;
   document.getElementById('tower-title').textContent = `Tower ${segments.tower}`;
   renderSegments(segments.segments);
   renderJoints(checks.assembly_checks);
+  renderErection(erection.doc, erection.problem, segments.tower);
   const all = document.getElementById('show-superseded').checked;
   const shown = checks.assembly_checks.filter((c) => all || c.current !== false);
   document.getElementById('no-checks').hidden = shown.length > 0;
