@@ -121,8 +121,12 @@ constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migrat
 
 }  // namespace
 
-std::span<const Migration> migrations() {
+std::span<const Migration> sqliteMigrations() {
   return kMigrations;
+}
+
+std::span<const Migration> migrations(Backend backend) {
+  return backend == Backend::Postgres ? postgresMigrations() : sqliteMigrations();
 }
 
 }  // namespace towerscan::storage

@@ -1,5 +1,7 @@
 #include "storage/Store.h"
 
+#include "storage/Dialect.h"
+#include "storage/PostgresDatabase.h"
 #include "storage/ScanFiles.h"
 
 #include <array>
@@ -8,8 +10,6 @@
 
 namespace towerscan::storage {
 namespace {
-
-constexpr const char* kNow = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 
 constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "succeeded", "failed",
                                                          "cancelled"};
@@ -37,27 +37,6 @@ ScanRow toScanRow(const Statement& s) {
   r.register_method = s.text(12);
   r.created_at = s.text(11);
   r.design_x = s.optionalText(13);
-  return r;
-}
-
-const std::string kJobColumns =
-    "id, scan_id, state, stage, progress, error, attempts, cancel_requested, created_at, "
-    "started_at, finished_at, updated_at FROM jobs ";
-
-JobRow toJobRow(const Statement& s) {
-  JobRow r;
-  r.id = s.integer(0);
-  r.scan_id = s.integer(1);
-  r.state = parseJobState(s.text(2)).value_or(JobState::Failed);
-  r.stage = s.text(3);
-  r.progress = s.real(4);
-  r.error = s.optionalText(5);
-  r.attempts = s.integer(6);
-  r.cancel_requested = s.integer(7) != 0;
-  r.created_at = s.text(8);
-  r.started_at = s.optionalText(9);
-  r.finished_at = s.optionalText(10);
-  r.updated_at = s.text(11);
   return r;
 }
 
@@ -100,8 +79,8 @@ TowerRow towerRow(const Statement& s) {
   return row;
 }
 
-Id upsertTower(Database& db, const std::string& name) {
-  Statement(db, std::string("INSERT INTO towers (name, created_at) VALUES (?, ") + kNow +
+Id upsertTower(Connection& db, const std::string& name) {
+  Statement(db, std::string("INSERT INTO towers (name, created_at) VALUES (?, ") + now(db) +
                     ") ON CONFLICT (name) DO NOTHING")
       .bind(1, name)
       .run();
@@ -111,14 +90,14 @@ Id upsertTower(Database& db, const std::string& name) {
   return s.integer(0);
 }
 
-Id upsertSegment(Database& db, Id tower_id, const std::string& name,
+Id upsertSegment(Connection& db, Id tower_id, const std::string& name,
                  std::optional<std::int64_t> order) {
   // A later upload that names the order sets it; one that omits it keeps the old one.
   Statement(db, std::string("INSERT INTO segments (tower_id, name, \"order\", created_at) "
                             "VALUES (?, ?, ?, ") +
-                    kNow +
+                    now(db) +
                     ") ON CONFLICT (tower_id, name) DO UPDATE SET "
-                    "\"order\" = COALESCE(excluded.\"order\", \"order\")")
+                    "\"order\" = COALESCE(excluded.\"order\", segments.\"order\")")
       .bind(1, tower_id)
       .bind(2, name)
       .bind(3, order)
@@ -127,6 +106,14 @@ Id upsertSegment(Database& db, Id tower_id, const std::string& name,
   s.bind(1, tower_id).bind(2, name);
   s.step();
   return s.integer(0);
+}
+
+// The id an INSERT … RETURNING id gives.
+Id insertedId(Statement& s) {
+  if (!s.step()) throw DbError("insert returned no id", DbError::Kind::Other);
+  const Id id = s.integer(0);
+  s.run();
+  return id;
 }
 
 /// The enumerator whose name (by position in `names`) is `name`.
@@ -166,17 +153,27 @@ Store::Lease::Lease(Store& s) : store(s) {
       return;
     }
   }
-  db = std::make_unique<Database>(s.path_.string(), s.durability_);
+  db = s.connect_();
 }
 
 Store::Lease::~Lease() {
+  // A connection lost, or left in a transaction by a failure, is not reused.
+  if (!db->healthy()) return;
   std::lock_guard lock(store.mutex_);
   store.idle_.push_back(std::move(db));
 }
 
 Store::Store(std::filesystem::path db_path, Durability durability)
-    : path_(std::move(db_path)), durability_(durability) {
-  with([](Database& db) { return db.migrate(); });
+    : Store([path = std::move(db_path), durability] {
+        return std::make_unique<Database>(path.string(), durability);
+      }) {}
+
+Store::Store(Connector connect) : connect_(std::move(connect)) {
+  with([](Connection& db) { return db.migrate(); });
+}
+
+Backend Store::backend() {
+  return with([](Connection& db) { return db.backend(); });
 }
 
 Store::~Store() = default;
@@ -185,7 +182,7 @@ namespace {
 
 // The first scan under an idempotency key, with its job (a scan has the one job its
 // upload queued).
-std::optional<ScanCreation> findKey(Database& db, const std::string& key, std::string* sha256) {
+std::optional<ScanCreation> findKey(Connection& db, const std::string& key, std::string* sha256) {
   Statement s(db,
               "SELECT s.id, j.id, s.sha256 FROM scans s JOIN jobs j ON j.scan_id = s.id "
               "WHERE s.idempotency_key = ? ORDER BY j.id LIMIT 1");
@@ -205,7 +202,7 @@ std::string place(UploadFile& file, const DataDir& data, std::string stored) {
 
 ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
                                const ReceivedFiles& files) {
-  const ScanCreation creation = with([&](Database& db) {
+  const ScanCreation creation = with([&](Connection& db) {
     Transaction tx(db);
     // Inside the write transaction: of two uploads under one key, the second sees the first.
     if (scan.idempotency_key) {
@@ -217,28 +214,26 @@ ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
     }
     const Id tower_id = upsertTower(db, scan.tower);
     const Id segment_id = upsertSegment(db, tower_id, scan.segment, scan.order);
-    Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
-                              "original_name, size_bytes, sha256, idempotency_key, "
-                              "register_method, design_x, created_at) "
-                              "VALUES (?, ?, ?, '', ?, ?, ?, ?, ?, ?, ") +
-                      kNow + ")")
-        .bind(1, segment_id)
-        .bind(2, scan.units)
-        .bind(3, scan.format)
-        .bind(4, scan.original_name)
-        .bind(5, scan.size_bytes)
-        .bind(6, scan.sha256)
-        .bind(7, scan.idempotency_key)
-        .bind(8, scan.register_method)
-        .bind(9, scan.design_x)
-        .run();
-    const Id scan_id = db.lastInsertId();
-    Statement(db, std::string("INSERT INTO jobs (scan_id, state, created_at, updated_at) "
-                              "VALUES (?, 'queued', ") +
-                      kNow + ", " + kNow + ")")
-        .bind(1, scan_id)
-        .run();
-    const Id job_id = db.lastInsertId();
+    const Id scan_id = insertedId(
+        Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
+                                  "original_name, size_bytes, sha256, idempotency_key, "
+                                  "register_method, design_x, created_at) "
+                                  "VALUES (?, ?, ?, '', ?, ?, ?, ?, ?, ?, ") +
+                          now(db) + ") RETURNING id")
+            .bind(1, segment_id)
+            .bind(2, scan.units)
+            .bind(3, scan.format)
+            .bind(4, scan.original_name)
+            .bind(5, scan.size_bytes)
+            .bind(6, scan.sha256)
+            .bind(7, scan.idempotency_key)
+            .bind(8, scan.register_method)
+            .bind(9, scan.design_x));
+    const Id job_id = insertedId(Statement(db, std::string("INSERT INTO jobs (scan_id, state, "
+                                                           "created_at, updated_at) VALUES (?, "
+                                                           "'queued', ") +
+                                                   now(db) + ", " + now(db) + ") RETURNING id")
+                                     .bind(1, scan_id));
     Statement(db, "UPDATE scans SET file_path = ? WHERE id = ?")
         .bind(1, place(*files.scan, data, DataDir::storedScanPath(scan_id, scan.format)))
         .bind(2, scan_id)
@@ -279,11 +274,11 @@ ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
 }
 
 std::optional<ScanCreation> Store::scanForKey(const std::string& key) {
-  return with([&](Database& db) { return findKey(db, key, nullptr); });
+  return with([&](Connection& db) { return findKey(db, key, nullptr); });
 }
 
 std::optional<ScanRow> Store::scan(Id id) {
-  return with([&](Database& db) -> std::optional<ScanRow> {
+  return with([&](Connection& db) -> std::optional<ScanRow> {
     Statement s(db, "SELECT " + kScanColumns + "WHERE s.id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
@@ -292,7 +287,7 @@ std::optional<ScanRow> Store::scan(Id id) {
 }
 
 std::vector<ScanRow> Store::scansOfSegment(Id segment_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db, "SELECT " + kScanColumns + "WHERE s.segment_id = ? ORDER BY s.id");
     s.bind(1, segment_id);
     std::vector<ScanRow> rows;
@@ -302,7 +297,7 @@ std::vector<ScanRow> Store::scansOfSegment(Id segment_id) {
 }
 
 std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db,
                 "SELECT idx, path, format, original_name, size_bytes, sha256, transform_json "
                 "FROM station_files WHERE scan_id = ? ORDER BY idx");
@@ -324,7 +319,7 @@ std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
 }
 
 std::vector<Id> Store::scanIds() {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db, "SELECT id FROM scans");
     std::vector<Id> ids;
     while (s.step()) ids.push_back(s.integer(0));
@@ -333,25 +328,23 @@ std::vector<Id> Store::scanIds() {
 }
 
 int Store::relativizeFilePaths() {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Transaction tx(db);
     int changed = 0;
-    for (const auto& [table, column, key] :
-         {std::tuple{"scans", "file_path", "id"}, std::tuple{"station_files", "path", "rowid"}}) {
-      std::vector<std::pair<Id, std::string>> updates;
-      Statement s(db, std::string("SELECT ") + key + ", " + column + " FROM " + table + " WHERE " +
+    for (const auto& [table, column] :
+         {std::pair{"scans", "file_path"}, std::pair{"station_files", "path"}}) {
+      // Keyed by the old path: the new one is a function of it.
+      std::vector<std::string> old_paths;
+      Statement s(db, std::string("SELECT DISTINCT ") + column + " FROM " + table + " WHERE " +
                           column + " NOT LIKE 'scans/%'");
-      while (s.step()) {
-        updates.emplace_back(s.integer(0),
-                             "scans/" + std::filesystem::path(s.text(1)).filename().string());
-      }
-      for (const auto& [id, path] : updates) {
-        Statement(db,
-                  std::string("UPDATE ") + table + " SET " + column + " = ? WHERE " + key + " = ?")
-            .bind(1, path)
-            .bind(2, id)
+      while (s.step()) old_paths.push_back(s.text(0));
+      for (const std::string& old_path : old_paths) {
+        Statement(
+            db, std::string("UPDATE ") + table + " SET " + column + " = ? WHERE " + column + " = ?")
+            .bind(1, "scans/" + std::filesystem::path(old_path).filename().string())
+            .bind(2, old_path)
             .run();
-        ++changed;
+        changed += db.changes();
       }
     }
     tx.commit();
@@ -360,7 +353,7 @@ int Store::relativizeFilePaths() {
 }
 
 std::vector<TowerRow> Store::towers() {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db, std::string(kTowerColumns) + "ORDER BY t.name");
     std::vector<TowerRow> rows;
     while (s.step()) rows.push_back(towerRow(s));
@@ -369,7 +362,7 @@ std::vector<TowerRow> Store::towers() {
 }
 
 std::optional<TowerRow> Store::tower(const std::string& name) {
-  return with([&](Database& db) -> std::optional<TowerRow> {
+  return with([&](Connection& db) -> std::optional<TowerRow> {
     Statement s(db, std::string(kTowerColumns) + "WHERE t.name = ?");
     s.bind(1, name);
     if (!s.step()) return std::nullopt;
@@ -378,7 +371,7 @@ std::optional<TowerRow> Store::tower(const std::string& name) {
 }
 
 TowerRow Store::setTowerTolerance(const std::string& name, std::optional<double> tolerance_mm) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Transaction tx(db);
     const Id id = upsertTower(db, name);
     Statement(db, "UPDATE towers SET tolerance_mm = ? WHERE id = ?")
@@ -395,7 +388,7 @@ TowerRow Store::setTowerTolerance(const std::string& name, std::optional<double>
 }
 
 std::vector<SegmentRow> Store::segments(Id tower_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db,
                 "SELECT id, tower_id, name, \"order\", created_at FROM segments "
                 "WHERE tower_id = ? ORDER BY \"order\" IS NULL, \"order\", name");
@@ -408,201 +401,8 @@ std::vector<SegmentRow> Store::segments(Id tower_id) {
   });
 }
 
-std::optional<JobRow> Store::job(Id id) {
-  return with([&](Database& db) -> std::optional<JobRow> {
-    Statement s(db, "SELECT " + kJobColumns + "WHERE id = ?");
-    s.bind(1, id);
-    if (!s.step()) return std::nullopt;
-    return toJobRow(s);
-  });
-}
-
-std::optional<JobRow> Store::latestJobOfScan(Id scan_id) {
-  return with([&](Database& db) -> std::optional<JobRow> {
-    Statement s(db, "SELECT " + kJobColumns + "WHERE scan_id = ? ORDER BY id DESC LIMIT 1");
-    s.bind(1, scan_id);
-    if (!s.step()) return std::nullopt;
-    return toJobRow(s);
-  });
-}
-
-std::vector<JobRow> Store::jobs(std::optional<JobState> state, std::int64_t limit,
-                                std::int64_t offset) {
-  return with([&](Database& db) {
-    Statement s(db, "SELECT " + kJobColumns +
-                        "WHERE (?1 IS NULL OR state = ?1) ORDER BY id LIMIT ?2 OFFSET ?3");
-    if (state) {
-      s.bind(1, jobStateName(*state));
-    } else {
-      s.bindNull(1);
-    }
-    s.bind(2, limit).bind(3, offset);
-    std::vector<JobRow> rows;
-    while (s.step()) rows.push_back(toJobRow(s));
-    return rows;
-  });
-}
-
-std::int64_t Store::countJobs(std::optional<JobState> state) {
-  return with([&](Database& db) {
-    Statement s(db, "SELECT COUNT(*) FROM jobs WHERE (?1 IS NULL OR state = ?1)");
-    if (state) {
-      s.bind(1, jobStateName(*state));
-    } else {
-      s.bindNull(1);
-    }
-    s.step();
-    return s.integer(0);
-  });
-}
-
-std::optional<JobRow> Store::claimNextJob() {
-  return with([&](Database& db) -> std::optional<JobRow> {
-    Statement s(db, std::string("UPDATE jobs SET state = 'running', attempts = attempts + 1, "
-                                "stage = 'queued', progress = 0, started_at = ") +
-                        kNow + ", updated_at = " + kNow +
-                        " WHERE id = (SELECT id FROM jobs WHERE state = 'queued' "
-                        "ORDER BY id LIMIT 1) RETURNING " +
-                        kJobColumns.substr(0, kJobColumns.find(" FROM")));
-    if (!s.step()) return std::nullopt;
-    JobRow row = toJobRow(s);
-    s.run();
-    return row;
-  });
-}
-
-void Store::updateProgress(Id job_id, const std::string& stage, double progress) {
-  with([&](Database& db) {
-    Statement(db, std::string("UPDATE jobs SET stage = ?, progress = ?, updated_at = ") + kNow +
-                      " WHERE id = ? AND state = 'running'")
-        .bind(1, stage)
-        .bind(2, progress)
-        .bind(3, job_id)
-        .run();
-  });
-}
-
-void Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
-                        bool has_lower) {
-  with([&](Database& db) {
-    Transaction tx(db);
-    Statement(db,
-              std::string("INSERT INTO face_analyses (scan_id, analysis_json, has_upper, "
-                          "has_lower, created_at) VALUES (?, ?, ?, ?, ") +
-                  kNow +
-                  ") ON CONFLICT (scan_id) DO UPDATE SET analysis_json = excluded.analysis_json, "
-                  "has_upper = excluded.has_upper, has_lower = excluded.has_lower, "
-                  "created_at = excluded.created_at")
-        .bind(1, scan_id)
-        .bind(2, analysis_json)
-        .bind(3, has_upper ? 1 : 0)
-        .bind(4, has_lower ? 1 : 0)
-        .run();
-    Statement(db, std::string("UPDATE jobs SET state = 'succeeded', stage = 'done', progress = 1, "
-                              "error = NULL, finished_at = ") +
-                      kNow + ", updated_at = " + kNow + " WHERE id = ?")
-        .bind(1, job_id)
-        .run();
-    tx.commit();
-  });
-}
-
-void Store::failJob(Id job_id, const std::string& error) {
-  with([&](Database& db) {
-    Statement(db, std::string("UPDATE jobs SET state = 'failed', error = ?, finished_at = ") +
-                      kNow + ", updated_at = " + kNow + " WHERE id = ?")
-        .bind(1, error)
-        .bind(2, job_id)
-        .run();
-  });
-}
-
-void Store::markCancelled(Id job_id) {
-  with([&](Database& db) {
-    Statement(db, std::string("UPDATE jobs SET state = 'cancelled', cancel_requested = 0, "
-                              "error = 'cancelled on request', finished_at = ") +
-                      kNow + ", updated_at = " + kNow + " WHERE id = ?")
-        .bind(1, job_id)
-        .run();
-  });
-}
-
-void Store::requeueJob(Id job_id) {
-  with([&](Database& db) {
-    Statement(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
-                              "updated_at = ") +
-                      kNow + " WHERE id = ? AND state = 'running'")
-        .bind(1, job_id)
-        .run();
-  });
-}
-
-int Store::requeueRunningJobs() {
-  return with([&](Database& db) {
-    Statement(db, std::string("UPDATE jobs SET state = CASE WHEN cancel_requested THEN "
-                              "'cancelled' ELSE 'queued' END, stage = '', progress = 0, "
-                              "updated_at = ") +
-                      kNow + " WHERE state = 'running'")
-        .run();
-    return db.changes();
-  });
-}
-
-JobChange Store::requestCancel(Id job_id) {
-  return with([&](Database& db) {
-    Transaction tx(db);
-    Statement s(db, "SELECT state FROM jobs WHERE id = ?");
-    s.bind(1, job_id);
-    if (!s.step()) return JobChange::NotFound;
-    const auto state = parseJobState(s.text(0));
-    if (state == JobState::Queued) {
-      Statement(db, std::string("UPDATE jobs SET state = 'cancelled', error = 'cancelled on "
-                                "request', finished_at = ") +
-                        kNow + ", updated_at = " + kNow + " WHERE id = ?")
-          .bind(1, job_id)
-          .run();
-    } else if (state == JobState::Running) {
-      Statement(db, std::string("UPDATE jobs SET cancel_requested = 1, updated_at = ") + kNow +
-                        " WHERE id = ?")
-          .bind(1, job_id)
-          .run();
-    } else {
-      return JobChange::WrongState;
-    }
-    tx.commit();
-    return JobChange::Done;
-  });
-}
-
-bool Store::cancelRequested(Id job_id) {
-  return with([&](Database& db) {
-    Statement s(db, "SELECT cancel_requested FROM jobs WHERE id = ?");
-    s.bind(1, job_id);
-    return s.step() && s.integer(0) != 0;
-  });
-}
-
-JobChange Store::retryJob(Id job_id) {
-  return with([&](Database& db) {
-    Transaction tx(db);
-    Statement s(db, "SELECT state FROM jobs WHERE id = ?");
-    s.bind(1, job_id);
-    if (!s.step()) return JobChange::NotFound;
-    const auto state = parseJobState(s.text(0));
-    if (state != JobState::Failed && state != JobState::Cancelled) return JobChange::WrongState;
-    Statement(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
-                              "error = NULL, cancel_requested = 0, started_at = NULL, "
-                              "finished_at = NULL, updated_at = ") +
-                      kNow + " WHERE id = ?")
-        .bind(1, job_id)
-        .run();
-    tx.commit();
-    return JobChange::Done;
-  });
-}
-
 std::optional<std::string> Store::analysis(Id scan_id) {
-  return with([&](Database& db) -> std::optional<std::string> {
+  return with([&](Connection& db) -> std::optional<std::string> {
     Statement s(db, "SELECT analysis_json FROM face_analyses WHERE scan_id = ?");
     s.bind(1, scan_id);
     if (!s.step()) return std::nullopt;
@@ -612,7 +412,7 @@ std::optional<std::string> Store::analysis(Id scan_id) {
 
 void Store::putFaceSamples(Id scan_id, std::span<const float> upper_xy,
                            std::span<const float> lower_xy) {
-  with([&](Database& db) {
+  with([&](Connection& db) {
     Transaction tx(db);
     Statement(db, "DELETE FROM face_samples WHERE scan_id = ?").bind(1, scan_id).run();
     for (const auto& [side, xy] : {std::pair{"upper", upper_xy}, std::pair{"lower", lower_xy}}) {
@@ -628,7 +428,7 @@ void Store::putFaceSamples(Id scan_id, std::span<const float> upper_xy,
 }
 
 std::optional<std::vector<float>> Store::faceSample(Id scan_id, const std::string& side) {
-  return with([&](Database& db) -> std::optional<std::vector<float>> {
+  return with([&](Connection& db) -> std::optional<std::vector<float>> {
     Statement s(db, "SELECT xy FROM face_samples WHERE scan_id = ? AND side = ?");
     s.bind(1, scan_id).bind(2, side);
     if (!s.step()) return std::nullopt;
@@ -640,7 +440,7 @@ std::optional<std::vector<float>> Store::faceSample(Id scan_id, const std::strin
 }
 
 std::vector<std::pair<Id, Id>> Store::adjacentPairs(Id scan_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     // For each neighbour segment (the next order below and above among the tower's segments
     // with a scan: orders 10, 20, 30 pair as well as 13, 14), its newest analysed scan.
     const std::string scanned =
@@ -675,25 +475,35 @@ std::vector<std::pair<Id, Id>> Store::adjacentPairs(Id scan_id) {
 
 Id Store::createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic,
                       const CheckSettings& settings) {
-  return with([&](Database& db) {
-    Statement(db, std::string("INSERT INTO assembly_checks (upper_scan, lower_scan, "
-                              "tolerance_mm, state, automatic, mode, rule, contact_gap_mm, "
-                              "created_at) VALUES (?, ?, ?, 'pending', ?, ?, ?, ?, ") +
-                      kNow + ")")
-        .bind(1, upper_scan)
-        .bind(2, lower_scan)
-        .bind(3, tolerance_mm)
-        .bind(4, automatic ? 1 : 0)
-        .bind(5, settings.mode)
-        .bind(6, settings.rule)
-        .bind(7, settings.contact_gap_mm)
-        .run();
-    return db.lastInsertId();
+  return with([&](Connection& db) {
+    Transaction tx(db);
+    // Two workers finishing adjacent scans at once both find the pair unchecked.
+    if (automatic) {
+      Statement s(db,
+                  "SELECT id FROM assembly_checks WHERE upper_scan = ? AND lower_scan = ? "
+                  "ORDER BY id LIMIT 1");
+      s.bind(1, upper_scan).bind(2, lower_scan);
+      if (s.step()) return s.integer(0);
+    }
+    const Id id = insertedId(
+        Statement(db, std::string("INSERT INTO assembly_checks (upper_scan, lower_scan, "
+                                  "tolerance_mm, state, automatic, mode, rule, contact_gap_mm, "
+                                  "created_at) VALUES (?, ?, ?, 'pending', ?, ?, ?, ?, ") +
+                          now(db) + ") RETURNING id")
+            .bind(1, upper_scan)
+            .bind(2, lower_scan)
+            .bind(3, tolerance_mm)
+            .bind(4, automatic ? 1 : 0)
+            .bind(5, settings.mode)
+            .bind(6, settings.rule)
+            .bind(7, settings.contact_gap_mm));
+    tx.commit();
+    return id;
   });
 }
 
 bool Store::checkExists(Id upper_scan, Id lower_scan) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db, "SELECT 1 FROM assembly_checks WHERE upper_scan = ? AND lower_scan = ?");
     s.bind(1, upper_scan).bind(2, lower_scan);
     return s.step();
@@ -701,7 +511,7 @@ bool Store::checkExists(Id upper_scan, Id lower_scan) {
 }
 
 std::optional<CheckRow> Store::check(Id id) {
-  return with([&](Database& db) -> std::optional<CheckRow> {
+  return with([&](Connection& db) -> std::optional<CheckRow> {
     Statement s(db, "SELECT " + kCheckColumns + "WHERE c.id = ?");
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
@@ -710,7 +520,7 @@ std::optional<CheckRow> Store::check(Id id) {
 }
 
 std::vector<CheckRow> Store::checksOfTower(Id tower_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db,
                 "SELECT " + kCheckColumns +
                     "JOIN scans s ON s.id = c.upper_scan JOIN segments g ON g.id = s.segment_id "
@@ -723,7 +533,7 @@ std::vector<CheckRow> Store::checksOfTower(Id tower_id) {
 }
 
 std::vector<CheckRow> Store::unfinishedChecks(Id scan_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db, "SELECT " + kCheckColumns +
                         "WHERE c.state != 'succeeded' AND (c.upper_scan = ?1 OR c.lower_scan = ?1) "
                         "ORDER BY c.id");
@@ -735,10 +545,10 @@ std::vector<CheckRow> Store::unfinishedChecks(Id scan_id) {
 }
 
 void Store::finishCheck(Id id, const std::string& report_json) {
-  with([&](Database& db) {
+  with([&](Connection& db) {
     Statement(db, std::string("UPDATE assembly_checks SET state = 'succeeded', error = NULL, "
                               "report_json = ?, finished_at = ") +
-                      kNow + " WHERE id = ?")
+                      now(db) + " WHERE id = ?")
         .bind(1, report_json)
         .bind(2, id)
         .run();
@@ -746,10 +556,10 @@ void Store::finishCheck(Id id, const std::string& report_json) {
 }
 
 void Store::failCheck(Id id, const std::string& error) {
-  with([&](Database& db) {
+  with([&](Connection& db) {
     Statement(db, std::string("UPDATE assembly_checks SET state = 'failed', error = ?, "
                               "finished_at = ") +
-                      kNow + " WHERE id = ?")
+                      now(db) + " WHERE id = ?")
         .bind(1, error)
         .bind(2, id)
         .run();
@@ -758,13 +568,23 @@ void Store::failCheck(Id id, const std::string& error) {
 
 bool Store::ping() {
   try {
-    return with([](Database& db) {
+    return with([](Connection& db) {
       Statement s(db, "SELECT 1");
       return s.step() && s.integer(0) == 1;
     });
   } catch (const DbError&) {
     return false;
   }
+}
+
+std::unique_ptr<Store> openStore(const std::string& database_url,
+                                 const std::filesystem::path& sqlite_path) {
+  if (database_url.empty()) return std::make_unique<Store>(sqlite_path);
+  if (!isPostgresUrl(database_url)) {
+    throw DbError("database URL: expected postgresql://…", DbError::Kind::Other);
+  }
+  return std::make_unique<Store>(
+      Connector([database_url] { return std::make_unique<PostgresDatabase>(database_url); }));
 }
 
 }  // namespace towerscan::storage

@@ -1,12 +1,14 @@
 #pragma once
-/// The service's records in SQLite: towers, segments, scans, the job queue, face
-/// analyses and assembly checks. Every query is a prepared statement with bound values.
+/// The service's records in SQLite (the embedded default) or PostgreSQL: towers, segments,
+/// scans, the job queue, face analyses and assembly checks. Every query is a prepared
+/// statement with bound values, written once for both backends.
 
 #include "storage/Database.h"
 #include "storage/TransformColumn.h"
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -177,17 +179,25 @@ struct ScanCreation {
 /// What requestCancel / retryJob did.
 enum class JobChange { Done, NotFound, WrongState };
 
+/// Opens one more connection to the store's database.
+using Connector = std::function<std::unique_ptr<Connection>()>;
+
 /// Thread-safe: each call borrows a connection from a small pool, so readers never
-/// wait for a writer's fsync (WAL), and writers queue on SQLite's busy timeout.
+/// wait for a writer's fsync (WAL), and writers queue on SQLite's busy timeout (on
+/// PostgreSQL, on the write transactions' advisory lock).
 class Store {
  public:
-  /// Opens (creating) the database file and runs the migrations.
+  /// Opens (creating) the SQLite database file and runs the migrations.
   explicit Store(std::filesystem::path db_path, Durability durability = Durability::Full);
+  /// Connects with `connect` (the first connection runs the migrations).
+  explicit Store(Connector connect);
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
-  /// Runs `fn(Database&)` on a pooled connection.
+  [[nodiscard]] Backend backend();
+
+  /// Runs `fn(Connection&)` on a pooled connection.
   template <typename Fn>
   auto with(Fn&& fn) {
     Lease lease(*this);
@@ -260,6 +270,8 @@ class Store {
   [[nodiscard]] std::vector<std::pair<Id, Id>> adjacentPairs(Id scan_id);
 
   // Assembly checks.
+  /// An automatic check of a pair that has a check already is not made again: that check's
+  /// id is returned.
   Id createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool automatic,
                  const CheckSettings& settings = {});
   [[nodiscard]] bool checkExists(Id upper_scan, Id lower_scan);
@@ -280,13 +292,18 @@ class Store {
     Lease(const Lease&) = delete;
     Lease& operator=(const Lease&) = delete;
     Store& store;
-    std::unique_ptr<Database> db;
+    std::unique_ptr<Connection> db;
   };
 
-  std::filesystem::path path_;
-  Durability durability_;
+  Connector connect_;
   std::mutex mutex_;
-  std::vector<std::unique_ptr<Database>> idle_;
+  std::vector<std::unique_ptr<Connection>> idle_;
 };
+
+/// The store `database_url` names (postgresql://…), or without one the SQLite file at
+/// `sqlite_path`. Throws DbError for a URL of another scheme or a server that cannot be
+/// reached.
+[[nodiscard]] std::unique_ptr<Store> openStore(const std::string& database_url,
+                                               const std::filesystem::path& sqlite_path);
 
 }  // namespace towerscan::storage

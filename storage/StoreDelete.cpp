@@ -1,10 +1,12 @@
 // Store::deleteScan, apart from Store.cpp (which is near the size limit).
 #include "storage/Store.h"
 
+#include "storage/Dialect.h"
+
 namespace towerscan::storage {
 
 ScanDeletion Store::deleteScan(Id scan_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Transaction tx(db);
     ScanDeletion out;
     {
@@ -17,9 +19,12 @@ ScanDeletion Store::deleteScan(Id scan_id) {
       out.files.push_back(s.text(0));
     }
     {
-      Statement s(db, "SELECT id FROM jobs WHERE scan_id = ? AND state = 'running' LIMIT 1");
+      // Every job of the scan, locked, so that none is claimed before it is deleted.
+      Statement s(db,
+                  "SELECT id, state FROM jobs WHERE scan_id = ? ORDER BY id" + lockRows(db, false));
       s.bind(1, scan_id);
-      if (s.step()) {
+      while (s.step()) {
+        if (s.text(1) != "running") continue;
         out.outcome = ScanDeletion::Outcome::JobRunning;
         out.running_job = s.integer(0);
         out.files.clear();

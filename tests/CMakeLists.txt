@@ -18,13 +18,27 @@ function(towerscan_test_suite name folder)
     TOWERSCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(${name} towerscan)
   towerscan_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 ${${name}_PROPERTIES})
 endfunction()
+
+# One real PostgreSQL for the whole ctest run (tests/support/postgres.sh), shared by the
+# suites that test both backends; each test makes a database of its own on it.
+set(TOWERSCAN_TEST_POSTGRES_FILE ${CMAKE_BINARY_DIR}/postgres-test.url)
+add_test(NAME postgres_start COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh start
+                                     ${TOWERSCAN_TEST_POSTGRES_FILE})
+add_test(NAME postgres_stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh stop
+                                    ${TOWERSCAN_TEST_POSTGRES_FILE})
+set_tests_properties(postgres_start PROPERTIES FIXTURES_SETUP postgres)
+set_tests_properties(postgres_stop PROPERTIES FIXTURES_CLEANUP postgres)
+set(TOWERSCAN_POSTGRES_TEST_PROPERTIES
+    FIXTURES_REQUIRED postgres ENVIRONMENT TOWERSCAN_TEST_POSTGRES=${TOWERSCAN_TEST_POSTGRES_FILE})
+set(storage_tests_PROPERTIES ${TOWERSCAN_POSTGRES_TEST_PROPERTIES})
 
 towerscan_test_suite(engine_tests engine towerscan_engine)
 # Counting operator new/delete for the memory tests (tests/engine/pipeline/AnalyzeMemoryTest).
 target_sources(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/HeapCounter.cpp)
 towerscan_test_suite(storage_tests storage towerscan_storage)
+target_sources(storage_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/PostgresSupport.cpp)
 towerscan_test_suite(service_tests service towerscan_service)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)

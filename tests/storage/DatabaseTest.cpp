@@ -1,5 +1,6 @@
 #include "storage/Database.h"
 
+#include "tests/support/PostgresSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -7,10 +8,21 @@
 namespace towerscan::storage {
 namespace {
 
-TEST(DatabaseTest, OpensInWalModeAndMigratesOnce) {
+TEST(DatabaseTest, SqliteOpensInWalMode) {
   testing::TempDir dir;
   Database db((dir / "t.db").string());
   EXPECT_EQ(db.journalMode(), "wal");
+}
+
+struct ConnectionTest : ::testing::TestWithParam<Backend> {
+  testing::TempDir dir;
+  testing::TestDatabase database{GetParam(), dir / "t.db"};
+  std::unique_ptr<Connection> opened = database.connect();
+  Connection& db = *opened;
+};
+
+TEST_P(ConnectionTest, MigratesOnce) {
+  EXPECT_EQ(db.backend(), GetParam());
   const int first = db.migrate();
   EXPECT_GE(first, 1);
   EXPECT_EQ(db.schemaVersion(), first);
@@ -18,34 +30,43 @@ TEST(DatabaseTest, OpensInWalModeAndMigratesOnce) {
   EXPECT_EQ(db.schemaVersion(), first);
 }
 
-TEST(DatabaseTest, MigrationsSurviveReopen) {
-  testing::TempDir dir;
-  const auto path = (dir / "t.db").string();
-  int version = 0;
-  {
-    Database db(path);
-    db.migrate();
-    version = db.schemaVersion();
-  }
-  Database again(path);
-  EXPECT_EQ(again.migrate(), 0);
-  EXPECT_EQ(again.schemaVersion(), version);
+TEST_P(ConnectionTest, MigrationsSurviveReopen) {
+  db.migrate();
+  const int version = db.schemaVersion();
+  opened.reset();
+  const auto again = database.connect();
+  EXPECT_EQ(again->migrate(), 0);
+  EXPECT_EQ(again->schemaVersion(), version);
 }
 
-TEST(DatabaseTest, BoundTextIsNeverParsedAsSql) {
-  testing::TempDir dir;
-  Database db((dir / "t.db").string());
+TEST_P(ConnectionTest, BoundTextIsNeverParsedAsSql) {
   db.exec("CREATE TABLE t (name TEXT)");
-  const std::string hostile = "x'); DROP TABLE t; --";
+  const std::string hostile = "x'); DROP TABLE t; -- ? $1 ?2";
   Statement(db, "INSERT INTO t (name) VALUES (?)").bind(1, hostile).run();
-  Statement s(db, "SELECT name FROM t");
+  Statement s(db, "SELECT name FROM t WHERE name = ?1 OR name = '?'");
+  s.bind(1, hostile);
   ASSERT_TRUE(s.step());
   EXPECT_EQ(s.text(0), hostile);
 }
 
-TEST(DatabaseTest, TransactionRollsBackWhenNotCommitted) {
-  testing::TempDir dir;
-  Database db((dir / "t.db").string());
+TEST_P(ConnectionTest, NumbersAndBytesReadBackExactly) {
+  db.exec(std::string("CREATE TABLE t (i BIGINT, r DOUBLE PRECISION, b ") +
+          (GetParam() == Backend::Postgres ? "BYTEA)" : "BLOB)"));
+  const std::string bytes("\0\x01\xff\\x'", 6);
+  Statement(db, "INSERT INTO t (i, r, b) VALUES (?, ?, ?)")
+      .bind(1, std::int64_t{-9007199254740993})
+      .bind(2, 0.1 + 0.2)
+      .bindBlob(3, bytes)
+      .run();
+  Statement s(db, "SELECT i, r, b FROM t");
+  ASSERT_TRUE(s.step());
+  EXPECT_EQ(s.integer(0), -9007199254740993);
+  EXPECT_EQ(s.real(1), 0.1 + 0.2);
+  EXPECT_EQ(s.blob(2), bytes);
+  EXPECT_FALSE(s.step());
+}
+
+TEST_P(ConnectionTest, TransactionRollsBackWhenNotCommitted) {
   db.exec("CREATE TABLE t (v INTEGER)");
   {
     Transaction tx(db);
@@ -54,11 +75,10 @@ TEST(DatabaseTest, TransactionRollsBackWhenNotCommitted) {
   Statement s(db, "SELECT COUNT(*) FROM t");
   ASSERT_TRUE(s.step());
   EXPECT_EQ(s.integer(0), 0);
+  EXPECT_TRUE(db.healthy());
 }
 
-TEST(DatabaseTest, ConstraintViolationsAreRecognised) {
-  testing::TempDir dir;
-  Database db((dir / "t.db").string());
+TEST_P(ConnectionTest, ConstraintViolationsAreRecognised) {
   db.exec("CREATE TABLE t (v INTEGER UNIQUE)");
   Statement(db, "INSERT INTO t VALUES (?)").bind(1, 1).run();
   try {
@@ -66,8 +86,18 @@ TEST(DatabaseTest, ConstraintViolationsAreRecognised) {
     FAIL() << "expected a constraint error";
   } catch (const DbError& e) {
     EXPECT_TRUE(e.isConstraint());
+    EXPECT_FALSE(e.isFull());
   }
 }
+
+TEST_P(ConnectionTest, ChangesCountsTheRowsOfTheLastStatement) {
+  db.exec("CREATE TABLE t (v INTEGER)");
+  for (int v = 1; v <= 3; ++v) Statement(db, "INSERT INTO t VALUES (?)").bind(1, v).run();
+  Statement(db, "UPDATE t SET v = v + 10 WHERE v >= ?").bind(1, 2).run();
+  EXPECT_EQ(db.changes(), 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, ConnectionTest, testing::bothBackends(), testing::backendName);
 
 }  // namespace
 }  // namespace towerscan::storage

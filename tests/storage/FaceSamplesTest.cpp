@@ -1,5 +1,6 @@
 #include "storage/Store.h"
 
+#include "tests/support/PostgresSupport.h"
 #include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
@@ -15,9 +16,13 @@ Id addScan(Store& store, const testing::TempDir& dir) {
   return testing::addScan(store, DataDir(dir.path()), scan).scan_id;
 }
 
-TEST(FaceSamplesTest, RoundTripReplaceAndMissingSide) {
+using FaceSamplesTest = ::testing::TestWithParam<Backend>;
+
+TEST_P(FaceSamplesTest, RoundTripReplaceAndMissingSide) {
   testing::TempDir dir;
-  Store store(dir / "towerscan.db");
+  const testing::TestDatabase database(GetParam(), dir / "towerscan.db");
+  const auto opened = database.openStore();
+  Store& store = *opened;
   const Id scan = addScan(store, dir);
   EXPECT_FALSE(store.faceSample(scan, "upper"));
 
@@ -34,18 +39,20 @@ TEST(FaceSamplesTest, RoundTripReplaceAndMissingSide) {
   EXPECT_FALSE(store.faceSample(scan, "lower"));
 }
 
-TEST(FaceSamplesTest, SurviveReopening) {
+TEST_P(FaceSamplesTest, SurviveReopening) {
   testing::TempDir dir;
+  const testing::TestDatabase database(GetParam(), dir / "towerscan.db");
   const std::vector<float> xy = {10.0f, 20.0f, 30.0f, 40.0f};
   Id scan = 0;
   {
-    Store store(dir / "towerscan.db");
-    scan = addScan(store, dir);
-    store.putFaceSamples(scan, xy, xy);
+    const auto store = database.openStore();
+    scan = addScan(*store, dir);
+    store->putFaceSamples(scan, xy, xy);
   }
-  Store reopened(dir / "towerscan.db");
-  EXPECT_EQ(reopened.faceSample(scan, "lower"), xy);
+  EXPECT_EQ(database.openStore()->faceSample(scan, "lower"), xy);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, FaceSamplesTest, testing::bothBackends(), testing::backendName);
 
 }  // namespace
 }  // namespace towerscan::storage

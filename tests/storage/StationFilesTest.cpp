@@ -1,5 +1,6 @@
 #include "storage/Store.h"
 
+#include "tests/support/PostgresSupport.h"
 #include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
@@ -10,10 +11,14 @@
 namespace towerscan::storage {
 namespace {
 
-TEST(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
+using StationFiles = ::testing::TestWithParam<Backend>;
+
+TEST_P(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   const testing::TempDir dir;
   const DataDir data(dir.path());
-  Store store(data.databasePath());
+  const testing::TestDatabase database(GetParam(), data.databasePath());
+  const auto opened = database.openStore();
+  Store& store = *opened;
   NewScan scan{"T1", "S13", 13, "m", "ptx", "a.ptx", 10, "aa", std::nullopt};
   scan.register_method = "icp";
   UploadFile first(data);
@@ -46,15 +51,19 @@ TEST(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   EXPECT_TRUE(store.job(created.job_id).has_value());
 }
 
-TEST(StationFiles, ASingleFileScanHasNone) {
+TEST_P(StationFiles, ASingleFileScanHasNone) {
   const testing::TempDir dir;
   const DataDir data(dir.path());
-  Store store(data.databasePath());
+  const testing::TestDatabase database(GetParam(), data.databasePath());
+  const auto opened = database.openStore();
+  Store& store = *opened;
   const NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "aa", std::nullopt};
   const Id scan_id = testing::addScan(store, data, scan).scan_id;
   EXPECT_TRUE(store.stationFiles(scan_id).empty());
   EXPECT_EQ(store.scan(scan_id)->register_method, "none");
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StationFiles, testing::bothBackends(), testing::backendName);
 
 }  // namespace
 }  // namespace towerscan::storage

@@ -1,6 +1,7 @@
 // Deleting scans, which checks are current, and pairing by the next existing order.
 #include "storage/Store.h"
 
+#include "tests/support/PostgresSupport.h"
 #include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
@@ -9,10 +10,12 @@
 namespace towerscan::storage {
 namespace {
 
-struct ManageFixture : ::testing::Test {
+struct ManageFixture : ::testing::TestWithParam<Backend> {
   testing::TempDir dir;
   DataDir data{dir.path()};
-  Store store{data.databasePath()};
+  testing::TestDatabase database{GetParam(), data.databasePath()};
+  std::unique_ptr<Store> opened = database.openStore();
+  Store& store = *opened;
 
   std::pair<Id, Id> addScan(const std::string& segment, std::optional<std::int64_t> order) {
     NewScan scan{"T", segment, order, "mm", "ply", std::nullopt, 10, "00", std::nullopt};
@@ -25,7 +28,7 @@ struct ManageFixture : ::testing::Test {
 };
 
 // Orders 10 and 20 are neighbours when nothing lies between; 15 comes between them later.
-TEST_F(ManageFixture, ChecksPairTheNextExistingOrder) {
+TEST_P(ManageFixture, ChecksPairTheNextExistingOrder) {
   const auto s10 = addScan("S10", 10);
   const auto s20 = addScan("S20", 20);
   const auto s40 = addScan("S40", 40);
@@ -44,7 +47,7 @@ TEST_F(ManageFixture, ChecksPairTheNextExistingOrder) {
   EXPECT_EQ(pairs[0], std::pair(s10.first, s15.first));
 }
 
-TEST_F(ManageFixture, AReScanSupersedesTheChecksOfTheOldScan) {
+TEST_P(ManageFixture, AReScanSupersedesTheChecksOfTheOldScan) {
   const auto a = addScan("A", 1);
   const auto b = addScan("B", 2);
   const Id old_check = store.createCheck(a.first, b.first, 10.0, true);
@@ -59,7 +62,7 @@ TEST_F(ManageFixture, AReScanSupersedesTheChecksOfTheOldScan) {
   EXPECT_FALSE(store.check(new_check));
 }
 
-TEST_F(ManageFixture, DeleteTakesJobsAnalysisChecksAndNamesTheFiles) {
+TEST_P(ManageFixture, DeleteTakesJobsAnalysisChecksAndNamesTheFiles) {
   const auto a = addScan("A", 1);
   const auto b = addScan("B", 2);
   analyse(a);
@@ -82,7 +85,7 @@ TEST_F(ManageFixture, DeleteTakesJobsAnalysisChecksAndNamesTheFiles) {
   EXPECT_EQ(store.deleteScan(a.first).outcome, ScanDeletion::Outcome::NotFound);
 }
 
-TEST_F(ManageFixture, DeleteIsRefusedWhileAJobRunsAndAllowedOnceCancelled) {
+TEST_P(ManageFixture, DeleteIsRefusedWhileAJobRunsAndAllowedOnceCancelled) {
   const auto a = addScan("A", 1);
   const auto running = store.claimNextJob();
   ASSERT_TRUE(running);
@@ -95,6 +98,8 @@ TEST_F(ManageFixture, DeleteIsRefusedWhileAJobRunsAndAllowedOnceCancelled) {
   store.markCancelled(a.second);
   EXPECT_EQ(store.deleteScan(a.first).outcome, ScanDeletion::Outcome::Done);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, ManageFixture, testing::bothBackends(), testing::backendName);
 
 }  // namespace
 }  // namespace towerscan::storage

@@ -1,5 +1,6 @@
 #include "storage/Store.h"
 
+#include "tests/support/PostgresSupport.h"
 #include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
 
@@ -11,10 +12,12 @@
 namespace towerscan::storage {
 namespace {
 
-struct StoreFixture : ::testing::Test {
+struct StoreFixture : ::testing::TestWithParam<Backend> {
   testing::TempDir dir;
   DataDir data{dir.path()};
-  Store store{data.databasePath()};
+  testing::TestDatabase database{GetParam(), data.databasePath()};
+  std::unique_ptr<Store> opened = database.openStore();
+  Store& store = *opened;
 
   std::pair<Id, Id> addScan(const std::string& tower, const std::string& segment,
                             std::optional<std::int64_t> order,
@@ -25,10 +28,10 @@ struct StoreFixture : ::testing::Test {
   }
 };
 
-TEST_F(StoreFixture, OldAbsolutePathsAreRewrittenRelativeToTheDataFolderOnce) {
+TEST_P(StoreFixture, OldAbsolutePathsAreRewrittenRelativeToTheDataFolderOnce) {
   const auto [scan_id, job_id] = addScan("T1", "S13", 13);
   // As rows were written before paths were relative.
-  store.with([&](Database& db) {
+  store.with([&](Connection& db) {
     Statement(db, "UPDATE scans SET file_path = ? WHERE id = ?")
         .bind(1, (dir / (std::to_string(scan_id) + ".ply")).string())
         .bind(2, scan_id)
@@ -39,7 +42,7 @@ TEST_F(StoreFixture, OldAbsolutePathsAreRewrittenRelativeToTheDataFolderOnce) {
   EXPECT_EQ(store.relativizeFilePaths(), 0);
 }
 
-TEST_F(StoreFixture, ScanCreatesTowerSegmentAndQueuedJob) {
+TEST_P(StoreFixture, ScanCreatesTowerSegmentAndQueuedJob) {
   const auto [scan_id, job_id] = addScan("T1", "S13", 13);
   const auto scan = store.scan(scan_id);
   ASSERT_TRUE(scan);
@@ -56,7 +59,7 @@ TEST_F(StoreFixture, ScanCreatesTowerSegmentAndQueuedJob) {
   EXPECT_EQ(store.towers()[0].segments, 1);
 }
 
-TEST_F(StoreFixture, HostileNamesAreStoredVerbatim) {
+TEST_P(StoreFixture, HostileNamesAreStoredVerbatim) {
   const auto [scan_id, job_id] = addScan("../../etc", "'; DROP TABLE scans; --", 1);
   const auto scan = store.scan(scan_id);
   ASSERT_TRUE(scan);
@@ -65,7 +68,7 @@ TEST_F(StoreFixture, HostileNamesAreStoredVerbatim) {
   EXPECT_TRUE(store.tower("../../etc"));
 }
 
-TEST_F(StoreFixture, IdempotencyKeyReplaysTheFirstScanAndStoresNoSecond) {
+TEST_P(StoreFixture, IdempotencyKeyReplaysTheFirstScanAndStoresNoSecond) {
   const auto [scan_id, job_id] = addScan("T", "S", 1, "key-1");
   const auto first = store.scanForKey("key-1");
   ASSERT_TRUE(first);
@@ -89,7 +92,7 @@ TEST_F(StoreFixture, IdempotencyKeyReplaysTheFirstScanAndStoresNoSecond) {
   EXPECT_FALSE(std::filesystem::exists(data.scanPath(scan_id + 1, "ply")));
 }
 
-TEST_F(StoreFixture, OfConcurrentScansUnderOneKeyOneIsCreatedAndTheRestReplayIt) {
+TEST_P(StoreFixture, OfConcurrentScansUnderOneKeyOneIsCreatedAndTheRestReplayIt) {
   constexpr int kUploads = 8;
   std::vector<ScanCreation> outcomes(kUploads);
   std::vector<std::thread> threads;
@@ -115,7 +118,7 @@ TEST_F(StoreFixture, OfConcurrentScansUnderOneKeyOneIsCreatedAndTheRestReplayIt)
   EXPECT_EQ(store.countJobs(std::nullopt), 1);
 }
 
-TEST_F(StoreFixture, QueueRunsOldestFirstThroughItsStates) {
+TEST_P(StoreFixture, QueueRunsOldestFirstThroughItsStates) {
   const auto first = addScan("T", "A", 1);
   const auto second = addScan("T", "B", 2);
   auto job = store.claimNextJob();
@@ -141,7 +144,7 @@ TEST_F(StoreFixture, QueueRunsOldestFirstThroughItsStates) {
   EXPECT_EQ(store.jobs(std::nullopt, 1, 1).at(0).id, second.second);
 }
 
-TEST_F(StoreFixture, CancelRetryAndWrongStates) {
+TEST_P(StoreFixture, CancelRetryAndWrongStates) {
   const auto [scan_id, job_id] = addScan("T", "A", 1);
   EXPECT_EQ(store.requestCancel(job_id), JobChange::Done);
   EXPECT_EQ(store.job(job_id)->state, JobState::Cancelled);
@@ -161,22 +164,22 @@ TEST_F(StoreFixture, CancelRetryAndWrongStates) {
   EXPECT_FALSE(store.cancelRequested(job_id));
 }
 
-TEST_F(StoreFixture, RunningJobsAreRequeuedAtStart) {
+TEST_P(StoreFixture, RunningJobsAreRequeuedAtStart) {
   const auto [scan_id, job_id] = addScan("T", "A", 1);
   ASSERT_TRUE(store.claimNextJob());
   {
-    // A second process opening the same file: what a restart after kill -9 sees.
-    Store restarted(dir / "towerscan.db");
-    EXPECT_EQ(restarted.requeueRunningJobs(), 1);
-    EXPECT_EQ(restarted.job(job_id)->state, JobState::Queued);
-    EXPECT_EQ(restarted.requeueRunningJobs(), 0);
+    // A second process opening the same database: what a restart after kill -9 sees.
+    const auto restarted = database.openStore();
+    EXPECT_EQ(restarted->requeueRunningJobs(), 1);
+    EXPECT_EQ(restarted->job(job_id)->state, JobState::Queued);
+    EXPECT_EQ(restarted->requeueRunningJobs(), 0);
   }
   const auto again = store.claimNextJob();
   ASSERT_TRUE(again);
   EXPECT_EQ(again->attempts, 2);
 }
 
-TEST_F(StoreFixture, AdjacentSegmentsPairLowerOrderAsUpperScan) {
+TEST_P(StoreFixture, AdjacentSegmentsPairLowerOrderAsUpperScan) {
   const auto s13 = addScan("T", "S13", 13);
   const auto s14 = addScan("T", "S14", 14);
   const auto other = addScan("U", "S12", 12);
@@ -192,7 +195,7 @@ TEST_F(StoreFixture, AdjacentSegmentsPairLowerOrderAsUpperScan) {
   EXPECT_EQ(from_below[0], std::pair(s13.first, s14.first));
 }
 
-TEST_F(StoreFixture, ChecksMoveFromPendingToReport) {
+TEST_P(StoreFixture, ChecksMoveFromPendingToReport) {
   const auto a = addScan("T", "A", 1);
   const auto b = addScan("T", "B", 2);
   const Id id = store.createCheck(a.first, b.first, 10.0, false);
@@ -209,7 +212,7 @@ TEST_F(StoreFixture, ChecksMoveFromPendingToReport) {
   EXPECT_TRUE(store.ping());
 }
 
-TEST_F(StoreFixture, ScansKeepTheirDesignXAndChecksTheirPlacement) {
+TEST_P(StoreFixture, ScansKeepTheirDesignXAndChecksTheirPlacement) {
   NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "00", std::nullopt};
   scan.design_x = "0.8,-0.6,0";
   const Id hinted = testing::addScan(store, data, scan).scan_id;
@@ -226,6 +229,8 @@ TEST_F(StoreFixture, ScansKeepTheirDesignXAndChecksTheirPlacement) {
   EXPECT_EQ(store.check(site)->rule, "minimax_corners");
   EXPECT_DOUBLE_EQ(store.check(site)->contact_gap_mm, 0.3);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreFixture, testing::bothBackends(), testing::backendName);
 
 }  // namespace
 }  // namespace towerscan::storage

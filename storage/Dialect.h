@@ -1,0 +1,24 @@
+#pragma once
+/// The few places where Store's SQL differs between SQLite and PostgreSQL.
+
+#include "storage/Connection.h"
+
+#include <string>
+
+namespace towerscan::storage {
+
+// Locks the rows a read in a write transaction returns, against the writers that take no
+// transaction (claimNextJob, which skips them): PostgreSQL only, SQLite has one writer.
+inline std::string lockRows(const Connection& db, bool skip_locked) {
+  if (db.backend() != Backend::Postgres) return {};
+  return skip_locked ? " FOR UPDATE SKIP LOCKED" : " FOR UPDATE";
+}
+
+// The current UTC time as SQLite's strftime writes it: 2026-12-22T06:11:10.123Z.
+inline const char* now(const Connection& db) {
+  return db.backend() == Backend::Postgres ? "to_char(statement_timestamp() AT TIME ZONE 'UTC', "
+                                             "'YYYY-MM-DD\"T\"HH24:MI:SS.MS\"Z\"')"
+                                           : "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
+}
+
+}  // namespace towerscan::storage

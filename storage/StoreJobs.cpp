@@ -1,0 +1,227 @@
+// Store's job queue, apart from Store.cpp (which is near the size limit).
+#include "storage/Store.h"
+
+#include "storage/Dialect.h"
+
+namespace towerscan::storage {
+namespace {
+
+const std::string kJobColumns =
+    "id, scan_id, state, stage, progress, error, attempts, cancel_requested, created_at, "
+    "started_at, finished_at, updated_at FROM jobs ";
+
+JobRow toJobRow(const Statement& s) {
+  JobRow r;
+  r.id = s.integer(0);
+  r.scan_id = s.integer(1);
+  r.state = parseJobState(s.text(2)).value_or(JobState::Failed);
+  r.stage = s.text(3);
+  r.progress = s.real(4);
+  r.error = s.optionalText(5);
+  r.attempts = s.integer(6);
+  r.cancel_requested = s.integer(7) != 0;
+  r.created_at = s.text(8);
+  r.started_at = s.optionalText(9);
+  r.finished_at = s.optionalText(10);
+  r.updated_at = s.text(11);
+  return r;
+}
+
+}  // namespace
+
+std::optional<JobRow> Store::job(Id id) {
+  return with([&](Connection& db) -> std::optional<JobRow> {
+    Statement s(db, "SELECT " + kJobColumns + "WHERE id = ?");
+    s.bind(1, id);
+    if (!s.step()) return std::nullopt;
+    return toJobRow(s);
+  });
+}
+
+std::optional<JobRow> Store::latestJobOfScan(Id scan_id) {
+  return with([&](Connection& db) -> std::optional<JobRow> {
+    Statement s(db, "SELECT " + kJobColumns + "WHERE scan_id = ? ORDER BY id DESC LIMIT 1");
+    s.bind(1, scan_id);
+    if (!s.step()) return std::nullopt;
+    return toJobRow(s);
+  });
+}
+
+std::vector<JobRow> Store::jobs(std::optional<JobState> state, std::int64_t limit,
+                                std::int64_t offset) {
+  return with([&](Connection& db) {
+    Statement s(
+        db, "SELECT " + kJobColumns +
+                "WHERE (CAST(?1 AS TEXT) IS NULL OR state = ?1) ORDER BY id LIMIT ?2 OFFSET ?3");
+    if (state) {
+      s.bind(1, jobStateName(*state));
+    } else {
+      s.bindNull(1);
+    }
+    s.bind(2, limit).bind(3, offset);
+    std::vector<JobRow> rows;
+    while (s.step()) rows.push_back(toJobRow(s));
+    return rows;
+  });
+}
+
+std::int64_t Store::countJobs(std::optional<JobState> state) {
+  return with([&](Connection& db) {
+    Statement s(db, "SELECT COUNT(*) FROM jobs WHERE (CAST(?1 AS TEXT) IS NULL OR state = ?1)");
+    if (state) {
+      s.bind(1, jobStateName(*state));
+    } else {
+      s.bindNull(1);
+    }
+    s.step();
+    return s.integer(0);
+  });
+}
+
+std::optional<JobRow> Store::claimNextJob() {
+  return with([&](Connection& db) -> std::optional<JobRow> {
+    Statement s(db, std::string("UPDATE jobs SET state = 'running', attempts = attempts + 1, "
+                                "stage = 'queued', progress = 0, started_at = ") +
+                        now(db) + ", updated_at = " + now(db) +
+                        " WHERE id = (SELECT id FROM jobs WHERE state = 'queued' "
+                        "ORDER BY id LIMIT 1" +
+                        lockRows(db, true) + ") RETURNING " +
+                        kJobColumns.substr(0, kJobColumns.find(" FROM")));
+    if (!s.step()) return std::nullopt;
+    JobRow row = toJobRow(s);
+    s.run();
+    return row;
+  });
+}
+
+void Store::updateProgress(Id job_id, const std::string& stage, double progress) {
+  with([&](Connection& db) {
+    Statement(db, std::string("UPDATE jobs SET stage = ?, progress = ?, updated_at = ") + now(db) +
+                      " WHERE id = ? AND state = 'running'")
+        .bind(1, stage)
+        .bind(2, progress)
+        .bind(3, job_id)
+        .run();
+  });
+}
+
+void Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
+                        bool has_lower) {
+  with([&](Connection& db) {
+    Transaction tx(db);
+    Statement(db,
+              std::string("INSERT INTO face_analyses (scan_id, analysis_json, has_upper, "
+                          "has_lower, created_at) VALUES (?, ?, ?, ?, ") +
+                  now(db) +
+                  ") ON CONFLICT (scan_id) DO UPDATE SET analysis_json = excluded.analysis_json, "
+                  "has_upper = excluded.has_upper, has_lower = excluded.has_lower, "
+                  "created_at = excluded.created_at")
+        .bind(1, scan_id)
+        .bind(2, analysis_json)
+        .bind(3, has_upper ? 1 : 0)
+        .bind(4, has_lower ? 1 : 0)
+        .run();
+    Statement(db, std::string("UPDATE jobs SET state = 'succeeded', stage = 'done', progress = 1, "
+                              "error = NULL, finished_at = ") +
+                      now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
+        .bind(1, job_id)
+        .run();
+    tx.commit();
+  });
+}
+
+void Store::failJob(Id job_id, const std::string& error) {
+  with([&](Connection& db) {
+    Statement(db, std::string("UPDATE jobs SET state = 'failed', error = ?, finished_at = ") +
+                      now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
+        .bind(1, error)
+        .bind(2, job_id)
+        .run();
+  });
+}
+
+void Store::markCancelled(Id job_id) {
+  with([&](Connection& db) {
+    Statement(db, std::string("UPDATE jobs SET state = 'cancelled', cancel_requested = 0, "
+                              "error = 'cancelled on request', finished_at = ") +
+                      now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
+        .bind(1, job_id)
+        .run();
+  });
+}
+
+void Store::requeueJob(Id job_id) {
+  with([&](Connection& db) {
+    Statement(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
+                              "updated_at = ") +
+                      now(db) + " WHERE id = ? AND state = 'running'")
+        .bind(1, job_id)
+        .run();
+  });
+}
+
+int Store::requeueRunningJobs() {
+  return with([&](Connection& db) {
+    Statement(db, std::string("UPDATE jobs SET state = CASE WHEN cancel_requested <> 0 THEN "
+                              "'cancelled' ELSE 'queued' END, stage = '', progress = 0, "
+                              "updated_at = ") +
+                      now(db) + " WHERE state = 'running'")
+        .run();
+    return db.changes();
+  });
+}
+
+JobChange Store::requestCancel(Id job_id) {
+  return with([&](Connection& db) {
+    Transaction tx(db);
+    Statement s(db, std::string("SELECT state FROM jobs WHERE id = ?") + lockRows(db, false));
+    s.bind(1, job_id);
+    if (!s.step()) return JobChange::NotFound;
+    const auto state = parseJobState(s.text(0));
+    if (state == JobState::Queued) {
+      Statement(db, std::string("UPDATE jobs SET state = 'cancelled', error = 'cancelled on "
+                                "request', finished_at = ") +
+                        now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
+          .bind(1, job_id)
+          .run();
+    } else if (state == JobState::Running) {
+      Statement(db, std::string("UPDATE jobs SET cancel_requested = 1, updated_at = ") + now(db) +
+                        " WHERE id = ?")
+          .bind(1, job_id)
+          .run();
+    } else {
+      return JobChange::WrongState;
+    }
+    tx.commit();
+    return JobChange::Done;
+  });
+}
+
+bool Store::cancelRequested(Id job_id) {
+  return with([&](Connection& db) {
+    Statement s(db, "SELECT cancel_requested FROM jobs WHERE id = ?");
+    s.bind(1, job_id);
+    return s.step() && s.integer(0) != 0;
+  });
+}
+
+JobChange Store::retryJob(Id job_id) {
+  return with([&](Connection& db) {
+    Transaction tx(db);
+    Statement s(db, std::string("SELECT state FROM jobs WHERE id = ?") + lockRows(db, false));
+    s.bind(1, job_id);
+    if (!s.step()) return JobChange::NotFound;
+    const auto state = parseJobState(s.text(0));
+    if (state != JobState::Failed && state != JobState::Cancelled) return JobChange::WrongState;
+    Statement(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
+                              "error = NULL, cancel_requested = 0, started_at = NULL, "
+                              "finished_at = NULL, updated_at = ") +
+                      now(db) + " WHERE id = ?")
+        .bind(1, job_id)
+        .run();
+    tx.commit();
+    return JobChange::Done;
+  });
+}
+
+}  // namespace towerscan::storage
