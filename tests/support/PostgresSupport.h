@@ -10,7 +10,15 @@
 
 #include <filesystem>
 #include <memory>
+#include <ostream>
 #include <string>
+
+namespace towerscan::storage {
+/// How gtest prints a backend parameter (and ctest names its tests).
+inline void PrintTo(Backend backend, std::ostream* out) {
+  *out << (backend == Backend::Postgres ? "postgres" : "sqlite");
+}
+}  // namespace towerscan::storage
 
 namespace towerscan::testing {
 
