@@ -42,8 +42,10 @@ target_sources(storage_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/Postgre
 towerscan_test_suite(service_tests service towerscan_service)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)
+set(e2e_tests_PROPERTIES ${TOWERSCAN_POSTGRES_TEST_PROPERTIES})
 towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_storage towerscan_httplib
                      nlohmann_json::nlohmann_json)
+target_sources(e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/PostgresSupport.cpp)
 add_test(NAME deploy_files COMMAND bash ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh $<TARGET_FILE:towerscan>)
 if(TOWERSCAN_SANITIZE)
   set_tests_properties(deploy_files PROPERTIES ENVIRONMENT TOWERSCAN_SANITIZED_BUILD=1)

@@ -1,6 +1,7 @@
 // `towerscan run-job`: internal, not in the help. The child process in which a worker of
 // `towerscan serve` runs its analysis jobs (see server/workers/JobProcess.h): it opens the
-// server's database itself (SQLite WAL serves both processes), reads job ids from stdin,
+// server's database itself (SQLite WAL serves both processes; PostgreSQL by the
+// TOWERSCAN_DATABASE_URL the server set), reads job ids from stdin,
 // runs each job to its end state and reports log lines and stage timings on its events
 // descriptor. It exits at the end of stdin, or after the job a SIGTERM stopped.
 
@@ -16,6 +17,7 @@
 #include <cerrno>
 #include <condition_variable>
 #include <csignal>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -109,7 +111,10 @@ int runJobCommand(const RunJobFlags& flags) {
   sigemptyset(&on_stop.sa_mask);
   ::sigaction(SIGTERM, &on_stop, nullptr);
   try {
-    storage::Store store(storage::DataDir(flags.data_dir).databasePath());
+    const char* url = std::getenv("TOWERSCAN_DATABASE_URL");
+    const std::unique_ptr<storage::Store> opened =
+        storage::openStore(url ? url : "", storage::DataDir(flags.data_dir).databasePath());
+    storage::Store& store = *opened;
     service::JobOptions options;
     options.data_dir = flags.data_dir;
     options.execution.threads = flags.threads;

@@ -16,6 +16,7 @@
 #include <pthread.h>
 #include <sys/socket.h>
 #include <csignal>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -116,6 +117,12 @@ int serve(const ServeFlags& flags) {
   // full disk, instead of killing the server.
   std::signal(SIGXFSZ, SIG_IGN);
 
+  // The analysis processes (run-job) open the same database; the URL may hold a password,
+  // so it reaches them through the environment, not their command line. Set before any
+  // thread starts.
+  if (!config.database_url.empty())
+    ::setenv("TOWERSCAN_DATABASE_URL", config.database_url.c_str(), 1);
+
   ServiceLog log(config.log_format == "json");
   try {
     // Nothing in the folder is touched before the lock and the port are ours: a second
@@ -156,7 +163,9 @@ int serve(const ServeFlags& flags) {
       log.warn("removed " + std::to_string(removed) +
                " incomplete upload(s) left by a previous run");
     }
-    storage::Store store(data.databasePath());
+    const std::unique_ptr<storage::Store> opened =
+        storage::openStore(config.database_url, data.databasePath());
+    storage::Store& store = *opened;
     if (const int rewritten = store.relativizeFilePaths()) {
       log.info("stored " + std::to_string(rewritten) +
                " scan file path(s) relative to the data folder");
@@ -214,7 +223,8 @@ int serve(const ServeFlags& flags) {
         config.bind.find(':') != std::string::npos ? "[" + config.bind + "]" : config.bind;
     std::cout << "towerscan: listening on http://" << host << ":" << port << std::endl;
     log.info("listening on http://" + host + ":" + std::to_string(port) + ", data in " +
-             data.root().string() + ", " + std::to_string(config.workers) + " worker(s) × " +
+             data.root().string() + (config.database_url.empty() ? "" : ", records in PostgreSQL") +
+             ", " + std::to_string(config.workers) + " worker(s) × " +
              std::to_string(config.threads_per_job) + " thread(s)");
     if (config.token.empty()) {
       log.warn(
@@ -257,6 +267,9 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--port", "port", "TCP port, 0 picks a free one (default 8080; TOWERSCAN_PORT)");
   add("--bind", "bind", "listening address (default 127.0.0.1; others need a token)");
   add("--data-dir", "data_dir", "database and scan files (default ./var)");
+  add("--database-url,--database", "database_url",
+      "postgresql://… keeps the records in PostgreSQL (TOWERSCAN_DATABASE_URL; default SQLite "
+      "in the data dir)");
   add("--workers", "workers", "jobs run at once (default one per two cores)");
   add("--threads-per-job", "threads_per_job", "engine threads per job (default cores / workers)");
   add("--token", "token", "bearer token clients must send (TOWERSCAN_TOKEN)");

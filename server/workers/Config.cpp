@@ -64,6 +64,7 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"port", "TCP port; 0 picks a free one"},
       {"bind", "listening address"},
       {"data_dir", "database and scan files"},
+      {"database_url", "PostgreSQL URL for the records (default SQLite in data_dir)"},
       {"workers", "jobs run at once"},
       {"threads_per_job", "engine threads per job"},
       {"token", "bearer token"},
@@ -162,6 +163,12 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   if (const auto* v = get("port")) config.port = parseInt("port", *v, 0, 65535);
   if (const auto* v = get("bind")) config.bind = *v;
   if (const auto* v = get("data_dir")) config.data_dir = *v;
+  if (const auto* v = get("database_url"); v && !v->empty()) {
+    if (!v->starts_with("postgresql://") && !v->starts_with("postgres://")) {
+      throw ConfigError("database_url: expected postgresql://user@host:port/database");
+    }
+    config.database_url = *v;
+  }
   if (const auto* v = get("workers")) config.workers = parseInt("workers", *v, 1, 256);
   config.threads_per_job = std::max(1, hardware / config.workers);
   if (const auto* v = get("threads_per_job")) {

@@ -23,6 +23,8 @@ struct ServeConfig {
   /// Listening address; anything but loopback needs a token.
   std::string bind = "127.0.0.1";
   std::filesystem::path data_dir = "./var";
+  /// A PostgreSQL URL (postgresql://…) for the records; empty: SQLite in data_dir.
+  std::string database_url;
   /// Jobs run at once; default one per two cores.
   int workers = 1;
   /// Threads each job's engine loops may use; default cores / workers.

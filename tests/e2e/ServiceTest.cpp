@@ -1,6 +1,7 @@
 // End-to-end tests of `towerscan serve`: the real process, real HTTP, a temporary data dir.
 
 #include "tests/e2e/ServerProcess.h"
+#include "tests/support/PostgresSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -78,12 +79,20 @@ void expectProblem(const json& problem, int status) {
   EXPECT_FALSE(problem.value("title", "").empty());
 }
 
-struct ServiceTest : ::testing::Test {
+// Each test against both backends: on PostgreSQL every server the test starts is given the
+// test's database through TOWERSCAN_DATABASE_URL (the environment its children inherit).
+struct ServiceTest : ::testing::TestWithParam<storage::Backend> {
   TempDir dir;
   std::filesystem::path data = dir / "var";
+  TestDatabase database{GetParam(), data / "towerscan.db"};
+
+  void SetUp() override {
+    if (!database.url().empty()) ::setenv("TOWERSCAN_DATABASE_URL", database.url().c_str(), 1);
+  }
+  void TearDown() override { ::unsetenv("TOWERSCAN_DATABASE_URL"); }
 };
 
-TEST_F(ServiceTest, UploadPollAnalyseCheckAndRestartKeepsEverything) {
+TEST_P(ServiceTest, UploadPollAnalyseCheckAndRestartKeepsEverything) {
   const Pair& p = pair();
   json check_doc;
   std::int64_t upper_scan = 0;
@@ -165,9 +174,11 @@ TEST_F(ServiceTest, UploadPollAnalyseCheckAndRestartKeepsEverything) {
     const json fetched = body(client.Get(check_doc["links"]["self"].get<std::string>()));
     EXPECT_EQ(fetched["pairs"], check_doc["pairs"]);
   }
+  // The records were where the backend keeps them.
+  EXPECT_EQ(std::filesystem::exists(data / "towerscan.db"), GetParam() == storage::Backend::Sqlite);
 }
 
-TEST_F(ServiceTest, KilledDuringAJobTheJobFinishesAfterRestart) {
+TEST_P(ServiceTest, KilledDuringAJobTheJobFinishesAfterRestart) {
   const Pair& p = pair();
   std::int64_t job_id = 0;
   bool killed_while_running = false;
@@ -197,7 +208,7 @@ TEST_F(ServiceTest, KilledDuringAJobTheJobFinishesAfterRestart) {
   EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
 }
 
-TEST_F(ServiceTest, IdempotentRetryReturnsTheFirstAnswer) {
+TEST_P(ServiceTest, IdempotentRetryReturnsTheFirstAnswer) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   std::string xyz;
@@ -216,7 +227,7 @@ TEST_F(ServiceTest, IdempotentRetryReturnsTheFirstAnswer) {
             1);
 }
 
-TEST_F(ServiceTest, BadUploadsGetProblemsOrAFailedJobAndTheServerStaysUp) {
+TEST_P(ServiceTest, BadUploadsGetProblemsOrAFailedJobAndTheServerStaysUp) {
   const Pair& p = pair();
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
@@ -264,7 +275,7 @@ TEST_F(ServiceTest, BadUploadsGetProblemsOrAFailedJobAndTheServerStaysUp) {
   EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
 }
 
-TEST_F(ServiceTest, WithoutTheTokenOnlyHealthAnswers) {
+TEST_P(ServiceTest, WithoutTheTokenOnlyHealthAnswers) {
   ServerProcess server(data, kToken);
   auto anonymous = server.anonymousClient();
   auto res = anonymous.Get("/api/v1/towers");
@@ -289,7 +300,7 @@ TEST_F(ServiceTest, WithoutTheTokenOnlyHealthAnswers) {
   EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
 }
 
-TEST_F(ServiceTest, HostileNamesAreStoredAsNamesAndTouchNoPath) {
+TEST_P(ServiceTest, HostileNamesAreStoredAsNamesAndTouchNoPath) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   const json a =
@@ -310,7 +321,7 @@ TEST_F(ServiceTest, HostileNamesAreStoredAsNamesAndTouchNoPath) {
   expectProblem(upload(client, "tower=%C3%28&segment=S&units=mm", "1 2 3\n", 400), 400);
 }
 
-TEST_F(ServiceTest, JobsPaginateCancelAndRetry) {
+TEST_P(ServiceTest, JobsPaginateCancelAndRetry) {
   // One worker and five scans: the last one is still queued when it is cancelled.
   const Pair& p = pair();
   ServerProcess server(data, kToken, {"--workers", "1"});
@@ -350,7 +361,7 @@ TEST_F(ServiceTest, JobsPaginateCancelAndRetry) {
   }
 }
 
-TEST_F(ServiceTest, SigtermMidJobExitsCleanlyAndTheJobFinishesAfterRestart) {
+TEST_P(ServiceTest, SigtermMidJobExitsCleanlyAndTheJobFinishesAfterRestart) {
   const Pair& p = pair();
   std::int64_t job_id = 0;
   {
@@ -378,7 +389,7 @@ TEST_F(ServiceTest, SigtermMidJobExitsCleanlyAndTheJobFinishesAfterRestart) {
   EXPECT_TRUE(done["state"] == "succeeded" || done["state"] == "failed") << done.dump();
 }
 
-TEST_F(ServiceTest, LimitsAnswer413And507AndReadinessFollowsTheDisk) {
+TEST_P(ServiceTest, LimitsAnswer413And507AndReadinessFollowsTheDisk) {
   {
     ServerProcess server(data, kToken, {"--max-upload-bytes", "100"});
     auto client = server.client();
@@ -399,7 +410,7 @@ TEST_F(ServiceTest, LimitsAnswer413And507AndReadinessFollowsTheDisk) {
   EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
 }
 
-TEST_F(ServiceTest, KilledMidUploadLeavesNoPartialFileAndNoScan) {
+TEST_P(ServiceTest, KilledMidUploadLeavesNoPartialFileAndNoScan) {
   {
     ServerProcess server(data, kToken);
     std::atomic<bool> release{false};
@@ -442,7 +453,7 @@ TEST_F(ServiceTest, KilledMidUploadLeavesNoPartialFileAndNoScan) {
   EXPECT_TRUE(body(client.Get("/api/v1/towers"))["towers"].empty());
 }
 
-TEST_F(ServiceTest, UploadsBeyondTheConcurrencyLimitAnswer503WithRetryAfter) {
+TEST_P(ServiceTest, UploadsBeyondTheConcurrencyLimitAnswer503WithRetryAfter) {
   ServerProcess server(data, kToken, {"--max-concurrent-uploads", "1"});
   std::atomic<bool> release{false};
   std::thread slow([&] {
@@ -474,6 +485,8 @@ TEST_F(ServiceTest, UploadsBeyondTheConcurrencyLimitAnswer503WithRetryAfter) {
   EXPECT_EQ(busy->get_header_value("Retry-After"), "5");
   EXPECT_TRUE(server.alive());
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, ServiceTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing
