@@ -30,6 +30,7 @@ RUN apt-get update -qq \
        libopencv-core406 \
        libopencv-imgproc406 \
        libpcl-io1.13 \
+       libpq5 \
        libspdlog1.10 \
        libsqlite3-0 \
        libssl3 \

@@ -9,6 +9,9 @@ packages=(
   libcgal-dev libgmp-dev libmpfr-dev
   libcpp-httplib-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libsqlite3-dev sqlite3 libssl-dev
+  # PostgreSQL: libpq for --database postgresql://…, and the server the tests start
+  # (tests/support/postgres.sh: initdb and pg_ctl in a temporary folder).
+  libpq-dev postgresql-15
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 
