@@ -172,10 +172,6 @@ Store::Store(Connector connect) : connect_(std::move(connect)) {
   with([](Connection& db) { return db.migrate(); });
 }
 
-Backend Store::backend() {
-  return with([](Connection& db) { return db.backend(); });
-}
-
 Store::~Store() = default;
 
 namespace {

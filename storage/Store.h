@@ -195,8 +195,6 @@ class Store {
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
-  [[nodiscard]] Backend backend();
-
   /// Runs `fn(Connection&)` on a pooled connection.
   template <typename Fn>
   auto with(Fn&& fn) {
