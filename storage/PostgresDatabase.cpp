@@ -136,6 +136,8 @@ class PostgresCursor final : public Cursor {
         PQexecPrepared(db_.handle(), name_.c_str(), static_cast<int>(values_.size()),
                        pointers.data(), lengths.data(), formats_.data(), 0));
     check(db_.handle(), result_->get, "step");
+    // As sqlite3_changes: the rows of the last INSERT, UPDATE or DELETE, not of a SELECT.
+    if (std::string_view(PQcmdStatus(result_->get)).starts_with("SELECT")) return;
     const char* changed = PQcmdTuples(result_->get);
     db_.setChanges(changed && *changed ? std::stoi(changed) : 0);
   }
