@@ -2,6 +2,7 @@
 // Store.cpp (which is near the size limit). Each selects one page of ids with its filters
 // bound, then reads the rows by id through the single-row getters, so each row type keeps
 // its one mapping in Store.cpp.
+#include "storage/Dialect.h"
 #include "storage/Store.h"
 #include "storage/StoreSql.h"
 
@@ -29,7 +30,7 @@ std::vector<Id> ids(Statement& s) {
 }  // namespace
 
 std::vector<ScanRow> Store::scansPage(const ScanFilter& filter, Id after, std::int64_t limit) {
-  const std::vector<Id> page = with([&](Database& db) {
+  const std::vector<Id> page = with([&](Connection& db) {
     Statement s(db,
                 "SELECT s.id FROM scans s JOIN segments g ON g.id = s.segment_id "
                 "JOIN towers t ON t.id = g.tower_id "
@@ -52,7 +53,7 @@ std::vector<ScanRow> Store::scansPage(const ScanFilter& filter, Id after, std::i
 
 std::vector<JobRow> Store::jobsPage(std::optional<JobState> state, std::optional<Id> scan_id,
                                     Id after, std::int64_t limit) {
-  const std::vector<Id> page = with([&](Database& db) {
+  const std::vector<Id> page = with([&](Connection& db) {
     Statement s(db,
                 "SELECT id FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) "
                 "AND (?3 IS NULL OR scan_id = ?3) ORDER BY id LIMIT ?4");
@@ -67,7 +68,7 @@ std::vector<JobRow> Store::jobsPage(std::optional<JobState> state, std::optional
 }
 
 std::int64_t Store::countJobs(std::optional<JobState> state, std::optional<Id> scan_id) {
-  return with([&](Database& db) {
+  return with([&](Connection& db) {
     Statement s(db,
                 "SELECT COUNT(*) FROM jobs WHERE (?1 IS NULL OR state = ?1) "
                 "AND (?2 IS NULL OR scan_id = ?2)");
@@ -78,7 +79,7 @@ std::int64_t Store::countJobs(std::optional<JobState> state, std::optional<Id> s
 }
 
 std::vector<CheckRow> Store::checksPage(const CheckFilter& filter, Id after, std::int64_t limit) {
-  const std::vector<Id> page = with([&](Database& db) {
+  const std::vector<Id> page = with([&](Connection& db) {
     Statement s(db,
                 "SELECT c.id FROM assembly_checks c "
                 "JOIN scans su ON su.id = c.upper_scan JOIN segments gu ON gu.id = su.segment_id "
@@ -90,7 +91,9 @@ std::vector<CheckRow> Store::checksPage(const CheckFilter& filter, Id after, std
                 "AND (?5 IS NULL OR c.state = ?5) AND (?6 IS NULL OR " +
                     std::string(kCheckCurrentSql) +
                     " = ?6) "
-                    "AND (?7 IS NULL OR json_extract(c.report_json, '$.within_tolerance') = ?7) "
+                    "AND (?7 IS NULL OR " +
+                    jsonBoolean(db, "c.report_json", "within_tolerance") +
+                    " = ?7) "
                     "ORDER BY c.id LIMIT ?8");
     s.bind(1, after).bind(2, filter.tower).bind(3, filter.segment).bind(4, filter.scan_id);
     s.bind(5, nameOf(filter.state, checkStateName))

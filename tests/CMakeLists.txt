@@ -22,24 +22,42 @@ function(towerscan_test_suite name folder)
                        ${TOWERSCAN_SUITE_PROPERTIES_${name}})
 endfunction()
 
+# One real PostgreSQL for the whole ctest run (tests/support/postgres.sh), shared by the
+# suites that test both backends; each test makes a database of its own on it.
+set(TOWERSCAN_TEST_POSTGRES_FILE ${CMAKE_BINARY_DIR}/postgres-test.url)
+add_test(NAME postgres_start COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh start
+                                     ${TOWERSCAN_TEST_POSTGRES_FILE})
+add_test(NAME postgres_stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh stop
+                                    ${TOWERSCAN_TEST_POSTGRES_FILE})
+set_tests_properties(postgres_start PROPERTIES FIXTURES_SETUP postgres)
+set_tests_properties(postgres_stop PROPERTIES FIXTURES_CLEANUP postgres)
+set(TOWERSCAN_POSTGRES_TEST_PROPERTIES
+    FIXTURES_REQUIRED postgres ENVIRONMENT TOWERSCAN_TEST_POSTGRES=${TOWERSCAN_TEST_POSTGRES_FILE})
+set(TOWERSCAN_SUITE_PROPERTIES_storage_tests ${TOWERSCAN_POSTGRES_TEST_PROPERTIES})
+
 towerscan_test_suite(engine_tests engine towerscan_engine)
 # Counting operator new/delete for the memory tests (tests/engine/pipeline/AnalyzeMemoryTest).
 target_sources(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/HeapCounter.cpp)
 towerscan_test_suite(storage_tests storage towerscan_storage)
+target_sources(storage_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/PostgresSupport.cpp)
 towerscan_test_suite(service_tests service towerscan_service)
 towerscan_test_suite(api_tests api towerscan_api)
 towerscan_test_suite(server_tests server towerscan_server)
 # Every response the e2e tests receive is logged (tests/e2e/ServerProcess.cpp) and then
 # validated against openapi.yaml: the log is cleared first, the e2e tests fill it, and
-# openapi_responses reads it after all of them.
+# openapi_responses reads it after all of them. The e2e tests take the shared PostgreSQL too;
+# the clear is a setup of that fixture as well, because a gtest suite's properties can name
+# only one fixture it requires.
 set(TOWERSCAN_RESPONSE_LOG_DIR ${CMAKE_BINARY_DIR}/e2e-responses)
-set(TOWERSCAN_SUITE_PROPERTIES_e2e_tests FIXTURES_REQUIRED e2e_log FIXTURES_SETUP e2e_responses)
+set(TOWERSCAN_SUITE_PROPERTIES_e2e_tests ${TOWERSCAN_POSTGRES_TEST_PROPERTIES}
+    FIXTURES_SETUP e2e_responses)
 towerscan_test_suite(e2e_tests e2e towerscan_engine towerscan_storage towerscan_httplib
                      nlohmann_json::nlohmann_json)
+target_sources(e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/PostgresSupport.cpp)
 target_compile_definitions(e2e_tests PRIVATE TOWERSCAN_RESPONSE_LOG_DIR="${TOWERSCAN_RESPONSE_LOG_DIR}")
 add_test(NAME openapi_responses_clear
          COMMAND ${CMAKE_COMMAND} -E rm -rf ${TOWERSCAN_RESPONSE_LOG_DIR})
-set_tests_properties(openapi_responses_clear PROPERTIES FIXTURES_SETUP e2e_log)
+set_tests_properties(openapi_responses_clear PROPERTIES FIXTURES_SETUP "postgres")
 # openapi.yaml linted by @redocly/cli at zero warnings, and every logged response validated
 # against it (tests/openapi/run.sh; the npm packages from the committed lock).
 add_test(NAME openapi_lint
