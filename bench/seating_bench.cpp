@@ -13,7 +13,6 @@
 #include "engine/core/CloudMotion.h"
 #include "engine/core/Error.h"
 #include "engine/core/Statistics.h"
-#include "engine/core/Stopwatch.h"
 #include "engine/pipeline/Analyze.h"
 #include "engine/synth/SegmentSynth.h"
 #include "tests/engine/assembly/SynthTruth.h"
@@ -22,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
@@ -29,6 +29,13 @@
 namespace {
 
 using namespace towerscan::engine;
+
+/// Process CPU time (every thread), ms: the machine is shared, so wall time is noisy.
+double cpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 /// Least-squares quadratic (1, x, y, xy, x², y²) through the truth cells' gaps, N's truth plan
 /// frame: the gap field of planes, warps (bilinear) and a small twist is such a quadratic, so
@@ -188,26 +195,40 @@ int main(int argc, char** argv) {
   }
   std::printf("seating_bench: %zu points per scan, seed %llu, %d threads\n", points,
               static_cast<unsigned long long>(seed), threads);
-  std::printf("%-9s %5s %9s %9s %7s %7s %9s %9s %9s %8s %8s\n", "scenario", "turn", "dinpl_mm",
-              "gap_mm", "hinted", "blind", "lean_mrad", "perp_N", "perp_N1", "seat_ms", "share");
+  std::printf("%-9s %5s %9s %9s %7s %13s %9s %9s %9s %8s %8s\n", "scenario", "turn", "dinpl_mm",
+              "gap_mm", "hinted", "blind/margin", "lean_mrad", "perp_N", "perp_N1", "seat_ms",
+              "cpu share");
   double worst_in_plane = 0.0;
   double worst_share = 0.0;
   bool all_right = true;
+  bool blind_ok = true;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> yaw(-20.0, 20.0);
   std::uniform_real_distribution<double> tilt(0.0, 2.0);
   std::uniform_real_distribution<double> km(-5e6, 5e6);
-  for (const bool chamfered : {false, true}) {
+  // Without hints the symmetric sections must come out ambiguous, the others right.
+  struct Scenario {
+    const char* name;
+    bool chamfered;
+    double wall_offset_mm;
+    bool square;
+  };
+  for (const Scenario& sc :
+       {Scenario{"sharp", false, 0.0, false}, Scenario{"chamfer", true, 0.0, false},
+        Scenario{"wall+300", false, 300.0, false}, Scenario{"chamf+300", true, 300.0, false},
+        Scenario{"square", false, 0.0, true}, Scenario{"square+300", false, 300.0, true}}) {
     SynthParams synth;
     synth.points = points;
     synth.seed = seed;
-    if (chamfered) synth = chamferedTurnedTiltedOffset(synth);
+    if (sc.chamfered) synth = chamferedTurnedTiltedOffset(synth);
+    synth.chamber_wall_offset_mm = sc.wall_offset_mm;
+    if (sc.square) synth.length_mm = synth.width_mm;
     const SynthPair pair = synthesizePair(synth);
-    const Stopwatch upper_watch;
+    const double upper_cpu = cpuMs();
     const ScanAnalysis upper = analyzeScan(pair.upper.cloud, params, run);
-    const double upper_ms = upper_watch.elapsedMs();
+    const double upper_ms = cpuMs() - upper_cpu;
     if (!upper.upper) {
-      std::printf("%s: N's upper face not found\n", chamfered ? "chamfer" : "sharp");
+      std::printf("%s: N's upper face not found\n", sc.name);
       return 1;
     }
     const auto expected = fixture::truthResiduals(pair, 100000, 1e-7);
@@ -218,9 +239,10 @@ int main(int argc, char** argv) {
       motion.rotate(
           Eigen::AngleAxisd(tilt(rng) * M_PI / 180.0, Eigen::Vector3d(1.0, 0.3, 0.0).normalized()));
       motion.pretranslate(Eigen::Vector3d(km(rng), km(rng), 0.01 * km(rng)));
-      const Stopwatch lower_watch;
-      const ScanAnalysis lower = analyzeScan(moved(pair.lower.cloud, motion), params, run);
-      const double lower_ms = lower_watch.elapsedMs();
+      const Cloud moved_lower = moved(pair.lower.cloud, motion);
+      const double lower_cpu = cpuMs();
+      const ScanAnalysis lower = analyzeScan(moved_lower, params, run);
+      const double lower_ms = cpuMs() - lower_cpu;
       if (!lower.lower) {
         std::printf("turn %.0f: N+1's lower face not found\n", turn);
         return 1;
@@ -228,9 +250,9 @@ int main(int argc, char** argv) {
       AssemblyContext hints;
       hints.upper_design_x = design_x;
       hints.lower_design_x = Eigen::Vector3d(motion.linear() * design_x);
-      const Stopwatch seat_watch;
+      const double seat_cpu = cpuMs();
       const AssemblyReport report = checkAssembly(*upper.upper, *lower.lower, {}, hints);
-      const double seat_ms = seat_watch.elapsedMs();
+      const double seat_ms = cpuMs() - seat_cpu;
       const AssemblyReport blind = checkAssembly(*upper.upper, *lower.lower, {});
       double d_in_plane = 0.0;
       double d_gap = 0.0;
@@ -253,12 +275,13 @@ int main(int argc, char** argv) {
       const double share = seat_ms / (upper_ms + lower_ms + seat_ms);
       worst_in_plane = std::max(worst_in_plane, d_in_plane);
       worst_share = std::max(worst_share, share);
-      const char* blind_text = blind.placement.orientation.ambiguous ? "ambig"
-                               : blind_right                         ? "right"
-                                                                     : "WRONG";
-      std::printf("%-9s %5.0f %9.3f %9.3f %7s %7s %9.4f %9.4f %9.4f %8.1f %7.2f%%\n",
-                  chamfered ? "chamfer" : "sharp", turn, d_in_plane, d_gap,
-                  right ? "right" : "WRONG", blind_text, lean,
+      const bool ambiguous = blind.placement.orientation.ambiguous;
+      const char* blind_text = ambiguous ? "ambig" : blind_right ? "right" : "WRONG";
+      const bool symmetric = sc.wall_offset_mm == 0.0;
+      blind_ok = blind_ok && (symmetric ? ambiguous : (!ambiguous && blind_right));
+      std::printf("%-10s %4.0f %9.3f %9.3f %7s %6s/%6.1f %9.4f %9.4f %9.4f %8.1f %7.2f%%\n",
+                  sc.name, turn, d_in_plane, d_gap, right ? "right" : "WRONG", blind_text,
+                  blind.placement.orientation.margin, lean,
                   report.joint.upper.perpendicularity_mrad,
                   report.joint.lower.perpendicularity_mrad, seat_ms, 100.0 * share);
       std::printf(
@@ -270,9 +293,10 @@ int main(int argc, char** argv) {
     }
   }
   std::printf(
-      "worst: in-plane %.3f mm from truth (target 0.5), seating %.2f%% of a check (target 10%%), "
-      "correspondence with hints %s\n",
-      worst_in_plane, 100.0 * worst_share, all_right ? "right on every pair" : "WRONG");
+      "worst: in-plane %.3f mm from truth (target 0.5), seating %.2f%% of a check's CPU time "
+      "(target 10%%), correspondence with hints %s, without hints %s\n",
+      worst_in_plane, 100.0 * worst_share, all_right ? "right on every pair" : "WRONG",
+      blind_ok ? "right on every asymmetric pair, ambiguous on every symmetric one" : "MISSED");
   truthCases(points, dense_points, seed, params, run);
   return 0;
 }

@@ -151,14 +151,16 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
           "assembly: a face has no height grid (an analysis from before grids were kept): N+1 "
           "is set plane on plane, with no contact or gap map");
     } else {
-      // Only cells known to better than a third of the contact gap carry N+1: the hull of
-      // noisy means rests on their noise peaks, lifting N+1 by a few sigma.
+      // Only cells known to better than a third of the contact gap carry N+1, each at
+      // d − k·u (JointParams::support_sigmas): the hull of noisy means rests on their noise
+      // peaks, lifting N+1 by a few sigma.
       std::vector<Eigen::Vector3d> certain;
       std::vector<Eigen::Vector3d> usable;
       for (const CombinedCell& c : combinedField(upper_of_n, base_seat, lower_of_next, next_seat,
-                                                 next_to_base, params.joint.min_cell_points)) {
+                                                 next_to_base, params.joint)) {
         if (!c.enough_points) continue;
-        usable.emplace_back(c.seat_mm.x(), c.seat_mm.y(), c.d_mm);
+        usable.emplace_back(c.seat_mm.x(), c.seat_mm.y(),
+                            c.d_mm - params.joint.support_sigmas * c.uncertainty_mm);
         if (c.uncertainty_mm <= params.joint.contact_gap_mm / 3.0) certain.push_back(usable.back());
       }
       // N+1's weight acts through its section's centre: its placed corners' centroid.

@@ -20,10 +20,21 @@ double percentile(std::vector<double> v, double share) {
 
 }  // namespace
 
+std::size_t cellPointFloor(const HeightGrid& grid, const JointParams& params) {
+  std::vector<double> counts;
+  for (const HeightCell& cell : grid.cells)
+    if (cell.count >= params.min_cell_points) counts.push_back(cell.count);
+  if (counts.empty()) return params.min_cell_points;
+  const double floor = std::ceil(params.min_cell_share * percentile(counts, 0.5));
+  return std::max(params.min_cell_points, static_cast<std::size_t>(floor));
+}
+
 std::vector<CombinedCell> combinedField(const FaceAnalysis& base, const SeatFrame& base_seat,
                                         const FaceAnalysis& next, const SeatFrame& next_seat,
                                         const Eigen::Isometry3d& next_to_base,
-                                        std::size_t min_cell_points) {
+                                        const JointParams& params) {
+  const std::size_t base_floor = cellPointFloor(base.height_grid, params);
+  const std::size_t next_floor = cellPointFloor(next.height_grid, params);
   std::vector<CombinedCell> out;
   const Eigen::Isometry3d base_to_next = next_to_base.inverse();
   const auto& cells = base.height_grid.cells;
@@ -40,18 +51,19 @@ std::vector<CombinedCell> combinedField(const FaceAnalysis& base, const SeatFram
     // below its plane is −h.
     c.d_mm = cell.mean_mm - other->mean_mm;
     c.uncertainty_mm = std::hypot(cell.uncertaintyMm(), other->uncertaintyMm());
-    c.enough_points = cell.count >= min_cell_points && other->count >= min_cell_points;
+    c.enough_points = cell.count >= base_floor && other->count >= next_floor;
     out.push_back(c);
   }
   return out;
 }
 
-FaceQuality faceQuality(const FaceAnalysis& face, std::size_t min_cell_points) {
+FaceQuality faceQuality(const FaceAnalysis& face, const JointParams& params) {
   FaceQuality q;
   std::vector<Eigen::Vector3d> pts;
   std::vector<double> uncertainty;
+  const std::size_t floor = cellPointFloor(face.height_grid, params);
   for (const HeightCell& cell : face.height_grid.cells) {
-    if (cell.count < min_cell_points) continue;
+    if (cell.count < floor) continue;
     const Eigen::Vector2d c = cell.centroid_mm;
     pts.emplace_back(c.x(), c.y(), cell.mean_mm);
     uncertainty.push_back(cell.uncertaintyMm());
@@ -88,8 +100,8 @@ JointGeometry jointGeometry(const FaceAnalysis& base, const SeatFrame& base_seat
                             const FaceAnalysis& next, const SeatFrame& next_seat,
                             const Eigen::Isometry3d& next_to_base, const JointParams& params) {
   JointGeometry joint;
-  joint.upper = faceQuality(base, params.min_cell_points);
-  joint.lower = faceQuality(next, params.min_cell_points);
+  joint.upper = faceQuality(base, params);
+  joint.lower = faceQuality(next, params);
   joint.contact_gap_mm = params.contact_gap_mm;
   const Eigen::Vector3d m = next_to_base.linear().col(2);
   joint.wedge_mrad = std::atan2(m.head<2>().norm(), m.z()) * 1e3;
@@ -100,7 +112,7 @@ JointGeometry jointGeometry(const FaceAnalysis& base, const SeatFrame& base_seat
   };
   bool first = true;
   for (const CombinedCell& c :
-       combinedField(base, base_seat, next, next_seat, next_to_base, params.min_cell_points)) {
+       combinedField(base, base_seat, next, next_seat, next_to_base, params)) {
     const HeightCell& cell = base.height_grid.cells[c.base_cell];
     GapCell g;
     g.ix = cell.ix;

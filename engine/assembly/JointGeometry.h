@@ -20,11 +20,21 @@ struct JointParams {
   double contact_gap_mm = 0.5;
   /// Cells with fewer points (in either face) count for neither the contact nor flatness.
   std::size_t min_cell_points = 3;
+  /// Nor do cells holding fewer than this share of their face's median cell count: a rim
+  /// sliver of steel. Range noise runs along the beam, so it moves a point in plan and in
+  /// height together; across the cell's inner border the sliver gains the points moved
+  /// toward the station and loses those moved away, a bias of about σ_v·σ_h / (steel width)
+  /// that std/√n does not show (0.1–0.5 mm on slivers of a few mm, measured).
+  double min_cell_share = 0.25;
+  /// N+1 rests on the hull of d − k·u (u: a cell's 1-sigma uncertainty): the hull of the
+  /// means alone rests on the largest noise peak of hundreds of cells (about 3u above the
+  /// truth), lifting N+1 and turning it; k = 3 takes that peak back out.
+  double support_sigmas = 3.0;
 };
 
 /// One face on its own, from its height grid and plane.
 struct FaceQuality {
-  /// Cells with at least min_cell_points points.
+  /// Cells with at least cellPointFloor points.
   std::size_t cells = 0;
   /// RMS and 1st-to-99th-percentile span of the cell means about their least-squares plane.
   double flatness_rms_mm = 0.0;
@@ -76,11 +86,16 @@ struct CombinedCell {
   double uncertainty_mm = 0.0;
   bool enough_points = false;
 };
+/// enough_points: both cells hold at least cellPointFloor of their face.
 [[nodiscard]] std::vector<CombinedCell> combinedField(
     const FaceAnalysis& base, const SeatFrame& base_seat, const FaceAnalysis& next,
-    const SeatFrame& next_seat, const Eigen::Isometry3d& next_to_base, std::size_t min_cell_points);
+    const SeatFrame& next_seat, const Eigen::Isometry3d& next_to_base, const JointParams& params);
 
-[[nodiscard]] FaceQuality faceQuality(const FaceAnalysis& face, std::size_t min_cell_points);
+/// The fewest points a cell of `grid` needs to count: min_cell_points, or min_cell_share of
+/// the median count of the cells holding min_cell_points, whichever is more.
+[[nodiscard]] std::size_t cellPointFloor(const HeightGrid& grid, const JointParams& params);
+
+[[nodiscard]] FaceQuality faceQuality(const FaceAnalysis& face, const JointParams& params);
 
 /// The joint after placement `next_to_base` (N+1's seat coordinates to N's).
 [[nodiscard]] JointGeometry jointGeometry(const FaceAnalysis& base, const SeatFrame& base_seat,

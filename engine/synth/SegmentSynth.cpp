@@ -144,6 +144,10 @@ void validate(const SynthParams& p) {
   require(p.cells == 1 ||
               (p.chamber_wall_mm > 0.0 && p.chamber_wall_mm < p.length_mm / (4.0 * p.cells)),
           "chamber_wall_mm must be positive and small against a cell");
+  require(std::isfinite(p.chamber_wall_offset_mm) &&
+              (p.cells == 1 ? p.chamber_wall_offset_mm == 0.0
+                            : std::abs(p.chamber_wall_offset_mm) <= p.length_mm / (4.0 * p.cells)),
+          "chamber_wall_offset_mm must be within ±length/(4 × cells), and 0 with one cell");
   require(p.rib_depth_mm >= 0.0 && p.rib_depth_mm < p.width_mm / 8.0,
           "rib_depth_mm must be in [0, width/8)");
   require(p.rib_depth_mm == 0.0 ||

@@ -47,6 +47,10 @@ struct SynthParams {
   int cells = 3;
   /// Thickness of the inner chamber walls, mm.
   double chamber_wall_mm = 40.0;
+  /// The chamber walls moved this far along design +x from their even spacing, mm. 0 keeps
+  /// the section symmetric under a half turn (only hints can tell its ends apart); any other
+  /// value gives the correspondence a feature to find (issue 13).
+  double chamber_wall_offset_mm = 0.0;
   /// Stiffener ribs on the inside of the outer plates: depth, thickness and spacing, mm.
   double rib_depth_mm = 200.0;
   double rib_thickness_mm = 24.0;

@@ -53,8 +53,10 @@ Section buildSection(const std::array<Vec2, 4>& quad, const SynthParams& p) {
   const Vec2 top_dir = s.inner[(top + 1) % n] - s.inner[top];
   for (int j = 1; j < p.cells; ++j) {
     const double f = static_cast<double>(j) / p.cells;
-    const Vec2 b = quad[0] + f * (quad[1] - quad[0]);
-    const Vec2 t = quad[3] + f * (quad[2] - quad[3]);
+    const double fb = f + p.chamber_wall_offset_mm / (quad[1] - quad[0]).norm();
+    const double ft = f + p.chamber_wall_offset_mm / (quad[2] - quad[3]).norm();
+    const Vec2 b = quad[0] + fb * (quad[1] - quad[0]);
+    const Vec2 t = quad[3] + ft * (quad[2] - quad[3]);
     const Vec2 d = (t - b).normalized();
     const Vec2 normal(d.y(), -d.x());  // towards the next cell (+x)
     const Vec2 left = b - 0.5 * p.chamber_wall_mm * normal;
