@@ -5,10 +5,14 @@
 // exhaustive search) and the corner correspondence (with the design x hints and without);
 // the lean, each face's perpendicularity, the contact and flatness as measured (their truths
 // come with the synthetic generator's seated truth); and the cost of seating against the two
-// analyses. Then the truth cases (SynthPair::seated): both scans in frames of their own
-// (ownFrames), a 0.5 mrad tilt injected on N's upper face, with a warp and a twist, and one
+// analyses (CPU time). The sections: the synthetic one (symmetric under a half turn), sharp and
+// chamfered, the same with its chamber walls 300 mm off centre, and a square one (8.4 m) with
+// and without the offset; without hints the symmetric ones must be reported ambiguous and the
+// others come out right. Then the truth cases (SynthPair::seated): both scans in frames of their
+// own (ownFrames), a 0.5 mrad tilt injected on N's upper face, with a warp and a twist, and one
 // pair with dense faces; lean, perpendicularity, gap-map cells and contact ratio against truth.
-// Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2] [DENSE_POINTS=4000000] [truth-only]
+// Usage: seating_bench [POINTS=1000000] [SEED=1] [THREADS=2] [DENSE_POINTS=4000000]
+//        [truth-only | SCENARIO] (one scenario of the first table, e.g. square+300, alone)
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/CloudMotion.h"
 #include "engine/core/Error.h"
@@ -67,6 +71,45 @@ GapField fitGapField(const SeatedTruth& truth) {
   field.fit_rms_mm =
       std::sqrt(ss / static_cast<double>(std::max<std::size_t>(1, truth.cells.size())));
   return field;
+}
+
+std::size_t nearest(const std::array<Eigen::Vector3d, 4>& corners, const Eigen::Vector3d& at) {
+  std::size_t best = 0;
+  for (std::size_t t = 1; t < 4; ++t)
+    if ((corners[t] - at).norm() < (corners[best] - at).norm()) best = t;
+  return best;
+}
+
+/// The stacked pair's truth, by where the corners are rather than by their names (a square
+/// face names its corners from whichever side measures longer): for each of N's analysed
+/// corners, N+1's truth corner on it and the seated in-plane residual there, along the
+/// analysed face's plan x and y (2-D least squares of the truth corners, exhaustive turn).
+struct StackTruth {
+  std::array<Eigen::Vector3d, 4> partner{};
+  std::array<Eigen::Vector2d, 4> in_plane{};
+};
+
+StackTruth stackTruth(const SynthPair& pair, const FaceAnalysis& upper) {
+  const FaceFrame& f = pair.upper.face.frame;
+  std::array<Eigen::Vector2d, 4> base;
+  std::array<Eigen::Vector2d, 4> next;
+  std::array<Eigen::Vector3d, 4> next_scan;
+  for (std::size_t t = 0; t < 4; ++t) {
+    next_scan[t] =
+        pair.lower.face
+            .corners_mm[nearest(pair.lower.face.corners_mm, pair.upper.face.corners_mm[t])];
+    base[t] = f.toPlan(pair.upper.face.corners_mm[t]);
+    next[t] = f.toPlan(next_scan[t]);
+  }
+  const auto residuals = fixture::leastSquaresResiduals(next, base, 100000, 1e-7);
+  StackTruth out;
+  for (std::size_t j = 0; j < 4; ++j) {
+    const std::size_t t = nearest(pair.upper.face.corners_mm, upper.corners[j].position_mm);
+    out.partner[j] = next_scan[t];
+    const Eigen::Vector3d r = residuals[t].x() * f.x_axis + residuals[t].y() * f.y_axis;
+    out.in_plane[j] = {r.dot(upper.frame.x_axis), r.dot(upper.frame.y_axis)};
+  }
+  return out;
 }
 
 struct TruthCase {
@@ -131,9 +174,9 @@ bool truthCase(const TruthCase& c, const AnalysisParams& params, const Execution
   std::printf(
       "             lean at top |d| %.3f mm (height %.0f mm); truth gap field fit rms %.4f mm over "
       "%zu cells; "
-      "truth gaps %.3f..%.3f mm\n",
+      "truth gaps %.3f..%.3f mm; truth rest margin %.0f mm%s\n",
       lean_top, report.placement.lean_height_mm, field.fit_rms_mm, truth.cells.size(),
-      truth.min_gap_mm, truth.max_gap_mm);
+      truth.min_gap_mm, truth.max_gap_mm, truth.rest_margin_mm, truth.rocking ? " (rocking)" : "");
   return ok;
 }
 
@@ -189,7 +232,8 @@ int main(int argc, char** argv) {
 
   const AnalysisParams params;
   const Execution run{.threads = threads};
-  if (argc > 5 && std::string(argv[5]) == "truth-only") {
+  const std::string only = argc > 5 ? argv[5] : "";
+  if (only == "truth-only") {
     truthCases(points, dense_points, seed, params, run);
     return 0;
   }
@@ -217,6 +261,15 @@ int main(int argc, char** argv) {
        {Scenario{"sharp", false, 0.0, false}, Scenario{"chamfer", true, 0.0, false},
         Scenario{"wall+300", false, 300.0, false}, Scenario{"chamf+300", true, 300.0, false},
         Scenario{"square", false, 0.0, true}, Scenario{"square+300", false, 300.0, true}}) {
+    if (!only.empty() && only != sc.name) {
+      // The same motions for the scenarios run as without the filter.
+      for (int draw = 0; draw < 4; ++draw) {
+        (void)yaw(rng);
+        (void)tilt(rng);
+        for (int k = 0; k < 3; ++k) (void)km(rng);
+      }
+      continue;
+    }
     SynthParams synth;
     synth.points = points;
     synth.seed = seed;
@@ -231,7 +284,7 @@ int main(int argc, char** argv) {
       std::printf("%s: N's upper face not found\n", sc.name);
       return 1;
     }
-    const auto expected = fixture::truthResiduals(pair, 100000, 1e-7);
+    const StackTruth expected = stackTruth(pair, *upper.upper);
     const Eigen::Vector3d design_x = pair.design_to_scan.linear() * Eigen::Vector3d::UnitX();
     for (const double turn : {0.0, 90.0, 180.0, 270.0}) {
       Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
@@ -260,15 +313,15 @@ int main(int argc, char** argv) {
       bool blind_right = true;
       for (std::size_t j = 0; j < 4; ++j) {
         const auto& p = report.pairs[j];
-        d_in_plane = std::max(d_in_plane, (p.in_plane_xy_mm - expected[j]).norm());
+        d_in_plane = std::max(d_in_plane, (p.in_plane_xy_mm - expected.in_plane[j]).norm());
         d_gap = std::max(d_gap, std::abs(p.gap_mm));
         const auto corner_back = [&](const CornerPair& q) {
           return motion.inverse() *
                  lower.lower->corners[static_cast<std::size_t>(q.lower_corner)].position_mm;
         };
-        right = right && (corner_back(p) - pair.lower.face.corners_mm[j]).norm() < 100.0;
-        blind_right = blind_right &&
-                      (corner_back(blind.pairs[j]) - pair.lower.face.corners_mm[j]).norm() < 100.0;
+        right = right && (corner_back(p) - expected.partner[j]).norm() < 100.0;
+        blind_right =
+            blind_right && (corner_back(blind.pairs[j]) - expected.partner[j]).norm() < 100.0;
       }
       all_right = all_right && right;
       const double lean = report.placement.lean_mrad;
@@ -297,6 +350,6 @@ int main(int argc, char** argv) {
       "(target 10%%), correspondence with hints %s, without hints %s\n",
       worst_in_plane, 100.0 * worst_share, all_right ? "right on every pair" : "WRONG",
       blind_ok ? "right on every asymmetric pair, ambiguous on every symmetric one" : "MISSED");
-  truthCases(points, dense_points, seed, params, run);
+  if (only.empty()) truthCases(points, dense_points, seed, params, run);
   return 0;
 }

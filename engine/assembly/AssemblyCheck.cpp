@@ -156,6 +156,7 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
       // peaks, lifting N+1 by a few sigma.
       std::vector<Eigen::Vector3d> certain;
       std::vector<Eigen::Vector3d> usable;
+
       for (const CombinedCell& c : combinedField(upper_of_n, base_seat, lower_of_next, next_seat,
                                                  next_to_base, params.joint)) {
         if (!c.enough_points) continue;

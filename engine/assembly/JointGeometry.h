@@ -28,7 +28,9 @@ struct JointParams {
   double min_cell_share = 0.25;
   /// N+1 rests on the hull of d − k·u (u: a cell's 1-sigma uncertainty): the hull of the
   /// means alone rests on the largest noise peak of hundreds of cells (about 3u above the
-  /// truth), lifting N+1 and turning it; k = 3 takes that peak back out.
+  /// truth), lifting N+1 and turning it. Resting at the chosen cells' means instead put that
+  /// noise back (measured: contact 0.88 against 0.98 on sparse faces); so the cells it rests
+  /// on show gaps of about −k·u, within their uncertainty.
   double support_sigmas = 3.0;
 };
 

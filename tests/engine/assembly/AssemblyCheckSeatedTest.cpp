@@ -168,7 +168,12 @@ TEST(AssemblyCheckSeated, ALeaningFieldTiltsNPlusOne) {
   EXPECT_NEAR(r.joint.wedge_mrad, 0.2, 1e-6);
   EXPECT_NEAR(r.placement.lean_mrad, 0.2, 1e-6);
   EXPECT_NEAR(r.joint.contact_ratio, 1.0, 1e-12);
-  EXPECT_NEAR(r.joint.max_gap_mm, 0.0, 1e-6);
+  // N+1 rests 3u below its support cells' means (JointParams::support_sigmas); here u is the
+  // wedge's own spread within a cell, std/√n.
+  double u = 0.0;
+  for (const GapCell& g : r.joint.gap_map) u = std::max(u, g.uncertainty_mm);
+  EXPECT_GT(u, 0.0);
+  EXPECT_NEAR(r.joint.max_gap_mm, 0.0, 3.0 * u + 1e-9);
 }
 
 TEST(AssemblyCheckSeated, TwistIsTheTurnBetweenTheLongSides) {

@@ -65,5 +65,63 @@ TEST(SeatingSynth, SeatedInPlaneErrorsMatchTruthAtEveryTurn) {
   }
 }
 
+/// N+1's scan turned by `turn_deg` (and kilometres away), analysed, seated without hints.
+struct BlindSeat {
+  AssemblyReport report;
+  bool right = true;  ///< every N+1 corner set on its own truth corner's partner
+};
+
+BlindSeat seatBlind(const SynthPair& pair, const ScanAnalysis& upper, double turn_deg) {
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  motion.rotate(Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+  motion.rotate(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitX()));
+  motion.pretranslate(Eigen::Vector3d(3e6, -2e6, 1e4));
+  const ScanAnalysis lower =
+      analyzeScan(moved(pair.lower.cloud, motion), AnalysisParams{}, Execution{.threads = 2});
+  BlindSeat out;
+  if (!lower.lower) {
+    ADD_FAILURE() << "no lower face at " << turn_deg;
+    return out;
+  }
+  out.report = checkAssembly(*upper.upper, *lower.lower, {});
+  for (const auto& p : out.report.pairs) {
+    const Eigen::Vector3d back =
+        motion.inverse() *
+        lower.lower->corners[static_cast<std::size_t>(p.lower_corner)].position_mm;
+    out.right =
+        out.right &&
+        (back - pair.lower.face.corners_mm[static_cast<std::size_t>(p.corner)]).norm() < kBoundMm;
+  }
+  return out;
+}
+
+TEST(SeatingSynth, AnOffCentreWallDecidesTheTurnWithoutHints) {
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 6;
+  synth.chamber_wall_offset_mm = 300.0;
+  const SynthPair pair = synthesizePair(synth);
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, {}, Execution{.threads = 2});
+  ASSERT_TRUE(upper.upper.has_value());
+  for (const double turn : {17.0, 197.0}) {
+    const BlindSeat seat = seatBlind(pair, upper, turn);
+    EXPECT_FALSE(seat.report.placement.orientation.ambiguous) << turn;
+    EXPECT_GT(seat.report.placement.orientation.margin, 3.0) << turn;
+    EXPECT_TRUE(seat.right) << turn;
+  }
+}
+
+TEST(SeatingSynth, TheSymmetricSectionIsReportedAmbiguousWithoutHints) {
+  SynthParams synth;
+  synth.points = 300'000;
+  synth.seed = 6;
+  const SynthPair pair = synthesizePair(synth);
+  const ScanAnalysis upper = analyzeScan(pair.upper.cloud, {}, Execution{.threads = 2});
+  ASSERT_TRUE(upper.upper.has_value());
+  const BlindSeat seat = seatBlind(pair, upper, 197.0);
+  EXPECT_TRUE(seat.report.placement.orientation.ambiguous);
+  EXPECT_LT(seat.report.placement.orientation.margin, 3.0);
+}
+
 }  // namespace
 }  // namespace towerscan::engine

@@ -368,6 +368,34 @@ TEST(SegmentSynth, BothFacesPutsBothEndFacesInEachScan) {
   EXPECT_GT(endFacePoints(whole.lower, p.height_mm), 100U);
 }
 
+TEST(SegmentSynth, ChamberWallOffsetMovesTheWallsAlongX) {
+  // End-face steel in the middle of the width, where only the chamber walls stand.
+  auto wallPoints = [](const SynthScan& scan, double x_mm) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < scan.cloud.size(); ++i) {
+      if (scan.labels[i] != SynthSurface::EndFace) continue;
+      const Eigen::Vector3d q = scan.cloud.world(i);
+      if (std::abs(scan.face.frame.height(q)) > 50.0) continue;
+      const Eigen::Vector2d plan = scan.face.frame.toPlan(q);
+      n += std::abs(plan.x() - x_mm) < 30.0 && std::abs(plan.y()) < 3000.0 ? 1 : 0;
+    }
+    return n;
+  };
+  SynthParams p = smallParams(300'000);
+  p.noise_mm = 0.0;
+  const SynthPair even = synthesizePair(p);
+  p.chamber_wall_offset_mm = 300.0;
+  const SynthPair moved = synthesizePair(p);
+  // Three cells of 4200 mm: walls at x = ±2100, moved to −1800 and 2400.
+  for (const double x : {-2100.0, 2100.0}) {
+    EXPECT_GT(wallPoints(even.upper, x), 30U) << x;
+    EXPECT_EQ(wallPoints(moved.upper, x), 0U) << x;
+    EXPECT_GT(wallPoints(moved.upper, x + 300.0), 30U) << x;
+  }
+  p.chamber_wall_offset_mm = 2000.0;  // beyond length / (4 · cells)
+  EXPECT_THROW((void)synthesizePair(p), Error);
+}
+
 TEST(SegmentSynth, InvalidParametersThrowNamingTheStage) {
   auto expectThrow = [](SynthParams p) {
     try {
