@@ -4,6 +4,10 @@ add_library(towerscan_api STATIC ${API_SOURCES})
 target_include_directories(towerscan_api PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(towerscan_api PUBLIC towerscan_service towerscan_storage towerscan_engine
                                     nlohmann_json::nlohmann_json towerscan_httplib)
+# cairo and librsvg for the PDF reports; only api/pdf/*.cpp include them.
+target_link_libraries(towerscan_api PRIVATE PkgConfig::TOWERSCAN_PDF)
+set_source_files_properties(pdf/ReportParts.cpp PROPERTIES
+                            COMPILE_DEFINITIONS "TOWERSCAN_VERSION=\"${PROJECT_VERSION}\"")
 towerscan_warnings(towerscan_api)
 
 # The dashboard (api/web/) compiled into the binary, so it serves from any working directory.

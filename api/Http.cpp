@@ -11,6 +11,7 @@
 #include "api/ScanRoutes.h"
 #include "api/TowerRoutes.h"
 #include "api/UploadReceiver.h"
+#include "api/pdf/ReportRoutes.h"
 
 #include <map>
 #include <stdexcept>
@@ -43,6 +44,11 @@ void dashboard(const httplib::Request& req, httplib::Response& res, const httpli
 void checkPlotRoute(const httplib::Request& req, httplib::Response& res,
                     const httplib::ContentReader&, ApiContext& ctx) {
   checkPlot(req, res, ctx.store);
+}
+
+void checkReportRoute(const httplib::Request& req, httplib::Response& res,
+                      const httplib::ContentReader&, ApiContext& ctx) {
+  checkReport(req, res, ctx.store);
 }
 
 void facePlotRoute(const httplib::Request& req, httplib::Response& res,
@@ -79,6 +85,7 @@ HandlerTable handlers() {
       {{Method::Post, "/api/v1/assembly-checks"}, createCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}"}, getCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"}, checkPlotRoute},
+      {{Method::Get, "/api/v1/assembly-checks/{id}/report.pdf"}, checkReportRoute},
   };
 }
 

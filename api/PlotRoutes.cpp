@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <utility>
 
 namespace towerscan::api {
 namespace {
@@ -36,21 +37,28 @@ std::string waitingDetail(const storage::CheckRow& check, const json& doc) {
 
 }  // namespace
 
-void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {
+std::optional<CheckPicture> finishedCheckPicture(const httplib::Request& req,
+                                                 httplib::Response& res, storage::Store& store) {
   const Id id = idParam(req);
   const auto check = store.check(id);
   if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
-  const json doc = checkJson(store, *check);
+  json doc = checkJson(store, *check);
   if (check->state != storage::CheckState::Succeeded || !check->report_json) {
     Problem problem = makeProblem(409, waitingDetail(*check, doc));
     problem.instance = checkLink(id);
     sendProblem(res, problem);
-    return;
+    return std::nullopt;
   }
-  const std::string svg = checkPlotSvg(doc, storedFace(store, check->upper_scan, "upper"),
-                                       storedFace(store, check->lower_scan, "lower"));
+  std::string svg = checkPlotSvg(doc, storedFace(store, check->upper_scan, "upper"),
+                                 storedFace(store, check->lower_scan, "lower"));
+  return CheckPicture{*check, std::move(doc), std::move(svg)};
+}
+
+void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {
+  const auto picture = finishedCheckPicture(req, res, store);
+  if (!picture) return;
   res.status = 200;
-  res.set_content(svg, kSvgContentType);
+  res.set_content(picture->svg, kSvgContentType);
 }
 
 void facePlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {

@@ -4,6 +4,11 @@
 
 #include "storage/Store.h"
 
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+
 namespace httplib {
 struct Request;
 struct Response;
@@ -12,6 +17,19 @@ struct Response;
 namespace towerscan::api {
 
 inline constexpr const char* kSvgContentType = "image/svg+xml; charset=utf-8";
+
+/// A finished check's document (checkJson()) and picture (checkPlotSvg()).
+struct CheckPicture {
+  storage::CheckRow check;
+  nlohmann::json document;
+  std::string svg;
+};
+
+/// The picture of check {id}; throws 404 for no check, and while it is pending or failed
+/// answers `res` with the 409 problem+json and returns nullopt (plot.svg and report.pdf).
+[[nodiscard]] std::optional<CheckPicture> finishedCheckPicture(const httplib::Request& req,
+                                                               httplib::Response& res,
+                                                               storage::Store& store);
 
 /// The check's picture; 404 for no check, 409 problem+json while it is pending or failed
 /// (GET /assembly-checks/{id} then gives its state document).

@@ -31,6 +31,7 @@ constexpr std::array kRoutes = {
     Route{Method::Post, "/api/v1/assembly-checks"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"},
+    Route{Method::Get, "/api/v1/assembly-checks/{id}/report.pdf"},
 };
 
 }  // namespace

@@ -16,6 +16,9 @@ find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS SSL Crypto)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
+# The signed PDF reports (api/pdf/): cairo's PDF surface and librsvg for the SVG pictures.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOWERSCAN_PDF REQUIRED IMPORTED_TARGET cairo-pdf librsvg-2.0)
 
 # Debian's libopencv-core-dev and libopencv-imgproc-dev ship no CMake config
 # (that comes with the much larger libopencv-dev), so locate the two modules by hand.

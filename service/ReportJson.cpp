@@ -32,15 +32,6 @@ std::string_view contourName(engine::ContourMethod m) {
   return "?";
 }
 
-json methodJson(const engine::AnalysisParams& params, const engine::Execution& execution) {
-  json method = analysisParamValues(params);
-  method["contour"] = contourName(params.contour_method);
-  method["corners"] =
-      params.corner_method == engine::CornerMethod::LineFit ? "linefit" : "extremum";
-  method["seed"] = execution.seed;
-  return method;
-}
-
 // Compact rows: a dense face holds thousands of cells.
 json heightGridJson(const engine::HeightGrid& grid) {
   json cells = json::array();
@@ -203,6 +194,15 @@ void addWarnings(json& out, std::string_view prefix, const std::vector<std::stri
 }
 
 }  // namespace
+
+json methodJson(const engine::AnalysisParams& params, const engine::Execution& execution) {
+  json method = analysisParamValues(params);
+  method["contour"] = contourName(params.contour_method);
+  method["corners"] =
+      params.corner_method == engine::CornerMethod::LineFit ? "linefit" : "extremum";
+  method["seed"] = execution.seed;
+  return method;
+}
 
 json analysisJson(const engine::ScanAnalysis& analysis, const engine::AnalysisParams& params,
                   const engine::Execution& execution) {

@@ -12,6 +12,11 @@
 
 namespace towerscan::service {
 
+/// The "method" block of the reports: every analysis parameter (analysisParamValues), the
+/// contour and corner methods and the seed.
+[[nodiscard]] nlohmann::json methodJson(const engine::AnalysisParams& params,
+                                        const engine::Execution& execution);
+
 /// Both faces of one scan: plane, contour summary, corners, warnings, timings.
 [[nodiscard]] nlohmann::json analysisJson(const engine::ScanAnalysis& analysis,
                                           const engine::AnalysisParams& params,

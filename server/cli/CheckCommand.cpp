@@ -1,6 +1,7 @@
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
+#include "server/cli/PdfOutput.h"
 #include "server/cli/PipelineOptions.h"
 #include "server/cli/SvgOutput.h"
 #include "server/cli/Validators.h"
@@ -31,6 +32,9 @@ struct CheckOptions {
   std::string upper_design_x;
   std::string lower_design_x;
   std::string svg;
+  std::string pdf;
+  std::string project;
+  std::string tower;
   PipelineOptions pipeline;
 };
 
@@ -191,6 +195,14 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
                    "/api/v1/assembly-checks/{id}/plot.svg draws it)")
       ->check(svgFileName())
       ->type_name("FILE.svg");
+  command
+      ->add_option("--pdf", options->pdf,
+                   "also write the signed report to FILE (PDF, as GET "
+                   "/api/v1/assembly-checks/{id}/report.pdf gives it)")
+      ->check(pdfFileName())
+      ->type_name("FILE.pdf");
+  command->add_option("--project", options->project, "the project the --pdf report names");
+  command->add_option("--tower", options->tower, "the tower the --pdf report names");
   command->footer(
       "Several station files per scan: towerscan check a1.ptx a2.ptx -- b1.e57 b2.e57 (the "
       "upper scan's stations, --, the lower scan's; options before the --). Exit status: 0 within "
@@ -261,6 +273,10 @@ void registerCheckCommand(CLI::App& app, int& exit_code) {
       if (!upper_read.stations.is_null()) doc["upper"]["stations"] = upper_read.stations;
       if (!lower_read.stations.is_null()) doc["lower"]["stations"] = lower_read.stations;
       if (!options->svg.empty()) writeCheckSvg(options->svg, doc, upper, lower, params);
+      if (!options->pdf.empty()) {
+        writeCheckPdf(options->pdf, doc, upper, lower, params, options->upper_files,
+                      options->lower_files, options->project, options->tower);
+      }
       if (options->pipeline.json) {
         std::cout << doc.dump(2) << "\n";
       } else {

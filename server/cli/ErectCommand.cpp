@@ -7,8 +7,10 @@
 #include "engine/core/Error.h"
 #include "server/cli/Commands.h"
 #include "server/cli/Console.h"
+#include "server/cli/PdfOutput.h"
 #include "server/cli/PipelineOptions.h"
 #include "server/cli/Validators.h"
+#include "service/ReportJson.h"
 
 #include <cstdio>
 #include <iostream>
@@ -32,6 +34,8 @@ struct ErectOptions {
   double shim_resolution_mm = 0.1;
   double gap_mm = 0.5;
   std::vector<std::string> design_x;
+  std::string pdf;
+  std::string project;
   PipelineOptions pipeline;
 };
 
@@ -158,6 +162,10 @@ void registerErectCommand(CLI::App& app, int& exit_code) {
                    "each scan's design x direction in its frame, X,Y,Z, once per scan in order: "
                    "decides the corner correspondence of a symmetric section")
       ->type_name("X,Y,Z");
+  command->add_option("--pdf", options->pdf, "also write the signed erection report to FILE (PDF)")
+      ->check(pdfFileName())
+      ->type_name("FILE.pdf");
+  command->add_option("--project", options->project, "the project the --pdf report names");
   addPipelineOptions(*command, options->pipeline);
   command->footer(
       "The tower frame is the bottom segment's lower face standing level (docs/METHODS.md, "
@@ -209,6 +217,8 @@ void registerErectCommand(CLI::App& app, int& exit_code) {
           engine::correctTower(segments, erection, correction_params);
       const nlohmann::json doc =
           api::erectionJson(o.tower, segments, erection, corrections, correction_params);
+      if (!o.pdf.empty())
+        writeErectionPdf(o.pdf, doc, o.scans, service::methodJson(params, run), o.project);
       if (o.pipeline.json) {
         std::cout << doc.dump(2) << "\n";
       } else {

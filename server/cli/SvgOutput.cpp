@@ -10,9 +10,7 @@
 #include <span>
 
 namespace towerscan::server {
-namespace {
 
-// The run's time, as the service dates its records (ISO 8601, UTC).
 std::string utcNow() {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm utc{};
@@ -22,22 +20,25 @@ std::string utcNow() {
   return text;
 }
 
-void writeText(const std::filesystem::path& file, const std::string& text) {
+void writeText(const std::filesystem::path& file, const std::string& text, const char* stage) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out << text;
   out.close();
-  if (!out) throw engine::Error("svg", "cannot write " + file.string());
+  if (!out) throw engine::Error(stage, "cannot write " + file.string());
 }
 
-}  // namespace
+std::string checkSvg(const nlohmann::json& report, const engine::ScanAnalysis& upper,
+                     const engine::ScanAnalysis& lower, const engine::AnalysisParams& params) {
+  // Only the faces are drawn, and they do not depend on the execution.
+  return api::checkPlotSvg(report, service::analysisJson(upper, params, {}).at("upper"),
+                           service::analysisJson(lower, params, {}).at("lower"));
+}
 
 void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
                    const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
                    const engine::AnalysisParams& params) {
   report["created_at"] = utcNow();
-  // Only the faces are drawn, and they do not depend on the execution.
-  writeText(file, api::checkPlotSvg(report, service::analysisJson(upper, params, {}).at("upper"),
-                                    service::analysisJson(lower, params, {}).at("lower")));
+  writeText(file, checkSvg(report, upper, lower, params), "svg");
 }
 
 std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string_view side) {
@@ -61,7 +62,7 @@ std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& fi
         sample.empty() ? std::span<const float>()
                        : std::span<const float>(sample.front().data(), 2 * sample.size());
     const std::filesystem::path path = faceSvgPath(file, side);
-    writeText(path, api::facePlotSvg(doc.at(side), xy, {scan, date}));
+    writeText(path, api::facePlotSvg(doc.at(side), xy, {scan, date}), "svg");
     written.push_back(path);
   }
   return written;

@@ -13,6 +13,18 @@
 
 namespace towerscan::server {
 
+/// The run's time, as the service dates its records (ISO 8601, UTC).
+[[nodiscard]] std::string utcNow();
+
+/// Writes `text` to `file`; throws engine::Error(stage, "cannot write FILE").
+void writeText(const std::filesystem::path& file, const std::string& text, const char* stage);
+
+/// The picture of `report` (a checkReportJson() document, dated by its "created_at") with
+/// the outlines of N's upper and N+1's lower face.
+[[nodiscard]] std::string checkSvg(const nlohmann::json& report, const engine::ScanAnalysis& upper,
+                                   const engine::ScanAnalysis& lower,
+                                   const engine::AnalysisParams& params);
+
 /// `check --svg FILE`: the picture of `report` (a checkReportJson() document) dated now,
 /// with the outlines of N's upper and N+1's lower face. Throws engine::Error("svg", …)
 /// when FILE cannot be written.

@@ -45,16 +45,29 @@ CLI::Validator atLeast(double least, const std::string& unit) {
       ">= " + bound.str());
 }
 
-CLI::Validator svgFileName() {
+namespace {
+
+// A file name ending in `extension` (lower case; the name may be in any case).
+CLI::Validator fileNameEnding(const std::string& extension, const std::string& what) {
   return CLI::Validator(
-      [](std::string& name) {
+      [extension, what](std::string& name) {
         std::string lower = name;
         std::transform(lower.begin(), lower.end(), lower.begin(),
                        [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-        if (lower.size() > 4 && lower.ends_with(".svg")) return std::string();
-        return name + ": an SVG picture's name ends in .svg";
+        if (lower.size() > extension.size() && lower.ends_with(extension)) return std::string();
+        return name + ": " + what + "'s name ends in " + extension;
       },
-      "FILE.svg");
+      "FILE" + extension);
+}
+
+}  // namespace
+
+CLI::Validator svgFileName() {
+  return fileNameEnding(".svg", "an SVG picture");
+}
+
+CLI::Validator pdfFileName() {
+  return fileNameEnding(".pdf", "a PDF report");
 }
 
 }  // namespace towerscan::server

@@ -22,5 +22,7 @@ namespace towerscan::server {
 
 /// A file name ending in .svg (any case): "--svg faces" would write a file no viewer opens.
 [[nodiscard]] CLI::Validator svgFileName();
+/// A file name ending in .pdf (any case), for --pdf.
+[[nodiscard]] CLI::Validator pdfFileName();
 
 }  // namespace towerscan::server
