@@ -583,6 +583,39 @@ paths:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
 
+  /api/v1/assembly-checks/{id}/report.pdf:
+    get:
+      summary: The signed report of the check (PDF)
+      description: >-
+        A4 pages drawn by cairo from the check's document and its picture (librsvg): a title
+        block (project, tower, segments, scan files with SHA-256, software version, method,
+        date, tolerance), the verdict, the corner table with pass/fail, placement and joint,
+        the check picture and the gap map, the warnings, every method parameter, and fields
+        for the inspector's name, signature, date and place (docs/REPORT.md, "The signed
+        report"). Its text can be searched and copied.
+      parameters:
+        - {$ref: "#/components/parameters/Id"}
+        - name: project
+          in: query
+          description: The project the title block names (a name as for towers); "(not given)" without it.
+          schema: {type: string, maxLength: 200}
+      responses:
+        "200":
+          description: The report (Content-Disposition inline, assembly-check-{id}.pdf).
+          content:
+            application/pdf:
+              schema: {type: string, format: binary}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409":
+          description: >-
+            The check is pending or failed, so there is no report; as for plot.svg, the
+            detail says which and `instance` links the check.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+
 components:
   securitySchemes:
     bearer:

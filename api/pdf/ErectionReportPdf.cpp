@@ -155,10 +155,10 @@ void corrections(PdfDocument& pdf, const json& erection) {
     }
     pdf.table({{"joint (lower / upper)", 0.2},
                {"method", 0.1},
-               {"bottom_left mm", 0.09, true},
-               {"bottom_right mm", 0.09, true},
-               {"top_right mm", 0.09, true},
-               {"top_left mm", 0.09, true},
+               {"bottom left mm", 0.09, true},
+               {"bottom right mm", 0.09, true},
+               {"top right mm", 0.09, true},
+               {"top left mm", 0.09, true},
                {"lean after mrad", 0.09, true},
                {"reason", 0.25}},
               rows);
