@@ -21,15 +21,19 @@ SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 # runtime-packages:begin (one per line; libraries the binary links, then tools)
 RUN apt-get update -qq \
     && apt-get install -y -qq --no-install-recommends \
+       fonts-dejavu-core \
        libc6 \
+       libcairo2 \
        libcpp-httplib0.11 \
        libfmt9 \
        libgcc-s1 \
+       libglib2.0-0 \
        libgmp10 \
        libgomp1 \
        libopencv-core406 \
        libopencv-imgproc406 \
        libpcl-io1.13 \
+       librsvg2-2 \
        libspdlog1.10 \
        libsqlite3-0 \
        libssl3 \

@@ -61,8 +61,9 @@ mapfile -t runtime_packages < <(sed -n '/runtime-packages:begin/,/runtime-packag
   grep -E '^[[:space:]]+[a-z0-9][a-z0-9.+-]+ \\$' | awk '{print $1}')
 [ ${#build_packages[@]} -gt 0 ] || fail "no package list found in $deps"
 [ ${#runtime_packages[@]} -gt 0 ] || fail "no runtime-packages block found in $dockerfile"
-# Tools installed on purpose beside the libraries (sqlite3: `.backup` inside the container).
-tools=(sqlite3)
+# Tools installed on purpose beside the libraries (sqlite3: `.backup` inside the container;
+# fonts-dejavu-core: the PDF reports' and their pictures' text).
+tools=(sqlite3 fonts-dejavu-core)
 
 source_of() {
   local s

@@ -10,6 +10,7 @@ packages=(
   libcpp-httplib-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libsqlite3-dev sqlite3 libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libcairo2-dev librsvg2-dev libglib2.0-dev fonts-dejavu-core poppler-utils
 )
 
 missing=()
