@@ -239,14 +239,14 @@ void PdfDocument::title(std::string_view text, std::string_view subtitle) {
 
 void PdfDocument::banner(std::string_view text, std::string_view detail, bool pass) {
   Impl& d = *impl_;
-  cairo_t* cr = d.cr.get();
   const TextStyle big{15.0, true, false, pass ? Tone::Pass : Tone::Fail};
   const TextStyle small{9.0, false, false, Tone::Ink};
-  setFont(cr, small);
-  const std::vector<std::string> detail_lines = wrap(cr, detail, kContentWidth - 20.0);
+  setFont(d.cr.get(), small);
+  const std::vector<std::string> detail_lines = wrap(d.cr.get(), detail, kContentWidth - 20.0);
   const double height =
       16.0 + lineHeight(big) + lineHeight(small) * static_cast<double>(detail_lines.size());
   d.ensure(height + 8.0);
+  cairo_t* cr = d.cr.get();  // ensure() may have started a page
   const Rgb edge = toneColour(big.tone);
   const Rgb tint = pass ? hex(0xe8f5e9) : hex(0xfdecea);
   cairo_rectangle(cr, kMargin, d.y, kContentWidth, height);
@@ -285,7 +285,6 @@ void PdfDocument::paragraph(std::string_view text, const TextStyle& style) {
 
 void PdfDocument::fields(const std::vector<std::pair<std::string, std::string>>& rows) {
   Impl& d = *impl_;
-  cairo_t* cr = d.cr.get();
   const TextStyle label{8.0, true, false, Tone::Muted};
   const TextStyle value{9.0, false, false, Tone::Ink};
   const double value_x = kMargin + kLabelWidth;
@@ -295,7 +294,7 @@ void PdfDocument::fields(const std::vector<std::pair<std::string, std::string>>&
     const std::vector<std::string> lines = wrap(d.cr.get(), text, value_width);
     const double height = lineHeight(value) * static_cast<double>(lines.size()) + 3.0;
     d.ensure(height);
-    cr = d.cr.get();
+    cairo_t* cr = d.cr.get();
     setFont(cr, label);
     show(cr, kMargin, d.y + value.size_pt + 1.0, clean(name));
     setFont(cr, value);
