@@ -39,8 +39,6 @@ void reportCase(const char* name, engine::SynthPair pair, int repeats, int threa
                                       service::scanSummary("lower.ply", lower), *lower.lower,
                                       report, params, run);
   doc["created_at"] = "2026-12-22T07:00:00Z";
-  const json upper_face = service::analysisJson(upper, params, run)["upper"];
-  const json lower_face = service::analysisJson(lower, params, run)["lower"];
   const api::ReportTitle title{"bench",
                                "T1",
                                "2026-12-22T07:00:00Z",
@@ -53,7 +51,7 @@ void reportCase(const char* name, engine::SynthPair pair, int repeats, int threa
   for (int i = 0; i < repeats; ++i) {
     const std::clock_t cpu = std::clock();
     const engine::Stopwatch wall;
-    const std::string svg = api::checkPlotSvg(doc, upper_face, lower_face);
+    const std::string svg = api::checkPlotSvg(doc, &*upper.upper, &*lower.lower);
     bytes = api::checkReportPdf(doc, title, svg).size();
     wall_ms.push_back(wall.elapsedMs());
     cpu_ms.push_back(1000.0 * static_cast<double>(std::clock() - cpu) / CLOCKS_PER_SEC);

@@ -37,7 +37,6 @@ std::string fileSha256(const std::filesystem::path& file) {
 
 void writeCheckPdf(const std::filesystem::path& file, nlohmann::json report,
                    const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
-                   const engine::AnalysisParams& params,
                    const std::vector<std::string>& upper_files,
                    const std::vector<std::string>& lower_files, const std::string& project,
                    const std::string& tower) {
@@ -48,8 +47,7 @@ void writeCheckPdf(const std::filesystem::path& file, nlohmann::json report,
   title.date = report["created_at"].get<std::string>();
   addFiles(title, upper_files, "segment N");
   addFiles(title, lower_files, "segment N+1");
-  writeText(file, api::checkReportPdf(report, title, checkSvg(report, upper, lower, params)),
-            "pdf");
+  writeText(file, api::checkReportPdf(report, title, checkSvg(report, upper, lower)), "pdf");
 }
 
 void writeErectionPdf(const std::filesystem::path& file, const nlohmann::json& erection,

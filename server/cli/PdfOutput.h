@@ -20,7 +20,6 @@ namespace towerscan::server {
 /// itself) with their SHA-256. Throws engine::Error("pdf", …) when FILE cannot be written.
 void writeCheckPdf(const std::filesystem::path& file, nlohmann::json report,
                    const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
-                   const engine::AnalysisParams& params,
                    const std::vector<std::string>& upper_files,
                    const std::vector<std::string>& lower_files, const std::string& project,
                    const std::string& tower);

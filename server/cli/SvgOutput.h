@@ -1,6 +1,6 @@
 #pragma once
 /// The --svg pictures of `towerscan analyze` and `towerscan check`: the same drawings as
-/// the service's plot.svg routes (api/Plot.h), from the same JSON documents.
+/// the service's plot.svg routes (api/Plot.h), from the same report and faces.
 
 #include "engine/pipeline/Analyze.h"
 
@@ -22,15 +22,13 @@ void writeText(const std::filesystem::path& file, const std::string& text, const
 /// The picture of `report` (a checkReportJson() document, dated by its "created_at") with
 /// the outlines of N's upper and N+1's lower face.
 [[nodiscard]] std::string checkSvg(const nlohmann::json& report, const engine::ScanAnalysis& upper,
-                                   const engine::ScanAnalysis& lower,
-                                   const engine::AnalysisParams& params);
+                                   const engine::ScanAnalysis& lower);
 
 /// `check --svg FILE`: the picture of `report` (a checkReportJson() document) dated now,
 /// with the outlines of N's upper and N+1's lower face. Throws engine::Error("svg", …)
 /// when FILE cannot be written.
 void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
-                   const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower,
-                   const engine::AnalysisParams& params);
+                   const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower);
 
 /// FILE with "-<side>" before its extension: faces.svg → faces-upper.svg.
 [[nodiscard]] std::filesystem::path faceSvgPath(const std::filesystem::path& file,
@@ -40,7 +38,6 @@ void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
 /// Returns the files written. Throws engine::Error("svg", …) when one cannot be written.
 std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& file,
                                                  const std::string& scan,
-                                                 const engine::ScanAnalysis& analysis,
-                                                 const engine::AnalysisParams& params);
+                                                 const engine::ScanAnalysis& analysis);
 
 }  // namespace towerscan::server
