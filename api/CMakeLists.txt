@@ -6,6 +6,8 @@ target_link_libraries(towerscan_api PUBLIC towerscan_service towerscan_storage t
                                     nlohmann_json::nlohmann_json towerscan_httplib)
 # GET /api/v1/version answers the project version, as `towerscan --version` does.
 target_compile_definitions(towerscan_api PRIVATE TOWERSCAN_VERSION="${PROJECT_VERSION}")
+# cairo and librsvg for the PDF reports; only api/pdf/*.cpp include them.
+target_link_libraries(towerscan_api PRIVATE PkgConfig::TOWERSCAN_PDF)
 towerscan_warnings(towerscan_api)
 
 # The dashboard (api/web/) compiled into the binary, so it serves from any working directory.

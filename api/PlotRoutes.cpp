@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace towerscan::api {
 namespace {
@@ -39,21 +40,28 @@ std::string waitingDetail(const storage::CheckRow& check, const json& doc) {
 
 }  // namespace
 
-void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {
+std::optional<CheckPicture> finishedCheckPicture(const httplib::Request& req,
+                                                 httplib::Response& res, storage::Store& store) {
   const Id id = idParam(req);
   const auto check = store.check(id);
   if (!check) fail(404, "assembly check " + std::to_string(id) + " does not exist");
-  const json doc = checkJson(store, *check);
+  json doc = checkJson(store, *check);
   if (check->state != storage::CheckState::Succeeded || !check->report_json) {
     Problem problem = makeProblem(409, waitingDetail(*check, doc), "check-not-ready");
     problem.instance = checkLink(id);
     sendProblem(res, problem);
-    return;
+    return std::nullopt;
   }
   const auto upper = storedFace(store, check->upper_scan, "upper");
   const auto lower = storedFace(store, check->lower_scan, "lower");
-  sendCached(req, res, checkPlotSvg(doc, upper ? &*upper : nullptr, lower ? &*lower : nullptr),
-             kSvgContentType);
+  std::string svg = checkPlotSvg(doc, upper ? &*upper : nullptr, lower ? &*lower : nullptr);
+  return CheckPicture{*check, std::move(doc), std::move(svg)};
+}
+
+void checkPlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {
+  const auto picture = finishedCheckPicture(req, res, store);
+  if (!picture) return;
+  sendCached(req, res, picture->svg, kSvgContentType);
 }
 
 void facePlot(const httplib::Request& req, httplib::Response& res, storage::Store& store) {

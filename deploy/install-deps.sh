@@ -13,6 +13,7 @@ packages=(
   # (tests/support/postgres.sh: initdb and pg_ctl in a temporary folder).
   libpq-dev postgresql-15
   libgtest-dev libgmock-dev libbenchmark-dev
+  libcairo2-dev librsvg2-dev libglib2.0-dev fonts-dejavu-core poppler-utils
 )
 
 missing=()

@@ -9,9 +9,7 @@
 #include <span>
 
 namespace towerscan::server {
-namespace {
 
-// The run's time, as the service dates its records (ISO 8601, UTC).
 std::string utcNow() {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm utc{};
@@ -21,20 +19,23 @@ std::string utcNow() {
   return text;
 }
 
-void writeText(const std::filesystem::path& file, const std::string& text) {
+void writeText(const std::filesystem::path& file, const std::string& text, const char* stage) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out << text;
   out.close();
-  if (!out) throw engine::Error("svg", "cannot write " + file.string());
+  if (!out) throw engine::Error(stage, "cannot write " + file.string());
 }
 
-}  // namespace
+std::string checkSvg(const nlohmann::json& report, const engine::ScanAnalysis& upper,
+                     const engine::ScanAnalysis& lower) {
+  return api::checkPlotSvg(report, upper.upper ? &*upper.upper : nullptr,
+                           lower.lower ? &*lower.lower : nullptr);
+}
 
 void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
                    const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower) {
   report["created_at"] = utcNow();
-  writeText(file, api::checkPlotSvg(report, upper.upper ? &*upper.upper : nullptr,
-                                    lower.lower ? &*lower.lower : nullptr));
+  writeText(file, checkSvg(report, upper, lower), "svg");
 }
 
 std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string_view side) {
@@ -56,7 +57,7 @@ std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& fi
         sample.empty() ? std::span<const float>()
                        : std::span<const float>(sample.front().data(), 2 * sample.size());
     const std::filesystem::path path = faceSvgPath(file, side);
-    writeText(path, api::facePlotSvg(**face, xy, {scan, date}));
+    writeText(path, api::facePlotSvg(**face, xy, {scan, date}), "svg");
     written.push_back(path);
   }
   return written;
