@@ -900,6 +900,7 @@ paths:
   /api/v1/assembly-checks/{id}/report.pdf:
     get:
       summary: The signed report of the check (PDF)
+      operationId: getCheckReport
       description: >-
         A4 pages drawn by cairo from the check's document and its picture (librsvg): a title
         block (project, tower, segments, scan files with SHA-256, software version, method,
@@ -929,6 +930,40 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/towers/{tower}/erection/report.pdf:
+    get:
+      summary: The signed report of the tower's erection (PDF)
+      operationId: getTowerErectionReport
+      description: >-
+        The erection of GET /api/v1/towers/{tower}/erection as A4 pages: a title block
+        (project, tower, software version, method, date, tolerances and shim limits), the
+        scan files of every segment with SHA-256, the verdict and the top, the joints with
+        pass/fail and each break in the chain, the corrections with the predicted result after
+        them, the elevation, the warnings and fields for the inspector (docs/REPORT.md, "The
+        signed report").
+      parameters:
+        - {$ref: "#/components/parameters/TowerPath"}
+        - name: project
+          in: query
+          description: The project the title block names (a name as for towers); "(not given)" without it.
+          schema: {type: string, maxLength: 200}
+      responses:
+        "200":
+          description: The report (Content-Disposition inline, erection-{tower}.pdf).
+          content:
+            application/pdf:
+              schema: {type: string, format: binary}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
 
 components:
   securitySchemes:

@@ -3,6 +3,9 @@
 #include "api/ErectionJson.h"
 #include "api/ErectionPlot.h"
 #include "api/HttpSupport.h"
+#include "api/Text.h"
+#include "api/pdf/ReportRoutes.h"
+#include "service/ReportJson.h"
 
 #include "engine/core/Error.h"
 
@@ -42,6 +45,31 @@ void getErectionSvg(const httplib::Request& req, httplib::Response& res,
   const service::TowerErection t = erect(req, ctx);
   res.status = 200;
   res.set_content(erectionSvg(t.tower, t.segments, t.erection), "image/svg+xml");
+}
+
+void getErectionReport(const httplib::Request& req, httplib::Response& res,
+                       const httplib::ContentReader&, ApiContext& ctx) {
+  ReportTitle title;
+  if (const auto project = param(req, "project")) {
+    const std::string problem = nameProblem("project", project);
+    if (!problem.empty()) fail(400, problem);
+    title.project = *project;
+  }
+  const service::TowerErection t = erect(req, ctx);
+  title.tower = t.tower;
+  title.date = utcNow();
+  // The seating runs with the server's parameters, whatever each stored analysis used.
+  title.method = service::methodJson(ctx.options.analysis, ctx.options.execution);
+  for (std::size_t i = 0; i < t.segments.size(); ++i) {
+    if (t.scans[i] == 0) continue;
+    for (ReportFile& f : scanFiles(ctx.store, t.scans[i], "segment " + t.segments[i].name))
+      title.files.push_back(std::move(f));
+  }
+  const std::string pdf =
+      erectionReportPdf(storedErectionJson(t), title, erectionSvg(t.tower, t.segments, t.erection));
+  res.status = 200;
+  res.set_header("Content-Disposition", "inline; filename=\"erection-" + t.tower + ".pdf\"");
+  res.set_content(pdf, kPdfContentType);
 }
 
 }  // namespace towerscan::api

@@ -24,4 +24,10 @@ void getErection(const httplib::Request& req, httplib::Response& res,
 void getErectionSvg(const httplib::Request& req, httplib::Response& res,
                     const httplib::ContentReader& body, ApiContext& ctx);
 
+/// GET /api/v1/towers/{tower}/erection/report.pdf: the signed erection report
+/// (api/pdf/ReportPdf.h) with the elevation and each segment's scan files; `project` names
+/// the project in its title block. Answers as getErection() does otherwise.
+void getErectionReport(const httplib::Request& req, httplib::Response& res,
+                       const httplib::ContentReader& body, ApiContext& ctx);
+
 }  // namespace towerscan::api

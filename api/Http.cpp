@@ -94,6 +94,7 @@ HandlerTable handlers() {
       {{Method::Get, "/api/v1/assembly-checks"}, listChecks},
       {{Method::Get, "/api/v1/towers/{tower}/erection"}, getErection},
       {{Method::Get, "/api/v1/towers/{tower}/erection.svg"}, getErectionSvg},
+      {{Method::Get, "/api/v1/towers/{tower}/erection/report.pdf"}, getErectionReport},
       {{Method::Post, "/api/v1/assembly-checks"}, createCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}"}, getCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"}, checkPlotRoute},

@@ -54,8 +54,16 @@ std::string towerParam(const httplib::Request& req) {
   constexpr std::string_view prefix = "/api/v1/towers/";
   if (target.substr(0, prefix.size()) != prefix) fail(404, "no such tower");
   target.remove_prefix(prefix.size());
-  const std::size_t slash = target.rfind('/');
-  const auto decoded = percentDecode(target.substr(0, slash));
+  // The route's fixed text after {tower} ("/segments", "/erection/report.pdf"), as matched
+  // on the decoded path; the tower is what the raw target holds before it, so that an
+  // encoded "/" (%2F) stays part of the name.
+  const std::size_t tower_end = prefix.size() + static_cast<std::size_t>(req.matches.length(1));
+  const std::string_view suffix = req.matches.size() > 1 && tower_end <= req.path.size()
+                                      ? std::string_view(req.path).substr(tower_end)
+                                      : std::string_view();
+  if (!target.ends_with(suffix)) fail(400, "the path's tower segment cannot be read");
+  target.remove_suffix(suffix.size());
+  const auto decoded = percentDecode(target);
   if (!decoded) fail(400, "the tower name in the path has a malformed %-escape");
   return *decoded;
 }

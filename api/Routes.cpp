@@ -37,10 +37,11 @@ constexpr std::array kRoutes = {
           "tower,segment,scan_id,state,current,within_tolerance,limit,cursor"},
     Route{Method::Get, "/api/v1/towers/{tower}/erection"},
     Route{Method::Get, "/api/v1/towers/{tower}/erection.svg"},
+    Route{Method::Get, "/api/v1/towers/{tower}/erection/report.pdf", "project"},
     Route{Method::Post, "/api/v1/assembly-checks"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"},
-    Route{Method::Get, "/api/v1/assembly-checks/{id}/report.pdf"},
+    Route{Method::Get, "/api/v1/assembly-checks/{id}/report.pdf", "project"},
 };
 
 }  // namespace

@@ -1,7 +1,9 @@
 #include "api/Text.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
+#include <ctime>
 
 namespace towerscan::api {
 namespace {
@@ -127,6 +129,15 @@ int jsonDepth(std::string_view text) {
     }
   }
   return deepest;
+}
+
+std::string utcNow() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
 }
 
 }  // namespace towerscan::api

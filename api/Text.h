@@ -24,4 +24,7 @@ namespace towerscan::api {
 /// hostile bodies are refused before the recursive parser sees them.
 [[nodiscard]] int jsonDepth(std::string_view text);
 
+/// Now, UTC, as the records are dated: 2026-12-22T07:40:00Z.
+[[nodiscard]] std::string utcNow();
+
 }  // namespace towerscan::api

@@ -20,7 +20,9 @@ using Rows = std::vector<std::pair<std::string, std::string>>;
 // "S13 (order 13), scan 3: its upper end face, 12600.3 × 8398.1 mm" (service) or the path (CLI).
 std::string segmentText(const json& check, const char* side) {
   const json& face = check.at(side);
-  const std::string scan = face.value("scan", "");
+  // The service names a scan by its id, the CLI by its file path.
+  const json scan_ref = face.value("scan", json(""));
+  const std::string scan = scan_ref.is_string() ? scan_ref.get<std::string>() : scan_ref.dump();
   const json segment = check.value("segments", json::object()).value(side, json());
   std::string out = scan;
   if (segment.is_object()) {

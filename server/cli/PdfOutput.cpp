@@ -1,5 +1,6 @@
 #include "server/cli/PdfOutput.h"
 
+#include "api/Text.h"
 #include "api/pdf/ReportPdf.h"
 #include "engine/core/Error.h"
 #include "server/cli/SvgOutput.h"
@@ -40,7 +41,7 @@ void writeCheckPdf(const std::filesystem::path& file, nlohmann::json report,
                    const std::vector<std::string>& upper_files,
                    const std::vector<std::string>& lower_files, const std::string& project,
                    const std::string& tower) {
-  report["created_at"] = utcNow();
+  report["created_at"] = api::utcNow();
   api::ReportTitle title;
   title.project = project;
   title.tower = tower;
@@ -56,7 +57,7 @@ void writeErectionPdf(const std::filesystem::path& file, const nlohmann::json& e
   api::ReportTitle title;
   title.project = project;
   title.tower = erection.value("tower", "");
-  title.date = utcNow();
+  title.date = api::utcNow();
   title.method = method;
   for (std::size_t i = 0; i < scans.size(); ++i)
     title.files.push_back({"segment " + std::to_string(i + 1), scans[i], fileSha256(scans[i])});

@@ -1,23 +1,13 @@
 #include "server/cli/SvgOutput.h"
 
 #include "api/Plot.h"
+#include "api/Text.h"
 #include "engine/core/Error.h"
 
-#include <chrono>
-#include <ctime>
 #include <fstream>
 #include <span>
 
 namespace towerscan::server {
-
-std::string utcNow() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm utc{};
-  gmtime_r(&now, &utc);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return text;
-}
 
 void writeText(const std::filesystem::path& file, const std::string& text, const char* stage) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
@@ -34,7 +24,7 @@ std::string checkSvg(const nlohmann::json& report, const engine::ScanAnalysis& u
 
 void writeCheckSvg(const std::filesystem::path& file, nlohmann::json report,
                    const engine::ScanAnalysis& upper, const engine::ScanAnalysis& lower) {
-  report["created_at"] = utcNow();
+  report["created_at"] = api::utcNow();
   writeText(file, checkSvg(report, upper, lower), "svg");
 }
 
@@ -47,7 +37,7 @@ std::filesystem::path faceSvgPath(const std::filesystem::path& file, std::string
 std::vector<std::filesystem::path> writeFaceSvgs(const std::filesystem::path& file,
                                                  const std::string& scan,
                                                  const engine::ScanAnalysis& analysis) {
-  const std::string date = utcNow();
+  const std::string date = api::utcNow();
   std::vector<std::filesystem::path> written;
   for (const auto* face : {&analysis.upper, &analysis.lower}) {
     if (!face->has_value()) continue;

@@ -13,9 +13,6 @@
 
 namespace towerscan::server {
 
-/// The run's time, as the service dates its records (ISO 8601, UTC).
-[[nodiscard]] std::string utcNow();
-
 /// Writes `text` to `file`; throws engine::Error(stage, "cannot write FILE").
 void writeText(const std::filesystem::path& file, const std::string& text, const char* stage);
 

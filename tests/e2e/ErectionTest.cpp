@@ -3,6 +3,7 @@
 // the same files, the tower's own tolerances (PUT), the elevation picture, and a missing segment.
 
 #include "tests/e2e/ServerProcess.h"
+#include "tests/support/PdfSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -110,6 +111,23 @@ TEST(Erection, TheStoredTowersErectionIsTheCommandLinesAndFollowsItsSegments) {
     ++marks;
   }
   EXPECT_EQ(marks, 2U * 4U);  // two views: the base, two joints and the top
+
+  // The signed report: every segment's file by its SHA-256, each joint, the project named.
+  const auto pdf = client.Get("/api/v1/towers/T1/erection/report.pdf?project=Bridge%20X");
+  ASSERT_TRUE(pdf && pdf->status == 200) << (pdf ? pdf->body : "no answer");
+  EXPECT_EQ(pdf->get_header_value("Content-Type"), "application/pdf");
+  writeFile(dir / "erection.pdf", pdf->body);
+  const int pages = pdfPages(dir / "erection.pdf");
+  ASSERT_GE(pages, 1);
+  for (int page = 1; page <= pages; ++page)
+    EXPECT_GT(pageInk(dir / "erection.pdf", page, dir.path()), 0.002) << "page " << page;
+  const std::string text = pdfText(dir / "erection.pdf");
+  for (const json& segment : got["segments"])
+    EXPECT_NE(text.find(segment["sha256"].get<std::string>()), std::string::npos) << text;
+  EXPECT_NE(text.find("Bridge X"), std::string::npos) << text;
+  EXPECT_NE(text.find(loose["pass"].get<bool>() ? "PASS" : "FAIL"), std::string::npos) << text;
+  EXPECT_EQ(client.Get("/api/v1/towers/T1/erection/report.pdf?project=%01")->status, 400);
+  EXPECT_EQ(client.Get("/api/v1/towers/nope/erection/report.pdf")->status, 404);
 
   // Segment 5 without segment 4: the chain breaks visibly above segment 3.
   auto res = client.Put("/api/v1/scans?tower=T1&segment=S5&order=5&units=mm&design_x=" +
