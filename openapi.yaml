@@ -1119,10 +1119,15 @@ components:
               warnings: {type: array, items: {type: string}}
         top:
           type: [object, "null"]
+          description: The top of the tower; null above a break in the chain.
           properties:
             height_mm: {type: number}
-            axis_offset_mm: {type: array, items: {type: number}}
+            axis_offset_mm: {type: array, items: {type: number}, description: "x, y from the design vertical, tower frame, mm"}
+            offset_mm: {type: number, description: "the length of axis_offset_mm"}
             lean_mrad: {type: number}
+            lean_xy_mrad: {type: array, items: {type: number}}
+            verticality_limit_mm: {type: number, description: "H/n or the fixed bound at this height"}
+            vertical_pass: {type: boolean}
         tolerances: {type: object}
         pass: {type: boolean}
         corrections: {type: array, items: {type: object}}
