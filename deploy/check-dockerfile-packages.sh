@@ -56,7 +56,7 @@ else
 fi
 
 # --- package lists ---------------------------------------------------------------------
-mapfile -t build_packages < <(sed -n '/^packages=(/,/^)/p' "$deps" | sed '1d;$d' | tr ' ' '\n' | sed '/^$/d')
+mapfile -t build_packages < <(sed -n '/^packages=(/,/^)/p' "$deps" | sed '1d;$d;s/#.*//' | tr ' ' '\n' | sed '/^$/d')
 mapfile -t runtime_packages < <(sed -n '/runtime-packages:begin/,/runtime-packages:end/p' "$dockerfile" |
   grep -E '^[[:space:]]+[a-z0-9][a-z0-9.+-]+ \\$' | awk '{print $1}')
 [ ${#build_packages[@]} -gt 0 ] || fail "no package list found in $deps"
@@ -98,14 +98,31 @@ done
 
 if [ -n "$binary" ] && [ -x "$binary" ]; then
   declare -A needed=()
+  # ldd once, and one dpkg -S for all the libraries: each call reads dpkg's whole file list,
+  # which took minutes a library on a loaded machine.
+  resolved=$(ldd "$binary")
+  declare -A path_of=()
   while read -r lib; do
-    path=$(ldd "$binary" | awk -v n="$lib" '$1 == n {print $3}')
+    path=$(awk -v n="$lib" '$1 == n {print $3}' <<<"$resolved")
     [ -n "$path" ] || { fail "$binary needs $lib, which ldd cannot find"; continue; }
-    pkg=$(dpkg -S "$(readlink -f "$path")" 2>/dev/null || dpkg -S "$path" 2>/dev/null || true)
+    path_of[$lib]=$path
+  done < <(objdump -p "$binary" | awk '/NEEDED/ {print $2}')
+  declare -A owner=()
+  if [ ${#path_of[@]} -gt 0 ]; then
+    queries=()
+    for lib in "${!path_of[@]}"; do queries+=("$(readlink -f "${path_of[$lib]}")" "${path_of[$lib]}"); done
+    # "pkg[:arch]: /path" a line; a path no package owns is only missing from the answer.
+    while IFS= read -r line; do
+      owner[${line#*: }]=${line%%: *}
+    done < <(dpkg -S "${queries[@]}" 2>/dev/null || true)
+  fi
+  for lib in "${!path_of[@]}"; do
+    path=${path_of[$lib]}
+    pkg=${owner[$(readlink -f "$path")]:-${owner[$path]:-}}
     pkg=${pkg%%:*}
     [ -n "$pkg" ] || { fail "$lib ($path) belongs to no Debian package"; continue; }
     needed[$pkg]=1
-  done < <(objdump -p "$binary" | awk '/NEEDED/ {print $2}')
+  done
   declare -A listed=()
   for p in "${runtime_packages[@]}"; do listed[$p]=1; done
   for p in "${!needed[@]}"; do
