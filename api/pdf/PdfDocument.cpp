@@ -11,6 +11,16 @@
 #include <numeric>
 #include <stdexcept>
 
+#if defined(__SANITIZE_ADDRESS__)
+// fontconfig, under cairo's and librsvg's text, keeps the font patterns it loads for the
+// process's life, and LeakSanitizer reports them at exit: the library's cache, not a leak of
+// ours. Every binary that draws a PDF links this object, so each gets the suppression.
+extern "C" const char* __lsan_default_suppressions();
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libfontconfig.so\n";
+}
+#endif
+
 namespace towerscan::api {
 namespace {
 
