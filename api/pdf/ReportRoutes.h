@@ -1,7 +1,7 @@
 #pragma once
 /// The signed-report route: GET /api/v1/assembly-checks/{id}/report.pdf (api/pdf/ReportPdf.h
-/// draws it). The erection's GET /api/v1/towers/{tower}/erection/report.pdf is to call
-/// erectionReportPdf() with the erection document and the tower's scanFiles() the same way.
+/// draws it), and the scan files a report names, which the erection's report.pdf
+/// (api/ErectionRoutes.h) lists too.
 
 #include "api/pdf/ReportPdf.h"
 #include "storage/Store.h"
