@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace towerscan::api {
 
@@ -45,6 +46,9 @@ struct ApiOptions {
   double check_tolerance_mm = 10.0;
   /// Erection tolerances and shim limit of a tower without its own (ServeConfig).
   service::ErectionDefaults erection;
+  /// Callback hosts or URL prefixes a tower's or scan's callback_url may name (empty:
+  /// webhooks off, every callback_url is refused).
+  std::vector<std::string> webhook_allow;
 };
 
 /// One line of the request log.

@@ -12,6 +12,7 @@
 #include "api/ScanRoutes.h"
 #include "api/TowerRoutes.h"
 #include "api/UploadReceiver.h"
+#include "api/WebhookRoutes.h"
 #include "api/pdf/ReportRoutes.h"
 
 #include <map>
@@ -99,6 +100,7 @@ HandlerTable handlers() {
       {{Method::Get, "/api/v1/assembly-checks/{id}"}, getCheck},
       {{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"}, checkPlotRoute},
       {{Method::Get, "/api/v1/assembly-checks/{id}/report.pdf"}, checkReportRoute},
+      {{Method::Get, "/api/v1/webhook-deliveries"}, listWebhookDeliveries},
   };
 }
 

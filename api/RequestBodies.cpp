@@ -86,14 +86,20 @@ TowerRequest parseTowerRequest(std::string_view text) {
   const json body = parseJsonBody(text);
   if (!body.is_object()) throw ApiError(400, "the body must be a JSON object");
   refuseUnknownKeys(body, {"tolerance_mm", "verticality_ratio", "verticality_mm", "corner_step_mm",
-                           "min_contact_ratio", "max_shim_mm"});
+                           "min_contact_ratio", "max_shim_mm", "callback_url"});
   if (body.empty()) {
     throw ApiError(400,
                    "the body needs tolerance_mm or an erection tolerance (verticality_ratio, "
                    "verticality_mm, corner_step_mm, min_contact_ratio, max_shim_mm), each a "
-                   "number or null for the default");
+                   "number or null for the default, or callback_url");
   }
   TowerRequest request;
+  request.sets_callback = body.contains("callback_url");
+  if (request.sets_callback && !body.at("callback_url").is_null()) {
+    if (!body.at("callback_url").is_string())
+      throw ApiError(400, "callback_url must be a URL string, or null for no callbacks");
+    request.callback_url = body.at("callback_url").get<std::string>();
+  }
   request.sets_tolerance = body.contains("tolerance_mm");
   if (request.sets_tolerance && !body.at("tolerance_mm").is_null())
     request.tolerance_mm = toleranceField(body);

@@ -52,11 +52,16 @@ struct TowerRequest {
   /// The erection fields the body names, by name (storage::TowerErectionRow's), each none
   /// (JSON null): the server's default.
   std::vector<std::pair<std::string, std::optional<double>>> erection;
+  /// Whether the body names callback_url; none (JSON null): no callbacks. The caller checks
+  /// it against the allow-list.
+  bool sets_callback = false;
+  std::optional<std::string> callback_url;
 };
 
 /// 400 unless the body is an object holding at least one of tolerance_mm (a number in
 /// (0, 1e6)), verticality_ratio (> 0), verticality_mm, corner_step_mm, max_shim_mm (>= 0) and
-/// min_contact_ratio (0 to 1), each a number or null, and nothing else.
+/// min_contact_ratio (0 to 1), each a number or null, and callback_url (a string or null), and
+/// nothing else.
 [[nodiscard]] TowerRequest parseTowerRequest(std::string_view text);
 
 /// A station's `transform_N` part of a multi-station upload: a rigid 4×4 matrix, row-major,

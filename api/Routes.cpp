@@ -5,7 +5,8 @@
 namespace towerscan::api {
 namespace {
 
-constexpr std::string_view kUploadQuery = "tower,segment,units,order,format,register,design_x";
+constexpr std::string_view kUploadQuery =
+    "tower,segment,units,order,format,register,design_x,callback_url";
 
 constexpr std::array kRoutes = {
     Route{Method::Get, "/healthz"},
@@ -42,6 +43,7 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/api/v1/assembly-checks/{id}"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}/plot.svg"},
     Route{Method::Get, "/api/v1/assembly-checks/{id}/report.pdf", "project"},
+    Route{Method::Get, "/api/v1/webhook-deliveries", "state,limit,cursor"},
 };
 
 }  // namespace

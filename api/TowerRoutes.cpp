@@ -7,6 +7,7 @@
 #include "api/ScanJson.h"
 #include "api/Text.h"
 #include "service/Checks.h"
+#include "service/Webhooks.h"
 
 #include <nlohmann/json.hpp>
 
@@ -65,6 +66,11 @@ json towerToleranceJson(const storage::TowerRow& tower, const ApiContext& ctx) {
           {"max_shim_mm", source(own.max_shim_mm)}}}}}};
 }
 
+json callbackJson(ApiContext& ctx, const std::string& tower) {
+  const auto url = ctx.store.towerCallback(tower);
+  return url ? json(*url) : json(nullptr);
+}
+
 /// The tower's erection fields with the request's in place (a field it leaves out stays).
 storage::TowerErectionRow mergedErection(const std::optional<storage::TowerRow>& tower,
                                          const TowerRequest& request) {
@@ -92,6 +98,7 @@ void listTowers(const httplib::Request&, httplib::Response& res, const httplib::
                    {{"segments", towerLink(t.name) + "/segments"},
                     {"assembly_checks", towerLink(t.name) + "/assembly-checks"}}}};
     tower.update(towerToleranceJson(t, ctx));
+    tower["callback_url"] = callbackJson(ctx, t.name);
     towers.push_back(std::move(tower));
   }
   sendJson(res, 200, {{"towers", towers}});
@@ -102,14 +109,28 @@ void putTower(const httplib::Request& req, httplib::Response& res,
   const std::string name = towerParam(req);
   if (const std::string problem = nameProblem("tower", name); !problem.empty()) fail(400, problem);
   const TowerRequest request = parseTowerRequest(readJsonBody(req, reader, ctx));
+  if (request.callback_url) {
+    const std::string problem =
+        service::callbackProblem(*request.callback_url, ctx.options.webhook_allow);
+    if (!problem.empty()) fail(422, problem, "callback-not-allowed");
+  }
   storage::TowerRow tower = request.sets_tolerance
                                 ? ctx.store.setTowerTolerance(name, request.tolerance_mm)
                                 : ctx.store.tower(name).value_or(storage::TowerRow{});
   if (!request.erection.empty()) {
     tower = ctx.store.setTowerErection(name, mergedErection(ctx.store.tower(name), request));
   }
+  if (request.sets_callback) {
+    ctx.store.setTowerCallback(name, request.callback_url);
+    tower = *ctx.store.tower(name);
+  }
+  // New tolerances may change the erection's verdict (an event when the tower has a callback).
+  if (request.sets_tolerance || !request.erection.empty()) {
+    (void)service::noteTowerVerdict(ctx.store, name, ctx.options.erection);
+  }
   json doc = {{"name", tower.name}, {"segments", tower.segments}, {"created_at", tower.created_at}};
   doc.update(towerToleranceJson(tower, ctx));
+  doc["callback_url"] = callbackJson(ctx, name);
   sendJson(res, 200, doc);
 }
 

@@ -9,6 +9,7 @@
 #include "api/UploadReplay.h"
 #include "engine/core/Error.h"
 #include "engine/io/ScanReader.h"
+#include "service/Webhooks.h"
 
 #include <nlohmann/json.hpp>
 
@@ -86,6 +87,11 @@ UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
   if (const auto method = param(req, "register")) {
     if (*method != "none" && *method != "icp") fail(400, "register must be none or icp");
     up.scan.register_method = *method;
+  }
+  if (const auto url = param(req, "callback_url")) {
+    const std::string problem = service::callbackProblem(*url, ctx.options.webhook_allow);
+    if (!problem.empty()) fail(422, problem, "callback-not-allowed");
+    up.scan.callback_url = *url;
   }
   return up;
 }

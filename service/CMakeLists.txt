@@ -4,5 +4,6 @@ file(GLOB_RECURSE SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(towerscan_service STATIC ${SERVICE_SOURCES})
 target_include_directories(towerscan_service PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(towerscan_service PUBLIC towerscan_engine towerscan_storage
-                                        nlohmann_json::nlohmann_json)
+                                        nlohmann_json::nlohmann_json
+                      PRIVATE OpenSSL::Crypto)
 towerscan_warnings(towerscan_service)

@@ -129,8 +129,34 @@ ALTER TABLE towers ADD COLUMN min_contact_ratio REAL
 ALTER TABLE towers ADD COLUMN max_shim_mm REAL CHECK (max_shim_mm IS NULL OR max_shim_mm >= 0);
 )sql";
 
+// Webhooks (issue 19): each tower's and scan's callback URL, the tower's last erection verdict
+// (so a change is an event), and the outbox of deliveries, written with the state change.
+constexpr std::string_view kV7 = R"sql(
+ALTER TABLE towers ADD COLUMN callback_url TEXT;
+ALTER TABLE towers ADD COLUMN verdict TEXT CHECK (verdict IS NULL OR verdict IN ('pass','fail'));
+ALTER TABLE scans ADD COLUMN callback_url TEXT;
+CREATE TABLE webhook_deliveries (
+  id INTEGER PRIMARY KEY,
+  delivery_id TEXT NOT NULL UNIQUE,
+  event_type TEXT NOT NULL,
+  url TEXT NOT NULL,
+  data_json TEXT NOT NULL,
+  tower TEXT,
+  state TEXT NOT NULL CHECK (state IN ('pending','delivering','delivered','failed')),
+  attempts INTEGER NOT NULL DEFAULT 0,
+  next_attempt_at TEXT NOT NULL,
+  claimed_until TEXT,
+  last_status INTEGER,
+  last_error TEXT,
+  created_at TEXT NOT NULL,
+  finished_at TEXT
+);
+CREATE INDEX webhook_deliveries_due ON webhook_deliveries (state, next_attempt_at);
+)sql";
+
 constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
-                                    Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6}};
+                                    Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6},
+                                    Migration{7, kV7}};
 
 }  // namespace
 

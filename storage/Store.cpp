@@ -4,6 +4,7 @@
 #include "storage/PostgresDatabase.h"
 #include "storage/ScanFiles.h"
 #include "storage/StoreSql.h"
+#include "storage/WebhookOutbox.h"
 
 #include <array>
 #include <cstring>
@@ -223,8 +224,8 @@ ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
     const Id scan_id = insertedId(
         Statement(db, std::string("INSERT INTO scans (segment_id, units, format, file_path, "
                                   "original_name, size_bytes, sha256, idempotency_key, "
-                                  "register_method, design_x, created_at) "
-                                  "VALUES (?, ?, ?, '', ?, ?, ?, ?, ?, ?, ") +
+                                  "register_method, design_x, callback_url, created_at) "
+                                  "VALUES (?, ?, ?, '', ?, ?, ?, ?, ?, ?, ?, ") +
                           now(db) + ") RETURNING id")
             .bind(1, segment_id)
             .bind(2, scan.units)
@@ -234,7 +235,8 @@ ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
             .bind(6, scan.sha256)
             .bind(7, scan.idempotency_key)
             .bind(8, scan.register_method)
-            .bind(9, scan.design_x));
+            .bind(9, scan.design_x)
+            .bind(10, scan.callback_url));
     const Id job_id = insertedId(Statement(db, std::string("INSERT INTO jobs (scan_id, state, "
                                                            "created_at, updated_at) VALUES (?, "
                                                            "'queued', ") +
@@ -520,6 +522,7 @@ Id Store::createCheck(Id upper_scan, Id lower_scan, double tolerance_mm, bool au
             .bind(5, settings.mode)
             .bind(6, settings.rule)
             .bind(7, settings.contact_gap_mm));
+    queueCheckEvent(db, id);
     tx.commit();
     return id;
   });

@@ -150,6 +150,8 @@ struct NewScan {
   std::string register_method = "none";
   /// The orientation hint, "x,y,z" (ScanRow::design_x).
   std::optional<std::string> design_x = std::nullopt;
+  /// Where this scan's job events are POSTed (checked against the allow-list by the caller).
+  std::optional<std::string> callback_url = std::nullopt;
 };
 
 /// How a check places N+1 on N (CheckRow's mode, rule, contact_gap_mm).
@@ -208,6 +210,42 @@ struct CheckFilter {
   /// The report's within_tolerance; a check without a report matches neither value.
   std::optional<bool> within_tolerance;
 };
+
+/// The state of a webhook delivery: waiting for its (next) attempt, claimed by a node that is
+/// sending it, or done either way.
+enum class DeliveryState { Pending, Delivering, Delivered, Failed };
+/// "pending", "delivering", "delivered", "failed".
+[[nodiscard]] std::string_view deliveryStateName(DeliveryState state);
+[[nodiscard]] std::optional<DeliveryState> parseDeliveryState(std::string_view name);
+
+/// One event in the webhook outbox, with its delivery's progress.
+struct WebhookDeliveryRow {
+  Id id = 0;
+  /// Random, stable across retries: the receiver's key for deduplicating.
+  std::string delivery_id;
+  std::string type;  ///< "job.succeeded", "job.failed", "check.created", "tower.verdict_changed"
+  std::string url;
+  std::string data_json;  ///< the event's `data` object, as written with the state change
+  std::optional<std::string> tower;
+  DeliveryState state = DeliveryState::Pending;
+  std::int64_t attempts = 0;  ///< attempts started, the claimed one included
+  std::string next_attempt_at;
+  std::optional<std::int64_t> last_status;
+  std::optional<std::string> last_error;
+  std::string created_at;
+  std::optional<std::string> finished_at;
+};
+
+/// How an attempt ended: Delivered, Failed (for good) or Pending again at `next_attempt_at`.
+struct WebhookOutcome {
+  DeliveryState state = DeliveryState::Delivered;
+  std::string next_attempt_at;
+  std::optional<std::int64_t> status;
+  std::optional<std::string> error;
+};
+
+/// Makes a tower.verdict_changed event's data from the previous verdict (none at the first).
+using VerdictData = std::function<std::string(const std::optional<std::string>& previous)>;
 
 /// What requestCancel / retryJob did.
 enum class JobChange { Done, NotFound, WrongState };
@@ -324,6 +362,30 @@ class Store {
   [[nodiscard]] std::vector<CheckRow> unfinishedChecks(Id scan_id);
   void finishCheck(Id id, const std::string& report_json);
   void failCheck(Id id, const std::string& error);
+
+  // Webhooks (StoreWebhooks.cpp). completeJob, failJob and createCheck write their event
+  // into the outbox in their own transaction when the scan or tower has a callback URL.
+  /// Sets the tower's callback URL (none: no callbacks), creating the tower if need be.
+  void setTowerCallback(const std::string& tower, const std::optional<std::string>& url);
+  [[nodiscard]] std::optional<std::string> towerCallback(const std::string& tower);
+  [[nodiscard]] std::optional<std::string> scanCallback(Id scan_id);
+  /// Stores the tower's erection verdict ("pass" or "fail"); when it differs from the stored
+  /// one and the tower has a callback URL, queues a tower.verdict_changed event with
+  /// `data(previous)`, in the same transaction. Returns whether the verdict changed.
+  bool setTowerVerdict(const std::string& tower, const std::string& verdict,
+                       const VerdictData& data);
+  /// Claims the oldest due delivery (pending and due by `now`, or delivering with a lapsed
+  /// claim) whose URL has no older undelivered event, so each URL gets its events in order;
+  /// counts the attempt and holds it until `lease_until`. Skips rows another node locks
+  /// (FOR UPDATE SKIP LOCKED), so two nodes never claim one delivery. Times: UTC text, as
+  /// the database writes them.
+  [[nodiscard]] std::optional<WebhookDeliveryRow> claimWebhookDelivery(
+      const std::string& now, const std::string& lease_until);
+  /// Records the claimed attempt's outcome; false when the claim was lost meanwhile (it
+  /// lapsed and another node took the delivery).
+  bool finishWebhookDelivery(const WebhookDeliveryRow& claimed, const WebhookOutcome& outcome);
+  [[nodiscard]] std::vector<WebhookDeliveryRow> webhookDeliveriesPage(
+      std::optional<DeliveryState> state, Id after, std::int64_t limit);
 
   /// True when a trivial query answers (readiness).
   [[nodiscard]] bool ping();

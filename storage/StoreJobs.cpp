@@ -2,6 +2,7 @@
 #include "storage/Store.h"
 
 #include "storage/Dialect.h"
+#include "storage/WebhookOutbox.h"
 
 namespace towerscan::storage {
 namespace {
@@ -126,17 +127,21 @@ void Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json,
                       now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
         .bind(1, job_id)
         .run();
+    queueJobEvent(db, job_id, "job.succeeded");
     tx.commit();
   });
 }
 
 void Store::failJob(Id job_id, const std::string& error) {
   with([&](Connection& db) {
+    Transaction tx(db);
     Statement(db, std::string("UPDATE jobs SET state = 'failed', error = ?, finished_at = ") +
                       now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
         .bind(1, error)
         .bind(2, job_id)
         .run();
+    queueJobEvent(db, job_id, "job.failed");
+    tx.commit();
   });
 }
 

@@ -3,6 +3,7 @@
 #include "server/cli/Commands.h"
 #include "server/workers/Config.h"
 #include "server/workers/HttpThreads.h"
+#include "server/workers/WebhookDelivery.h"
 #include "server/workers/WorkerPool.h"
 #include "service/AnalysisParamTable.h"
 #include "storage/DataLock.h"
@@ -199,7 +200,14 @@ int serve(const ServeFlags& flags) {
     worker_options.data_dir = std::filesystem::absolute(data.root()).string();
     worker_options.heartbeat_timeout_s = config.job_heartbeat_timeout_s;
     worker_options.check_tolerance_mm = config.check_tolerance_mm;
+    worker_options.erection.tolerances.verticality_ratio = config.erection_verticality_ratio;
+    worker_options.erection.tolerances.verticality_mm = config.erection_verticality_mm;
+    worker_options.erection.tolerances.corner_step_mm = config.erection_corner_step_mm;
+    worker_options.erection.tolerances.min_contact_ratio = config.erection_min_contact_ratio;
+    worker_options.erection.corrections.max_shim_mm = config.erection_max_shim_mm;
     WorkerPool workers(store, worker_options);
+    WebhookDelivery webhooks(
+        store, webhookOptions(config, [&log](const std::string& line) { log.warn(line); }));
 
     api::ApiContext context{store,
                             data,
@@ -219,17 +227,15 @@ int serve(const ServeFlags& flags) {
     context.options.analysis = worker_options.analysis;
     context.options.execution = worker_options.execution;
     context.options.check_tolerance_mm = config.check_tolerance_mm;
-    context.options.erection.tolerances.verticality_ratio = config.erection_verticality_ratio;
-    context.options.erection.tolerances.verticality_mm = config.erection_verticality_mm;
-    context.options.erection.tolerances.corner_step_mm = config.erection_corner_step_mm;
-    context.options.erection.tolerances.min_contact_ratio = config.erection_min_contact_ratio;
-    context.options.erection.corrections.max_shim_mm = config.erection_max_shim_mm;
+    context.options.erection = worker_options.erection;
+    context.options.webhook_allow = config.webhook_allow;
     api::mountApi(http, context);
 
     if (::listen(listen_fd, SOMAXCONN) != 0) {
       log.warn("cannot widen the listen backlog; bursts of new connections may stall");
     }
     workers.start();
+    webhooks.start();
     const std::string host =
         config.bind.find(':') != std::string::npos ? "[" + config.bind + "]" : config.bind;
     std::cout << "towerscan: listening on http://" << host << ":" << port << std::endl;
@@ -257,6 +263,7 @@ int serve(const ServeFlags& flags) {
     if (!stopping.exchange(true)) pthread_kill(signal_waiter.native_handle(), SIGTERM);
     signal_waiter.join();
     workers.stop();
+    webhooks.stop();
     log.info("stopped");
   } catch (const std::exception& e) {
     log.error(std::string("cannot serve: ") + e.what());

@@ -90,6 +90,47 @@ std::vector<std::string> analysisAssignments(const std::string& text) {
   return assignments;
 }
 
+// The webhook_* keys. A secret is required once webhooks are on: an unsigned event could be
+// forged by anyone who can reach the receiver.
+template <typename Get>
+void readWebhookSettings(const Get& get, ServeConfig& config) {
+  if (const auto* v = get("webhook_allow")) {
+    std::string spaced = *v;
+    std::replace(spaced.begin(), spaced.end(), ',', ' ');
+    std::istringstream words(spaced);
+    for (std::string word; words >> word;) config.webhook_allow.push_back(word);
+  }
+  if (const auto* v = get("webhook_secret"); v && !v->empty()) {
+    config.webhook_secret = *v;
+  } else if (const auto* f = get("webhook_secret_file"); f && !f->empty()) {
+    std::ifstream in(*f);
+    if (!in) throw ConfigError("webhook_secret_file: " + *f + " cannot be read");
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    config.webhook_secret = trim(buffer.str());
+  }
+  if (!config.webhook_allow.empty() && config.webhook_secret.size() < 16) {
+    throw ConfigError(
+        "webhook_secret: webhook_allow turns webhooks on, which needs a secret of at least 16 "
+        "characters to sign them (TOWERSCAN_WEBHOOK_SECRET or webhook_secret_file)");
+  }
+  if (const auto* v = get("webhook_max_attempts")) {
+    config.webhook_max_attempts = parseInt("webhook_max_attempts", *v, 1, 1000);
+  }
+  if (const auto* v = get("webhook_max_age_s")) {
+    config.webhook_max_age_s = parsePositive("webhook_max_age_s", *v, 1e8);
+  }
+  if (const auto* v = get("webhook_backoff_s")) {
+    config.webhook_backoff_s = parsePositive("webhook_backoff_s", *v, 1e6);
+  }
+  if (const auto* v = get("webhook_max_backoff_s")) {
+    config.webhook_max_backoff_s = parsePositive("webhook_max_backoff_s", *v, 1e7);
+  }
+  if (const auto* v = get("webhook_timeout_s")) {
+    config.webhook_timeout_s = parseInt("webhook_timeout_s", *v, 1, 600);
+  }
+}
+
 }  // namespace
 
 const std::map<std::string, std::string>& settingDescriptions() {
@@ -120,6 +161,14 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"erection_corner_step_mm", "largest corner step of an erection joint, mm"},
       {"erection_min_contact_ratio", "smallest contact ratio of an erection joint (0 to 1)"},
       {"erection_max_shim_mm", "thickest shim an erection correction may give, mm"},
+      {"webhook_allow", "callback hosts or URL prefixes webhooks may reach (empty: off)"},
+      {"webhook_secret", "HMAC-SHA256 key of the webhook signature"},
+      {"webhook_secret_file", "file holding the webhook secret"},
+      {"webhook_max_attempts", "attempts of a webhook delivery before it fails"},
+      {"webhook_max_age_s", "age after which a webhook delivery is no longer retried"},
+      {"webhook_backoff_s", "delay before a webhook's first retry, doubled each time"},
+      {"webhook_max_backoff_s", "longest delay between two webhook attempts"},
+      {"webhook_timeout_s", "timeout of one webhook attempt"},
   };
   return keys;
 }
@@ -261,6 +310,7 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   if (const auto* v = get("erection_max_shim_mm")) {
     config.erection_max_shim_mm = parsePositive("erection_max_shim_mm", *v, 1e3);
   }
+  readWebhookSettings(get, config);
   if (const auto* v = get("log_format")) {
     if (*v != "text" && *v != "json") throw ConfigError("log_format: must be text or json");
     config.log_format = *v;

@@ -67,6 +67,15 @@ struct ServeConfig {
   double erection_corner_step_mm = 3.0;
   double erection_min_contact_ratio = 0.5;
   double erection_max_shim_mm = 6.0;
+  /// Webhooks: the callback hosts ("host", "host:port") or URL prefixes the server may POST
+  /// to (empty: webhooks off); the signature's secret; the retry bounds and schedule.
+  std::vector<std::string> webhook_allow;
+  std::string webhook_secret;
+  int webhook_max_attempts = 12;
+  double webhook_max_age_s = 86400.0;
+  double webhook_backoff_s = 10.0;
+  double webhook_max_backoff_s = 3600.0;
+  int webhook_timeout_s = 10;
 };
 
 /// The keys a config file or TOWERSCAN_* variable may set.

@@ -2,6 +2,7 @@
 
 #include "engine/assembly/AssemblyCheck.h"
 #include "service/Checks.h"
+#include "service/Webhooks.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -195,6 +196,10 @@ void WorkerPool::afterAnalysis(storage::Id scan_id) {
   const service::CheckLog to_log = [this](const std::string& line) { log(line); };
   service::createAutomaticChecks(store_, scan_id, options_.check_tolerance_mm, to_log);
   service::runUnfinishedChecks(store_, scan_id, options_.analysis, options_.execution, to_log);
+  if (const auto scan = store_.scan(scan_id)) {
+    if (service::noteTowerVerdict(store_, scan->tower, options_.erection))
+      log("tower \"" + scan->tower + "\": erection verdict changed");
+  }
 }
 
 }  // namespace towerscan::server

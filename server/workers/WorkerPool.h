@@ -7,6 +7,7 @@
 
 #include "server/workers/JobProcess.h"
 #include "service/AnalysisJob.h"
+#include "service/Erection.h"
 #include "storage/Store.h"
 
 #include <atomic>
@@ -36,6 +37,9 @@ struct WorkerOptions : service::JobOptions {
   /// With `executable`: a child silent this long (it beats every second) is killed and
   /// its job failed, seconds.
   int heartbeat_timeout_s = 60;
+  /// Erection tolerances of a tower without its own: its verdict is judged after each
+  /// analysis, for the tower.verdict_changed webhook.
+  service::ErectionDefaults erection;
 };
 
 /// Thread-safe: wake() and stop() may be called from any thread.
