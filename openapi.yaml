@@ -243,6 +243,7 @@ paths:
         - {$ref: "#/components/parameters/Format"}
         - {$ref: "#/components/parameters/Register"}
         - {$ref: "#/components/parameters/DesignX"}
+        - {$ref: "#/components/parameters/CallbackUrl"}
         - {$ref: "#/components/parameters/IdempotencyKey"}
       requestBody: &uploadBody
         required: true
@@ -442,6 +443,38 @@ paths:
         "414": {$ref: "#/components/responses/Problem"}
         "431": {$ref: "#/components/responses/Problem"}
 
+  /api/v1/webhook-deliveries:
+    get:
+      summary: Webhook deliveries, oldest first, one page at a time
+      operationId: listWebhookDeliveries
+      description: >-
+        The outbox: every event queued for a callback URL, with its delivery's state, attempts
+        and last error. A delivery that failed for good (max attempts or max age reached, or its
+        URL no longer on the allow-list) stays here as failed.
+      parameters:
+        - name: state
+          in: query
+          schema: {$ref: "#/components/schemas/WebhookDeliveryState"}
+        - {$ref: "#/components/parameters/Limit"}
+        - {$ref: "#/components/parameters/Cursor"}
+      responses:
+        "200":
+          description: One page.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [webhook_deliveries, limit, links]
+                properties:
+                  webhook_deliveries: {type: array, items: {$ref: "#/components/schemas/WebhookDelivery"}}
+                  limit: {type: integer}
+                  links: {$ref: "#/components/schemas/PageLinks"}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
+
   /api/v1/jobs:
     get:
       summary: Jobs, oldest first, one page at a time
@@ -559,6 +592,7 @@ paths:
                         tolerance_mm: {type: number, description: "The tolerance of the tower's checks, mm."}
                         tolerance_source: {type: string, enum: [tower, server], description: "Set for the tower (PUT), or the server's check_tolerance_mm."}
                         erection: {$ref: "#/components/schemas/TowerErectionTolerances"}
+                        callback_url: {type: [string, "null"], description: "Where the tower's webhook events go; null: none."}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
@@ -603,6 +637,11 @@ paths:
                 max_shim_mm:
                   description: "thickest shim a correction may give, mm; beyond it the face is re-machined (default 6)"
                   oneOf: [{type: number, minimum: 0, maximum: 1000}, {type: "null"}]
+                callback_url:
+                  description: >-
+                    Where the tower's webhook events are POSTed (docs/API.md, "Webhooks"); null: none.
+                    It must be on the server's webhook_allow list, else 422.
+                  oneOf: [{type: string, format: uri, maxLength: 2000}, {type: "null"}]
       responses:
         "200":
           description: The tower.
@@ -617,11 +656,13 @@ paths:
                   tolerance_mm: {type: number}
                   tolerance_source: {type: string, enum: [tower, server]}
                   erection: {$ref: "#/components/schemas/TowerErectionTolerances"}
+                  callback_url: {type: [string, "null"], description: "Where the tower's webhook events go; null: none."}
         "400": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "414": {$ref: "#/components/responses/Problem"}
         "415": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
         "431": {$ref: "#/components/responses/Problem"}
 
   /api/v1/towers/{tower}/segments:
@@ -965,6 +1006,30 @@ paths:
         "414": {$ref: "#/components/responses/Problem"}
         "431": {$ref: "#/components/responses/Problem"}
 
+webhooks:
+  towerscanEvent:
+    post:
+      summary: An event POSTed to a tower's or scan's callback_url
+      operationId: receiveTowerscanEvent
+      description: >-
+        Answer 2xx to acknowledge; anything else (or no answer within webhook_timeout_s) is
+        retried with exponential backoff and jitter under the same id. Redirects are not followed.
+      parameters:
+        - {name: X-Towerscan-Delivery, in: header, required: true, schema: {type: string}}
+        - {name: X-Towerscan-Event, in: header, required: true, schema: {$ref: "#/components/schemas/WebhookEventType"}}
+        - {name: X-Towerscan-Timestamp, in: header, required: true, schema: {type: string, pattern: "^[0-9]+$"}}
+        - {name: X-Towerscan-Signature, in: header, required: true, schema: {type: string, pattern: "^sha256=[0-9a-f]{64}$"}}
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/WebhookEvent"}
+      responses:
+        "200":
+          description: Received (any 2xx).
+        "400":
+          description: Refused (a bad signature, say); retried like any other failure.
+
 components:
   securitySchemes:
     bearer:
@@ -1023,6 +1088,15 @@ components:
         `x,y,z` (three numbers, not all zero). A seated check uses it to pair the corners when
         the section's geometry cannot tell the candidate turns apart (docs/REPORT.md, "placement").
       schema: {type: string, pattern: "^[^,]+,[^,]+,[^,]+$", example: "0.84,-0.54,0"}
+    CallbackUrl:
+      name: callback_url
+      in: query
+      description: >-
+        Where this scan's job events (job.succeeded, job.failed) are POSTed, instead of its
+        tower's callback_url. It must be on the server's webhook_allow list; otherwise, or with
+        webhooks off, the upload is refused with 422 (urn:towerscan:problem:callback-not-allowed)
+        before the body is read. See docs/API.md, "Webhooks".
+      schema: {type: string, format: uri, maxLength: 2000}
     Limit:
       name: limit
       in: query
@@ -1066,6 +1140,79 @@ components:
           schema: {$ref: "#/components/schemas/Problem"}
 
   schemas:
+    WebhookDeliveryState:
+      type: string
+      enum: [pending, delivering, delivered, failed]
+    WebhookDelivery:
+      type: object
+      required: [id, type, url, tower, state, attempts, next_attempt_at, last_status, last_error, created_at, finished_at]
+      properties:
+        id: {type: string, description: "The delivery id, the same on every attempt (X-Towerscan-Delivery)."}
+        type: {$ref: "#/components/schemas/WebhookEventType"}
+        url: {type: string}
+        tower: {type: [string, "null"]}
+        state: {$ref: "#/components/schemas/WebhookDeliveryState"}
+        attempts: {type: integer, description: "Attempts started so far."}
+        next_attempt_at: {type: [string, "null"], format: date-time, description: "When a pending delivery is tried next."}
+        last_status: {type: [integer, "null"], description: "The receiver's HTTP status at the last attempt; null without an answer."}
+        last_error: {type: [string, "null"]}
+        created_at: {type: string, format: date-time}
+        finished_at: {type: [string, "null"], format: date-time}
+    WebhookEventType:
+      type: string
+      enum: [job.succeeded, job.failed, check.created, tower.verdict_changed]
+    WebhookEvent:
+      type: object
+      description: >-
+        The body of every webhook POST. Headers: X-Towerscan-Delivery (the id), X-Towerscan-Event
+        (the type), X-Towerscan-Timestamp (Unix seconds of this attempt) and X-Towerscan-Signature,
+        `sha256=` and the hex HMAC-SHA256 of `<timestamp>.<body>` keyed with the server's
+        webhook_secret (docs/SECURITY.md, "Webhooks").
+      required: [id, type, created_at, data]
+      additionalProperties: false
+      properties:
+        id: {type: string, description: "Stable across retries: deduplicate on it."}
+        type: {$ref: "#/components/schemas/WebhookEventType"}
+        created_at: {type: string, format: date-time, description: "When the event happened."}
+        data:
+          oneOf:
+            - {$ref: "#/components/schemas/WebhookJobData"}
+            - {$ref: "#/components/schemas/WebhookCheckData"}
+            - {$ref: "#/components/schemas/WebhookVerdictData"}
+    WebhookJobData:
+      type: object
+      description: job.succeeded and job.failed.
+      required: [job_id, scan_id, tower, segment, state, error, finished_at]
+      properties:
+        job_id: {type: integer}
+        scan_id: {type: integer}
+        tower: {type: string}
+        segment: {type: string}
+        state: {type: string, enum: [succeeded, failed]}
+        error: {type: [string, "null"]}
+        finished_at: {type: [string, "null"], format: date-time}
+    WebhookCheckData:
+      type: object
+      description: check.created; GET the check for its report.
+      required: [check_id, tower, upper_scan, upper_segment, lower_scan, lower_segment, automatic, state]
+      properties:
+        check_id: {type: integer}
+        tower: {type: string}
+        upper_scan: {type: integer}
+        upper_segment: {type: string}
+        lower_scan: {type: integer}
+        lower_segment: {type: string}
+        automatic: {type: boolean}
+        state: {type: string, enum: [pending, succeeded, failed]}
+    WebhookVerdictData:
+      type: object
+      description: tower.verdict_changed; GET the tower's erection for the details.
+      required: [tower, verdict, previous, segments]
+      properties:
+        tower: {type: string}
+        verdict: {type: string, enum: [pass, fail]}
+        previous: {type: [string, "null"], enum: [pass, fail, null]}
+        segments: {type: integer, description: "Segments with an order in the erection."}
     TowerErectionTolerances:
       type: object
       description: What the tower's erection is held to, and whether each is the tower's own or the server's.
