@@ -240,7 +240,12 @@ TEST(Webhooks, ARestartBetweenAttemptsStillDelivers) {
   }
   EXPECT_GT(all[2].at, restarted);  // sent by the new process, from the stored outbox
   auto client = server.client();
-  const json rows = body(client.Get("/api/v1/webhook-deliveries"));
+  // The receiver has answered; the server records that a moment later.
+  json rows;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  do {
+    rows = body(client.Get("/api/v1/webhook-deliveries?state=delivered"));
+  } while (rows["webhook_deliveries"].empty() && std::chrono::steady_clock::now() < deadline);
   ASSERT_EQ(rows["webhook_deliveries"].size(), 1u);
   EXPECT_EQ(rows["webhook_deliveries"][0]["state"], "delivered");
   EXPECT_EQ(rows["webhook_deliveries"][0]["attempts"], 3);
