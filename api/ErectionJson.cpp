@@ -1,7 +1,7 @@
 #include "api/ErectionJson.h"
 
-#include "engine/core/Geometry.h"
 #include "service/JsonVectors.h"
+#include "engine/core/Geometry.h"
 
 #include <array>
 #include <optional>

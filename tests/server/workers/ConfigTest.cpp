@@ -99,6 +99,28 @@ TEST(ConfigTest, ErectionDefaultsAreSettableAndChecked) {
   }
 }
 
+TEST(ConfigTest, WebhooksNeedASecretAndTakeTheirBounds) {
+  const ServeConfig off = resolveConfig({}, {}, {}, 2);
+  EXPECT_TRUE(off.webhook_allow.empty());
+  try {
+    (void)resolveConfig({{"webhook_allow", "hooks.example"}}, {}, {}, 2);
+    ADD_FAILURE() << "webhooks without a secret were accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("webhook_secret"), std::string::npos) << e.what();
+  }
+  const ServeConfig on =
+      resolveConfig({{"webhook_allow", "hooks.example, 127.0.0.1:9000 https://ci.example/t/"},
+                     {"webhook_backoff_s", "0.5"},
+                     {"webhook_max_attempts", "3"}},
+                    {{"webhook_secret", "sixteen-chars-ok"}}, {}, 2);
+  EXPECT_EQ(on.webhook_allow,
+            (std::vector<std::string>{"hooks.example", "127.0.0.1:9000", "https://ci.example/t/"}));
+  EXPECT_EQ(on.webhook_secret, "sixteen-chars-ok");
+  EXPECT_DOUBLE_EQ(on.webhook_backoff_s, 0.5);
+  EXPECT_EQ(on.webhook_max_attempts, 3);
+  EXPECT_THROW((void)resolveConfig({{"webhook_max_attempts", "0"}}, {}, {}, 2), ConfigError);
+}
+
 TEST(ConfigTest, FilesAreKeyValueLinesOrJson) {
   testing::TempDir dir;
   testing::writeFile(dir / "a.conf", "# site laptop\nport = 9000\ndata-dir = \"/srv/ts\"\n\n");
