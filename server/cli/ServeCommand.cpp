@@ -323,6 +323,23 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
       "smallest contact ratio of an erection joint (default 0.5)");
   add("--erection-max-shim-mm", "erection_max_shim_mm",
       "thickest shim an erection correction may give, mm (default 6)");
+  add("--webhook-allow", "webhook_allow",
+      "callback hosts (host, host:port) or URL prefixes webhooks may reach, separated by spaces "
+      "or commas (default none: webhooks off)");
+  add("--webhook-secret", "webhook_secret",
+      "HMAC-SHA256 key of the webhook signature (better TOWERSCAN_WEBHOOK_SECRET: a flag shows "
+      "in ps)");
+  add("--webhook-secret-file", "webhook_secret_file", "file holding the webhook secret");
+  add("--webhook-max-attempts", "webhook_max_attempts",
+      "attempts of a webhook delivery before it fails (default 12)");
+  add("--webhook-max-age-s", "webhook_max_age_s",
+      "age after which a webhook delivery is no longer retried, seconds (default 86400)");
+  add("--webhook-backoff-s", "webhook_backoff_s",
+      "delay before a webhook's first retry, doubled each time, seconds (default 10)");
+  add("--webhook-max-backoff-s", "webhook_max_backoff_s",
+      "longest delay between two webhook attempts, seconds (default 3600)");
+  add("--webhook-timeout-s", "webhook_timeout_s",
+      "connect, read and write timeout of one webhook attempt, seconds (default 10)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([command, flags, options, &exit_code] {
     for (const auto& [key, value] : *options) {
