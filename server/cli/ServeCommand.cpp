@@ -3,6 +3,7 @@
 #include "server/cli/Commands.h"
 #include "server/workers/Config.h"
 #include "server/workers/HttpThreads.h"
+#include "server/workers/WebhookDelivery.h"
 #include "server/workers/WorkerPool.h"
 #include "service/AnalysisParamTable.h"
 #include "storage/DataLock.h"
@@ -199,7 +200,14 @@ int serve(const ServeFlags& flags) {
     worker_options.data_dir = std::filesystem::absolute(data.root()).string();
     worker_options.heartbeat_timeout_s = config.job_heartbeat_timeout_s;
     worker_options.check_tolerance_mm = config.check_tolerance_mm;
+    worker_options.erection.tolerances.verticality_ratio = config.erection_verticality_ratio;
+    worker_options.erection.tolerances.verticality_mm = config.erection_verticality_mm;
+    worker_options.erection.tolerances.corner_step_mm = config.erection_corner_step_mm;
+    worker_options.erection.tolerances.min_contact_ratio = config.erection_min_contact_ratio;
+    worker_options.erection.corrections.max_shim_mm = config.erection_max_shim_mm;
     WorkerPool workers(store, worker_options);
+    WebhookDelivery webhooks(
+        store, webhookOptions(config, [&log](const std::string& line) { log.warn(line); }));
 
     api::ApiContext context{store,
                             data,
@@ -219,17 +227,15 @@ int serve(const ServeFlags& flags) {
     context.options.analysis = worker_options.analysis;
     context.options.execution = worker_options.execution;
     context.options.check_tolerance_mm = config.check_tolerance_mm;
-    context.options.erection.tolerances.verticality_ratio = config.erection_verticality_ratio;
-    context.options.erection.tolerances.verticality_mm = config.erection_verticality_mm;
-    context.options.erection.tolerances.corner_step_mm = config.erection_corner_step_mm;
-    context.options.erection.tolerances.min_contact_ratio = config.erection_min_contact_ratio;
-    context.options.erection.corrections.max_shim_mm = config.erection_max_shim_mm;
+    context.options.erection = worker_options.erection;
+    context.options.webhook_allow = config.webhook_allow;
     api::mountApi(http, context);
 
     if (::listen(listen_fd, SOMAXCONN) != 0) {
       log.warn("cannot widen the listen backlog; bursts of new connections may stall");
     }
     workers.start();
+    webhooks.start();
     const std::string host =
         config.bind.find(':') != std::string::npos ? "[" + config.bind + "]" : config.bind;
     std::cout << "towerscan: listening on http://" << host << ":" << port << std::endl;
@@ -257,6 +263,7 @@ int serve(const ServeFlags& flags) {
     if (!stopping.exchange(true)) pthread_kill(signal_waiter.native_handle(), SIGTERM);
     signal_waiter.join();
     workers.stop();
+    webhooks.stop();
     log.info("stopped");
   } catch (const std::exception& e) {
     log.error(std::string("cannot serve: ") + e.what());
@@ -316,6 +323,23 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
       "smallest contact ratio of an erection joint (default 0.5)");
   add("--erection-max-shim-mm", "erection_max_shim_mm",
       "thickest shim an erection correction may give, mm (default 6)");
+  add("--webhook-allow", "webhook_allow",
+      "callback hosts (host, host:port) or URL prefixes webhooks may reach, separated by spaces "
+      "or commas (default none: webhooks off)");
+  add("--webhook-secret", "webhook_secret",
+      "HMAC-SHA256 key of the webhook signature (better TOWERSCAN_WEBHOOK_SECRET: a flag shows "
+      "in ps)");
+  add("--webhook-secret-file", "webhook_secret_file", "file holding the webhook secret");
+  add("--webhook-max-attempts", "webhook_max_attempts",
+      "attempts of a webhook delivery before it fails (default 12)");
+  add("--webhook-max-age-s", "webhook_max_age_s",
+      "age after which a webhook delivery is no longer retried, seconds (default 86400)");
+  add("--webhook-backoff-s", "webhook_backoff_s",
+      "delay before a webhook's first retry, doubled each time, seconds (default 10)");
+  add("--webhook-max-backoff-s", "webhook_max_backoff_s",
+      "longest delay between two webhook attempts, seconds (default 3600)");
+  add("--webhook-timeout-s", "webhook_timeout_s",
+      "connect, read and write timeout of one webhook attempt, seconds (default 10)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([command, flags, options, &exit_code] {
     for (const auto& [key, value] : *options) {
