@@ -59,10 +59,11 @@ struct RequestLog {
   std::string remote;
 };
 
-/// What the handlers use. The store and data dir outlive the HTTP server.
+/// What the handlers use. The store and the file store outlive the HTTP server.
 struct ApiContext {
   storage::Store& store;
-  const storage::DataDir& data;
+  /// Where scan files are stored (whichever backend).
+  const storage::FileStore& data;
   ApiOptions options;
   /// Wakes the worker pool after a job was queued.
   std::function<void()> wake_workers;

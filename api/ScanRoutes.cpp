@@ -9,8 +9,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <filesystem>
-
 namespace towerscan::api {
 
 using nlohmann::json;
@@ -67,11 +65,11 @@ void deleteScan(const httplib::Request& req, httplib::Response& res, const httpl
   }
   std::int64_t removed = 0;
   for (const std::string& file : deletion.files) {
-    std::error_code error;
-    if (std::filesystem::remove(ctx.data.resolve(file), error)) {
-      ++removed;
-    } else if (error && ctx.log_error) {
-      ctx.log_error("scan " + std::to_string(id) + ": cannot remove a file: " + error.message());
+    try {
+      if (ctx.data.remove(file)) ++removed;
+    } catch (const storage::FileError& e) {
+      if (ctx.log_error)
+        ctx.log_error("scan " + std::to_string(id) + ": cannot remove a file: " + e.what());
     }
   }
   sendJson(res, 200,

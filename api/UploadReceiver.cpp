@@ -225,7 +225,7 @@ constexpr std::size_t kMaxStations = 64;
 
 // A further station file of a multipart upload.
 struct StationUpload {
-  explicit StationUpload(const storage::DataDir& dir) : file(dir) {}
+  explicit StationUpload(const storage::FileStore& files) : file(files) {}
   storage::UploadFile file;
   std::optional<std::string> original_name;
   std::optional<engine::ScanFormat> declared;
@@ -234,7 +234,7 @@ struct StationUpload {
 // What the body held: the scan's file, and from a multipart body its further file parts
 // (further stations of the same scan) and transform_N parts.
 struct ReceivedBody {
-  explicit ReceivedBody(const storage::DataDir& dir) : file(dir) {}
+  explicit ReceivedBody(const storage::FileStore& files) : file(files) {}
   storage::UploadFile file;
   std::vector<std::unique_ptr<StationUpload>> extra;
   std::map<std::int64_t, std::string> transforms;  // transform_N parts, N from 1
@@ -433,7 +433,7 @@ void receiveUpload(const httplib::Request& req, httplib::Response& res,
 
   storage::ReceivedFiles files{&body.file, checkStations(up, body), {}};
   for (auto& station : body.extra) files.station_files.push_back(&station->file);
-  const storage::ScanCreation created = ctx.store.createScan(up.scan, ctx.data, files);
+  const storage::ScanCreation created = ctx.store.createScan(up.scan, files);
   if (created.outcome != storage::ScanCreation::Outcome::Created) {
     // A concurrent upload with the same key won: answer as it did.
     answerRepeatedKey(res, ctx, up, created, [&](const storage::ScanRow&) {

@@ -45,7 +45,7 @@ RUN apt-get update -qq \
 RUN groupadd --system --gid 10001 towerscan \
     && useradd --system --uid 10001 --gid towerscan --home-dir /var/lib/towerscan \
        --no-create-home --shell /usr/sbin/nologin towerscan \
-    && install -d -o towerscan -g towerscan -m 0750 /var/lib/towerscan
+    && install -d -o towerscan -g towerscan -m 0750 /var/lib/towerscan /srv/towerscan
 COPY --from=build /build/towerscan /usr/local/bin/towerscan
 
 # Published ports need a non-loopback bind, and the server refuses one without a token:

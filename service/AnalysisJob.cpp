@@ -11,6 +11,7 @@
 #include <new>
 #include <optional>
 #include <span>
+#include <stdexcept>
 
 namespace towerscan::service {
 namespace {
@@ -24,25 +25,20 @@ std::span<const float> sampleXy(const std::optional<engine::FaceAnalysis>& face)
   return {face->sample_mm.front().data(), 2 * face->sample_mm.size()};
 }
 
-// A row's stored path as a file: relative to the data dir (see DataDir::resolve); a
-// worker without a data dir (tests) takes it as it is.
-std::filesystem::path scanFile(const std::string& data_dir, const std::string& stored) {
-  if (data_dir.empty()) return stored;
-  return storage::DataDir(data_dir).resolve(stored);
-}
-
 struct Stop {
   bool cancelled;  ///< by the user (else by shutdown)
 };
 
 }  // namespace
 
-std::vector<engine::StationFile> stationFiles(const std::vector<storage::StationFileRow>& rows,
-                                              const std::string& data_dir) {
+std::vector<engine::StationFile> stationFiles(
+    const std::vector<storage::StationFileRow>& rows,
+    const std::vector<std::unique_ptr<storage::ReadableFile>>& opened) {
   std::vector<engine::StationFile> files;
-  for (const auto& row : rows) {
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const storage::StationFileRow& row = rows[i];
     engine::StationFile file;
-    file.path = scanFile(data_dir, row.path);
+    file.path = opened.at(i)->path();
     file.label = row.original_name.value_or("station " + std::to_string(row.index));
     file.format = engine::formatFromName(row.format);
     if (row.transform) {
@@ -85,8 +81,14 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
   };
 
   std::vector<storage::StationFileRow> station_rows;
+  // The files, open until the job ends: the failure reasons name them too.
+  std::unique_ptr<storage::ReadableFile> scan_file;
+  std::vector<std::unique_ptr<storage::ReadableFile>> station_files;
   try {
+    if (!options.files) throw std::logic_error("the job has no file store");
+    scan_file = options.files->open(scan->file_path);
     station_rows = store.stationFiles(scan->id);
+    for (const auto& row : station_rows) station_files.push_back(options.files->open(row.path));
     if (!boundary("read", 0.0))
       throw engine::Error("read", "stopped", engine::ErrorKind::Cancelled);
     engine::ReadParams read;
@@ -98,13 +100,13 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
     std::optional<engine::StationsScan> stations;
     engine::ScanData data;
     if (station_rows.empty()) {
-      data = engine::readScan(scanFile(options.data_dir, scan->file_path), read);
+      data = engine::readScan(scan_file->path(), read);
     } else {
       engine::StationsParams params;
       params.units = read.units;
       params.register_icp = scan->register_method == "icp";
       params.icp.threads = options.execution.threads;
-      stations = engine::readStations(stationFiles(station_rows, options.data_dir), params);
+      stations = engine::readStations(stationFiles(station_rows, station_files), params);
       data = std::move(stations->data);
     }
     if (options.stage_finished) options.stage_finished("read", data.elapsed_ms);
@@ -143,11 +145,11 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
       }
       return;
     }
-    std::string reason =
-        storage::scrubPath(e.what(), scanFile(options.data_dir, scan->file_path).string(), label);
-    for (const auto& row : station_rows) {
-      reason = storage::scrubPath(reason, scanFile(options.data_dir, row.path).string(),
-                                  label + " station " + std::to_string(row.index));
+    std::string reason = e.what();
+    if (scan_file) reason = storage::scrubPath(reason, scan_file->path().string(), label);
+    for (std::size_t i = 0; i < station_files.size(); ++i) {
+      reason = storage::scrubPath(reason, station_files[i]->path().string(),
+                                  label + " station " + std::to_string(station_rows[i].index));
     }
     store.failJob(job.id, reason);
     if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);

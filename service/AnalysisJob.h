@@ -5,9 +5,11 @@
 
 #include "engine/pipeline/Analyze.h"
 #include "engine/registration/Stations.h"
+#include "storage/FileStore.h"
 #include "storage/Store.h"
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,13 +28,17 @@ struct JobOptions {
   /// Receives stage durations, ms: the read as soon as it is done, the engine's stages
   /// when the analysis has succeeded (its timings come with its result).
   std::function<void(std::string_view stage, double ms)> stage_finished;
-  /// Where stored scan paths resolve (DataDir::resolve); empty takes them as they are.
+  /// Where the scans' files are stored (their rows hold the keys); required.
+  std::shared_ptr<const storage::FileStore> files;
+  /// The data dir, for a job run in another process (`towerscan run-job --data-dir`).
   std::string data_dir;
 };
 
-/// The station files of a stored multi-station scan, as the engine reads them.
+/// The station files of a stored multi-station scan, as the engine reads them: `opened` are
+/// the rows' files, in order, open for as long as the result is read.
 [[nodiscard]] std::vector<engine::StationFile> stationFiles(
-    const std::vector<storage::StationFileRow>& rows, const std::string& data_dir);
+    const std::vector<storage::StationFileRow>& rows,
+    const std::vector<std::unique_ptr<storage::ReadableFile>>& opened);
 
 /// Runs one job to its end state on the calling thread. `keep_going()` false at a stage
 /// boundary puts the job back in the queue; a cancel request marks it cancelled.

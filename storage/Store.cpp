@@ -198,16 +198,15 @@ std::optional<ScanCreation> findKey(Connection& db, const std::string& key, std:
   return ScanCreation{ScanCreation::Outcome::Replayed, s.integer(0), s.integer(1)};
 }
 
-// Moves a received file to a stored path and returns the path.
-std::string place(UploadFile& file, const DataDir& data, std::string stored) {
-  file.moveTo(data.resolve(stored));
-  return stored;
+// Places a received file under a key and returns the key.
+std::string place(UploadFile& file, std::string key) {
+  file.place(key);
+  return key;
 }
 
 }  // namespace
 
-ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
-                               const ReceivedFiles& files) {
+ScanCreation Store::createScan(const NewScan& scan, const ReceivedFiles& files) {
   const ScanCreation creation = with([&](Connection& db) {
     Transaction tx(db);
     // Inside the write transaction: of two uploads under one key, the second sees the first.
@@ -241,20 +240,20 @@ ScanCreation Store::createScan(const NewScan& scan, const DataDir& data,
                                                    now(db) + ", " + now(db) + ") RETURNING id")
                                      .bind(1, scan_id));
     Statement(db, "UPDATE scans SET file_path = ? WHERE id = ?")
-        .bind(1, place(*files.scan, data, DataDir::storedScanPath(scan_id, scan.format)))
+        .bind(1, place(*files.scan, scanKey(scan_id, scan.format)))
         .bind(2, scan_id)
         .run();
     for (StationFileRow row : files.stations) {
       if (row.index == 1) {
-        row.path = DataDir::storedScanPath(scan_id, row.format);
+        row.path = scanKey(scan_id, row.format);
       } else {
         // Station N's file is <id>.sN.<format> (appended: GCC 12 flags "s" + string).
         std::string extension(1, 's');
         extension += std::to_string(row.index);
         extension += '.';
         extension += row.format;
-        row.path = place(*files.station_files.at(static_cast<std::size_t>(row.index - 2)), data,
-                         DataDir::storedScanPath(scan_id, extension));
+        row.path = place(*files.station_files.at(static_cast<std::size_t>(row.index - 2)),
+                         scanKey(scan_id, extension));
       }
       Statement(db,
                 "INSERT INTO station_files (scan_id, idx, path, format, original_name, "
@@ -324,12 +323,17 @@ std::vector<StationFileRow> Store::stationFiles(Id scan_id) {
   });
 }
 
-std::vector<Id> Store::scanIds() {
+int Store::removeOrphanScanFiles(const FileStore& files) {
   return with([&](Connection& db) {
+    // Under the write lock no createScan lies between placing its file and committing its
+    // row, which another node's sweep would otherwise take for an orphan.
+    Transaction tx(db);
     Statement s(db, "SELECT id FROM scans");
     std::vector<Id> ids;
     while (s.step()) ids.push_back(s.integer(0));
-    return ids;
+    const int removed = removeOrphanScans(files, ids);
+    tx.commit();
+    return removed;
   });
 }
 

@@ -118,8 +118,8 @@ struct ScanDeletion {
   Id running_job = 0;
   std::int64_t jobs = 0;
   std::int64_t checks = 0;
-  /// The scan's files (its own and its station files, as stored: DataDir::resolve gives the
-  /// path) to remove once the rows are gone.
+  /// The scan's files (its own and its station files: their FileStore keys) to remove once
+  /// the rows are gone.
   std::vector<std::string> files;
 };
 
@@ -159,11 +159,11 @@ struct CheckSettings {
   double contact_gap_mm = 0.5;
 };
 
-class DataDir;
+class FileStore;
 class UploadFile;
 
-/// The files of a new scan, complete on disk (UploadFile::finish), that createScan moves
-/// to their stored paths.
+/// The files of a new scan, complete (UploadFile::finish), that createScan places under
+/// their keys.
 struct ReceivedFiles {
   UploadFile* scan = nullptr;  ///< the scan's own file: station 1
   /// A multi-station upload's rows, station 1 first (paths are set by createScan); empty
@@ -235,12 +235,11 @@ class Store {
     return fn(*lease.db);
   }
 
-  // Scans. Records the scan, its station rows and its queued job and moves `files` to
-  // their stored paths (DataDir::storedScanPath) in one transaction, so a crash leaves
-  // either everything or nothing (orphan files are swept at start); the moved files are
-  // then kept. Under an idempotency key already used, the transaction stores nothing.
-  [[nodiscard]] ScanCreation createScan(const NewScan& scan, const DataDir& data,
-                                        const ReceivedFiles& files);
+  // Scans. Records the scan, its station rows and its queued job and places `files` under
+  // their keys (scanKey) in one transaction, so a crash leaves either everything or nothing
+  // (orphan files are swept at start); the placed files are then kept. Under an idempotency
+  // key already used, the transaction stores nothing.
+  [[nodiscard]] ScanCreation createScan(const NewScan& scan, const ReceivedFiles& files);
   /// The station files of a multi-station scan, by index; empty for a single-file scan.
   [[nodiscard]] std::vector<StationFileRow> stationFiles(Id scan_id);
   /// The scan and job of the first upload under `key`, as a Replayed outcome; nullopt for
@@ -256,8 +255,9 @@ class Store {
   /// first). The files are the caller's to remove (ScanDeletion::files); a crash before that
   /// leaves orphans that the start-up sweep removes.
   [[nodiscard]] ScanDeletion deleteScan(Id scan_id);
-  /// Every scan id with a row (the files the start-up sweep keeps).
-  [[nodiscard]] std::vector<Id> scanIds();
+  /// At start: removes the stored scan files whose scan has no row (removeOrphanScans), with
+  /// the rows read and the files removed under the write lock. Returns how many.
+  int removeOrphanScanFiles(const FileStore& files);
   /// Rewrites stored file paths that are not yet "scans/<name>" (rows written before paths
   /// were relative to the data dir) to that form; returns how many rows changed.
   int relativizeFilePaths();

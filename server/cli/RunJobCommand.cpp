@@ -10,6 +10,7 @@
 #include "service/AnalysisJob.h"
 #include "service/AnalysisParamTable.h"
 #include "storage/ScanFiles.h"
+#include "storage/SharedDirStore.h"
 #include "storage/Store.h"
 
 #include <malloc.h>
@@ -119,7 +120,7 @@ int runJobCommand(const RunJobFlags& flags) {
         storage::openStore(url ? url : "", storage::DataDir(flags.data_dir).databasePath());
     storage::Store& store = *opened;
     service::JobOptions options;
-    options.data_dir = flags.data_dir;
+    options.files = std::make_shared<const storage::SharedDirStore>(flags.data_dir);
     options.execution.threads = flags.threads;
     options.execution.seed = flags.seed;
     for (const auto& assignment : flags.params)

@@ -7,6 +7,7 @@
 #include "service/AnalysisParamTable.h"
 #include "storage/DataLock.h"
 #include "storage/ScanFiles.h"
+#include "storage/SharedDirStore.h"
 #include "storage/Store.h"
 
 #include <httplib.h>
@@ -160,7 +161,8 @@ int serve(const ServeFlags& flags) {
     }
 
     const storage::DataDir data(config.data_dir);
-    if (const int removed = data.removePartialUploads()) {
+    const auto files = std::make_shared<const storage::SharedDirStore>(config.data_dir);
+    if (const int removed = files->removeAbandonedStaging()) {
       log.warn("removed " + std::to_string(removed) +
                " incomplete upload(s) left by a previous run");
     }
@@ -171,7 +173,7 @@ int serve(const ServeFlags& flags) {
       log.info("stored " + std::to_string(rewritten) +
                " scan file path(s) relative to the data folder");
     }
-    if (const int removed = data.removeOrphanScans(store.scanIds())) {
+    if (const int removed = store.removeOrphanScanFiles(*files)) {
       log.warn("removed " + std::to_string(removed) + " scan file(s) without a database row");
     }
     if (const int requeued = store.requeueRunningJobs()) {
@@ -196,13 +198,14 @@ int serve(const ServeFlags& flags) {
     // Each analysis runs in a child process of this binary: it shares no memory or locks
     // with the HTTP threads, and a crash or an OOM kill fails the job, not the server.
     worker_options.executable = "/proc/self/exe";
+    worker_options.files = files;
     worker_options.data_dir = std::filesystem::absolute(data.root()).string();
     worker_options.heartbeat_timeout_s = config.job_heartbeat_timeout_s;
     worker_options.check_tolerance_mm = config.check_tolerance_mm;
     WorkerPool workers(store, worker_options);
 
     api::ApiContext context{store,
-                            data,
+                            *files,
                             {},
                             [&workers] { workers.wake(); },
                             [&log](const api::RequestLog& r) { log.request(r); },

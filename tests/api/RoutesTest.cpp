@@ -1,6 +1,7 @@
 #include "api/Routes.h"
 
 #include "api/Http.h"
+#include "storage/SharedDirStore.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -61,9 +62,9 @@ TEST(RoutesTest, PatternsMatchIdsFacesAndEncodedTowers) {
 
 TEST(RoutesTest, EveryRouteHasAHandler) {
   testing::TempDir dir;
-  storage::DataDir data(dir.path());
-  storage::Store store(data.databasePath());
-  ApiContext context{store, data, {}, {}, {}, {}, {}};
+  const storage::SharedDirStore files(dir.path());
+  storage::Store store(storage::DataDir(dir.path()).databasePath());
+  ApiContext context{store, files, {}, {}, {}, {}, {}};
   httplib::Server server;
   EXPECT_NO_THROW(mountApi(server, context));
 }

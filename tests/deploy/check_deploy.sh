@@ -128,6 +128,22 @@ else
   expect "compose.yaml mounts the data volume" 'towerscan-data:/var/lib/towerscan' "$compose"
 fi
 
+# --- compose.nodes.yaml: postgres, an API node, scalable workers, one shared data dir ------
+nodes="$deploy/compose.nodes.yaml"
+if python3 -c 'import yaml' 2>/dev/null; then
+  if python3 "$root/tests/deploy/check_compose_nodes.py" "$nodes"; then ok "compose.nodes.yaml"; else fail "compose.nodes.yaml"; fi
+  sed 's/^    # The image.s HEALTHCHECK asks/    ports: ["8081:8080"]\n&/' "$nodes" >"$mutant/compose.nodes.yaml"
+  refuses "a worker service that publishes a port (no --scale)" python3 "$root/tests/deploy/check_compose_nodes.py" "$mutant/compose.nodes.yaml"
+  sed 's#"--data-dir", "/srv/towerscan"\]#"--data-dir", "/var/lib/towerscan"]#' "$nodes" >"$mutant/compose.nodes.yaml"
+  refuses "nodes on different data dirs" python3 "$root/tests/deploy/check_compose_nodes.py" "$mutant/compose.nodes.yaml"
+else
+  echo "skip: python3 yaml missing, compose.nodes.yaml checked by grep only"
+  expect "compose.nodes.yaml runs a pure API node" '"serve", "--workers", "0"' "$nodes"
+  expect "compose.nodes.yaml mounts the shared data dir" 'towerscan-shared:/srv/towerscan' "$nodes"
+fi
+has 'install -d -o towerscan -g towerscan -m 0750 /var/lib/towerscan /srv/towerscan$' "$deploy/Dockerfile" ||
+  fail "the image does not create /srv/towerscan for the towerscan user (compose.nodes.yaml's data dir)"
+
 # --- systemd ------------------------------------------------------------------------------
 unit="$deploy/towerscan.service"
 for key in '^User=towerscan$' '^ProtectSystem=strict$' '^ReadWritePaths=/var/lib/towerscan$' \
@@ -136,17 +152,59 @@ for key in '^User=towerscan$' '^ProtectSystem=strict$' '^ReadWritePaths=/var/lib
   has "$key" "$unit" || fail "towerscan.service lacks ${key//[\^\$]/}"
 done
 has '^data_dir = /var/lib/towerscan$' "$conf" || fail "the example config's data_dir is not the unit's ReadWritePaths"
-if command -v systemd-analyze >/dev/null; then
-  # verify checks that ExecStart exists: point it at a real executable.
-  exe=${binary:-/bin/true}
-  sed "s#^ExecStart=/usr/local/bin/towerscan #ExecStart=$exe #" "$unit" >"$work/towerscan.service"
-  if out=$(systemd-analyze verify "$work/towerscan.service" 2>&1) && [ -z "$out" ]; then
-    ok "systemd-analyze verify"
+# verify_unit UNIT: systemd-analyze verify, which checks that ExecStart exists: pointed at
+# a real executable.
+verify_unit() {
+  command -v systemd-analyze >/dev/null || return 0
+  local copy
+  copy="$work/$(basename "$1")"
+  sed "s#^ExecStart=/usr/local/bin/towerscan #ExecStart=${binary:-/bin/true} #" "$1" >"$copy"
+  if out=$(systemd-analyze verify "$copy" 2>&1) && [ -z "$out" ]; then
+    ok "systemd-analyze verify $(basename "$1")"
   else
-    fail "systemd-analyze verify: $out"
+    fail "systemd-analyze verify $(basename "$1"): $out"
   fi
-else
-  echo "skip: systemd-analyze not installed; the unit's keys were checked by grep"
+}
+command -v systemd-analyze >/dev/null || echo "skip: systemd-analyze not installed; the units' keys were checked by grep"
+verify_unit "$unit"
+# The nodes' units: hardened as towerscan.service, on the shared mount, the URL from a file.
+for node in api worker; do
+  nunit="$deploy/systemd/towerscan-$node.service"
+  for key in '^User=towerscan$' '^ProtectSystem=strict$' '^ReadWritePaths=/srv/towerscan$' \
+    '^RequiresMountsFor=/srv/towerscan$' '^NoNewPrivileges=yes$' '^CapabilityBoundingSet=$' \
+    '^EnvironmentFile=/etc/towerscan/nodes.env$' '^KillSignal=SIGTERM$' \
+    '^ExecStart=/usr/local/bin/towerscan .*--data-dir /srv/towerscan( |$)'; do
+    has "$key" "$nunit" || fail "towerscan-$node.service lacks ${key//[\^\$]/}"
+  done
+  verify_unit "$nunit"
+done
+has '^ExecStart=/usr/local/bin/towerscan serve .*--workers 0' "$deploy/systemd/towerscan-api.service" ||
+  fail "towerscan-api.service is not a pure API node (--workers 0)"
+has '^ExecStart=/usr/local/bin/towerscan worker ' "$deploy/systemd/towerscan-worker.service" ||
+  fail "towerscan-worker.service does not run towerscan worker"
+expect "nodes.env.example sets TOWERSCAN_DATABASE_URL" '^TOWERSCAN_DATABASE_URL=postgresql://' "$deploy/systemd/nodes.env.example"
+# The flags the nodes' units and compose file pass exist (once the binary has the command).
+flags_of() {
+  grep -hE "^ExecStart=/usr/local/bin/towerscan $1 " "$deploy/systemd/"*.service | grep -oE -- ' --[a-z-]+' | sed 's/^ //'
+  python3 -c 'import sys, yaml
+for s in yaml.safe_load(open(sys.argv[1]))["services"].values():
+    c = [str(a) for a in s.get("command") or []]
+    if c[:1] == [sys.argv[2]]: print("\n".join(a for a in c if a.startswith("--")))' "$nodes" "$1" 2>/dev/null
+}
+if [ -n "$binary" ]; then
+  for command in serve worker; do
+    # An unknown command prints the main help instead of its own.
+    if help=$("$binary" "$command" --help 2>/dev/null) && grep -q "^Usage: towerscan $command " <<<"$help"; then
+      while read -r f; do
+        grep -qE -- "(^|[ ,])$f([ ,]|$)" <<<"$help" || fail "towerscan $command has no $f (used in deploy/)"
+      done < <(flags_of "$command" | sort -u)
+      ok "the flags deploy/ passes to towerscan $command exist: $(flags_of "$command" | sort -u | tr '\n' ' ')"
+    else
+      echo "skip: this towerscan has no \`$command\` command; its flags in deploy/ were not checked"
+    fi
+  done
+fi
+  done
 fi
 
 # --- nginx --------------------------------------------------------------------------------

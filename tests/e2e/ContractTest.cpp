@@ -3,6 +3,7 @@
 // URIs, the listings filter and page by cursor, links lead from a scan and an upload to
 // their checks, and reports and pictures carry ETags.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -30,8 +31,9 @@ std::string typeOf(const httplib::Result& res, int status) {
   return problemOf(res, status).value("type", "");
 }
 
-TEST(ContractTest, UnknownQueryParametersAndMalformedIdsAre400) {
-  TempDir dir;
+struct ContractTest : BackendTest {};
+
+TEST_P(ContractTest, UnknownQueryParametersAndMalformedIdsAre400) {
   ServerProcess server(dir / "var", kToken);
   auto client = server.client();
   // Before, `jobs?scan=1` listed every job.
@@ -63,8 +65,7 @@ TEST(ContractTest, UnknownQueryParametersAndMalformedIdsAre400) {
   EXPECT_TRUE(scans["scans"].empty()) << scans.dump();
 }
 
-TEST(ContractTest, HeadAnswersWhereGetDoesAndVersionMatchesTheBinary) {
-  TempDir dir;
+TEST_P(ContractTest, HeadAnswersWhereGetDoesAndVersionMatchesTheBinary) {
   ServerProcess server(dir / "var", kToken);
   auto client = server.client();
   auto get = client.Get("/api/v1/version");
@@ -131,9 +132,8 @@ json settledChecks(httplib::Client& client, const std::string& link, std::size_t
   return doc;
 }
 
-TEST(ContractTest, ListingsFilterPageByCursorAndLinkScansToTheirChecks) {
+TEST_P(ContractTest, ListingsFilterPageByCursorAndLinkScansToTheirChecks) {
   const SynthPair& p = synthPair();
-  TempDir dir;
   ServerProcess server(dir / "var", kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
   const auto [a, b] = analysedPair(client);
@@ -211,8 +211,7 @@ TEST(ContractTest, ListingsFilterPageByCursorAndLinkScansToTheirChecks) {
   EXPECT_TRUE(report["lower"]["scan"].is_number_integer());
 }
 
-TEST(ContractTest, ReportsAndPicturesAnswerNotModifiedToTheirETag) {
-  TempDir dir;
+TEST_P(ContractTest, ReportsAndPicturesAnswerNotModifiedToTheirETag) {
   ServerProcess server(dir / "var", kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
   analysedPair(client);
@@ -250,6 +249,8 @@ TEST(ContractTest, ReportsAndPicturesAnswerNotModifiedToTheirETag) {
   }
   EXPECT_EQ(tags.size(), 4u) << "each document has its own ETag";
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, ContractTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

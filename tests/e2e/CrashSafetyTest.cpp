@@ -3,6 +3,7 @@
 // Kill -9 mid-upload and mid-job are in ServiceTest.
 
 #include "storage/Database.h"
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -41,21 +42,13 @@ std::string integrityCheck(const std::filesystem::path& db_path) {
 }
 
 // The rows' files, resolved as the server does: relative to the data dir.
-std::set<std::string> scanFilesInDatabase(const std::filesystem::path& db_path) {
-  storage::Database db(db_path.string());
-  storage::Statement s(db, "SELECT file_path FROM scans");
+std::set<std::string> scanFilesInDatabase(const TestDatabase& database,
+                                          const std::filesystem::path& data) {
   std::set<std::string> paths;
-  while (s.step()) {
-    paths.insert((db_path.parent_path() / s.text(0)).lexically_normal().string());
+  for (const std::string& path : database.column("SELECT file_path FROM scans")) {
+    paths.insert((data / path).lexically_normal().string());
   }
   return paths;
-}
-
-std::int64_t countRows(const std::filesystem::path& db_path, const std::string& table) {
-  storage::Database db(db_path.string());
-  storage::Statement s(db, "SELECT COUNT(*) FROM " + table);
-  s.step();
-  return s.integer(0);
 }
 
 std::set<std::string> filesIn(const std::filesystem::path& folder) {
@@ -66,14 +59,17 @@ std::set<std::string> filesIn(const std::filesystem::path& folder) {
   return paths;
 }
 
-struct CrashSafetyTest : ::testing::Test {
+struct CrashSafetyTest : BackendTest {
   // The server closes a refused upload's connection while the client still writes.
-  void SetUp() override { std::signal(SIGPIPE, SIG_IGN); }
-  TempDir dir;
-  std::filesystem::path data = dir / "var";
+  void SetUp() override {
+    BackendTest::SetUp();
+    std::signal(SIGPIPE, SIG_IGN);
+  }
 };
+// SQLite's own failures: its file, its disk.
+struct CrashSafetySqliteTest : CrashSafetyTest {};
 
-TEST_F(CrashSafetyTest, KilledDuringHeavyWritesTheDatabaseOpensCleanlyAndIsIntact) {
+TEST_P(CrashSafetyTest, KilledDuringHeavyWritesTheDatabaseOpensCleanlyAndIsIntact) {
   std::set<std::int64_t> answered;  // scans whose 202 reached a client before the kill
   for (int round = 0; round < 2; ++round) {
     ServerProcess server(data, kToken, {"--workers", "2", "--max-concurrent-uploads", "16"});
@@ -118,9 +114,9 @@ TEST_F(CrashSafetyTest, KilledDuringHeavyWritesTheDatabaseOpensCleanlyAndIsIntac
     stop = true;
     for (auto& w : writers) w.join();
     EXPECT_GT(accepted, 0) << server.log();
-
-    const auto db_path = data / "towerscan.db";
-    EXPECT_EQ(integrityCheck(db_path), "ok") << "after kill " << round;
+    if (sqlite()) {
+      EXPECT_EQ(integrityCheck(data / "towerscan.db"), "ok") << "after kill " << round;
+    }
   }
 
   // The restarted server cleans up: no partial uploads, each scan row has its file and
@@ -130,17 +126,18 @@ TEST_F(CrashSafetyTest, KilledDuringHeavyWritesTheDatabaseOpensCleanlyAndIsIntac
   auto health = client.Get("/healthz");
   ASSERT_TRUE(health);
   EXPECT_EQ(health->status, 200);
-  const auto db_path = data / "towerscan.db";
   EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
-  EXPECT_EQ(scanFilesInDatabase(db_path), filesIn(data / "scans"));
+  EXPECT_EQ(scanFilesInDatabase(database, data), filesIn(data / "scans"));
   for (const std::int64_t scan : answered) {
     auto res = client.Get("/api/v1/scans/" + std::to_string(scan));
     ASSERT_TRUE(res);
     EXPECT_EQ(res->status, 200) << "scan " << scan << " was answered 202 but is gone";
   }
-  EXPECT_EQ(countRows(db_path, "jobs"), countRows(db_path, "scans"));
+  EXPECT_EQ(database.rows("jobs"), database.rows("scans"));
   EXPECT_EQ(again.terminate(), 0) << again.log();
-  EXPECT_EQ(integrityCheck(db_path), "ok");
+  if (sqlite()) {
+    EXPECT_EQ(integrityCheck(data / "towerscan.db"), "ok");
+  }
 }
 
 // Streams `bytes` of scan text with chunked encoding, so no Content-Length lets the server
@@ -162,8 +159,8 @@ httplib::Result uploadChunked(httplib::Client& client, std::size_t bytes) {
 }
 
 // After a failed upload on a full disk: a 507 problem, no partial file, no scan row, the
-// server up, and a small upload accepted once the space is back.
-void expectDiskFullHandled(ServerProcess& server, const std::filesystem::path& data,
+// server up, and a small upload accepted once the space is back (and SQLite's file intact).
+void expectDiskFullHandled(ServerProcess& server, const std::filesystem::path& data, bool sqlite,
                            const httplib::Result& res) {
   ASSERT_TRUE(res) << httplib::to_string(res.error()) << "\n" << server.log();
   EXPECT_EQ(res->status, 507) << res->body;
@@ -177,7 +174,9 @@ void expectDiskFullHandled(ServerProcess& server, const std::filesystem::path& d
   ASSERT_TRUE(small);
   EXPECT_EQ(small->status, 202) << small->body;
   EXPECT_EQ(server.terminate(), 0) << server.log();
-  EXPECT_EQ(integrityCheck(data / "towerscan.db"), "ok");
+  if (sqlite) {
+    EXPECT_EQ(integrityCheck(data / "towerscan.db"), "ok");
+  }
 }
 
 // A tmpfs mounted for the test, unmounted (lazily) at the end.
@@ -200,7 +199,7 @@ class SmallDisk {
   bool mounted_ = false;
 };
 
-TEST_F(CrashSafetyTest, AFullDiskDuringAnUploadAnswers507AndLeavesNothing) {
+TEST_P(CrashSafetyTest, AFullDiskDuringAnUploadAnswers507AndLeavesNothing) {
   // The data dir is the mount itself; the server's logs go to its parent, off the disk.
   const auto disk = dir / "disk";
   SmallDisk small(disk, "24m");
@@ -210,10 +209,10 @@ TEST_F(CrashSafetyTest, AFullDiskDuringAnUploadAnswers507AndLeavesNothing) {
   }
   ServerProcess server(disk, kToken, {"--min-free-bytes", "0"});
   auto client = server.client();
-  expectDiskFullHandled(server, disk, uploadChunked(client, std::size_t{64} << 20));
+  expectDiskFullHandled(server, disk, sqlite(), uploadChunked(client, std::size_t{64} << 20));
 }
 
-TEST_F(CrashSafetyTest, AFullDatabaseDiskDuringAnUploadAnswers507AndLeavesNothing) {
+TEST_P(CrashSafetySqliteTest, AFullDatabaseDiskDuringAnUploadAnswers507AndLeavesNothing) {
   const auto disk = dir / "disk";
   SmallDisk small(disk, "4m");
   if (!small.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
@@ -241,14 +240,18 @@ TEST_F(CrashSafetyTest, AFullDatabaseDiskDuringAnUploadAnswers507AndLeavesNothin
   EXPECT_EQ(again->status, 202) << again->body;
 }
 
-TEST_F(CrashSafetyTest, AFileSizeLimitDuringAnUploadAnswers507AndLeavesNothing) {
+TEST_P(CrashSafetyTest, AFileSizeLimitDuringAnUploadAnswers507AndLeavesNothing) {
   // RLIMIT_FSIZE makes the server's writes fail with EFBIG past 8 MB, as a full disk would.
   ServerProcess server(data, kToken, {"--min-free-bytes", "0"});
   const rlimit limit{8 << 20, 8 << 20};
   ASSERT_EQ(::prlimit(server.pid(), RLIMIT_FSIZE, &limit, nullptr), 0);
   auto client = server.client();
-  expectDiskFullHandled(server, data, uploadChunked(client, std::size_t{32} << 20));
+  expectDiskFullHandled(server, data, sqlite(), uploadChunked(client, std::size_t{32} << 20));
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, CrashSafetyTest, bothBackends(), backendName);
+INSTANTIATE_TEST_SUITE_P(Sqlite, CrashSafetySqliteTest, ::testing::Values(storage::Backend::Sqlite),
+                         backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

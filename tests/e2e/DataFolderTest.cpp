@@ -2,9 +2,10 @@
 // absolute, a symlink, a restored copy) it keeps every scan file and its jobs still read
 // them; a second server on it, or a server whose port is taken, exits before touching it.
 
-#include "storage/Database.h"
-#include "storage/ScanFiles.h"
+#include "storage/Connection.h"
+#include "storage/SharedDirStore.h"
 #include "storage/Store.h"
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/StoreSupport.h"
 #include "tests/support/TestSupport.h"
@@ -41,10 +42,7 @@ std::set<std::string> namesIn(const std::filesystem::path& folder) {
   return names;
 }
 
-struct DataFolderTest : ::testing::Test {
-  TempDir dir;
-  std::filesystem::path data = dir / "var";
-
+struct DataFolderTest : BackendTest {
   // Two analysed (failed) scans; returns their job documents.
   std::vector<json> uploadTwo(ServerProcess& server) {
     auto client = server.client();
@@ -78,7 +76,7 @@ struct DataFolderTest : ::testing::Test {
   }
 };
 
-TEST_F(DataFolderTest, TheSameFolderWrittenRelativeAbsoluteOrThroughASymlinkKeepsItsScans) {
+TEST_P(DataFolderTest, TheSameFolderWrittenRelativeAbsoluteOrThroughASymlinkKeepsItsScans) {
   const auto relative = std::filesystem::relative(data, std::filesystem::current_path());
   std::vector<json> jobs;
   std::set<std::string> files;
@@ -90,12 +88,8 @@ TEST_F(DataFolderTest, TheSameFolderWrittenRelativeAbsoluteOrThroughASymlinkKeep
     files = namesIn(data / "scans");
     ASSERT_EQ(files.size(), 2U);
   }
-  {
-    storage::Database db((data / "towerscan.db").string());
-    storage::Statement s(db, "SELECT file_path FROM scans ORDER BY id");
-    ASSERT_TRUE(s.step());
-    EXPECT_EQ(s.text(0), "scans/1.xyz") << "stored relative to the data folder";
-  }
+  EXPECT_EQ(database.column("SELECT file_path FROM scans ORDER BY id").at(0), "scans/1.xyz")
+      << "stored relative to the data folder";
   {
     ServerProcess server(std::filesystem::absolute(data), kToken, {"--workers", "1"});
     expectScansIntact(server, jobs, files, data);
@@ -107,7 +101,7 @@ TEST_F(DataFolderTest, TheSameFolderWrittenRelativeAbsoluteOrThroughASymlinkKeep
   }
 }
 
-TEST_F(DataFolderTest, ARestoredCopyElsewhereKeepsItsScansAndReadsItsOwnFiles) {
+TEST_P(DataFolderTest, ARestoredCopyElsewhereKeepsItsScansAndReadsItsOwnFiles) {
   std::vector<json> jobs;
   std::set<std::string> files;
   {
@@ -118,8 +112,8 @@ TEST_F(DataFolderTest, ARestoredCopyElsewhereKeepsItsScansAndReadsItsOwnFiles) {
   }
   // A row written before paths were relative names the old folder absolutely.
   {
-    storage::Database db((data / "towerscan.db").string());
-    storage::Statement(db, "UPDATE scans SET file_path = ? WHERE id = 1")
+    const auto db = database.connect();
+    storage::Statement(*db, "UPDATE scans SET file_path = ? WHERE id = 1")
         .bind(1, (data / "scans" / "1.xyz").string())
         .run();
   }
@@ -129,13 +123,17 @@ TEST_F(DataFolderTest, ARestoredCopyElsewhereKeepsItsScansAndReadsItsOwnFiles) {
   std::filesystem::remove_all(data);
   ServerProcess server(restored, kToken, {"--workers", "1"});
   expectScansIntact(server, jobs, files, restored);
-  storage::Database db((restored / "towerscan.db").string());
-  storage::Statement s(db, "SELECT file_path FROM scans WHERE id = 1");
-  ASSERT_TRUE(s.step());
-  EXPECT_EQ(s.text(0), "scans/1.xyz") << "the old absolute path is rewritten at start";
+  // SQLite's records were copied with the folder; PostgreSQL's stayed where they were.
+  const std::string sql = "SELECT file_path FROM scans WHERE id = 1";
+  const auto paths = sqlite() ? TestDatabase(GetParam(), restored / "towerscan.db").column(sql)
+                              : database.column(sql);
+  EXPECT_EQ(paths.at(0), "scans/1.xyz") << "the old absolute path is rewritten at start";
 }
 
-TEST_F(DataFolderTest, ASecondServerOnTheFolderRefusesToStartAndTouchesNothing) {
+// SQLite's file has one server; on PostgreSQL the API nodes share the folder.
+struct DataFolderSqliteTest : DataFolderTest {};
+
+TEST_P(DataFolderSqliteTest, ASecondServerOnTheFolderRefusesToStartAndTouchesNothing) {
   ServerProcess first(data, kToken, {"--workers", "1", "--timeout-s", "5"});
   // An upload in flight: its .part file must survive the second server's start.
   RawConnection upload(first.port());
@@ -162,14 +160,14 @@ TEST_F(DataFolderTest, ASecondServerOnTheFolderRefusesToStartAndTouchesNothing) 
   EXPECT_TRUE(first.alive());
 }
 
-TEST_F(DataFolderTest, AServerWhosePortIsTakenExitsWithoutRequeueingAnyJob) {
+TEST_P(DataFolderTest, AServerWhosePortIsTakenExitsWithoutRequeueingAnyJob) {
   // A job left running (as by a server that was killed), and a partial upload.
   {
-    const storage::DataDir folder(data);
-    storage::Store store(folder.databasePath());
+    const storage::SharedDirStore files(data);
+    const auto store = database.openStore();
     storage::NewScan scan{"T", "S", 1, "mm", "xyz", std::nullopt, 6, "00", std::nullopt};
-    (void)testing::addScan(store, folder, scan, "1 2 3\n");
-    ASSERT_TRUE(store.claimNextJob());
+    (void)testing::addScan(*store, files, scan, "1 2 3\n");
+    ASSERT_TRUE(store->claimNextJob());
   }
   writeFile(data / "uploads" / "left.part", "half");
   const int taken = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -183,12 +181,13 @@ TEST_F(DataFolderTest, AServerWhosePortIsTakenExitsWithoutRequeueingAnyJob) {
   const std::string port = std::to_string(ntohs(address.sin_port));
   EXPECT_THROW(ServerProcess(data, kToken, {"--port", port}), std::runtime_error);
   ::close(taken);
-  storage::Database db((data / "towerscan.db").string());
-  storage::Statement s(db, "SELECT state FROM jobs WHERE id = 1");
-  ASSERT_TRUE(s.step());
-  EXPECT_EQ(s.text(0), "running");
+  EXPECT_EQ(database.column("SELECT state FROM jobs WHERE id = 1").at(0), "running");
   EXPECT_TRUE(std::filesystem::exists(data / "uploads" / "left.part"));
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, DataFolderTest, bothBackends(), backendName);
+INSTANTIATE_TEST_SUITE_P(Sqlite, DataFolderSqliteTest, ::testing::Values(storage::Backend::Sqlite),
+                         backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -2,6 +2,7 @@
 // uploaded segment by segment, GET /towers/{tower}/erection against `towerscan erect --json` on
 // the same files, the tower's own tolerances (PUT), the elevation picture, and a missing segment.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/PdfSupport.h"
 #include "tests/support/TestSupport.h"
@@ -40,8 +41,9 @@ json settledErection(httplib::Client& client, const std::string& tower) {
   return nullptr;
 }
 
-TEST(Erection, TheStoredTowersErectionIsTheCommandLinesAndFollowsItsSegments) {
-  TempDir dir;
+struct Erection : BackendTest {};
+
+TEST_P(Erection, TheStoredTowersErectionIsTheCommandLinesAndFollowsItsSegments) {
   const auto out = dir / "tower";
   const std::string synth = towerscanBinary().string() + " synth-tower " + out.string() +
                             " --segments 3 --points 400000 --seed 2 --threads 1 2>/dev/null "
@@ -143,6 +145,8 @@ TEST(Erection, TheStoredTowersErectionIsTheCommandLinesAndFollowsItsSegments) {
 
   EXPECT_EQ(client.Get("/api/v1/towers/nope/erection")->status, 404);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, Erection, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -3,6 +3,7 @@
 // chunked bodies, transfer codings, checks that pair the wrong scans,
 // Authorization header tricks and the small manners of refusals.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -43,13 +44,14 @@ std::string detailOf(const httplib::Result& res) {
   }
 }
 
-struct HardeningTest : ::testing::Test {
-  void SetUp() override { std::signal(SIGPIPE, SIG_IGN); }
-  TempDir dir;
-  std::filesystem::path data = dir / "var";
+struct HardeningTest : BackendTest {
+  void SetUp() override {
+    BackendTest::SetUp();
+    std::signal(SIGPIPE, SIG_IGN);
+  }
 };
 
-TEST_F(HardeningTest, AReusedIdempotencyKeyWithAnotherBodyOrParametersIsRefused) {
+TEST_P(HardeningTest, AReusedIdempotencyKeyWithAnotherBodyOrParametersIsRefused) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   const httplib::Headers key = {{"Idempotency-Key", "site-7"}};
@@ -78,7 +80,7 @@ TEST_F(HardeningTest, AReusedIdempotencyKeyWithAnotherBodyOrParametersIsRefused)
   EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 1);
 }
 
-TEST_F(HardeningTest, ConcurrentUploadsUnderOneKeyStoreOneScanAndAllGetItsAnswer) {
+TEST_P(HardeningTest, ConcurrentUploadsUnderOneKeyStoreOneScanAndAllGetItsAnswer) {
   ServerProcess server(data, kToken, {"--workers", "1", "--max-concurrent-uploads", "16"});
   const httplib::Headers key = {{"Idempotency-Key", "race-1"}};
   constexpr int kUploads = 6;
@@ -116,7 +118,7 @@ TEST_F(HardeningTest, ConcurrentUploadsUnderOneKeyStoreOneScanAndAllGetItsAnswer
   EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
 }
 
-TEST_F(HardeningTest, WithoutATokenOtherHostsAndOtherSitesPagesAreRefused) {
+TEST_P(HardeningTest, WithoutATokenOtherHostsAndOtherSitesPagesAreRefused) {
   ServerProcess server(data, "", {"--workers", "1"});
   const std::string port = std::to_string(server.port());
   const auto get = [&](const std::string& host) {
@@ -157,7 +159,7 @@ TEST_F(HardeningTest, WithoutATokenOtherHostsAndOtherSitesPagesAreRefused) {
   EXPECT_EQ(own->status, 202) << own->body;
 }
 
-TEST_F(HardeningTest, AnUnauthenticatedChunkedBodyIsReadOnlyUpToTheDrainLimit) {
+TEST_P(HardeningTest, AnUnauthenticatedChunkedBodyIsReadOnlyUpToTheDrainLimit) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   RawConnection connection(server.port());
   ASSERT_TRUE(
@@ -173,7 +175,7 @@ TEST_F(HardeningTest, AnUnauthenticatedChunkedBodyIsReadOnlyUpToTheDrainLimit) {
   EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
 }
 
-TEST_F(HardeningTest, AnUnknownTransferCodingIs501BeforeAnythingIsStored) {
+TEST_P(HardeningTest, AnUnknownTransferCodingIs501BeforeAnythingIsStored) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   const std::string answer =
       rawRequest(server.port(),
@@ -185,7 +187,7 @@ TEST_F(HardeningTest, AnUnknownTransferCodingIs501BeforeAnythingIsStored) {
   EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
 }
 
-TEST_F(HardeningTest, AuthorizationHeaderTricksAreRefused) {
+TEST_P(HardeningTest, AuthorizationHeaderTricksAreRefused) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   const std::string get = "GET /api/v1/towers HTTP/1.1\r\nHost: 127.0.0.1\r\n";
   const std::string with_nul =
@@ -201,7 +203,7 @@ TEST_F(HardeningTest, AuthorizationHeaderTricksAreRefused) {
       200);
 }
 
-TEST_F(HardeningTest, ChecksPairingTheWrongScansAreRefusedAndCancelledScansFailTheirChecks) {
+TEST_P(HardeningTest, ChecksPairingTheWrongScansAreRefusedAndCancelledScansFailTheirChecks) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   const auto upload = [&](const std::string& where, int seed) {
@@ -248,7 +250,7 @@ TEST_F(HardeningTest, ChecksPairingTheWrongScansAreRefusedAndCancelledScansFailT
   EXPECT_NE(detailOf(doomed).find("cancelled"), std::string::npos) << detailOf(doomed);
 }
 
-TEST_F(HardeningTest, RefusalsCloseTheConnectionAndInvisibleNamesOrHugeTransformsAreRefused) {
+TEST_P(HardeningTest, RefusalsCloseTheConnectionAndInvisibleNamesOrHugeTransformsAreRefused) {
   ServerProcess server(
       data, kToken,
       {"--workers", "1", "--upload-rate-grace-s", "1", "--min-upload-bytes-per-s", "100000000"});
@@ -299,7 +301,7 @@ TEST_F(HardeningTest, RefusalsCloseTheConnectionAndInvisibleNamesOrHugeTransform
   EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 0);
 }
 
-TEST_F(HardeningTest, SixteenDripFeedingClientsDoNotStarveHealthChecks) {
+TEST_P(HardeningTest, SixteenDripFeedingClientsDoNotStarveHealthChecks) {
   ServerProcess server(data, kToken, {"--workers", "1", "--http-threads", "4"});
   std::vector<std::unique_ptr<RawConnection>> drips;
   for (int i = 0; i < 16; ++i) {
@@ -330,6 +332,8 @@ TEST_F(HardeningTest, SixteenDripFeedingClientsDoNotStarveHealthChecks) {
   done = true;
   dripper.join();
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, HardeningTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

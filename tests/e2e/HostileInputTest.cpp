@@ -3,6 +3,7 @@
 // ../../etc and '; DROP TABLE in tower and segment, invalid UTF-8 in the tower and a
 // 5000-deep JSON array are in ServiceTest.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -37,8 +38,9 @@ std::string rawBody(const std::string& response) {
   return at == std::string::npos ? std::string() : response.substr(at + 4);
 }
 
-struct HostileInputTest : ::testing::Test {
+struct HostileInputTest : BackendTest {
   void SetUp() override {
+    BackendTest::SetUp();
     std::signal(SIGPIPE, SIG_IGN);
     server = std::make_unique<ServerProcess>(
         data, kToken,
@@ -58,12 +60,10 @@ struct HostileInputTest : ::testing::Test {
     return rawStatus(rawRequest(server->port(), request, timeout));
   }
 
-  TempDir dir;
-  std::filesystem::path data = dir / "var";
   std::unique_ptr<ServerProcess> server;
 };
 
-TEST_F(HostileInputTest, OversizedHeadersAreRefused) {
+TEST_P(HostileInputTest, OversizedHeadersAreRefused) {
   const std::string get = "GET /api/v1/towers HTTP/1.1\r\nHost: x\r\n" + kAuth;
   // One header line longer than httplib's 8 KiB line limit.
   EXPECT_EQ(status(get + padded("X-Big: ", 100000, 'a') + "\r\n\r\n"), 400);
@@ -78,7 +78,7 @@ TEST_F(HostileInputTest, OversizedHeadersAreRefused) {
   expectHealthy();
 }
 
-TEST_F(HostileInputTest, SlowDripBodiesAndStalledUploadsAreCutOff) {
+TEST_P(HostileInputTest, SlowDripBodiesAndStalledUploadsAreCutOff) {
   // Drips 10 bytes every 50 ms: below 100 kB/s once the 1 s grace is over: 408.
   {
     RawConnection drip(server->port());
@@ -119,7 +119,7 @@ TEST_F(HostileInputTest, SlowDripBodiesAndStalledUploadsAreCutOff) {
   expectHealthy();
 }
 
-TEST_F(HostileInputTest, HugeAndDeeplyNestedJsonIsRefused) {
+TEST_P(HostileInputTest, HugeAndDeeplyNestedJsonIsRefused) {
   auto client = server->client();
   // 10 MB of JSON: over the 64 KiB limit.
   const std::string huge =
@@ -148,7 +148,7 @@ TEST_F(HostileInputTest, HugeAndDeeplyNestedJsonIsRefused) {
   expectHealthy();
 }
 
-TEST_F(HostileInputTest, InvalidUtf8InNamesIsRefusedOrStoredSafely) {
+TEST_P(HostileInputTest, InvalidUtf8InNamesIsRefusedOrStoredSafely) {
   auto client = server->client();
   // Overlong '/', a lone surrogate, a stray continuation byte, a truncated sequence.
   for (const std::string& name :
@@ -182,7 +182,7 @@ TEST_F(HostileInputTest, InvalidUtf8InNamesIsRefusedOrStoredSafely) {
   expectHealthy();
 }
 
-TEST_F(HostileInputTest, PathTraversalInEveryStringParameterTouchesNoPath) {
+TEST_P(HostileInputTest, PathTraversalInEveryStringParameterTouchesNoPath) {
   auto client = server->client();
   const std::string traversal = "..%2F..%2F..%2Fetc%2Fpasswd";
   // Query parameters that are not names: refused.
@@ -221,7 +221,7 @@ TEST_F(HostileInputTest, PathTraversalInEveryStringParameterTouchesNoPath) {
   expectHealthy();
 }
 
-TEST_F(HostileInputTest, SqlMetacharactersInNamesAreJustNames) {
+TEST_P(HostileInputTest, SqlMetacharactersInNamesAreJustNames) {
   auto client = server->client();
   const std::vector<std::pair<std::string, std::string>> names = {
       {"%25", "%"},
@@ -255,7 +255,7 @@ TEST_F(HostileInputTest, SqlMetacharactersInNamesAreJustNames) {
   expectHealthy();
 }
 
-TEST_F(HostileInputTest, MalformedTokensAreRefused) {
+TEST_P(HostileInputTest, MalformedTokensAreRefused) {
   const std::string get = "GET /api/v1/towers HTTP/1.1\r\nHost: x\r\n";
   for (const std::string& header : std::vector<std::string>{
            std::string("Authorization: Bearer\r\n"), std::string("Authorization: Bearer \r\n"),
@@ -279,7 +279,7 @@ TEST_F(HostileInputTest, MalformedTokensAreRefused) {
   EXPECT_TRUE(std::filesystem::is_empty(data / "scans"));
 }
 
-TEST_F(HostileInputTest, UploadsThatLieAboutTheirContentLength) {
+TEST_P(HostileInputTest, UploadsThatLieAboutTheirContentLength) {
   const std::string target = "/api/v1/scans?tower=T&segment=S&units=mm";
   const std::string scan = "1 2 3\n4 5 6\n7 8 9\n";
   // Shorter than announced: the read times out (1 s) and nothing is kept.
@@ -324,6 +324,8 @@ TEST_F(HostileInputTest, UploadsThatLieAboutTheirContentLength) {
   auto client = server->client();
   EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 1) << "only the honest upload is kept";
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, HostileInputTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -2,7 +2,7 @@
 // child's death fails its job and not the server, it dies with the server, and it stops
 // at a stage boundary on shutdown and cancel. The child is found through /proc.
 
-#include "storage/Database.h"
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -87,19 +87,9 @@ std::int64_t uploadScan(httplib::Client& client, const std::string& segment) {
   return json::parse(res->body).value("job_id", std::int64_t{0});
 }
 
-std::string jobState(const std::filesystem::path& db_path, std::int64_t job_id) {
-  storage::Database db(db_path.string());
-  storage::Statement s(db, "SELECT state FROM jobs WHERE id = ?");
-  s.bind(1, job_id);
-  return s.step() ? s.text(0) : "";
-}
+struct JobProcessTest : BackendTest {};
 
-struct JobProcessTest : ::testing::Test {
-  TempDir dir;
-  std::filesystem::path data = dir / "var";
-};
-
-TEST_F(JobProcessTest, AKilledAnalysisProcessFailsItsJobAndTheServerGoesOn) {
+TEST_P(JobProcessTest, AKilledAnalysisProcessFailsItsJobAndTheServerGoesOn) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   std::int64_t job = uploadScan(client, "A");
@@ -158,7 +148,7 @@ TEST_F(JobProcessTest, AKilledAnalysisProcessFailsItsJobAndTheServerGoesOn) {
   EXPECT_EQ(server.terminate(), 0) << server.log();
 }
 
-TEST_F(JobProcessTest, TheAnalysisProcessDiesWithAKilledServer) {
+TEST_P(JobProcessTest, TheAnalysisProcessDiesWithAKilledServer) {
   std::int64_t job = 0;
   {
     ServerProcess server(data, kToken, {"--workers", "1"});
@@ -177,7 +167,7 @@ TEST_F(JobProcessTest, TheAnalysisProcessDiesWithAKilledServer) {
   EXPECT_EQ(done["attempts"], 2);
 }
 
-TEST_F(JobProcessTest, SigtermStopsTheAnalysisProcessAndRequeuesItsJob) {
+TEST_P(JobProcessTest, SigtermStopsTheAnalysisProcessAndRequeuesItsJob) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   const std::int64_t job = uploadScan(client, "A");
@@ -186,7 +176,8 @@ TEST_F(JobProcessTest, SigtermStopsTheAnalysisProcessAndRequeuesItsJob) {
   EXPECT_EQ(server.terminate(), 0) << server.log();
   EXPECT_TRUE(deadWithin(*child, std::chrono::seconds(1)));
   // Unless it finished first, the job is back in the queue, not failed.
-  const std::string state = jobState(data / "towerscan.db", job);
+  const auto states = database.column("SELECT state FROM jobs WHERE id = " + std::to_string(job));
+  const std::string state = states.empty() ? "" : states.front();
   EXPECT_TRUE(state == "queued" || state == "succeeded") << state << "\n" << server.log();
   if (state == "queued") {
     EXPECT_NE(server.log().find("job " + std::to_string(job) + " re-queued at shutdown"),
@@ -195,7 +186,7 @@ TEST_F(JobProcessTest, SigtermStopsTheAnalysisProcessAndRequeuesItsJob) {
   }
 }
 
-TEST_F(JobProcessTest, CancelStopsTheAnalysisProcessAtItsNextBoundary) {
+TEST_P(JobProcessTest, CancelStopsTheAnalysisProcessAtItsNextBoundary) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   const std::int64_t job = uploadScan(client, "A");
@@ -218,7 +209,7 @@ void waitUntilRunning(httplib::Client& client, std::int64_t job) {
       std::chrono::seconds(30));
 }
 
-TEST_F(JobProcessTest, AStoppedAnalysisProcessIsKilledByTheWatchdogAndItsJobFails) {
+TEST_P(JobProcessTest, AStoppedAnalysisProcessIsKilledByTheWatchdogAndItsJobFails) {
   ServerProcess server(data, kToken, {"--workers", "1", "--job-heartbeat-timeout-s", "3"});
   auto client = server.client();
   const std::int64_t job = uploadScan(client, "A");
@@ -240,7 +231,7 @@ TEST_F(JobProcessTest, AStoppedAnalysisProcessIsKilledByTheWatchdogAndItsJobFail
   EXPECT_EQ(next["state"], "succeeded") << next.dump() << server.log();
 }
 
-TEST_F(JobProcessTest, ACancelKillsAnAnalysisProcessThatReachesNoBoundary) {
+TEST_P(JobProcessTest, ACancelKillsAnAnalysisProcessThatReachesNoBoundary) {
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
   const std::int64_t job = uploadScan(client, "A");
@@ -258,6 +249,8 @@ TEST_F(JobProcessTest, ACancelKillsAnAnalysisProcessThatReachesNoBoundary) {
   EXPECT_TRUE(deadWithin(*child, std::chrono::seconds(5)));
   EXPECT_EQ(server.terminate(), 0) << server.log();
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, JobProcessTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -1,6 +1,7 @@
 // End-to-end: scans and checks that can be managed (delete, re-scan, kinds, next order,
 // unknown keys) against the real `towerscan serve`.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -23,14 +24,11 @@ json towerChecks(httplib::Client& client, std::size_t at_least) {
   return checks;
 }
 
-struct ManageTest : ::testing::Test {
-  TempDir dir;
-  std::filesystem::path data = dir / "var";
-};
+struct ManageTest : BackendTest {};
 
 // Orders 10 and 20 (nothing between) get an automatic check; a re-scan of S20 supersedes
 // it; deleting the re-scan takes its job, check and file, and the old check is current again.
-TEST_F(ManageTest, NextOrderReScanAndDelete) {
+TEST_P(ManageTest, NextOrderReScanAndDelete) {
   const SynthPair& p = synthPair();
   ServerProcess server(data, kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
@@ -78,7 +76,7 @@ TEST_F(ManageTest, NextOrderReScanAndDelete) {
 }
 
 // A manual check says so; an unknown key is refused by name, not taken as the default.
-TEST_F(ManageTest, ManualChecksAndUnknownKeys) {
+TEST_P(ManageTest, ManualChecksAndUnknownKeys) {
   const SynthPair& p = synthPair();
   ServerProcess server(data, kToken, {"--workers", "2", "--threads-per-job", "1"});
   auto client = server.client();
@@ -109,7 +107,7 @@ TEST_F(ManageTest, ManualChecksAndUnknownKeys) {
 }
 
 // While its job runs a scan is not deleted (409 naming the job); cancelled, it is.
-TEST_F(ManageTest, DeleteWaitsForARunningJobToBeCancelled) {
+TEST_P(ManageTest, DeleteWaitsForARunningJobToBeCancelled) {
   const SynthPair& p = synthPair();
   ServerProcess server(data, kToken, {"--workers", "1"});
   auto client = server.client();
@@ -136,6 +134,8 @@ TEST_F(ManageTest, DeleteWaitsForARunningJobToBeCancelled) {
   EXPECT_EQ(res->status, 200) << res->body;
   EXPECT_EQ(client.Get(scan)->status, 404);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, ManageTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

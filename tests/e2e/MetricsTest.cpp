@@ -1,5 +1,6 @@
 // End-to-end: GET /metrics and the JSON request log of the real `towerscan serve`.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -33,8 +34,9 @@ double sampleValue(const std::string& text, const std::string& series) {
   return -1.0;
 }
 
-TEST(MetricsE2eTest, AfterAnUploadAndAFinishedJobMetricsAndJsonLogsShowThem) {
-  TempDir dir;
+struct MetricsE2eTest : BackendTest {};
+
+TEST_P(MetricsE2eTest, AfterAnUploadAndAFinishedJobMetricsAndJsonLogsShowThem) {
   const std::string synth = towerscanBinary().string() + " synth " + (dir / "pair").string() +
                             " --points 200000 --seed 1 >/dev/null 2>&1";
   ASSERT_EQ(std::system(synth.c_str()), 0);
@@ -139,6 +141,8 @@ TEST(MetricsE2eTest, AfterAnUploadAndAFinishedJobMetricsAndJsonLogsShowThem) {
   EXPECT_TRUE(paths.count("/metrics"));
   EXPECT_TRUE(paths.count("/no/such/thing"));
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, MetricsE2eTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -2,6 +2,7 @@
 // the --svg option of `towerscan check` and `towerscan analyze`.
 
 #include "tests/api/PlotTestSupport.h"
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -79,7 +80,7 @@ json upload(httplib::Client& client, const std::string& query, const std::filesy
   return res ? json::parse(res->body, nullptr, false) : json();
 }
 
-TEST(PlotE2eTest, CliCheckSvgShowsTheSameCornerErrorsAsJson) {
+TEST(PlotCliE2eTest, CliCheckSvgShowsTheSameCornerErrorsAsJson) {
   const Pair& p = pair();
   TempDir dir;
   const auto svg_file = dir / "check.svg";
@@ -108,9 +109,10 @@ TEST(PlotE2eTest, CliCheckSvgShowsTheSameCornerErrorsAsJson) {
   }
 }
 
-TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
+struct PlotE2eTest : BackendTest {};
+
+TEST_P(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
   const Pair& p = pair();
-  TempDir dir;
   ServerProcess server(dir / "var", kToken, {"--workers", "1", "--threads-per-job", "1"});
   auto client = server.client();
   const json a = upload(client, "tower=T%3C%261%3E&segment=S13&order=13&units=mm", p.upper);
@@ -211,6 +213,8 @@ TEST(PlotE2eTest, ServicePicturesAnswerSvgOrProblems) {
   }
   EXPECT_EQ(server.terminate(), 0) << server.log();
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, PlotE2eTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

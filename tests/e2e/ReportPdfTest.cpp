@@ -2,6 +2,7 @@
 // real `towerscan serve`, read back with poppler against the check's JSON and the scans'
 // SHA-256, and its problem answers.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/PdfSupport.h"
 #include "tests/support/TestSupport.h"
@@ -37,8 +38,9 @@ std::string twoDecimals(const json& value) {
   return std::string(text) == "-0.00" ? "0.00" : text;
 }
 
-TEST(ReportPdfE2eTest, ServiceReportCarriesTheCheckFiguresAndTheScansSha256) {
-  TempDir dir;
+struct ReportPdfE2eTest : BackendTest {};
+
+TEST_P(ReportPdfE2eTest, ServiceReportCarriesTheCheckFiguresAndTheScansSha256) {
   const auto pair = dir / "pair";
   ASSERT_EQ(runTowerscan("synth " + pair.string() + " --points 200000 --seed 1").exit_code, 0);
   ServerProcess server(dir / "var", kToken, {"--workers", "1", "--threads-per-job", "1"});
@@ -103,6 +105,8 @@ TEST(ReportPdfE2eTest, ServiceReportCarriesTheCheckFiguresAndTheScansSha256) {
     EXPECT_NE(text.find(expected), std::string::npos) << expected << "\n" << text;
   EXPECT_EQ(server.terminate(), 0) << server.log();
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, ReportPdfE2eTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -1,7 +1,7 @@
 // End-to-end tests of `towerscan serve`: the real process, real HTTP, a temporary data dir.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
-#include "tests/support/PostgresSupport.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -79,18 +79,7 @@ void expectProblem(const json& problem, int status) {
   EXPECT_FALSE(problem.value("title", "").empty());
 }
 
-// Each test against both backends: on PostgreSQL every server the test starts is given the
-// test's database through TOWERSCAN_DATABASE_URL (the environment its children inherit).
-struct ServiceTest : ::testing::TestWithParam<storage::Backend> {
-  TempDir dir;
-  std::filesystem::path data = dir / "var";
-  TestDatabase database{GetParam(), data / "towerscan.db"};
-
-  void SetUp() override {
-    if (!database.url().empty()) ::setenv("TOWERSCAN_DATABASE_URL", database.url().c_str(), 1);
-  }
-  void TearDown() override { ::unsetenv("TOWERSCAN_DATABASE_URL"); }
-};
+struct ServiceTest : BackendTest {};
 
 TEST_P(ServiceTest, UploadPollAnalyseCheckAndRestartKeepsEverything) {
   const Pair& p = pair();

@@ -1,3 +1,4 @@
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -38,8 +39,9 @@ httplib::MultipartFormDataItems stationParts(int count) {
   return items;
 }
 
-TEST(StationsUpload, SeveralFilePartsAreOneScanWithAStationsSection) {
-  const TempDir dir;
+struct StationsUpload : BackendTest {};
+
+TEST_P(StationsUpload, SeveralFilePartsAreOneScanWithAStationsSection) {
   ServerProcess server(dir / "var", kToken, {"--workers", "1", "--threads-per-job", "2"});
   auto client = server.client();
   httplib::MultipartFormDataItems items = stationParts(4);
@@ -72,8 +74,7 @@ TEST(StationsUpload, SeveralFilePartsAreOneScanWithAStationsSection) {
   }
 }
 
-TEST(StationsUpload, ANonRigidTransformOrAStrayTransformIsRefused) {
-  const TempDir dir;
+TEST_P(StationsUpload, ANonRigidTransformOrAStrayTransformIsRefused) {
   ServerProcess server(dir / "var", kToken, {"--workers", "1"});
   auto client = server.client();
   httplib::MultipartFormDataItems scaled = stationParts(2);
@@ -94,6 +95,8 @@ TEST(StationsUpload, ANonRigidTransformOrAStrayTransformIsRefused) {
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 400) << res->body;
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StationsUpload, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

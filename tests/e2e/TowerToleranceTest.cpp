@@ -2,6 +2,7 @@
 // server's default (--check-tolerance-mm), and the server's analysis parameters
 // (--analysis-params, --seed), over real HTTP against `towerscan serve`.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -41,8 +42,9 @@ json automaticCheck(httplib::Client& client, const std::string& tower,
   return nullptr;
 }
 
-TEST(TowerTolerance, TheAutomaticCheckTakesTheTowersToleranceElseTheServersDefault) {
-  TempDir dir;
+struct TowerTolerance : BackendTest {};
+
+TEST_P(TowerTolerance, TheAutomaticCheckTakesTheTowersToleranceElseTheServersDefault) {
   const auto out = dir / "pair";
   const std::string synth = towerscanBinary().string() + " synth " + out.string() +
                             " --points 200000 --seed 1 2>/dev/null >/dev/null";
@@ -89,8 +91,9 @@ TEST(TowerTolerance, TheAutomaticCheckTakesTheTowersToleranceElseTheServersDefau
   }
 }
 
-TEST(ServerParams, TheServersAnalysisParametersReachTheJobsAndTheirChecks) {
-  TempDir dir;
+struct ServerParams : BackendTest {};
+
+TEST_P(ServerParams, TheServersAnalysisParametersReachTheJobsAndTheirChecks) {
   const auto out = dir / "pair";
   const std::string synth = towerscanBinary().string() + " synth " + out.string() +
                             " --points 200000 --seed 1 2>/dev/null >/dev/null";
@@ -113,14 +116,16 @@ TEST(ServerParams, TheServersAnalysisParametersReachTheJobsAndTheirChecks) {
   }
 }
 
-TEST(ServerParams, AnUnknownParameterStopsTheServerAtStartNamingIt) {
-  TempDir dir;
+TEST_P(ServerParams, AnUnknownParameterStopsTheServerAtStartNamingIt) {
   const CommandRun run = runTowerscan(
       "serve --port 0 --data-dir " + (dir / "var").string() + " --analysis-params faces.nothing=1",
       "&1");
   EXPECT_NE(run.exit_code, 0);
   EXPECT_NE(run.out.find("faces.nothing"), std::string::npos) << run.out;
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, ServerParams, bothBackends(), backendName);
+INSTANTIATE_TEST_SUITE_P(Backends, TowerTolerance, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

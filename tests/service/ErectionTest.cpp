@@ -32,8 +32,8 @@ std::string text(const Eigen::Vector3d& v) {
 
 struct StoredTower {
   testing::TempDir dir;
-  storage::DataDir data{dir.path()};
-  storage::Store store{data.databasePath()};
+  storage::SharedDirStore data{dir.path()};
+  storage::Store store{storage::DataDir(dir.path()).databasePath()};
   engine::fixture::FixtureTower tower = engine::fixture::buildTower(design(), 60.0);
 
   /// Records a scan of segment `k` (order k + 1) and, when `analysed`, its stored analysis.

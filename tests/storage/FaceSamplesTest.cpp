@@ -13,7 +13,7 @@ namespace {
 
 Id addScan(Store& store, const testing::TempDir& dir) {
   const NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "00", std::nullopt};
-  return testing::addScan(store, DataDir(dir.path()), scan).scan_id;
+  return testing::addScan(store, SharedDirStore(dir.path()), scan).scan_id;
 }
 
 using FaceSamplesTest = ::testing::TestWithParam<Backend>;

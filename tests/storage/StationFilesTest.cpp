@@ -6,8 +6,6 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
-
 namespace towerscan::storage {
 namespace {
 
@@ -15,8 +13,8 @@ using StationFiles = ::testing::TestWithParam<Backend>;
 
 TEST_P(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   const testing::TempDir dir;
-  const DataDir data(dir.path());
-  const testing::TestDatabase database(GetParam(), data.databasePath());
+  const SharedDirStore data(dir.path());
+  const testing::TestDatabase database(GetParam(), DataDir(dir.path()).databasePath());
   const auto opened = database.openStore();
   Store& store = *opened;
   NewScan scan{"T1", "S13", 13, "m", "ptx", "a.ptx", 10, "aa", std::nullopt};
@@ -30,7 +28,7 @@ TEST_P(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   files.stations[0] = {1, "", "ptx", "a.ptx", 10, "aa", std::nullopt};
   files.stations[1] = {
       2, "", "ply", "b.ply", 20, "bb", Transform{1, 0, 0, 5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}};
-  const ScanCreation created = store.createScan(scan, data, files);
+  const ScanCreation created = store.createScan(scan, files);
   ASSERT_EQ(created.outcome, ScanCreation::Outcome::Created);
   const Id scan_id = created.scan_id;
   EXPECT_EQ(store.scan(scan_id)->register_method, "icp");
@@ -46,15 +44,15 @@ TEST_P(StationFiles, AMultiStationScanRecordsEveryStationInItsTransaction) {
   EXPECT_EQ(rows[1].transform, (Transform{1, 0, 0, 5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}));
   EXPECT_FALSE(rows[0].transform.has_value());
   // Restart's orphan sweep keeps every station file.
-  const auto known = store.scanIds();
-  EXPECT_NE(std::find(known.begin(), known.end(), scan_id), known.end());
+  EXPECT_EQ(store.removeOrphanScanFiles(data), 0);
+  EXPECT_EQ(testing::readFile(data.resolve(rows[1].path)), "ply");
   EXPECT_TRUE(store.job(created.job_id).has_value());
 }
 
 TEST_P(StationFiles, ASingleFileScanHasNone) {
   const testing::TempDir dir;
-  const DataDir data(dir.path());
-  const testing::TestDatabase database(GetParam(), data.databasePath());
+  const SharedDirStore data(dir.path());
+  const testing::TestDatabase database(GetParam(), DataDir(dir.path()).databasePath());
   const auto opened = database.openStore();
   Store& store = *opened;
   const NewScan scan{"T1", "S13", 13, "mm", "ply", std::nullopt, 10, "aa", std::nullopt};

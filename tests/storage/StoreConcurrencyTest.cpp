@@ -25,8 +25,8 @@ std::string segmentName(char prefix, int number) {
 
 struct ConcurrencyFixture : ::testing::TestWithParam<Backend> {
   testing::TempDir dir;
-  DataDir data{dir.path()};
-  testing::TestDatabase database{GetParam(), data.databasePath()};
+  SharedDirStore data{dir.path()};
+  testing::TestDatabase database{GetParam(), DataDir(dir.path()).databasePath()};
   std::unique_ptr<Store> node_a = database.openStore();
   std::unique_ptr<Store> node_b = database.openStore();
 

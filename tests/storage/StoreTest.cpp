@@ -14,8 +14,8 @@ namespace {
 
 struct StoreFixture : ::testing::TestWithParam<Backend> {
   testing::TempDir dir;
-  DataDir data{dir.path()};
-  testing::TestDatabase database{GetParam(), data.databasePath()};
+  SharedDirStore data{dir.path()};
+  testing::TestDatabase database{GetParam(), DataDir(dir.path()).databasePath()};
   std::unique_ptr<Store> opened = database.openStore();
   Store& store = *opened;
 

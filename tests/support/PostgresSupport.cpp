@@ -96,6 +96,18 @@ std::unique_ptr<storage::Connection> TestDatabase::connect() const {
   return std::make_unique<storage::Database>(sqlite_path_.string());
 }
 
+std::vector<std::string> TestDatabase::column(const std::string& sql) const {
+  const auto db = connect();
+  storage::Statement s(*db, sql);
+  std::vector<std::string> values;
+  while (s.step()) values.push_back(s.text(0));
+  return values;
+}
+
+std::int64_t TestDatabase::rows(const std::string& table) const {
+  return std::stoll(column("SELECT COUNT(*) FROM " + table).at(0));
+}
+
 std::unique_ptr<storage::Store> TestDatabase::openStore() const {
   return storage::openStore(url_, sqlite_path_);
 }

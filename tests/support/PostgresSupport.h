@@ -12,6 +12,7 @@
 #include <memory>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace towerscan::storage {
 /// How gtest prints a backend parameter (and ctest names its tests).
@@ -46,6 +47,11 @@ class TestDatabase {
   [[nodiscard]] std::unique_ptr<storage::Store> openStore() const;
   /// `towerscan serve --database`'s value: the PostgreSQL URL, empty for SQLite.
   [[nodiscard]] const std::string& url() const { return url_; }
+  /// The first column of each row of `sql`, as text, on either backend: what a server
+  /// stored, read as another client would.
+  [[nodiscard]] std::vector<std::string> column(const std::string& sql) const;
+  /// SELECT COUNT(*) FROM `table`.
+  [[nodiscard]] std::int64_t rows(const std::string& table) const;
 
  private:
   storage::Backend backend_;

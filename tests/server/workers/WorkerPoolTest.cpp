@@ -11,14 +11,15 @@ namespace {
 
 struct WorkerFixture : ::testing::Test {
   testing::TempDir dir;
-  storage::DataDir data{dir.path()};
-  storage::Store store{data.databasePath()};
+  std::shared_ptr<const storage::SharedDirStore> files =
+      std::make_shared<const storage::SharedDirStore>(dir.path());
+  storage::Store store{storage::DataDir(dir.path()).databasePath()};
   WorkerOptions options;
 
   storage::JobRow queueScan(const std::string& bytes) {
     storage::NewScan scan{"T", "S", 1, "mm", "ply", std::nullopt, 1, "00", std::nullopt};
-    (void)testing::addScan(store, data, scan, bytes);
-    options.data_dir = data.root().string();  // where the stored scans/<id>.ply resolves
+    (void)testing::addScan(store, *files, scan, bytes);
+    options.files = files;  // where the stored scans/<id>.ply is
     auto job = store.claimNextJob();
     EXPECT_TRUE(job);
     return *job;
