@@ -18,6 +18,60 @@ std::string trimmed(const char* message) {
   return text;
 }
 
+// The length of the well-formed UTF-8 sequence at `at`, else how many of its bytes start a
+// sequence before the one that breaks it (at least 1).
+std::size_t utf8Length(std::string_view text, std::size_t at, bool& valid) {
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  const unsigned char lead = byte(at);
+  valid = true;
+  if (lead < 0x80) return 1;
+  std::size_t length = 0;
+  unsigned char low = 0x80;
+  unsigned char high = 0xBF;  // the second byte's range, narrower after some leads
+  if (lead >= 0xC2 && lead <= 0xDF) {
+    length = 2;
+  } else if (lead >= 0xE0 && lead <= 0xEF) {
+    length = 3;
+    if (lead == 0xE0) low = 0xA0;   // overlong
+    if (lead == 0xED) high = 0x9F;  // surrogates
+  } else if (lead >= 0xF0 && lead <= 0xF4) {
+    length = 4;
+    if (lead == 0xF0) low = 0x90;   // overlong
+    if (lead == 0xF4) high = 0x8F;  // beyond U+10FFFF
+  } else {
+    valid = false;
+    return 1;
+  }
+  for (std::size_t k = 1; k < length; ++k) {
+    const bool in_range = at + k < text.size() && byte(at + k) >= (k == 1 ? low : 0x80) &&
+                          byte(at + k) <= (k == 1 ? high : 0xBF);
+    if (!in_range) {
+      valid = false;
+      return k;
+    }
+  }
+  return length;
+}
+
+// PostgreSQL's text holds only UTF-8: each ill-formed sequence becomes U+FFFD, as the JSON
+// answers show SQLite's raw bytes (nlohmann's replace), so both backends answer the same and
+// a look-up by such a name finds nothing on either.
+std::string wellFormedUtf8(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t at = 0; at < text.size();) {
+    bool valid = true;
+    const std::size_t n = utf8Length(text, at, valid);
+    if (valid) {
+      out.append(text.substr(at, n));
+    } else {
+      out += "\xEF\xBF\xBD";
+    }
+    at += n;
+  }
+  return out;
+}
+
 // Frees a PGresult when it goes out of scope.
 struct Result {
   explicit Result(PGresult* r) : get(r) {}
@@ -64,7 +118,7 @@ class PostgresCursor final : public Cursor {
     const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
     set(index, std::string(buffer, end), 0);
   }
-  void bind(int index, std::string_view text) override { set(index, std::string(text), 0); }
+  void bind(int index, std::string_view text) override { set(index, wellFormedUtf8(text), 0); }
   void bindNull(int index) override { slot(index) = std::nullopt; }
   void bindBlob(int index, std::string_view bytes) override { set(index, std::string(bytes), 1); }
 

@@ -204,8 +204,6 @@ if [ -n "$binary" ]; then
     fi
   done
 fi
-  done
-fi
 
 # --- nginx --------------------------------------------------------------------------------
 nginx="$deploy/nginx-towerscan.conf"

@@ -4,6 +4,7 @@
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace towerscan::storage {
 namespace {
@@ -47,6 +48,34 @@ TEST_P(ConnectionTest, BoundTextIsNeverParsedAsSql) {
   s.bind(1, hostile);
   ASSERT_TRUE(s.step());
   EXPECT_EQ(s.text(0), hostile);
+}
+
+TEST_P(ConnectionTest, TextThatIsNotUtf8ReadsBackAsTheJsonAnswersShowIt) {
+  db.exec("CREATE TABLE t (name TEXT)");
+  // A client's file name: overlong '/', a surrogate, stray bytes, a truncated sequence.
+  const std::vector<std::string> names = {"bad\xff\xfe.xyz",
+                                          "\xC0\xAF",
+                                          "\xED\xA0\x80",
+                                          "\x80"
+                                          "abc",
+                                          "abc\xE2\x82",
+                                          "\xE2\x82"
+                                          "A",
+                                          "Z\xC3\xBCrich \xF0\x9F\x97\xBC"};
+  for (const std::string& name : names) {
+    Statement(db, "INSERT INTO t (name) VALUES (?)").bind(1, name).run();
+    Statement s(db, "SELECT name FROM t WHERE name = ?");
+    s.bind(1, name);
+    ASSERT_TRUE(s.step()) << "a look-up by the same bytes finds the row";
+    const auto answer = [](const std::string& text) {
+      return nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    };
+    EXPECT_EQ(answer(s.text(0)), answer(name));
+    if (GetParam() == Backend::Sqlite) {
+      EXPECT_EQ(s.text(0), name) << "SQLite keeps the bytes";
+    }
+    db.exec("DELETE FROM t");
+  }
 }
 
 TEST_P(ConnectionTest, NumbersAndBytesReadBackExactly) {

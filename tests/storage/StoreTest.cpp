@@ -89,7 +89,7 @@ TEST_P(StoreFixture, IdempotencyKeyReplaysTheFirstScanAndStoresNoSecond) {
   EXPECT_EQ(store.countJobs(std::nullopt), 1);
   // Neither repeat's file was kept.
   EXPECT_TRUE(std::filesystem::is_empty(data.uploadsDir()));
-  EXPECT_FALSE(std::filesystem::exists(data.scanPath(scan_id + 1, "ply")));
+  EXPECT_FALSE(std::filesystem::exists(data.resolve(scanKey(scan_id + 1, "ply"))));
 }
 
 TEST_P(StoreFixture, OfConcurrentScansUnderOneKeyOneIsCreatedAndTheRestReplayIt) {
