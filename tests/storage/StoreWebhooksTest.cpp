@@ -26,8 +26,8 @@ constexpr const char* kAfterLease = "9999-01-01T00:02:00.000Z";
 
 struct StoreWebhooks : ::testing::TestWithParam<Backend> {
   testing::TempDir dir;
-  DataDir data{dir.path()};
-  testing::TestDatabase database{GetParam(), data.databasePath()};
+  SharedDirStore data{dir.path()};
+  testing::TestDatabase database{GetParam(), DataDir(dir.path()).databasePath()};
   std::unique_ptr<Store> node_a = database.openStore();
   std::unique_ptr<Store> node_b = database.openStore();
   Store& store = *node_a;
