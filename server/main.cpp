@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   registerErectCommand(app, exit_code);
   registerSynthTowerCommand(app, exit_code);
   registerServeCommand(app, exit_code);
+  registerWorkerCommand(app, exit_code);
   registerRunJobCommand(app, exit_code);
   addHelpFooters(app);
   try {

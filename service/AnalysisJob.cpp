@@ -32,7 +32,7 @@ std::filesystem::path scanFile(const std::string& data_dir, const std::string& s
 }
 
 struct Stop {
-  bool cancelled;  ///< by the user (else by shutdown)
+  enum class Why { Shutdown, Cancelled, LeaseLost } why;
 };
 
 }  // namespace
@@ -56,9 +56,12 @@ std::vector<engine::StationFile> stationFiles(const std::vector<storage::Station
 
 void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions& options,
             const std::function<bool()>& keep_going) {
+  // Every write is the lease's: a worker that lost it (another node took the job over)
+  // changes nothing.
+  const std::string holder = job.lease_owner.value_or("");
   const auto scan = store.scan(job.scan_id);
   if (!scan) {
-    store.failJob(job.id, "scan " + std::to_string(job.scan_id) + " no longer exists");
+    store.failJob(job.id, "scan " + std::to_string(job.scan_id) + " no longer exists", holder);
     return;
   }
   const std::string label = "scan " + std::to_string(scan->id);
@@ -67,17 +70,20 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
   std::optional<Stop> stop;
   const auto boundary = [&](std::string_view stage, double progress) {
     if (!keep_going()) {
-      stop = Stop{false};
+      stop = Stop{Stop::Why::Shutdown};
       return false;
     }
     if (store.cancelRequested(job.id)) {
-      stop = Stop{true};
+      stop = Stop{Stop::Why::Cancelled};
       return false;
     }
     const auto now = Clock::now();
     if (stage != last_stage ||
         now - last_write >= std::chrono::milliseconds(options.progress_interval_ms)) {
-      store.updateProgress(job.id, std::string(stage), progress);
+      if (!store.updateProgress(job.id, std::string(stage), progress, holder) && !holder.empty()) {
+        stop = Stop{Stop::Why::LeaseLost};
+        return false;
+      }
       last_stage = stage;
       last_write = now;
     }
@@ -129,17 +135,23 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
     }
     // Before the analysis, so that an analysed scan always has its pictures' points.
     store.putFaceSamples(scan->id, sampleXy(analysis.upper), sampleXy(analysis.lower));
-    store.completeJob(job.id, scan->id, record, analysis.upper.has_value(),
-                      analysis.lower.has_value());
+    if (!store.completeJob(job.id, scan->id, record, analysis.upper.has_value(),
+                           analysis.lower.has_value(), holder)) {
+      stop = Stop{Stop::Why::LeaseLost};
+      throw engine::Error("store", "lease lost", engine::ErrorKind::Cancelled);
+    }
     if (options.log) options.log("job " + std::to_string(job.id) + " succeeded (" + label + ")");
   } catch (const engine::Error& e) {
     if (e.kind() == engine::ErrorKind::Cancelled) {
-      if (stop && !stop->cancelled) {
-        store.requeueJob(job.id);
-        if (options.log) options.log("job " + std::to_string(job.id) + " re-queued at shutdown");
+      const std::string name = "job " + std::to_string(job.id);
+      if (stop && stop->why == Stop::Why::LeaseLost) {
+        if (options.log) options.log(name + " left to the worker that took over its lease");
+      } else if (stop && stop->why == Stop::Why::Shutdown) {
+        store.requeueJob(job.id, holder);
+        if (options.log) options.log(name + " re-queued at shutdown");
       } else {
-        store.markCancelled(job.id);
-        if (options.log) options.log("job " + std::to_string(job.id) + " cancelled");
+        store.markCancelled(job.id, holder);
+        if (options.log) options.log(name + " cancelled");
       }
       return;
     }
@@ -149,12 +161,13 @@ void runJob(storage::Store& store, const storage::JobRow& job, const JobOptions&
       reason = storage::scrubPath(reason, scanFile(options.data_dir, row.path).string(),
                                   label + " station " + std::to_string(row.index));
     }
-    store.failJob(job.id, reason);
+    store.failJob(job.id, reason, holder);
     if (options.log) options.log("job " + std::to_string(job.id) + " failed: " + reason);
   } catch (const std::bad_alloc&) {
-    store.failJob(job.id, "out of memory while analysing " + label);
+    store.failJob(job.id, "out of memory while analysing " + label, holder);
   } catch (const std::exception& e) {
-    store.failJob(job.id, "internal error while analysing " + label + "; see the server log");
+    store.failJob(job.id, "internal error while analysing " + label + "; see the server log",
+                  holder);
     if (options.log) options.log("job " + std::to_string(job.id) + " internal error: " + e.what());
   }
 }

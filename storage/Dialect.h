@@ -30,4 +30,12 @@ inline const char* now(const Connection& db) {
                                            : "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 }
 
+// The current time as ms since the epoch, on the database's clock (one clock for every node's
+// job leases).
+inline const char* nowMs(const Connection& db) {
+  return db.backend() == Backend::Postgres
+             ? "CAST(EXTRACT(EPOCH FROM statement_timestamp()) * 1000 AS BIGINT)"
+             : "CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)";
+}
+
 }  // namespace towerscan::storage

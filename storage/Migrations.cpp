@@ -129,8 +129,16 @@ ALTER TABLE towers ADD COLUMN min_contact_ratio REAL
 ALTER TABLE towers ADD COLUMN max_shim_mm REAL CHECK (max_shim_mm IS NULL OR max_shim_mm >= 0);
 )sql";
 
+// Job leases (issue 17): the holder of a running job ("NODE/ATTEMPT") and when its lease
+// lapses, ms since the epoch on the database's clock; a lapsed job may be taken over.
+constexpr std::string_view kV7 = R"sql(
+ALTER TABLE jobs ADD COLUMN lease_owner TEXT;
+ALTER TABLE jobs ADD COLUMN lease_expires_ms INTEGER;
+)sql";
+
 constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
-                                    Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6}};
+                                    Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6},
+                                    Migration{7, kV7}};
 
 }  // namespace
 

@@ -126,8 +126,14 @@ ALTER TABLE towers ADD COLUMN max_shim_mm DOUBLE PRECISION
   CHECK (max_shim_mm IS NULL OR max_shim_mm >= 0);
 )sql";
 
+constexpr std::string_view kV7 = R"sql(
+ALTER TABLE jobs ADD COLUMN lease_owner TEXT;
+ALTER TABLE jobs ADD COLUMN lease_expires_ms BIGINT;
+)sql";
+
 constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
-                                    Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6}};
+                                    Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6},
+                                    Migration{7, kV7}};
 
 }  // namespace
 

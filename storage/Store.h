@@ -90,7 +90,22 @@ struct JobRow {
   std::optional<std::string> started_at;
   std::optional<std::string> finished_at;
   std::string updated_at;
+  /// The lease's holder while running, "NODE/ATTEMPT": the token its end-state writes carry.
+  std::optional<std::string> lease_owner;
 };
+
+/// How a node claims jobs (claimNextJob): its id, the lease it takes and the attempt limit.
+struct JobClaim {
+  /// The claiming process's id; unique per process, so its lapsed jobs are not its own.
+  std::string node = "local";
+  /// A lease lasts this long from its claim or last renewal, ms.
+  std::int64_t lease_ms = 30000;
+  /// A job whose lease lapsed after this many attempts fails instead of running again.
+  std::int64_t max_attempts = 3;
+};
+
+/// What renewLease found.
+enum class LeaseState { Held, CancelRequested, Lost };
 
 struct CheckRow {
   Id id = 0;
@@ -282,18 +297,34 @@ class Store {
                                              std::optional<Id> scan_id, Id after,
                                              std::int64_t limit);
   [[nodiscard]] std::int64_t countJobs(std::optional<JobState> state, std::optional<Id> scan_id);
-  /// Atomically takes the oldest queued job and marks it running.
-  [[nodiscard]] std::optional<JobRow> claimNextJob();
-  void updateProgress(Id job_id, const std::string& stage, double progress);
+  /// Atomically takes the oldest job that is queued, or running with a lapsed lease below
+  /// the attempt limit, marks it running with a new lease and counts the attempt.
+  [[nodiscard]] std::optional<JobRow> claimNextJob(const JobClaim& claim = {});
+  /// Ends the running jobs whose lease lapsed that may not run again: cancelled when a
+  /// cancel was asked, else failed with the reason after `max_attempts` attempts. Returns them.
+  std::vector<JobRow> expireLapsedJobs(std::int64_t max_attempts);
+  /// Extends `holder`'s lease on the running job by `lease_ms` from now.
+  LeaseState renewLease(Id job_id, const std::string& holder, std::int64_t lease_ms);
+  /// Time until the first running job's lease lapses, ms (0 or less: lapsed); none running:
+  /// nullopt.
+  [[nodiscard]] std::optional<std::int64_t> msUntilNextLapse();
+  /// Wakes the idle workers of every node (PostgreSQL's NOTIFY); SQLite: nothing. Never
+  /// throws: a lost notification is found by the workers' fallback poll.
+  void notifyJobQueued();
+  // The writes below, given the lease's `holder`, change only a job still running under it
+  // and return whether they did: a node that lost its lease writes nothing.
+  bool updateProgress(Id job_id, const std::string& stage, double progress,
+                      const std::string& holder = {});
   /// Records the analysis and marks the job succeeded, in one transaction.
-  void completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
-                   bool has_lower);
-  void failJob(Id job_id, const std::string& error);
+  bool completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
+                   bool has_lower, const std::string& holder = {});
+  bool failJob(Id job_id, const std::string& error, const std::string& holder = {});
   /// Marks a job cancelled after its runner stopped on request.
-  void markCancelled(Id job_id);
+  bool markCancelled(Id job_id, const std::string& holder = {});
   /// Puts a running job back in the queue (shutdown at a stage boundary).
-  void requeueJob(Id job_id);
-  /// At start: jobs left running by a dead process go back to the queue.
+  bool requeueJob(Id job_id, const std::string& holder = {});
+  /// At start of a single node (SQLite): jobs left running by a dead process go back to
+  /// the queue. Never with PostgreSQL, where other nodes' jobs run: lapsed leases are taken.
   int requeueRunningJobs();
   JobChange requestCancel(Id job_id);
   [[nodiscard]] bool cancelRequested(Id job_id);

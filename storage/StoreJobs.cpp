@@ -2,13 +2,28 @@
 #include "storage/Store.h"
 
 #include "storage/Dialect.h"
+#include "storage/JobListener.h"
 
 namespace towerscan::storage {
 namespace {
 
+const std::string kJobsQueuedNotify =
+    std::string("SELECT pg_notify('") + std::string(kJobsChannel) + "', '')";
+
 const std::string kJobColumns =
     "id, scan_id, state, stage, progress, error, attempts, cancel_requested, created_at, "
-    "started_at, finished_at, updated_at FROM jobs ";
+    "started_at, finished_at, updated_at, lease_owner FROM jobs ";
+
+// kJobColumns without " FROM jobs", for RETURNING.
+std::string returnedJobColumns() {
+  return " RETURNING " + kJobColumns.substr(0, kJobColumns.find(" FROM"));
+}
+
+// The write of a job's end state (or progress) by its lease's holder: only while the job
+// still runs under that lease.
+std::string heldBy(const std::string& holder) {
+  return holder.empty() ? "" : " AND state = 'running' AND lease_owner = ?";
+}
 
 JobRow toJobRow(const Statement& s) {
   JobRow r;
@@ -24,6 +39,7 @@ JobRow toJobRow(const Statement& s) {
   r.started_at = s.optionalText(9);
   r.finished_at = s.optionalText(10);
   r.updated_at = s.text(11);
+  r.lease_owner = s.optionalText(12);
   return r;
 }
 
@@ -78,15 +94,21 @@ std::int64_t Store::countJobs(std::optional<JobState> state) {
   });
 }
 
-std::optional<JobRow> Store::claimNextJob() {
+std::optional<JobRow> Store::claimNextJob(const JobClaim& claim) {
   return with([&](Connection& db) -> std::optional<JobRow> {
+    // A running job whose holder stopped renewing (killed, cut off) is taken like a queued
+    // one while it has attempts left; expireLapsedJobs ends the others.
+    const std::string takeable = std::string("(state = 'queued' OR (state = 'running' AND ") +
+                                 "COALESCE(lease_expires_ms, 0) < " + nowMs(db) +
+                                 " AND cancel_requested = 0 AND attempts < ?3))";
     Statement s(db, std::string("UPDATE jobs SET state = 'running', attempts = attempts + 1, "
-                                "stage = 'queued', progress = 0, started_at = ") +
-                        now(db) + ", updated_at = " + now(db) +
-                        " WHERE id = (SELECT id FROM jobs WHERE state = 'queued' "
-                        "ORDER BY id LIMIT 1" +
-                        lockRows(db, true) + ") RETURNING " +
-                        kJobColumns.substr(0, kJobColumns.find(" FROM")));
+                                "stage = 'queued', progress = 0, lease_owner = CAST(?1 AS TEXT) "
+                                "|| '/' || CAST(attempts + 1 AS TEXT), lease_expires_ms = ") +
+                        nowMs(db) + " + ?2, started_at = " + now(db) + ", updated_at = " + now(db) +
+                        " WHERE id = (SELECT id FROM jobs WHERE " + takeable +
+                        " ORDER BY id LIMIT 1" + lockRows(db, true) + ") AND " + takeable +
+                        returnedJobColumns());
+    s.bind(1, claim.node).bind(2, claim.lease_ms).bind(3, claim.max_attempts);
     if (!s.step()) return std::nullopt;
     JobRow row = toJobRow(s);
     s.run();
@@ -94,21 +116,81 @@ std::optional<JobRow> Store::claimNextJob() {
   });
 }
 
-void Store::updateProgress(Id job_id, const std::string& stage, double progress) {
-  with([&](Connection& db) {
-    Statement(db, std::string("UPDATE jobs SET stage = ?, progress = ?, updated_at = ") + now(db) +
-                      " WHERE id = ? AND state = 'running'")
-        .bind(1, stage)
-        .bind(2, progress)
-        .bind(3, job_id)
-        .run();
+std::vector<JobRow> Store::expireLapsedJobs(std::int64_t max_attempts) {
+  return with([&](Connection& db) {
+    Statement s(db, std::string("UPDATE jobs SET state = CASE WHEN cancel_requested <> 0 THEN "
+                                "'cancelled' ELSE 'failed' END, error = CASE WHEN "
+                                "cancel_requested <> 0 THEN 'cancelled on request' ELSE "
+                                "'the analysis did not finish in ' || CAST(attempts AS TEXT) || "
+                                "' attempt(s): each time its worker stopped renewing the job''s "
+                                "lease (the node died, was killed or lost the database)' END, "
+                                "cancel_requested = 0, finished_at = ") +
+                        now(db) + ", updated_at = " + now(db) +
+                        " WHERE state = 'running' AND COALESCE(lease_expires_ms, 0) < " +
+                        nowMs(db) + " AND (cancel_requested <> 0 OR attempts >= ?)" +
+                        returnedJobColumns());
+    s.bind(1, max_attempts);
+    std::vector<JobRow> rows;
+    while (s.step()) rows.push_back(toJobRow(s));
+    return rows;
   });
 }
 
-void Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
-                        bool has_lower) {
-  with([&](Connection& db) {
+LeaseState Store::renewLease(Id job_id, const std::string& holder, std::int64_t lease_ms) {
+  return with([&](Connection& db) {
+    Statement s(db, std::string("UPDATE jobs SET lease_expires_ms = ") + nowMs(db) +
+                        " + ? WHERE id = ? AND state = 'running' AND lease_owner = ? "
+                        "RETURNING cancel_requested");
+    s.bind(1, lease_ms).bind(2, job_id).bind(3, holder);
+    if (!s.step()) return LeaseState::Lost;
+    const bool cancel = s.integer(0) != 0;
+    s.run();
+    return cancel ? LeaseState::CancelRequested : LeaseState::Held;
+  });
+}
+
+std::optional<std::int64_t> Store::msUntilNextLapse() {
+  return with([&](Connection& db) {
+    Statement s(db, std::string("SELECT MIN(COALESCE(lease_expires_ms, 0)) - ") + nowMs(db) +
+                        " FROM jobs WHERE state = 'running'");
+    s.step();
+    return s.optionalInteger(0);
+  });
+}
+
+void Store::notifyJobQueued() {
+  try {
+    with([&](Connection& db) {
+      if (db.backend() == Backend::Postgres) Statement(db, kJobsQueuedNotify).run();
+    });
+  } catch (const DbError&) {
+    // The job is queued; the idle workers' fallback poll finds it.
+  }
+}
+
+bool Store::updateProgress(Id job_id, const std::string& stage, double progress,
+                           const std::string& holder) {
+  return with([&](Connection& db) {
+    Statement s(db, std::string("UPDATE jobs SET stage = ?, progress = ?, updated_at = ") +
+                        now(db) + " WHERE id = ? AND state = 'running'" + heldBy(holder));
+    s.bind(1, stage).bind(2, progress).bind(3, job_id);
+    if (!holder.empty()) s.bind(4, holder);
+    s.run();
+    return db.changes() > 0;
+  });
+}
+
+bool Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json, bool has_upper,
+                        bool has_lower, const std::string& holder) {
+  return with([&](Connection& db) {
     Transaction tx(db);
+    Statement end(db, std::string("UPDATE jobs SET state = 'succeeded', stage = 'done', "
+                                  "progress = 1, error = NULL, finished_at = ") +
+                          now(db) + ", updated_at = " + now(db) + " WHERE id = ?" + heldBy(holder));
+    end.bind(1, job_id);
+    if (!holder.empty()) end.bind(2, holder);
+    end.run();
+    if (!holder.empty() && db.changes() == 0) return false;  // rolled back
     Statement(db,
               std::string("INSERT INTO face_analyses (scan_id, analysis_json, has_upper, "
                           "has_lower, created_at) VALUES (?, ?, ?, ?, ") +
@@ -121,43 +203,47 @@ void Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json,
         .bind(3, has_upper ? 1 : 0)
         .bind(4, has_lower ? 1 : 0)
         .run();
-    Statement(db, std::string("UPDATE jobs SET state = 'succeeded', stage = 'done', progress = 1, "
-                              "error = NULL, finished_at = ") +
-                      now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
-        .bind(1, job_id)
-        .run();
     tx.commit();
+    return true;
   });
 }
 
-void Store::failJob(Id job_id, const std::string& error) {
-  with([&](Connection& db) {
-    Statement(db, std::string("UPDATE jobs SET state = 'failed', error = ?, finished_at = ") +
-                      now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
-        .bind(1, error)
-        .bind(2, job_id)
-        .run();
+bool Store::failJob(Id job_id, const std::string& error, const std::string& holder) {
+  return with([&](Connection& db) {
+    Statement s(db, std::string("UPDATE jobs SET state = 'failed', error = ?, finished_at = ") +
+                        now(db) + ", updated_at = " + now(db) + " WHERE id = ?" + heldBy(holder));
+    s.bind(1, error).bind(2, job_id);
+    if (!holder.empty()) s.bind(3, holder);
+    s.run();
+    return db.changes() > 0;
   });
 }
 
-void Store::markCancelled(Id job_id) {
-  with([&](Connection& db) {
-    Statement(db, std::string("UPDATE jobs SET state = 'cancelled', cancel_requested = 0, "
-                              "error = 'cancelled on request', finished_at = ") +
-                      now(db) + ", updated_at = " + now(db) + " WHERE id = ?")
-        .bind(1, job_id)
-        .run();
+bool Store::markCancelled(Id job_id, const std::string& holder) {
+  return with([&](Connection& db) {
+    Statement s(db, std::string("UPDATE jobs SET state = 'cancelled', cancel_requested = 0, "
+                                "error = 'cancelled on request', finished_at = ") +
+                        now(db) + ", updated_at = " + now(db) + " WHERE id = ?" + heldBy(holder));
+    s.bind(1, job_id);
+    if (!holder.empty()) s.bind(2, holder);
+    s.run();
+    return db.changes() > 0;
   });
 }
 
-void Store::requeueJob(Id job_id) {
-  with([&](Connection& db) {
-    Statement(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
-                              "updated_at = ") +
-                      now(db) + " WHERE id = ? AND state = 'running'")
-        .bind(1, job_id)
-        .run();
+bool Store::requeueJob(Id job_id, const std::string& holder) {
+  const bool requeued = with([&](Connection& db) {
+    Statement s(db, std::string("UPDATE jobs SET state = 'queued', stage = '', progress = 0, "
+                                "updated_at = ") +
+                        now(db) + " WHERE id = ? AND state = 'running'" + heldBy(holder));
+    s.bind(1, job_id);
+    if (!holder.empty()) s.bind(2, holder);
+    s.run();
+    return db.changes() > 0;
   });
+  // Another node's idle worker may take it at once.
+  if (requeued) notifyJobQueued();
+  return requeued;
 }
 
 int Store::requeueRunningJobs() {
@@ -219,6 +305,8 @@ JobChange Store::retryJob(Id job_id) {
                       now(db) + " WHERE id = ?")
         .bind(1, job_id)
         .run();
+    // Delivered at commit, to the idle workers of every node.
+    if (db.backend() == Backend::Postgres) Statement(db, kJobsQueuedNotify).run();
     tx.commit();
     return JobChange::Done;
   });

@@ -21,6 +21,8 @@ void registerCheckCommand(CLI::App& app, int& exit_code);
 void registerErectCommand(CLI::App& app, int& exit_code);
 void registerSynthTowerCommand(CLI::App& app, int& exit_code);
 void registerServeCommand(CLI::App& app, int& exit_code);
+/// A worker node: analysis workers on PostgreSQL, no HTTP.
+void registerWorkerCommand(CLI::App& app, int& exit_code);
 /// Internal, hidden from the help: the child process of one `serve` job.
 void registerRunJobCommand(CLI::App& app, int& exit_code);
 

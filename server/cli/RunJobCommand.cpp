@@ -129,14 +129,19 @@ int runJobCommand(const RunJobFlags& flags) {
     options.stage_finished = [](std::string_view stage, double ms) { emit(stageEvent(stage, ms)); };
     Heartbeat heartbeat;
     for (std::string line; stop_requested == 0 && std::getline(std::cin, line);) {
-      const storage::Id id = std::stoll(line);
+      // "ID" or "ID LEASE": the job runs only while it is still held under that lease.
+      const std::size_t space = line.find(' ');
+      const storage::Id id = std::stoll(line.substr(0, space));
+      const std::string lease = space == std::string::npos ? "" : line.substr(space + 1);
       emit(startEvent(id));
       heartbeat.beating(true);
       const auto job = store.job(id);
-      if (job && job->state == storage::JobState::Running) {
+      if (job && job->state == storage::JobState::Running &&
+          (lease.empty() || job->lease_owner == lease)) {
         service::runJob(store, *job, options, [] { return stop_requested == 0; });
       } else {
-        emit(logEvent("job " + line + " is not running any more; nothing to do"));
+        emit(logEvent("job " + std::to_string(id) +
+                      " is not running under this worker's lease any more; nothing to do"));
       }
       heartbeat.beating(false);
       emit(doneEvent(id));

@@ -4,7 +4,6 @@
 #include "server/workers/Config.h"
 #include "server/workers/HttpThreads.h"
 #include "server/workers/WorkerPool.h"
-#include "service/AnalysisParamTable.h"
 #include "storage/DataLock.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
@@ -129,7 +128,10 @@ int serve(const ServeFlags& flags) {
     // Nothing in the folder is touched before the lock and the port are ours: a second
     // server, or one whose port is taken, exits leaving the first one's uploads and jobs as
     // they were.
-    const storage::DataLock lock(config.data_dir);
+    // With PostgreSQL the folder is every node's (a shared lock); with SQLite this server's.
+    const bool single_node = config.database_url.empty();
+    storage::DataLock lock(config.data_dir, single_node ? storage::DataLock::Mode::Exclusive
+                                                        : storage::DataLock::Mode::Shared);
     httplib::Server http;
     const auto http_threads = static_cast<std::size_t>(config.http_threads);
     const auto spare_threads = static_cast<std::size_t>(config.http_spare_threads);
@@ -160,7 +162,9 @@ int serve(const ServeFlags& flags) {
     }
 
     const storage::DataDir data(config.data_dir);
-    if (const int removed = data.removePartialUploads()) {
+    // Only a node alone on the folder sweeps: another node's upload may be in flight.
+    const bool sweep = lock.alone();
+    if (const int removed = sweep ? data.removePartialUploads() : 0) {
       log.warn("removed " + std::to_string(removed) +
                " incomplete upload(s) left by a previous run");
     }
@@ -171,40 +175,34 @@ int serve(const ServeFlags& flags) {
       log.info("stored " + std::to_string(rewritten) +
                " scan file path(s) relative to the data folder");
     }
-    if (const int removed = data.removeOrphanScans(store.scanIds())) {
+    if (const int removed = sweep ? data.removeOrphanScans(store.scanIds()) : 0) {
       log.warn("removed " + std::to_string(removed) + " scan file(s) without a database row");
     }
-    if (const int requeued = store.requeueRunningJobs()) {
+    // Other nodes' jobs run on PostgreSQL: there a dead node's jobs are taken over when
+    // their leases lapse.
+    if (const int requeued = single_node ? store.requeueRunningJobs() : 0) {
       log.warn("re-queued " + std::to_string(requeued) +
                " job(s) that were running when the "
                "previous process stopped");
     }
+    lock.share();  // the other nodes may start now
 
     api::Metrics metrics;
-    WorkerOptions worker_options;
-    worker_options.workers = config.workers;
-    worker_options.execution.threads = config.threads_per_job;
-    worker_options.execution.seed = config.seed;
-    worker_options.analysis_params = config.analysis_params;
-    for (const auto& assignment : config.analysis_params) {
-      service::setAnalysisParam(worker_options.analysis, assignment);
-    }
+    WorkerOptions worker_options =
+        workerOptions(config, std::filesystem::absolute(data.root()).string());
     worker_options.log = [&log](const std::string& line) { log.info(line); };
     worker_options.stage_finished = [&metrics](std::string_view stage, double ms) {
       metrics.observeStage(stage, ms / 1000.0);
     };
-    // Each analysis runs in a child process of this binary: it shares no memory or locks
-    // with the HTTP threads, and a crash or an OOM kill fails the job, not the server.
-    worker_options.executable = "/proc/self/exe";
-    worker_options.data_dir = std::filesystem::absolute(data.root()).string();
-    worker_options.heartbeat_timeout_s = config.job_heartbeat_timeout_s;
-    worker_options.check_tolerance_mm = config.check_tolerance_mm;
     WorkerPool workers(store, worker_options);
 
     api::ApiContext context{store,
                             data,
                             {},
-                            [&workers] { workers.wake(); },
+                            [&workers, &store] {
+                              workers.wake();
+                              store.notifyJobQueued();  // the other nodes' workers
+                            },
                             [&log](const api::RequestLog& r) { log.request(r); },
                             [&log](const std::string& line) { log.error(line); },
                             [&log](const std::string& line) { log.warn(line); }};
@@ -281,7 +279,9 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--database-url,--database", "database_url",
       "postgresql://… keeps the records in PostgreSQL (TOWERSCAN_DATABASE_URL; default SQLite "
       "in the data dir)");
-  add("--workers", "workers", "jobs run at once (default one per two cores)");
+  add("--workers", "workers",
+      "jobs run at once (default one per two cores); 0: an API node, the jobs run on "
+      "`towerscan worker` nodes (PostgreSQL only)");
   add("--threads-per-job", "threads_per_job", "engine threads per job (default cores / workers)");
   add("--token", "token", "bearer token clients must send (TOWERSCAN_TOKEN)");
   add("--token-file", "token_file", "file holding the bearer token");
@@ -299,6 +299,11 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--log-format", "log_format", "text or json (default text)");
   add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
       "kill and fail a job whose analysis process is silent this long (default 60)");
+  add("--job-lease-s", "job_lease_s",
+      "lease of a running job, renewed every third of it; a job whose worker died is taken over "
+      "after it lapses (default 30)");
+  add("--job-attempts", "job_attempts",
+      "attempts of a job whose worker died before it fails (default 3)");
   add("--check-tolerance-mm", "check_tolerance_mm",
       "tolerance of the automatic checks of a tower without its own (PUT "
       "/api/v1/towers/{tower}), mm (default 10)");

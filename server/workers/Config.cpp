@@ -112,6 +112,8 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"timeout_s", "socket read/write timeout"},
       {"log_format", "text or json"},
       {"job_heartbeat_timeout_s", "silence after which a job's analysis process is killed"},
+      {"job_lease_s", "lease of a running job; lapsed, another worker takes the job over"},
+      {"job_attempts", "attempts of a job whose worker died, before it fails"},
       {"check_tolerance_mm", "tolerance of the automatic checks of towers without their own"},
       {"analysis_params", "analysis parameters, NAME=VALUE separated by spaces or ';'"},
       {"seed", "seed of the analyses' random stages"},
@@ -209,8 +211,9 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
     }
     config.database_url = *v;
   }
-  if (const auto* v = get("workers")) config.workers = parseInt("workers", *v, 1, 256);
-  config.threads_per_job = std::max(1, hardware / config.workers);
+  // 0: an API node only (`serve`), the jobs run on `towerscan worker` nodes.
+  if (const auto* v = get("workers")) config.workers = parseInt("workers", *v, 0, 256);
+  config.threads_per_job = std::max(1, hardware / std::max(1, config.workers));
   if (const auto* v = get("threads_per_job")) {
     config.threads_per_job = parseInt("threads_per_job", *v, 1, 1024);
   }
@@ -238,6 +241,10 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   if (const auto* v = get("timeout_s")) config.timeout_s = parseInt("timeout_s", *v, 1, 3600);
   if (const auto* v = get("job_heartbeat_timeout_s")) {
     config.job_heartbeat_timeout_s = parseInt("job_heartbeat_timeout_s", *v, 2, 86400);
+  }
+  if (const auto* v = get("job_lease_s")) config.job_lease_s = parseInt("job_lease_s", *v, 2, 3600);
+  if (const auto* v = get("job_attempts")) {
+    config.job_attempts = parseInt("job_attempts", *v, 1, 100);
   }
   if (const auto* v = get("check_tolerance_mm")) {
     config.check_tolerance_mm = parsePositive("check_tolerance_mm", *v, 1e6);
@@ -277,6 +284,12 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   }
   for (const char c : config.token) {
     if (c < 0x21 || c > 0x7E) throw ConfigError("token: only printable ASCII without spaces");
+  }
+  if (config.workers == 0 && config.database_url.empty()) {
+    throw ConfigError(
+        "workers: 0 makes an API node whose jobs run on `towerscan worker` nodes, which need "
+        "database_url (PostgreSQL); with SQLite the server runs its own jobs (--workers 1 or "
+        "more)");
   }
   if (config.token.empty() && !isLoopback(config.bind)) {
     throw ConfigError("bind: " + config.bind +

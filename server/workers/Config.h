@@ -27,7 +27,7 @@ struct ServeConfig {
   std::filesystem::path data_dir = "./var";
   /// A PostgreSQL URL (postgresql://…) for the records; empty: SQLite in data_dir.
   std::string database_url;
-  /// Jobs run at once; default one per two cores.
+  /// Jobs run at once; default one per two cores; 0 (serve): an API node only.
   int workers = 1;
   /// Threads each job's engine loops may use; default cores / workers.
   int threads_per_job = 1;
@@ -53,6 +53,11 @@ struct ServeConfig {
   /// A job whose analysis process sends no heartbeat (one a second) for this long is
   /// killed and failed with that reason, seconds.
   int job_heartbeat_timeout_s = 60;
+  /// A running job's lease, renewed every third of it; a worker that stops renewing (killed,
+  /// cut off) loses the job to another within about this long, seconds.
+  int job_lease_s = 30;
+  /// Attempts of a job whose lease lapsed; then it fails with the reason.
+  int job_attempts = 3;
   /// Tolerance of the automatic checks of a tower that has none of its own, mm.
   double check_tolerance_mm = 10.0;
   /// The analysis parameters every job and check runs with, as NAME=VALUE assignments

@@ -138,7 +138,7 @@ ChildExit JobRunner::reap() {
 std::optional<ChildExit> JobRunner::run(std::int64_t job_id,
                                         const std::function<void(std::string_view line)>& on_line,
                                         const std::function<bool()>& stop_requested,
-                                        const RunLimits& limits) {
+                                        const RunLimits& limits, std::string_view lease) {
   using Clock = std::chrono::steady_clock;
   const std::string start_line = startEvent(job_id);
   const std::string done_line = doneEvent(job_id);
@@ -146,7 +146,10 @@ std::optional<ChildExit> JobRunner::run(std::int64_t job_id,
   bool stop_sent = false;
   for (int attempt = 0;; ++attempt) {
     if (pid_ < 0) start();
-    const std::string id = std::to_string(job_id) + "\n";
+    // Appended: GCC 12 flags " " + string (a false -Wrestrict).
+    std::string id = std::to_string(job_id);
+    if (!lease.empty()) id.append(1, ' ').append(lease);
+    id += '\n';
     bool started = false;
     bool unresponsive = false;
     bool cancelled = false;

@@ -46,9 +46,9 @@ struct RunLimits {
 };
 
 /// The analysis process of one worker: started on its first job, it runs jobs one at a time
-/// (their ids on its stdin, one per line) and reports "start ID", the job's events and
-/// "done ID" on kJobEventsFd. One process for many jobs, since starting the binary (its 90
-/// shared libraries) costs 40 ms on an idle machine and seconds while uploads fill the page
+/// (their ids, each with its lease, on its stdin, one per line) and reports "start ID", the job's
+/// events and "done ID" on kJobEventsFd. One process for many jobs, since starting the binary (its
+/// 90 shared libraries) costs 40 ms on an idle machine and seconds while uploads fill the page
 /// cache. If it dies, the next job starts a new one. Not thread-safe: one per worker thread,
 /// which must outlive it (the process's death signal follows the spawning thread).
 class JobRunner {
@@ -68,10 +68,12 @@ class JobRunner {
   /// stage boundary); kills the process as `limits` say. Returns nullopt when the job is
   /// done, or how the process ended before that.
   /// Throws std::runtime_error when the process cannot be started.
+  /// `lease`, when given, follows the id on its line ("ID LEASE"): the child runs the job
+  /// only while it is held under that lease.
   std::optional<ChildExit> run(std::int64_t job_id,
                                const std::function<void(std::string_view line)>& on_line,
                                const std::function<bool()>& stop_requested,
-                               const RunLimits& limits = {});
+                               const RunLimits& limits = {}, std::string_view lease = {});
 
   /// The process's pid, -1 when none runs.
   [[nodiscard]] pid_t pid() const { return pid_; }

@@ -1,10 +1,12 @@
 #pragma once
-/// The worker pool: N threads take jobs from the persistent queue in SQLite and run
-/// read → analyse → store → assembly checks (service/). The only threads of the service
-/// besides HTTP's. With `WorkerOptions::executable` each thread runs its jobs' read →
-/// analyse → store (service::runJob) in a child process of its own (`towerscan run-job`, see
+/// The worker pool: N threads take jobs from the persistent queue (SQLite or PostgreSQL) and
+/// run read → analyse → store → assembly checks (service/). Each job is held by a lease the
+/// worker renews while it runs, so that pools on many nodes can share one queue. The only threads
+/// of the service besides HTTP's. With `WorkerOptions::executable` each thread runs its jobs' read
+/// → analyse → store (service::runJob) in a child process of its own (`towerscan run-job`, see
 /// JobProcess.h) and waits for each.
 
+#include "server/workers/Config.h"
 #include "server/workers/JobProcess.h"
 #include "service/AnalysisJob.h"
 #include "storage/Store.h"
@@ -36,6 +38,16 @@ struct WorkerOptions : service::JobOptions {
   /// With `executable`: a child silent this long (it beats every second) is killed and
   /// its job failed, seconds.
   int heartbeat_timeout_s = 60;
+  /// This process's id in the leases of its jobs; empty: host name, pid and a random part.
+  std::string node_id;
+  /// A claimed job's lease, renewed every third of it while the job runs; a job whose lease
+  /// lapsed (its node died) is taken over by another worker, seconds.
+  int lease_s = 30;
+  /// Attempts a job whose lease lapsed may have; then it fails with the reason.
+  int max_attempts = 3;
+  /// A PostgreSQL URL: idle workers wait for NOTIFY on a connection of their own, with a
+  /// 30 s fallback poll. Empty (SQLite): they poll every 2 s.
+  std::string database_url;
 };
 
 /// Thread-safe: wake() and stop() may be called from any thread.
@@ -54,8 +66,17 @@ class WorkerPool {
 
  private:
   void loop();
+  void listen();
+  /// Ends the lapsed jobs out of attempts and fails their scans' pending checks.
+  void expireLapsed();
+  /// How long an idle worker waits for a wake-up: its poll, or until a lease lapses.
+  [[nodiscard]] std::chrono::milliseconds idleWait();
   void run(const storage::JobRow& job, JobRunner* runner);
   void runInChild(const storage::JobRow& job, JobRunner& runner);
+  /// Renews the job's lease when a third of it has passed since `renewed`; otherwise asks
+  /// only for the cancel flag.
+  storage::LeaseState heartbeat(const storage::JobRow& job,
+                                std::chrono::steady_clock::time_point& renewed);
   void afterAnalysis(storage::Id scan_id);
   /// Runs `write` until it succeeds (a full disk may refuse it for a while), so that a job
   /// never stays running with no process behind it; gives up only at shutdown, after which
@@ -65,6 +86,7 @@ class WorkerPool {
 
   storage::Store& store_;
   WorkerOptions options_;
+  storage::JobClaim claim_;
   std::atomic<bool> stopping_{false};
   std::mutex mutex_;
   std::condition_variable wake_;
@@ -72,6 +94,11 @@ class WorkerPool {
   std::mutex checks_mutex_;
   std::vector<std::thread> threads_;
 };
+
+/// The pool's options from the settings of `serve` or `worker`: each job in a child process
+/// of this binary, with the data dir `data_dir` (absolute). The log and stage sinks are the
+/// caller's.
+[[nodiscard]] WorkerOptions workerOptions(const ServeConfig& config, const std::string& data_dir);
 
 /// The arguments of the child process that runs jobs with `options`: `executable run-job
 /// --data-dir … --threads … --progress-interval-ms … --parent-pid …`.

@@ -73,10 +73,6 @@ int waitExit(pid_t pid, std::chrono::seconds timeout) {
 ServerProcess::ServerProcess(const std::filesystem::path& data_dir, std::string token,
                              std::vector<std::string> extra_args)
     : token_(std::move(token)) {
-  static std::atomic<int> counter{0};
-  const std::string stem = "serve-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  out_ = data_dir.parent_path() / (stem + ".out");
-  err_ = data_dir.parent_path() / (stem + ".err");
   std::vector<std::string> args = {towerscanBinary().string(), "serve", "--data-dir",
                                    data_dir.string()};
   if (std::find(extra_args.begin(), extra_args.end(), "--port") == extra_args.end()) {
@@ -87,6 +83,24 @@ ServerProcess::ServerProcess(const std::filesystem::path& data_dir, std::string 
     args.push_back(token_);
   }
   args.insert(args.end(), extra_args.begin(), extra_args.end());
+  port_ = std::stoi(launch(data_dir, args, "listening on http://127.0.0.1:"));
+}
+
+ServerProcess::ServerProcess(WorkerNode /*worker*/, const std::filesystem::path& data_dir,
+                             std::vector<std::string> extra_args) {
+  std::vector<std::string> args = {towerscanBinary().string(), "worker", "--data-dir",
+                                   data_dir.string()};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  (void)launch(data_dir, args, "towerscan: worker node running ");
+}
+
+std::string ServerProcess::launch(const std::filesystem::path& data_dir,
+                                  std::vector<std::string> args, const std::string& marker) {
+  static std::atomic<int> counter{0};
+  const std::string stem =
+      args[1] + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  out_ = data_dir.parent_path() / (stem + ".out");
+  err_ = data_dir.parent_path() / (stem + ".err");
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -99,24 +113,22 @@ ServerProcess::ServerProcess(const std::filesystem::path& data_dir, std::string 
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) throw std::runtime_error("cannot start " + args[0]);
 
-  const std::string marker = "listening on http://127.0.0.1:";
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
     const std::string out = slurp(out_);
     if (const auto at = out.find(marker);
         at != std::string::npos && out.find('\n', at) != std::string::npos) {
-      port_ = std::stoi(out.substr(at + marker.size()));
-      return;
+      return out.substr(at + marker.size());
     }
     int status = 0;
     if (::waitpid(pid_, &status, WNOHANG) == pid_) {
       pid_ = -1;
-      throw std::runtime_error("towerscan serve exited at start: " + slurp(err_));
+      throw std::runtime_error("towerscan " + args[1] + " exited at start: " + slurp(err_));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   kill9();
-  throw std::runtime_error("towerscan serve printed no port: " + slurp(err_));
+  throw std::runtime_error("towerscan " + args[1] + " did not start: " + slurp(err_));
 }
 
 ServerProcess::~ServerProcess() {

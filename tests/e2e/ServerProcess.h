@@ -1,5 +1,6 @@
 #pragma once
-/// The real `towerscan serve` as a child process on a free port, for end-to-end tests.
+/// The real `towerscan serve` as a child process on a free port (or a `towerscan worker`),
+/// for end-to-end tests.
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -12,6 +13,9 @@
 
 namespace towerscan::testing {
 
+/// Selects ServerProcess's worker-node constructor.
+struct WorkerNode {};
+
 class ServerProcess {
  public:
   /// Starts `towerscan serve --port 0 --data-dir DIR --token TOKEN ARGS…` (no --port 0 when
@@ -19,6 +23,10 @@ class ServerProcess {
   /// Output goes to DIR/../serve-N.{out,err}. Throws std::runtime_error, with the server's
   /// stderr, when it exits at start.
   ServerProcess(const std::filesystem::path& data_dir, std::string token,
+                std::vector<std::string> extra_args = {});
+  /// Starts `towerscan worker --data-dir DIR ARGS…` (no HTTP: port() is 0) and waits for its
+  /// "worker node running" line; output goes to DIR/../worker-N.{out,err}.
+  ServerProcess(WorkerNode worker, const std::filesystem::path& data_dir,
                 std::vector<std::string> extra_args = {});
   /// SIGTERM, then SIGKILL if it has not exited after 20 s.
   ~ServerProcess();
@@ -39,6 +47,10 @@ class ServerProcess {
   [[nodiscard]] std::string log() const;
 
  private:
+  /// Spawns `args` and waits for `marker` on its stdout; returns what follows it.
+  std::string launch(const std::filesystem::path& data_dir, std::vector<std::string> args,
+                     const std::string& marker);
+
   pid_t pid_ = -1;
   int port_ = 0;
   std::string token_;

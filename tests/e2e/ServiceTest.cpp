@@ -87,9 +87,15 @@ struct ServiceTest : ::testing::TestWithParam<storage::Backend> {
   TestDatabase database{GetParam(), data / "towerscan.db"};
 
   void SetUp() override {
-    if (!database.url().empty()) ::setenv("TOWERSCAN_DATABASE_URL", database.url().c_str(), 1);
+    if (database.url().empty()) return;
+    ::setenv("TOWERSCAN_DATABASE_URL", database.url().c_str(), 1);
+    // On PostgreSQL a killed server's job is taken over when its lease lapses: keep it short.
+    ::setenv("TOWERSCAN_JOB_LEASE_S", "3", 1);
   }
-  void TearDown() override { ::unsetenv("TOWERSCAN_DATABASE_URL"); }
+  void TearDown() override {
+    ::unsetenv("TOWERSCAN_DATABASE_URL");
+    ::unsetenv("TOWERSCAN_JOB_LEASE_S");
+  }
 };
 
 TEST_P(ServiceTest, UploadPollAnalyseCheckAndRestartKeepsEverything) {
@@ -203,7 +209,10 @@ TEST_P(ServiceTest, KilledDuringAJobTheJobFinishesAfterRestart) {
   // The job can beat a 20 ms poll on a quiet machine; when it was caught running, it ran again.
   if (killed_while_running) {
     EXPECT_EQ(done["attempts"], 2);
-    EXPECT_NE(again.log().find("re-queued 1 job"), std::string::npos) << again.log();
+    // SQLite re-queues it at start; on PostgreSQL it is taken when its lease lapses.
+    if (GetParam() == storage::Backend::Sqlite) {
+      EXPECT_NE(again.log().find("re-queued 1 job"), std::string::npos) << again.log();
+    }
   }
   EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
 }

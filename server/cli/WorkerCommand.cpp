@@ -1,0 +1,147 @@
+// `towerscan worker`: a worker node. It runs the analysis workers of `serve` (each job in a
+// `towerscan run-job` child process, server/workers/) on the PostgreSQL queue that API nodes
+// (`serve --workers 0`) fill, with the scan files in a data folder every node shares, and no
+// HTTP. PostgreSQL only: with SQLite the records are one server's file, and that server runs
+// its own jobs.
+
+#include "server/cli/Commands.h"
+#include "server/workers/Config.h"
+#include "server/workers/WorkerPool.h"
+#include "storage/DataLock.h"
+#include "storage/ScanFiles.h"
+#include "storage/Store.h"
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
+
+#include <pthread.h>
+#include <csignal>
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+namespace towerscan::server {
+namespace {
+
+struct WorkerFlags {
+  Settings values;
+  std::string config_file;
+};
+
+int work(const WorkerFlags& flags) {
+  ServeConfig config;
+  try {
+    const Settings file =
+        flags.config_file.empty() ? Settings{} : readConfigFile(flags.config_file);
+    config = resolveConfig(file, environmentSettings(), flags.values,
+                           std::thread::hardware_concurrency());
+  } catch (const ConfigError& e) {
+    std::cerr << "towerscan worker: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (config.database_url.empty()) {
+    std::cerr << "towerscan worker: needs --database postgresql://… (or TOWERSCAN_DATABASE_URL): "
+                 "worker nodes share the job queue with the API nodes in PostgreSQL; with SQLite "
+                 "the records are one server's file, and `towerscan serve --workers N` runs its "
+                 "jobs itself\n";
+    return kExitUsage;
+  }
+  if (config.workers == 0) {
+    std::cerr << "towerscan worker: workers: a worker node runs at least 1\n";
+    return kExitUsage;
+  }
+
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+  // The analysis processes get the URL (it may hold a password) through the environment.
+  ::setenv("TOWERSCAN_DATABASE_URL", config.database_url.c_str(), 1);
+
+  const bool json = config.log_format == "json";
+  const auto logger = spdlog::stderr_logger_mt("towerscan-worker");
+  logger->set_pattern(json ? R"({"time":"%Y-%m-%dT%H:%M:%S.%eZ","level":"%l","msg":%v})"
+                           : "%Y-%m-%dT%H:%M:%S.%eZ [%l] %v",
+                      spdlog::pattern_time_type::utc);
+  logger->flush_on(spdlog::level::info);
+  const auto log = [&](spdlog::level::level_enum level, const std::string& text) {
+    logger->log(level, json ? nlohmann::json(text).dump(-1, ' ', false,
+                                                        nlohmann::json::error_handler_t::replace)
+                            : text);
+  };
+  int exit_code = kExitOk;
+  try {
+    // Shared with the other nodes; a SQLite server's folder refuses it.
+    storage::DataLock lock(config.data_dir, storage::DataLock::Mode::Shared);
+    lock.share();  // a worker never sweeps
+    const storage::DataDir data(config.data_dir);
+    const std::unique_ptr<storage::Store> store =
+        storage::openStore(config.database_url, data.databasePath());
+    WorkerOptions options = workerOptions(config, std::filesystem::absolute(data.root()).string());
+    options.log = [&](const std::string& line) { log(spdlog::level::info, line); };
+    WorkerPool pool(*store, options);
+    pool.start();
+    std::cout << "towerscan: worker node running " << config.workers << " worker(s)" << std::endl;
+    log(spdlog::level::info, "worker node: " + std::to_string(config.workers) + " worker(s) × " +
+                                 std::to_string(config.threads_per_job) + " thread(s), data in " +
+                                 data.root().string() + ", lease " +
+                                 std::to_string(config.job_lease_s) + " s");
+    int signal_number = 0;
+    sigwait(&stop_signals, &signal_number);
+    log(spdlog::level::info,
+        std::string("received ") + (signal_number == SIGINT ? "SIGINT" : "SIGTERM") +
+            ": stopping; running jobs return to the queue at their next stage boundary");
+    pool.stop();
+    log(spdlog::level::info, "stopped");
+  } catch (const std::exception& e) {
+    log(spdlog::level::err, std::string("cannot run the workers: ") + e.what());
+    exit_code = kExitFailure;
+  }
+  spdlog::drop("towerscan-worker");
+  return exit_code;
+}
+
+}  // namespace
+
+void registerWorkerCommand(CLI::App& app, int& exit_code) {
+  auto* command = app.add_subcommand(
+      "worker", "a worker node: runs analysis jobs from PostgreSQL, no HTTP (see serve)");
+  auto flags = std::make_shared<WorkerFlags>();
+  auto options = std::make_shared<Settings>();
+  const auto add = [&](const std::string& flag, const std::string& key, const std::string& help) {
+    command->add_option(flag, (*options)[key], help);
+  };
+  add("--database-url,--database", "database_url",
+      "postgresql://… the API nodes use (TOWERSCAN_DATABASE_URL); required");
+  add("--data-dir", "data_dir", "the scan files, shared with every node (default ./var)");
+  add("--workers", "workers", "jobs run at once (default one per two cores)");
+  add("--threads-per-job", "threads_per_job", "engine threads per job (default cores / workers)");
+  add("--job-lease-s", "job_lease_s",
+      "lease of a running job, renewed every third of it; a job whose worker died is taken over "
+      "after it lapses (default 30)");
+  add("--job-attempts", "job_attempts",
+      "attempts of a job whose worker died before it fails (default 3)");
+  add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
+      "kill and fail a job whose analysis process is silent this long (default 60)");
+  add("--check-tolerance-mm", "check_tolerance_mm",
+      "tolerance of the automatic checks of a tower without its own, mm (default 10)");
+  add("--analysis-params", "analysis_params",
+      "analysis parameters of every job and check, NAME=VALUE (as serve's; keep them equal)");
+  add("--seed", "seed", "seed of the analyses' random stages (default 1)");
+  add("--log-format", "log_format", "text or json (default text)");
+  command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
+  command->callback([command, flags, options, &exit_code] {
+    for (const auto& [key, value] : *options) {
+      std::string flag = "--" + key;
+      std::replace(flag.begin(), flag.end(), '_', '-');
+      if (command->get_option(flag)->count() > 0) flags->values[key] = value;
+    }
+    exit_code = work(*flags);
+  });
+}
+
+}  // namespace towerscan::server
