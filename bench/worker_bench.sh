@@ -64,7 +64,8 @@ for n in 1 2; do
   done
   end=$(date +%s.%N)
   after=$(commits "$db")
-  for pid in "${worker_pids[@]}"; do kill -TERM "$pid"; done
+  # SIGTERM to each worker itself (its /usr/bin/time would die and leave it running).
+  for pid in "${worker_pids[@]}"; do kill -TERM "$(pgrep -P "$pid")"; done
   wait "${worker_pids[@]}" 2>/dev/null || true
   kill -TERM "${pids[0]}"
   wait "${pids[0]}" 2>/dev/null || true

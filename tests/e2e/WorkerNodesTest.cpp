@@ -271,5 +271,18 @@ TEST_F(WorkerNodesTest, TwoApiNodesAndThreeWorkersMakeNoDuplicateScanJobOrCheck)
   EXPECT_EQ(pairs.size(), static_cast<std::size_t>(kTowers));
 }
 
+// With SQLite the records are one server's file: a worker node is refused, saying why.
+TEST(WorkerNodeOnSqlite, IsRefusedNamingTheReason) {
+  const TempDir dir;
+  const auto err = dir / "worker.err";
+  const std::string command = "env -u TOWERSCAN_DATABASE_URL " + towerscanBinary().string() +
+                              " worker --data-dir " + (dir / "var").string() + " 2>" + err.string();
+  EXPECT_EQ(WEXITSTATUS(std::system(command.c_str())), 2);
+  const std::string message = readFile(err);
+  EXPECT_NE(message.find("needs --database postgresql://"), std::string::npos) << message;
+  EXPECT_NE(message.find("serve --workers N"), std::string::npos) << message;
+  EXPECT_FALSE(std::filesystem::exists(dir / "var")) << "the folder was touched";
+}
+
 }  // namespace
 }  // namespace towerscan::testing

@@ -27,6 +27,30 @@ TEST(ConfigTest, DefaultsUseOneWorkerPerTwoCores) {
   EXPECT_EQ(resolveConfig({}, {}, {}, 1).workers, 1);
 }
 
+TEST(ConfigTest, NoWorkersMakesAnApiNodeOnPostgresOnly) {
+  const Settings postgres = {{"database_url", "postgresql://db/towerscan"}, {"workers", "0"}};
+  const ServeConfig api = resolveConfig({}, {}, postgres, 8);
+  EXPECT_EQ(api.workers, 0);
+  EXPECT_EQ(api.threads_per_job, 8);
+  try {
+    (void)resolveConfig({}, {}, {{"workers", "0"}}, 8);
+    FAIL() << "an API node on SQLite, whose jobs nothing could run";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("database_url"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigTest, JobLeasesAndAttemptsAreSettableAndChecked) {
+  const ServeConfig defaults = resolveConfig({}, {}, {}, 2);
+  EXPECT_EQ(defaults.job_lease_s, 30);
+  EXPECT_EQ(defaults.job_attempts, 3);
+  const ServeConfig set = resolveConfig({{"job_attempts", "5"}}, {{"job_lease_s", "4"}}, {}, 2);
+  EXPECT_EQ(set.job_lease_s, 4);
+  EXPECT_EQ(set.job_attempts, 5);
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"job_lease_s", "1"}}, 2), ConfigError);
+  EXPECT_THROW((void)resolveConfig({}, {}, {{"job_attempts", "0"}}, 2), ConfigError);
+}
+
 TEST(ConfigTest, WideBindNeedsAToken) {
   EXPECT_THROW((void)resolveConfig({}, {}, {{"bind", "0.0.0.0"}}, 2), ConfigError);
   const ServeConfig config = resolveConfig({}, {{"token", "abc"}}, {{"bind", "0.0.0.0"}}, 2);
