@@ -25,6 +25,13 @@ std::string heldBy(const std::string& holder) {
   return holder.empty() ? "" : " AND state = 'running' AND lease_owner = ?";
 }
 
+// Binds heldBy's holder (when given) as parameter `index`, runs, and says whether a row changed.
+bool runHeld(Connection& db, Statement& s, int index, const std::string& holder) {
+  if (!holder.empty()) s.bind(index, holder);
+  s.run();
+  return db.changes() > 0;
+}
+
 JobRow toJobRow(const Statement& s) {
   JobRow r;
   r.id = s.integer(0);
@@ -174,9 +181,7 @@ bool Store::updateProgress(Id job_id, const std::string& stage, double progress,
     Statement s(db, std::string("UPDATE jobs SET stage = ?, progress = ?, updated_at = ") +
                         now(db) + " WHERE id = ? AND state = 'running'" + heldBy(holder));
     s.bind(1, stage).bind(2, progress).bind(3, job_id);
-    if (!holder.empty()) s.bind(4, holder);
-    s.run();
-    return db.changes() > 0;
+    return runHeld(db, s, 4, holder);
   });
 }
 
@@ -188,9 +193,7 @@ bool Store::completeJob(Id job_id, Id scan_id, const std::string& analysis_json,
                                   "progress = 1, error = NULL, finished_at = ") +
                           now(db) + ", updated_at = " + now(db) + " WHERE id = ?" + heldBy(holder));
     end.bind(1, job_id);
-    if (!holder.empty()) end.bind(2, holder);
-    end.run();
-    if (!holder.empty() && db.changes() == 0) return false;  // rolled back
+    if (!runHeld(db, end, 2, holder) && !holder.empty()) return false;  // rolled back
     Statement(db,
               std::string("INSERT INTO face_analyses (scan_id, analysis_json, has_upper, "
                           "has_lower, created_at) VALUES (?, ?, ?, ?, ") +
@@ -213,9 +216,7 @@ bool Store::failJob(Id job_id, const std::string& error, const std::string& hold
     Statement s(db, std::string("UPDATE jobs SET state = 'failed', error = ?, finished_at = ") +
                         now(db) + ", updated_at = " + now(db) + " WHERE id = ?" + heldBy(holder));
     s.bind(1, error).bind(2, job_id);
-    if (!holder.empty()) s.bind(3, holder);
-    s.run();
-    return db.changes() > 0;
+    return runHeld(db, s, 3, holder);
   });
 }
 
@@ -225,9 +226,7 @@ bool Store::markCancelled(Id job_id, const std::string& holder) {
                                 "error = 'cancelled on request', finished_at = ") +
                         now(db) + ", updated_at = " + now(db) + " WHERE id = ?" + heldBy(holder));
     s.bind(1, job_id);
-    if (!holder.empty()) s.bind(2, holder);
-    s.run();
-    return db.changes() > 0;
+    return runHeld(db, s, 2, holder);
   });
 }
 
@@ -237,9 +236,7 @@ bool Store::requeueJob(Id job_id, const std::string& holder) {
                                 "updated_at = ") +
                         now(db) + " WHERE id = ? AND state = 'running'" + heldBy(holder));
     s.bind(1, job_id);
-    if (!holder.empty()) s.bind(2, holder);
-    s.run();
-    return db.changes() > 0;
+    return runHeld(db, s, 2, holder);
   });
   // Another node's idle worker may take it at once.
   if (requeued) notifyJobQueued();

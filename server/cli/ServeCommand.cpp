@@ -1,6 +1,7 @@
 #include "api/Http.h"
 #include "api/Metrics.h"
 #include "server/cli/Commands.h"
+#include "server/cli/SettingFlags.h"
 #include "server/workers/Config.h"
 #include "server/workers/HttpThreads.h"
 #include "server/workers/WorkerPool.h"
@@ -269,9 +270,9 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   auto* command = app.add_subcommand(
       "serve", "the HTTP service: uploads, job queue, analyses and assembly checks");
   auto flags = std::make_shared<ServeFlags>();
-  auto options = std::make_shared<std::map<std::string, std::string>>();
+  auto settings = std::make_shared<SettingFlags>(command);
   const auto add = [&](const std::string& flag, const std::string& key, const std::string& help) {
-    command->add_option(flag, (*options)[key], help);
+    settings->add(flag, key, help);
   };
   add("--port", "port", "TCP port, 0 picks a free one (default 8080; TOWERSCAN_PORT)");
   add("--bind", "bind", "listening address (default 127.0.0.1; others need a token)");
@@ -299,11 +300,7 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--log-format", "log_format", "text or json (default text)");
   add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
       "kill and fail a job whose analysis process is silent this long (default 60)");
-  add("--job-lease-s", "job_lease_s",
-      "lease of a running job, renewed every third of it; a job whose worker died is taken over "
-      "after it lapses (default 30)");
-  add("--job-attempts", "job_attempts",
-      "attempts of a job whose worker died before it fails (default 3)");
+  settings->addLeaseFlags();
   add("--check-tolerance-mm", "check_tolerance_mm",
       "tolerance of the automatic checks of a tower without its own (PUT "
       "/api/v1/towers/{tower}), mm (default 10)");
@@ -322,12 +319,8 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--erection-max-shim-mm", "erection_max_shim_mm",
       "thickest shim an erection correction may give, mm (default 6)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
-  command->callback([command, flags, options, &exit_code] {
-    for (const auto& [key, value] : *options) {
-      std::string flag = "--" + key;
-      std::replace(flag.begin(), flag.end(), '_', '-');
-      if (command->get_option(flag)->count() > 0) flags->values[key] = value;
-    }
+  command->callback([flags, settings, &exit_code] {
+    flags->values = settings->given();
     exit_code = serve(*flags);
   });
 }

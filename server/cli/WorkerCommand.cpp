@@ -5,6 +5,7 @@
 // its own jobs.
 
 #include "server/cli/Commands.h"
+#include "server/cli/SettingFlags.h"
 #include "server/workers/Config.h"
 #include "server/workers/WorkerPool.h"
 #include "storage/DataLock.h"
@@ -111,20 +112,16 @@ void registerWorkerCommand(CLI::App& app, int& exit_code) {
   auto* command = app.add_subcommand(
       "worker", "a worker node: runs analysis jobs from PostgreSQL, no HTTP (see serve)");
   auto flags = std::make_shared<WorkerFlags>();
-  auto options = std::make_shared<Settings>();
+  auto settings = std::make_shared<SettingFlags>(command);
   const auto add = [&](const std::string& flag, const std::string& key, const std::string& help) {
-    command->add_option(flag, (*options)[key], help);
+    settings->add(flag, key, help);
   };
   add("--database-url,--database", "database_url",
       "postgresql://… the API nodes use (TOWERSCAN_DATABASE_URL); required");
   add("--data-dir", "data_dir", "the scan files, shared with every node (default ./var)");
   add("--workers", "workers", "jobs run at once (default one per two cores)");
   add("--threads-per-job", "threads_per_job", "engine threads per job (default cores / workers)");
-  add("--job-lease-s", "job_lease_s",
-      "lease of a running job, renewed every third of it; a job whose worker died is taken over "
-      "after it lapses (default 30)");
-  add("--job-attempts", "job_attempts",
-      "attempts of a job whose worker died before it fails (default 3)");
+  settings->addLeaseFlags();
   add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
       "kill and fail a job whose analysis process is silent this long (default 60)");
   add("--check-tolerance-mm", "check_tolerance_mm",
@@ -134,12 +131,8 @@ void registerWorkerCommand(CLI::App& app, int& exit_code) {
   add("--seed", "seed", "seed of the analyses' random stages (default 1)");
   add("--log-format", "log_format", "text or json (default text)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
-  command->callback([command, flags, options, &exit_code] {
-    for (const auto& [key, value] : *options) {
-      std::string flag = "--" + key;
-      std::replace(flag.begin(), flag.end(), '_', '-');
-      if (command->get_option(flag)->count() > 0) flags->values[key] = value;
-    }
+  command->callback([flags, settings, &exit_code] {
+    flags->values = settings->given();
     exit_code = work(*flags);
   });
 }

@@ -1,0 +1,51 @@
+#pragma once
+/// Flags that set `serve`'s and `worker`'s settings (server/workers/Config.h): `--data-dir`
+/// sets data_dir. Only the flags given on the command line become Settings, so that the
+/// environment and the config file fill in the rest.
+
+#include "server/workers/Config.h"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <map>
+#include <memory>
+#include <string>
+
+namespace towerscan::server {
+
+class SettingFlags {
+ public:
+  explicit SettingFlags(CLI::App* command) : command_(command) {}
+
+  /// `flag` ("--data-dir" or "--database-url,--database") sets `key`.
+  void add(const std::string& flag, const std::string& key, const std::string& help) {
+    command_->add_option(flag, values_[key], help);
+  }
+
+  /// The job lease flags, the same on `serve` and `worker`.
+  void addLeaseFlags() {
+    add("--job-lease-s", "job_lease_s",
+        "lease of a running job, renewed every third of it; a job whose worker died is taken "
+        "over after it lapses (default 30)");
+    add("--job-attempts", "job_attempts",
+        "attempts of a job whose worker died before it fails (default 3)");
+  }
+
+  /// After parsing: the settings whose flags were given.
+  [[nodiscard]] Settings given() const {
+    Settings settings;
+    for (const auto& [key, value] : values_) {
+      std::string flag = "--" + key;
+      std::replace(flag.begin(), flag.end(), '_', '-');
+      if (command_->get_option(flag)->count() > 0) settings[key] = value;
+    }
+    return settings;
+  }
+
+ private:
+  CLI::App* command_;
+  std::map<std::string, std::string> values_;
+};
+
+}  // namespace towerscan::server
