@@ -98,10 +98,7 @@ class ServiceLog {
 int serve(const ServeFlags& flags) {
   ServeConfig config;
   try {
-    const Settings file =
-        flags.config_file.empty() ? Settings{} : readConfigFile(flags.config_file);
-    config = resolveConfig(file, environmentSettings(), flags.values,
-                           std::thread::hardware_concurrency());
+    config = resolveSettings(flags.values, flags.config_file);
   } catch (const ConfigError& e) {
     std::cerr << "towerscan serve: " << e.what() << "\n";
     return kExitUsage;

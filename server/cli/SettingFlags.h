@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 
 namespace towerscan::server {
 
@@ -47,5 +48,13 @@ class SettingFlags {
   CLI::App* command_;
   std::map<std::string, std::string> values_;
 };
+
+/// The settings given as flags over the environment over `config_file` (none when empty), on
+/// this machine's cores. Throws ConfigError.
+[[nodiscard]] inline ServeConfig resolveSettings(const Settings& flags,
+                                                 const std::string& config_file) {
+  const Settings file = config_file.empty() ? Settings{} : readConfigFile(config_file);
+  return resolveConfig(file, environmentSettings(), flags, std::thread::hardware_concurrency());
+}
 
 }  // namespace towerscan::server

@@ -34,10 +34,7 @@ struct WorkerFlags {
 int work(const WorkerFlags& flags) {
   ServeConfig config;
   try {
-    const Settings file =
-        flags.config_file.empty() ? Settings{} : readConfigFile(flags.config_file);
-    config = resolveConfig(file, environmentSettings(), flags.values,
-                           std::thread::hardware_concurrency());
+    config = resolveSettings(flags.values, flags.config_file);
   } catch (const ConfigError& e) {
     std::cerr << "towerscan worker: " << e.what() << "\n";
     return kExitUsage;
@@ -113,23 +110,22 @@ void registerWorkerCommand(CLI::App& app, int& exit_code) {
       "worker", "a worker node: runs analysis jobs from PostgreSQL, no HTTP (see serve)");
   auto flags = std::make_shared<WorkerFlags>();
   auto settings = std::make_shared<SettingFlags>(command);
-  const auto add = [&](const std::string& flag, const std::string& key, const std::string& help) {
-    settings->add(flag, key, help);
-  };
-  add("--database-url,--database", "database_url",
-      "postgresql://… the API nodes use (TOWERSCAN_DATABASE_URL); required");
-  add("--data-dir", "data_dir", "the scan files, shared with every node (default ./var)");
-  add("--workers", "workers", "jobs run at once (default one per two cores)");
-  add("--threads-per-job", "threads_per_job", "engine threads per job (default cores / workers)");
+  settings->add("--database-url,--database", "database_url",
+                "postgresql://… the API nodes use (TOWERSCAN_DATABASE_URL); required");
+  settings->add("--data-dir", "data_dir", "the scan files, shared with every node (default ./var)");
+  settings->add("--workers", "workers", "jobs run at once (default one per two cores)");
+  settings->add("--threads-per-job", "threads_per_job",
+                "engine threads per job (default cores / workers)");
   settings->addLeaseFlags();
-  add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
-      "kill and fail a job whose analysis process is silent this long (default 60)");
-  add("--check-tolerance-mm", "check_tolerance_mm",
-      "tolerance of the automatic checks of a tower without its own, mm (default 10)");
-  add("--analysis-params", "analysis_params",
+  settings->add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
+                "kill and fail a job whose analysis process is silent this long (default 60)");
+  settings->add("--check-tolerance-mm", "check_tolerance_mm",
+                "tolerance of the automatic checks of a tower without its own, mm (default 10)");
+  settings->add(
+      "--analysis-params", "analysis_params",
       "analysis parameters of every job and check, NAME=VALUE (as serve's; keep them equal)");
-  add("--seed", "seed", "seed of the analyses' random stages (default 1)");
-  add("--log-format", "log_format", "text or json (default text)");
+  settings->add("--seed", "seed", "seed of the analyses' random stages (default 1)");
+  settings->add("--log-format", "log_format", "text or json (default text)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([flags, settings, &exit_code] {
     flags->values = settings->given();

@@ -114,17 +114,20 @@ struct WorkerNodesTest : ::testing::Test {
     return checks;
   }
 
-  // The running job a worker process holds, waiting for one.
-  std::optional<storage::JobRow> jobHeldBy(pid_t pid) {
+  // A job a worker process has just taken (not past its read, so far from its end: a kill
+  // now is mid-job), waiting for one.
+  std::optional<storage::JobRow> jobJustTakenBy(pid_t pid) {
+    const auto taken = [pid](const storage::JobRow& r) {
+      return r.state == storage::JobState::Running && holderPid(r.lease_owner) == pid &&
+             (r.stage == "queued" || r.stage == "read");
+    };
     const auto rows = waitForJobs(
-        [pid](const std::vector<storage::JobRow>& all) {
-          return std::any_of(all.begin(), all.end(), [pid](const auto& r) {
-            return r.state == storage::JobState::Running && holderPid(r.lease_owner) == pid;
-          });
+        [&](const std::vector<storage::JobRow>& all) {
+          return std::any_of(all.begin(), all.end(), taken);
         },
         seconds(120));
     for (const auto& row : rows) {
-      if (row.state == storage::JobState::Running && holderPid(row.lease_owner) == pid) return row;
+      if (taken(row)) return row;
     }
     return std::nullopt;
   }
@@ -155,7 +158,7 @@ TEST_F(WorkerNodesTest, AWorkerKilledMidJobLosesItAndEveryJobSucceedsOnce) {
     (void)putScan(client, tower + "&segment=S13&order=13&units=mm", pair.upper_bytes);
     (void)putScan(client, tower + "&segment=S14&order=14&units=mm", pair.lower_bytes);
   }
-  const auto victim = jobHeldBy(workers[0]->pid());
+  const auto victim = jobJustTakenBy(workers[0]->pid());
   ASSERT_TRUE(victim) << workers[0]->log();
   workers[0]->kill9();
 
