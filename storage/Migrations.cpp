@@ -154,9 +154,16 @@ CREATE TABLE webhook_deliveries (
 CREATE INDEX webhook_deliveries_due ON webhook_deliveries (state, next_attempt_at);
 )sql";
 
+// Job leases (issue 17): the holder of a running job ("NODE/ATTEMPT") and when its lease
+// lapses, ms since the epoch on the database's clock; a lapsed job may be taken over.
+constexpr std::string_view kV8 = R"sql(
+ALTER TABLE jobs ADD COLUMN lease_owner TEXT;
+ALTER TABLE jobs ADD COLUMN lease_expires_ms INTEGER;
+)sql";
+
 constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
                                     Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6},
-                                    Migration{7, kV7}};
+                                    Migration{7, kV7}, Migration{8, kV8}};
 
 }  // namespace
 

@@ -149,9 +149,14 @@ CREATE TABLE webhook_deliveries (
 CREATE INDEX webhook_deliveries_due ON webhook_deliveries (state, next_attempt_at);
 )sql";
 
+constexpr std::string_view kV8 = R"sql(
+ALTER TABLE jobs ADD COLUMN lease_owner TEXT;
+ALTER TABLE jobs ADD COLUMN lease_expires_ms BIGINT;
+)sql";
+
 constexpr std::array kMigrations = {Migration{1, kV1}, Migration{2, kV2}, Migration{3, kV3},
                                     Migration{4, kV4}, Migration{5, kV5}, Migration{6, kV6},
-                                    Migration{7, kV7}};
+                                    Migration{7, kV7}, Migration{8, kV8}};
 
 }  // namespace
 

@@ -1,11 +1,11 @@
 #include "api/Http.h"
 #include "api/Metrics.h"
 #include "server/cli/Commands.h"
+#include "server/cli/SettingFlags.h"
 #include "server/workers/Config.h"
 #include "server/workers/HttpThreads.h"
 #include "server/workers/WebhookDelivery.h"
 #include "server/workers/WorkerPool.h"
-#include "service/AnalysisParamTable.h"
 #include "storage/DataLock.h"
 #include "storage/ScanFiles.h"
 #include "storage/SharedDirStore.h"
@@ -100,10 +100,7 @@ class ServiceLog {
 int serve(const ServeFlags& flags) {
   ServeConfig config;
   try {
-    const Settings file =
-        flags.config_file.empty() ? Settings{} : readConfigFile(flags.config_file);
-    config = resolveConfig(file, environmentSettings(), flags.values,
-                           std::thread::hardware_concurrency());
+    config = resolveSettings(flags.values, flags.config_file);
   } catch (const ConfigError& e) {
     std::cerr << "towerscan serve: " << e.what() << "\n";
     return kExitUsage;
@@ -131,7 +128,10 @@ int serve(const ServeFlags& flags) {
     // Nothing in the folder is touched before the lock and the port are ours: a second
     // server, or one whose port is taken, exits leaving the first one's uploads and jobs as
     // they were.
-    const storage::DataLock lock(config.data_dir);
+    // With PostgreSQL the folder is every node's (a shared lock); with SQLite this server's.
+    const bool single_node = config.database_url.empty();
+    storage::DataLock lock(config.data_dir, single_node ? storage::DataLock::Mode::Exclusive
+                                                        : storage::DataLock::Mode::Shared);
     httplib::Server http;
     const auto http_threads = static_cast<std::size_t>(config.http_threads);
     const auto spare_threads = static_cast<std::size_t>(config.http_spare_threads);
@@ -163,6 +163,7 @@ int serve(const ServeFlags& flags) {
 
     const storage::DataDir data(config.data_dir);
     const auto files = std::make_shared<const storage::SharedDirStore>(config.data_dir);
+    // Safe beside other nodes: only this host's dead processes' staging files go.
     if (const int removed = files->removeAbandonedStaging()) {
       log.warn("removed " + std::to_string(removed) +
                " incomplete upload(s) left by a previous run");
@@ -174,40 +175,28 @@ int serve(const ServeFlags& flags) {
       log.info("stored " + std::to_string(rewritten) +
                " scan file path(s) relative to the data folder");
     }
+    // Under the database's write lock, so a file another node placed but has not yet
+    // committed is never taken for an orphan.
     if (const int removed = store.removeOrphanScanFiles(*files)) {
       log.warn("removed " + std::to_string(removed) + " scan file(s) without a database row");
     }
-    if (const int requeued = store.requeueRunningJobs()) {
+    // Other nodes' jobs run on PostgreSQL: there a dead node's jobs are taken over when
+    // their leases lapse.
+    if (const int requeued = single_node ? store.requeueRunningJobs() : 0) {
       log.warn("re-queued " + std::to_string(requeued) +
                " job(s) that were running when the "
                "previous process stopped");
     }
+    lock.share();  // the other nodes may start now
 
     api::Metrics metrics;
-    WorkerOptions worker_options;
-    worker_options.workers = config.workers;
-    worker_options.execution.threads = config.threads_per_job;
-    worker_options.execution.seed = config.seed;
-    worker_options.analysis_params = config.analysis_params;
-    for (const auto& assignment : config.analysis_params) {
-      service::setAnalysisParam(worker_options.analysis, assignment);
-    }
+    WorkerOptions worker_options =
+        workerOptions(config, std::filesystem::absolute(data.root()).string());
     worker_options.log = [&log](const std::string& line) { log.info(line); };
     worker_options.stage_finished = [&metrics](std::string_view stage, double ms) {
       metrics.observeStage(stage, ms / 1000.0);
     };
-    // Each analysis runs in a child process of this binary: it shares no memory or locks
-    // with the HTTP threads, and a crash or an OOM kill fails the job, not the server.
-    worker_options.executable = "/proc/self/exe";
     worker_options.files = files;
-    worker_options.data_dir = std::filesystem::absolute(data.root()).string();
-    worker_options.heartbeat_timeout_s = config.job_heartbeat_timeout_s;
-    worker_options.check_tolerance_mm = config.check_tolerance_mm;
-    worker_options.erection.tolerances.verticality_ratio = config.erection_verticality_ratio;
-    worker_options.erection.tolerances.verticality_mm = config.erection_verticality_mm;
-    worker_options.erection.tolerances.corner_step_mm = config.erection_corner_step_mm;
-    worker_options.erection.tolerances.min_contact_ratio = config.erection_min_contact_ratio;
-    worker_options.erection.corrections.max_shim_mm = config.erection_max_shim_mm;
     WorkerPool workers(store, worker_options);
     WebhookDelivery webhooks(
         store, webhookOptions(config, [&log](const std::string& line) { log.warn(line); }));
@@ -215,7 +204,10 @@ int serve(const ServeFlags& flags) {
     api::ApiContext context{store,
                             *files,
                             {},
-                            [&workers] { workers.wake(); },
+                            [&workers, &store] {
+                              workers.wake();
+                              store.notifyJobQueued();  // the other nodes' workers
+                            },
                             [&log](const api::RequestLog& r) { log.request(r); },
                             [&log](const std::string& line) { log.error(line); },
                             [&log](const std::string& line) { log.warn(line); }};
@@ -281,9 +273,9 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   auto* command = app.add_subcommand(
       "serve", "the HTTP service: uploads, job queue, analyses and assembly checks");
   auto flags = std::make_shared<ServeFlags>();
-  auto options = std::make_shared<std::map<std::string, std::string>>();
+  auto settings = std::make_shared<SettingFlags>(command);
   const auto add = [&](const std::string& flag, const std::string& key, const std::string& help) {
-    command->add_option(flag, (*options)[key], help);
+    settings->add(flag, key, help);
   };
   add("--port", "port", "TCP port, 0 picks a free one (default 8080; TOWERSCAN_PORT)");
   add("--bind", "bind", "listening address (default 127.0.0.1; others need a token)");
@@ -291,7 +283,9 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--database-url,--database", "database_url",
       "postgresql://… keeps the records in PostgreSQL (TOWERSCAN_DATABASE_URL; default SQLite "
       "in the data dir)");
-  add("--workers", "workers", "jobs run at once (default one per two cores)");
+  add("--workers", "workers",
+      "jobs run at once (default one per two cores); 0: an API node, the jobs run on "
+      "`towerscan worker` nodes (PostgreSQL only)");
   add("--threads-per-job", "threads_per_job", "engine threads per job (default cores / workers)");
   add("--token", "token", "bearer token clients must send (TOWERSCAN_TOKEN)");
   add("--token-file", "token_file", "file holding the bearer token");
@@ -309,6 +303,7 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--log-format", "log_format", "text or json (default text)");
   add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
       "kill and fail a job whose analysis process is silent this long (default 60)");
+  settings->addLeaseFlags();
   add("--check-tolerance-mm", "check_tolerance_mm",
       "tolerance of the automatic checks of a tower without its own (PUT "
       "/api/v1/towers/{tower}), mm (default 10)");
@@ -344,12 +339,8 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--webhook-timeout-s", "webhook_timeout_s",
       "connect, read and write timeout of one webhook attempt, seconds (default 10)");
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
-  command->callback([command, flags, options, &exit_code] {
-    for (const auto& [key, value] : *options) {
-      std::string flag = "--" + key;
-      std::replace(flag.begin(), flag.end(), '_', '-');
-      if (command->get_option(flag)->count() > 0) flags->values[key] = value;
-    }
+  command->callback([flags, settings, &exit_code] {
+    flags->values = settings->given();
     exit_code = serve(*flags);
   });
 }

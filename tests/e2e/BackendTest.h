@@ -20,9 +20,15 @@ struct BackendTest : ::testing::TestWithParam<storage::Backend> {
   TestDatabase database{GetParam(), data / "towerscan.db"};
 
   void SetUp() override {
-    if (!database.url().empty()) ::setenv("TOWERSCAN_DATABASE_URL", database.url().c_str(), 1);
+    if (database.url().empty()) return;
+    ::setenv("TOWERSCAN_DATABASE_URL", database.url().c_str(), 1);
+    // On PostgreSQL a killed server's job is taken over when its lease lapses: keep it short.
+    ::setenv("TOWERSCAN_JOB_LEASE_S", "3", 1);
   }
-  void TearDown() override { ::unsetenv("TOWERSCAN_DATABASE_URL"); }
+  void TearDown() override {
+    ::unsetenv("TOWERSCAN_DATABASE_URL");
+    ::unsetenv("TOWERSCAN_JOB_LEASE_S");
+  }
   [[nodiscard]] bool sqlite() const { return GetParam() == storage::Backend::Sqlite; }
 };
 

@@ -192,7 +192,10 @@ TEST_P(ServiceTest, KilledDuringAJobTheJobFinishesAfterRestart) {
   // The job can beat a 20 ms poll on a quiet machine; when it was caught running, it ran again.
   if (killed_while_running) {
     EXPECT_EQ(done["attempts"], 2);
-    EXPECT_NE(again.log().find("re-queued 1 job"), std::string::npos) << again.log();
+    // SQLite re-queues it at start; on PostgreSQL it is taken when its lease lapses.
+    if (GetParam() == storage::Backend::Sqlite) {
+      EXPECT_NE(again.log().find("re-queued 1 job"), std::string::npos) << again.log();
+    }
   }
   EXPECT_TRUE(std::filesystem::is_empty(data / "uploads"));
 }
