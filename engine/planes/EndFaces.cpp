@@ -40,8 +40,8 @@
 namespace towerscan::engine {
 namespace {
 
-using faces_detail::connectedOnGrid;
-using faces_detail::selectByBits;
+using faces_detail::dropIsolated;
+using faces_detail::PointMask;
 
 constexpr const char* kStage = "faces";
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -65,15 +65,29 @@ std::vector<std::uint32_t> thinEvenly(const std::vector<std::uint32_t>& indices,
 // Outer side walls among the vertical planes. The walls of one direction (family) are
 // the segment's only if their horizontal spread lies within the span of the other
 // family's walls: a hall wall or a long fence reaches far beyond the section and is
-// dropped, which in turn narrows the other family's span. The outer walls are then the
-// outermost planes of each family, provided no plate lies just behind them (an inner
-// plate has the outer one 60 mm behind; an outer wall has only clutter there).
+// dropped, which in turn narrows the other family's span. Within, not its 2nd to 98th
+// percentile: at least kWithinShare of its points, since clutter in line with an outer wall
+// (a few per cent of its points, metres past the corner) must not cost the segment that wall. The
+// outer walls are then the outermost planes of each family, provided no plate lies just behind them
+// (an inner plate has the outer one 60 mm behind; an outer wall has only clutter there).
 struct WallCandidate {
   std::size_t plane = 0;
   double offset_mm = 0.0;         // along the family direction, from the sample centre
   double t_lo = 0.0, t_hi = 0.0;  // spread along the other family's direction
   double h_lo = 0.0, h_hi = 0.0;  // spread along the axis
+  std::vector<float> t_sorted;    // its points along the other family's direction
 };
+
+constexpr double kWithinShare = 0.9;
+
+// The share of the candidate's points whose t lies in [lo, hi].
+double shareWithin(const WallCandidate& c, double lo, double hi) {
+  const auto& t = c.t_sorted;
+  const auto first = std::lower_bound(t.begin(), t.end(), static_cast<float>(lo));
+  const auto last = std::upper_bound(t.begin(), t.end(), static_cast<float>(hi));
+  return static_cast<double>(std::max<std::ptrdiff_t>(0, last - first)) /
+         static_cast<double>(std::max<std::size_t>(1, t.size()));
+}
 
 std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
                                       const std::vector<std::size_t>& vertical,
@@ -118,6 +132,8 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
       c.t_hi = quantile(t, 0.98);
       c.h_lo = quantile(hh, 0.02);
       c.h_hi = quantile(std::move(hh), 0.98);
+      std::sort(t.begin(), t.end());
+      c.t_sorted = std::move(t);
       family[static_cast<std::size_t>(f)].push_back(c);
     }
   }
@@ -140,7 +156,7 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
       const std::size_t before = fam.size();
       std::vector<WallCandidate> kept;
       for (const auto& c : fam)
-        if (c.t_lo >= lo - margin && c.t_hi <= hi + margin) kept.push_back(c);
+        if (shareWithin(c, lo - margin, hi + margin) >= kWithinShare) kept.push_back(c);
       if (!kept.empty()) fam = std::move(kept);
       changed = changed || fam.size() != before;
     }
@@ -236,6 +252,37 @@ bool inFootprint(const std::vector<DetectedPlane>& walls, const Eigen::Vector3d&
     if (w.plane.signedDistance(p) > margin_mm) return false;
   return true;
 }
+
+// inFootprint in the cloud's float frame, for the passes over the whole cloud: the exact test
+// runs only for points within kSlackMm of the footprint's edge, far beyond the float test's
+// rounding (under 0.05 mm at 100 m), so the verdict is the same at a float test's cost.
+class Footprint {
+ public:
+  Footprint(const std::vector<DetectedPlane>& walls, const Cloud& cloud, double margin_mm)
+      : walls_(walls), cloud_(cloud), margin_mm_(margin_mm) {
+    for (const auto& w : walls)
+      local_.emplace_back(
+          w.plane.normal.cast<float>(),
+          static_cast<float>(-w.plane.normal.dot(w.plane.point_mm - cloud.origin_mm) - margin_mm));
+  }
+  [[nodiscard]] bool contains(std::size_t u) const {
+    constexpr float kSlackMm = 0.5f;
+    const auto& p = cloud_.points[u];
+    bool near_edge = false;
+    for (const auto& [n, d] : local_) {
+      const float beyond = n.dot(p) + d;
+      if (beyond > kSlackMm) return false;
+      near_edge = near_edge || beyond > -kSlackMm;
+    }
+    return !near_edge || inFootprint(walls_, cloud_.world(u), margin_mm_);
+  }
+
+ private:
+  const std::vector<DetectedPlane>& walls_;
+  const Cloud& cloud_;
+  double margin_mm_;
+  std::vector<std::pair<Eigen::Vector3f, float>> local_;
+};
 
 // Neighbour distances for the radius filter and the density weights: dm to the
 // min_neighbours-th and dk to the 8th neighbour. The radius adapts to the points'
@@ -435,7 +482,7 @@ std::vector<std::size_t> axisOf(const PlaneSegmentationResult& seg, const Cloud&
 // 3. The outer walls' points from the whole cloud (walls refitted on them; those left with
 // fewer than three dropped); fills `wall_h` with their heights along the axis.
 void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
-                std::vector<DetectedPlane>& walls, const EndFaceParams& params,
+                std::vector<DetectedPlane>& walls, const EndFaceParams& params, PointMask& mask,
                 std::vector<float>& wall_h, EndFacesResult& result) {
   std::vector<std::pair<Eigen::Vector3f, float>> wall_local;
   for (const auto& w : walls)
@@ -443,15 +490,15 @@ void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
         w.plane.normal.cast<float>(),
         static_cast<float>(-w.plane.normal.dot(w.plane.point_mm - cloud.origin_mm)));
   const auto wall_th = static_cast<float>(params.planes.distance_threshold_mm);
-  std::vector<std::vector<std::uint32_t>> inliers =
-      selectByBits(cloud.size(), walls.size(), params.threads, [&](std::size_t i) {
-        const auto& p = cloud.points[i];
-        unsigned bits = 0;
-        for (std::size_t w = 0; w < wall_local.size(); ++w)
-          if (std::abs(wall_local[w].first.dot(p) + wall_local[w].second) < wall_th)
-            bits |= 1u << w;
-        return bits;
-      });
+  mask.mark(cloud.size(), params.threads, [&](std::size_t i) {
+    const auto& p = cloud.points[i];
+    unsigned bits = 0;
+    for (std::size_t w = 0; w < wall_local.size(); ++w)
+      if (std::abs(wall_local[w].first.dot(p) + wall_local[w].second) < wall_th) bits |= 1u << w;
+    return bits;
+  });
+  std::vector<std::vector<std::uint32_t>> inliers(walls.size());
+  for (std::size_t w = 0; w < walls.size(); ++w) inliers[w] = mask.select(static_cast<unsigned>(w));
   std::size_t total = 0;
   for (const auto& list : inliers) total += list.size();
   reserveHuge(wall_h, total);
@@ -483,83 +530,116 @@ std::pair<double, double> segmentExtent(const std::vector<float>& wall_h, const 
   return {quantile(hs, 0.001), quantile(hs, 0.999)};
 }
 
-// 5. One face (s = 0 upper, 1 lower): candidates in the band at `ref`, plane fit, face points
-// from the whole cloud; std::nullopt with a warning when there is none.
-std::optional<EndFace> findFace(const Cloud& cloud, const std::vector<DetectedPlane>& walls,
-                                const Eigen::Vector3d& axis, int s, double ref,
-                                const EndFaceParams& params, EndFacesResult& result) {
-  const FaceSide side = s == 0 ? FaceSide::Upper : FaceSide::Lower;
-  const char* name = s == 0 ? "upper" : "lower";
-  const double sign = s == 0 ? 1.0 : -1.0;
+// 5. The faces sought (s = 0 upper, 1 lower): candidates in the band at each one's `ref`, a
+// plane fit, the face slab and the probe slab, then the face points. Each of the two passes
+// over the cloud serves both faces, and a face's candidates are listed only as thinned for
+// the fit. A face not found is std::nullopt with a warning, the upper face's first.
+std::array<std::optional<EndFace>, 2> findFaces(const Cloud& cloud,
+                                                const std::vector<DetectedPlane>& walls,
+                                                const Eigen::Vector3d& axis, int sought,
+                                                const std::array<double, 2>& ref,
+                                                const EndFaceParams& params, PointMask& mask,
+                                                EndFacesResult& result) {
   const Eigen::Vector3f axis_f = axis.cast<float>();
-  const std::vector<std::uint32_t> cand = std::move(
-      selectByBits(cloud.size(), 1, params.threads, [&](std::size_t u) {
-        return static_cast<unsigned>(
-            std::abs(static_cast<double>(axis_f.dot(cloud.points[u])) - ref) <= params.band_mm &&
-            inFootprint(walls, cloud.world(u), params.footprint_margin_mm));
-      }).front());
-  const std::vector<std::uint32_t> fit_points = thinEvenly(cand, params.max_fit_points);
-  result.points_used += fit_points.size();
-  const std::optional<Plane> fit = fitFacePlane(cloud, fit_points, axis, params,
-                                                params.seed + static_cast<std::uint64_t>(s) + 1);
-  if (!fit) {
-    result.warnings.push_back(std::string("no ") + name +
-                              " end face: no plane across the axis near the segment's " +
-                              (s == 0 ? "top" : "bottom"));
-    return std::nullopt;
-  }
-  if (fit->normal.cross(axis).norm() > std::sin(params.max_face_tilt_deg * kDeg)) {
-    result.warnings.push_back(std::string("no ") + name +
-                              " end face: the best plane is tilted to the axis");
-    return std::nullopt;
-  }
-  const double tol =
-      params.face_tolerance_mm > 0.0 ? params.face_tolerance_mm : std::max(1.5, 3.0 * fit->rms_mm);
-  const Eigen::Vector3f fn = fit->normal.cast<float>();
-  const auto fd = static_cast<float>(-fit->normal.dot(fit->point_mm - cloud.origin_mm));
-  const auto probe = static_cast<float>(sign * params.face_probe_mm);
-  // List 0: the face slab's points; list 1: the probe slab's.
-  std::vector<std::vector<std::uint32_t>> slabs =
-      selectByBits(cloud.size(), 2, params.threads, [&](std::size_t u) {
-        const float d = fn.dot(cloud.points[u]) + fd;
-        unsigned m = 0;
-        if (std::abs(d) <= tol)
-          m = 1;
-        else if (std::abs(d + probe) <= tol)
-          m = 2;
-        if (m != 0 && !inFootprint(walls, cloud.world(u), params.footprint_margin_mm)) m = 0;
-        return m;
-      });
-  const std::vector<std::uint32_t> on_face = std::move(slabs[0]);
-  const std::size_t in_probe = slabs[1].size();
-  slabs = {};
-  const double contrast =
-      static_cast<double>(on_face.size()) / static_cast<double>(std::max<std::size_t>(1, in_probe));
-  if (on_face.size() < params.min_face_points || contrast < params.min_face_contrast) {
-    result.warnings.push_back(std::string("no ") + name + " end face: the plane near the " +
-                              (s == 0 ? "top" : "bottom") + " holds " +
-                              std::to_string(on_face.size()) + " points, " + twoDecimals(contrast) +
-                              "× those just inside");
-    return std::nullopt;
+  const Footprint footprint(walls, cloud, params.footprint_margin_mm);
+  mask.mark(cloud.size(), params.threads, [&](std::size_t u) {
+    const auto h = static_cast<double>(axis_f.dot(cloud.points[u]));
+    unsigned m = 0;
+    for (int s = 0; s < sought; ++s)
+      if (std::abs(h - ref[static_cast<std::size_t>(s)]) <= params.band_mm) m |= 1u << s;
+    if (m != 0 && !footprint.contains(u)) m = 0;
+    return m;
+  });
+  std::array<std::string, 2> warning;
+  std::array<std::optional<Plane>, 2> fit;
+  std::array<double, 2> tol{};
+  for (int s = 0; s < sought; ++s) {
+    const auto k = static_cast<std::size_t>(s);
+    const char* name = s == 0 ? "upper" : "lower";
+    const std::vector<std::uint32_t> fit_points =
+        mask.select(static_cast<unsigned>(s), params.max_fit_points);
+    result.points_used += fit_points.size();
+    fit[k] = fitFacePlane(cloud, fit_points, axis, params,
+                          params.seed + static_cast<std::uint64_t>(s) + 1);
+    if (!fit[k]) {
+      warning[k] = std::string("no ") + name +
+                   " end face: no plane across the axis near the segment's " +
+                   (s == 0 ? "top" : "bottom");
+    } else if (fit[k]->normal.cross(axis).norm() > std::sin(params.max_face_tilt_deg * kDeg)) {
+      warning[k] = std::string("no ") + name + " end face: the best plane is tilted to the axis";
+      fit[k].reset();
+    } else {
+      tol[k] = params.face_tolerance_mm > 0.0 ? params.face_tolerance_mm
+                                              : std::max(1.5, 3.0 * fit[k]->rms_mm);
+    }
   }
 
-  // Isolated points in the slab (outliers crossing it) are no part of the face.
-  std::vector<std::uint32_t> connected = connectedOnGrid(
-      cloud, on_face, fit->normal, isolationRadius(cloud, on_face, params), params.min_neighbours);
+  // Bit 2s: face s's slab; bit 2s + 1: its probe slab face_probe_mm inside.
+  std::array<Eigen::Vector3f, 2> fn;
+  std::array<float, 2> fd{}, probe{};
+  for (std::size_t k = 0; k < 2; ++k) {
+    if (!fit[k]) continue;
+    fn[k] = fit[k]->normal.cast<float>();
+    fd[k] = static_cast<float>(-fit[k]->normal.dot(fit[k]->point_mm - cloud.origin_mm));
+    probe[k] = static_cast<float>((k == 0 ? 1.0 : -1.0) * params.face_probe_mm);
+  }
+  if (fit[0] || fit[1]) {
+    mask.mark(cloud.size(), params.threads, [&](std::size_t u) {
+      unsigned m = 0;
+      for (std::size_t k = 0; k < 2; ++k) {
+        if (!fit[k]) continue;
+        const float d = fn[k].dot(cloud.points[u]) + fd[k];
+        if (std::abs(d) <= tol[k])
+          m |= 1u << (2 * k);
+        else if (std::abs(d + probe[k]) <= tol[k])
+          m |= 2u << (2 * k);
+      }
+      if (m != 0 && !footprint.contains(u)) m = 0;
+      return m;
+    });
+  }
 
-  EndFace face;
-  face.side = side;
-  if (contrast < 2.0 * params.min_face_contrast)
-    face.warnings.push_back("weak face: its slab holds only " + std::to_string(contrast) +
-                            "× the points of a slab just inside");
-  // A few outliers crossing the slab are routine; many mean a noisy scan.
-  if (50 * (on_face.size() - connected.size()) > on_face.size())
-    face.warnings.push_back(std::to_string(on_face.size() - connected.size()) +
-                            " isolated points near the face plane dropped");
-  face.plane = *fit;
-  face.contrast = contrast;
-  face.indices = std::move(connected);
-  return face;
+  std::array<std::optional<EndFace>, 2> faces;
+  for (int s = 0; s < sought; ++s) {
+    const auto k = static_cast<std::size_t>(s);
+    if (!fit[k]) continue;
+    const char* name = s == 0 ? "upper" : "lower";
+    const std::size_t in_face = mask.count(static_cast<unsigned>(2 * k)),
+                      in_probe = mask.count(static_cast<unsigned>(2 * k + 1));
+    const double contrast =
+        static_cast<double>(in_face) / static_cast<double>(std::max<std::size_t>(1, in_probe));
+    if (in_face < params.min_face_points || contrast < params.min_face_contrast) {
+      warning[k] = std::string("no ") + name + " end face: the plane near the " +
+                   (s == 0 ? "top" : "bottom") + " holds " + std::to_string(in_face) + " points, " +
+                   twoDecimals(contrast) + "× those just inside";
+      continue;
+    }
+    std::vector<std::uint32_t> on_face = mask.select(static_cast<unsigned>(2 * k));
+    // Isolated points in the slab (outliers crossing it) are no part of the face.
+    const double radius = isolationRadius(cloud, on_face, params);
+    const Eigen::Vector3d sum =
+        dropIsolated(cloud, on_face, fit[k]->normal, radius, params.min_neighbours);
+
+    EndFace face;
+    face.side = s == 0 ? FaceSide::Upper : FaceSide::Lower;
+    if (contrast < 2.0 * params.min_face_contrast)
+      face.warnings.push_back("weak face: its slab holds only " + std::to_string(contrast) +
+                              "× the points of a slab just inside");
+    // A few outliers crossing the slab are routine; many mean a noisy scan.
+    if (50 * (in_face - on_face.size()) > in_face)
+      face.warnings.push_back(std::to_string(in_face - on_face.size()) +
+                              " isolated points near the face plane dropped");
+    face.plane = *fit[k];
+    // The frame's origin: the face points' centroid on the face plane.
+    const Eigen::Vector3d c = cloud.origin_mm + sum / static_cast<double>(on_face.size());
+    face.frame.origin_mm = c - face.plane.signedDistance(c) * face.plane.normal;
+    face.contrast = contrast;
+    face.indices = std::move(on_face);
+    faces[k] = std::move(face);
+  }
+  for (const auto& w : warning)
+    if (!w.empty()) result.warnings.push_back(w);
+  return faces;
 }
 
 // 6. The plan frames' x: along the longer side, from the walls' directions when known; sets
@@ -612,16 +692,12 @@ Eigen::Vector3d planX(const Cloud& cloud, const std::vector<DetectedPlane>& wall
   return signedX(x_sum.norm() > 0.0 ? x_sum : along, axis);
 }
 
-// The face's plan frame, plan points and rms about its plane.
+// The face's plan frame (its origin set with the points), plan points and rms about its plane.
 void finishFace(const Cloud& cloud, const Eigen::Vector3d& axis, const Eigen::Vector3d& x_axis,
                 EndFace& face) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto i : face.indices) c += cloud.points[i].cast<double>();
-  c = cloud.origin_mm + c / static_cast<double>(face.indices.size());
   face.frame.z_axis = axis;
   face.frame.x_axis = x_axis;
   face.frame.y_axis = axis.cross(x_axis).normalized();
-  face.frame.origin_mm = c - face.plane.signedDistance(c) * face.plane.normal;
   reserveHuge(face.plan_points_mm, face.indices.size());
   double ss = 0.0;
   for (const auto i : face.indices) {
@@ -656,17 +732,16 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
   std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, axis, sample, params);
   std::vector<float> wall_h;
   const Eigen::Vector3f axis_f = axis.cast<float>();
-  wallPoints(cloud, axis_f, walls, params, wall_h, result);
+  PointMask mask;
+  wallPoints(cloud, axis_f, walls, params, mask, wall_h, result);
   const auto [h_bottom, h_top] = segmentExtent(wall_h, cloud, axis_f, sample.size(), result);
 
   // Bands that overlap would find one plane twice: then only the upper face is sought.
   const bool flat = h_top - h_bottom < 2.0 * params.band_mm;
   if (flat)
     result.warnings.push_back("the scan is flat along the axis; only an upper face is sought");
-  std::array<std::optional<EndFace>, 2> faces;
-  for (int s = 0; s < (flat ? 1 : 2); ++s)
-    faces[static_cast<std::size_t>(s)] =
-        findFace(cloud, walls, axis, s, s == 0 ? h_top : h_bottom, params, result);
+  std::array<std::optional<EndFace>, 2> faces =
+      findFaces(cloud, walls, axis, flat ? 1 : 2, {h_top, h_bottom}, params, mask, result);
   if (!faces[0] && !faces[1])
     throw Error(kStage,
                 "no detectable end face: " + (result.warnings.empty()

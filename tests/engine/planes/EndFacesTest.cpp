@@ -27,6 +27,11 @@ struct BoxOptions {
   bool faces = true;
   bool ground = false;       ///< a ground plane 400 mm below the lower face
   bool closed_ends = false;  ///< end faces as whole plates: a closed box, no segment
+  /// As the seed-1 synthetic tower's segment 7: three cells (40 mm chamber walls at
+  /// x = ±2100), the short sides' plates seen from outside only, and clutter in line with
+  /// the outer wall at x = −L/2, 1.3–1.7 m past the section's side (about 5 % of that wall's
+  /// points).
+  bool wall_clutter = false;
   double outlier_share = 0.05;
   std::uint64_t seed = 1;
 };
@@ -69,10 +74,14 @@ Box makeBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& origin, const 
   // rect(0, x, {y range}, {z range}); rect(1, y, {z range}, {x range}); rect(2, z, {x}, {y}).
   for (const double s : {-1.0, 1.0}) {
     rect(0, s * x0, {-y0, y0}, {0, kH}, wall, false);
-    rect(0, s * xi, {-yi, yi}, {0, kH}, wall, false);
+    if (!o.wall_clutter) rect(0, s * xi, {-yi, yi}, {0, kH}, wall, false);
     rect(1, s * y0, {0, kH}, {-x0, x0}, wall, false);
     rect(1, s * yi, {0, kH}, {-xi, xi}, wall, false);
-    rect(0, s * kT / 2, {-yi, yi}, {0, kH}, wall, false);  // the chamber wall
+    if (o.wall_clutter) {
+      for (const double c : {2080.0, 2120.0}) rect(0, s * c, {-yi, yi}, {0, kH}, wall, false);
+    } else {
+      rect(0, s * kT / 2, {-yi, yi}, {0, kH}, wall, false);  // the chamber wall
+    }
   }
   if (o.faces && o.closed_ends) {
     for (const double z : {0.0, kH}) rect(2, z, {-x0, x0}, {-y0, y0}, face, true);
@@ -82,9 +91,14 @@ Box makeBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& origin, const 
       rect(2, z, {-x0, x0}, {-y0, -yi}, face, true);
       rect(2, z, {xi, x0}, {-yi, yi}, face, true);
       rect(2, z, {-x0, -xi}, {-yi, yi}, face, true);
-      rect(2, z, {-kT / 2, kT / 2}, {-yi, yi}, face, true);
+      if (o.wall_clutter) {
+        for (const double c : {-2120.0, 2080.0}) rect(2, z, {c, c + 40.0}, {-yi, yi}, face, true);
+      } else {
+        rect(2, z, {-kT / 2, kT / 2}, {-yi, yi}, face, true);
+      }
     }
   }
+  if (o.wall_clutter) rect(0, -x0, {y0 + 1300, y0 + 1700}, {0, kH}, wall, false);
   if (o.ground) rect(2, -400.0, {-x0 - 3000, x0 + 3000}, {-y0 - 3000, y0 + 3000}, 150, false);
   const auto outliers =
       static_cast<std::size_t>(o.outlier_share * static_cast<double>(box.cloud.size()));
@@ -188,6 +202,15 @@ TEST(EndFaces, TurnedTiltedAndOffsetBox) {
 TEST(EndFaces, GroundBelowTheLowerFaceIsNotTheFace) {
   const Box box =
       makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.ground = true, .seed = 3});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+}
+
+// Issue 18: that wall's plane reached past the other walls' span and was dropped, so the
+// chamber wall became the outer wall on that side, and the footprint cut the face there.
+TEST(EndFaces, ClutterInLineWithAnOuterWallLeavesTheWallAndTheWholeFace) {
+  const Box box =
+      makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.wall_clutter = true, .seed = 5});
   const auto r = extractEndFaces(box.cloud, params());
   expectFaces(box, r);
 }
