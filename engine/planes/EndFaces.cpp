@@ -137,20 +137,6 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
       family[static_cast<std::size_t>(f)].push_back(c);
     }
   }
-  // A wall of the segment runs most of its height: a plate of clutter beside it (a support or
-  // a neighbour's wall, parallel and outside) that covers under half the height of the
-  // family's heaviest wall is not one, however it lies in plan.
-  for (auto& fam : family) {
-    if (fam.empty()) continue;
-    const auto& main_wall =
-        *std::max_element(fam.begin(), fam.end(), [&](const auto& a, const auto& b) {
-          return planes[a.plane].inliers.size() < planes[b.plane].inliers.size();
-        });
-    const double h_lo = main_wall.h_lo, h_hi = main_wall.h_hi;
-    std::erase_if(fam, [&](const WallCandidate& c) {
-      return std::min(c.h_hi, h_hi) - std::max(c.h_lo, h_lo) < 0.5 * (h_hi - h_lo);
-    });
-  }
   const auto span = [](const std::vector<WallCandidate>& fam) {
     double lo = 1e300, hi = -1e300;
     for (const auto& c : fam) {
