@@ -1470,6 +1470,12 @@ components:
         upper: {$ref: "#/components/schemas/FaceQuality"}
         lower: {$ref: "#/components/schemas/FaceQuality"}
         wedge_mrad: {type: number}
+        rest:
+          type: object
+          description: How N+1 came to rest on N (docs/REPORT.md, "joint.rest").
+          properties:
+            kind: {type: string, enum: [plane_on_plane, facet, none]}
+            depth_sigmas: {type: [number, "null"], description: "the facet's support cells' largest depth below the plane-on-plane rest, in sigmas; null when infinite (a noiseless field that is not flat)"}
         contact_gap_mm: {type: number}
         contact_ratio: {type: [number, "null"]}
         cells_in_contact: {type: integer}

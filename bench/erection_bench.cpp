@@ -105,6 +105,11 @@ int main(int argc, char** argv) {
                 j.at->axis_offset_mm.x(), j.at->axis_offset_mm.y(), t.axis_offset_mm.x(),
                 t.axis_offset_mm.y(), lean, joint);
   }
+  std::size_t plane_on_plane = 0;
+  for (const ErectionJoint& j : r.joints)
+    if (j.rest == RestKind::PlaneOnPlane) ++plane_on_plane;
+  std::printf("rests: %zu of %zu joints plane on plane, the others on the facet\n", plane_on_plane,
+              r.joints.size());
   if (r.top) {
     const double top = (r.top->point.axis_offset_mm - truth.top.axis_offset_mm).norm();
     std::printf(
@@ -170,6 +175,16 @@ int main(int argc, char** argv) {
         "joint rot %6.1f,%6.1f\n",
         k + 1, lo.x(), lo.y(), up.x(), up.y(), place.x(), place.y(), nlo.x(), nlo.y(), nup.x(),
         nup.y(), rot.x(), rot.y());
+  }
+
+  // The same analyses with every joint on its facet (JointParams::plane_rest_sigmas < 0): the
+  // rest before the plane-on-plane rule.
+  ErectionParams facet_only;
+  facet_only.assembly.joint.plane_rest_sigmas = -1.0;
+  const ErectionResult f = erectTower(segments, facet_only);
+  if (f.top) {
+    std::printf("every joint on its facet: top error %.3f mm\n",
+                (f.top->point.axis_offset_mm - truth.top.axis_offset_mm).norm());
   }
 
   double best = 1e300;

@@ -128,6 +128,18 @@ json faceQualityJson(const engine::FaceQuality& q) {
           {"perpendicularity_mm", q.perpendicularity_mm}};
 }
 
+const char* restName(engine::RestKind kind) {
+  switch (kind) {
+    case engine::RestKind::PlaneOnPlane:
+      return "plane_on_plane";
+    case engine::RestKind::Facet:
+      return "facet";
+    case engine::RestKind::None:
+      break;
+  }
+  return "none";
+}
+
 json jointJson(const engine::JointGeometry& j, double cell_mm) {
   json cells = json::array();
   for (const auto& g : j.gap_map) {
@@ -137,6 +149,7 @@ json jointJson(const engine::JointGeometry& j, double cell_mm) {
   return {{"upper", faceQualityJson(j.upper)},
           {"lower", faceQualityJson(j.lower)},
           {"wedge_mrad", j.wedge_mrad},
+          {"rest", {{"kind", restName(j.rest)}, {"depth_sigmas", finite(j.rest_depth_sigmas)}}},
           {"contact_gap_mm", j.contact_gap_mm},
           {"contact_ratio", j.cells_with_verdict > 0 ? json(j.contact_ratio) : json(nullptr)},
           {"cells_in_contact", j.cells_in_contact},

@@ -119,6 +119,8 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
   placement.mode = params.mode;
   placement.rule = params.rule;
   double turn_deg = 0.0;
+  RestKind rest_kind = RestKind::None;
+  double rest_depth_sigmas = 0.0;
   if (params.mode == PlacementMode::Site) {
     placement.orientation.margin = std::numeric_limits<double>::quiet_NaN();
     if (upper_of_n.frame.x_axis.dot(lower_of_next.frame.x_axis) < 0.0) {
@@ -151,36 +153,20 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
           "assembly: a face has no height grid (an analysis from before grids were kept): N+1 "
           "is set plane on plane, with no contact or gap map");
     } else {
-      // Only cells known to better than a third of the contact gap carry N+1, each at
-      // d − k·u (JointParams::support_sigmas): the hull of noisy means rests on their noise
-      // peaks, lifting N+1 by a few sigma.
-      std::vector<Eigen::Vector3d> certain;
-      std::vector<Eigen::Vector3d> usable;
-
-      for (const CombinedCell& c : combinedField(upper_of_n, base_seat, lower_of_next, next_seat,
-                                                 next_to_base, params.joint)) {
-        if (!c.enough_points) continue;
-        usable.emplace_back(c.seat_mm.x(), c.seat_mm.y(),
-                            c.d_mm - params.joint.support_sigmas * c.uncertainty_mm);
-        if (c.uncertainty_mm <= params.joint.contact_gap_mm / 3.0) certain.push_back(usable.back());
-      }
       // N+1's weight acts through its section's centre: its placed corners' centroid.
       Eigen::Vector2d centre = Eigen::Vector2d::Zero();
       for (const auto& p : renamed) centre += 0.25 * in_plane.apply(p);
-      std::optional<SupportFacet> on_certain;
-      if (certain.size() >= 3) {
-        try {
-          on_certain = supportFacet(certain, centre);
-        } catch (const Error&) {
-          on_certain.reset();  // the certain cells do not surround the centre
-        }
-      }
-      if (!on_certain) {
+      const FieldRest field_rest = restOnField(combinedField(upper_of_n, base_seat, lower_of_next,
+                                                             next_seat, next_to_base, params.joint),
+                                               centre, params.joint);
+      if (!field_rest.on_certain_cells) {
         report.warnings.push_back(
             "assembly: too few gap cells are known to a third of the contact gap around N+1's "
             "centre; N+1 rests on less certain cells, and its lift carries their noise");
       }
-      const SupportFacet facet = on_certain ? *on_certain : supportFacet(usable, centre);
+      rest_kind = field_rest.kind;
+      rest_depth_sigmas = field_rest.depth_sigmas;
+      const SupportFacet& facet = field_rest.plane;
       const Eigen::Vector3d normal =
           Eigen::Vector3d(-facet.slope.x(), -facet.slope.y(), 1.0).normalized();
       Eigen::Isometry3d rest = Eigen::Isometry3d::Identity();
@@ -266,6 +252,8 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
 
   report.joint =
       jointGeometry(upper_of_n, base_seat, lower_of_next, next_seat, next_to_base, params.joint);
+  report.joint.rest = rest_kind;
+  report.joint.rest_depth_sigmas = rest_depth_sigmas;
   if (!report.joint.gap_map.empty() && report.joint.cells_without_verdict > 0) {
     report.warnings.push_back("assembly: " + std::to_string(report.joint.cells_without_verdict) +
                               " of " + std::to_string(report.joint.gap_map.size()) +

@@ -149,6 +149,7 @@ ErectionResult erectTower(const std::vector<ErectionSegment>& segments,
         j.transform = Eigen::Isometry3d(r.placement.transform);
         j.joint_lean_mrad = r.placement.lean_mrad;
         j.twist_deg = r.placement.twist_deg;
+        j.rest = r.joint.rest;
         for (std::size_t c = 0; c < 4; ++c) {
           j.corner_steps_mm[c] = r.pairs[c].in_plane_mm;
           j.max_corner_step_mm = std::max(j.max_corner_step_mm, r.pairs[c].in_plane_mm);

@@ -80,6 +80,7 @@ struct ErectionJoint {
   std::array<double, 4> corner_steps_mm{};  ///< in-plane, indexed by the lower face's CornerName
   double max_corner_step_mm = 0.0;
   std::optional<double> contact_ratio;  ///< none without height grids
+  RestKind rest = RestKind::None;       ///< how the seating rested the upper segment
   /// Upper segment's scan frame to the lower one's (AssemblyReport::placement.transform).
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
   // In the tower frame: only while every joint below is seated; the joint's axis point is

@@ -5,8 +5,13 @@
 
 #include "engine/assembly/HeightPlane.h"
 
+#include "engine/core/Error.h"
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
+#include <utility>
 
 namespace towerscan::engine {
 namespace {
@@ -16,6 +21,55 @@ double percentile(std::vector<double> v, double share) {
   const auto k = static_cast<std::size_t>(std::lround(share * static_cast<double>(v.size() - 1)));
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
   return v[k];
+}
+
+// The scatter b of the cells' means that their std/√n does not hold (per-cell bias from the
+// scan geometry, measured 0.1–0.2 mm on sparse faces whose faces mate within 0.02 mm): the b
+// that gives the residuals of the field about its least-squares plane, over u² + b², the
+// median of χ²(1). A median: a local bump or a wedge under a few cells does not enter it.
+double cellScatterMm(const std::vector<CombinedCell>& field,
+                     const std::vector<std::size_t>& cells) {
+  std::vector<Eigen::Vector3d> pts;
+  pts.reserve(cells.size());
+  for (const std::size_t i : cells)
+    pts.emplace_back(field[i].seat_mm.x(), field[i].seat_mm.y(), field[i].d_mm);
+  const Eigen::Vector3d plane = fitHeightPlane(pts);
+  std::vector<std::pair<double, double>> res;  // r², u²
+  res.reserve(cells.size());
+  double hi = 0.0;
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    const double r = pts[k].z() - (plane.x() * pts[k].x() + plane.y() * pts[k].y() + plane.z());
+    const double u = field[cells[k]].uncertainty_mm;
+    res.emplace_back(r * r, u * u);
+    hi = std::max(hi, std::abs(r));
+  }
+  constexpr double kMedianChi2 = 0.454936;
+  const auto median_z2 = [&](double b) {
+    std::vector<double> z2;
+    z2.reserve(res.size());
+    for (const auto& [r2, u2] : res) {
+      const double var = u2 + b * b;
+      z2.push_back(var > 0.0 ? r2 / var
+                             : (r2 > 0.0 ? std::numeric_limits<double>::infinity() : 0.0));
+    }
+    return percentile(std::move(z2), 0.5);
+  };
+  if (median_z2(0.0) <= kMedianChi2) return 0.0;
+  // That bias comes with the range noise (about σ_v·σ_h / steel width), so it is capped at a
+  // multiple of the cells' own median std/√n (measured up to 1.8 on sparse faces): a gap's
+  // shape under noiseless or very certain cells is not taken for scatter.
+  constexpr double kMaxScatterOverUncertainty = 2.5;
+  std::vector<double> u;
+  u.reserve(cells.size());
+  for (const std::size_t i : cells) u.push_back(field[i].uncertainty_mm);
+  hi = std::min(hi, kMaxScatterOverUncertainty * percentile(std::move(u), 0.5));
+  if (median_z2(hi) > kMedianChi2) return hi;
+  double lo = 0.0;
+  for (int it = 0; it < 50; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (median_z2(mid) > kMedianChi2 ? lo : hi) = mid;
+  }
+  return hi;
 }
 
 }  // namespace
@@ -55,6 +109,73 @@ std::vector<CombinedCell> combinedField(const FaceAnalysis& base, const SeatFram
     out.push_back(c);
   }
   return out;
+}
+
+FieldRest restOnField(const std::vector<CombinedCell>& field, const Eigen::Vector2d& centre,
+                      const JointParams& params) {
+  // Only cells known to better than a third of the contact gap carry N+1, each at d − k·u:
+  // the hull of noisy means rests on their noise peaks, lifting N+1 by a few sigma.
+  std::vector<std::size_t> certain;
+  std::vector<std::size_t> usable;
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    if (!field[i].enough_points) continue;
+    usable.push_back(i);
+    if (field[i].uncertainty_mm <= params.contact_gap_mm / 3.0) certain.push_back(i);
+  }
+  const auto lifted = [&](std::size_t i) {
+    return field[i].d_mm - params.support_sigmas * field[i].uncertainty_mm;
+  };
+  const auto facetOn = [&](const std::vector<std::size_t>& cells) {
+    std::vector<Eigen::Vector3d> pts;
+    pts.reserve(cells.size());
+    for (const std::size_t i : cells)
+      pts.emplace_back(field[i].seat_mm.x(), field[i].seat_mm.y(), lifted(i));
+    SupportFacet f = supportFacet(pts, centre);
+    for (auto& k : f.cells) k = cells[k];
+    return f;
+  };
+  FieldRest rest;
+  std::optional<SupportFacet> facet;
+  if (certain.size() >= 3) {
+    try {
+      facet = facetOn(certain);
+    } catch (const Error&) {
+      facet.reset();  // the certain cells do not surround the centre
+    }
+  }
+  if (!facet) {
+    rest.on_certain_cells = false;
+    facet = facetOn(usable);
+  }
+  const std::vector<std::size_t>& cells = rest.on_certain_cells ? certain : usable;
+  // Plane on plane, N+1 touches the highest cell; the facet's cells lie below that rest by
+  // their noise on a flat field, by the gap's shape on a real wedge, warp or bump.
+  std::size_t top = cells.front();
+  double scale = 0.0;
+  for (const std::size_t i : cells) {
+    if (lifted(i) > lifted(top)) top = i;
+    scale = std::max(scale, std::abs(lifted(i)));
+  }
+  rest.cell_scatter_mm = cellScatterMm(field, cells);
+  const double b2 = rest.cell_scatter_mm * rest.cell_scatter_mm;
+  for (const std::size_t i : facet->cells) {
+    const double below = lifted(top) - lifted(i);
+    const double sigma =
+        std::sqrt(field[i].uncertainty_mm * field[i].uncertainty_mm +
+                  field[top].uncertainty_mm * field[top].uncertainty_mm + 2.0 * b2);
+    if (below <= 1e-9 * (1.0 + scale)) continue;
+    rest.depth_sigmas = std::max(
+        rest.depth_sigmas, sigma > 0.0 ? below / sigma : std::numeric_limits<double>::infinity());
+  }
+  if (params.plane_rest_sigmas >= 0.0 && rest.depth_sigmas <= params.plane_rest_sigmas) {
+    rest.kind = RestKind::PlaneOnPlane;
+    rest.plane.offset_mm = lifted(top);
+    rest.plane.cells = {top, top, top};
+  } else {
+    rest.kind = RestKind::Facet;
+    rest.plane = *facet;
+  }
+  return rest;
 }
 
 FaceQuality faceQuality(const FaceAnalysis& face, const JointParams& params) {

@@ -32,6 +32,21 @@ struct JointParams {
   /// noise back (measured: contact 0.88 against 0.98 on sparse faces); so the cells it rests
   /// on show gaps of about −k·u, within their uncertainty.
   double support_sigmas = 3.0;
+  /// N+1 rests plane on plane (its lower face plane on N's upper face plane, at the height
+  /// of the highest cell of d − k·u) unless the field shows a real non-planar gap: unless a
+  /// support cell of the facet lies deeper than this many sigmas below that rest. Sigma: the
+  /// two cells' std/√n and twice the field's scatter beyond it (FieldRest::cell_scatter_mm),
+  /// combined. On noise the facet's cells lie within about 2 sigma of it, yet tilt N+1 by
+  /// 5–54 µrad (three noisy cells over the section); a wedge or a bump puts them far below.
+  /// Negative: always the facet.
+  double plane_rest_sigmas = 3.0;
+};
+
+/// How N+1 came to rest on N (seated mode).
+enum class RestKind {
+  None,          ///< site mode, or a face without a height grid: plane on plane, no field
+  PlaneOnPlane,  ///< the field cannot tell a tilt from its noise: the face planes mate
+  Facet,         ///< on the support facet of d − k·u above N+1's centre
 };
 
 /// One face on its own, from its height grid and plane.
@@ -77,6 +92,11 @@ struct JointGeometry {
   double contact_ratio = 0.0;
   double min_gap_mm = 0.0;
   double max_gap_mm = 0.0;
+  /// Which rest the seating used, and the facet's rocking margin it was decided on: the
+  /// deepest facet support cell below the plane-on-plane rest, in sigmas (infinite for a
+  /// noiseless field that is not flat; 0 without a rest).
+  RestKind rest = RestKind::None;
+  double rest_depth_sigmas = 0.0;
 };
 
 /// The combined height field d = h_N − h_N+1 at each cell of N's grid that N+1 covers under
@@ -92,6 +112,24 @@ struct CombinedCell {
 [[nodiscard]] std::vector<CombinedCell> combinedField(
     const FaceAnalysis& base, const SeatFrame& base_seat, const FaceAnalysis& next,
     const SeatFrame& next_seat, const Eigen::Isometry3d& next_to_base, const JointParams& params);
+
+/// N+1's lower plane over N's seat plane, z = plane.at(x, y), and how it was chosen.
+struct FieldRest {
+  RestKind kind = RestKind::PlaneOnPlane;
+  SupportFacet plane;
+  double depth_sigmas = 0.0;  ///< JointGeometry::rest_depth_sigmas
+  /// The cells' scatter beyond their std/√n, about the field's plane, mm: part of the sigma.
+  double cell_scatter_mm = 0.0;
+  /// The rest stands on cells known to a third of the contact gap; false: on every usable
+  /// cell, since the certain ones do not surround the centre.
+  bool on_certain_cells = true;
+};
+
+/// Where N+1, whose weight acts through `centre` (N's seat coordinates), comes to rest on the
+/// usable cells of `field` by JointParams::plane_rest_sigmas. Throws Error("assembly", …) when
+/// fewer than three usable cells surround the centre.
+[[nodiscard]] FieldRest restOnField(const std::vector<CombinedCell>& field,
+                                    const Eigen::Vector2d& centre, const JointParams& params);
 
 /// The fewest points a cell of `grid` needs to count: min_cell_points, or min_cell_share of
 /// the median count of the cells holding min_cell_points, whichever is more.

@@ -77,7 +77,7 @@ struct Rigid2d {
 struct SupportFacet {
   Eigen::Vector2d slope = Eigen::Vector2d::Zero();
   double offset_mm = 0.0;
-  std::array<std::size_t, 3> cells{};  ///< indices of the three points it rests on
+  std::array<std::size_t, 3> cells{};  ///< indices of the three points it rests on (may repeat)
   [[nodiscard]] double at(const Eigen::Vector2d& xy) const { return slope.dot(xy) + offset_mm; }
 };
 

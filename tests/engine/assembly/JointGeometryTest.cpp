@@ -1,4 +1,5 @@
-// Hand-built faces: the point floor of a cell, and rim slivers of steel kept out of the seat.
+// Hand-built faces: the point floor of a cell, rim slivers of steel kept out of the seat, and
+// the rest: plane on plane on flat noisy faces, on the facet where the gap has a real shape.
 #include "engine/assembly/AssemblyCheck.h"
 #include "engine/assembly/JointGeometry.h"
 #include "engine/core/HeightGrid.h"
@@ -8,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 namespace towerscan::engine {
@@ -16,6 +18,30 @@ namespace {
 using fixture::DesignFace;
 using fixture::makeFace;
 using fixture::placement;
+
+// Deterministic noise in [-1, 1) from a key (splitmix64).
+double hashNoise(std::uint64_t key) {
+  key += 0x9e3779b97f4a7c15ULL;
+  key = (key ^ (key >> 30U)) * 0xbf58476d1ce4e5b9ULL;
+  key = (key ^ (key >> 27U)) * 0x94d049bb133111ebULL;
+  key ^= key >> 31U;
+  return static_cast<double>(key >> 11U) * 0x1.0p-52 - 1.0;
+}
+
+// A flat face as a scan sees it: 0.5 mm of noise a point (uniform, σ 0.29) and a bias a
+// 100 mm cell of up to 0.25 mm (σ 0.14) that the cell's std/√n does not show.
+DesignFace noisyFlatFace(std::uint64_t seed) {
+  DesignFace d;
+  d.height = [seed](const Eigen::Vector2d& p) {
+    const auto ix = static_cast<std::uint64_t>(std::floor(p.x() / 100.0) + 1000.0);
+    const auto iy = static_cast<std::uint64_t>(std::floor(p.y() / 100.0) + 1000.0);
+    const auto px = static_cast<std::uint64_t>(std::lround(p.x() + 1e5));
+    const auto py = static_cast<std::uint64_t>(std::lround(p.y() + 1e5));
+    return 0.25 * hashNoise(seed ^ (ix * 4099U + iy)) +
+           0.5 * hashNoise((seed + 1U) ^ (px * 1000003U + py));
+  };
+  return d;
+}
 
 TEST(JointGeometry, CellPointFloorIsAShareOfTheMedianCount) {
   // Cells of 2, 8, 40, 40 and 40 points.
@@ -69,6 +95,53 @@ TEST(JointGeometry, ASliverOfSteelCarriesNoPartOfNPlusOne) {
   const AssemblyReport tipped = checkAssembly(upper, lower, every_cell);
   EXPECT_GT(tipped.placement.lean_mrad, 0.05);
   EXPECT_LT(tipped.joint.contact_ratio, 0.9);
+}
+
+TEST(JointGeometry, FlatNoisyFacesRestPlaneOnPlane) {
+  // Both faces flat on their planes, with noise and per-cell bias: the faces mate, N+1's axis
+  // stays on N's (the face planes are exact here). Three noisy cells would tilt it.
+  const FaceAnalysis upper =
+      makeFace(noisyFlatFace(11), FaceSide::Upper, placement(0, 0, {1e6, 0, 0}));
+  const FaceAnalysis lower =
+      makeFace(noisyFlatFace(29), FaceSide::Lower, placement(40, 0.3, {0, 1e6, 0}));
+  const AssemblyReport r = checkAssembly(upper, lower, {});
+  EXPECT_EQ(r.joint.rest, RestKind::PlaneOnPlane);
+  EXPECT_LE(r.joint.rest_depth_sigmas, 3.0);
+  EXPECT_NEAR(r.placement.lean_mrad, 0.0, 1e-6);
+  EXPECT_NEAR(r.joint.wedge_mrad, 0.0, 1e-6);
+
+  AssemblyParams facet_only;
+  facet_only.joint.plane_rest_sigmas = -1.0;
+  const AssemblyReport tilted = checkAssembly(upper, lower, facet_only);
+  EXPECT_EQ(tilted.joint.rest, RestKind::Facet);
+  EXPECT_GT(tilted.placement.lean_mrad, 0.005);
+}
+
+TEST(JointGeometry, AWedgeUnderHalfTheFaceTipsNPlusOne) {
+  // A tapered shim on N's face, 0 at the centre line to 1.9 mm at the +x end (its plane stays
+  // the design plane): N+1 rests on the shim's thick end and the far end of the face, tilted
+  // 1.9 mm over 12.6 m = 0.15 mrad, even with the noise of the flat faces above.
+  DesignFace n = noisyFlatFace(11);
+  const auto noise = n.height;
+  n.height = [noise](const Eigen::Vector2d& p) {
+    return noise(p) + (p.x() > 0.0 ? 3e-4 * p.x() : 0.0);
+  };
+  const FaceAnalysis upper = makeFace(n, FaceSide::Upper, placement(0, 0, {1e6, 0, 0}));
+  const FaceAnalysis lower =
+      makeFace(noisyFlatFace(29), FaceSide::Lower, placement(40, 0.3, {0, 1e6, 0}));
+  const AssemblyReport r = checkAssembly(upper, lower, {});
+  EXPECT_EQ(r.joint.rest, RestKind::Facet);
+  EXPECT_GT(r.joint.rest_depth_sigmas, 3.0);
+  EXPECT_NEAR(r.placement.lean_mrad, 0.15, 0.04);
+
+  // Noiseless, the facet is exact.
+  DesignFace exact;
+  exact.height = [](const Eigen::Vector2d& p) { return p.x() > 0.0 ? 3e-4 * p.x() : 0.0; };
+  const AssemblyReport e =
+      checkAssembly(makeFace(exact, FaceSide::Upper, placement(0, 0, {1e6, 0, 0})),
+                    makeFace(DesignFace{}, FaceSide::Lower, placement(40, 0.3, {0, 1e6, 0})), {});
+  EXPECT_EQ(e.joint.rest, RestKind::Facet);
+  EXPECT_NEAR(e.placement.lean_mrad, 0.15, 0.003);
 }
 
 }  // namespace
