@@ -147,6 +147,9 @@ TEST(ReportJson, CheckReportJsonHasTheIssueShape) {
   EXPECT_EQ(joint["gap_map"]["columns"].size(), 7U);
   EXPECT_FALSE(joint["gap_map"]["cells"].empty());
   EXPECT_TRUE(joint["upper"]["perpendicularity_mrad"].is_number());
+  // Site mode: N+1 is not rested on the field.
+  EXPECT_EQ(joint["rest"]["kind"], "none");
+  EXPECT_DOUBLE_EQ(joint["rest"]["depth_sigmas"].get<double>(), 0.0);
   // The sample plane leans 0.01 against the frame z (the axis).
   EXPECT_NEAR(joint["upper"]["perpendicularity_mrad"].get<double>(), std::atan(0.01) * 1e3, 1e-9);
   EXPECT_EQ(doc["method"]["corners"], "linefit");
