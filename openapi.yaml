@@ -537,16 +537,22 @@ paths:
 
   /api/v1/towers:
     get:
-      summary: Towers that have scans
+      summary: Towers, by name, one page at a time
       operationId: listTowers
+      parameters:
+        - {$ref: "#/components/parameters/Limit"}
+        - {$ref: "#/components/parameters/Cursor"}
       responses:
         "200":
-          description: The towers.
+          description: One page of towers.
           content:
             application/json:
               schema:
                 type: object
+                required: [towers, limit, links]
                 properties:
+                  limit: {type: integer}
+                  links: {$ref: "#/components/schemas/PageLinks"}
                   towers:
                     type: array
                     items:
@@ -626,18 +632,24 @@ paths:
 
   /api/v1/towers/{tower}/segments:
     get:
-      summary: A tower's segments, each with its scans and their states
+      summary: A tower's segments by order, each with its scans and their states, one page at a time
       operationId: listTowerSegments
-      parameters: [{$ref: "#/components/parameters/TowerPath"}]
+      parameters:
+        - {$ref: "#/components/parameters/TowerPath"}
+        - {$ref: "#/components/parameters/Limit"}
+        - {$ref: "#/components/parameters/Cursor"}
       responses:
         "200":
-          description: The segments, by order.
+          description: One page of segments, by order (those without an order last, by name).
           content:
             application/json:
               schema:
                 type: object
+                required: [tower, segments, limit, links]
                 properties:
                   tower: {type: string}
+                  limit: {type: integer}
+                  links: {$ref: "#/components/schemas/PageLinks"}
                   segments:
                     type: array
                     items:
@@ -656,18 +668,24 @@ paths:
 
   /api/v1/towers/{tower}/assembly-checks:
     get:
-      summary: A tower's assembly checks
+      summary: A tower's assembly checks, oldest first, one page at a time
       operationId: listTowerChecks
-      parameters: [{$ref: "#/components/parameters/TowerPath"}]
+      parameters:
+        - {$ref: "#/components/parameters/TowerPath"}
+        - {$ref: "#/components/parameters/Limit"}
+        - {$ref: "#/components/parameters/Cursor"}
       responses:
         "200":
-          description: Summaries (state, max error, pass/fail).
+          description: One page of summaries (state, max error, pass/fail).
           content:
             application/json:
               schema:
                 type: object
+                required: [tower, assembly_checks, limit, links]
                 properties:
                   tower: {type: string}
+                  limit: {type: integer}
+                  links: {$ref: "#/components/schemas/PageLinks"}
                   assembly_checks:
                     type: array
                     items: {$ref: "#/components/schemas/CheckSummary"}

@@ -13,10 +13,14 @@ PageRequest pageRequest(const httplib::Request& req) {
     // The token is the last id of the previous page; clients pass it on unread.
     const bool digits = !cursor->empty() && cursor->size() <= 18 &&
                         cursor->find_first_not_of("0123456789") == std::string::npos;
-    if (!digits) fail(400, "cursor is not one this server gave (take it from links.next)");
+    if (!digits) failBadCursor();
     page.after = std::stoll(*cursor);
   }
   return page;
+}
+
+void failBadCursor() {
+  fail(400, "cursor is not one this server gave (take it from links.next)");
 }
 
 json pageLinks(const httplib::Request& req, const std::string& path, const PageRequest& page,

@@ -1,13 +1,16 @@
 #pragma once
-/// Cursor pagination of the listings (scans, jobs, assembly checks): `limit` (1–500, 50 by
-/// default) and `cursor`, the opaque token of `links.next`, which carries the filters on.
+/// Cursor pagination of the listings (scans, jobs, assembly checks, towers and a tower's
+/// segments and checks): `limit` (1–500, 50 by default) and `cursor`, the opaque token of
+/// `links.next`, which carries the filters on.
 
 #include "storage/Store.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdint>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,13 +18,17 @@
 namespace towerscan::api {
 
 struct PageRequest {
-  /// Rows with ids above this one (0: from the start).
+  /// Rows with ids above this one, or after it in a list kept in another order (0: from the
+  /// start).
   storage::Id after = 0;
   std::int64_t limit = 50;
 };
 
 /// `limit` and `cursor` of the request; 400 when either is malformed.
 [[nodiscard]] PageRequest pageRequest(const httplib::Request& req);
+
+/// Throws the 400 of a cursor this server did not give.
+[[noreturn]] void failBadCursor();
 
 /// The list document's `limit` and `links`: `self`, and `next` (null without `next_after`),
 /// the request's own query with the cursor after `next_after`.
@@ -40,6 +47,24 @@ template <typename Row>
     next_after = rows.back().id;
   }
   return pageLinks(req, path, page, next_after);
+}
+
+/// One page of `rows`, a whole list in its own order (towers by name, segments by order):
+/// the rows after the one whose id is the cursor's, and pageLinks of the page. Such rows are
+/// never deleted, so the cursor's row is always there; a row added before it is not shown.
+template <typename Row>
+[[nodiscard]] nlohmann::json pageOfList(const httplib::Request& req, const std::string& path,
+                                        const PageRequest& page, std::vector<Row>& rows) {
+  auto first = rows.begin();
+  if (page.after != 0) {
+    first =
+        std::find_if(rows.begin(), rows.end(), [&](const Row& r) { return r.id == page.after; });
+    if (first == rows.end()) failBadCursor();
+    ++first;
+  }
+  const auto kept = std::min<std::ptrdiff_t>(std::distance(first, rows.end()), page.limit + 1);
+  rows = std::vector<Row>(std::make_move_iterator(first), std::make_move_iterator(first + kept));
+  return finishPage(req, path, page, rows);
 }
 
 }  // namespace towerscan::api

@@ -3,6 +3,7 @@
 #include "api/Checks.h"
 #include "api/HttpSupport.h"
 #include "api/Middleware.h"
+#include "api/Paging.h"
 #include "api/RequestBodies.h"
 #include "api/ScanJson.h"
 #include "api/Text.h"
@@ -81,10 +82,13 @@ storage::TowerErectionRow mergedErection(const std::optional<storage::TowerRow>&
 
 }  // namespace
 
-void listTowers(const httplib::Request&, httplib::Response& res, const httplib::ContentReader&,
+void listTowers(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader&,
                 ApiContext& ctx) {
+  const PageRequest page = pageRequest(req);
+  std::vector<storage::TowerRow> rows = ctx.store.towers();
+  json doc = pageOfList(req, "/api/v1/towers", page, rows);
   json towers = json::array();
-  for (const auto& t : ctx.store.towers()) {
+  for (const auto& t : rows) {
     json tower = {{"name", t.name},
                   {"segments", t.segments},
                   {"created_at", t.created_at},
@@ -94,7 +98,8 @@ void listTowers(const httplib::Request&, httplib::Response& res, const httplib::
     tower.update(towerToleranceJson(t, ctx));
     towers.push_back(std::move(tower));
   }
-  sendJson(res, 200, {{"towers", towers}});
+  doc["towers"] = std::move(towers);
+  sendJson(res, 200, doc);
 }
 
 void putTower(const httplib::Request& req, httplib::Response& res,
@@ -116,8 +121,11 @@ void putTower(const httplib::Request& req, httplib::Response& res,
 void listSegments(const httplib::Request& req, httplib::Response& res,
                   const httplib::ContentReader&, ApiContext& ctx) {
   const storage::TowerRow tower = requireTower(ctx, towerParam(req));
+  const PageRequest page = pageRequest(req);
+  std::vector<storage::SegmentRow> rows = ctx.store.segments(tower.id);
+  json doc = pageOfList(req, towerLink(tower.name) + "/segments", page, rows);
   json segments = json::array();
-  for (const auto& segment : ctx.store.segments(tower.id)) {
+  for (const auto& segment : rows) {
     json scans = json::array();
     for (const auto& scan : ctx.store.scansOfSegment(segment.id)) {
       scans.push_back(scanSummary(ctx.store, scan));
@@ -127,17 +135,24 @@ void listSegments(const httplib::Request& req, httplib::Response& res,
                         {"created_at", segment.created_at},
                         {"scans", scans}});
   }
-  sendJson(res, 200, {{"tower", tower.name}, {"segments", segments}});
+  doc["tower"] = tower.name;
+  doc["segments"] = std::move(segments);
+  sendJson(res, 200, doc);
 }
 
 void listTowerChecks(const httplib::Request& req, httplib::Response& res,
                      const httplib::ContentReader&, ApiContext& ctx) {
   const storage::TowerRow tower = requireTower(ctx, towerParam(req));
+  const PageRequest page = pageRequest(req);
+  storage::CheckFilter filter;
+  filter.tower = tower.name;
+  std::vector<storage::CheckRow> rows = ctx.store.checksPage(filter, page.after, page.limit + 1);
+  json doc = finishPage(req, towerLink(tower.name) + "/assembly-checks", page, rows);
   json checks = json::array();
-  for (const auto& check : ctx.store.checksOfTower(tower.id)) {
-    checks.push_back(checkSummary(ctx.store, check));
-  }
-  sendJson(res, 200, {{"tower", tower.name}, {"assembly_checks", checks}});
+  for (const auto& check : rows) checks.push_back(checkSummary(ctx.store, check));
+  doc["tower"] = tower.name;
+  doc["assembly_checks"] = std::move(checks);
+  sendJson(res, 200, doc);
 }
 
 }  // namespace towerscan::api
