@@ -14,6 +14,8 @@ packages=(
   libpq-dev postgresql-15
   libgtest-dev libgmock-dev libbenchmark-dev
   libcairo2-dev librsvg2-dev libglib2.0-dev fonts-dejavu-core poppler-utils
+  # clients/python/towerscan.py and its tests (tests/clients/python).
+  python3 python3-requests
 )
 
 missing=()

@@ -91,6 +91,20 @@ set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 180)
 add_test(NAME docs_walkthrough
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/docs/walkthrough_test.sh $<TARGET_FILE:towerscan>)
 set_tests_properties(docs_walkthrough PROPERTIES TIMEOUT 360)
+# clients/python/towerscan.py against the real server (tests/clients/python), on Debian's
+# python3 with python3-requests (deploy/install-deps.sh), as the client's users run it. The
+# resumable (tus) tests are their own entry: they need the /api/v1/uploads routes.
+set(TOWERSCAN_PYTHON3 /usr/bin/python3 CACHE FILEPATH "Debian's python3, for the client's tests")
+foreach(suite IN ITEMS "python_client;ClientTest BusyServerTest" "python_client_resumable;ResumableUploadTest")
+  list(GET suite 0 name)
+  list(GET suite 1 classes)
+  string(REPLACE " " ";" classes "${classes}")
+  list(TRANSFORM classes PREPEND "test_client.")
+  add_test(NAME ${name} COMMAND ${TOWERSCAN_PYTHON3} -m unittest -v ${classes}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/clients/python)
+  set_tests_properties(${name} PROPERTIES TIMEOUT 600 ENVIRONMENT
+                       "TOWERSCAN_BINARY=$<TARGET_FILE:towerscan>;PYTHONDONTWRITEBYTECODE=1")
+endforeach()
 # A file including a layer above its own (engine < storage < service < api < server) fails.
 add_test(NAME layering
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
