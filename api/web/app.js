@@ -62,6 +62,18 @@ async function getJson(path) {
   return (await fetchOk(path)).json();
 }
 
+// A paged listing whole: the first page's document with every page's `key` rows, following
+// links.next (docs/API.md, "Listings").
+async function getAll(path, key) {
+  const first = await getJson(`${path}?limit=500`);
+  const rows = [...first[key]];
+  for (let page = first; page.links.next !== null; ) {
+    page = await getJson(page.links.next);
+    rows.push(...page[key]);
+  }
+  return { ...first, [key]: rows };
+}
+
 // el('td', {class: 'num'}, 'text', childNode, …): strings become text nodes.
 function el(tag, attrs = {}, ...children) {
   const node = document.createElement(tag);
@@ -587,8 +599,8 @@ async function loadChecks(checks, generation) {
 async function refreshTower(name, generation) {
   const path = `/api/v1/towers/${encodeURIComponent(name)}`;
   const [segments, checks] = await Promise.all([
-    getJson(`${path}/segments`),
-    getJson(`${path}/assembly-checks`),
+    getAll(`${path}/segments`, 'segments'),
+    getAll(`${path}/assembly-checks`, 'assembly_checks'),
   ]);
   const erection = await loadErection(path, segments.segments, generation);
   await loadChecks(checks.assembly_checks, generation);
@@ -612,7 +624,7 @@ async function refresh() {
   const generation = view.generation;
   let busy = false;
   try {
-    const { towers } = await getJson('/api/v1/towers');
+    const { towers } = await getAll('/api/v1/towers', 'towers');
     if (generation !== view.generation) return;
     view.tower = towerFromHash();
     if (view.tower === null && towers.length === 1) view.tower = towers[0].name;

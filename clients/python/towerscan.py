@@ -15,13 +15,12 @@ import base64
 import hashlib
 import json
 import os
-import re
 import sys
 import time
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Optional
+from typing import Any, Callable, Iterator, Mapping, Optional, TypeVar
 from urllib.parse import urljoin
 
 import requests
@@ -35,8 +34,7 @@ TERMINAL_JOB_STATES = ("succeeded", "failed", "cancelled")
 RETRYABLE_STATUSES = (429, 502, 503, 504)
 TRANSPORT_ERRORS = (requests.ConnectionError, requests.Timeout)
 Progress = Callable[[int, int], None]
-# A finished upload's Link to its scan (tus19: "once the upload is a scan, a Link to it").
-SCAN_LINK = re.compile(r"/api/v1/scans/(\d+)$")
+T = TypeVar("T")
 
 
 class TowerscanError(Exception):
@@ -191,20 +189,21 @@ class Client:
         if location is None or offset is None:
             metadata = upload_params(tower, segment, units, order)
             metadata["filename"] = scan.name
-            location = with_retries(lambda: self.tus_create(stat.st_size, metadata), attempts)
+            key = str(uuid.uuid4())
+            location = with_retries(lambda: self.tus_create(stat.st_size, metadata, key),
+                                    attempts)
             state.put(fingerprint, location)
             offset = 0
         if progress:
             progress(offset, stat.st_size)
-        last: Optional[requests.Response] = None
         failures = 0
         with open(scan, "rb") as body:
             while offset < stat.st_size:
                 body.seek(offset)
                 chunk = body.read(chunk_bytes)
                 try:
-                    last = self.tus_patch(location, offset, chunk)
-                    offset = int(last.headers["Upload-Offset"])
+                    offset = int(self.tus_patch(location, offset, chunk)
+                                 .headers["Upload-Offset"])
                     failures = 0
                 except TRANSPORT_ERRORS + (TowerscanError,) as error:
                     failures += 1
@@ -215,30 +214,31 @@ class Client:
                     if offset is None:
                         raise TowerscanError(404, "urn:towerscan:problem:not-found",
                                              "Not Found", f"the upload {location} is gone")
-                    last = None
                     if progress:
                         progress(offset, stat.st_size)
                     continue
                 if progress:
                     progress(offset, stat.st_size)
-        # A finished upload whose last answer was lost (or one finished by an earlier call).
-        result = self.finished_upload(last or self.tus_head(location))
+        result = self.finished_upload(location)
         state.drop(fingerprint)
         return result
 
-    def tus_create(self, size: int, metadata: Mapping[str, str]) -> str:
-        """POST /api/v1/uploads (creation): the new upload's absolute URL."""
+    def tus_create(self, size: int, metadata: Mapping[str, str],
+                   idempotency_key: Optional[str] = None) -> str:
+        """POST /api/v1/uploads (creation): the new upload's absolute URL. Under an
+        Idempotency-Key a retried creation answers the same upload."""
         encoded = ",".join(f"{key} {base64.b64encode(value.encode()).decode()}"
                            for key, value in metadata.items())
-        response = self.request("POST", "/api/v1/uploads", expect=(201,), headers={
-            "Tus-Resumable": TUS_VERSION, "Upload-Length": str(size),
-            "Upload-Metadata": encoded, "Content-Length": "0"})
+        headers = {"Tus-Resumable": TUS_VERSION, "Upload-Length": str(size),
+                   "Upload-Metadata": encoded, "Content-Length": "0"}
+        if idempotency_key:
+            headers["Idempotency-Key"] = idempotency_key
+        response = self.request("POST", "/api/v1/uploads", expect=(201,), headers=headers)
         return urljoin(response.url, response.headers["Location"])
 
     def tus_head(self, location: str) -> requests.Response:
         """HEAD of an upload (``Upload-Offset``, ``Upload-Length``)."""
-        return self.request("HEAD", location, headers={"Tus-Resumable": TUS_VERSION,
-                                                       "Cache-Control": "no-store"})
+        return self.request("HEAD", location, headers={"Tus-Resumable": TUS_VERSION})
 
     def tus_offset(self, location: str) -> Optional[int]:
         """The upload's offset on the server; None when it is gone (404, 410: expired)."""
@@ -258,19 +258,16 @@ class Client:
             "Content-Type": "application/offset+octet-stream",
             "Upload-Checksum": f"sha256 {digest}"})
 
-    def finished_upload(self, last: requests.Response) -> dict:
+    def finished_upload(self, location: str) -> dict:
         """The scan a finished tus upload became, as ``upload`` answers it (``scan_id``,
-        ``job_id``, ``links``): the last PATCH's or a HEAD's ``Link`` to the scan (the one
-        place that knows how the server names it)."""
-        scans = [SCAN_LINK.search(link["url"]) for link in last.links.values()]
-        found = [int(match.group(1)) for match in scans if match]
-        if not found:
-            raise TowerscanError(last.status_code, "about:blank", "No scan",
-                                 f"the finished upload {last.url} links no scan")
-        scan = self.scan(found[0])
-        return {"scan_id": scan["id"], "job_id": scan["job"]["id"], "format": scan["format"],
-                "size_bytes": scan["size_bytes"], "sha256": scan["sha256"],
-                "links": scan["links"]}
+        ``job_id``, ``links``): GET of the upload, towerscan's own, holds it as ``scan``
+        (HEAD and the last PATCH link it as rel="scan"). The one place that knows how the
+        server names the scan."""
+        doc = self.get_json(location)
+        if "scan" not in doc:
+            raise TowerscanError(200, "about:blank", "No scan",
+                                 f"the upload {location} is {doc.get('state')}, not a scan")
+        return doc["scan"]
 
     # -- jobs, scans, checks, towers --------------------------------------------------------
 
@@ -282,9 +279,9 @@ class Client:
              max_interval_s: float = 5.0) -> dict:
         """Polls the job until it is succeeded, failed or cancelled and returns it.
 
-        The interval grows by half each poll up to ``max_interval_s``; a busy answer's
-        Retry-After and passing connection errors are waited out. TimeoutError after
-        ``timeout_s``.
+        The interval grows by half each poll up to ``max_interval_s``; a Retry-After (on a
+        busy answer or the document's) and passing connection errors are waited out.
+        TimeoutError after ``timeout_s``.
         """
         return self.poll(f"/api/v1/jobs/{job_id}",
                          lambda doc: doc["state"] in TERMINAL_JOB_STATES,
@@ -297,9 +294,11 @@ class Client:
         while True:
             pause = interval_s
             try:
-                doc = self.get_json(path)
+                response = self.request("GET", path)
+                doc = response.json()
                 if done(doc):
                     return doc
+                pause = max(pause, retry_after(response) or 0.0)
             except TRANSPORT_ERRORS:
                 pass
             except TowerscanError as error:
@@ -372,7 +371,7 @@ class Client:
             with open(part, "wb") as out:
                 for block in response.iter_content(1 << 20):
                     out.write(block)
-            part.replace(dest)
+            part.replace(Path(dest))
             return Download(response.headers.get("ETag"), False)
 
     def download_check(self, check_id: int, dest: str | os.PathLike[str],
@@ -469,7 +468,7 @@ def backoff_s(failures: int, error: Exception) -> float:
     return pause
 
 
-def with_retries(send: Callable[[], requests.Response], attempts: int) -> requests.Response:
+def with_retries(send: Callable[[], T], attempts: int) -> T:
     """``send()`` again after a transport error or a busy answer, at most ``attempts``
     times in all, with backoff_s between."""
     for failures in range(1, attempts + 1):
@@ -486,8 +485,11 @@ def with_retries(send: Callable[[], requests.Response], attempts: int) -> reques
 def run(client: Client, args: argparse.Namespace) -> dict:
     """The document one CLI command prints."""
     if args.command == "upload":
-        send = client.upload_resumable if args.resumable else client.upload
-        doc = send(args.scan, args.tower, args.segment, units=args.units, order=args.order)
+        where = (args.scan, args.tower, args.segment)
+        if args.resumable:
+            doc = client.upload_resumable(*where, units=args.units, order=args.order)
+        else:
+            doc = client.upload(*where, units=args.units, order=args.order)
         if args.wait:
             doc = client.wait(doc["job_id"])
     elif args.command == "wait":

@@ -30,9 +30,9 @@ class Server:
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
             text = self.out.read_text()
-            at = text.find(LISTENING)
-            if at >= 0 and "\n" in text[at:]:
-                self.port = int(re.match(r"\d+", text[at + len(LISTENING):]).group())
+            port = re.search(re.escape(LISTENING) + r"(\d+).*\n", text)
+            if port:
+                self.port = int(port.group(1))
                 self.url = f"http://127.0.0.1:{self.port}"
                 return
             if self.process.poll() is not None:

@@ -31,6 +31,12 @@ class ServerTest(unittest.TestCase):
     """One server (and one synthetic pair) for the test class; each test its own tower."""
 
     server_args: tuple[str, ...] = ("--workers", "1", "--threads-per-job", "2")
+    folder: tempfile.TemporaryDirectory[str]
+    root: Path
+    upper: Path
+    lower: Path
+    server: Server
+    client: towerscan.Client
 
     @classmethod
     def setUpClass(cls) -> None:
@@ -121,13 +127,13 @@ class ClientTest(ServerTest):
         self.assertEqual(list(self.client.checks(tower="List", current=True)), [])
 
     def test_errors_carry_the_problem_type(self) -> None:
-        self.stranger = towerscan.Client(self.server.url, token="wrong")
-        self.addCleanup(self.stranger.close)
+        stranger = towerscan.Client(self.server.url, token="wrong")
+        self.addCleanup(stranger.close)
         cases = [
             (lambda: self.client.job(999999), 404, "urn:towerscan:problem:not-found"),
             (lambda: list(self.client.scans(colour="red")), 400,
              "urn:towerscan:problem:unknown-parameter"),
-            (lambda: self.stranger.job(1), 401,
+            (lambda: stranger.job(1), 401,
              "urn:towerscan:problem:unauthorized"),
             (lambda: self.client.create_check(999998, 999999), 422,
              "urn:towerscan:problem:unprocessable"),
