@@ -4,6 +4,7 @@
 
 #include "engine/pipeline/Analyze.h"
 #include "service/Erection.h"
+#include "storage/ResumableUploads.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
@@ -45,6 +46,8 @@ struct ApiOptions {
   double check_tolerance_mm = 10.0;
   /// Erection tolerances and shim limit of a tower without its own (ServeConfig).
   service::ErectionDefaults erection;
+  /// The bytes all unfinished resumable uploads may announce together (64 GiB).
+  std::uint64_t max_resumable_bytes = std::uint64_t{64} << 30;
 };
 
 /// One line of the request log.
@@ -75,6 +78,8 @@ struct ApiContext {
   std::atomic<int> active_uploads{0};
   /// Counts every answered request and serves GET /metrics; none: /metrics answers 404.
   Metrics* metrics = nullptr;
+  /// The resumable uploads' records (api/TusRoutes.h); none: /api/v1/uploads answers 404.
+  storage::ResumableUploads* resumable = nullptr;
 };
 
 /// Every route's handler. `body` reads the request body; on GET and DELETE it reads nothing.

@@ -11,6 +11,7 @@
 #include "api/Routes.h"
 #include "api/ScanRoutes.h"
 #include "api/TowerRoutes.h"
+#include "api/TusRoutes.h"
 #include "api/UploadReceiver.h"
 #include "api/pdf/ReportRoutes.h"
 
@@ -78,6 +79,11 @@ HandlerTable handlers() {
       {{Method::Get, "/api/v1/scans"}, listScans},
       {{Method::Post, "/api/v1/scans"}, receiveUpload},
       {{Method::Put, "/api/v1/scans"}, receiveUpload},
+      {{Method::Options, "/api/v1/uploads"}, tusOptions},
+      {{Method::Post, "/api/v1/uploads"}, tusCreate},
+      {{Method::Get, "/api/v1/uploads/{id}"}, tusStatus},
+      {{Method::Patch, "/api/v1/uploads/{id}"}, tusPatch},
+      {{Method::Delete, "/api/v1/uploads/{id}"}, tusTerminate},
       {{Method::Get, "/api/v1/scans/{id}"}, getScan},
       {{Method::Delete, "/api/v1/scans/{id}"}, deleteScan},
       {{Method::Get, "/api/v1/scans/{id}/analysis"}, getAnalysis},
@@ -126,6 +132,12 @@ void mountApi(httplib::Server& server, ApiContext& ctx) {
         break;
       case Method::Put:
         server.Put(pattern, withBody(it->second, route, ctx));
+        break;
+      case Method::Patch:
+        server.Patch(pattern, withBody(it->second, route, ctx));
+        break;
+      case Method::Options:
+        server.Options(pattern, withoutBody(it->second, route, ctx));
         break;
     }
     table.erase(it);

@@ -8,6 +8,7 @@
 #include "api/RequestChecks.h"
 #include "api/Routes.h"
 #include "api/Text.h"
+#include "api/TusRoutes.h"
 #include "storage/Sha256.h"
 
 #include <algorithm>
@@ -266,88 +267,90 @@ bool tokenMatches(std::string_view presented, std::string_view expected) {
 void installMiddleware(httplib::Server& server, ApiContext& ctx, Handler bodyless_retry) {
   server.set_payload_max_length(static_cast<std::size_t>(ctx.options.max_upload_bytes));
 
-  server.set_pre_routing_handler(
-      [&ctx, bodyless_retry](const httplib::Request& req, httplib::Response& res) {
-        beginRequest(res);
-        // httplib bounds each header line (8 KiB) but not their number.
-        constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
-        std::size_t header_bytes = 0;
-        for (const auto& [name, value] : req.headers)
-          header_bytes += name.size() + value.size() + 4;
-        if (header_bytes > kMaxHeaderBytes) {
-          sendProblem(
-              res, makeProblem(431, "the request headers are " + std::to_string(header_bytes) +
-                                        " bytes; the limit is " + std::to_string(kMaxHeaderBytes)));
-          closeAfterAnswer(res);
-          return httplib::Server::HandlerResponse::Handled;
+  server.set_pre_routing_handler([&ctx, bodyless_retry](const httplib::Request& req,
+                                                        httplib::Response& res) {
+    beginRequest(res);
+    // httplib bounds each header line (8 KiB) but not their number.
+    constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
+    std::size_t header_bytes = 0;
+    for (const auto& [name, value] : req.headers) header_bytes += name.size() + value.size() + 4;
+    if (header_bytes > kMaxHeaderBytes) {
+      sendProblem(res,
+                  makeProblem(431, "the request headers are " + std::to_string(header_bytes) +
+                                       " bytes; the limit is " + std::to_string(kMaxHeaderBytes)));
+      closeAfterAnswer(res);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (const std::string problem = transferCodingProblem(req); !problem.empty()) {
+      sendProblem(res, makeProblem(501, problem));
+      closeAfterAnswer(res);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (const std::string problem = framingProblem(req); !problem.empty()) {
+      sendProblem(res, makeProblem(400, problem));
+      closeAfterAnswer(res);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (ctx.options.token.empty()) {
+      std::string problem = loopbackHostProblem(req, ctx.options.port);
+      if (problem.empty()) problem = crossOriginProblem(req);
+      if (!problem.empty()) {
+        // The refused body is not read: the connection ends with this answer.
+        sendProblem(res, makeProblem(403, problem));
+        closeAfterAnswer(res);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    const bool has_body = req.has_header("Transfer-Encoding") ||
+                          req.get_header_value<std::uint64_t>("Content-Length") > 0;
+    // A request with a body is authenticated by its handler, which can drain the body.
+    const bool body_route = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
+    if (!(has_body && body_route && hasRoute(req.method, req.path))) {
+      if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
+        answerUnauthorized(res, detail);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    // Unknown paths and methods are answered before httplib would read a body.
+    if (!hasRoute(req.method, req.path)) {
+      const std::string allow = allowedMethods(req.path);
+      if (allow.empty()) {
+        sendProblem(res, makeProblem(404, "no such resource: " + req.path));
+      } else {
+        res.set_header("Allow", allow);
+        sendProblem(res, makeProblem(405, req.method + " is not allowed on " + req.path +
+                                              "; allowed: " + allow));
+      }
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // httplib reads a POST without Content-Length until the connection closes: refuse it,
+    // except for the body-less retry, which is answered here.
+    const bool has_body_framing =
+        req.has_header("Content-Length") || req.has_header("Transfer-Encoding");
+    if (body_route && !has_body_framing) {
+      static const std::regex retry(routePattern("/api/v1/jobs/{id}/retry"));
+      std::smatch match;
+      if (std::regex_match(req.path, match, retry)) {
+        httplib::Request copy = req;
+        copy.matches = match;
+        try {
+          checkQuery(req, Route{Method::Post, "/api/v1/jobs/{id}/retry"});
+          bodyless_retry(copy, res, noBody(), ctx);
+        } catch (const std::exception& e) {
+          answerFailure(res, e, ctx);
         }
-        if (const std::string problem = transferCodingProblem(req); !problem.empty()) {
-          sendProblem(res, makeProblem(501, problem));
-          closeAfterAnswer(res);
-          return httplib::Server::HandlerResponse::Handled;
-        }
-        if (const std::string problem = framingProblem(req); !problem.empty()) {
-          sendProblem(res, makeProblem(400, problem));
-          closeAfterAnswer(res);
-          return httplib::Server::HandlerResponse::Handled;
-        }
-        if (ctx.options.token.empty()) {
-          std::string problem = loopbackHostProblem(req, ctx.options.port);
-          if (problem.empty()) problem = crossOriginProblem(req);
-          if (!problem.empty()) {
-            // The refused body is not read: the connection ends with this answer.
-            sendProblem(res, makeProblem(403, problem));
-            closeAfterAnswer(res);
-            return httplib::Server::HandlerResponse::Handled;
-          }
-        }
-        const bool has_body = req.has_header("Transfer-Encoding") ||
-                              req.get_header_value<std::uint64_t>("Content-Length") > 0;
-        // A request with a body is authenticated by its handler, which can drain the body.
-        const bool body_route = req.method == "POST" || req.method == "PUT";
-        if (!(has_body && body_route && hasRoute(req.method, req.path))) {
-          if (const std::string detail = authProblem(req, ctx); !detail.empty()) {
-            answerUnauthorized(res, detail);
-            return httplib::Server::HandlerResponse::Handled;
-          }
-        }
-        // Unknown paths and methods are answered before httplib would read a body.
-        if (!hasRoute(req.method, req.path)) {
-          const std::string allow = allowedMethods(req.path);
-          if (allow.empty()) {
-            sendProblem(res, makeProblem(404, "no such resource: " + req.path));
-          } else {
-            res.set_header("Allow", allow);
-            sendProblem(res, makeProblem(405, req.method + " is not allowed on " + req.path +
-                                                  "; allowed: " + allow));
-          }
-          return httplib::Server::HandlerResponse::Handled;
-        }
-        // httplib reads a POST without Content-Length until the connection closes: refuse it,
-        // except for the body-less retry, which is answered here.
-        const bool has_body_framing =
-            req.has_header("Content-Length") || req.has_header("Transfer-Encoding");
-        if ((req.method == "POST" || req.method == "PUT") && !has_body_framing) {
-          static const std::regex retry(routePattern("/api/v1/jobs/{id}/retry"));
-          std::smatch match;
-          if (std::regex_match(req.path, match, retry)) {
-            httplib::Request copy = req;
-            copy.matches = match;
-            try {
-              checkQuery(req, Route{Method::Post, "/api/v1/jobs/{id}/retry"});
-              bodyless_retry(copy, res, noBody(), ctx);
-            } catch (const std::exception& e) {
-              answerFailure(res, e, ctx);
-            }
-          } else {
-            sendProblem(res, makeProblem(411,
-                                         "a Content-Length header (or chunked encoding) is "
-                                         "required"));
-          }
-          return httplib::Server::HandlerResponse::Handled;
-        }
-        return httplib::Server::HandlerResponse::Unhandled;
-      });
+      } else {
+        sendProblem(res, makeProblem(411,
+                                     "a Content-Length header (or chunked encoding) is "
+                                     "required"));
+      }
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+
+  // Every answer under /api/v1/uploads, the middleware's refusals included, names tus 1.0.
+  server.set_post_routing_handler(addTusHeaders);
 
   server.set_exception_handler(
       [&ctx](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {

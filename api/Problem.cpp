@@ -23,8 +23,12 @@ std::string reasonPhrase(int status) {
       return "Request Timeout";
     case 409:
       return "Conflict";
+    case 410:
+      return "Gone";
     case 411:
       return "Length Required";
+    case 412:
+      return "Precondition Failed";
     case 413:
       return "Content Too Large";
     case 414:
@@ -33,10 +37,14 @@ std::string reasonPhrase(int status) {
       return "Unsupported Media Type";
     case 422:
       return "Unprocessable Content";
+    case 423:
+      return "Locked";
     case 429:
       return "Too Many Requests";
     case 431:
       return "Request Header Fields Too Large";
+    case 460:
+      return "Checksum Mismatch";
     case 500:
       return "Internal Server Error";
     case 501:
@@ -88,8 +96,12 @@ std::string_view statusSlug(int status) {
       return "upload-too-slow";
     case 409:
       return "conflict";
+    case 410:
+      return "gone";
     case 411:
       return "length-required";
+    case 412:
+      return "tus-version";
     case 413:
       return "too-large";
     case 414:
@@ -98,10 +110,14 @@ std::string_view statusSlug(int status) {
       return "unsupported-media-type";
     case 422:
       return "unprocessable";
+    case 423:
+      return "upload-locked";
     case 429:
       return "too-many-requests";
     case 431:
       return "headers-too-large";
+    case 460:
+      return "checksum-mismatch";
     case 501:
       return "not-implemented";
     case 503:

@@ -20,6 +20,12 @@ constexpr std::array kRoutes = {
     Route{Method::Get, "/api/v1/scans", "tower,segment,state,current,limit,cursor"},
     Route{Method::Post, "/api/v1/scans", kUploadQuery},
     Route{Method::Put, "/api/v1/scans", kUploadQuery},
+    // Resumable uploads, tus 1.0 (api/TusRoutes.h); GET serves HEAD.
+    Route{Method::Options, "/api/v1/uploads"},
+    Route{Method::Post, "/api/v1/uploads"},
+    Route{Method::Get, "/api/v1/uploads/{id}"},
+    Route{Method::Patch, "/api/v1/uploads/{id}"},
+    Route{Method::Delete, "/api/v1/uploads/{id}"},
     Route{Method::Get, "/api/v1/scans/{id}"},
     Route{Method::Delete, "/api/v1/scans/{id}"},
     Route{Method::Get, "/api/v1/scans/{id}/analysis"},
@@ -54,8 +60,12 @@ std::string_view methodName(Method method) {
       return "POST";
     case Method::Put:
       return "PUT";
+    case Method::Patch:
+      return "PATCH";
     case Method::Delete:
       return "DELETE";
+    case Method::Options:
+      return "OPTIONS";
   }
   return "?";
 }

@@ -9,7 +9,7 @@
 
 namespace towerscan::api {
 
-enum class Method { Get, Post, Put, Delete };
+enum class Method { Get, Post, Put, Patch, Delete, Options };
 
 [[nodiscard]] std::string_view methodName(Method method);
 

@@ -27,17 +27,13 @@ using Clock = std::chrono::steady_clock;
 
 // --- The request's parameters ----------------------------------------------------------
 
-struct UploadRequest {
-  storage::NewScan scan;
-  std::optional<engine::ScanFormat> declared;
-};
-
 std::optional<engine::ScanFormat> parseFormat(const std::string& name) {
   return engine::formatFromExtension("upload." + name);
 }
 
-// Everything that can be checked before a byte of the body is read.
-UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
+}  // namespace
+
+UploadRequest uploadParameters(const httplib::Request& req) {
   UploadRequest up;
   const auto tower = param(req, "tower");
   const auto segment = param(req, "segment");
@@ -66,16 +62,6 @@ UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
     }
     up.scan.idempotency_key = key;
   }
-  if (req.has_header("Content-Length")) {
-    const auto length = req.get_header_value<std::uint64_t>("Content-Length");
-    if (length > ctx.options.max_upload_bytes) {
-      fail(413, "the upload is " + std::to_string(length) + " bytes; the limit is " +
-                    std::to_string(ctx.options.max_upload_bytes));
-    }
-    if (length + ctx.options.min_free_bytes > ctx.data.freeBytes()) {
-      fail(507, "not enough free disk space for a " + std::to_string(length) + "-byte upload");
-    }
-  }
   if (const auto design_x = param(req, "design_x")) {
     if (!service::parseDesignX(*design_x))
       fail(400,
@@ -90,7 +76,39 @@ UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
   return up;
 }
 
+namespace {
+
+// Everything that can be checked before a byte of the body is read.
+UploadRequest preflightUpload(const httplib::Request& req, ApiContext& ctx) {
+  UploadRequest up = uploadParameters(req);
+  if (req.has_header("Content-Length")) {
+    const auto length = req.get_header_value<std::uint64_t>("Content-Length");
+    if (length > ctx.options.max_upload_bytes) {
+      fail(413, "the upload is " + std::to_string(length) + " bytes; the limit is " +
+                    std::to_string(ctx.options.max_upload_bytes));
+    }
+    if (length + ctx.options.min_free_bytes > ctx.data.freeBytes()) {
+      fail(507, "not enough free disk space for a " + std::to_string(length) + "-byte upload");
+    }
+  }
+  return up;
+}
+
 // --- Idempotency -----------------------------------------------------------------------
+
+}  // namespace
+
+nlohmann::json acceptedDocument(const storage::ScanCreation& ids, const storage::ScanRow& scan) {
+  nlohmann::json links = {{"scan", scanLink(ids.scan_id)},
+                          {"job", jobLink(ids.job_id)},
+                          {"analysis", scanLink(ids.scan_id) + "/analysis"}};
+  // A segment with an order is paired with its neighbours by automatic checks, listed here.
+  if (scan.order) links["assembly_checks"] = scanChecksLink(ids.scan_id);
+  return {{"scan_id", ids.scan_id},        {"job_id", ids.job_id},  {"format", scan.format},
+          {"size_bytes", scan.size_bytes}, {"sha256", scan.sha256}, {"links", links}};
+}
+
+namespace {
 
 // The 202 of an accepted upload, and of its replays (which say so).
 void sendAccepted(httplib::Response& res, const storage::ScanCreation& ids,
@@ -98,18 +116,7 @@ void sendAccepted(httplib::Response& res, const storage::ScanCreation& ids,
   res.status = 202;
   res.set_header("Location", scanLink(ids.scan_id));
   if (replay) res.set_header("Idempotent-Replay", "true");
-  nlohmann::json links = {{"scan", scanLink(ids.scan_id)},
-                          {"job", jobLink(ids.job_id)},
-                          {"analysis", scanLink(ids.scan_id) + "/analysis"}};
-  // A segment with an order is paired with its neighbours by automatic checks, listed here.
-  if (scan.order) links["assembly_checks"] = scanChecksLink(ids.scan_id);
-  res.set_content(dumpJson({{"scan_id", ids.scan_id},
-                            {"job_id", ids.job_id},
-                            {"format", scan.format},
-                            {"size_bytes", scan.size_bytes},
-                            {"sha256", scan.sha256},
-                            {"links", links}}),
-                  "application/json");
+  res.set_content(dumpJson(acceptedDocument(ids, scan)), "application/json");
 }
 
 // A repeated Idempotency-Key: the first upload's answer again when the parameters and then
@@ -127,23 +134,6 @@ void answerRepeatedKey(httplib::Response& res, ApiContext& ctx, const UploadRequ
 }
 
 // --- Limits while streaming ------------------------------------------------------------
-
-class UploadSlot {
- public:
-  explicit UploadSlot(std::atomic<int>& counter, int limit) : counter_(counter) {
-    if (counter_.fetch_add(1) >= limit) {
-      counter_.fetch_sub(1);
-      throw ApiError(
-          503, "too many uploads at once (limit " + std::to_string(limit) + "); retry shortly");
-    }
-  }
-  ~UploadSlot() { counter_.fetch_sub(1); }
-  UploadSlot(const UploadSlot&) = delete;
-  UploadSlot& operator=(const UploadSlot&) = delete;
-
- private:
-  std::atomic<int>& counter_;
-};
 
 // The 507 for ENOSPC, EDQUOT, or EFBIG past the process's file-size limit (no room for
 // the upload); nullopt for another file error.
@@ -401,7 +391,51 @@ std::vector<storage::StationFileRow> checkStations(const UploadRequest& up, Rece
   return rows;
 }
 
+// The scan's own file: its checked format, size and SHA-256.
+void describeScanFile(UploadRequest& up, storage::UploadFile& file) {
+  const engine::ScanFormat format = receivedFormat(
+      file, up.declared, {"the upload is empty", "the upload", "", "format says", true});
+  up.scan.format = engine::formatName(format);
+  up.scan.size_bytes = static_cast<std::int64_t>(file.size());
+  up.scan.sha256 = file.sha256();
+}
+
+// Stores the checked scan and its files and answers 202 (a replay when the key was used).
+void storeScan(httplib::Response& res, ApiContext& ctx, const UploadRequest& up,
+               const storage::ReceivedFiles& files) {
+  const storage::ScanCreation created = ctx.store.createScan(up.scan, ctx.data, files);
+  if (created.outcome != storage::ScanCreation::Outcome::Created) {
+    // A concurrent upload with the same key won: answer as it did.
+    answerRepeatedKey(res, ctx, up, created, [&](const storage::ScanRow&) {
+      return created.outcome == storage::ScanCreation::Outcome::Replayed;
+    });
+    return;
+  }
+  if (ctx.wake_workers) ctx.wake_workers();
+  sendAccepted(res, created, requireScan(ctx.store, created.scan_id), false);
+}
+
 }  // namespace
+
+UploadSlot::UploadSlot(httplib::Response& res, ApiContext& ctx) : counter_(ctx.active_uploads) {
+  const int limit = ctx.options.max_concurrent_uploads;
+  if (counter_.fetch_add(1) >= limit) {
+    counter_.fetch_sub(1);
+    res.set_header("Retry-After", "5");
+    throw ApiError(503,
+                   "too many uploads at once (limit " + std::to_string(limit) + "); retry shortly");
+  }
+}
+
+UploadSlot::~UploadSlot() {
+  counter_.fetch_sub(1);
+}
+
+void storeScanFile(httplib::Response& res, ApiContext& ctx, UploadRequest& up,
+                   storage::UploadFile& file) {
+  describeScanFile(up, file);
+  storeScan(res, ctx, up, {&file, {}, {}});
+}
 
 void receiveUpload(const httplib::Request& req, httplib::Response& res,
                    const httplib::ContentReader& reader, ApiContext& ctx) {
@@ -416,33 +450,13 @@ void receiveUpload(const httplib::Request& req, httplib::Response& res,
       return;
     }
   }
-  std::optional<UploadSlot> slot;
-  try {
-    slot.emplace(ctx.active_uploads, ctx.options.max_concurrent_uploads);
-  } catch (const ApiError&) {
-    res.set_header("Retry-After", "5");
-    throw;
-  }
+  const UploadSlot slot(res, ctx);
   ReceivedBody body(ctx.data);
   receiveBody(req, reader, ctx, up, body);
-  const engine::ScanFormat format = receivedFormat(
-      body.file, up.declared, {"the upload is empty", "the upload", "", "format says", true});
-  up.scan.format = engine::formatName(format);
-  up.scan.size_bytes = static_cast<std::int64_t>(body.file.size());
-  up.scan.sha256 = body.file.sha256();
-
+  describeScanFile(up, body.file);
   storage::ReceivedFiles files{&body.file, checkStations(up, body), {}};
   for (auto& station : body.extra) files.station_files.push_back(&station->file);
-  const storage::ScanCreation created = ctx.store.createScan(up.scan, ctx.data, files);
-  if (created.outcome != storage::ScanCreation::Outcome::Created) {
-    // A concurrent upload with the same key won: answer as it did.
-    answerRepeatedKey(res, ctx, up, created, [&](const storage::ScanRow&) {
-      return created.outcome == storage::ScanCreation::Outcome::Replayed;
-    });
-    return;
-  }
-  if (ctx.wake_workers) ctx.wake_workers();
-  sendAccepted(res, created, requireScan(ctx.store, created.scan_id), false);
+  storeScan(res, ctx, up, files);
 }
 
 }  // namespace towerscan::api

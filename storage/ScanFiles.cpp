@@ -110,6 +110,9 @@ UploadFile::UploadFile(const DataDir& dir) {
   buffer_.reserve(kBufferBytes);
 }
 
+UploadFile::UploadFile(std::filesystem::path finished, std::uint64_t size, std::string sha256)
+    : path_(std::move(finished)), size_(size), digest_(std::move(sha256)) {}
+
 UploadFile::~UploadFile() {
   if (fd_ >= 0) ::close(fd_);
   if (!kept_) {
@@ -142,6 +145,7 @@ void UploadFile::flush() {
 }
 
 void UploadFile::finish() {
+  if (fd_ < 0) return;
   flush();
   if (::fsync(fd_) != 0) throwErrno("fsync upload");
   if (::close(fd_) != 0) {

@@ -69,13 +69,16 @@ class UploadFile {
  public:
   /// Creates uploads/<random>.part exclusively.
   explicit UploadFile(const DataDir& dir);
+  /// Takes over a file received and fsynced elsewhere (a finished resumable upload), with
+  /// its size and SHA-256, as if it had been streamed here and finished.
+  UploadFile(std::filesystem::path finished, std::uint64_t size, std::string sha256);
   ~UploadFile();
   UploadFile(const UploadFile&) = delete;
   UploadFile& operator=(const UploadFile&) = delete;
 
   /// Appends bytes; throws FileError (noSpace() for a full disk).
   void write(const char* data, std::size_t size);
-  /// Flushes, fsyncs and closes; the hash and size are then final.
+  /// Flushes, fsyncs and closes; the hash and size are then final. Nothing to do once finished.
   void finish();
   /// Renames the finished file to `destination` and fsyncs its folder.
   void moveTo(const std::filesystem::path& destination);

@@ -6,6 +6,7 @@
 #include "server/workers/WorkerPool.h"
 #include "service/AnalysisParamTable.h"
 #include "storage/DataLock.h"
+#include "storage/ResumableUploads.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
@@ -16,10 +17,12 @@
 
 #include <pthread.h>
 #include <sys/socket.h>
+#include <condition_variable>
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -164,6 +167,10 @@ int serve(const ServeFlags& flags) {
       log.warn("removed " + std::to_string(removed) +
                " incomplete upload(s) left by a previous run");
     }
+    storage::ResumableUploads resumable(data, config.upload_expiry_s);
+    if (const int expired = resumable.sweep()) {
+      log.info("removed " + std::to_string(expired) + " expired resumable upload(s)");
+    }
     const std::unique_ptr<storage::Store> opened =
         storage::openStore(config.database_url, data.databasePath());
     storage::Store& store = *opened;
@@ -209,6 +216,8 @@ int serve(const ServeFlags& flags) {
                             [&log](const std::string& line) { log.error(line); },
                             [&log](const std::string& line) { log.warn(line); }};
     context.metrics = &metrics;
+    context.resumable = &resumable;
+    context.options.max_resumable_bytes = config.max_resumable_bytes;
     context.options.port = port;
     context.options.token = config.token;
     context.options.max_upload_bytes = config.max_upload_bytes;
@@ -253,9 +262,27 @@ int serve(const ServeFlags& flags) {
       }
       http.stop();
     });
+    // Expired resumable uploads give their space back within a minute, with or without traffic.
+    std::mutex sweep_mutex;
+    std::condition_variable sweep_wake;
+    bool sweep_done = false;
+    std::thread sweeper([&] {
+      std::unique_lock sleep(sweep_mutex);
+      while (!sweep_wake.wait_for(sleep, std::chrono::minutes(1), [&] { return sweep_done; })) {
+        if (const int expired = resumable.sweep()) {
+          log.info("removed " + std::to_string(expired) + " expired resumable upload(s)");
+        }
+      }
+    });
     http.listen_after_bind();
     if (!stopping.exchange(true)) pthread_kill(signal_waiter.native_handle(), SIGTERM);
     signal_waiter.join();
+    {
+      const std::lock_guard stop(sweep_mutex);
+      sweep_done = true;
+    }
+    sweep_wake.notify_one();
+    sweeper.join();
     workers.stop();
     log.info("stopped");
   } catch (const std::exception& e) {
@@ -292,6 +319,10 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
       "cut off uploads slower than this after 30 s (default 16384)");
   add("--upload-rate-grace-s", "upload_rate_grace_s",
       "seconds before the upload rate limit applies (default 30)");
+  add("--upload-expiry-s", "upload_expiry_s",
+      "seconds a resumable upload (POST /api/v1/uploads) is kept (default 86400)");
+  add("--max-resumable-bytes", "max_resumable_bytes",
+      "bytes all unfinished resumable uploads may announce together (default 64 GiB)");
   add("--http-threads", "http_threads", "HTTP connection threads (default 64)");
   add("--http-spare-threads", "http_spare_threads",
       "threads started when every HTTP thread is busy, ended when idle (default 256)");

@@ -107,6 +107,8 @@ const std::map<std::string, std::string>& settingDescriptions() {
       {"min_free_bytes", "free disk below which uploads are refused"},
       {"min_upload_bytes_per_s", "slowest accepted upload after 30 s"},
       {"upload_rate_grace_s", "seconds before the upload rate is checked"},
+      {"upload_expiry_s", "seconds a resumable upload is kept"},
+      {"max_resumable_bytes", "bytes all unfinished resumable uploads may announce together"},
       {"http_threads", "HTTP connection threads"},
       {"http_spare_threads", "threads started when every HTTP thread is busy"},
       {"timeout_s", "socket read/write timeout"},
@@ -229,6 +231,13 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
   }
   if (const auto* v = get("upload_rate_grace_s")) {
     config.upload_rate_grace_s = parseInt("upload_rate_grace_s", *v, 1, 3600);
+  }
+  if (const auto* v = get("upload_expiry_s")) {
+    config.upload_expiry_s = parseInt("upload_expiry_s", *v, 60, 30 * 86400);
+  }
+  if (const auto* v = get("max_resumable_bytes")) {
+    config.max_resumable_bytes =
+        parseUnsigned("max_resumable_bytes", *v, 1, std::uint64_t{1} << 50);
   }
   if (const auto* v = get("http_threads"))
     config.http_threads = parseInt("http_threads", *v, 2, 4096);

@@ -41,6 +41,10 @@ struct ServeConfig {
   std::uint64_t min_upload_bytes_per_s = 16 * 1024;
   /// Seconds an upload may run before min_upload_bytes_per_s applies.
   int upload_rate_grace_s = 30;
+  /// Seconds a resumable upload is kept (unfinished, or its record once a scan) (24 h).
+  std::int64_t upload_expiry_s = 24 * 3600;
+  /// Bytes all unfinished resumable uploads may announce together (64 GiB).
+  std::uint64_t max_resumable_bytes = std::uint64_t{64} << 30;
   /// HTTP connection threads (each keep-alive client holds one).
   int http_threads = 64;
   /// More threads started when all http_threads are busy (slow or idle clients), ended
