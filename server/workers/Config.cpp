@@ -233,7 +233,7 @@ ServeConfig resolveConfig(const Settings& file, const Settings& environment, con
     config.upload_rate_grace_s = parseInt("upload_rate_grace_s", *v, 1, 3600);
   }
   if (const auto* v = get("upload_expiry_s")) {
-    config.upload_expiry_s = parseInt("upload_expiry_s", *v, 60, 30 * 86400);
+    config.upload_expiry_s = parseInt("upload_expiry_s", *v, 1, 30 * 86400);
   }
   if (const auto* v = get("max_resumable_bytes")) {
     config.max_resumable_bytes =
