@@ -76,6 +76,9 @@ struct ApiContext {
   /// Receives 503 and 507 answers' reasons (conditions of the site, not faults).
   std::function<void(const std::string&)> log_warning;
   std::atomic<int> active_uploads{0};
+  /// Set as the server stops: a resumable PATCH then commits what it holds and ends, so that
+  /// stopping does not wait for the rest of a long body.
+  std::atomic<bool> stopping{false};
   /// Counts every answered request and serves GET /metrics; none: /metrics answers 404.
   Metrics* metrics = nullptr;
   /// The resumable uploads' records (api/TusRoutes.h); none: /api/v1/uploads answers 404.

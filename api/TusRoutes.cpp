@@ -305,6 +305,7 @@ class PatchStream {
       if (info.offset + lease_.pending() + size > info.length) {
         fail(413, "the body goes past Upload-Length (" + std::to_string(info.length) + " bytes)");
       }
+      if (ctx_.stopping) fail(503, "the server is stopping; resume the upload when it is back");
       checkRate();
       lease_.write(data, size);
       total_ += size;

@@ -87,6 +87,12 @@ add_test(NAME dashboard_browser
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/dashboard/run.sh $<TARGET_FILE:towerscan>
                  ${CMAKE_BINARY_DIR}/dashboard-node)
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 180)
+# Resumable uploads by tus-js-client (npm ci from the committed lock into the build dir),
+# cut mid-body and resumed, and across a server restart.
+add_test(NAME tus_client
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/tus/run.sh $<TARGET_FILE:towerscan>
+                 ${CMAKE_BINARY_DIR}/tus-node)
+set_tests_properties(tus_client PROPERTIES TIMEOUT 180)
 # docs/WALKTHROUGH.md's commands against a real server (rules in the script's header).
 add_test(NAME docs_walkthrough
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/docs/walkthrough_test.sh $<TARGET_FILE:towerscan>)

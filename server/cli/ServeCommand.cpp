@@ -260,6 +260,7 @@ int serve(const ServeFlags& flags) {
         log.info(std::string("received ") + (signal_number == SIGINT ? "SIGINT" : "SIGTERM") +
                  ": stopping; running jobs return to the queue at their next stage boundary");
       }
+      context.stopping = true;
       http.stop();
     });
     // Expired resumable uploads give their space back within a minute, with or without traffic.
