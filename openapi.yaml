@@ -300,6 +300,191 @@ paths:
       requestBody: *uploadBody
       responses: *uploadResponses
 
+  /api/v1/uploads:
+    options:
+      summary: The tus protocol's versions, extensions and limits (resumable uploads)
+      operationId: tusOptions
+      description: |
+        Resumable uploads by the tus 1.0.0 protocol (https://tus.io/protocols/resumable-upload),
+        its creation, expiration, termination and checksum extensions. See docs/API.md,
+        "Resumable uploads".
+      responses:
+        "204":
+          description: What the server speaks.
+          headers:
+            Tus-Resumable: {$ref: "#/components/headers/TusResumable"}
+            Tus-Version: {description: "1.0.0", schema: {type: string}}
+            Tus-Extension: {description: "creation,expiration,termination,checksum", schema: {type: string}}
+            Tus-Max-Size: {description: The largest Upload-Length (max_upload_bytes)., schema: {type: integer}}
+            Tus-Checksum-Algorithm: {description: "sha1,sha256", schema: {type: string}}
+        "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/Problem"}
+    post:
+      summary: Create a resumable upload (tus creation)
+      operationId: createUpload
+      description: |
+        The upload's parameters are its `Upload-Metadata`: the keys `tower`, `segment`, `units`,
+        `order`, `format`, `register` and `design_x` of PUT /api/v1/scans, and `filename`, each
+        value base64. They are checked now, as PUT checks its query, so a bad upload is refused
+        before a byte is sent; any other key is a 400. The request has no body. An
+        `Idempotency-Key` names the upload: the same creation again answers the same `Location`
+        (with `Idempotent-Replay: true`), and the finished file is replayed, or refused, as PUT
+        replays a key.
+      parameters:
+        - {$ref: "#/components/parameters/TusResumable"}
+        - name: Upload-Length
+          in: header
+          required: true
+          description: The file's size in bytes (1 to Tus-Max-Size).
+          schema: {type: integer, minimum: 1}
+        - name: Upload-Metadata
+          in: header
+          required: true
+          description: "`key base64,key base64`: tower, segment, units (required); order, format, register, design_x, filename."
+          schema: {type: string}
+        - {$ref: "#/components/parameters/IdempotencyKey"}
+      responses:
+        "201":
+          description: Created; send the bytes by PATCH to `Location`.
+          headers:
+            Tus-Resumable: {$ref: "#/components/headers/TusResumable"}
+            Location: {description: "The upload: /api/v1/uploads/{id}", schema: {type: string}}
+            Upload-Expires: {$ref: "#/components/headers/UploadExpires"}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "411": {$ref: "#/components/responses/Problem"}
+        "412": {$ref: "#/components/responses/TusVersion"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "422":
+          description: The Idempotency-Key was first used with other metadata, length or parameters.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
+        "507": {$ref: "#/components/responses/Problem"}
+
+  /api/v1/uploads/{id}:
+    parameters: [{$ref: "#/components/parameters/UploadId"}]
+    get:
+      summary: A resumable upload's offset and, once stored, its scan (HEAD for tus)
+      operationId: getUpload
+      description: |
+        HEAD is the tus offset request: it needs `Tus-Resumable`, answers the headers alone and
+        is never cached. GET also answers the upload as JSON. A whole upload not yet stored as
+        a scan (its last PATCH failed) is stored now; once stored, `Link` names the scan and
+        its job.
+      responses:
+        "200":
+          description: The upload.
+          headers:
+            Tus-Resumable: {$ref: "#/components/headers/TusResumable"}
+            Upload-Offset: {$ref: "#/components/headers/UploadOffset"}
+            Upload-Length: {description: The file's size., schema: {type: integer}}
+            Upload-Metadata: {description: The metadata as created., schema: {type: string}}
+            Upload-Expires: {$ref: "#/components/headers/UploadExpires"}
+            Cache-Control: {description: no-store, schema: {type: string}}
+            Link: {$ref: "#/components/headers/UploadLink"}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Upload"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "410": {$ref: "#/components/responses/UploadRefused"}
+        "412": {$ref: "#/components/responses/TusVersion"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+        "423": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
+    patch:
+      summary: Append bytes to a resumable upload (tus core, checksum)
+      operationId: patchUpload
+      description: |
+        The body (`application/offset+octet-stream`) is appended at `Upload-Offset`, which must
+        be the upload's offset (409 otherwise, naming it). It streams to disk; whatever arrived
+        before a dropped connection is kept, so the client resumes after it (HEAD first). With
+        `Upload-Checksum` the chunk is kept only whole and matching (460 discards it). The
+        PATCH that completes the file stores it as a scan exactly as PUT /api/v1/scans does
+        (format check, SHA-256, idempotency, the job queued); its answer's `Link` names the scan
+        and the job. A refused file (422) is answered 410 afterwards.
+      parameters:
+        - {$ref: "#/components/parameters/TusResumable"}
+        - name: Upload-Offset
+          in: header
+          required: true
+          schema: {type: integer, minimum: 0}
+        - name: Upload-Checksum
+          in: header
+          description: "`sha1 <base64 digest>` or `sha256 <base64 digest>` of this chunk."
+          schema: {type: string}
+      requestBody:
+        required: true
+        content:
+          application/offset+octet-stream:
+            schema: {type: string, format: binary}
+      responses:
+        "204":
+          description: The bytes are stored; `Upload-Offset` is the new offset.
+          headers:
+            Tus-Resumable: {$ref: "#/components/headers/TusResumable"}
+            Upload-Offset: {$ref: "#/components/headers/UploadOffset"}
+            Upload-Expires: {$ref: "#/components/headers/UploadExpires"}
+            Link: {$ref: "#/components/headers/UploadLink"}
+            Idempotent-Replay: {description: "true when the Idempotency-Key replayed an earlier scan", schema: {type: string}}
+        "400": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "408": {$ref: "#/components/responses/Problem"}
+        "409":
+          description: Upload-Offset is not the upload's offset (the `Upload-Offset` header names it).
+          headers:
+            Upload-Offset: {$ref: "#/components/headers/UploadOffset"}
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "410": {$ref: "#/components/responses/UploadRefused"}
+        "411": {$ref: "#/components/responses/Problem"}
+        "412": {$ref: "#/components/responses/TusVersion"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "415": {$ref: "#/components/responses/Problem"}
+        "422":
+          description: The finished file is not a scan or contradicts `format`; an Idempotency-Key reused with another file.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "423": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
+        "460":
+          description: The chunk does not match Upload-Checksum; it was discarded.
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "503": {$ref: "#/components/responses/Problem"}
+        "507": {$ref: "#/components/responses/Problem"}
+    delete:
+      summary: Remove a resumable upload and its bytes (tus termination)
+      operationId: deleteUpload
+      description: A finished upload's scan stays.
+      parameters: [{$ref: "#/components/parameters/TusResumable"}]
+      responses:
+        "204":
+          description: Removed.
+          headers:
+            Tus-Resumable: {$ref: "#/components/headers/TusResumable"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "412": {$ref: "#/components/responses/TusVersion"}
+        "414": {$ref: "#/components/responses/Problem"}
+        "423": {$ref: "#/components/responses/Problem"}
+        "431": {$ref: "#/components/responses/Problem"}
+
   /api/v1/scans/{id}:
     get:
       summary: A scan's metadata, its latest job and links
@@ -1023,6 +1208,18 @@ components:
         `x,y,z` (three numbers, not all zero). A seated check uses it to pair the corners when
         the section's geometry cannot tell the candidate turns apart (docs/REPORT.md, "placement").
       schema: {type: string, pattern: "^[^,]+,[^,]+,[^,]+$", example: "0.84,-0.54,0"}
+    UploadId:
+      name: id
+      in: path
+      required: true
+      description: The upload's id (32 hex digits), from the creation's Location.
+      schema: {type: string, pattern: "^[0-9a-f]{32}$"}
+    TusResumable:
+      name: Tus-Resumable
+      in: header
+      required: true
+      description: The tus version the client speaks; anything but 1.0.0 is a 412.
+      schema: {type: string, enum: ["1.0.0"]}
     Limit:
       name: limit
       in: query
@@ -1049,6 +1246,19 @@ components:
       description: A strong validator of the body's bytes; send it back as If-None-Match.
       schema: {type: string}
 
+    TusResumable:
+      description: "The tus version of the answer: 1.0.0."
+      schema: {type: string}
+    UploadOffset:
+      description: The bytes the upload holds (fsynced), where the next PATCH starts.
+      schema: {type: integer}
+    UploadExpires:
+      description: When the upload and its bytes are removed (RFC 9110 date; upload_expiry_s after creation).
+      schema: {type: string}
+    UploadLink:
+      description: 'Once the file is a scan: `</api/v1/scans/N>; rel="scan", </api/v1/jobs/M>; rel="job"`.'
+      schema: {type: string}
+
   responses:
     Forbidden:
       description: Without a token, a Host other than a loopback address (127.x, [::1]) or localhost, or a write from another site's page (Origin, Sec-Fetch-Site).
@@ -1061,6 +1271,19 @@ components:
         ETag: {$ref: "#/components/headers/ETag"}
     Problem:
       description: RFC 9457 problem details.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+
+    TusVersion:
+      description: The request does not speak tus 1.0.0 (no or another Tus-Resumable); Tus-Version names the one spoken.
+      headers:
+        Tus-Version: {description: "1.0.0", schema: {type: string}}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    UploadRefused:
+      description: The upload was received whole but refused as a scan; the detail says why.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -1158,6 +1381,27 @@ components:
       properties:
         self: {type: string}
         next: {type: [string, "null"], description: "The next page (the same filters), or null on the last."}
+    Upload:
+      type: object
+      description: A resumable upload (tus).
+      required: [id, offset, length, created_at, expires_at, state, metadata]
+      properties:
+        id: {type: string}
+        offset: {type: integer, description: bytes held}
+        length: {type: integer, description: the file's size}
+        created_at: {type: string, format: date-time}
+        expires_at: {type: string, format: date-time}
+        state:
+          type: string
+          description: "`receiving` until the last byte, then `stored` (a scan)."
+          enum: [receiving, stored]
+        metadata:
+          type: object
+          description: Upload-Metadata, decoded.
+          additionalProperties: {type: string}
+        scan:
+          description: The scan the file became, as PUT /api/v1/scans answers it (absent once the scan is deleted).
+          $ref: "#/components/schemas/UploadAccepted"
     UploadAccepted:
       type: object
       required: [scan_id, job_id, links]

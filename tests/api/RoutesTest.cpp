@@ -16,7 +16,7 @@ namespace {
 std::set<std::string> documentedOperations() {
   std::istringstream lines(testing::readFile(testing::sourceDir() / "openapi.yaml"));
   const std::regex path_key(R"(^  (/[^:]*):\s*$)");
-  const std::regex method_key(R"(^    (get|post|put|delete|patch):)");
+  const std::regex method_key(R"(^    (get|post|put|patch|delete|options):)");
   std::set<std::string> operations;
   std::string line;
   std::string path;
