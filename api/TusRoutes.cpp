@@ -127,22 +127,19 @@ UploadRequest uploadRequest(const std::string& metadata,
   return up;
 }
 
-std::string httpDate(std::int64_t unix_s) {
+// A record's time in UTC, by strftime `format`.
+std::string utc(std::int64_t unix_s, const char* format) {
   const std::time_t t = static_cast<std::time_t>(unix_s);
   std::tm tm{};
   gmtime_r(&t, &tm);
   char text[64];
-  std::strftime(text, sizeof text, "%a, %d %b %Y %H:%M:%S GMT", &tm);
+  std::strftime(text, sizeof text, format, &tm);
   return text;
 }
 
-std::string rfc3339(std::int64_t unix_s) {
-  const std::time_t t = static_cast<std::time_t>(unix_s);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
+// RFC 9110's IMF-fixdate (Upload-Expires).
+std::string httpDate(std::int64_t unix_s) {
+  return utc(unix_s, "%a, %d %b %Y %H:%M:%S GMT");
 }
 
 std::string uploadLink(const std::string& id) {
@@ -306,7 +303,7 @@ class PatchStream {
         fail(413, "the body goes past Upload-Length (" + std::to_string(info.length) + " bytes)");
       }
       if (ctx_.stopping) fail(503, "the server is stopping; resume the upload when it is back");
-      checkRate();
+      checkUploadRate(ctx_.options, total_, started_);
       lease_.write(data, size);
       total_ += size;
       if (digest_ != nullptr) {
@@ -328,19 +325,6 @@ class PatchStream {
   std::optional<ApiError> failure;
 
  private:
-  void checkRate() const {
-    const ApiOptions& options = ctx_.options;
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-    if (seconds > options.upload_rate_grace_s &&
-        static_cast<double>(total_) / seconds <
-            static_cast<double>(options.min_upload_bytes_per_s)) {
-      fail(408, "the upload is too slow: " + std::to_string(total_) + " bytes in " +
-                    std::to_string(static_cast<int>(seconds)) + " s (at least " +
-                    std::to_string(options.min_upload_bytes_per_s) + " bytes/s)");
-    }
-  }
-
   const ApiContext& ctx_;
   ResumableUploads::Lease& lease_;
   storage::ChunkDigest* digest_;
@@ -437,8 +421,8 @@ void tusStatus(const httplib::Request& req, httplib::Response& res, const httpli
   json doc = {{"id", info.id},
               {"offset", info.offset},
               {"length", info.length},
-              {"created_at", rfc3339(info.created_s)},
-              {"expires_at", rfc3339(info.expires_s)},
+              {"created_at", utc(info.created_s, "%Y-%m-%dT%H:%M:%SZ")},
+              {"expires_at", utc(info.expires_s, "%Y-%m-%dT%H:%M:%SZ")},
               {"state", info.scan_id != 0 ? "stored" : "receiving"}};
   json metadata = json::object();
   for (const auto& [key, value] : parseMetadata(info.metadata)) metadata[key] = value;

@@ -188,14 +188,7 @@ class BodyStream {
  private:
   void checkLimits(std::size_t size) const {
     const ApiOptions& options = ctx_.options;
-    const double seconds = std::chrono::duration<double>(Clock::now() - started_).count();
-    if (seconds > options.upload_rate_grace_s &&
-        static_cast<double>(total_) / seconds <
-            static_cast<double>(options.min_upload_bytes_per_s)) {
-      fail(408, "the upload is too slow: " + std::to_string(total_) + " bytes in " +
-                    std::to_string(static_cast<int>(seconds)) + " s (at least " +
-                    std::to_string(options.min_upload_bytes_per_s) + " bytes/s)");
-    }
+    checkUploadRate(options, total_, started_);
     if (total_ + size > options.max_upload_bytes) {
       fail(413, "the upload exceeds the limit of " + std::to_string(options.max_upload_bytes) +
                     " bytes");
@@ -416,6 +409,19 @@ void storeScan(httplib::Response& res, ApiContext& ctx, const UploadRequest& up,
 }
 
 }  // namespace
+
+void checkUploadRate(const ApiOptions& options, std::uint64_t received,
+                     std::chrono::steady_clock::time_point started) {
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (seconds > options.upload_rate_grace_s &&
+      static_cast<double>(received) / seconds <
+          static_cast<double>(options.min_upload_bytes_per_s)) {
+    fail(408, "the upload is too slow: " + std::to_string(received) + " bytes in " +
+                  std::to_string(static_cast<int>(seconds)) + " s (at least " +
+                  std::to_string(options.min_upload_bytes_per_s) + " bytes/s)");
+  }
+}
 
 UploadSlot::UploadSlot(httplib::Response& res, ApiContext& ctx) : counter_(ctx.active_uploads) {
   const int limit = ctx.options.max_concurrent_uploads;

@@ -9,6 +9,8 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <cstdint>
 #include <optional>
 
 namespace towerscan::api {
@@ -22,6 +24,11 @@ struct UploadRequest {
 /// The query parameters of PUT /scans (tower, segment, units, order, format, register,
 /// design_x) and the Idempotency-Key header, checked; 400 naming the first bad one.
 [[nodiscard]] UploadRequest uploadParameters(const httplib::Request& req);
+
+/// 408 when, past upload_rate_grace_s, `received` bytes since `started` are slower than
+/// min_upload_bytes_per_s: a slow drip cannot hold a connection forever.
+void checkUploadRate(const ApiOptions& options, std::uint64_t received,
+                     std::chrono::steady_clock::time_point started);
 
 /// One of max_concurrent_uploads streams at once, held while the object lives; 503 with
 /// Retry-After when all are taken.

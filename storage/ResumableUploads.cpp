@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -18,20 +17,6 @@ namespace towerscan::storage {
 namespace {
 
 constexpr std::size_t kBufferBytes = 1 << 20;
-
-[[noreturn]] void throwErrno(const std::string& what) {
-  const int e = errno;
-  throw FileError(what + ": " + std::strerror(e), e);
-}
-
-std::string randomId() {
-  std::random_device device;
-  std::uniform_int_distribution<std::uint64_t> pick;
-  char text[33];
-  std::snprintf(text, sizeof text, "%016llx%016llx", static_cast<unsigned long long>(pick(device)),
-                static_cast<unsigned long long>(pick(device)));
-  return text;
-}
 
 bool isId(const std::string& id) {
   return id.size() == 32 && id.find_first_not_of("0123456789abcdef") == std::string::npos;
@@ -47,14 +32,6 @@ void writeAll(int fd, const char* p, std::size_t left, const char* what) {
     p += n;
     left -= static_cast<std::size_t>(n);
   }
-}
-
-void fsyncDir(const std::filesystem::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) throwErrno("open " + dir.string());
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) throwErrno("fsync " + dir.string());
 }
 
 // One line per field; no value holds a newline (headers cannot, details are flattened).
@@ -216,7 +193,7 @@ ResumableInfo ResumableUploads::create(std::uint64_t length, std::string metadat
   info.expires_s = info.created_s + expiry_s_;
   int fd = -1;
   for (int attempt = 0; attempt < 8 && fd < 0; ++attempt) {
-    info.id = randomId();
+    info.id = randomName();
     fd = ::open(partPath(info.id).c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
     if (fd < 0 && errno != EEXIST) throwErrno("create upload file");
   }

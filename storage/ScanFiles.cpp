@@ -15,6 +15,8 @@ namespace {
 constexpr std::size_t kHeadBytes = 64 * 1024;
 constexpr std::size_t kBufferBytes = 1 << 20;
 
+}  // namespace
+
 [[noreturn]] void throwErrno(const std::string& what) {
   const int e = errno;
   throw FileError(what + ": " + std::strerror(e), e);
@@ -38,8 +40,6 @@ void fsyncDir(const std::filesystem::path& dir) {
   ::close(fd);
   if (rc != 0) throwErrno("fsync " + dir.string());
 }
-
-}  // namespace
 
 std::string scrubPath(std::string message, const std::string& path, const std::string& name) {
   for (std::size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {

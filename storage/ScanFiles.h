@@ -27,6 +27,13 @@ class FileError : public std::runtime_error {
   int errno_;
 };
 
+/// Throws the FileError of errno for `what` ("write upload: No space left on device").
+[[noreturn]] void throwErrno(const std::string& what);
+/// 32 random hex digits, for names no client chooses.
+[[nodiscard]] std::string randomName();
+/// fsyncs a folder, so that a rename or a new file in it survives a crash.
+void fsyncDir(const std::filesystem::path& dir);
+
 /// `message` with each occurrence of `path` replaced by `name`: readers' messages name the
 /// file they read, and clients and job reasons see what the file is, never where it lies.
 [[nodiscard]] std::string scrubPath(std::string message, const std::string& path,
