@@ -4,6 +4,7 @@
 
 #include "engine/pipeline/Analyze.h"
 #include "service/Erection.h"
+#include "storage/ResumableUploads.h"
 #include "storage/ScanFiles.h"
 #include "storage/Store.h"
 
@@ -49,6 +50,8 @@ struct ApiOptions {
   /// Callback hosts or URL prefixes a tower's or scan's callback_url may name (empty:
   /// webhooks off, every callback_url is refused).
   std::vector<std::string> webhook_allow;
+  /// The bytes all unfinished resumable uploads may announce together (64 GiB).
+  std::uint64_t max_resumable_bytes = std::uint64_t{64} << 30;
 };
 
 /// One line of the request log.
@@ -78,8 +81,13 @@ struct ApiContext {
   /// Receives 503 and 507 answers' reasons (conditions of the site, not faults).
   std::function<void(const std::string&)> log_warning;
   std::atomic<int> active_uploads{0};
+  /// Set as the server stops: a resumable PATCH then commits what it holds and ends, so that
+  /// stopping does not wait for the rest of a long body.
+  std::atomic<bool> stopping{false};
   /// Counts every answered request and serves GET /metrics; none: /metrics answers 404.
   Metrics* metrics = nullptr;
+  /// The resumable uploads' records (api/TusRoutes.h); none: /api/v1/uploads answers 404.
+  storage::ResumableUploads* resumable = nullptr;
 };
 
 /// Every route's handler. `body` reads the request body; on GET and DELETE it reads nothing.

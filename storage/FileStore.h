@@ -43,6 +43,9 @@ class StagedFile {
   virtual void place(const std::string& key) = 0;
   /// A database row now refers to the file: leave it on destruction.
   virtual void keep() = 0;
+  /// Moves the bytes to a local file and keeps them there (a resumable upload whose
+  /// completion failed for a fault, not the file's, goes back to its part file).
+  virtual void moveTo(const std::filesystem::path& local) = 0;
   /// Where the bytes can be read on this machine (the format sniffer reads them there).
   [[nodiscard]] virtual const std::filesystem::path& localPath() const = 0;
 };
@@ -61,6 +64,9 @@ class FileStore {
   virtual ~FileStore() = default;
   /// A new staged file, named uniquely across nodes and processes.
   [[nodiscard]] virtual std::unique_ptr<StagedFile> stage() const = 0;
+  /// A local file written and made durable elsewhere (a finished resumable upload), as a
+  /// staged file that is finished; removed on destruction unless placed and kept.
+  [[nodiscard]] virtual std::unique_ptr<StagedFile> adopt(std::filesystem::path finished) const = 0;
   /// The file under `key`, for reading (a missing file fails when the reader opens it).
   [[nodiscard]] virtual std::unique_ptr<ReadableFile> open(const std::string& key) const = 0;
   /// Removes the file under `key`; false when there was none. Throws FileError.

@@ -23,6 +23,9 @@ DataDir::DataDir(std::filesystem::path root) : root_(std::move(root)) {
 
 UploadFile::UploadFile(const FileStore& store) : staged_(store.stage()) {}
 
+UploadFile::UploadFile(std::unique_ptr<StagedFile> finished, std::uint64_t size, std::string sha256)
+    : staged_(std::move(finished)), size_(size), digest_(std::move(sha256)) {}
+
 void UploadFile::write(const char* data, std::size_t size) {
   if (head_.size() < kHeadBytes) head_.append(data, std::min(size, kHeadBytes - head_.size()));
   hasher_.update(data, size);
@@ -31,6 +34,7 @@ void UploadFile::write(const char* data, std::size_t size) {
 }
 
 void UploadFile::finish() {
+  if (!digest_.empty()) return;
   staged_->finish();
   digest_ = hasher_.hexDigest();
 }

@@ -36,15 +36,21 @@ class DataDir {
 class UploadFile {
  public:
   explicit UploadFile(const FileStore& store);
+  /// Takes over a file received and made durable elsewhere (a finished resumable upload,
+  /// FileStore::adopt), with its size and SHA-256, as if it had been streamed and finished.
+  UploadFile(std::unique_ptr<StagedFile> finished, std::uint64_t size, std::string sha256);
 
   /// Appends bytes; throws FileError (noSpace() for a full disk).
   void write(const char* data, std::size_t size);
-  /// Flushes, makes durable and closes; the hash and size are then final.
+  /// Flushes, makes durable and closes; the hash and size are then final. Nothing to do once
+  /// finished.
   void finish();
   /// Stores the finished file under `key` (see scanKey).
   void place(const std::string& key) { staged_->place(key); }
   /// The database row now refers to the file: leave it on destruction.
   void keep() { staged_->keep(); }
+  /// Moves the bytes back to a local file (see StagedFile::moveTo).
+  void moveTo(const std::filesystem::path& local) { staged_->moveTo(local); }
 
   [[nodiscard]] std::uint64_t size() const { return size_; }
   [[nodiscard]] const std::string& sha256() const { return digest_; }

@@ -1,5 +1,7 @@
 #include "storage/SharedDirStore.h"
 
+#include "storage/PosixFiles.h"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -7,41 +9,13 @@
 #include <cerrno>
 #include <charconv>
 #include <csignal>
-#include <cstdio>
-#include <cstring>
 #include <optional>
-#include <random>
 
 namespace towerscan::storage {
 namespace {
 
 constexpr std::size_t kBufferBytes = 1 << 20;
 constexpr std::string_view kPart = ".part";
-
-[[noreturn]] void throwErrno(const std::string& what) {
-  const int e = errno;
-  throw FileError(what + ": " + std::strerror(e), e);
-}
-
-std::string randomName() {
-  std::random_device device;
-  std::uniform_int_distribution<std::uint64_t> pick;
-  const std::uint64_t a = pick(device);
-  const std::uint64_t b = pick(device);
-  char text[33];
-  std::snprintf(text, sizeof text, "%016llx%016llx", static_cast<unsigned long long>(a),
-                static_cast<unsigned long long>(b));
-  return text;
-}
-
-// On NFS a rename is durable only once the folder is synced, as on a local disk.
-void fsyncDir(const std::filesystem::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) throwErrno("open " + dir.string());
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) throwErrno("fsync " + dir.string());
-}
 
 std::string hostName() {
   char name[256] = {};
@@ -83,6 +57,9 @@ class SharedDirFile final : public StagedFile {
     if (fd_ < 0) throw FileError("cannot create a unique upload file", EEXIST);
     buffer_.reserve(kBufferBytes);
   }
+  // A finished local file taken over as it is (FileStore::adopt).
+  SharedDirFile(const SharedDirStore& store, std::filesystem::path finished)
+      : store_(store), path_(std::move(finished)) {}
   ~SharedDirFile() override {
     if (fd_ >= 0) ::close(fd_);
     if (!kept_) {
@@ -99,6 +76,7 @@ class SharedDirFile final : public StagedFile {
   }
 
   void finish() override {
+    if (fd_ < 0) return;  // adopted: finished already
     flush();
     if (::fsync(fd_) != 0) throwErrno("fsync upload");
     if (::close(fd_) != 0) {
@@ -116,6 +94,14 @@ class SharedDirFile final : public StagedFile {
   }
 
   void keep() override { kept_ = true; }
+
+  void moveTo(const std::filesystem::path& local) override {
+    if (::rename(path_.c_str(), local.c_str()) != 0) throwErrno("rename upload");
+    path_ = local;
+    fsyncDir(local.parent_path());
+    kept_ = true;
+  }
+
   [[nodiscard]] const std::filesystem::path& localPath() const override { return path_; }
 
  private:
@@ -165,6 +151,10 @@ SharedDirStore::SharedDirStore(std::filesystem::path root) : root_(std::move(roo
 
 std::unique_ptr<StagedFile> SharedDirStore::stage() const {
   return std::make_unique<SharedDirFile>(*this);
+}
+
+std::unique_ptr<StagedFile> SharedDirStore::adopt(std::filesystem::path finished) const {
+  return std::make_unique<SharedDirFile>(*this, std::move(finished));
 }
 
 std::unique_ptr<ReadableFile> SharedDirStore::open(const std::string& key) const {

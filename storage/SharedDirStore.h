@@ -18,6 +18,7 @@ class SharedDirStore final : public FileStore {
   explicit SharedDirStore(std::filesystem::path root);
 
   [[nodiscard]] std::unique_ptr<StagedFile> stage() const override;
+  [[nodiscard]] std::unique_ptr<StagedFile> adopt(std::filesystem::path finished) const override;
   [[nodiscard]] std::unique_ptr<ReadableFile> open(const std::string& key) const override;
   bool remove(const std::string& key) const override;
   [[nodiscard]] std::vector<std::string> keys() const override;

@@ -2,8 +2,8 @@
 #include "storage/Store.h"
 
 #include "storage/Dialect.h"
-#include "storage/WebhookOutbox.h"
 #include "storage/JobListener.h"
+#include "storage/WebhookOutbox.h"
 
 namespace towerscan::storage {
 namespace {

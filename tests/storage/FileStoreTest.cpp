@@ -44,6 +44,26 @@ struct FileStoreTest : ::testing::TestWithParam<Backend> {
   }
 };
 
+// A finished resumable upload's part file becomes a scan file without a copy; after a fault
+// it goes back to its part file, and a refused one is removed.
+TEST_P(FileStoreTest, AnAdoptedFileIsPlacedMovedBackOrRemoved) {
+  const std::filesystem::path part = dir.path() / "upload.part";
+  testing::writeFile(part, "xyz");
+  {
+    UploadFile file(store->adopt(part), 3, "precomputed");
+    file.finish();  // adopted files are finished already
+    EXPECT_EQ(file.sha256(), "precomputed");
+    file.place(scanKey(3, "ply"));
+    EXPECT_FALSE(std::filesystem::exists(part));
+    EXPECT_EQ(readKey(scanKey(3, "ply")), "xyz");
+    file.moveTo(part);
+  }
+  EXPECT_EQ(testing::readFile(part), "xyz") << "moved back and kept";
+  EXPECT_TRUE(store->keys().empty());
+  { UploadFile refused(store->adopt(part), 3, "precomputed"); }
+  EXPECT_FALSE(std::filesystem::exists(part)) << "neither placed nor kept";
+}
+
 TEST_P(FileStoreTest, AnUploadIsHashedPlacedUnderItsKeyAndKept) {
   const std::string key = scanKey(12, "ply");
   {
