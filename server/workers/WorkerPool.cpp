@@ -94,6 +94,7 @@ WorkerPool::~WorkerPool() {
 
 void WorkerPool::start() {
   for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this] { loop(); });
+  if (options_.workers > 0) threads_.emplace_back([this] { createMissedChecks(); });
   if (options_.workers > 0 && !options_.database_url.empty()) {
     threads_.emplace_back([this] { listen(); });
   }
@@ -330,6 +331,30 @@ void WorkerPool::settle(const std::string& what, const std::function<void()>& wr
     }
     std::unique_lock lock(mutex_);
     if (wake_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_.load(); })) return;
+  }
+}
+
+void WorkerPool::createMissedChecks() {
+  storage::ScanFilter analysed;
+  analysed.state = storage::JobState::Succeeded;
+  analysed.current = true;
+  const service::CheckLog to_log = [this](const std::string& line) { log(line); };
+  try {
+    for (storage::Id after = 0; !stopping_;) {
+      const std::vector<storage::ScanRow> page = store_.scansPage(analysed, after, 200);
+      if (page.empty()) return;
+      for (const storage::ScanRow& scan : page) {
+        if (stopping_) return;
+        std::lock_guard lock(checks_mutex_);
+        service::createAutomaticChecks(store_, scan.id, options_.check_tolerance_mm, to_log);
+        service::runUnfinishedChecks(store_, scan.id, options_.analysis, options_.execution,
+                                     to_log);
+      }
+      after = page.back().id;
+    }
+  } catch (const std::exception& e) {
+    // The next start tries again; the jobs are not held up by it.
+    log(std::string("the start's sweep for missed automatic checks stopped: ") + e.what());
   }
 }
 

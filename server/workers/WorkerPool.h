@@ -82,6 +82,10 @@ class WorkerPool {
   storage::LeaseState heartbeat(const storage::JobRow& job,
                                 std::chrono::steady_clock::time_point& renewed);
   void afterAnalysis(storage::Id scan_id);
+  /// Makes the automatic checks a node killed between a job's success and its checks left
+  /// unmade: every current analysed scan's pairs get theirs (createAutomaticChecks makes only
+  /// the missing ones). Run once at start, beside the workers.
+  void createMissedChecks();
   /// Runs `write` until it succeeds (a full disk may refuse it for a while), so that a job
   /// never stays running with no process behind it; gives up only at shutdown, after which
   /// the next start re-queues the job.

@@ -83,5 +83,32 @@ TEST_F(WorkerFixture, ThePoolDrainsTheQueueAndStops) {
   EXPECT_EQ(store.job(job.id)->state, storage::JobState::Failed);
 }
 
+// A node killed between a job's success and its automatic checks leaves the pair without
+// one; the next pool's start makes it, once.
+TEST_F(WorkerFixture, TheStartMakesTheAutomaticCheckACrashLeftUnmade) {
+  options.files = files;
+  options.workers = 1;
+  for (const auto& [segment, order] : {std::pair{"A", 1}, std::pair{"B", 2}}) {
+    const storage::NewScan scan{"T",          segment, order, "mm",        "ply",
+                                std::nullopt, 1,       "00",  std::nullopt};
+    const storage::ScanCreation created = testing::addScan(store, *files, scan, "ply\n");
+    ASSERT_TRUE(store.claimNextJob());
+    ASSERT_TRUE(store.completeJob(created.job_id, created.scan_id, "{}", true, true));
+  }
+  const auto checks = [&] { return store.checksPage({}, 0, 10); };
+  ASSERT_TRUE(checks().empty()) << "both analysed, the crash came before the check";
+  for (int start = 0; start < 2; ++start) {
+    WorkerPool pool(store, options);
+    pool.start();
+    for (int i = 0; i < 500 && checks().empty(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    pool.stop();
+    const auto made = checks();
+    ASSERT_EQ(made.size(), 1U) << "start " << start;
+    EXPECT_TRUE(made[0].automatic);
+  }
+}
+
 }  // namespace
 }  // namespace towerscan::server
