@@ -2,6 +2,7 @@
 // real HTTP against `towerscan serve`: each list keeps its order across pages, a row added
 // before the cursor neither shifts nor repeats the next page, and a foreign cursor is a 400.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -34,8 +35,9 @@ std::vector<json> allPages(httplib::Client& client, const std::string& first,
   return values;
 }
 
-TEST(TowerListing, TowersPageByNameAndACursorIsNotShiftedByANewTower) {
-  TempDir dir;
+struct TowerListing : BackendTest {};
+
+TEST_P(TowerListing, TowersPageByNameAndACursorIsNotShiftedByANewTower) {
   ServerProcess server(dir / "var", kToken, {"--workers", "1"});
   auto client = server.client();
   for (const std::string name : {"C", "A", "B"}) {
@@ -65,8 +67,7 @@ TEST(TowerListing, TowersPageByNameAndACursorIsNotShiftedByANewTower) {
   EXPECT_EQ(client.Get("/api/v1/towers?page=2")->status, 400);
 }
 
-TEST(TowerListing, SegmentsPageByOrderAndChecksByAge) {
-  TempDir dir;
+TEST_P(TowerListing, SegmentsPageByOrderAndChecksByAge) {
   ServerProcess server(dir / "var", kToken, {"--workers", "1", "--threads-per-job", "1"});
   auto client = server.client();
   const SynthPair& pair = synthPair();
@@ -100,6 +101,8 @@ TEST(TowerListing, SegmentsPageByOrderAndChecksByAge) {
   EXPECT_EQ(std::vector<json>(listed.begin(), listed.begin() + 3), made);
   EXPECT_EQ(client.Get("/api/v1/towers/T/assembly-checks?cursor=-1")->status, 400);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, TowerListing, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -3,6 +3,7 @@
 // restart and a kill -9, expiry and termination. tus-js-client's run is tests/tus.
 
 #include "storage/Sha256.h"
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -97,8 +98,9 @@ std::size_t listed(httplib::Client& client, const std::string& what) {
   return body(client.Get("/api/v1/" + what))[what].size();
 }
 
-TEST(TusTest, OptionsAndVersionRules) {
-  TempDir dir;
+struct TusTest : BackendTest {};
+
+TEST_P(TusTest, OptionsAndVersionRules) {
   ServerProcess server(dir / "data", kToken, {"--max-upload-bytes", "5000000"});
   auto client = server.client();
   auto options = client.Options(kUploads);
@@ -130,8 +132,7 @@ TEST(TusTest, OptionsAndVersionRules) {
   EXPECT_EQ(head->status, 401);
 }
 
-TEST(TusTest, CreationRefusesBadMetadataBeforeAnyByte) {
-  TempDir dir;
+TEST_P(TusTest, CreationRefusesBadMetadataBeforeAnyByte) {
   ServerProcess server(dir / "data", kToken,
                        {"--max-upload-bytes", "5000000", "--max-resumable-bytes", "6000000"});
   auto client = server.client();
@@ -169,8 +170,7 @@ TEST(TusTest, CreationRefusesBadMetadataBeforeAnyByte) {
   EXPECT_EQ(body(over)["type"], "urn:towerscan:problem:uploads-limit");
 }
 
-TEST(TusTest, PatchRefusalsAndChecksums) {
-  TempDir dir;
+TEST_P(TusTest, PatchRefusalsAndChecksums) {
   ServerProcess server(dir / "data", kToken);
   auto client = server.client();
   const std::string path = created(client, 100, metadata("T", "S"));
@@ -228,8 +228,7 @@ TEST(TusTest, PatchRefusalsAndChecksums) {
   EXPECT_EQ(listed(client, "scans"), 0u);
 }
 
-TEST(TusTest, AFinishedUploadIsOneScanWithItsSha256) {
-  TempDir dir;
+TEST_P(TusTest, AFinishedUploadIsOneScanWithItsSha256) {
   ServerProcess server(dir / "data", kToken);
   auto client = server.client();
   const std::string& file = synthPair().upper_bytes;
@@ -297,8 +296,7 @@ TEST(TusTest, AFinishedUploadIsOneScanWithItsSha256) {
   EXPECT_EQ(listed(client, "scans"), 1u) << "terminating a finished upload keeps its scan";
 }
 
-TEST(TusTest, BytesBeforeADroppedConnectionAreKept) {
-  TempDir dir;
+TEST_P(TusTest, BytesBeforeADroppedConnectionAreKept) {
   ServerProcess server(dir / "data", kToken);
   auto client = server.client();
   const std::string& file = synthPair().upper_bytes;
@@ -346,8 +344,7 @@ TEST(TusTest, BytesBeforeADroppedConnectionAreKept) {
   EXPECT_EQ(listed(client, "scans"), 1u);
 }
 
-TEST(TusTest, PartialUploadsSurviveARestartAndAKill) {
-  TempDir dir;
+TEST_P(TusTest, PartialUploadsSurviveARestartAndAKill) {
   const std::string& file = synthPair().upper_bytes;
   std::string path;
   const std::size_t half = file.size() / 2;
@@ -381,8 +378,7 @@ TEST(TusTest, PartialUploadsSurviveARestartAndAKill) {
   EXPECT_EQ(listed(client, "scans"), 1u);
 }
 
-TEST(TusTest, PartialUploadsExpireAndAreTerminated) {
-  TempDir dir;
+TEST_P(TusTest, PartialUploadsExpireAndAreTerminated) {
   ServerProcess server(dir / "data", kToken, {"--upload-expiry-s", "1"});
   auto client = server.client();
   const std::string expiring = created(client, 1000, metadata("T", "S"));
@@ -409,6 +405,8 @@ TEST(TusTest, PartialUploadsExpireAndAreTerminated) {
   EXPECT_EQ(late->status, 404);
   EXPECT_EQ(countIn(dir / "data" / "resumable"), 0u);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, TusTest, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing

@@ -4,6 +4,7 @@
 // the order they happened, a restart between attempts still delivers, and a callback URL off
 // the allow-list is refused.
 
+#include "tests/e2e/BackendTest.h"
 #include "tests/e2e/ServerProcess.h"
 #include "tests/support/TestSupport.h"
 
@@ -118,8 +119,9 @@ std::filesystem::path webhookConfig(const TempDir& dir, const std::string& backo
   return path;
 }
 
-TEST(Webhooks, EventsAreSignedRetriedUnderOneIdAndDeliveredInOrder) {
-  TempDir dir;
+struct Webhooks : BackendTest {};
+
+TEST_P(Webhooks, EventsAreSignedRetriedUnderOneIdAndDeliveredInOrder) {
   Receiver receiver(2);
   ServerProcess server(dir / "var", kToken,
                        {"--workers", "1", "--config", webhookConfig(dir, "0.3").string()});
@@ -209,8 +211,7 @@ TEST(Webhooks, EventsAreSignedRetriedUnderOneIdAndDeliveredInOrder) {
   EXPECT_EQ(client.Get("/api/v1/webhook-deliveries?state=lost")->status, 400);
 }
 
-TEST(Webhooks, ARestartBetweenAttemptsStillDelivers) {
-  TempDir dir;
+TEST_P(Webhooks, ARestartBetweenAttemptsStillDelivers) {
   Receiver receiver(2);
   const auto config = webhookConfig(dir, "3");
   std::string delivery;
@@ -250,6 +251,8 @@ TEST(Webhooks, ARestartBetweenAttemptsStillDelivers) {
   EXPECT_EQ(rows["webhook_deliveries"][0]["state"], "delivered");
   EXPECT_EQ(rows["webhook_deliveries"][0]["attempts"], 3);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, Webhooks, bothBackends(), backendName);
 
 }  // namespace
 }  // namespace towerscan::testing
