@@ -198,12 +198,11 @@ int serve(const ServeFlags& flags) {
 
     api::Metrics metrics;
     WorkerOptions worker_options =
-        workerOptions(config, std::filesystem::absolute(data.root()).string());
+        workerOptions(config, std::filesystem::absolute(data.root()).string(), files);
     worker_options.log = [&log](const std::string& line) { log.info(line); };
     worker_options.stage_finished = [&metrics](std::string_view stage, double ms) {
       metrics.observeStage(stage, ms / 1000.0);
     };
-    worker_options.files = files;
     WorkerPool workers(store, worker_options);
     WebhookDelivery webhooks(
         store, webhookOptions(config, [&log](const std::string& line) { log.warn(line); }));
@@ -332,17 +331,7 @@ void registerServeCommand(CLI::App& app, int& exit_code) {
   add("--http-spare-threads", "http_spare_threads",
       "threads started when every HTTP thread is busy, ended when idle (default 256)");
   add("--timeout-s", "timeout_s", "socket read/write timeout, seconds (default 30)");
-  add("--log-format", "log_format", "text or json (default text)");
-  add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
-      "kill and fail a job whose analysis process is silent this long (default 60)");
-  settings->addLeaseFlags();
-  add("--check-tolerance-mm", "check_tolerance_mm",
-      "tolerance of the automatic checks of a tower without its own (PUT "
-      "/api/v1/towers/{tower}), mm (default 10)");
-  add("--analysis-params", "analysis_params",
-      "analysis parameters of every job and check, NAME=VALUE separated by spaces or ';' (the "
-      "names of `towerscan analyze --param`; echoed in each report's method)");
-  add("--seed", "seed", "seed of the analyses' random stages (default 1)");
+  settings->addJobFlags();
   add("--erection-verticality-ratio", "erection_verticality_ratio",
       "verticality H/n of a tower's erection without its own: n (default 4000)");
   add("--erection-verticality-mm", "erection_verticality_mm",

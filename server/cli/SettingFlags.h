@@ -24,8 +24,19 @@ class SettingFlags {
     command_->add_option(flag, values_[key], help);
   }
 
-  /// The job lease flags, the same on `serve` and `worker`.
-  void addLeaseFlags() {
+  /// The flags of how jobs run and are checked, the same on `serve` and `worker`, so that
+  /// every node of a deployment can be given the same values.
+  void addJobFlags() {
+    add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
+        "kill and fail a job whose analysis process is silent this long (default 60)");
+    add("--check-tolerance-mm", "check_tolerance_mm",
+        "tolerance of the automatic checks of a tower without its own (PUT "
+        "/api/v1/towers/{tower}), mm (default 10)");
+    add("--analysis-params", "analysis_params",
+        "analysis parameters of every job and check, NAME=VALUE separated by spaces or ';' (the "
+        "names of `towerscan analyze --param`; echoed in each report's method)");
+    add("--seed", "seed", "seed of the analyses' random stages (default 1)");
+    add("--log-format", "log_format", "text or json (default text)");
     add("--job-lease-s", "job_lease_s",
         "lease of a running job, renewed every third of it; a job whose worker died is taken "
         "over after it lapses (default 30)");

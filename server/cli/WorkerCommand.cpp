@@ -10,6 +10,7 @@
 #include "server/workers/WorkerPool.h"
 #include "storage/DataLock.h"
 #include "storage/ScanFiles.h"
+#include "storage/SharedDirStore.h"
 #include "storage/Store.h"
 
 #include <spdlog/sinks/stdout_sinks.h>
@@ -79,7 +80,9 @@ int work(const WorkerFlags& flags) {
     const storage::DataDir data(config.data_dir);
     const std::unique_ptr<storage::Store> store =
         storage::openStore(config.database_url, data.databasePath());
-    WorkerOptions options = workerOptions(config, std::filesystem::absolute(data.root()).string());
+    WorkerOptions options =
+        workerOptions(config, std::filesystem::absolute(data.root()).string(),
+                      std::make_shared<const storage::SharedDirStore>(config.data_dir));
     options.log = [&](const std::string& line) { log(spdlog::level::info, line); };
     WorkerPool pool(*store, options);
     pool.start();
@@ -116,16 +119,7 @@ void registerWorkerCommand(CLI::App& app, int& exit_code) {
   settings->add("--workers", "workers", "jobs run at once (default one per two cores)");
   settings->add("--threads-per-job", "threads_per_job",
                 "engine threads per job (default cores / workers)");
-  settings->addLeaseFlags();
-  settings->add("--job-heartbeat-timeout-s", "job_heartbeat_timeout_s",
-                "kill and fail a job whose analysis process is silent this long (default 60)");
-  settings->add("--check-tolerance-mm", "check_tolerance_mm",
-                "tolerance of the automatic checks of a tower without its own, mm (default 10)");
-  settings->add(
-      "--analysis-params", "analysis_params",
-      "analysis parameters of every job and check, NAME=VALUE (as serve's; keep them equal)");
-  settings->add("--seed", "seed", "seed of the analyses' random stages (default 1)");
-  settings->add("--log-format", "log_format", "text or json (default text)");
+  settings->addJobFlags();
   command->add_option("--config", flags->config_file, "config file: key = value lines or JSON");
   command->callback([flags, settings, &exit_code] {
     flags->values = settings->given();

@@ -6,7 +6,6 @@
 #include "service/Webhooks.h"
 
 #include "storage/JobListener.h"
-#include "storage/SharedDirStore.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -54,7 +53,8 @@ std::string makeNodeId() {
 
 }  // namespace
 
-WorkerOptions workerOptions(const ServeConfig& config, const std::string& data_dir) {
+WorkerOptions workerOptions(const ServeConfig& config, const std::string& data_dir,
+                            std::shared_ptr<const storage::FileStore> files) {
   WorkerOptions options;
   options.workers = config.workers;
   options.execution.threads = config.threads_per_job;
@@ -72,7 +72,7 @@ WorkerOptions workerOptions(const ServeConfig& config, const std::string& data_d
   options.lease_s = config.job_lease_s;
   options.max_attempts = config.job_attempts;
   options.database_url = config.database_url;
-  options.files = std::make_shared<const storage::SharedDirStore>(config.data_dir);
+  options.files = std::move(files);
   options.erection.tolerances.verticality_ratio = config.erection_verticality_ratio;
   options.erection.tolerances.verticality_mm = config.erection_verticality_mm;
   options.erection.tolerances.corner_step_mm = config.erection_corner_step_mm;

@@ -104,9 +104,10 @@ class WorkerPool {
 };
 
 /// The pool's options from the settings of `serve` or `worker`: each job in a child process
-/// of this binary, with the data dir `data_dir` (absolute). The log and stage sinks are the
-/// caller's.
-[[nodiscard]] WorkerOptions workerOptions(const ServeConfig& config, const std::string& data_dir);
+/// of this binary, with the data dir `data_dir` (absolute) and the node's `files`. The log and
+/// stage sinks are the caller's.
+[[nodiscard]] WorkerOptions workerOptions(const ServeConfig& config, const std::string& data_dir,
+                                          std::shared_ptr<const storage::FileStore> files);
 
 /// The arguments of the child process that runs jobs with `options`: `executable run-job
 /// --data-dir … --threads … --progress-interval-ms … --parent-pid …`.
