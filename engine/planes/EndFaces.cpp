@@ -22,6 +22,7 @@
 #include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/planes/EndFacesPoints.h"
+#include "engine/planes/FaceSurface.h"
 #include "engine/planes/SegmentAxis.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
@@ -41,6 +42,9 @@ namespace towerscan::engine {
 namespace {
 
 using faces_detail::dropIsolated;
+using faces_detail::extentCentre;
+using faces_detail::FaceSurface;
+using faces_detail::fitFaceSurface;
 using faces_detail::PointMask;
 
 constexpr const char* kStage = "faces";
@@ -356,82 +360,6 @@ Plane weightedPlane(const Cloud& cloud, const std::vector<std::uint32_t>& idx,
   plane.point_mm = cloud.origin_mm + c;
   plane.inliers = use.size();
   return plane;
-}
-
-// A face as h = q(u, v) along a plane's normal, q quadratic in the plane coordinates (m) from
-// the centre of the points' extent: the plane's tilt plus the face's warp (twist, bowl).
-struct FaceSurface {
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // local frame
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ(), eu, ev;
-  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
-
-  [[nodiscard]] Eigen::Matrix<double, 6, 1> terms(const Eigen::Vector3d& d) const {
-    const double u = 1e-3 * d.dot(eu), v = 1e-3 * d.dot(ev);
-    return (Eigen::Matrix<double, 6, 1>() << 1.0, u, v, u * u, u * v, v * v).finished();
-  }
-  // The tangent plane's normal at the centre.
-  [[nodiscard]] Eigen::Vector3d tangentNormal() const {
-    return (normal - 1e-3 * (q(1) * eu + q(2) * ev)).normalized();
-  }
-};
-
-// The station density varies several-fold across a face, so a plane alone fitted to a warped
-// face tilts towards its densely sampled side (up to 20 µrad on the synthetic tower's 0.5 mm
-// twists). With the warp's even terms fitted beside it, the slopes at the centre of a centrally
-// symmetric face are the plane an evenly sampled face gives.
-FaceSurface fitFaceSurface(const std::vector<LocalPoint>& pts, const std::vector<double>& weight,
-                           const std::vector<std::size_t>& use, const Eigen::Vector3d& normal,
-                           const Eigen::Vector3d& centre) {
-  FaceSurface s;
-  s.centre = centre;
-  s.normal = normal;
-  s.eu = normal.unitOrthogonal();
-  s.ev = normal.cross(s.eu);
-  // The lower triangle only, the outer products being symmetric.
-  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-  for (const auto k : use) {
-    const Eigen::Vector3d d = pts[k].cast<double>() - centre;
-    const Eigen::Matrix<double, 6, 1> t = s.terms(d), wt = weight[k] * t;
-    for (int i = 0; i < 6; ++i)
-      for (int j = 0; j <= i; ++j) a(i, j) += wt(i) * t(j);
-    b += d.dot(normal) * wt;
-  }
-  // The warp terms only where they leave the slopes nearly as certain as a plane's (a face
-  // seen all round); on a strip or a corner they would extrapolate the slopes.
-  const Eigen::Matrix<double, 6, 6> full = a.selfadjointView<Eigen::Lower>();
-  const Eigen::Matrix3d plane = full.topLeftCorner<3, 3>();
-  const Eigen::Matrix3d plane_cov = plane.inverse();
-  const Eigen::Matrix<double, 6, 6> cov = full.inverse();
-  constexpr double kMaxInflation = 4.0;
-  const bool warp = cov.allFinite() && cov(1, 1) <= kMaxInflation * plane_cov(1, 1) &&
-                    cov(2, 2) <= kMaxInflation * plane_cov(2, 2);
-  if (warp) {
-    s.q = full.ldlt().solve(b);
-  } else {
-    s.q.head<3>() = plane.ldlt().solve(b.head<3>());
-  }
-  return s;
-}
-
-// The centre of the points' extent (0.1 % to 99.9 % quantiles) on the plane across `normal`.
-Eigen::Vector3d extentCentre(const std::vector<LocalPoint>& pts,
-                             const std::vector<std::size_t>& use, const Eigen::Vector3d& normal) {
-  const Eigen::Vector3d eu = normal.unitOrthogonal(), ev = normal.cross(eu);
-  std::vector<float> us, vs;
-  us.reserve(use.size());
-  vs.reserve(use.size());
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto k : use) {
-    const Eigen::Vector3d p = pts[k].cast<double>();
-    us.push_back(static_cast<float>(p.dot(eu)));
-    vs.push_back(static_cast<float>(p.dot(ev)));
-    mean += p;
-  }
-  mean /= static_cast<double>(use.size());
-  const double uc = 0.5 * (quantile(us, 0.001) + quantile(us, 0.999));
-  const double vc = 0.5 * (quantile(vs, 0.001) + quantile(vs, 0.999));
-  return mean + (uc - mean.dot(eu)) * eu + (vc - mean.dot(ev)) * ev;
 }
 
 // Radius filter, density weights, a RANSAC plane constrained to be near-perpendicular to
