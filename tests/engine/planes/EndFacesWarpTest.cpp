@@ -1,4 +1,4 @@
-// The face plane of a warped end face sampled unevenly (engine/planes/EndFaces.cpp,
+// The face plane of a warped end face sampled unevenly (engine/planes/FaceSurface.cpp,
 // fitFaceSurface): a station near one side makes that side several times denser.
 #include "engine/planes/EndFaces.h"
 
