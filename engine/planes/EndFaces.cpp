@@ -89,6 +89,24 @@ double shareWithin(const WallCandidate& c, double lo, double hi) {
          static_cast<double>(std::max<std::size_t>(1, t.size()));
 }
 
+// Where the walls across a family end, widened by a margin: a box's outer walls meet the walls
+// across them at the section's corners, so an outer wall lies within their reach, while a plate
+// parallel to it but outside (clutter beside the segment, in plan within the section's span) lies
+// beyond the end of every wall across it. Each one's ends: its 5th and 95th percentile, so that
+// clutter in line with it (under kWithinShare's tenth of its points) does not lengthen it.
+std::pair<double, double> reachAcross(const std::vector<WallCandidate>& across,
+                                      const EndFaceParams& params) {
+  double lo = 1e300, hi = -1e300;
+  for (const auto& c : across) {
+    const auto& t = c.t_sorted;
+    if (t.empty()) continue;
+    lo = std::min(lo, static_cast<double>(t[(t.size() - 1) / 20]));
+    hi = std::max(hi, static_cast<double>(t[(t.size() - 1) * 19 / 20]));
+  }
+  const double margin = 0.1 * (hi - lo) + 10.0 * params.planes.distance_threshold_mm;
+  return {lo - margin, hi + margin};
+}
+
 std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
                                       const std::vector<std::size_t>& vertical,
                                       const Eigen::Vector3d& axis, const Cloud& sample,
@@ -152,11 +170,14 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
       if (other.empty()) continue;
       const auto [lo, hi] = span(other);
       const double margin = 0.05 * (hi - lo) + 10.0 * params.planes.distance_threshold_mm;
+      const auto [reach_lo, reach_hi] = reachAcross(other, params);
       auto& fam = family[static_cast<std::size_t>(f)];
       const std::size_t before = fam.size();
       std::vector<WallCandidate> kept;
       for (const auto& c : fam)
-        if (shareWithin(c, lo - margin, hi + margin) >= kWithinShare) kept.push_back(c);
+        if (shareWithin(c, lo - margin, hi + margin) >= kWithinShare && c.offset_mm >= reach_lo &&
+            c.offset_mm <= reach_hi)
+          kept.push_back(c);
       if (!kept.empty()) fam = std::move(kept);
       changed = changed || fam.size() != before;
     }

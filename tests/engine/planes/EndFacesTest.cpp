@@ -32,6 +32,9 @@ struct BoxOptions {
   /// the outer wall at x = −L/2, 1.3–1.7 m past the section's side (about 5 % of that wall's
   /// points).
   bool wall_clutter = false;
+  /// As its segment 21: a plate of clutter parallel to the outer wall at y = +W/2, 1.95 m
+  /// outside it, 2 m long and 1.9 m high, from 1.7 m below the lower face.
+  bool beside_plate = false;
   double outlier_share = 0.05;
   std::uint64_t seed = 1;
 };
@@ -99,6 +102,7 @@ Box makeBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& origin, const 
     }
   }
   if (o.wall_clutter) rect(0, -x0, {y0 + 1300, y0 + 1700}, {0, kH}, wall, false);
+  if (o.beside_plate) rect(1, y0 + 1950, {-1700, 200}, {-5700, -3700}, 4 * wall, false);
   if (o.ground) rect(2, -400.0, {-x0 - 3000, x0 + 3000}, {-y0 - 3000, y0 + 3000}, 150, false);
   const auto outliers =
       static_cast<std::size_t>(o.outlier_share * static_cast<double>(box.cloud.size()));
@@ -211,6 +215,25 @@ TEST(EndFaces, GroundBelowTheLowerFaceIsNotTheFace) {
 TEST(EndFaces, ClutterInLineWithAnOuterWallLeavesTheWallAndTheWholeFace) {
   const Box box =
       makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.wall_clutter = true, .seed = 5});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+}
+
+// Issue 18: that plate, outermost of its family, within the span of the walls across it and
+// with nothing behind it, was taken for the outer wall, so the corners of that side had no wall
+// points near the face. It lies beyond the ends of the walls across it; the outer wall does not.
+TEST(EndFaces, APlateBesideTheSegmentBeyondTheWallsAcrossItIsNoOuterWall) {
+  const Box box =
+      makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.beside_plate = true, .seed = 6});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+}
+
+// Both at once: clutter in line with one outer wall past the corner lengthens that wall
+// towards the plate beside the wall across it; the plate still lies beyond its reach.
+TEST(EndFaces, APlateBesideTheSegmentAndClutterInLineWithTheWallAcrossIt) {
+  const Box box = makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4),
+                          {.wall_clutter = true, .beside_plate = true, .seed = 6});
   const auto r = extractEndFaces(box.cloud, params());
   expectFaces(box, r);
 }
