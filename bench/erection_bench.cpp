@@ -199,6 +199,16 @@ int main(int argc, char** argv) {
     if (i == 0) {
       std::printf("corrections: %zu joints; tower %s before, %s after\n", c.corrections.size(),
                   r.pass ? "passes" : "fails", c.pass ? "passes" : "fails");
+      // What still fails after the fixes, and why (the corrections' own warnings say more).
+      for (const ErectionJoint& j : c.joints) {
+        if (!j.pass || *j.pass) continue;
+        std::printf("  after: joint %zu fails:%s%s%s (corner steps up to %.2f mm)\n", j.lower + 1,
+                    j.at && !j.at->vertical_pass ? " verticality" : "",
+                    j.step_pass && !*j.step_pass ? " corner steps" : "",
+                    j.contact_pass && !*j.contact_pass ? " contact" : "", j.max_corner_step_mm);
+      }
+      if (c.top && !c.top->point.vertical_pass) std::printf("  after: the top fails verticality\n");
+      for (const auto& w : c.warnings) std::printf("  %s\n", w.c_str());
     }
   }
   std::printf(
