@@ -3,72 +3,22 @@
 // (run by run.sh, ctest dashboard_browser). One segment is uploaded over the API, the
 // other through the page's upload form; the page must then show, by polling alone, the
 // automatic check's four corner errors equal to the report JSON's, to 2 decimals.
-import { spawn, execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { createRequire } from 'node:module';
-import { tmpdir } from 'node:os';
-import { join, resolve } from 'node:path';
+import { execFileSync } from 'node:child_process';
+import { readFileSync } from 'node:fs';
+import { join } from 'node:path';
 import assert from 'node:assert/strict';
+import { check, fetchWithToken, run, startServer, testSetup } from '../support/harness.mjs';
 
-const [binary, nodeModules] = process.argv.slice(2);
-if (!binary || !nodeModules) {
-  console.error('usage: node dashboard.test.mjs TOWERSCAN_BINARY NODE_MODULES_DIR');
-  process.exit(2);
-}
-const { chromium } = createRequire(join(resolve(nodeModules), 'x.js'))('playwright-core');
-
+const { binary, lib: { chromium }, work } = testSetup('dashboard', 'playwright-core');
 const TOKEN = 'dashboard-test-token';
 const TOWER = 'T1';
 // Markup in a name must arrive as text, never as elements.
 const UPPER_SEGMENT = 'S13 <img src=x id=injected>';
 const LOWER_SEGMENT = 'S14';
-const work = mkdtempSync(join(tmpdir(), 'towerscan-dashboard-'));
-const failures = [];
 let server;
-let openServer;
 let context;
 
-function check(name, fn) {
-  try {
-    fn();
-    console.log(`ok: ${name}`);
-  } catch (e) {
-    failures.push(name);
-    console.log(`FAIL: ${name}\n  ${e.message.split('\n').join('\n  ')}`);
-  }
-}
-
-// With `token` null the server has none (the default of `make serve`).
-function startServer(dataDir = join(work, 'var'), token = TOKEN) {
-  return new Promise((resolve, reject) => {
-    const args = ['serve', '--port', '0', '--data-dir', dataDir];
-    if (token) args.push('--token', token);
-    const child = spawn(binary, args, { stdio: ['ignore', 'pipe', 'pipe'] });
-    let out = '';
-    let err = '';
-    const timer = setTimeout(() => reject(new Error(`no "listening on" line in 20 s: ${err}`)), 20000);
-    child.stdout.on('data', (d) => {
-      out += d;
-      const m = /listening on (http:\/\/[^\s]+)/.exec(out);
-      if (m) {
-        clearTimeout(timer);
-        resolve({ child, base: m[1].replace(/\/$/, ''), log: () => err });
-      }
-    });
-    child.stderr.on('data', (d) => {
-      err += d;
-    });
-    child.on('exit', (code) => reject(new Error(`towerscan serve exited with ${code}: ${err}`)));
-  });
-}
-
-async function api(path, init = {}) {
-  const res = await fetch(server.base + path, {
-    ...init,
-    headers: { Authorization: `Bearer ${TOKEN}`, ...(init.headers || {}) },
-  });
-  return res;
-}
+const api = (path, init) => fetchWithToken(server.base + path, TOKEN, init);
 
 async function waitFor(what, fn, timeoutMs) {
   const deadline = Date.now() + timeoutMs;
@@ -97,7 +47,7 @@ async function main() {
   execFileSync(binary, ['synth', join(work, 'pair'), '--points', '200000', '--seed', '1'], {
     stdio: ['ignore', 'ignore', 'pipe'], // its "few points on the faces" warnings are expected
   });
-  server = await startServer();
+  server = await startServer(binary, join(work, 'var'), TOKEN);
   const query = (segment, order) =>
     new URLSearchParams({ tower: TOWER, segment, order: String(order), units: 'mm' }).toString();
   const put = await api(`/api/v1/scans?${query(UPPER_SEGMENT, 13)}`, {
@@ -470,7 +420,7 @@ async function main() {
 
   // Without a token the server refuses other sites' pages (Origin, Sec-Fetch-Site); the
   // page's own upload is same-origin and must still pass.
-  openServer = await startServer(join(work, 'open-var'), null);
+  const openServer = await startServer(binary, join(work, 'open-var'));
   await page.goto(`${openServer.base}/`);
   await page.fill('#upload input[name=tower]', 'T2');
   await page.fill('#upload input[name=segment]', 'S1');
@@ -491,17 +441,6 @@ async function main() {
   );
 }
 
-try {
-  await main();
-} catch (e) {
-  failures.push(e.message);
-  console.log(`FAIL: ${e.stack}`);
-  if (server) console.log(`server log:\n${server.log()}`);
-} finally {
+await run('dashboard', work, main, async () => {
   if (context) await context.close();
-  if (server) server.child.kill('SIGTERM');
-  if (openServer) openServer.child.kill('SIGTERM');
-  rmSync(work, { recursive: true, force: true });
-}
-console.log(failures.length ? `${failures.length} check(s) failed` : 'dashboard: all checks passed');
-process.exit(failures.length ? 1 : 0);
+});

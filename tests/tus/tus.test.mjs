@@ -7,67 +7,17 @@
 //    rest; the stored file's SHA-256 is the scan's, and there is one scan and one job.
 // 2. The server is stopped (SIGTERM) mid-body and started again on the same data folder; a
 //    new client resumes; the second scan's SHA-256 is checked likewise.
-import { spawn, execFileSync } from 'node:child_process';
+import { execFileSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
-import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
-import { createRequire } from 'node:module';
+import { readFileSync } from 'node:fs';
 import net from 'node:net';
-import { tmpdir } from 'node:os';
-import { join, resolve } from 'node:path';
+import { join } from 'node:path';
 import assert from 'node:assert/strict';
+import { check, fetchWithToken, run, startServer, stopServer, testSetup } from '../support/harness.mjs';
 
-const [binary, nodeModules] = process.argv.slice(2);
-if (!binary || !nodeModules) {
-  console.error('usage: node tus.test.mjs TOWERSCAN_BINARY NODE_MODULES_DIR');
-  process.exit(2);
-}
-const tus = createRequire(join(resolve(nodeModules), 'x.js'))('tus-js-client');
-
+const { binary, lib: tus, work } = testSetup('tus', 'tus-js-client');
 const TOKEN = 'tus-client-test-token';
-const work = mkdtempSync(join(tmpdir(), 'towerscan-tus-'));
 const dataDir = join(work, 'var');
-const failures = [];
-let server;
-
-function check(name, fn) {
-  try {
-    fn();
-    console.log(`ok: ${name}`);
-  } catch (e) {
-    failures.push(name);
-    console.log(`FAIL: ${name}\n  ${e.message.split('\n').join('\n  ')}`);
-  }
-}
-
-function startServer() {
-  return new Promise((resolvePromise, reject) => {
-    const args = ['serve', '--port', '0', '--data-dir', dataDir, '--token', TOKEN];
-    const child = spawn(binary, args, { stdio: ['ignore', 'pipe', 'pipe'] });
-    let out = '';
-    let err = '';
-    const timer = setTimeout(() => reject(new Error(`no "listening on" line in 20 s: ${err}`)), 20000);
-    child.stdout.on('data', (d) => {
-      out += d;
-      const m = /listening on http:\/\/127\.0\.0\.1:(\d+)/.exec(out);
-      if (m) {
-        clearTimeout(timer);
-        resolvePromise({ child, port: Number(m[1]), log: () => err });
-      }
-    });
-    child.stderr.on('data', (d) => {
-      err += d;
-    });
-    child.on('exit', (code) => reject(new Error(`serve exited (${code}): ${err}`)));
-  });
-}
-
-function stopServer(s) {
-  return new Promise((resolvePromise) => {
-    s.child.removeAllListeners('exit');
-    s.child.on('exit', (code) => resolvePromise(code));
-    s.child.kill('SIGTERM');
-  });
-}
 
 // Forwards to the server's current port. `cutAfter` bytes from the client end the connection
 // (once); `bytesPerSecond` slows the client's bytes down; `clientBytes` counts them.
@@ -112,13 +62,11 @@ const proxyServer = net.createServer((client) => {
 await new Promise((r) => proxyServer.listen(0, '127.0.0.1', r));
 const base = `http://127.0.0.1:${proxyServer.address().port}`;
 
-async function api(path, init = {}) {
-  const res = await fetch(`http://127.0.0.1:${proxy.upstream}${path}`, {
+const api = (path, init = {}) =>
+  fetchWithToken(`http://127.0.0.1:${proxy.upstream}${path}`, TOKEN, {
     ...init,
-    headers: { Authorization: `Bearer ${TOKEN}`, 'Tus-Resumable': '1.0.0', ...(init.headers || {}) },
+    headers: { 'Tus-Resumable': '1.0.0', ...(init.headers || {}) },
   });
-  return res;
-}
 
 // One tus-js-client upload: `done` resolves with { ok, url, lastResponse } or { ok: false, url }.
 function startUpload(bytes, options) {
@@ -166,11 +114,11 @@ async function offsetOf(url) {
   return Number(res.headers.get('upload-offset'));
 }
 
-try {
+async function main() {
   execFileSync(binary, ['synth', '--points', '200000', '--seed', '7', join(work, 'synth')], { stdio: 'ignore' });
   const upper = readFileSync(join(work, 'synth', 'upper.ply'));
   const lower = readFileSync(join(work, 'synth', 'lower.ply'));
-  server = await startServer();
+  let server = await startServer(binary, dataDir, TOKEN);
   proxy.upstream = server.port;
 
   // 1. Cut mid-body, resumed by a new client from the stored URL.
@@ -211,7 +159,7 @@ try {
   await slow.upload.abort();
   const url = slow.upload.url;
   proxy.bytesPerSecond = Infinity;
-  server = await startServer();
+  server = await startServer(binary, dataDir, TOKEN);
   proxy.upstream = server.port;
   const before = await offsetOf(url);
   check('the restarted server keeps the bytes', () =>
@@ -221,18 +169,6 @@ try {
   if (after.ok) await checkStoredScan('restart', after, lower);
   n = await counts();
   check('two scans and two jobs', () => assert.deepEqual(n, { scans: 2, jobs: 2 }));
-} catch (e) {
-  failures.push(e.message);
-  console.log(`FAIL: ${e.stack}`);
-  if (server) console.log(server.log());
-} finally {
-  proxyServer.close();
-  if (server) await stopServer(server);
-  rmSync(work, { recursive: true, force: true });
 }
-if (failures.length) {
-  console.log(`${failures.length} check(s) failed`);
-  process.exit(1);
-}
-console.log('all checks passed');
-process.exit(0);
+
+await run('tus', work, main, () => proxyServer.close());
