@@ -19,11 +19,6 @@ namespace {
 using nlohmann::json;
 const std::string kToken = "e2e-token-erection";
 
-std::string designX(const json& v) {
-  return std::to_string(v[0].get<double>()) + "," + std::to_string(v[1].get<double>()) + "," +
-         std::to_string(v[2].get<double>());
-}
-
 // The erection once no segment is waiting for its analysis (null after three minutes).
 json settledErection(httplib::Client& client, const std::string& tower) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(3);

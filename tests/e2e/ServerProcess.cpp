@@ -312,6 +312,11 @@ const SynthPair& synthPair() {
   return made;
 }
 
+std::string designX(const nlohmann::json& v) {
+  return std::to_string(v[0].get<double>()) + "," + std::to_string(v[1].get<double>()) + "," +
+         std::to_string(v[2].get<double>());
+}
+
 nlohmann::json putScan(httplib::Client& client, const std::string& query,
                        const std::string& bytes) {
   auto res = client.Put("/api/v1/scans?" + query, bytes, "application/octet-stream");

@@ -93,6 +93,9 @@ struct SynthPair {
 };
 [[nodiscard]] const SynthPair& synthPair();
 
+/// A design x direction [x, y, z] (a synth-tower truth's) as the design_x parameter, "x,y,z".
+[[nodiscard]] std::string designX(const nlohmann::json& v);
+
 /// PUT /api/v1/scans?QUERY with `bytes`; expects a 202 and returns its body.
 nlohmann::json putScan(httplib::Client& client, const std::string& query, const std::string& bytes);
 

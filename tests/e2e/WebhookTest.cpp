@@ -13,6 +13,7 @@
 #include <openssl/hmac.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <mutex>
 #include <thread>
 
@@ -61,18 +62,24 @@ class Receiver {
     std::lock_guard lock(mutex_);
     return received_;
   }
-  // Waits until `accepted` requests were answered 200; returns every request.
-  std::vector<Received> waitForAccepted(std::size_t accepted) {
+  // Waits until `done(every request so far)` holds, two minutes at most; returns every request.
+  template <typename Done>
+  std::vector<Received> waitUntil(Done done) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(2);
     while (std::chrono::steady_clock::now() < deadline) {
       const auto all = received();
-      if (static_cast<std::size_t>(std::count_if(all.begin(), all.end(), [](const Received& r) {
-            return r.status == 200;
-          })) >= accepted)
-        return all;
+      if (done(all)) return all;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     return received();
+  }
+  // Waits until `accepted` requests were answered 200; returns every request.
+  std::vector<Received> waitForAccepted(std::size_t accepted) {
+    return waitUntil([accepted](const std::vector<Received>& all) {
+      return static_cast<std::size_t>(std::count_if(all.begin(), all.end(), [](const Received& r) {
+               return r.status == 200;
+             })) >= accepted;
+    });
   }
 
  private:
@@ -110,6 +117,15 @@ void expectSigned(const Received& r) {
   EXPECT_EQ(doc.at("id"), r.header("X-Towerscan-Delivery"));
   EXPECT_EQ(doc.at("type"), r.header("X-Towerscan-Event"));
   EXPECT_EQ(r.header("Content-Type"), "application/json");
+}
+
+// The tower.verdict_changed requests among `all`, in the order received.
+std::vector<Received> verdictEvents(const std::vector<Received>& all) {
+  std::vector<Received> events;
+  std::copy_if(all.begin(), all.end(), std::back_inserter(events), [](const Received& r) {
+    return r.header("X-Towerscan-Event") == "tower.verdict_changed";
+  });
+  return events;
 }
 
 std::filesystem::path webhookConfig(const TempDir& dir, const std::string& backoff_s) {
@@ -250,6 +266,77 @@ TEST_P(Webhooks, ARestartBetweenAttemptsStillDelivers) {
   ASSERT_EQ(rows["webhook_deliveries"].size(), 1u);
   EXPECT_EQ(rows["webhook_deliveries"][0]["state"], "delivered");
   EXPECT_EQ(rows["webhook_deliveries"][0]["attempts"], 3);
+}
+
+// A tolerance change that flips the tower's erection verdict is delivered as an event; one that
+// leaves the verdict as it was is none.
+TEST_P(Webhooks, ATolerancesChangeThatFlipsTheVerdictIsDelivered) {
+  const auto out = dir / "tower";
+  const std::string synth = towerscanBinary().string() + " synth-tower " + out.string() +
+                            " --segments 2 --points 400000 --seed 2 --threads 1 2>/dev/null "
+                            ">/dev/null";
+  ASSERT_EQ(std::system(synth.c_str()), 0);
+  const json truth = json::parse(readFile(out / "truth.json"));
+  Receiver receiver(0);
+  ServerProcess server(dir / "var", kToken,
+                       {"--workers", "1", "--config", webhookConfig(dir, "0.3").string()});
+  auto client = server.client();
+  auto put = client.Put("/api/v1/towers/T1", json{{"callback_url", receiver.url()}}.dump(),
+                        "application/json");
+  ASSERT_TRUE(put && put->status == 200) << (put ? put->body : "no answer");
+  for (std::size_t k = 0; k < 2; ++k) {
+    const json scan =
+        putScan(client,
+                "tower=T1&segment=S" + std::to_string(k + 1) + "&order=" + std::to_string(k + 1) +
+                    "&units=mm&design_x=" + designX(truth["design_x"][k]),
+                readFile(out / truth["segments"][k].get<std::string>()));
+    ASSERT_EQ(waitForJob(client, scan["job_id"].get<int>())["state"], "succeeded");
+  }
+  // Under the default tolerances this tower passes (its corner steps are below 1 mm).
+  const auto passes = [](const std::vector<Received>& all) {
+    const std::vector<Received> events = verdictEvents(all);
+    return !events.empty() && json::parse(events.back().body)["data"]["verdict"] == "pass";
+  };
+  const std::vector<Received> analysed = receiver.waitUntil(passes);
+  ASSERT_TRUE(passes(analysed));
+  ASSERT_TRUE(body(client.Get("/api/v1/towers/T1/erection"))["pass"].get<bool>());
+
+  // Each PUT's verdict event is written with the verdict, before the answer.
+  const auto verdictsInOutbox = [&] {
+    const json outbox = body(client.Get("/api/v1/webhook-deliveries?limit=100"));
+    const json& rows = outbox["webhook_deliveries"];
+    return std::count_if(rows.begin(), rows.end(),
+                         [](const json& row) { return row["type"] == "tower.verdict_changed"; });
+  };
+  struct Change {
+    const char* tolerances;
+    const char* previous;  // nullptr: the verdict stays, no event
+    const char* verdict;
+  };
+  std::ptrdiff_t expected = std::ssize(verdictEvents(analysed));
+  for (const Change& change : {Change{R"({"corner_step_mm": 0.1})", "pass", "fail"},
+                               Change{R"({"corner_step_mm": 0.2})", nullptr, "fail"},
+                               Change{R"({"corner_step_mm": null})", "fail", "pass"}}) {
+    SCOPED_TRACE(change.tolerances);
+    put = client.Put("/api/v1/towers/T1", change.tolerances, "application/json");
+    ASSERT_TRUE(put && put->status == 200) << (put ? put->body : "no answer");
+    EXPECT_EQ(body(client.Get("/api/v1/towers/T1/erection"))["pass"],
+              std::string(change.verdict) == "pass");
+    if (change.previous) ++expected;
+    EXPECT_EQ(verdictsInOutbox(), expected);
+    if (!change.previous) continue;
+    const std::vector<Received> all = receiver.waitUntil([&](const std::vector<Received>& got) {
+      return std::ssize(verdictEvents(got)) >= expected;
+    });
+    const std::vector<Received> events = verdictEvents(all);
+    ASSERT_EQ(std::ssize(events), expected);
+    expectSigned(events.back());
+    const json event = json::parse(events.back().body);
+    EXPECT_EQ(event["data"]["tower"], "T1");
+    EXPECT_EQ(event["data"]["previous"], change.previous);
+    EXPECT_EQ(event["data"]["verdict"], change.verdict);
+    EXPECT_EQ(event["data"]["segments"], 2);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, Webhooks, bothBackends(), backendName);
