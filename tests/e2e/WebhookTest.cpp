@@ -13,7 +13,6 @@
 #include <openssl/hmac.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <mutex>
 #include <thread>
 
@@ -272,10 +271,10 @@ TEST_P(Webhooks, ARestartBetweenAttemptsStillDelivers) {
 // leaves the verdict as it was is none.
 TEST_P(Webhooks, ATolerancesChangeThatFlipsTheVerdictIsDelivered) {
   const auto out = dir / "tower";
-  const std::string synth = towerscanBinary().string() + " synth-tower " + out.string() +
-                            " --segments 2 --points 400000 --seed 2 --threads 1 2>/dev/null "
-                            ">/dev/null";
-  ASSERT_EQ(std::system(synth.c_str()), 0);
+  ASSERT_EQ(runTowerscan("synth-tower " + out.string() +
+                         " --segments 2 --points 400000 --seed 2 --threads 1")
+                .exit_code,
+            0);
   const json truth = json::parse(readFile(out / "truth.json"));
   Receiver receiver(0);
   ServerProcess server(dir / "var", kToken,
