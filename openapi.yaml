@@ -1330,7 +1330,7 @@ components:
     IdempotencyKey:
       name: Idempotency-Key
       in: header
-      description: A retried upload with the same key, file and parameters returns the first answer instead of a second scan; the same key with another file (SHA-256) or other parameters is refused with 422.
+      description: A retried upload with the same key, file and parameters returns the first answer instead of a second scan; the same key with another file (SHA-256) or other parameters is refused with 422 (problem type `urn:towerscan:problem:idempotency-key-reused`, its detail naming what differs). tower, segment, units, register, design_x and callback_url must be as the first time (given alike or left out alike); order and format when given.
       schema: {type: string, maxLength: 200}
 
   headers:

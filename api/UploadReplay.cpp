@@ -17,6 +17,8 @@ std::string keyReuseProblem(const storage::NewScan& retry,
   check(retry.units == first.units, "units");
   check(!retry.order || retry.order == first.order, "order");
   check(retry.register_method == first.register_method, "register");
+  check(retry.design_x == first.design_x, "design_x");
+  check(retry.callback_url == first.callback_url, "callback_url");
   check(!declared || engine::formatName(*declared) == first.format, "format");
   return differs;
 }

@@ -14,8 +14,9 @@
 
 namespace towerscan::api {
 
-/// Empty when `retry` names the first upload's tower, segment, units, register and (when
-/// it gives them) order and format; else the differing parameters ("segment, units").
+/// Empty when `retry` names the first upload's tower, segment, units, register, design_x
+/// and callback_url (each given alike or left out alike) and, when it gives them, order and
+/// format; else the differing parameters ("segment, callback_url").
 [[nodiscard]] std::string keyReuseProblem(const storage::NewScan& retry,
                                           std::optional<engine::ScanFormat> declared,
                                           const storage::ScanRow& first);

@@ -20,8 +20,8 @@ constexpr std::array<std::string_view, 3> kCheckStateNames = {"pending", "succee
 const std::string kScanColumns =
     "s.id, s.segment_id, t.name, g.name, g.\"order\", s.units, s.format, s.file_path, "
     "s.original_name, s.size_bytes, s.sha256, s.created_at, s.register_method, "
-    "s.design_x FROM scans s JOIN segments g ON g.id = s.segment_id JOIN towers t ON t.id = "
-    "g.tower_id ";
+    "s.design_x, s.callback_url FROM scans s JOIN segments g ON g.id = s.segment_id "
+    "JOIN towers t ON t.id = g.tower_id ";
 
 ScanRow toScanRow(const Statement& s) {
   ScanRow r;
@@ -39,6 +39,7 @@ ScanRow toScanRow(const Statement& s) {
   r.register_method = s.text(12);
   r.created_at = s.text(11);
   r.design_x = s.optionalText(13);
+  r.callback_url = s.optionalText(14);
   return r;
 }
 

@@ -75,6 +75,8 @@ struct ScanRow {
   std::string register_method = "none";
   /// The orientation hint: the segment's design x direction in the scan frame, "x,y,z".
   std::optional<std::string> design_x = std::nullopt;
+  /// Where this scan's job events are POSTed (NewScan::callback_url).
+  std::optional<std::string> callback_url = std::nullopt;
 };
 
 struct JobRow {
@@ -399,7 +401,6 @@ class Store {
   /// Sets the tower's callback URL (none: no callbacks), creating the tower if need be.
   void setTowerCallback(const std::string& tower, const std::optional<std::string>& url);
   [[nodiscard]] std::optional<std::string> towerCallback(const std::string& tower);
-  [[nodiscard]] std::optional<std::string> scanCallback(Id scan_id);
   /// Stores the tower's erection verdict ("pass" or "fail"); when it differs from the stored
   /// one and the tower has a callback URL, queues a tower.verdict_changed event with
   /// `data(previous)`, in the same transaction. Returns whether the verdict changed.

@@ -136,14 +136,6 @@ std::optional<std::string> Store::towerCallback(const std::string& tower) {
   });
 }
 
-std::optional<std::string> Store::scanCallback(Id scan_id) {
-  return with([&](Connection& db) -> std::optional<std::string> {
-    Statement s(db, "SELECT callback_url FROM scans WHERE id = ?");
-    s.bind(1, scan_id);
-    return s.step() ? s.optionalText(0) : std::nullopt;
-  });
-}
-
 bool Store::setTowerVerdict(const std::string& tower, const std::string& verdict,
                             const VerdictData& data) {
   return with([&](Connection& db) {

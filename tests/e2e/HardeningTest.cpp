@@ -80,6 +80,59 @@ TEST_P(HardeningTest, AReusedIdempotencyKeyWithAnotherBodyOrParametersIsRefused)
   EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 1);
 }
 
+// The callback URL and design_x belong to the request a key names: another one, or none where
+// the first had one, is refused with the problem named, by PUT and by a tus creation alike.
+TEST_P(HardeningTest, AReusedIdempotencyKeyWithAnotherCallbackUrlIsRefused) {
+  const auto config = dir / "webhooks.conf";
+  writeFile(config, "webhook_allow = 127.0.0.1\nwebhook_secret = hardening-secret-0123456789\n");
+  ServerProcess server(data, kToken, {"--workers", "1", "--config", config.string()});
+  auto client = server.client();
+  const httplib::Headers key = {{"Idempotency-Key", "hook-7"}};
+  const auto upload = [&](const std::string& more) {
+    return client.Put(scansUrl("tower=T&segment=S&units=mm" + more), key, flatScan(0),
+                      "text/plain");
+  };
+  const auto callback = [](const std::string& url) {
+    return "&callback_url=" + httplib::detail::encode_query_param(url);
+  };
+  const std::string hook = callback("http://127.0.0.1:9/a");
+  auto first = upload(hook);
+  ASSERT_TRUE(first);
+  ASSERT_EQ(first->status, 202) << first->body;
+
+  const auto expectRefused = [](const httplib::Result& res, const std::string& differs) {
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 422) << res->body;
+    EXPECT_EQ(res->get_header_value("Content-Type"), "application/problem+json");
+    const json problem = json::parse(res->body);
+    EXPECT_EQ(problem.value("type", ""), "urn:towerscan:problem:idempotency-key-reused");
+    EXPECT_EQ(problem.value("detail", ""),
+              "Idempotency-Key \"hook-7\" was first used for an upload with another " + differs +
+                  "; a new upload needs a new key");
+  };
+  for (const auto& [more, differs] : {std::pair{callback("http://127.0.0.1:9/b"), "callback_url"},
+                                      std::pair{std::string(), "callback_url"},
+                                      std::pair{hook + "&design_x=1,0,0", "design_x"}}) {
+    SCOPED_TRACE(more);
+    expectRefused(upload(more), differs);
+  }
+  // A tus creation takes no callback_url: under this key it is another request too.
+  expectRefused(client.Post("/api/v1/uploads",
+                            {{"Idempotency-Key", "hook-7"},
+                             {"Tus-Resumable", "1.0.0"},
+                             {"Upload-Length", std::to_string(flatScan(0).size())},
+                             {"Upload-Metadata", "tower VA==,segment Uw==,units bW0="}},
+                            "", ""),
+                "callback_url");
+
+  auto same = upload(hook);
+  ASSERT_TRUE(same);
+  EXPECT_EQ(same->status, 202) << same->body;
+  EXPECT_EQ(same->get_header_value("Idempotent-Replay"), "true");
+  EXPECT_EQ(same->body, first->body);
+  EXPECT_EQ(body(client.Get("/api/v1/jobs"))["total"], 1);
+}
+
 TEST_P(HardeningTest, ConcurrentUploadsUnderOneKeyStoreOneScanAndAllGetItsAnswer) {
   ServerProcess server(data, kToken, {"--workers", "1", "--max-concurrent-uploads", "16"});
   const httplib::Headers key = {{"Idempotency-Key", "race-1"}};

@@ -57,8 +57,8 @@ TEST_P(StoreWebhooks, JobAndCheckEventsAreQueuedWithTheirChangeWhereAURLIsSet) {
   const ScanCreation lower = addScan("T", "S1", 1, "http://hooks.test/scan");
   const ScanCreation upper = addScan("T", "S2", 2);
   const ScanCreation elsewhere = addScan("U", "S1", 1);  // no URL anywhere: no event
-  EXPECT_EQ(store.scanCallback(lower.scan_id), "http://hooks.test/scan");
-  EXPECT_EQ(store.scanCallback(upper.scan_id), std::nullopt);
+  EXPECT_EQ(store.scan(lower.scan_id)->callback_url, "http://hooks.test/scan");
+  EXPECT_EQ(store.scan(upper.scan_id)->callback_url, std::nullopt);
   store.completeJob(lower.job_id, lower.scan_id, "{}", true, true);
   store.failJob(upper.job_id, "no end face");
   store.failJob(elsewhere.job_id, "no end face");
