@@ -19,12 +19,14 @@ FaceSurface fitFaceSurface(const std::vector<LocalPoint>& pts, const std::vector
   // The lower triangle only, the outer products being symmetric.
   Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  double zz = 0.0;
   for (const auto k : use) {
     const Eigen::Vector3d d = pts[k].cast<double>() - centre;
     const Eigen::Matrix<double, 6, 1> t = s.terms(d), wt = weight[k] * t;
     for (int i = 0; i < 6; ++i)
       for (int j = 0; j <= i; ++j) a(i, j) += wt(i) * t(j);
     b += d.dot(normal) * wt;
+    zz += weight[k] * d.dot(normal) * d.dot(normal);
   }
   // The warp terms only where they leave the slopes nearly as certain as a plane's (a face
   // seen all round); on a strip or a corner they would extrapolate the slopes.
@@ -33,13 +35,19 @@ FaceSurface fitFaceSurface(const std::vector<LocalPoint>& pts, const std::vector
   const Eigen::Matrix3d plane_cov = plane.inverse();
   const Eigen::Matrix<double, 6, 6> cov = full.inverse();
   constexpr double kMaxInflation = 4.0;
-  const bool warp = cov.allFinite() && cov(1, 1) <= kMaxInflation * plane_cov(1, 1) &&
-                    cov(2, 2) <= kMaxInflation * plane_cov(2, 2);
-  if (warp) {
-    s.q = full.ldlt().solve(b);
-  } else {
-    s.q.head<3>() = plane.ldlt().solve(b.head<3>());
-  }
+  // F(3, n) beyond this happens by chance about once in a thousand fits.
+  constexpr double kWarpF = 5.5;
+  const bool certain = cov.allFinite() && cov(1, 1) <= kMaxInflation * plane_cov(1, 1) &&
+                       cov(2, 2) <= kMaxInflation * plane_cov(2, 2);
+  const Eigen::Vector3d flat = plane.ldlt().solve(b.head<3>());
+  s.q.head<3>() = flat;
+  if (!certain || use.size() <= 12) return s;
+  // Only a warp the points show: on a sparse face its terms would add their noise to the
+  // slopes, so the fit keeps them when they lower the residual beyond chance (an F test).
+  const Eigen::Matrix<double, 6, 1> warped = full.ldlt().solve(b);
+  const double rss_flat = zz - flat.dot(b.head<3>()), rss_warped = zz - warped.dot(b);
+  const double dof = static_cast<double>(use.size() - 6);
+  if (rss_warped > 0.0 && (rss_flat - rss_warped) / 3.0 > kWarpF * rss_warped / dof) s.q = warped;
   return s;
 }
 

@@ -33,7 +33,8 @@ struct FaceSurface {
 /// twists). With the warp's even terms fitted beside it, the slopes at the centre of a centrally
 /// symmetric face are the plane an evenly sampled face gives. Where the warp terms would make
 /// a slope's variance more than 4 times a plane's (a strip, a corner), only the plane is
-/// fitted. `use` indexes pts and weight; centre and normal in the points' local frame.
+/// fitted, and likewise where the warp does not lower the residual beyond chance. `use` indexes pts
+/// and weight; centre and normal in the points' local frame.
 [[nodiscard]] FaceSurface fitFaceSurface(const std::vector<LocalPoint>& pts,
                                          const std::vector<double>& weight,
                                          const std::vector<std::size_t>& use,
