@@ -28,6 +28,10 @@ struct CornerInput {
   /// other, 0 unknown (both sides are searched). Beyond a face lie supports or the next
   /// segment, whose sides are no part of this face's walls.
   int body_side = 0;
+  /// The face's points, plan frame, or null. Given, the line fit takes each side's boundary
+  /// line from the outer edge of their band rather than from `outer_boundary_mm`: for a face
+  /// seen through the segment's open end, whose boundary points fill the whole plate ring.
+  const std::vector<Eigen::Vector2d>* face_points_mm = nullptr;
 };
 
 struct CornerResult {

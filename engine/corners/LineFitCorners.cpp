@@ -126,6 +126,163 @@ LineFit robustFit(const std::vector<Sample>& samples, bool with_height, int iter
   return fit;
 }
 
+/// The strip's points as a flat density from its inner bound `floor` (the line
+/// (b₀ − w) + a₀·s) out to the edge b + a·s, blurred by noise σ, with 1 % spread evenly over the
+/// strip: the negative log-likelihood of x = (b − b₀, (a − a₀)·scale, log σ).
+struct RingEdgeModel {
+  const std::vector<Sample>& strip;
+  Eigen::Vector2d floor;  // (b₀ − w, a₀)
+  double w = 0.0;
+  double scale = 1.0;
+  double width = 1.0;  // the strip's full width, for the even share
+
+  [[nodiscard]] double operator()(const Eigen::Vector3d& x) const {
+    constexpr double kEven = 0.01;
+    const double sigma = std::exp(std::clamp(x[2], -2.3, 2.5));
+    const double b = floor[0] + w + x[0];
+    const double a = floor[1] + x[1] / scale;
+    double nll = 0.0;
+    for (const auto& p : strip) {
+      const double depth = b + a * p.s - (floor[0] + floor[1] * p.s);
+      if (depth <= 1.0) return std::numeric_limits<double>::infinity();
+      const double inside = b + a * p.s - p.e;
+      const double flat = 0.5 * std::erfc(-inside / (sigma * std::numbers::sqrt2));
+      nll -= std::log((1.0 - kEven) * flat / depth + kEven / width);
+    }
+    return nll;
+  }
+};
+
+/// Nelder-Mead from x0 with the given steps: the minimum of f.
+template <typename F>
+Eigen::Vector3d nelderMead(const F& f, const Eigen::Vector3d& x0, const Eigen::Vector3d& step) {
+  std::array<Eigen::Vector3d, 4> v;
+  std::array<double, 4> fv{};
+  for (std::size_t i = 0; i < 4; ++i) {
+    v[i] = x0;
+    if (i > 0) v[i][static_cast<Eigen::Index>(i - 1)] += step[static_cast<Eigen::Index>(i - 1)];
+    fv[i] = f(v[i]);
+  }
+  for (int it = 0; it < 400; ++it) {
+    std::array<std::size_t, 4> o = {0, 1, 2, 3};
+    std::sort(o.begin(), o.end(), [&](std::size_t a, std::size_t b) { return fv[a] < fv[b]; });
+    if (std::abs(fv[o[3]] - fv[o[0]]) < 1e-9 * (1.0 + std::abs(fv[o[0]]))) break;
+    const Eigen::Vector3d centre = (v[o[0]] + v[o[1]] + v[o[2]]) / 3.0;
+    const auto at = [&](double t) { return Eigen::Vector3d(centre + t * (v[o[3]] - centre)); };
+    const Eigen::Vector3d reflected = at(-1.0);
+    const double fr = f(reflected);
+    if (fr < fv[o[0]]) {
+      const Eigen::Vector3d expanded = at(-2.0);
+      const double fe = f(expanded);
+      v[o[3]] = fe < fr ? expanded : reflected;
+      fv[o[3]] = std::min(fe, fr);
+    } else if (fr < fv[o[2]]) {
+      v[o[3]] = reflected;
+      fv[o[3]] = fr;
+    } else {
+      const Eigen::Vector3d contracted = at(0.5);
+      const double fc = f(contracted);
+      if (fc < fv[o[3]]) {
+        v[o[3]] = contracted;
+        fv[o[3]] = fc;
+      } else {
+        for (std::size_t i = 1; i < 4; ++i) {
+          v[o[i]] = v[o[0]] + 0.5 * (v[o[i]] - v[o[0]]);
+          fv[o[i]] = f(v[o[i]]);
+        }
+      }
+    }
+  }
+  const auto best = static_cast<std::size_t>(std::min_element(fv.begin(), fv.end()) - fv.begin());
+  return v[best];
+}
+
+/// The edge line's maximum-likelihood refinement of `fit` (a sparse ring's mean is set by how
+/// its few points fall across the strip; their outermost ones fix the edge far better), with
+/// the covariance from the likelihood's curvature.
+void refineRingEdge(const std::vector<Sample>& strip, const LineFitParams& params, double w,
+                    LineFit& fit) {
+  const double scale = std::max(1.0, 0.5 * (fit.s_max - fit.s_min));
+  const RingEdgeModel model{strip, Eigen::Vector2d(fit.x[0] - w, fit.x[1]), w, scale,
+                            w + params.side_tolerance_mm};
+  const Eigen::Vector3d x =
+      nelderMead(model, Eigen::Vector3d::Zero(), Eigen::Vector3d(2.0, 2.0, 0.7));
+  // A sharp edge's estimate is off by about the points' spacing across the strip (w / n),
+  // a blurred one's by the blur over the points' square root; the slope by that over the
+  // strip's length.
+  const auto n = static_cast<double>(strip.size());
+  const double sigma = std::exp(std::clamp(x[2], -2.3, 2.5));
+  const double var_b = (w / n) * (w / n) + sigma * sigma / n;
+  const double length = std::max(1.0, fit.s_max - fit.s_min);
+  fit.x = Eigen::Vector2d(fit.x[0] + x[0], fit.x[1] + x[1] / scale);
+  fit.cov = Eigen::Vector2d(var_b, 12.0 * var_b / (length * length)).asDiagonal();
+  fit.rms_mm = sigma;
+}
+
+/// A side's boundary line from the face points near it, (e, s) in the side's frame: the outer
+/// edge e = b + a·s of an evenly filled plate ring. The points from (b − w) + a·s outward lie
+/// evenly across that strip (noise spreads them both ways alike), so their least-squares line
+/// is the strip's middle line; b and a follow from it and the strip's inner bound, exactly once
+/// that bound lies inside the ring: a few rounds from the first estimate, e = 0. Throws when the
+/// strip's inner half holds far fewer points than its outer: a ring thinner than w, or only its
+/// edge in view, whose mean is no strip's middle.
+LineFit ringEdgeFit(const std::vector<Sample>& band, const std::string& name,
+                    const LineFitParams& params) {
+  const double w = params.ring_depth_mm;
+  Eigen::Vector2d edge = Eigen::Vector2d::Zero();  // (b, a)
+  std::vector<Sample> strip;
+  Eigen::Matrix2d normal = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d mid = Eigen::Vector2d::Zero();
+  for (int round = 0; round < 4; ++round) {
+    strip.clear();
+    for (const auto& p : band) {
+      const double r = p.e - (edge[0] + edge[1] * p.s);
+      if (r > -w && r <= params.side_tolerance_mm) strip.push_back(p);
+    }
+    if (strip.size() < 8) return {};
+    normal.setZero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (const auto& p : strip) {
+      const Eigen::Vector2d row(1.0, p.s);
+      normal += row * row.transpose();
+      rhs += p.e * row;
+    }
+    if (std::abs(normal.determinant()) < 1e-12) return {};
+    mid = normal.ldlt().solve(rhs);
+    edge = 2.0 * mid - Eigen::Vector2d(edge[0] - w, edge[1]);
+  }
+  LineFit fit;
+  std::size_t inner = 0;
+  double sum_r2 = 0.0;
+  fit.s_min = std::numeric_limits<double>::infinity();
+  fit.s_max = -std::numeric_limits<double>::infinity();
+  for (const auto& p : strip) {
+    const double r = p.e - (mid[0] + mid[1] * p.s);
+    sum_r2 += r * r;
+    inner += p.e < edge[0] + edge[1] * p.s - 0.5 * w;
+    fit.s_min = std::min(fit.s_min, p.s);
+    fit.s_max = std::max(fit.s_max, p.s);
+  }
+  const auto n = static_cast<double>(strip.size());
+  const auto in = static_cast<double>(inner);
+  if (in < 0.6 * (n - in) - 4.0 * std::sqrt(n)) {
+    throw Error("corners", "the " + name + " side's plate ring is not seen evenly over its outer " +
+                               std::to_string(static_cast<int>(w)) + " mm (" +
+                               std::to_string(inner) + " of " + std::to_string(strip.size()) +
+                               " points in its inner half): its outer edge cannot be told");
+  }
+  // The strip's spread is w²/12 about its middle line, the rest is noise; b moves twice
+  // as much as that line.
+  const double var = sum_r2 / (n - 2.0);
+  fit.ok = true;
+  fit.x = edge;
+  fit.cov = 4.0 * var * normal.inverse();
+  fit.inliers = strip.size();
+  fit.rms_mm = std::sqrt(std::max(0.0, var - w * w / 12.0));
+  refineRingEdge(strip, params, w, fit);
+  return fit;
+}
+
 /// Median gap between neighbouring samples along a side: the boundary's point spacing.
 double alongSpacing(const std::vector<Sample>& samples) {
   if (samples.size() < 2) return 0.0;
@@ -275,6 +432,7 @@ struct Candidates {
   std::vector<Sample> boundary;  ///< h = 0
   std::vector<Sample> wall;      ///< out to the fallback band
   std::vector<Sample> near;      ///< the wall candidates within band_far_mm
+  std::vector<Sample> face;      ///< the face's points (h = 0), when given
   bool all_points = false;       ///< no wall planes given: every band point is a candidate
 };
 
@@ -354,6 +512,18 @@ SideLine fuseSide(const LineFit& edge_fit, const LineFit& wall_fit, bool far_wal
   return out;
 }
 
+/// A face's plate ring ends at its outer wall: a wall well inside the ring's edge is an inner
+/// plate surface taken for the outer one, and the side cannot be trusted.
+void checkRingWithinWall(const LineFit& ring_fit, const LineFit& wall_fit, const std::string& name,
+                         const LineFitParams& params) {
+  if (!ring_fit.ok || !wall_fit.ok) return;
+  const double gap = ring_fit.x[0] - wall_fit.x[0];
+  if (std::abs(gap) <= params.max_boundary_gap_mm) return;
+  throw Error("corners", "the " + name + " side's plate ring ends " +
+                             std::to_string(static_cast<int>(std::lround(gap))) +
+                             " mm beyond its side wall: the wall seen is not the outer one");
+}
+
 /// Side k's line from the boundary and the wall near the face, or from its wall further
 /// off when those cover too little of it.
 SideLine fitSide(const SideFrame& side, std::size_t k, bool first_pass, const Candidates& points,
@@ -363,18 +533,24 @@ SideLine fitSide(const SideFrame& side, std::size_t k, bool first_pass, const Ca
   // The first, boundary-based estimate can be far off the wall (a sparse or
   // rasterised boundary): search the walls wider on the first pass.
   const double wall_out = first_pass ? params.outward_search_mm : params.side_tolerance_mm;
+  const bool ring = !points.face.empty();
   const std::vector<Sample> edge =
-      sideBand(points.boundary, side, usable, params.side_tolerance_mm, params.side_tolerance_mm);
+      ring ? sideBand(points.face, side, usable, params.side_tolerance_mm + params.ring_depth_mm,
+                      params.side_tolerance_mm)
+           : sideBand(points.boundary, side, usable, params.side_tolerance_mm,
+                      params.side_tolerance_mm);
   // Without wall planes every band point is a candidate, inner plate surfaces seen
   // through the open end too: those lie inside the boundary, the outer wall outside.
   const double wall_in = points.all_points ? params.side_tolerance_mm : wall_out;
   const std::vector<Sample> wall = sideBand(points.near, side, usable, wall_in, wall_out);
 
-  LineFit edge_fit = robustFit(edge, false, params.irls_iterations);
+  const std::string name = kSideNames[k];
+  LineFit edge_fit =
+      ring ? ringEdgeFit(edge, name, params) : robustFit(edge, false, params.irls_iterations);
   LineFit wall_fit = wall.size() >= params.min_wall_points
                          ? robustFit(wall, true, params.irls_iterations)
                          : LineFit{};
-  const std::string name = kSideNames[k];
+  if (ring && !first_pass) checkRingWithinWall(edge_fit, wall_fit, name, params);
   // Too little near the face: the side's wall further off, alone (a short stub of
   // boundary would only pull it).
   bool far_wall = false;
@@ -398,7 +574,9 @@ SideLine fitSide(const SideFrame& side, std::size_t k, bool first_pass, const Ca
                                std::to_string(static_cast<int>(100.0 * covered)) +
                                " % of its length");
   }
-  return fuseSide(edge_fit, wall_fit, far_wall, edge, usable, name, params, warnings);
+  // A ring fit's uncertainty is its own; the floor for a boundary's spacing does not apply.
+  return fuseSide(edge_fit, wall_fit, far_wall, ring ? std::vector<Sample>{} : edge, usable, name,
+                  params, warnings);
 }
 
 /// Corner k, where sides k − 1 and k meet, with its uncertainty J·C·Jᵀ (a numerical
@@ -449,6 +627,10 @@ CornerResult lineFitCorners(const CornerInput& input, const LineFitParams& param
     if (std::abs(p.h) <= params.band_far_mm) points.near.push_back(p);
   points.boundary.reserve(boundary.size());
   for (const auto& p : boundary) points.boundary.push_back({p.x(), p.y(), 0.0});
+  if (input.face_points_mm != nullptr) {
+    points.face.reserve(input.face_points_mm->size());
+    for (const auto& p : *input.face_points_mm) points.face.push_back({p.x(), p.y(), 0.0});
+  }
 
   CornerResult result;
   std::array<Eigen::Vector2d, 4> corners = initialCorners(boundary);

@@ -45,6 +45,10 @@ struct LineFitParams {
   std::size_t max_wall_points = 1'000'000;
   /// Iteratively reweighted least-squares rounds (Tukey biweight).
   int irls_iterations = 8;
+  /// With the face's points given (CornerInput::face_points_mm), a side's boundary line is
+  /// the outer edge of the points' band: those within this of the edge, which the plate ring
+  /// must be thicker than, lie evenly across it, so their mean is half of it inside, mm.
+  double ring_depth_mm = 20.0;
 };
 
 /// Fits each outer side as a line in the plan frame from the outer boundary points and,

@@ -10,6 +10,7 @@
 #include "engine/contours/ContourSample.h"
 #include "engine/contours/RasterContour.h"
 #include "engine/core/Error.h"
+#include "engine/core/Format.h"
 #include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/planes/EndFaces.h"
@@ -173,6 +174,8 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   input.plane = face.plane;
   input.outer_boundary_mm = std::move(contour.boundary_points_mm);
   input.cloud = &cloud;
+  // A lying segment's face is seen through its open end, its boundary filling the plate ring.
+  if (faces.lying) input.face_points_mm = &face.plan_points_mm;
   const bool normal_up = face.plane.normal.dot(faces.axis) > 0.0;
   input.body_side = (face.side == FaceSide::Upper) == normal_up ? -1 : 1;
   // With fewer than four outer walls found, every point of the band near the face is a
@@ -199,6 +202,27 @@ FaceAnalysis analyzeFace(const Cloud& cloud, const EndFacesResult& faces, const 
   out.width_mm = 0.5 * ((at(CornerName::TopLeft) - at(CornerName::BottomLeft)).norm() +
                         (at(CornerName::TopRight) - at(CornerName::BottomRight)).norm());
   return out;
+}
+
+// A lying segment's face is trusted only with all four outer walls in view (the face's ring
+// within each, LineFitCorners checks). From its plate ring alone the corners of synthetic lying
+// scans came out 0.1-9 mm off (300k-1M points), the far side worst, beyond their stated
+// uncertainty and the 0.5 mm a check needs (docs/METHODS.md).
+void refuseUntrustedLying(const FaceAnalysis& face, const Eigen::Vector3d& axis) {
+  if (face.corner_method == "linefit(walls+boundary)") return;
+  double worst_mm = 0.0;
+  for (const auto& c : face.corners) worst_mm = std::max(worst_mm, c.uncertainty_mm);
+  const double from_vertical_deg =
+      std::acos(std::min(1.0, std::abs(axis.z()))) * 180.0 / std::numbers::pi;
+  throw Error("corners",
+              "the segment lies on its side (axis " +
+                  std::to_string(static_cast<int>(std::lround(from_vertical_deg))) +
+                  "° from vertical) with outer walls out of view: its corners come from the "
+                  "end face's plate ring alone (uncertain by up to " +
+                  twoDecimals(worst_mm) +
+                  " mm, and off by up to 9 mm on synthetic scans), so they are not trusted; "
+                  "scan it standing or with its outer walls in view",
+              ErrorKind::Unsupported);
 }
 
 // `owned` is the input itself when the caller gave it up: the denoised points are then kept
@@ -270,23 +294,6 @@ ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& par
   stages.record("faces", faces_watch, work->size(), face_points, faces.points_used);
   analysis.axis = faces.axis;
   analysis.warnings.insert(analysis.warnings.end(), faces.warnings.begin(), faces.warnings.end());
-  // Refused rather than reported: on a synthetic lying scan (synth --upper-lying) the face
-  // is on the true end plane but its corners come out 25-85 mm inside the true ones. The
-  // walls seen through its open end are inner plate surfaces taken for outer walls, and
-  // without outer walls the face boundary, which fills the plate ring, sets the sides.
-  if (faces.lying) {
-    const double from_vertical_deg =
-        std::acos(std::min(1.0, std::abs(faces.axis.z()))) * 180.0 / std::numbers::pi;
-    throw Error("faces",
-                "the segment lies on its side (axis " +
-                    std::to_string(static_cast<int>(std::lround(from_vertical_deg))) +
-                    "° from vertical): the corners of a lying segment are not yet trusted "
-                    "(with its outer walls out of view, the inner plates seen through the open "
-                    "end and the face's plate ring set the sides, 25-85 mm inside the true "
-                    "corners on synthetic scans); scan it standing",
-                ErrorKind::Unsupported);
-  }
-
   std::optional<Error> first_error;
   double fraction = 0.5;
   for (const auto* face : {&faces.upper, &faces.lower}) {
@@ -294,6 +301,7 @@ ScanAnalysis analyze(const Cloud& cloud, Cloud* owned, const AnalysisParams& par
     const std::string side = (*face)->side == FaceSide::Upper ? "upper" : "lower";
     try {
       FaceAnalysis result = analyzeFace(*work, faces, **face, params, stages, fraction);
+      if (faces.lying) refuseUntrustedLying(result, faces.axis);
       (result.side == FaceSide::Upper ? analysis.upper : analysis.lower) = std::move(result);
     } catch (const Error& e) {
       if (e.kind() == ErrorKind::Cancelled) throw;

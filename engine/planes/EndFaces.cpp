@@ -22,6 +22,7 @@
 #include "engine/core/Statistics.h"
 #include "engine/core/Stopwatch.h"
 #include "engine/planes/EndFacesPoints.h"
+#include "engine/planes/OuterWallCheck.h"
 #include "engine/planes/SegmentAxis.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
@@ -197,7 +198,13 @@ std::vector<DetectedPlane> outerWalls(const std::vector<DetectedPlane>& planes,
         const double t = other.dot(q), hq = axis.dot(q);
         behind += t > c->t_lo && t < c->t_hi && hq > c->h_lo && hq < c->h_hi;
       }
-      if (4 * behind < wall.inliers.size()) walls.push_back(std::move(wall));
+      // Nor may an end face reach beyond it: through a lying segment's open end the inner
+      // plates are the outermost walls in view, with no plate behind them.
+      const faces_detail::WallSpread spread{centre,  other,   axis,   c->t_lo,
+                                            c->t_hi, c->h_lo, c->h_hi};
+      if (4 * behind < wall.inliers.size() &&
+          !faces_detail::facePointsBeyond(wall.plane, spread, sample, beyond_mm))
+        walls.push_back(std::move(wall));
     }
   }
   return walls;
