@@ -2,8 +2,10 @@
 // tower (engine/synth/TowerSynth.h), each scan analysed as it is generated (only the analyses
 // are kept), the tower erected with the design x hints of the truth; against the truth: the
 // top's axis offset, and each joint's cumulative and joint lean. Then the erection alone
-// (the analyses stored, only seating runs), repeated, in CPU time.
+// (the analyses stored, only seating runs), repeated, in CPU time. FACES `dense`: the site's
+// dense end faces (SegmentSynth.h, denseFaces: 30 % of the points on the faces).
 // Usage: erection_bench [SEGMENTS=30] [POINTS=600000] [NOISE_MM=1] [SEED=1] [THREADS=2] [REPEAT=5]
+//        [FACES=sparse|dense]
 #include "engine/assembly/Erection.h"
 #include "engine/assembly/ErectionCorrections.h"
 #include "engine/pipeline/Analyze.h"
@@ -39,6 +41,8 @@ int main(int argc, char** argv) {
   const int threads = static_cast<int>(arg(5, 2));
   const int repeat = static_cast<int>(arg(6, 5));
   tower.scan.threads = threads;
+  const bool dense = argc > 7 && std::string(argv[7]) == "dense";
+  if (dense) tower.scan = denseFaces(tower.scan);
   const AnalysisParams params;
   const Execution run{.threads = threads};
 
@@ -53,9 +57,9 @@ int main(int argc, char** argv) {
     }
   });
   std::printf(
-      "tower: %zu segments, %zu points a scan, noise %.1f mm, seed %llu: synthesis and "
-      "analyses %.1f s CPU\n",
-      tower.segments, tower.scan.points, tower.scan.noise_mm,
+      "tower: %zu segments, %zu points a scan (%s faces), noise %.1f mm, seed %llu: synthesis "
+      "and analyses %.1f s CPU\n",
+      tower.segments, tower.scan.points, dense ? "dense" : "sparse", tower.scan.noise_mm,
       static_cast<unsigned long long>(tower.scan.seed), (cpuMs() - synth_start) / 1e3);
   for (const auto& w : truth.warnings) std::printf("truth warning: %s\n", w.c_str());
 
