@@ -170,11 +170,13 @@ int main(int argc, char** argv) {
       rot = 1e6 *
             (truth.design_to_scan[k - 1].linear().transpose() * (e.angle() * e.axis())).head<2>();
     }
+    // The segment's axis (the leans are measured with it) against the prism's, design z.
+    const Eigen::Vector2d ax = 1e6 * (to_design * analyses[k].axis.normalized()).head<2>();
     std::printf(
         "%6zu %8.3f,%8.3f %8.3f,%8.3f %10.3f,%10.3f | normal urad lo %6.1f,%6.1f up %6.1f,%6.1f "
-        "joint rot %6.1f,%6.1f\n",
+        "joint rot %6.1f,%6.1f axis %6.1f,%6.1f\n",
         k + 1, lo.x(), lo.y(), up.x(), up.y(), place.x(), place.y(), nlo.x(), nlo.y(), nup.x(),
-        nup.y(), rot.x(), rot.y());
+        nup.y(), rot.x(), rot.y(), ax.x(), ax.y());
   }
 
   // The same analyses with every joint on its facet (JointParams::plane_rest_sigmas < 0): the

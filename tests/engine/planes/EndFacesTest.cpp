@@ -32,9 +32,15 @@ struct BoxOptions {
   /// the outer wall at x = −L/2, 1.3–1.7 m past the section's side (about 5 % of that wall's
   /// points).
   bool wall_clutter = false;
+  /// That clutter leans by this about its horizontal line at mid-height (staying within the
+  /// wall's inlier slab), mrad.
+  double clutter_lean_mrad = 0.0;
   /// As its segment 21: a plate of clutter parallel to the outer wall at y = +W/2, 1.95 m
   /// outside it, 2 m long and 1.9 m high, from 1.7 m below the lower face.
   bool beside_plate = false;
+  /// As segment 21's clutter plane among the axis's planes: 3 × 4 m, 3 m outside the wall at
+  /// x = +L/2, 2° off it in plan and 2.9 mrad out of plumb.
+  bool tilted_plate = false;
   double outlier_share = 0.05;
   std::uint64_t seed = 1;
 };
@@ -72,6 +78,13 @@ Box makeBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& origin, const 
       add(p, face);
     }
   };
+  // Uniform points on a rectangle about `c`, half sizes h1, h2 along the unit e1, e2.
+  const auto plate = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& e1,
+                         const Eigen::Vector3d& e2, double h1, double h2, double per_m2) {
+    std::uniform_real_distribution<double> a(-h1, h1), b(-h2, h2);
+    const auto count = static_cast<std::size_t>(4e-6 * h1 * h2 * per_m2);
+    for (std::size_t k = 0; k < count; ++k) add(c + a(rng) * e1 + b(rng) * e2, false);
+  };
   const double x0 = kL / 2, y0 = kW / 2, xi = x0 - kT, yi = y0 - kT;
   constexpr double wall = 400.0, face = 4500.0;
   // rect(0, x, {y range}, {z range}); rect(1, y, {z range}, {x range}); rect(2, z, {x}, {y}).
@@ -101,7 +114,15 @@ Box makeBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& origin, const 
       }
     }
   }
-  if (o.wall_clutter) rect(0, -x0, {y0 + 1300, y0 + 1700}, {0, kH}, wall, false);
+  if (o.wall_clutter)
+    plate({-x0, y0 + 1500, kH / 2}, Eigen::Vector3d::UnitY(),
+          Eigen::Vector3d(1e-3 * o.clutter_lean_mrad, 0, 1).normalized(), 200, kH / 2, wall);
+  if (o.tilted_plate) {
+    const Eigen::Vector3d in_plan(-std::sin(2.0 * kDeg), std::cos(2.0 * kDeg), 0.0);
+    const Eigen::Vector3d n =
+        Eigen::AngleAxisd(2.9e-3, in_plan) * Eigen::Vector3d(in_plan.y(), -in_plan.x(), 0.0);
+    plate({x0 + 3000, 0, 2500}, in_plan, n.cross(in_plan), 1500, 2000, wall);
+  }
   if (o.beside_plate) rect(1, y0 + 1950, {-1700, 200}, {-5700, -3700}, 4 * wall, false);
   if (o.ground) rect(2, -400.0, {-x0 - 3000, x0 + 3000}, {-y0 - 3000, y0 + 3000}, 150, false);
   const auto outliers =
@@ -236,6 +257,34 @@ TEST(EndFaces, APlateBesideTheSegmentAndClutterInLineWithTheWallAcrossIt) {
                           {.wall_clutter = true, .beside_plate = true, .seed = 6});
   const auto r = extractEndFaces(box.cloud, params());
   expectFaces(box, r);
+}
+
+// The axis against the box's, µrad.
+double axisErrorUrad(const Box& box, const EndFacesResult& r) {
+  return 1e6 * r.axis.cross(box.pose.linear() * Eigen::Vector3d::UnitZ()).norm();
+}
+
+// Issue 18, segment 7: clutter in line with an outer wall past the corner, in that wall's inlier
+// slab but leaning, tilted the wall refitted on it (and the axis with it: 22.5 µrad before).
+TEST(EndFaces, ClutterInLineWithAnOuterWallTiltsNeitherTheWallNorTheAxis) {
+  const Box box = makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4),
+                          {.wall_clutter = true, .clutter_lean_mrad = 2.5, .seed = 7});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+  const Eigen::Vector3d up = box.pose.linear() * Eigen::Vector3d::UnitZ();
+  // Each wall plumb to its points' noise (before: the wall with the clutter 129 µrad off).
+  for (const auto& w : r.side_walls) EXPECT_LT(1e6 * std::abs(w.plane.normal.dot(up)), 15.0);
+  EXPECT_LT(axisErrorUrad(box, r), 12.0);
+}
+
+// Issue 18, segment 21: a clutter plane out of plumb among the sample's planes along the axis,
+// though no outer wall, tilted the axis fitted to all of them (108 µrad before).
+TEST(EndFaces, AClutterPlaneOutOfPlumbDoesNotTiltTheAxis) {
+  const Box box =
+      makeBox(turned(), Eigen::Vector3d(2.5e6, 1.1e6, 3e4), {.tilted_plate = true, .seed = 8});
+  const auto r = extractEndFaces(box.cloud, params());
+  expectFaces(box, r);
+  EXPECT_LT(axisErrorUrad(box, r), 12.0);
 }
 
 TEST(EndFaces, SameAnswerForTheSameSeedWhateverTheThreads) {
