@@ -23,6 +23,7 @@
 #include "engine/core/Stopwatch.h"
 #include "engine/planes/EndFacesPoints.h"
 #include "engine/planes/SegmentAxis.h"
+#include "engine/planes/WallRefit.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
 
@@ -40,8 +41,13 @@
 namespace towerscan::engine {
 namespace {
 
+using faces_detail::axisOfWalls;
 using faces_detail::dropIsolated;
+using faces_detail::planesOf;
 using faces_detail::PointMask;
+using faces_detail::refitWalls;
+using faces_detail::thinEvenly;
+using faces_detail::wallHeights;
 
 constexpr const char* kStage = "faces";
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -51,14 +57,6 @@ std::vector<std::uint32_t> evenSample(std::size_t n, std::size_t limit) {
   const std::size_t m = std::min(n, limit);
   std::vector<std::uint32_t> out(m);
   for (std::size_t k = 0; k < m; ++k) out[k] = static_cast<std::uint32_t>(k * n / m);
-  return out;
-}
-
-std::vector<std::uint32_t> thinEvenly(const std::vector<std::uint32_t>& indices,
-                                      std::size_t limit) {
-  if (indices.size() <= limit) return indices;
-  std::vector<std::uint32_t> out(limit);
-  for (std::size_t k = 0; k < limit; ++k) out[k] = indices[k * indices.size() / limit];
   return out;
 }
 
@@ -500,75 +498,9 @@ std::vector<std::size_t> axisOf(const PlaneSegmentationResult& seg, const Cloud&
   return vertical;
 }
 
-// The points an outer wall is refitted on: those within the section, i.e. inside every outer
-// wall across it by the inlier distance (normals outward) and between the segment's ends
-// (`ends`, along `axis_f`) by band_mm. Its inlier slab also holds clutter in line with it past a
-// corner (a few per cent of its points tilt it by tenths of a milliradian), the strip of the
-// wall across at the corner, and each end face's outer strip and rim pixels, inward of it at
-// one end (on a densely scanned face a third of the slab): none of them the wall. All of its
-// points when under three are left.
-std::vector<std::uint32_t> withinSection(const Cloud& cloud, const std::vector<Plane>& found,
-                                         std::size_t w, const std::vector<std::uint32_t>& inliers,
-                                         const Eigen::Vector3f& axis_f,
-                                         const std::pair<double, double>& ends,
-                                         const EndFaceParams& params) {
-  std::vector<std::pair<Eigen::Vector3d, double>> across;  // inside: n · p + d ≤ 0, local frame
-  for (const auto& pl : found)
-    if (std::abs(pl.normal.dot(found[w].normal)) < std::cos(45.0 * kDeg))
-      across.emplace_back(pl.normal, params.planes.distance_threshold_mm -
-                                         pl.normal.dot(pl.point_mm - cloud.origin_mm));
-  std::vector<std::uint32_t> out;
-  for (const auto i : inliers) {
-    const Eigen::Vector3d p = cloud.points[i].cast<double>();
-    const auto h = static_cast<double>(axis_f.dot(cloud.points[i]));
-    if (h > ends.first + params.band_mm && h < ends.second - params.band_mm &&
-        std::all_of(across.begin(), across.end(),
-                    [&](const auto& a) { return a.first.dot(p) + a.second <= 0.0; }))
-      out.push_back(i);
-  }
-  return out.size() >= 3 ? out : inliers;
-}
-
-// A wall's plane from its points, refitted on those within reject_k × rms of it (what is left
-// of the above near the wall, and stray points in its slab).
-Plane refitWall(const Cloud& cloud, const std::vector<std::uint32_t>& points,
-                const EndFaceParams& params) {
-  Plane plane = fitPlanePca(cloud, points);
-  std::vector<std::uint32_t> use = points;
-  for (int round = 0; round < 5; ++round) {
-    const double cut = params.reject_k * plane.rms_mm;
-    std::vector<std::uint32_t> next;
-    for (const auto i : points)
-      if (std::abs(plane.signedDistance(cloud.world(i))) <= cut) next.push_back(i);
-    if (next.size() < 3 || next == use) break;
-    use = std::move(next);
-    plane = fitPlanePca(cloud, use);
-  }
-  return plane;
-}
-
-// The segment axis from the refitted outer walls alone: the direction across their normals
-// (smallest eigenvector of their scatter, each weighted by the points fitted). The sample
-// planes' axis holds every plane along it, and one clutter plane out of plumb among them
-// tilts it (2.9 mrad on 1 % of the sample: 0.1 mrad). `axis` when the walls fix no direction.
-Eigen::Vector3d axisOfWalls(const std::vector<DetectedPlane>& walls, const Eigen::Vector3d& axis) {
-  bool crossed = false;
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const auto& a : walls) {
-    const Eigen::Vector3d& n = a.plane.normal;
-    scatter += static_cast<double>(a.plane.inliers) * n * n.transpose();
-    for (const auto& b : walls) crossed = crossed || n.cross(b.plane.normal).norm() > 0.7;
-  }
-  if (!crossed) return axis;
-  const Eigen::Vector3d a = smallestEigenvector(scatter);
-  return a.dot(axis) < 0.0 ? Eigen::Vector3d(-a) : a;
-}
-
-// 3. The outer walls' points from the whole cloud (those left with fewer than three dropped);
-// fills `wall_h` with their heights along the axis.
-void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
-                std::vector<DetectedPlane>& walls, const EndFaceParams& params, PointMask& mask,
-                std::vector<float>& wall_h, EndFacesResult& result) {
+// 3. The outer walls' points from the whole cloud (those left with fewer than three dropped).
+void wallPoints(const Cloud& cloud, std::vector<DetectedPlane>& walls, const EndFaceParams& params,
+                PointMask& mask, EndFacesResult& result) {
   std::vector<std::pair<Eigen::Vector3f, float>> wall_local;
   for (const auto& w : walls)
     wall_local.emplace_back(
@@ -584,14 +516,8 @@ void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
   });
   std::vector<std::vector<std::uint32_t>> inliers(walls.size());
   for (std::size_t w = 0; w < walls.size(); ++w) inliers[w] = mask.select(static_cast<unsigned>(w));
-  std::size_t total = 0;
-  for (const auto& list : inliers) total += list.size();
-  reserveHuge(wall_h, total);
-  for (std::size_t w = 0; w < walls.size(); ++w) {
-    if (inliers[w].size() < 3) continue;
-    for (const auto i : inliers[w]) wall_h.push_back(axis_f.dot(cloud.points[i]));
-    walls[w].inliers = std::move(inliers[w]);
-  }
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    if (inliers[w].size() >= 3) walls[w].inliers = std::move(inliers[w]);
   std::erase_if(walls, [](const DetectedPlane& w) { return w.inliers.size() < 3; });
   if (walls.empty())
     result.warnings.push_back("no outer side wall found");
@@ -610,21 +536,6 @@ std::pair<double, double> segmentExtent(const std::vector<float>& wall_h, const 
     hs.push_back(axis_f.dot(cloud.points[i * cloud.size() / sample_size]));
   result.warnings.push_back("segment extent from height quantiles, not from side walls");
   return {quantile(hs, 0.001), quantile(hs, 0.999)};
-}
-
-// 4b. Each outer wall refitted on its points within the section (withinSection), normal outward.
-void refitWalls(const Cloud& cloud, std::vector<DetectedPlane>& walls,
-                const Eigen::Vector3f& axis_f, const std::pair<double, double>& ends,
-                const EndFaceParams& params) {
-  std::vector<Plane> found;
-  for (const auto& w : walls) found.push_back(w.plane);
-  for (std::size_t w = 0; w < walls.size(); ++w) {
-    const std::vector<std::uint32_t> in =
-        withinSection(cloud, found, w, walls[w].inliers, axis_f, ends, params);
-    walls[w].plane = refitWall(cloud, thinEvenly(in, params.max_fit_points), params);
-    if (walls[w].plane.normal.dot(found[w].normal) < 0.0)
-      walls[w].plane.normal = -walls[w].plane.normal;
-  }
 }
 
 // 5. The faces sought (s = 0 upper, 1 lower): candidates in the band at each one's `ref`, a
@@ -825,16 +736,21 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
   result.points_used = sample.size();
   result.axis_planes = vertical.size();
   std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, result.axis, sample, params);
-  std::vector<float> wall_h;
-  const Eigen::Vector3f axis_f = result.axis.cast<float>();
   PointMask mask;
-  wallPoints(cloud, axis_f, walls, params, mask, wall_h, result);
-  const auto [h_bottom, h_top] = segmentExtent(wall_h, cloud, axis_f, sample.size(), result);
-  refitWalls(cloud, walls, axis_f, {h_bottom, h_top}, params);
-  // The heights stay along the sample axis: it differs from the walls' by tenths of a
-  // milliradian, about a millimetre across the section, against the face band's 60 mm.
-  result.axis = axisOfWalls(walls, result.axis);
+  wallPoints(cloud, walls, params, mask, result);
+  std::vector<float> wall_h = wallHeights(cloud, walls, result.axis.cast<float>());
+  // 3b. The outer walls refitted within the section, then the axis from them. Twice, with the
+  // heights redone along the new axis: the first ends are along the sample axis, which a clutter
+  // plane can tilt by milliradians (tens of mm over a wall, the face band's width).
+  const std::vector<Plane> found = planesOf(walls);
+  for (int round = 0; round < 2; ++round) {
+    refitWalls(cloud, walls, found, result.axis.cast<float>(), wallExtent(wall_h), params);
+    result.axis = axisOfWalls(walls, result.axis);
+    wall_h = wallHeights(cloud, walls, result.axis.cast<float>());
+  }
   const Eigen::Vector3d axis = result.axis;
+  const Eigen::Vector3f axis_f = axis.cast<float>();
+  const auto [h_bottom, h_top] = segmentExtent(wall_h, cloud, axis_f, sample.size(), result);
 
   // Bands that overlap would find one plane twice: then only the upper face is sought.
   const bool flat = h_top - h_bottom < 2.0 * params.band_mm;

@@ -29,7 +29,8 @@ struct EndFaceParams {
   /// The axis search: side-wall tilt, the standing search's cone about +Z, the fill that
   /// makes a plane a whole plate, and an up hint for segments lying on their side.
   SegmentAxisParams axis;
-  /// Δh: the face is searched within this of the segment's robust top (bottom), mm.
+  /// Δh: the face is searched within this of the segment's robust top (bottom), mm; the outer
+  /// walls are refitted on their points farther than this from both.
   double band_mm = 60.0;
   /// Candidates are thinned evenly to at most this many before the plane fit (and wall
   /// planes refitted on at most this many of their inliers): a plane from 40,000 points with
@@ -44,7 +45,7 @@ struct EndFaceParams {
   std::size_t min_neighbours = 3;
   /// RANSAC inlier distance of the face plane, mm.
   double fit_threshold_mm = 4.0;
-  /// Iterative refit: points beyond k × rms are rejected.
+  /// Iterative refit of the face and wall planes: points beyond k × rms are rejected.
   double reject_k = 2.5;
   /// Face points lie within this of the face plane, mm; 0 means 3 × the fit's rms
   /// (at least 1.5 mm).

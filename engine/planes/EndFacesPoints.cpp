@@ -9,6 +9,14 @@
 
 namespace towerscan::engine::faces_detail {
 
+std::vector<std::uint32_t> thinEvenly(const std::vector<std::uint32_t>& indices,
+                                      std::size_t limit) {
+  if (indices.size() <= limit) return indices;
+  std::vector<std::uint32_t> out(limit);
+  for (std::size_t k = 0; k < limit; ++k) out[k] = indices[k * indices.size() / limit];
+  return out;
+}
+
 void forEachRange(std::size_t n, int ranges,
                   const std::function<void(int, std::size_t, std::size_t)>& body) {
   const auto bound = [&](int t) {

@@ -1,6 +1,7 @@
 #pragma once
 /// The end-face stage's linear passes over the whole cloud (EndFaces.cpp): the points a test
-/// selects, marked in parallel and listed in index order, and the face points' isolation test.
+/// selects, marked in parallel and listed in index order, and the face points' isolation test;
+/// and the even thinning of a list before a fit.
 
 #include "engine/core/Cloud.h"
 #include "engine/core/HugePages.h"
@@ -17,6 +18,10 @@
 #include <vector>
 
 namespace towerscan::engine::faces_detail {
+
+/// Every (size / limit)-th of `indices`, at most `limit` of them, in order.
+[[nodiscard]] std::vector<std::uint32_t> thinEvenly(const std::vector<std::uint32_t>& indices,
+                                                    std::size_t limit);
 
 /// body(t, begin, end) for the t-th of `ranges` contiguous ranges of [0, n), one thread each;
 /// every range but the last starts and ends on a multiple of 64.
