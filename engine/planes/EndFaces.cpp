@@ -25,6 +25,7 @@
 #include "engine/planes/FaceSurface.h"
 #include "engine/planes/OuterWallCheck.h"
 #include "engine/planes/SegmentAxis.h"
+#include "engine/planes/WallRefit.h"
 #include "engine/spatial/KdTree.h"
 #include "engine/spatial/Parallel.h"
 
@@ -42,11 +43,16 @@
 namespace towerscan::engine {
 namespace {
 
+using faces_detail::axisOfWalls;
 using faces_detail::dropIsolated;
 using faces_detail::extentCentre;
 using faces_detail::FaceSurface;
 using faces_detail::fitFaceSurface;
+using faces_detail::planesOf;
 using faces_detail::PointMask;
+using faces_detail::refitWalls;
+using faces_detail::thinEvenly;
+using faces_detail::wallHeights;
 
 constexpr const char* kStage = "faces";
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -56,14 +62,6 @@ std::vector<std::uint32_t> evenSample(std::size_t n, std::size_t limit) {
   const std::size_t m = std::min(n, limit);
   std::vector<std::uint32_t> out(m);
   for (std::size_t k = 0; k < m; ++k) out[k] = static_cast<std::uint32_t>(k * n / m);
-  return out;
-}
-
-std::vector<std::uint32_t> thinEvenly(const std::vector<std::uint32_t>& indices,
-                                      std::size_t limit) {
-  if (indices.size() <= limit) return indices;
-  std::vector<std::uint32_t> out(limit);
-  for (std::size_t k = 0; k < limit; ++k) out[k] = indices[k * indices.size() / limit];
   return out;
 }
 
@@ -517,11 +515,9 @@ std::vector<std::size_t> axisOf(const PlaneSegmentationResult& seg, const Cloud&
   return vertical;
 }
 
-// 3. The outer walls' points from the whole cloud (walls refitted on them; those left with
-// fewer than three dropped); fills `wall_h` with their heights along the axis.
-void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
-                std::vector<DetectedPlane>& walls, const EndFaceParams& params, PointMask& mask,
-                std::vector<float>& wall_h, EndFacesResult& result) {
+// 3. The outer walls' points from the whole cloud (those left with fewer than three dropped).
+void wallPoints(const Cloud& cloud, std::vector<DetectedPlane>& walls, const EndFaceParams& params,
+                PointMask& mask, EndFacesResult& result) {
   std::vector<std::pair<Eigen::Vector3f, float>> wall_local;
   for (const auto& w : walls)
     wall_local.emplace_back(
@@ -537,17 +533,8 @@ void wallPoints(const Cloud& cloud, const Eigen::Vector3f& axis_f,
   });
   std::vector<std::vector<std::uint32_t>> inliers(walls.size());
   for (std::size_t w = 0; w < walls.size(); ++w) inliers[w] = mask.select(static_cast<unsigned>(w));
-  std::size_t total = 0;
-  for (const auto& list : inliers) total += list.size();
-  reserveHuge(wall_h, total);
-  for (std::size_t w = 0; w < walls.size(); ++w) {
-    if (inliers[w].size() < 3) continue;
-    const Eigen::Vector3d outward = walls[w].plane.normal;
-    walls[w].plane = fitPlanePca(cloud, thinEvenly(inliers[w], params.max_fit_points));
-    if (walls[w].plane.normal.dot(outward) < 0.0) walls[w].plane.normal = -walls[w].plane.normal;
-    for (const auto i : inliers[w]) wall_h.push_back(axis_f.dot(cloud.points[i]));
-    walls[w].inliers = std::move(inliers[w]);
-  }
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    if (inliers[w].size() >= 3) walls[w].inliers = std::move(inliers[w]);
   std::erase_if(walls, [](const DetectedPlane& w) { return w.inliers.size() < 3; });
   if (walls.empty())
     result.warnings.push_back("no outer side wall found");
@@ -765,13 +752,21 @@ EndFacesResult extractEndFaces(const Cloud& cloud, const EndFaceParams& params) 
   const std::vector<std::size_t> vertical = axisOf(seg, sample, params, result);
   result.points_used = sample.size();
   result.axis_planes = vertical.size();
-  const Eigen::Vector3d axis = result.axis;
-
-  std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, axis, sample, params);
-  std::vector<float> wall_h;
-  const Eigen::Vector3f axis_f = axis.cast<float>();
+  std::vector<DetectedPlane> walls = outerWalls(seg.planes, vertical, result.axis, sample, params);
   PointMask mask;
-  wallPoints(cloud, axis_f, walls, params, mask, wall_h, result);
+  wallPoints(cloud, walls, params, mask, result);
+  std::vector<float> wall_h = wallHeights(cloud, walls, result.axis.cast<float>());
+  // 3b. The outer walls refitted within the section, then the axis from them. Twice, with the
+  // heights redone along the new axis: the first ends are along the sample axis, which a clutter
+  // plane can tilt by milliradians (tens of mm over a wall, the face band's width).
+  const std::vector<Plane> found = planesOf(walls);
+  for (int round = 0; round < 2; ++round) {
+    refitWalls(cloud, walls, found, result.axis.cast<float>(), wallExtent(wall_h), params);
+    result.axis = axisOfWalls(walls, result.axis);
+    wall_h = wallHeights(cloud, walls, result.axis.cast<float>());
+  }
+  const Eigen::Vector3d axis = result.axis;
+  const Eigen::Vector3f axis_f = axis.cast<float>();
   const auto [h_bottom, h_top] = segmentExtent(wall_h, cloud, axis_f, sample.size(), result);
 
   // Bands that overlap would find one plane twice: then only the upper face is sought.
