@@ -175,11 +175,14 @@ bool truthCase(const TruthCase& c, const AnalysisParams& params, const Execution
       "             lean at top |d| %.3f mm (height %.0f mm); truth gap field fit rms %.4f mm over "
       "%zu cells; "
       "truth gaps %.3f..%.3f mm; truth rest margin %.0f mm%s; rest %s (facet cells %.1f sigma "
-      "below plane on plane)\n",
+      "below plane on plane); field model degree %d, scatter %.3f mm, %zu of %zu cells as "
+      "measured\n",
       lean_top, report.placement.lean_height_mm, field.fit_rms_mm, truth.cells.size(),
       truth.min_gap_mm, truth.max_gap_mm, truth.rest_margin_mm, truth.rocking ? " (rocking)" : "",
       report.joint.rest == RestKind::Facet ? "on the facet" : "plane on plane",
-      report.joint.rest_depth_sigmas);
+      report.joint.rest_depth_sigmas, report.joint.field_model.degree,
+      report.joint.field_model.scatter_mm, report.joint.field_model.cells_as_measured,
+      report.joint.field_model.cells_fitted);
   return ok;
 }
 

@@ -156,9 +156,11 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
       // N+1's weight acts through its section's centre: its placed corners' centroid.
       Eigen::Vector2d centre = Eigen::Vector2d::Zero();
       for (const auto& p : renamed) centre += 0.25 * in_plane.apply(p);
-      const FieldRest field_rest = restOnField(combinedField(upper_of_n, base_seat, lower_of_next,
-                                                             next_seat, next_to_base, params.joint),
-                                               centre, params.joint);
+      const FieldRest field_rest =
+          restOnField(smoothField(combinedField(upper_of_n, base_seat, lower_of_next, next_seat,
+                                                next_to_base, params.joint),
+                                  params.joint),
+                      centre, params.joint);
       if (!field_rest.on_certain_cells) {
         report.warnings.push_back(
             "assembly: too few gap cells are known to a third of the contact gap around N+1's "

@@ -40,6 +40,15 @@ struct JointParams {
   /// 5–54 µrad (three noisy cells over the section); a wedge or a bump puts them far below.
   /// Negative: always the facet.
   double plane_rest_sigmas = 3.0;
+  /// The combined field is smoothed by a weighted least-squares polynomial in plan of at most
+  /// this degree, the degree chosen by BIC (smoothField); 0: no model, every cell as measured.
+  int field_model_max_degree = 4;
+  /// A cell whose mean lies further than this many sigmas from the model keeps its measured
+  /// value and uncertainty: a real local bump (weld spatter, a burr), not noise.
+  double field_residual_sigmas = 5.0;
+  /// When more than this share of the fitted cells lies off the model, the field is not
+  /// smooth at the cells' scale (steps, pads): it stays as measured.
+  double field_model_max_outlier_share = 0.25;
 };
 
 /// How N+1 came to rest on N (seated mode).
@@ -47,6 +56,14 @@ enum class RestKind {
   None,          ///< site mode, or a face without a height grid: plane on plane, no field
   PlaneOnPlane,  ///< the field cannot tell a tilt from its noise: the face planes mate
   Facet,         ///< on the support facet of d − k·u above N+1's centre
+};
+
+/// The smooth model of the combined field (smoothField).
+struct FieldModel {
+  int degree = 0;                     ///< of the polynomial in plan; 0: none, cells as measured
+  double scatter_mm = 0.0;            ///< the cells' scatter beyond std/√n about it, 1-sigma
+  std::size_t cells_fitted = 0;       ///< usable cells the model was fitted to
+  std::size_t cells_as_measured = 0;  ///< of those, off the model: kept as measured
 };
 
 /// One face on its own, from its height grid and plane.
@@ -73,7 +90,8 @@ struct GapCell {
   Eigen::Vector2d plan_mm = Eigen::Vector2d::Zero();
   /// N+1's steel above N's steel along N's face normal, mm (negative: overlap, site mode).
   double gap_mm = 0.0;
-  double uncertainty_mm = 0.0;  ///< 1-sigma, from both cells' means
+  double uncertainty_mm = 0.0;  ///< 1-sigma, from both cells' means or from the field's model
+  bool modelled = false;        ///< gap and uncertainty from the field's model (smoothField)
   bool has_verdict = false;     ///< uncertainty ≤ contact_gap_mm / 3, enough points in both
   bool in_contact = false;      ///< has_verdict and gap_mm ≤ contact_gap_mm
 };
@@ -97,6 +115,8 @@ struct JointGeometry {
   /// noiseless field that is not flat; 0 without a rest).
   RestKind rest = RestKind::None;
   double rest_depth_sigmas = 0.0;
+  /// The smooth model of the combined field the gaps and the rest come from.
+  FieldModel field_model;
 };
 
 /// The combined height field d = h_N − h_N+1 at each cell of N's grid that N+1 covers under
@@ -107,11 +127,22 @@ struct CombinedCell {
   double d_mm = 0.0;
   double uncertainty_mm = 0.0;
   bool enough_points = false;
+  bool modelled = false;  ///< d_mm and uncertainty_mm from the field's model (smoothField)
 };
 /// enough_points: both cells hold at least cellPointFloor of their face.
 [[nodiscard]] std::vector<CombinedCell> combinedField(
     const FaceAnalysis& base, const SeatFrame& base_seat, const FaceAnalysis& next,
     const SeatFrame& next_seat, const Eigen::Isometry3d& next_to_base, const JointParams& params);
+
+/// The combined field after smoothing: each usable cell on the model (value and uncertainty),
+/// unless it lies off it by JointParams::field_residual_sigmas (then as measured).
+struct SmoothedField {
+  std::vector<CombinedCell> cells;
+  FieldModel model;
+};
+/// Fits the model to the usable cells of `field` (weights 1/(u² + s²), the degree up to
+/// JointParams::field_model_max_degree by BIC, cells off the model left out and refitted).
+[[nodiscard]] SmoothedField smoothField(std::vector<CombinedCell> field, const JointParams& params);
 
 /// N+1's lower plane over N's seat plane, z = plane.at(x, y), and how it was chosen.
 struct FieldRest {
@@ -128,8 +159,8 @@ struct FieldRest {
 /// Where N+1, whose weight acts through `centre` (N's seat coordinates), comes to rest on the
 /// usable cells of `field` by JointParams::plane_rest_sigmas. Throws Error("assembly", …) when
 /// fewer than three usable cells surround the centre.
-[[nodiscard]] FieldRest restOnField(const std::vector<CombinedCell>& field,
-                                    const Eigen::Vector2d& centre, const JointParams& params);
+[[nodiscard]] FieldRest restOnField(const SmoothedField& field, const Eigen::Vector2d& centre,
+                                    const JointParams& params);
 
 /// The fewest points a cell of `grid` needs to count: min_cell_points, or min_cell_share of
 /// the median count of the cells holding min_cell_points, whichever is more.
