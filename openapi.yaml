@@ -1885,6 +1885,14 @@ components:
           properties:
             kind: {type: string, enum: [plane_on_plane, facet, none]}
             depth_sigmas: {type: [number, "null"], description: "the facet's support cells' largest depth below the plane-on-plane rest, in sigmas; null when infinite (a noiseless field that is not flat)"}
+        field_model:
+          type: object
+          description: The smooth model of the combined height field the gaps and the rest come from (docs/REPORT.md, "joint.field_model").
+          properties:
+            degree: {type: integer, minimum: 0, description: "of the polynomial in plan, chosen by BIC; 0: no model, every cell as measured"}
+            scatter_mm: {type: number, description: "the cells' scatter beyond their std/√n about the model, 1-sigma"}
+            cells_fitted: {type: integer}
+            cells_as_measured: {type: integer, description: "fitted cells lying off the model (a local bump): kept as measured"}
         contact_gap_mm: {type: number}
         contact_ratio: {type: [number, "null"]}
         cells_in_contact: {type: integer}

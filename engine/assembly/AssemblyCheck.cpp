@@ -80,6 +80,20 @@ OrientationFace orientationFace(const FaceAnalysis& face, const SeatFrame& seat,
   return out;
 }
 
+// Where N+1's plane rests on the smoothed field, plane on plane: on its highest usable cell
+// known to a third of the contact gap (a measured one at d − k·u, as restOnField sets it).
+double flatRestHeight(const SmoothedField& field, const JointParams& params) {
+  double top = -std::numeric_limits<double>::infinity();
+  double any = top;
+  for (const CombinedCell& c : field.cells) {
+    if (!c.enough_points) continue;
+    const double lifted = c.d_mm - (c.modelled ? 0.0 : params.support_sigmas) * c.uncertainty_mm;
+    any = std::max(any, lifted);
+    if (c.uncertainty_mm <= params.contact_gap_mm / 3.0) top = std::max(top, lifted);
+  }
+  return std::isfinite(top) ? top : any;
+}
+
 double signedAngle(const Eigen::Vector2d& from, const Eigen::Vector2d& to) {
   return std::atan2(from.x() * to.y() - from.y() * to.x(), from.dot(to));
 }
@@ -156,11 +170,14 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
       // N+1's weight acts through its section's centre: its placed corners' centroid.
       Eigen::Vector2d centre = Eigen::Vector2d::Zero();
       for (const auto& p : renamed) centre += 0.25 * in_plane.apply(p);
-      const FieldRest field_rest =
-          restOnField(smoothField(combinedField(upper_of_n, base_seat, lower_of_next, next_seat,
-                                                next_to_base, params.joint),
-                                  params.joint),
-                      centre, params.joint);
+      const std::vector<CombinedCell> field = combinedField(upper_of_n, base_seat, lower_of_next,
+                                                            next_seat, next_to_base, params.joint);
+      // The tilt is decided on the cells as measured: resting on the model's shape tilted tower
+      // joints that mate flat by up to 0.04 mrad (a smooth bias of the scan geometry it cannot
+      // tell from shape). Plane on plane, the model's highest point sets the height.
+      FieldRest field_rest = restOnField(SmoothedField{field, {}}, centre, params.joint);
+      if (field_rest.kind == RestKind::PlaneOnPlane)
+        field_rest.plane.offset_mm = flatRestHeight(smoothField(field, params.joint), params.joint);
       if (!field_rest.on_certain_cells) {
         report.warnings.push_back(
             "assembly: too few gap cells are known to a third of the contact gap around N+1's "

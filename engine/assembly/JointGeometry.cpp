@@ -320,14 +320,15 @@ FieldRest restOnField(const SmoothedField& smoothed, const Eigen::Vector2d& cent
     if (lifted(i) > lifted(top)) top = i;
     scale = std::max(scale, std::abs(lifted(i)));
   }
-  // A modelled cell's uncertainty holds the scatter already; a measured one's adds it.
+  // The scatter enters a modelled cell's sigma too: part of it is a smooth bias of the scan
+  // geometry the model cannot tell from shape (measured on tower joints that mate flat: a
+  // rest on the model's shape alone tilted N+1 by up to 0.04 mrad).
   rest.cell_scatter_mm =
       smoothed.model.degree > 0 ? smoothed.model.scatter_mm : cellScatterMm(field, cells);
   const double b2 = rest.cell_scatter_mm * rest.cell_scatter_mm;
-  const auto measured = [&](std::size_t i) { return field[i].modelled ? 0.0 : 1.0; };
-  // A smooth model lays whole rows of cells on one facet (a saddle's hull is a tent whose
-  // sides hold its edges), so the facet's three cells are any of them: every modelled cell
-  // the facet touches within its uncertainty supports N+1 as well.
+  // A smooth model lays whole rows of cells on one facet (a plane model all of them), so the
+  // facet's three cells are any of them: every modelled cell the facet touches within its
+  // uncertainty supports N+1 as well.
   std::vector<std::size_t> support(facet->cells.begin(), facet->cells.end());
   for (const std::size_t i : cells) {
     const double tolerance = std::max(field[i].uncertainty_mm, 1e-9 * (1.0 + scale));
@@ -336,9 +337,9 @@ FieldRest restOnField(const SmoothedField& smoothed, const Eigen::Vector2d& cent
   }
   for (const std::size_t i : support) {
     const double below = lifted(top) - lifted(i);
-    const double sigma = std::sqrt(field[i].uncertainty_mm * field[i].uncertainty_mm +
-                                   field[top].uncertainty_mm * field[top].uncertainty_mm +
-                                   (measured(i) + measured(top)) * b2);
+    const double sigma =
+        std::sqrt(field[i].uncertainty_mm * field[i].uncertainty_mm +
+                  field[top].uncertainty_mm * field[top].uncertainty_mm + 2.0 * b2);
     if (below <= 1e-9 * (1.0 + scale)) continue;
     rest.depth_sigmas = std::max(
         rest.depth_sigmas, sigma > 0.0 ? below / sigma : std::numeric_limits<double>::infinity());

@@ -30,22 +30,24 @@ struct JointParams {
   /// means alone rests on the largest noise peak of hundreds of cells (about 3u above the
   /// truth), lifting N+1 and turning it. Resting at the chosen cells' means instead put that
   /// noise back (measured: contact 0.88 against 0.98 on sparse faces); so the cells it rests
-  /// on show gaps of about −k·u, within their uncertainty.
+  /// on show gaps of about −k·u, within their uncertainty. Cells on the field's model
+  /// (smoothField) stand at their value: a smooth fit has no noise peaks of its own.
   double support_sigmas = 3.0;
   /// N+1 rests plane on plane (its lower face plane on N's upper face plane, at the height
   /// of the highest cell of d − k·u) unless the field shows a real non-planar gap: unless a
   /// support cell of the facet lies deeper than this many sigmas below that rest. Sigma: the
-  /// two cells' std/√n and twice the field's scatter beyond it (FieldRest::cell_scatter_mm),
-  /// combined. On noise the facet's cells lie within about 2 sigma of it, yet tilt N+1 by
-  /// 5–54 µrad (three noisy cells over the section); a wedge or a bump puts them far below.
-  /// Negative: always the facet.
+  /// two cells' std/√n (the model's uncertainty, on the smoothed field) and twice the field's
+  /// scatter beyond it (FieldRest::cell_scatter_mm), combined. On noise the facet's cells lie
+  /// within about 2 sigma of it, yet tilt N+1 by 5–54 µrad (three noisy cells over the section); a
+  /// wedge or a bump puts them far below. Negative: always the facet.
   double plane_rest_sigmas = 3.0;
   /// The combined field is smoothed by a weighted least-squares polynomial in plan of at most
   /// this degree, the degree chosen by BIC (smoothField); 0: no model, every cell as measured.
   int field_model_max_degree = 4;
-  /// A cell whose mean lies further than this many sigmas from the model keeps its measured
-  /// value and uncertainty: a real local bump (weld spatter, a burr), not noise.
-  double field_residual_sigmas = 5.0;
+  /// A cell whose mean lies further than this many sigmas (its std/√n, the scatter and the
+  /// model's own, combined) from the model keeps its measured value and uncertainty: a real
+  /// local bump (weld spatter, a burr), not noise. Rim cells of sparse tower faces reach 5.7.
+  double field_residual_sigmas = 6.0;
   /// When more than this share of the fitted cells lies off the model, the field is not
   /// smooth at the cells' scale (steps, pads): it stays as measured.
   double field_model_max_outlier_share = 0.25;
@@ -149,7 +151,8 @@ struct FieldRest {
   RestKind kind = RestKind::PlaneOnPlane;
   SupportFacet plane;
   double depth_sigmas = 0.0;  ///< JointGeometry::rest_depth_sigmas
-  /// The cells' scatter beyond their std/√n, about the field's plane, mm: part of the sigma.
+  /// The cells' scatter beyond their std/√n, about the field's model (without one, its
+  /// plane), mm: part of the sigma.
   double cell_scatter_mm = 0.0;
   /// The rest stands on cells known to a third of the contact gap; false: on every usable
   /// cell, since the certain ones do not surround the centre.

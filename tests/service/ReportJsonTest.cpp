@@ -150,6 +150,9 @@ TEST(ReportJson, CheckReportJsonHasTheIssueShape) {
   // Site mode: N+1 is not rested on the field.
   EXPECT_EQ(joint["rest"]["kind"], "none");
   EXPECT_DOUBLE_EQ(joint["rest"]["depth_sigmas"].get<double>(), 0.0);
+  EXPECT_TRUE(joint["field_model"]["degree"].is_number_integer());
+  EXPECT_GE(joint["field_model"]["cells_fitted"].get<std::size_t>(),
+            joint["field_model"]["cells_as_measured"].get<std::size_t>());
   // The sample plane leans 0.01 against the frame z (the axis).
   EXPECT_NEAR(joint["upper"]["perpendicularity_mrad"].get<double>(), std::atan(0.01) * 1e3, 1e-9);
   EXPECT_EQ(doc["method"]["corners"], "linefit");

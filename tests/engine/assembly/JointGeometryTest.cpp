@@ -8,8 +8,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace towerscan::engine {
@@ -142,6 +144,123 @@ TEST(JointGeometry, AWedgeUnderHalfTheFaceTipsNPlusOne) {
                     makeFace(DesignFace{}, FaceSide::Lower, placement(40, 0.3, {0, 1e6, 0})), {});
   EXPECT_EQ(e.joint.rest, RestKind::Facet);
   EXPECT_NEAR(e.placement.lean_mrad, 0.15, 0.003);
+}
+
+// A propeller warp of the combined field over a 12.6 × 8.4 m section: ±amplitude at the corners.
+double saddle(const Eigen::Vector2d& q, double amplitude_mm) {
+  return amplitude_mm * (q.x() / 6300.0) * (q.y() / 4200.0);
+}
+
+// The cells of a 100 mm grid on the section's 100 mm plate ring, with the true field `truth`
+// measured as a scan would: a 1-sigma std/√n u of 0.05–0.15 mm a cell, and a bias of σ 0.1 mm
+// a cell that u does not show (both uniform).
+std::vector<CombinedCell> noisyRing(const std::function<double(const Eigen::Vector2d&)>& truth,
+                                    std::uint64_t seed) {
+  std::vector<CombinedCell> out;
+  for (double x = -6250.0; x < 6300.0; x += 100.0) {
+    for (double y = -4150.0; y < 4200.0; y += 100.0) {
+      if (std::abs(x) < 6200.0 && std::abs(y) < 4100.0) continue;
+      CombinedCell c;
+      c.base_cell = out.size();
+      c.seat_mm = {x, y};
+      const auto key = seed ^ (c.base_cell * 7919U);
+      c.uncertainty_mm = 0.1 + 0.05 * hashNoise(key);
+      c.d_mm = truth(c.seat_mm) + std::sqrt(3.0) * (c.uncertainty_mm * hashNoise(key + 1U) +
+                                                    0.1 * hashNoise(key + 2U));
+      c.enough_points = true;
+      out.push_back(c);
+    }
+  }
+  return out;
+}
+
+TEST(JointGeometry, TheFieldModelAveragesTheCellsNoiseOnASaddle) {
+  const auto truth = [](const Eigen::Vector2d& q) { return saddle(q, 0.4); };
+  const std::vector<CombinedCell> raw = noisyRing(truth, 5);
+  const SmoothedField smooth = smoothField(raw, {});
+  EXPECT_GE(smooth.model.degree, 2);
+  EXPECT_EQ(smooth.model.cells_fitted, raw.size());
+  EXPECT_EQ(smooth.model.cells_as_measured, 0U);
+  EXPECT_GT(smooth.model.scatter_mm, 0.05);
+  EXPECT_LT(smooth.model.scatter_mm, 0.15);
+  std::vector<double> raw_error;
+  std::vector<double> model_error;
+  std::size_t within_2_sigma = 0;
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    const CombinedCell& c = smooth.cells[i];
+    ASSERT_TRUE(c.modelled);
+    raw_error.push_back(std::abs(raw[i].d_mm - truth(c.seat_mm)));
+    model_error.push_back(std::abs(c.d_mm - truth(c.seat_mm)));
+    within_2_sigma += model_error.back() <= 2.0 * c.uncertainty_mm;
+    EXPECT_LT(c.uncertainty_mm, 0.05);
+  }
+  std::sort(raw_error.begin(), raw_error.end());
+  std::sort(model_error.begin(), model_error.end());
+  const auto p95 = [](const std::vector<double>& v) { return v[v.size() * 95 / 100]; };
+  // The cells alone: about 1.6 × their σ of 0.14 mm; the model: within 0.05 mm.
+  EXPECT_GT(p95(raw_error), 0.15);
+  EXPECT_LT(p95(model_error), 0.05);
+  EXPECT_GT(static_cast<double>(within_2_sigma), 0.9 * static_cast<double>(raw.size()));
+
+  // A plane with the same noise stays a plane.
+  const SmoothedField plane =
+      smoothField(noisyRing([](const Eigen::Vector2d& q) { return 2e-5 * q.x(); }, 5), {});
+  EXPECT_EQ(plane.model.degree, 1);
+}
+
+TEST(JointGeometry, ABumpStaysInTheMapAsMeasured) {
+  // Weld spatter 1.5 mm high on one cell of the warped field.
+  const Eigen::Vector2d spatter(-6250.0, 50.0);
+  const auto truth = [&](const Eigen::Vector2d& q) {
+    return saddle(q, 0.4) + ((q - spatter).norm() < 1.0 ? 1.5 : 0.0);
+  };
+  const std::vector<CombinedCell> raw = noisyRing(truth, 5);
+  const SmoothedField smooth = smoothField(raw, {});
+  EXPECT_EQ(smooth.model.cells_as_measured, 1U);
+  EXPECT_GE(smooth.model.degree, 2);
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    const CombinedCell& c = smooth.cells[i];
+    if ((c.seat_mm - spatter).norm() < 1.0) {
+      EXPECT_FALSE(c.modelled);
+      EXPECT_EQ(c.d_mm, raw[i].d_mm);
+      EXPECT_EQ(c.uncertainty_mm, raw[i].uncertainty_mm);
+    } else {
+      EXPECT_TRUE(c.modelled);
+      // The bump pulls nothing: its neighbours stay on the warp.
+      if ((c.seat_mm - spatter).norm() < 300.0) {
+        EXPECT_NEAR(c.d_mm, truth(c.seat_mm), 0.06);
+      }
+    }
+  }
+
+  // The model off: every cell as measured.
+  JointParams off;
+  off.field_model_max_degree = 0;
+  const SmoothedField measured = smoothField(raw, off);
+  EXPECT_EQ(measured.model.degree, 0);
+  for (std::size_t i = 0; i < raw.size(); ++i) EXPECT_EQ(measured.cells[i].d_mm, raw[i].d_mm);
+}
+
+TEST(JointGeometry, TheModelFindsASaddleTheCellsHideInTheirNoise) {
+  // A propeller warp of ±0.2 mm on N's noisy face: the model of the joint's field finds it
+  // (a degree above 1), while on the flat faces it stays a plane. The tilt is still decided on
+  // the cells as measured, which see the warp within their noise: plane on plane.
+  DesignFace n = noisyFlatFace(11);
+  const auto noise = n.height;
+  n.height = [noise](const Eigen::Vector2d& p) { return noise(p) + saddle(p, 0.2); };
+  const FaceAnalysis lower =
+      makeFace(noisyFlatFace(29), FaceSide::Lower, placement(40, 0.3, {0, 1e6, 0}));
+  const AssemblyReport r =
+      checkAssembly(makeFace(n, FaceSide::Upper, placement(0, 0, {1e6, 0, 0})), lower, {});
+  EXPECT_GE(r.joint.field_model.degree, 2);
+  EXPECT_EQ(r.joint.field_model.cells_as_measured, 0U);
+  EXPECT_EQ(r.joint.rest, RestKind::PlaneOnPlane);
+  const AssemblyReport flat = checkAssembly(
+      makeFace(noisyFlatFace(11), FaceSide::Upper, placement(0, 0, {1e6, 0, 0})), lower, {});
+  EXPECT_EQ(flat.joint.field_model.degree, 1);
+  std::size_t modelled = 0;
+  for (const GapCell& g : flat.joint.gap_map) modelled += g.modelled;
+  EXPECT_EQ(modelled, flat.joint.field_model.cells_fitted);
 }
 
 }  // namespace
