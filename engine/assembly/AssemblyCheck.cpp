@@ -172,10 +172,9 @@ AssemblyReport checkAssembly(const FaceAnalysis& upper_of_n, const FaceAnalysis&
       for (const auto& p : renamed) centre += 0.25 * in_plane.apply(p);
       const std::vector<CombinedCell> field = combinedField(upper_of_n, base_seat, lower_of_next,
                                                             next_seat, next_to_base, params.joint);
-      // The tilt is decided on the cells as measured: resting on the model's shape tilted tower
-      // joints that mate flat by up to 0.04 mrad (a smooth bias of the scan geometry it cannot
-      // tell from shape). Plane on plane, the model's highest point sets the height.
-      FieldRest field_rest = restOnField(SmoothedField{field, {}}, centre, params.joint);
+      // The tilt is decided on the cells as measured (JointParams::plane_rest_sigmas); plane on
+      // plane, the model's highest point sets the height.
+      FieldRest field_rest = restOnField(field, centre, params.joint);
       if (field_rest.kind == RestKind::PlaneOnPlane)
         field_rest.plane.offset_mm = flatRestHeight(smoothField(field, params.joint), params.joint);
       if (!field_rest.on_certain_cells) {

@@ -272,9 +272,8 @@ SmoothedField smoothField(std::vector<CombinedCell> field, const JointParams& pa
   return out;
 }
 
-FieldRest restOnField(const SmoothedField& smoothed, const Eigen::Vector2d& centre,
+FieldRest restOnField(const std::vector<CombinedCell>& field, const Eigen::Vector2d& centre,
                       const JointParams& params) {
-  const std::vector<CombinedCell>& field = smoothed.cells;
   // Only cells known to better than a third of the contact gap carry N+1, each at d − k·u:
   // the hull of noisy means rests on their noise peaks, lifting N+1 by a few sigma.
   std::vector<std::size_t> certain;
@@ -284,10 +283,8 @@ FieldRest restOnField(const SmoothedField& smoothed, const Eigen::Vector2d& cent
     usable.push_back(i);
     if (field[i].uncertainty_mm <= params.contact_gap_mm / 3.0) certain.push_back(i);
   }
-  // The model has no noise peaks of its own to rest on: its cells stand at their value.
   const auto lifted = [&](std::size_t i) {
-    return field[i].d_mm -
-           (field[i].modelled ? 0.0 : params.support_sigmas) * field[i].uncertainty_mm;
+    return field[i].d_mm - params.support_sigmas * field[i].uncertainty_mm;
   };
   const auto facetOn = [&](const std::vector<std::size_t>& cells) {
     std::vector<Eigen::Vector3d> pts;
@@ -320,22 +317,9 @@ FieldRest restOnField(const SmoothedField& smoothed, const Eigen::Vector2d& cent
     if (lifted(i) > lifted(top)) top = i;
     scale = std::max(scale, std::abs(lifted(i)));
   }
-  // The scatter enters a modelled cell's sigma too: part of it is a smooth bias of the scan
-  // geometry the model cannot tell from shape (measured on tower joints that mate flat: a
-  // rest on the model's shape alone tilted N+1 by up to 0.04 mrad).
-  rest.cell_scatter_mm =
-      smoothed.model.degree > 0 ? smoothed.model.scatter_mm : cellScatterMm(field, cells);
+  rest.cell_scatter_mm = cellScatterMm(field, cells);
   const double b2 = rest.cell_scatter_mm * rest.cell_scatter_mm;
-  // A smooth model lays whole rows of cells on one facet (a plane model all of them), so the
-  // facet's three cells are any of them: every modelled cell the facet touches within its
-  // uncertainty supports N+1 as well.
-  std::vector<std::size_t> support(facet->cells.begin(), facet->cells.end());
-  for (const std::size_t i : cells) {
-    const double tolerance = std::max(field[i].uncertainty_mm, 1e-9 * (1.0 + scale));
-    if (field[i].modelled && facet->at(field[i].seat_mm) - lifted(i) <= tolerance)
-      support.push_back(i);
-  }
-  for (const std::size_t i : support) {
+  for (const std::size_t i : facet->cells) {
     const double below = lifted(top) - lifted(i);
     const double sigma =
         std::sqrt(field[i].uncertainty_mm * field[i].uncertainty_mm +

@@ -30,14 +30,17 @@ struct JointParams {
   /// means alone rests on the largest noise peak of hundreds of cells (about 3u above the
   /// truth), lifting N+1 and turning it. Resting at the chosen cells' means instead put that
   /// noise back (measured: contact 0.88 against 0.98 on sparse faces); so the cells it rests
-  /// on show gaps of about −k·u, within their uncertainty. Cells on the field's model
-  /// (smoothField) stand at their value: a smooth fit has no noise peaks of its own.
+  /// on show gaps of about −k·u, within their uncertainty. Plane on plane, the height is the
+  /// highest point of the field's model (smoothField), whose cells stand at their value: a
+  /// smooth fit has no noise peaks of its own.
   double support_sigmas = 3.0;
   /// N+1 rests plane on plane (its lower face plane on N's upper face plane, at the height
   /// of the highest cell of d − k·u) unless the field shows a real non-planar gap: unless a
   /// support cell of the facet lies deeper than this many sigmas below that rest. Sigma: the
-  /// two cells' std/√n (the model's uncertainty, on the smoothed field) and twice the field's
-  /// scatter beyond it (FieldRest::cell_scatter_mm), combined. On noise the facet's cells lie
+  /// two cells' std/√n and twice the field's scatter beyond it (FieldRest::cell_scatter_mm),
+  /// combined. Decided on the cells as measured, not on the field's model: resting on the
+  /// model's shape tilted tower joints that mate flat by up to 0.04 mrad (a smooth bias of the
+  /// scan geometry the model cannot tell from shape). On noise the facet's cells lie
   /// within about 2 sigma of it, yet tilt N+1 by 5–54 µrad (three noisy cells over the section); a
   /// wedge or a bump puts them far below. Negative: always the facet.
   double plane_rest_sigmas = 3.0;
@@ -151,8 +154,7 @@ struct FieldRest {
   RestKind kind = RestKind::PlaneOnPlane;
   SupportFacet plane;
   double depth_sigmas = 0.0;  ///< JointGeometry::rest_depth_sigmas
-  /// The cells' scatter beyond their std/√n, about the field's model (without one, its
-  /// plane), mm: part of the sigma.
+  /// The cells' scatter beyond their std/√n, about the field's plane, mm: part of the sigma.
   double cell_scatter_mm = 0.0;
   /// The rest stands on cells known to a third of the contact gap; false: on every usable
   /// cell, since the certain ones do not surround the centre.
@@ -162,8 +164,8 @@ struct FieldRest {
 /// Where N+1, whose weight acts through `centre` (N's seat coordinates), comes to rest on the
 /// usable cells of `field` by JointParams::plane_rest_sigmas. Throws Error("assembly", …) when
 /// fewer than three usable cells surround the centre.
-[[nodiscard]] FieldRest restOnField(const SmoothedField& field, const Eigen::Vector2d& centre,
-                                    const JointParams& params);
+[[nodiscard]] FieldRest restOnField(const std::vector<CombinedCell>& field,
+                                    const Eigen::Vector2d& centre, const JointParams& params);
 
 /// The fewest points a cell of `grid` needs to count: min_cell_points, or min_cell_share of
 /// the median count of the cells holding min_cell_points, whichever is more.
