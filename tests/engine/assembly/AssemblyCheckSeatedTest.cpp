@@ -169,9 +169,11 @@ TEST(AssemblyCheckSeated, ALeaningFieldTiltsNPlusOne) {
   EXPECT_NEAR(r.placement.lean_mrad, 0.2, 1e-6);
   EXPECT_NEAR(r.joint.contact_ratio, 1.0, 1e-12);
   // N+1 rests 3u below its support cells' means (JointParams::support_sigmas); here u is the
-  // wedge's own spread within a cell, std/√n.
+  // wedge's own spread within a cell, std/√n of N's cells (N+1's are exact); the gaps
+  // themselves carry the field model's smaller uncertainty.
   double u = 0.0;
-  for (const GapCell& g : r.joint.gap_map) u = std::max(u, g.uncertainty_mm);
+  for (const HeightCell& c : upper.height_grid.cells)
+    if (c.count >= 2) u = std::max(u, c.uncertaintyMm());
   EXPECT_GT(u, 0.0);
   EXPECT_NEAR(r.joint.max_gap_mm, 0.0, 3.0 * u + 1e-9);
 }
