@@ -49,7 +49,7 @@ struct JointParams {
   int field_model_max_degree = 4;
   /// A cell whose mean lies further than this many sigmas (its std/√n, the scatter and the
   /// model's own, combined) from the model keeps its measured value and uncertainty: a real
-  /// local bump (weld spatter, a burr), not noise. Rim cells of sparse tower faces reach 5.7.
+  /// local bump (weld spatter, a burr), not noise. A rim cell of a sparse tower face reached 6.
   double field_residual_sigmas = 6.0;
   /// When more than this share of the fitted cells lies off the model, the field is not
   /// smooth at the cells' scale (steps, pads): it stays as measured.
@@ -120,7 +120,7 @@ struct JointGeometry {
   /// noiseless field that is not flat; 0 without a rest).
   RestKind rest = RestKind::None;
   double rest_depth_sigmas = 0.0;
-  /// The smooth model of the combined field the gaps and the rest come from.
+  /// The smooth model of the combined field the gaps (and the plane-on-plane height) come from.
   FieldModel field_model;
 };
 
