@@ -30,16 +30,30 @@ struct JointParams {
   /// means alone rests on the largest noise peak of hundreds of cells (about 3u above the
   /// truth), lifting N+1 and turning it. Resting at the chosen cells' means instead put that
   /// noise back (measured: contact 0.88 against 0.98 on sparse faces); so the cells it rests
-  /// on show gaps of about −k·u, within their uncertainty.
+  /// on show gaps of about −k·u, within their uncertainty. Plane on plane, the height is the
+  /// highest point of the field's model (smoothField), whose cells stand at their value: a
+  /// smooth fit has no noise peaks of its own.
   double support_sigmas = 3.0;
   /// N+1 rests plane on plane (its lower face plane on N's upper face plane, at the height
   /// of the highest cell of d − k·u) unless the field shows a real non-planar gap: unless a
   /// support cell of the facet lies deeper than this many sigmas below that rest. Sigma: the
   /// two cells' std/√n and twice the field's scatter beyond it (FieldRest::cell_scatter_mm),
-  /// combined. On noise the facet's cells lie within about 2 sigma of it, yet tilt N+1 by
-  /// 5–54 µrad (three noisy cells over the section); a wedge or a bump puts them far below.
-  /// Negative: always the facet.
+  /// combined. Decided on the cells as measured, not on the field's model: resting on the
+  /// model's shape tilted tower joints that mate flat by up to 0.04 mrad (a smooth bias of the
+  /// scan geometry the model cannot tell from shape). On noise the facet's cells lie
+  /// within about 2 sigma of it, yet tilt N+1 by 5–54 µrad (three noisy cells over the section); a
+  /// wedge or a bump puts them far below. Negative: always the facet.
   double plane_rest_sigmas = 3.0;
+  /// The combined field is smoothed by a weighted least-squares polynomial in plan of at most
+  /// this degree, the degree chosen by BIC (smoothField); 0: no model, every cell as measured.
+  int field_model_max_degree = 4;
+  /// A cell whose mean lies further than this many sigmas (its std/√n, the scatter and the
+  /// model's own, combined) from the model keeps its measured value and uncertainty: a real
+  /// local bump (weld spatter, a burr), not noise. A rim cell of a sparse tower face reached 6.
+  double field_residual_sigmas = 6.0;
+  /// When more than this share of the fitted cells lies off the model, the field is not
+  /// smooth at the cells' scale (steps, pads): it stays as measured.
+  double field_model_max_outlier_share = 0.25;
 };
 
 /// How N+1 came to rest on N (seated mode).
@@ -47,6 +61,14 @@ enum class RestKind {
   None,          ///< site mode, or a face without a height grid: plane on plane, no field
   PlaneOnPlane,  ///< the field cannot tell a tilt from its noise: the face planes mate
   Facet,         ///< on the support facet of d − k·u above N+1's centre
+};
+
+/// The smooth model of the combined field (smoothField).
+struct FieldModel {
+  int degree = 0;                     ///< of the polynomial in plan; 0: none, cells as measured
+  double scatter_mm = 0.0;            ///< the cells' scatter beyond std/√n about it, 1-sigma
+  std::size_t cells_fitted = 0;       ///< usable cells the model was fitted to
+  std::size_t cells_as_measured = 0;  ///< of those, off the model: kept as measured
 };
 
 /// One face on its own, from its height grid and plane.
@@ -73,7 +95,8 @@ struct GapCell {
   Eigen::Vector2d plan_mm = Eigen::Vector2d::Zero();
   /// N+1's steel above N's steel along N's face normal, mm (negative: overlap, site mode).
   double gap_mm = 0.0;
-  double uncertainty_mm = 0.0;  ///< 1-sigma, from both cells' means
+  double uncertainty_mm = 0.0;  ///< 1-sigma, from both cells' means or from the field's model
+  bool modelled = false;        ///< gap and uncertainty from the field's model (smoothField)
   bool has_verdict = false;     ///< uncertainty ≤ contact_gap_mm / 3, enough points in both
   bool in_contact = false;      ///< has_verdict and gap_mm ≤ contact_gap_mm
 };
@@ -97,6 +120,8 @@ struct JointGeometry {
   /// noiseless field that is not flat; 0 without a rest).
   RestKind rest = RestKind::None;
   double rest_depth_sigmas = 0.0;
+  /// The smooth model of the combined field the gaps (and the plane-on-plane height) come from.
+  FieldModel field_model;
 };
 
 /// The combined height field d = h_N − h_N+1 at each cell of N's grid that N+1 covers under
@@ -107,11 +132,22 @@ struct CombinedCell {
   double d_mm = 0.0;
   double uncertainty_mm = 0.0;
   bool enough_points = false;
+  bool modelled = false;  ///< d_mm and uncertainty_mm from the field's model (smoothField)
 };
 /// enough_points: both cells hold at least cellPointFloor of their face.
 [[nodiscard]] std::vector<CombinedCell> combinedField(
     const FaceAnalysis& base, const SeatFrame& base_seat, const FaceAnalysis& next,
     const SeatFrame& next_seat, const Eigen::Isometry3d& next_to_base, const JointParams& params);
+
+/// The combined field after smoothing: each usable cell on the model (value and uncertainty),
+/// unless it lies off it by JointParams::field_residual_sigmas (then as measured).
+struct SmoothedField {
+  std::vector<CombinedCell> cells;
+  FieldModel model;
+};
+/// Fits the model to the usable cells of `field` (weights 1/(u² + s²), the degree up to
+/// JointParams::field_model_max_degree by BIC, cells off the model left out and refitted).
+[[nodiscard]] SmoothedField smoothField(std::vector<CombinedCell> field, const JointParams& params);
 
 /// N+1's lower plane over N's seat plane, z = plane.at(x, y), and how it was chosen.
 struct FieldRest {
