@@ -216,9 +216,12 @@ TEST_F(WorkerNodesTest, AnIdleWorkerTakesOverWithinTheLeaseAndACancelReachesAnyN
         waitForJobs([](const auto& rows) { return rows[0].state == storage::JobState::Cancelled; },
                     seconds(20));
     EXPECT_EQ(cancelled[0].state, storage::JobState::Cancelled) << survivor->log();
-    EXPECT_NE(survivor->log().find("job " + std::to_string(job_id) + " cancelled"),
-              std::string::npos)
-        << survivor->log();
+    // The worker writes the end state first, then logs it.
+    const std::string said = "job " + std::to_string(job_id) + " cancelled";
+    const auto deadline = Clock::now() + seconds(5);
+    while (survivor->log().find(said) == std::string::npos && Clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_NE(survivor->log().find(said), std::string::npos) << survivor->log();
   } else {
     FAIL() << "the job was not running when cancelled: " << cancel->status << " " << cancel->body;
   }
